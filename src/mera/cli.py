@@ -1,0 +1,465 @@
+"""The ``mera`` command line. Angles in degrees here; SI everywhere else.
+
+Every user mistake (bad file, impossible target, out-of-range value, bad option) prints one
+``error: ...`` line on stderr and exits with status 2; output files are written atomically.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+from enum import Enum
+from pathlib import Path
+from typing import Annotated, Optional
+
+import numpy as np
+import typer
+
+from . import kinematics as kin
+from .design import ScissorDesign, resolve_design
+from .errors import MeraError
+from .output import dumps, table, write_text_atomic
+from .units import parse_quantity
+
+app = typer.Typer(
+    name="mera",
+    help="Design, analyse and plan 2-DOF scissor robot arms (MERA, IROS 2019).",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+    rich_markup_mode=None,
+)
+design_app = typer.Typer(help="Built-in designs and design files.", no_args_is_help=True)
+app.add_typer(design_app, name="design")
+
+DesignOpt = Annotated[str, typer.Option("--design", "-d", help="Preset name or TOML file.")]
+JsonOpt = Annotated[bool, typer.Option("--json", help="Print JSON instead of a table.")]
+Q1Opt = Annotated[Optional[float], typer.Option("--q1", help="Base link 1 angle, deg.")]
+Q2Opt = Annotated[Optional[float], typer.Option("--q2", help="Base link 2 angle, deg.")]
+LoadOpt = Annotated[
+    tuple[float, float], typer.Option("--load", help="Tip load WX WY at C_n, N.")
+]
+
+
+class Model(str, Enum):
+    paper = "paper"
+
+
+def _posture(design: ScissorDesign, q1_deg: float | None, q2_deg: float | None):
+    if q1_deg is None or q2_deg is None:
+        raise MeraError("give both --q1 and --q2 (degrees)")
+    q1, q2 = kin.check_postures(math.radians(q1_deg), math.radians(q2_deg))
+    return float(q1), float(q2)
+
+
+def _load(load) -> np.ndarray:
+    w = np.asarray(load, dtype=float)
+    if not np.all(np.isfinite(w)):
+        raise MeraError("--load: values must be finite")
+    return w
+
+
+def _limits_note(design: ScissorDesign, q1: float, q2: float) -> list[str]:
+    outside = kin.describe_limit_violations(design, q1, q2)
+    if outside:
+        typer.echo(f"note: posture outside the design's limits: {'; '.join(outside)}", err=True)
+    return outside
+
+
+def _pos(p) -> list[float]:
+    return [float(p[0]), float(p[1])]
+
+
+# ---- design ---------------------------------------------------------------------------------
+@design_app.command("list")
+def design_list() -> None:
+    """List the built-in designs."""
+    from .presets import PRESETS
+
+    for name in sorted(PRESETS):
+        d = resolve_design(name)
+        typer.echo(f"{name}\tn = {d.n}, L = {d.total_length:g} m, mass {d.total_mass:.3g} kg")
+
+
+@design_app.command("show")
+def design_show(
+    name: Annotated[str, typer.Argument(help="Preset name or TOML file.")],
+    toml: Annotated[bool, typer.Option("--toml", help="Print a complete TOML file.")] = False,
+    json_out: JsonOpt = False,
+) -> None:
+    """Show a design (``--toml`` prints a file that ``--design FILE`` reads back)."""
+    d = resolve_design(name)
+    if toml:
+        typer.echo(d.to_toml(), nl=False)
+        return
+    summary = {
+        "name": d.name,
+        "segments": d.n,
+        "half_link_length_m": d.half_lengths,
+        "total_length_m": d.total_length,
+        "area_m2": d.section.cross_section_area,
+        "second_moment_m4": d.section.in_plane_second_moment,
+        "bending_stiffness_Nm2": d.bending_stiffness,
+        "mass_kg": d.total_mass,
+        "clearance_m": d.joints.clearance,
+        "continuous_torque_Nm": d.motors.continuous_torque,
+        "max_base_angle_deg": d.limits.max_base_angle_deg,
+        "min_base_angle_deg": d.limits.min_base_angle_deg,
+    }
+    if json_out:
+        typer.echo(dumps(summary | {"design": d.to_dict()}))
+        return
+    typer.echo(table([[k, v] for k, v in summary.items()]))
+
+
+@design_app.command("placements")
+def design_placements(
+    design: DesignOpt = "iros2019",
+    mass: Annotated[float, typer.Option(help="Mass of one joint part, kg.")] = 0.021,
+    json_out: JsonOpt = False,
+) -> None:
+    """Motor torque at the contracted posture for each placement of the joint parts."""
+    from .analysis import joint_placement_torques
+
+    d = resolve_design(design)
+    rows = joint_placement_torques(d, mass)
+    if json_out:
+        typer.echo(dumps({"placements": rows}))
+        return
+    typer.echo(
+        table(
+            [[r["placement"], r["torque_no_payload"], r["torque_1kg"]] for r in rows],
+            header=["joint parts at", "tau1 no payload (N m)", "tau1 with 9.8 N (N m)"],
+        )
+    )
+
+
+# ---- kinematics -----------------------------------------------------------------------------
+@app.command()
+def kinematics(
+    design: DesignOpt,
+    q1: Q1Opt = None,
+    q2: Q2Opt = None,
+    ik: Annotated[
+        Optional[tuple[float, float]], typer.Option("--ik", help="Target tip X Y, m.")
+    ] = None,
+    json_out: JsonOpt = False,
+) -> None:
+    """Forward kinematics of a posture, or inverse kinematics of a tip target (eqs. 1-4)."""
+    d = resolve_design(design)
+    if ik is not None:
+        if q1 is not None or q2 is not None:
+            raise MeraError("give either --q1/--q2 or --ik, not both")
+        x, y = ik
+        if not (math.isfinite(x) and math.isfinite(y)):
+            raise MeraError("--ik: target must be finite")
+        a, b = kin.solve_ik(d, x, y)
+        q1r, q2r = float(a), float(b)
+    else:
+        q1r, q2r = _posture(d, q1, q2)
+    outside = _limits_note(d, q1r, q2r)
+    L = d.total_length
+    tip = kin.forward_kinematics(L, q1r, q2r)
+    tilt, length = kin.tilt_and_length(L, q1r, q2r)
+    jac = kin.tip_jacobian(L, q1r, q2r)
+    joints = kin.joint_positions(d, q1r, q2r).named()
+    data = {
+        "design": d.name,
+        "q1_deg": math.degrees(q1r),
+        "q2_deg": math.degrees(q2r),
+        "tip": _pos(tip),
+        "tilt_deg": math.degrees(float(tilt)),
+        "length": float(length),
+        "base_angle_deg": math.degrees(q2r - q1r),
+        "jacobian": jac,
+        "jacobian_det": float(np.linalg.det(jac)),
+        "within_limits": not outside,
+        "limit_violations": outside,
+        "joints": {name: {"position": _pos(p)} for name, p in joints.items()},
+    }
+    if json_out:
+        typer.echo(dumps(data))
+        return
+    typer.echo(
+        f"{d.name}: q1 = {data['q1_deg']:.4f}°, q2 = {data['q2_deg']:.4f}°, "
+        f"tilt = {data['tilt_deg']:.4f}°, length = {data['length']:.6g} m"
+    )
+    typer.echo(f"tip = ({tip[0]:.6g}, {tip[1]:.6g}) m, det J = {data['jacobian_det']:.6g} m²")
+    typer.echo(table([[n, p["position"]] for n, p in data["joints"].items()], ["joint", "position (m)"]))
+
+
+# ---- statics --------------------------------------------------------------------------------
+@app.command()
+def statics(
+    design: DesignOpt,
+    q1: Q1Opt = None,
+    q2: Q2Opt = None,
+    load: LoadOpt = (0.0, 0.0),
+    json_out: JsonOpt = False,
+) -> None:
+    """Joint forces and motor torques at a posture (eqs. 5-15).
+
+    ``force`` at D_k/E_k: the pin's force on the forward link; at C_k: on link b_k from a_k;
+    at O: the shaft's force on both base links together (see docs/model.md).
+    """
+    from .statics import solve_statics
+
+    d = resolve_design(design)
+    q1r, q2r = _posture(d, q1, q2)
+    w = _load(load)
+    outside = _limits_note(d, q1r, q2r)
+    st = solve_statics(d, q1r, q2r, w)
+    pos = st.positions.named()
+    forces = kin.named_joints(st.force_D, st.force_E, np.concatenate([st.reaction_O.sum(0)[None], st.force_C]))
+    tau = st.motor_torque
+    limit = d.motors.continuous_torque
+    data = {
+        "design": d.name,
+        "q1_deg": math.degrees(q1r),
+        "q2_deg": math.degrees(q2r),
+        "load": w,
+        "motor_torque": tau,
+        "motor_limit": limit,
+        "torque_ratio": None if limit is None else float(np.max(np.abs(tau)) / limit),
+        "tip": _pos(st.positions.tip),
+        "within_limits": not outside,
+        "limit_violations": outside,
+        "reaction_O_per_base_link": st.reaction_O,
+        "joints": {n: {"position": _pos(pos[n]), "force": _pos(forces[n])} for n in pos},
+    }
+    if json_out:
+        typer.echo(dumps(data))
+        return
+    typer.echo(
+        f"{d.name}: q1 = {data['q1_deg']:.4f}°, q2 = {data['q2_deg']:.4f}°, load = ({w[0]:g}, {w[1]:g}) N"
+    )
+    lim = "" if limit is None else f"   (motor limit {limit:g} N·m, {100 * data['torque_ratio']:.1f} % used)"
+    typer.echo(f"motor torque: τ1 = {tau[0]:.6g} N·m, τ2 = {tau[1]:.6g} N·m{lim}")
+    typer.echo(
+        table(
+            [[n, j["position"], j["force"], float(np.hypot(*j["force"]))] for n, j in data["joints"].items()],
+            ["joint", "position (m)", "force (N)", "|force| (N)"],
+        )
+    )
+
+
+# ---- deformation ----------------------------------------------------------------------------
+def _deform(d: ScissorDesign, q1: float, q2: float, w, clearance_m, model: Model):
+    from .deformation import deform_paper
+
+    return deform_paper(d, q1, q2, w, clearance=clearance_m)
+
+
+def _clearance(d: ScissorDesign, text: str | None) -> float:
+    if text is None:
+        return d.joints.clearance
+    value = parse_quantity(text, "length", "--clearance")
+    if value < 0:
+        raise MeraError("--clearance: must not be negative")
+    return value
+
+
+@app.command()
+def deform(
+    design: DesignOpt,
+    q1: Q1Opt = None,
+    q2: Q2Opt = None,
+    load: LoadOpt = (0.0, 0.0),
+    clearance: Annotated[
+        Optional[str], typer.Option("--clearance", help="Joint clearance Ga (m, or e.g. 10um).")
+    ] = None,
+    model: Annotated[Model, typer.Option("--model", help="Deformation model.")] = Model.paper,
+    plot: Annotated[Optional[Path], typer.Option("--plot", help="Figure file (.png/.svg).")] = None,
+    json_out: JsonOpt = False,
+) -> None:
+    """Deformed joint positions, tip displacement and segment opening angles."""
+    d = resolve_design(design)
+    q1r, q2r = _posture(d, q1, q2)
+    w = _load(load)
+    ga = _clearance(d, clearance)
+    _check_figure_path(plot)
+    outside = _limits_note(d, q1r, q2r)
+    r = _deform(d, q1r, q2r, w, ga, model)
+    pos = r.positions.named()
+    disp = r.named_displacements()
+    data = {
+        "design": d.name,
+        "model": r.model,
+        "q1_deg": math.degrees(q1r),
+        "q2_deg": math.degrees(q2r),
+        "load": w,
+        "clearance": ga,
+        "closed": bool(r.closed),
+        "failed_segment": None if int(r.failed_segment) < 0 else int(r.failed_segment),
+        "within_limits": not outside,
+        "limit_violations": outside,
+        "tip_displacement": r.tip_displacement,
+        "motor_torque": r.motor_torque,
+        "rigid_motor_torque": r.rigid_motor_torque,
+        "segments": [
+            {"k": k + 1, "opening_angle_deg": math.degrees(a), "margin_deg": 180 - math.degrees(a)}
+            for k, a in enumerate(r.opening_angle)
+        ],
+        "joints": {n: {"position": pos[n], "displacement": disp[n]} for n in pos},
+    }
+    if plot is not None:
+        from .plotting import mechanism_figure, save_figure
+
+        save_figure(mechanism_figure(d, r, w), plot)
+    if json_out:
+        typer.echo(dumps(data))
+        return
+    tip = r.tip_displacement * 1e3
+    typer.echo(
+        f"{d.name}: {r.model} model, q1 = {data['q1_deg']:.4f}°, q2 = {data['q2_deg']:.4f}°, "
+        f"load = ({w[0]:g}, {w[1]:g}) N, clearance = {ga * 1e6:g} µm"
+    )
+    if not data["closed"]:
+        typer.echo(f"the frame does not close: segment {data['failed_segment']} is driven past 180°")
+    typer.echo(f"tip displacement = ({tip[0]:.4g}, {tip[1]:.4g}) mm")
+    typer.echo(f"motor torque: τ1 = {r.motor_torque[0]:.6g} N·m, τ2 = {r.motor_torque[1]:.6g} N·m")
+    typer.echo(
+        table(
+            [[s["k"], s["opening_angle_deg"], s["margin_deg"]] for s in data["segments"]],
+            ["segment", "opening angle (deg)", "margin to 180 (deg)"],
+        )
+    )
+
+
+def _check_figure_path(path: Path | None) -> None:
+    if path is not None and path.suffix.lower() not in (".png", ".svg", ".pdf"):
+        raise MeraError(f"--plot: {path} must end in .png, .svg or .pdf")
+
+
+# ---- torque curve ---------------------------------------------------------------------------
+def _repeated_loads(extra: list[str]) -> np.ndarray | None:
+    """Parse ``--load WX WY [--load WX WY ...]`` from a command's extra arguments."""
+    if not extra:
+        return None
+    loads = []
+    i = 0
+    while i < len(extra):
+        if extra[i] != "--load":
+            raise MeraError(f"unexpected argument {extra[i]!r}")
+        if len(extra) - i < 3:
+            raise MeraError("--load needs two values: WX WY (N)")
+        try:
+            loads.append((float(extra[i + 1]), float(extra[i + 2])))
+        except ValueError:
+            raise MeraError(f"--load: {extra[i + 1]!r} {extra[i + 2]!r} are not numbers") from None
+        i += 3
+    return np.array(loads)
+
+
+@app.command(
+    "torque-curve",
+    context_settings={"allow_extra_args": True, "ignore_unknown_options": True},
+)
+def torque_curve_cmd(
+    ctx: typer.Context,
+    design: DesignOpt,
+    points: Annotated[int, typer.Option("--points", help="Postures along the path.")] = 50,
+    plot: Annotated[Optional[Path], typer.Option("--plot", help="Figure file (.png/.svg).")] = None,
+    json_out: JsonOpt = False,
+) -> None:
+    """Both motor torques along the vertical extension, contracted to extended (Fig. 13).
+
+    Loads: ``--load WX WY`` (N), repeated for several; default self-weight only and 9.8 N.
+    """
+    from .extension import torque_curve
+
+    loads = _repeated_loads(list(ctx.args))
+    d = resolve_design(design)
+    if points < 2:
+        raise MeraError("--points: need at least 2")
+    if loads is None:
+        loads = np.array([(0.0, 0.0), (0.0, -9.8)])
+    _load(loads)
+    _check_figure_path(plot)
+    c = torque_curve(d, loads, points)
+    if plot is not None:
+        from .plotting import save_figure, torque_curve_figure
+
+        save_figure(torque_curve_figure(d, c), plot)
+    data = {
+        "design": d.name,
+        "motor_limit": d.motors.continuous_torque,
+        "base_angle_deg": np.degrees(c.base_angle),
+        "q1_deg": np.degrees(c.q1),
+        "q2_deg": np.degrees(c.q2),
+        "length": c.length,
+        "curves": [
+            {"load": w, "tau1": c.torque[k, :, 0], "tau2": c.torque[k, :, 1], "peak": c.peak[k]}
+            for k, w in enumerate(c.loads)
+        ],
+    }
+    if json_out:
+        typer.echo(dumps(data))
+        return
+    header = ["Δ (deg)", "length (m)"]
+    for w in c.loads:
+        header += [f"τ1 @({w[0]:g},{w[1]:g}) N", "τ2"]
+    rows = []
+    for i in range(points):
+        row = [float(np.degrees(c.base_angle[i])), float(c.length[i])]
+        for k in range(len(c.loads)):
+            row += [float(c.torque[k, i, 0]), float(c.torque[k, i, 1])]
+        rows.append(row)
+    typer.echo(table(rows, header))
+
+
+# ---- analyze --------------------------------------------------------------------------------
+@app.command()
+def analyze(
+    design: DesignOpt = "iros2019",
+    out: Annotated[Optional[Path], typer.Option("--out", help="Directory for figures.")] = None,
+    load: LoadOpt = (0.0, -9.8),
+    json_out: JsonOpt = False,
+) -> None:
+    """The main job: a summary of a design at its contracted posture, figures to --out."""
+    from .analysis import summarize
+
+    d = resolve_design(design)
+    w = _load(load)
+    summary = summarize(d, w)
+    if out is not None:
+        from .analysis import write_figures
+
+        summary["figures"] = [str(p) for p in write_figures(d, w, out)]
+        write_text_atomic(Path(out) / "summary.json", dumps(summary) + "\n")
+    if json_out:
+        typer.echo(dumps(summary))
+        return
+    from .analysis import format_summary
+
+    typer.echo(format_summary(summary))
+
+
+def _is_click_error(err: BaseException) -> bool:
+    # Usage errors come from click, which newer typer releases vendor privately: recognise
+    # them by their interface instead of importing a private module.
+    return hasattr(err, "format_message") and hasattr(err, "exit_code")
+
+
+def main(argv: list[str] | None = None) -> None:
+    """Entry point: run the app, turning user mistakes into one ``error:`` line, exit 2."""
+    try:
+        code = app(args=argv, standalone_mode=False, prog_name="mera")
+    except MeraError as err:
+        typer.echo(f"error: {err}", err=True)
+        sys.exit(2)
+    except typer.Exit as err:
+        sys.exit(err.exit_code)
+    except typer.Abort:
+        typer.echo("error: interrupted", err=True)
+        sys.exit(130)
+    except Exception as err:
+        if not _is_click_error(err):
+            raise
+        if type(err).__name__ == "NoArgsIsHelpError":  # bare ``mera``: show the help
+            typer.echo(err.format_message())
+            sys.exit(2)
+        message = " ".join(err.format_message().split())
+        typer.echo(f"error: {message}", err=True)
+        sys.exit(2)
+    sys.exit(code if isinstance(code, int) else 0)

@@ -1,0 +1,50 @@
+"""The result of any deformation model (paper or nonlinear): one shape for the CLI and plots."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..kinematics import JointPositions, named_joints
+
+
+@dataclass(frozen=True)
+class DeformationResult:
+    """Deformed joints of a batch of postures (batch shape B), SI units.
+
+    ``positions`` are the deformed pin centres (D_k, E_k on their back link, C_k on link a_k);
+    ``ideal`` the rigid ones. ``opening_angle``: B + (n - 1,), rad, crossing segments 1..n-1
+    (direction of chord D_{k-1}->E_k minus that of E_{k-1}->D_k, each chord between its own
+    link's two ends; 180 deg is singular). ``closed`` is False where the frame cannot be closed
+    (a segment is driven to or past 180 deg, or no equilibrium was found); ``failed_segment``
+    is then the first such segment k (else -1) and the positions from there on are NaN.
+    ``motor_torque`` is the holding torque of the model: rigid-body for the paper model, on
+    the deformed frame for the nonlinear one; ``rigid_motor_torque`` is always rigid-body.
+    """
+
+    model: str
+    ideal: JointPositions
+    positions: JointPositions
+    opening_angle: np.ndarray
+    motor_torque: np.ndarray
+    rigid_motor_torque: np.ndarray
+    closed: np.ndarray
+    failed_segment: np.ndarray
+
+    @property
+    def tip_displacement(self) -> np.ndarray:
+        """Displacement of the tip pin C_n, m, B + (2,)."""
+        return self.positions.tip - self.ideal.tip
+
+    def displacements(self) -> JointPositions:
+        """Displacement of every joint, m (deformed minus ideal)."""
+        return JointPositions(
+            D=self.positions.D - self.ideal.D,
+            E=self.positions.E - self.ideal.E,
+            C=self.positions.C - self.ideal.C,
+        )
+
+    def named_displacements(self, index: tuple[int, ...] = ()) -> dict[str, np.ndarray]:
+        disp = self.displacements()
+        return named_joints(disp.D[index], disp.E[index], disp.C[index])

@@ -1,0 +1,323 @@
+"""Immutable description of a 2-DOF scissor mechanism, read from TOML or a preset.
+
+A :class:`ScissorDesign` is validated once when it is built and never changes afterwards
+(the Model/Data split: results live in separate arrays). All values are SI; the only angles
+stored in degrees are the ``[limits]`` keys, whose names say so.
+
+TOML layout (every key below is required unless marked optional)::
+
+    name = "iros2019"
+    [scissor]   segments = 8, half_link_length = 0.125        # or a list of n lengths, m
+    [section]   outer_width, outer_height, inner_width, inner_height   # m, hollow rectangle
+                # or: area (m^2), second_moment (m^4) [, outer_width, outer_height for drawing]
+    [material]  density (kg/m^3), youngs_modulus (Pa)
+    [joints]    mass_outer, mass_center, mass_tip (kg), clearance (m, the paper's Ga)
+    [motors]    continuous_torque (N m)                   # optional table, default: no limit
+    [limits]    max_base_angle_deg = 170, min_base_angle_deg = 20,
+                min_tilt_deg = 0, max_tilt_deg = 180      # optional table, these defaults
+
+``outer_height`` is the tube's depth *in* the scissor plane (it sets the in-plane bending
+stiffness); ``outer_width`` is its width out of the plane.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from functools import cached_property
+from pathlib import Path
+from typing import Annotated, Any
+
+import numpy as np
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    ValidationError,
+    field_validator,
+    model_validator,
+)
+
+from .errors import DesignError
+
+#: Standard gravity, m/s^2, used for every self-weight.
+GRAVITY = 9.80665
+
+_Positive = Annotated[float, Field(gt=0, allow_inf_nan=False)]
+_NonNegative = Annotated[float, Field(ge=0, allow_inf_nan=False)]
+
+
+class _Table(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True, strict=True)
+
+
+class ScissorGeometry(_Table):
+    segments: Annotated[int, Field(ge=1, strict=True)]
+    half_link_length: _Positive | tuple[_Positive, ...]
+
+    @field_validator("half_link_length", mode="before")
+    @classmethod
+    def _list_to_tuple(cls, value: Any) -> Any:
+        # TOML arrays arrive as lists; strict mode only takes tuples.
+        return tuple(value) if isinstance(value, list) else value
+
+    @model_validator(mode="after")
+    def _lengths_match_segments(self) -> ScissorGeometry:
+        lengths = self.half_link_length
+        if isinstance(lengths, tuple) and len(lengths) != self.segments:
+            raise ValueError(
+                f"half_link_length has {len(lengths)} values but segments = {self.segments}"
+            )
+        return self
+
+
+class Section(_Table):
+    outer_width: _Positive | None = None
+    outer_height: _Positive | None = None
+    inner_width: _NonNegative | None = None
+    inner_height: _NonNegative | None = None
+    area: _Positive | None = None
+    second_moment: _Positive | None = None
+
+    @model_validator(mode="after")
+    def _complete(self) -> Section:
+        explicit = self.area is not None or self.second_moment is not None
+        if explicit:
+            if self.area is None or self.second_moment is None:
+                raise ValueError("give both area and second_moment, or the four tube dimensions")
+            if self.inner_width is not None or self.inner_height is not None:
+                raise ValueError("inner_width/inner_height cannot be combined with area")
+            return self
+        missing = [
+            k
+            for k in ("outer_width", "outer_height", "inner_width", "inner_height")
+            if getattr(self, k) is None
+        ]
+        if missing:
+            raise ValueError(f"missing {', '.join(missing)} (or give area and second_moment)")
+        if self.inner_width >= self.outer_width:
+            raise ValueError("inner_width must be smaller than outer_width (bore larger than tube)")
+        if self.inner_height >= self.outer_height:
+            raise ValueError(
+                "inner_height must be smaller than outer_height (bore larger than tube)"
+            )
+        return self
+
+    @property
+    def cross_section_area(self) -> float:
+        """Cross-section area A, m^2."""
+        if self.area is not None:
+            return self.area
+        return self.outer_width * self.outer_height - self.inner_width * self.inner_height
+
+    @property
+    def in_plane_second_moment(self) -> float:
+        """Second moment of area I about the out-of-plane axis z, m^4."""
+        if self.second_moment is not None:
+            return self.second_moment
+        return (
+            self.outer_width * self.outer_height**3 - self.inner_width * self.inner_height**3
+        ) / 12.0
+
+
+class Material(_Table):
+    density: _Positive
+    youngs_modulus: _Positive
+
+
+class Joints(_Table):
+    mass_outer: _NonNegative
+    mass_center: _NonNegative
+    mass_tip: _NonNegative
+    clearance: _NonNegative
+
+
+class Motors(_Table):
+    continuous_torque: _Positive | None = None
+
+
+class Limits(_Table):
+    max_base_angle_deg: Annotated[float, Field(gt=0, lt=180, allow_inf_nan=False)] = 170.0
+    min_base_angle_deg: Annotated[float, Field(gt=0, lt=180, allow_inf_nan=False)] = 20.0
+    min_tilt_deg: Annotated[float, Field(ge=0, le=180, allow_inf_nan=False)] = 0.0
+    max_tilt_deg: Annotated[float, Field(ge=0, le=180, allow_inf_nan=False)] = 180.0
+
+    @model_validator(mode="after")
+    def _ordered(self) -> Limits:
+        if self.min_base_angle_deg >= self.max_base_angle_deg:
+            raise ValueError("min_base_angle_deg must be below max_base_angle_deg")
+        if self.min_tilt_deg >= self.max_tilt_deg:
+            raise ValueError("min_tilt_deg must be below max_tilt_deg")
+        return self
+
+
+class ScissorDesign(_Table):
+    """A complete, validated 2-DOF scissor design (immutable)."""
+
+    name: Annotated[str, Field(min_length=1)]
+    scissor: ScissorGeometry
+    section: Section
+    material: Material
+    joints: Joints
+    motors: Motors = Motors()
+    limits: Limits = Limits()
+
+    # ---- derived quantities (cached: the object is frozen) ---------------------------------
+    @property
+    def n(self) -> int:
+        """Number of segments n (base links + n-1 crossing segments + tip links)."""
+        return self.scissor.segments
+
+    @cached_property
+    def half_lengths(self) -> np.ndarray:
+        """Half link lengths l_1 .. l_n, m, shape (n,). l_1 is the base-link length."""
+        lengths = self.scissor.half_link_length
+        if isinstance(lengths, tuple):
+            out = np.asarray(lengths, dtype=float)
+        else:
+            out = np.full(self.n, float(lengths))
+        out.setflags(write=False)
+        return out
+
+    @property
+    def total_length(self) -> float:
+        """L = 2 sum(l_i), m: the length of one series of links (paper, after eq. 2)."""
+        return 2.0 * float(self.half_lengths.sum())
+
+    @property
+    def mass_per_length(self) -> float:
+        """Link mass per metre, kg/m."""
+        return self.material.density * self.section.cross_section_area
+
+    @property
+    def bending_stiffness(self) -> float:
+        """In-plane bending stiffness E I, N m^2."""
+        return self.material.youngs_modulus * self.section.in_plane_second_moment
+
+    @property
+    def axial_stiffness(self) -> float:
+        """Axial stiffness E A, N."""
+        return self.material.youngs_modulus * self.section.cross_section_area
+
+    @property
+    def link_lengths(self) -> np.ndarray:
+        """Lengths of the links a_k / b_k for k = 1..n, m: l_k + l_{k+1} with l_{n+1} = 0."""
+        return self.half_lengths + np.append(self.half_lengths[1:], 0.0)
+
+    @property
+    def total_mass(self) -> float:
+        """Mass of the whole scissor (links and joint parts), kg."""
+        links = self.mass_per_length * (2 * self.half_lengths[0] + 2 * self.link_lengths.sum())
+        joints = (
+            2 * self.n * self.joints.mass_outer
+            + (self.n - 1) * self.joints.mass_center
+            + self.joints.mass_tip
+        )
+        return float(links + joints)
+
+    @property
+    def contracted_posture(self) -> tuple[float, float]:
+        """(q1, q2), rad, of the vertical, fully contracted posture (Delta = max base angle)."""
+        half = math.radians(self.limits.max_base_angle_deg) / 2
+        return math.pi / 2 - half, math.pi / 2 + half
+
+    @property
+    def extended_posture(self) -> tuple[float, float]:
+        """(q1, q2), rad, of the vertical, fully extended posture (Delta = min base angle)."""
+        half = math.radians(self.limits.min_base_angle_deg) / 2
+        return math.pi / 2 - half, math.pi / 2 + half
+
+    # ---- construction and serialisation ----------------------------------------------------
+    def with_changes(self, **tables: dict[str, Any]) -> ScissorDesign:
+        """A new design with some keys of some tables replaced, validated again.
+
+        ``design.with_changes(joints={"clearance": 10e-6}, name="tight")``
+        """
+        data = self.to_dict()
+        for table, values in tables.items():
+            if isinstance(values, dict):
+                data.setdefault(table, {}).update(values)
+            else:
+                data[table] = values
+        return design_from_dict(data, source="changed design")
+
+    def to_dict(self) -> dict[str, Any]:
+        """A plain dict (TOML-ready: no None values) that :func:`design_from_dict` reads back."""
+        raw = self.model_dump(mode="python", exclude_none=True)
+        geometry = raw["scissor"]
+        if isinstance(geometry["half_link_length"], tuple):
+            geometry["half_link_length"] = list(geometry["half_link_length"])
+        if not raw["motors"]:
+            del raw["motors"]
+        return raw
+
+    def to_toml(self) -> str:
+        """A complete TOML file for this design."""
+        import tomli_w
+
+        return tomli_w.dumps(self.to_dict())
+
+
+def _format_validation_error(err: ValidationError, source: str) -> str:
+    errors = err.errors()
+    # A union (one length or a list of lengths) reports one error per branch: the branch
+    # that got furthest into the value has the longest location and is the useful one.
+    first = max(errors, key=lambda e: len(e["loc"]))
+    loc = ""
+    for part in first["loc"]:
+        if isinstance(part, int):
+            loc += f"[{part}]"
+        elif part not in ("float", "int", "constrained-float") and not part.startswith("tuple["):
+            loc += f".{part}" if loc else part
+    loc = loc or "design"
+    msg = first["msg"].removeprefix("Value error, ")
+    if first["type"] == "extra_forbidden":
+        msg = "unknown key"
+    elif first["type"] == "missing":
+        msg = "required key is missing"
+    fields = {tuple(str(p) for p in e["loc"][:2]) for e in errors}
+    more = f" (and problems in {len(fields) - 1} more keys)" if len(fields) > 1 else ""
+    return f"{source}: {loc}: {msg}{more}"
+
+
+def design_from_dict(data: dict[str, Any], source: str = "design") -> ScissorDesign:
+    """Validate a dict with the TOML layout; raise :class:`DesignError` naming key and problem."""
+    if not isinstance(data, dict):
+        raise DesignError(f"{source}: expected a table of design keys")
+    try:
+        return ScissorDesign.model_validate(data)
+    except ValidationError as err:
+        raise DesignError(_format_validation_error(err, source)) from None
+
+
+def load_design(path: str | Path) -> ScissorDesign:
+    """Read a design TOML file."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as err:
+        reason = err.strerror if isinstance(err, OSError) and err.strerror else str(err)
+        raise DesignError(f"cannot read design file {path}: {reason}") from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as err:
+        raise DesignError(f"{path}: not valid TOML: {err}") from None
+    return design_from_dict(data, source=str(path))
+
+
+def resolve_design(spec: str | Path | ScissorDesign) -> ScissorDesign:
+    """A preset name, a TOML path, or a design object -> a design."""
+    from .presets import PRESETS
+
+    if isinstance(spec, ScissorDesign):
+        return spec
+    spec_str = str(spec)
+    if spec_str in PRESETS:
+        return design_from_dict(PRESETS[spec_str], source=f"preset {spec_str}")
+    path = Path(spec_str)
+    if path.suffix == ".toml" or path.exists():
+        return load_design(path)
+    raise DesignError(
+        f"unknown design {spec_str!r}: not a preset ({', '.join(sorted(PRESETS))}) "
+        "nor a TOML file"
+    )

@@ -1,0 +1,93 @@
+"""Turning results into JSON-ready dicts and readable tables; atomic file output."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import shutil
+import tempfile
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Any, Iterator
+
+import numpy as np
+
+
+def jsonable(value: Any) -> Any:
+    """numpy arrays/scalars -> lists/floats; NaN and inf -> None (JSON has neither)."""
+    if isinstance(value, dict):
+        return {str(k): jsonable(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [jsonable(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return jsonable(value.tolist())
+    if isinstance(value, (np.bool_, bool)):
+        return bool(value)
+    if isinstance(value, (np.integer,)):
+        return int(value)
+    if isinstance(value, (float, np.floating)):
+        value = float(value)
+        return value if math.isfinite(value) else None
+    return value
+
+
+def dumps(data: dict[str, Any]) -> str:
+    return json.dumps(jsonable(data), indent=2)
+
+
+def table(rows: list[list[Any]], header: list[str] | None = None) -> str:
+    """A plain left-aligned text table."""
+    cells = [[_fmt(c) for c in row] for row in ([header] if header else []) + rows]
+    widths = [max(len(row[i]) for row in cells) for i in range(len(cells[0]))]
+    lines = ["  ".join(c.ljust(w) for c, w in zip(row, widths)).rstrip() for row in cells]
+    if header:
+        lines.insert(1, "  ".join("-" * w for w in widths))
+    return "\n".join(lines)
+
+
+def _fmt(value: Any) -> str:
+    if isinstance(value, (float, np.floating)):
+        if not math.isfinite(value):
+            return "-"
+        return f"{value:.6g}"
+    if isinstance(value, (list, tuple, np.ndarray)):
+        return "(" + ", ".join(_fmt(v) for v in value) + ")"
+    return str(value)
+
+
+def write_text_atomic(path: str | Path, text: str) -> Path:
+    """Write a text file so that no reader ever sees it half-written."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}-", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+            fh.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return path
+
+
+@contextmanager
+def staged_directory(out: str | Path) -> Iterator[Path]:
+    """Yield a scratch directory; on success its files are moved into ``out``.
+
+    An interrupted or failed run leaves ``out`` as it was: no half-written report.
+    """
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    scratch = Path(tempfile.mkdtemp(prefix=f".{out.name}-", dir=out.parent))
+    try:
+        yield scratch
+        out.mkdir(parents=True, exist_ok=True)
+        for item in sorted(scratch.rglob("*")):
+            target = out / item.relative_to(scratch)
+            if item.is_dir():
+                target.mkdir(parents=True, exist_ok=True)
+            else:
+                os.replace(item, target)
+    finally:
+        shutil.rmtree(scratch, ignore_errors=True)

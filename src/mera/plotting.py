@@ -1,0 +1,131 @@
+"""Figures: the mechanism (undeformed and deformed) and the torque curve.
+
+Every figure has labelled axes with units and a title naming the design and the load. Files are
+written atomically (to a temporary name, then renamed), in the format of their suffix.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")  # no screen: figures go to files
+
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from .deformation.result import DeformationResult  # noqa: E402
+from .design import ScissorDesign  # noqa: E402
+from .extension import TorqueCurve  # noqa: E402
+from .kinematics import JointPositions  # noqa: E402
+
+
+def describe_load(load) -> str:
+    wx, wy = (float(v) for v in load)
+    if wx == 0 and wy == 0:
+        return "self-weight only"
+    if wx == 0 and wy < 0:
+        return f"payload {-wy:g} N ({-wy / 9.80665:.2g} kg)"
+    return f"tip load ({wx:g}, {wy:g}) N"
+
+
+def save_figure(fig, path: str | Path) -> Path:
+    """Write a figure atomically: a reader never sees a half-written file."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}-", suffix=path.suffix, dir=path.parent)
+    os.close(fd)
+    try:
+        fig.savefig(tmp, dpi=130, bbox_inches="tight")
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    finally:
+        plt.close(fig)
+    return path
+
+
+def _links(pos: JointPositions, index=()) -> list[np.ndarray]:
+    """Polylines of every link of one posture: base links, then a_k and b_k."""
+    D, E, C = pos.D[index], pos.E[index], pos.C[index]
+    n = D.shape[0]
+    lines = [np.array([C[0], D[0]]), np.array([C[0], E[0]])]
+    for k in range(1, n + 1):
+        upper_a = E[k] if k < n else C[n]
+        upper_b = D[k] if k < n else C[n]
+        lines.append(np.array([D[k - 1], C[k], upper_a]))
+        lines.append(np.array([E[k - 1], C[k], upper_b]))
+    return lines
+
+
+def mechanism_figure(
+    design: ScissorDesign,
+    result: DeformationResult,
+    load=(0.0, 0.0),
+    index=(),
+    exaggeration: float | None = None,
+):
+    """The mechanism at one posture, undeformed (grey) and deformed (blue, exaggerated)."""
+    ideal = result.ideal
+    disp = result.displacements()
+    if exaggeration is None:
+        biggest = np.nanmax(np.abs(disp.C[index])) if np.any(np.isfinite(disp.C[index])) else 0
+        exaggeration = 1.0 if biggest <= 0 else float(max(1.0, 0.05 * design.total_length / biggest))
+        exaggeration = float(10 ** np.floor(np.log10(exaggeration))) if exaggeration > 1 else 1.0
+    shown = JointPositions(
+        D=ideal.D + exaggeration * disp.D,
+        E=ideal.E + exaggeration * disp.E,
+        C=ideal.C + exaggeration * disp.C,
+    )
+    fig, ax = plt.subplots(figsize=(6, 7))
+    for line in _links(ideal, index):
+        ax.plot(line[:, 0], line[:, 1], color="0.7", lw=2.5, solid_capstyle="round")
+    for i, line in enumerate(_links(shown, index)):
+        ax.plot(line[:, 0], line[:, 1], color="tab:blue", lw=1.4, marker="o", ms=2.5,
+                label="deformed" if i == 0 else None)
+    ax.plot([], [], color="0.7", lw=2.5, label="undeformed")
+    ax.plot(0, 0, marker="s", color="k", ms=7, label="base shaft O")
+    q1 = float(np.broadcast_to(np.arctan2(ideal.D[index][0, 1], ideal.D[index][0, 0]), ()))
+    q2 = float(np.arctan2(ideal.E[index][0, 1], ideal.E[index][0, 0]))
+    tip = result.tip_displacement[index] * 1e3
+    ax.set_title(
+        f"{design.name}: q1 = {np.degrees(q1):.1f}°, q2 = {np.degrees(q2):.1f}°, "
+        f"{describe_load(load)}\n{result.model} model, displacements ×{exaggeration:g}; "
+        f"tip Δ = ({tip[0]:.3g}, {tip[1]:.3g}) mm"
+        + ("" if bool(np.broadcast_to(result.closed, ())[()] if np.ndim(result.closed) == 0 else result.closed[index]) else "\nframe does not close: a segment passes 180°"),
+        fontsize=9,
+    )
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.grid(alpha=0.3)
+    ax.legend(loc="best", fontsize=8)
+    return fig
+
+
+def torque_curve_figure(design: ScissorDesign, curve: TorqueCurve):
+    """Both motor torques against the base-link angle, motor limit drawn (paper Fig. 13)."""
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    delta = np.degrees(curve.base_angle)
+    for k, load in enumerate(curve.loads):
+        label = describe_load(load)
+        (line,) = ax.plot(delta, curve.torque[k, :, 0], lw=1.8, label=f"τ1, {label}")
+        ax.plot(delta, curve.torque[k, :, 1], lw=1.2, ls="--", color=line.get_color(),
+                label=f"τ2, {label}")
+    limit = design.motors.continuous_torque
+    if limit is not None:
+        for sign in (1, -1):
+            ax.axhline(sign * limit, color="tab:red", lw=1, ls=":",
+                       label="motor continuous torque" if sign == 1 else None)
+    ax.invert_xaxis()  # contracted on the left, as the arm extends
+    ax.set_xlabel("base-link angle Δ = q2 − q1 (deg)  — contracted → extended")
+    ax.set_ylabel("holding torque (N·m)")
+    loads = ", ".join(describe_load(w) for w in curve.loads)
+    ax.set_title(f"{design.name}: motor torque along the vertical extension ({loads})", fontsize=9)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, ncols=2)
+    return fig
