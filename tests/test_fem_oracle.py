@@ -115,7 +115,9 @@ def test_corotational_approaches_linear_for_small_loads(self_weight):
     q1, q2 = np.radians(5), np.radians(175)
     load = (0.0, -9.8)
     linear = build_and_solve(stiff, q1, q2, load, self_weight=self_weight)
-    corot = build_and_solve(stiff, q1, q2, load, corotational=True, steps=2, self_weight=self_weight)
+    corot = build_and_solve(
+        stiff, q1, q2, load, corotational=True, steps=2, self_weight=self_weight
+    )
     for name in QUANTITIES:
         assert_matches(getattr(corot, name), getattr(linear, name), name, rtol=1e-3)
     for joint, u in linear.displacements.items():

@@ -93,6 +93,7 @@ def tip_jacobian(total_length: float, q1, q2) -> np.ndarray:
     ``det J = (L/2)^2 sin(q2 - q1)``: singular when the base links are aligned (Delta = 0 or
     180 deg), the second one being the posture the paper studies.
     """
+    q1, q2 = np.broadcast_arrays(np.asarray(q1), np.asarray(q2))
     s1, c1 = np.sin(q1), np.cos(q1)
     s2, c2 = np.sin(q2), np.cos(q2)
     half = 0.5 * total_length
