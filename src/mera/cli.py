@@ -448,6 +448,10 @@ def main(argv: list[str] | None = None) -> None:
     except MeraError as err:
         typer.echo(f"error: {err}", err=True)
         sys.exit(2)
+    except OSError as err:  # an output path that cannot be written (--out FILE, --plot DIR/x)
+        where = f"{err.filename}: " if err.filename else ""
+        typer.echo(f"error: {where}{err.strerror or err}", err=True)
+        sys.exit(2)
     except typer.Exit as err:
         sys.exit(err.exit_code)
     except typer.Abort:

@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import math
 import tomllib
-from functools import cached_property
 from pathlib import Path
 from typing import Annotated, Any
 
@@ -162,13 +161,15 @@ class ScissorDesign(_Table):
     motors: Motors = Motors()
     limits: Limits = Limits()
 
-    # ---- derived quantities (cached: the object is frozen) ---------------------------------
+    # ---- derived quantities ----------------------------------------------------------------
+    # Plain properties, not functools.cached_property: a cached numpy array would land in the
+    # instance __dict__, which pydantic's ``==`` compares (``a == b`` then raised ValueError).
     @property
     def n(self) -> int:
         """Number of segments n (base links + n-1 crossing segments + tip links)."""
         return self.scissor.segments
 
-    @cached_property
+    @property
     def half_lengths(self) -> np.ndarray:
         """Half link lengths l_1 .. l_n, m, shape (n,). l_1 is the base-link length."""
         lengths = self.scissor.half_link_length
@@ -275,6 +276,8 @@ def _format_validation_error(err: ValidationError, source: str) -> str:
         msg = "unknown key"
     elif first["type"] == "missing":
         msg = "required key is missing"
+    elif first["type"] == "model_type":
+        msg = "must be a table"
     fields = {tuple(str(p) for p in e["loc"][:2]) for e in errors}
     more = f" (and problems in {len(fields) - 1} more keys)" if len(fields) > 1 else ""
     return f"{source}: {loc}: {msg}{more}"

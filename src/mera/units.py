@@ -7,8 +7,9 @@ import re
 
 from .errors import MeraError
 
-_LENGTH = {"m": 1.0, "mm": 1e-3, "um": 1e-6, "µm": 1e-6, "μm": 1e-6, "cm": 1e-2}
-_FORCE = {"N": 1.0, "kN": 1e3}
+# Each unit as a power of ten, added to the decimal exponent: "10um" is exactly the float 1e-05.
+_LENGTH = {"m": 0, "mm": -3, "um": -6, "µm": -6, "μm": -6, "cm": -2}
+_FORCE = {"N": 0, "kN": 3}
 _KINDS = {"length": _LENGTH, "force": _FORCE}
 _PATTERN = re.compile(r"^\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*([^\d\s]*)\s*$")
 
@@ -19,10 +20,14 @@ def parse_quantity(text: str, kind: str, name: str) -> float:
     units = _KINDS[kind]
     if not match:
         raise MeraError(f"{name}: {text!r} is not a number (with an optional unit)")
-    value, unit = float(match.group(1)), match.group(2)
+    number, unit = match.group(1), match.group(2)
     if unit and unit not in units:
         raise MeraError(f"{name}: unknown {kind} unit {unit!r} (use {', '.join(units)})")
-    value *= units.get(unit, 1.0)
+    mantissa, _, exponent = number.lower().partition("e")
+    if len(exponent.lstrip("+-0")) > 6:  # absurd exponent: 0 or inf, whatever the unit
+        value = float(number)
+    else:
+        value = float(f"{mantissa}e{int(exponent or 0) + units.get(unit, 0)}")
     if not math.isfinite(value):
         raise MeraError(f"{name}: must be finite")
     return value

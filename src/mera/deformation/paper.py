@@ -33,6 +33,8 @@ Decisions where the extracted text is ambiguous (also in docs/model.md):
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from ..design import ScissorDesign
@@ -120,6 +122,96 @@ def opening_angle(a_lower, a_upper, b_lower, b_upper) -> np.ndarray:
     return np.mod(angle, 2 * np.pi)
 
 
+@dataclass(frozen=True)
+class Redraw:
+    """Every link's deformed end points from the base-to-tip redraw (batch shape B), m.
+
+    Base link i runs from ``base_pivot[..., i]`` (its hole on the shaft) to
+    ``base_end[..., i]`` (D_0 for i = 0, E_0 for i = 1). For segment k = 1..n (index k - 1):
+    link a_k from ``a_lower`` (its hole at D_{k-1}) through its pin ``a_c`` at C_k to
+    ``a_upper`` (E_k, or C_n on the tip link); link b_k from ``b_lower`` (at E_{k-1}) through
+    its hole ``b_c`` to ``b_upper`` (D_k or C_n).
+    """
+
+    base_pivot: np.ndarray
+    base_end: np.ndarray
+    a_lower: np.ndarray
+    a_c: np.ndarray
+    a_upper: np.ndarray
+    b_lower: np.ndarray
+    b_c: np.ndarray
+    b_upper: np.ndarray
+    closed: np.ndarray
+    failed_segment: np.ndarray
+
+
+def redraw(design: ScissorDesign, st, clearance: float, bending: bool = True) -> Redraw:
+    """The redraw of eqs. (19)-(23) from a statics result ``st`` (see the module notes).
+
+    ``bending=False`` keeps the links straight: the purely kinematic displacement field of the
+    clearances, which the nonlinear model uses as its predictor.
+    """
+    ideal = st.positions
+    batch = st.motor_torque.shape[:-1]
+    n = design.n
+    lengths = np.append(design.half_lengths, 0.0)
+    ei = design.bending_stiffness if bending else np.inf
+    q1 = np.arctan2(ideal.D[..., 0, 1] - ideal.C[..., 0, 1], ideal.D[..., 0, 0] - ideal.C[..., 0, 0])
+    q2 = np.arctan2(ideal.E[..., 0, 1] - ideal.C[..., 0, 1], ideal.E[..., 0, 0] - ideal.C[..., 0, 0])
+    u1, u2 = unit(q1), unit(q2)
+    forward = u1 + u2
+
+    back_D = st.back_link_force_D(design)  # force on b_k / base 1 at D_k
+    back_E = st.back_link_force_E(design)
+    shift_D = clearance_shift(-st.force_D, clearance)  # forward link relative to the pin
+    shift_E = clearance_shift(-st.force_E, clearance)
+    shift_C = clearance_shift(-st.force_C, clearance)  # b_k relative to a_k
+    shift_O = clearance_shift(-st.reaction_O, clearance)  # base link i relative to the shaft
+
+    nan = lambda *shape: np.full(batch + shape, np.nan)  # noqa: E731
+    a_lower, a_c, a_upper = nan(n, 2), nan(n, 2), nan(n, 2)
+    b_lower, b_c, b_upper = nan(n, 2), nan(n, 2), nan(n, 2)
+    # Base links: rigid rotation to the motor angle about the shifted pivot, cantilever bend.
+    l1 = lengths[0]
+    pivot = ideal.C[..., 0, None, :] + shift_O
+    end = np.stack(
+        [
+            pivot[..., 0, :] + l1 * u1 + deflection_vector(
+                cantilever_deflection(normal_load(back_D[..., 0, :], u1), l1, ei), u1),
+            pivot[..., 1, :] + l1 * u2 + deflection_vector(
+                cantilever_deflection(normal_load(back_E[..., 0, :], u2), l1, ei), u2),
+        ],
+        axis=-2,
+    )
+    top_D, top_E = end[..., 0, :], end[..., 1, :]  # the back link's pins at D_{k-1}, E_{k-1}
+    closed = np.ones(batch, dtype=bool)
+    failed = np.full(batch, -1, dtype=int)
+    for k in range(1, n + 1):  # segments, base to tip
+        lo_a = top_D + shift_D[..., k - 1, :]
+        lo_b = top_E + shift_E[..., k - 1, :]
+        c_pin, closes = close_crossing(lo_a, lo_b, lengths[k - 1], shift_C[..., k - 1, :], forward)
+        failed = np.where(closed & ~closes, k, failed)
+        closed = closed & closes
+        c_pin = np.where(closed[..., None], c_pin, np.nan)
+        c_hole = c_pin + shift_C[..., k - 1, :]
+        a_lower[..., k - 1, :], a_c[..., k - 1, :] = lo_a, c_pin
+        b_lower[..., k - 1, :], b_c[..., k - 1, :] = lo_b, c_hole
+        if k == n:
+            a_upper[..., k - 1, :] = c_pin
+            b_upper[..., k - 1, :] = c_hole
+            break
+        dir_a = (c_pin - lo_a) / lengths[k - 1]
+        dir_b = (c_hole - lo_b) / lengths[k - 1]
+        span, over = lengths[k - 1], lengths[k]
+        bend_E = overhang_deflection(normal_load(back_E[..., k, :], u2), span, over, ei)
+        bend_D = overhang_deflection(normal_load(back_D[..., k, :], u1), span, over, ei)
+        top_E = c_pin + over * dir_a + deflection_vector(bend_E, dir_a)
+        top_D = c_hole + over * dir_b + deflection_vector(bend_D, dir_b)
+        a_upper[..., k - 1, :], b_upper[..., k - 1, :] = top_E, top_D
+    return Redraw(base_pivot=pivot, base_end=end, a_lower=a_lower, a_c=a_c, a_upper=a_upper,
+                  b_lower=b_lower, b_c=b_c, b_upper=b_upper, closed=closed, failed_segment=failed)
+
+
 def deform_paper(design: ScissorDesign, q1, q2, load=(0.0, 0.0), clearance=None):
     """The paper's deformation model for a batch of postures (see the module notes).
 
@@ -128,65 +220,20 @@ def deform_paper(design: ScissorDesign, q1, q2, load=(0.0, 0.0), clearance=None)
     """
     ga = design.joints.clearance if clearance is None else float(clearance)
     st = solve_statics(design, q1, q2, load)
-    ideal = st.positions
-    batch = st.motor_torque.shape[:-1]
+    r = redraw(design, st, ga)
     n = design.n
-    lengths = np.append(design.half_lengths, 0.0)
-    ei = design.bending_stiffness
-    q1b, q2b = np.broadcast_to(q1, batch), np.broadcast_to(q2, batch)
-    u1, u2 = unit(q1b), unit(q2b)
-    forward = u1 + u2
-
-    back_D = st.back_link_force_D(design)  # force on b_k / base 1 at D_k
-    back_E = st.back_link_force_E(design)
-    shift_D = clearance_shift(-st.force_D, ga)  # forward link relative to the pin
-    shift_E = clearance_shift(-st.force_E, ga)
-    shift_C = clearance_shift(-st.force_C, ga)  # b_k relative to a_k
-    shift_O = clearance_shift(-st.reaction_O, ga)  # base link i relative to the shaft
-
-    D = np.full(batch + (n, 2), np.nan)
-    E = np.full(batch + (n, 2), np.nan)
-    C = np.full(batch + (n + 1, 2), np.nan)
-    C[..., 0, :] = ideal.C[..., 0, :]
-    # Base links: rigid rotation to the motor angle about the shifted pivot, cantilever bend.
-    l1 = lengths[0]
-    D[..., 0, :] = shift_O[..., 0, :] + l1 * u1 + deflection_vector(
-        cantilever_deflection(normal_load(back_D[..., 0, :], u1), l1, ei), u1
-    )
-    E[..., 0, :] = shift_O[..., 1, :] + l1 * u2 + deflection_vector(
-        cantilever_deflection(normal_load(back_E[..., 0, :], u2), l1, ei), u2
-    )
-    closed = np.ones(batch, dtype=bool)
-    failed = np.full(batch, -1, dtype=int)
-    opening = np.full(batch + (max(n - 1, 0),), np.nan)
-    for k in range(1, n + 1):  # segments, base to tip
-        lower_a = D[..., k - 1, :] + shift_D[..., k - 1, :]
-        lower_b = E[..., k - 1, :] + shift_E[..., k - 1, :]
-        c_a, closes = close_crossing(lower_a, lower_b, lengths[k - 1], shift_C[..., k - 1, :], forward)
-        newly_failed = closed & ~closes
-        failed = np.where(newly_failed, k, failed)
-        closed = closed & closes
-        c_a = np.where(closed[..., None], c_a, np.nan)
-        C[..., k, :] = c_a
-        if k == n:
-            break
-        c_b = c_a + shift_C[..., k - 1, :]
-        dir_a = (c_a - lower_a) / lengths[k - 1]
-        dir_b = (c_b - lower_b) / lengths[k - 1]
-        span, over = lengths[k - 1], lengths[k]
-        bend_E = overhang_deflection(normal_load(back_E[..., k, :], u2), span, over, ei)
-        bend_D = overhang_deflection(normal_load(back_D[..., k, :], u1), span, over, ei)
-        E[..., k, :] = c_a + over * dir_a + deflection_vector(bend_E, dir_a)
-        D[..., k, :] = c_b + over * dir_b + deflection_vector(bend_D, dir_b)
-        opening[..., k - 1] = opening_angle(lower_a, E[..., k, :], lower_b, D[..., k, :])
-
+    D = np.concatenate([r.base_end[..., :1, :], r.b_upper[..., :-1, :]], axis=-2)
+    E = np.concatenate([r.base_end[..., 1:, :], r.a_upper[..., :-1, :]], axis=-2)
+    C = np.concatenate([st.positions.C[..., :1, :], r.a_c], axis=-2)
+    opening = opening_angle(r.a_lower[..., : n - 1, :], r.a_upper[..., : n - 1, :],
+                            r.b_lower[..., : n - 1, :], r.b_upper[..., : n - 1, :])
     return DeformationResult(
         model="paper",
-        ideal=ideal,
+        ideal=st.positions,
         positions=JointPositions(D=D, E=E, C=C),
         opening_angle=opening,
         motor_torque=st.motor_torque,
         rigid_motor_torque=st.motor_torque,
-        closed=closed,
-        failed_segment=failed,
+        closed=r.closed,
+        failed_segment=r.failed_segment,
     )

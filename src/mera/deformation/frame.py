@@ -1,0 +1,193 @@
+"""Topology of the scissor as a planar beam frame (shared by every posture of a design).
+
+Every link is a chain of beam elements with its own nodes; a pin joins two links' coincident
+nodes in translation only. All postures of a design share this topology, so a batch of
+postures is assembled and solved together. Node positions are stored as coefficients
+``(alpha, beta)`` of ``X = alpha u1 + beta u2``: every point of the ideal scissor is such a
+combination (shared/DESIGN.md), so one matrix product places the nodes of any posture.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy import sparse
+
+from ..design import GRAVITY, ScissorDesign
+from ..kinematics import unit
+
+
+@dataclass(frozen=True)
+class Frame:
+    """Nodes, elements, pins and loads of a design's frame (posture independent)."""
+
+    coeffs: np.ndarray  # (N, 2) node positions as (alpha, beta) of alpha u1 + beta u2
+    elements: np.ndarray  # (E, 2) node indices
+    pins: np.ndarray  # (P, 2) node indices (back, forward); back = -1 for the base shaft
+    pin_names: tuple[str, ...]
+    weights: np.ndarray  # (N,) vertical self-weight and joint-part load at each node, N (down)
+    tip_node: int  # node of link a_n at C_n (payload)
+    root_nodes: tuple[int, int]  # base links' nodes at O (rotation held by the motors)
+    joint_nodes: dict[str, int]  # reported joint -> node (back link at D/E, a_k at C)
+    segment_chords: np.ndarray  # (n, 4): a_k lower, a_k upper, b_k lower, b_k upper nodes
+    node_link: np.ndarray  # (N,) link of each node: 0 base 1, 1 base 2, 2k a_k+1, 2k+1 b_k+1
+    node_s: np.ndarray  # (N,) distance of each node from its link's lower end, m
+    axial_stiffness: float
+    bending_stiffness: float
+    assemble_force: sparse.csr_matrix = field(repr=False)  # (E*6 + P*4) -> Ndof
+    assemble_tangent: sparse.csr_matrix = field(repr=False)  # (E*36 + P*16) -> Ndof^2
+
+    @property
+    def n_nodes(self) -> int:
+        return len(self.coeffs)
+
+    @property
+    def n_dof(self) -> int:
+        return 3 * self.n_nodes
+
+    @property
+    def fixed_dofs(self) -> np.ndarray:
+        """The base links' rotations at O, held by the motors."""
+        return np.array([3 * self.root_nodes[0] + 2, 3 * self.root_nodes[1] + 2])
+
+    def positions(self, q1, q2) -> np.ndarray:
+        """Undeformed node positions for a batch of postures, shape B + (N, 2), m."""
+        u1, u2 = unit(q1)[..., None, :], unit(q2)[..., None, :]
+        return self.coeffs[:, :1] * u1 + self.coeffs[:, 1:] * u2
+
+    def element_dofs(self) -> np.ndarray:
+        i, j = self.elements[:, 0], self.elements[:, 1]
+        return np.stack([3 * i, 3 * i + 1, 3 * i + 2, 3 * j, 3 * j + 1, 3 * j + 2], axis=1)
+
+
+def _scatter(dofs: list[np.ndarray], n_dof: int) -> tuple[sparse.csr_matrix, sparse.csr_matrix]:
+    """0/1 matrices that add element vectors and matrices into the global ones."""
+    vec_rows, vec_cols, mat_rows, mat_cols = [], [], [], []
+    offset_v = offset_m = 0
+    for d in dofs:  # d: (count, m) global dofs of each element, -1 for the ground
+        count, m = d.shape
+        local = offset_v + np.arange(count * m)
+        flat = d.reshape(-1)
+        keep = flat >= 0
+        vec_rows.append(local[keep])
+        vec_cols.append(flat[keep])
+        rows = np.repeat(d, m, axis=1).reshape(-1)
+        cols = np.tile(d, (1, m)).reshape(-1)
+        local_m = offset_m + np.arange(count * m * m)
+        keep = (rows >= 0) & (cols >= 0)
+        mat_rows.append(local_m[keep])
+        mat_cols.append(rows[keep] * n_dof + cols[keep])
+        offset_v += count * m
+        offset_m += count * m * m
+    vr, vc = np.concatenate(vec_rows), np.concatenate(vec_cols)
+    mr, mc = np.concatenate(mat_rows), np.concatenate(mat_cols)
+    force = sparse.csr_matrix((np.ones(len(vr)), (vr, vc)), shape=(offset_v, n_dof))
+    tangent = sparse.csr_matrix((np.ones(len(mr)), (mr, mc)), shape=(offset_m, n_dof * n_dof))
+    return force, tangent
+
+
+def build_frame(design: ScissorDesign, elements_per_half: int = 1) -> Frame:
+    """The beam-and-pin frame of a design; ``elements_per_half`` beams per link portion.
+
+    One cubic (Euler-Bernoulli) element per portion is exact for loads at the joints; link
+    self-weight is lumped at the element ends (half each, always vertical), whose bending
+    error falls with the square of the element length.
+    """
+    if elements_per_half < 1:
+        raise ValueError("elements_per_half must be at least 1")
+    n, m = design.n, elements_per_half
+    l = np.append(design.half_lengths, 0.0)
+    c = np.concatenate([[0.0], np.cumsum(design.half_lengths)])
+    w = design.mass_per_length * GRAVITY
+    coeffs: list[np.ndarray] = []
+    weights: list[float] = []
+    node_link: list[int] = []
+    node_s: list[float] = []
+    n_links = [0]
+    elements: list[tuple[int, int]] = []
+
+    def link(start, direction, portions) -> list[int]:
+        """Add a link's nodes and elements; return the node index at each portion boundary."""
+        start, direction = np.asarray(start, float), np.asarray(direction, float)
+        first = len(coeffs)
+        index = n_links[0]
+        n_links[0] += 1
+        coeffs.append(start)
+        weights.append(0.0)
+        node_link.append(index)
+        node_s.append(0.0)
+        ends = [first]
+        s = 0.0
+        for length in portions:
+            if length <= 0:
+                continue
+            for j in range(1, m + 1):
+                coeffs.append(start + (s + length * j / m) * direction)
+                weights.append(0.0)
+                node_link.append(index)
+                node_s.append(s + length * j / m)
+                a, b = len(coeffs) - 2, len(coeffs) - 1
+                elements.append((a, b))
+                half = 0.5 * w * length / m
+                weights[a] += half
+                weights[b] += half
+            s += length
+            ends.append(len(coeffs) - 1)
+        return ends
+
+    e1, e2 = np.array([1.0, 0.0]), np.array([0.0, 1.0])
+    base1 = link((0.0, 0.0), e1, [l[0]])
+    base2 = link((0.0, 0.0), e2, [l[0]])
+    a_nodes, b_nodes = [], []
+    for k in range(1, n + 1):
+        a_nodes.append(link((c[k - 1] + l[k - 1], c[k - 1]), e2, [l[k - 1], l[k]]))
+        b_nodes.append(link((c[k - 1], c[k - 1] + l[k - 1]), e1, [l[k - 1], l[k]]))
+
+    j = design.joints
+    pins, names = [(-1, base1[0]), (-1, base2[0])], ["O1", "O2"]
+    joint_nodes = {"O": -1}
+    chords = []
+    for k in range(n):  # hinges D_k, E_k: back link's top end, forward link's bottom end
+        back_D = base1[-1] if k == 0 else b_nodes[k - 1][-1]
+        back_E = base2[-1] if k == 0 else a_nodes[k - 1][-1]
+        pins += [(back_D, a_nodes[k][0]), (back_E, b_nodes[k][0])]
+        names += [f"D{k}", f"E{k}"]
+        joint_nodes[f"D{k}"], joint_nodes[f"E{k}"] = back_D, back_E
+        weights[back_D] += j.mass_outer * GRAVITY
+        weights[back_E] += j.mass_outer * GRAVITY
+    for k in range(1, n + 1):  # crossing pins C_k (C_n: the tip pin)
+        pins.append((a_nodes[k - 1][1], b_nodes[k - 1][1]))
+        names.append(f"C{k}")
+        joint_nodes[f"C{k}"] = a_nodes[k - 1][1]
+        weights[a_nodes[k - 1][1]] += (j.mass_center if k < n else j.mass_tip) * GRAVITY
+        chords.append((a_nodes[k - 1][0], a_nodes[k - 1][-1], b_nodes[k - 1][0], b_nodes[k - 1][-1]))
+
+    coeffs_arr = np.array(coeffs)
+    elements_arr = np.array(elements)
+    pins_arr = np.array(pins)
+    n_dof = 3 * len(coeffs_arr)
+    el = elements_arr
+    el_dofs = np.stack([3 * el[:, 0], 3 * el[:, 0] + 1, 3 * el[:, 0] + 2,
+                        3 * el[:, 1], 3 * el[:, 1] + 1, 3 * el[:, 1] + 2], axis=1)
+    back, fwd = pins_arr[:, 0], pins_arr[:, 1]
+    pin_dofs = np.stack([np.where(back >= 0, 3 * back, -1), np.where(back >= 0, 3 * back + 1, -1),
+                         3 * fwd, 3 * fwd + 1], axis=1)
+    force, tangent = _scatter([el_dofs, pin_dofs], n_dof)
+    return Frame(
+        coeffs=coeffs_arr,
+        elements=elements_arr,
+        pins=pins_arr,
+        pin_names=tuple(names),
+        weights=np.array(weights),
+        tip_node=a_nodes[-1][1],
+        root_nodes=(base1[0], base2[0]),
+        joint_nodes=joint_nodes,
+        segment_chords=np.array(chords),
+        node_link=np.array(node_link),
+        node_s=np.array(node_s),
+        axial_stiffness=design.axial_stiffness,
+        bending_stiffness=design.bending_stiffness,
+        assemble_force=force,
+        assemble_tangent=tangent,
+    )

@@ -1,0 +1,413 @@
+"""Large-deflection model of the scissor with joint clearance, batch first.
+
+The whole scissor is a planar frame (:mod:`mera.deformation.frame`): 2D corotational
+Euler-Bernoulli beams (axial and bending stiffness of the design's section), one node per link
+end, pins joining two links in translation with a radial clearance Ga, and the base links
+clamped in rotation at the commanded angles by their motors (their bearings on the shaft have
+the clearance too). Loads keep their direction (gravity, tip load).
+
+Pin law: the relative displacement ``d`` of the forward link's hole from the back link's pin
+is free up to ``|d| = Ga``, then bears with a stiff penalty: energy
+``k/2 (|d| - Ga)_+^2`` with ``k = pin_stiffness * E A / l_min``, plus a vanishing
+``k_free = 1e-9 k`` inside the gap so that an unloaded pin keeps the system regular (it costs
+``k_free Ga``, under 1 mN at the prototype's scale).
+
+Solution path, per posture (all postures of a batch iterate together):
+
+1. load stepping with Ga = 0 (the loads are ramped in ``load_steps`` increments; each
+   increment Newton with backtracking line search on the residual);
+2. gap continuation: with the full load, Ga is opened in ``gap_steps`` increments. Every pin
+   of the statically determinate frame is loaded, so it stays in contact and slides to the
+   side the load pushes it to: the regime the paper's eqs. (20)-(21) describe.
+
+A posture whose Newton iterations do not converge, or whose converged equilibrium has a
+non-positive-definite stiffness (past a limit point: snap-through), has no equilibrium
+(``converged = False``): its result is NaN and the load factor reached is reported. A segment
+whose opening angle reaches 180 deg is reported by the caller (``failed_segment``).
+
+Holding torques: the reaction moments at the two clamped base-link rotations of the deformed
+equilibrium.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..design import ScissorDesign
+from ..kinematics import JointPositions, check_postures
+from ..statics import solve_statics
+from .frame import Frame, build_frame
+from .result import DeformationResult
+
+_FREE_RATIO = 1e-9
+
+
+def _wrap(angle: np.ndarray) -> np.ndarray:
+    return (angle + np.pi) % (2 * np.pi) - np.pi
+
+
+def corotational_beam(X: np.ndarray, u: np.ndarray, frame: Frame, need_tangent: bool = True):
+    """Internal forces (and tangents) of every beam element, 2D corotational formulation.
+
+    ``X``: B + (N, 2) undeformed nodes, m; ``u``: B + (3N,) nodal displacements and rotations
+    (m, rad). Local strains: axial ``(l - l0)/l0``; end rotations relative to the chord
+    ``theta_i - alpha``, ``theta_j - alpha`` (alpha the chord's rigid rotation). Local forces
+    ``N = EA (l - l0)/l0``, ``M1, M2 = (2EI/l0)(2 t1 + t2, t1 + 2 t2)``; global force
+    ``f = B^T (N, M1, M2)``, tangent ``B^T D B + (N/l) z z^T + ((M1 + M2)/l^2)(r z^T + z r^T)``
+    (Crisfield, Non-linear finite element analysis of solids and structures, vol. 1, ch. 7).
+    Returns ``(f, K)``: B + (E, 6) and B + (E, 6, 6); without the tangent, ``(f, energy)``
+    with the strain energy B + (E,), J.
+    """
+    i, j = frame.elements[:, 0], frame.elements[:, 1]
+    d0 = X[..., j, :] - X[..., i, :]
+    l0 = np.linalg.norm(d0, axis=-1)
+    beta0 = np.arctan2(d0[..., 1], d0[..., 0])
+    U = u.reshape(u.shape[:-1] + (-1, 3))
+    ui, uj = U[..., i, :], U[..., j, :]
+    d = d0 + uj[..., :2] - ui[..., :2]
+    length = np.linalg.norm(d, axis=-1)
+    c, s = d[..., 0] / length, d[..., 1] / length
+    alpha = _wrap(np.arctan2(s, c) - beta0)
+    t1 = _wrap(ui[..., 2] - alpha)
+    t2 = _wrap(uj[..., 2] - alpha)
+    ea, ei = frame.axial_stiffness, frame.bending_stiffness
+    axial = ea * (length - l0) / l0
+    m1 = 2 * ei / l0 * (2 * t1 + t2)
+    m2 = 2 * ei / l0 * (t1 + 2 * t2)
+    zero, one = np.zeros_like(c), np.ones_like(c)
+    r = np.stack([-c, -s, zero, c, s, zero], axis=-1)
+    z = np.stack([s, -c, zero, -s, c, zero], axis=-1)
+    inv = (1 / length)[..., None]
+    e3 = np.stack([zero, zero, one, zero, zero, zero], axis=-1)
+    e6 = np.stack([zero, zero, zero, zero, zero, one], axis=-1)
+    b_rot1 = e3 - z * inv
+    b_rot2 = e6 - z * inv
+    f = r * axial[..., None] + b_rot1 * m1[..., None] + b_rot2 * m2[..., None]
+    if not need_tangent:
+        energy = 0.5 * axial * (length - l0) + 0.5 * (m1 * t1 + m2 * t2)
+        return f, energy
+    k_ax = (ea / l0)[..., None, None]
+    k_b = (2 * ei / l0)[..., None, None]
+    outer = lambda a, b: a[..., :, None] * b[..., None, :]  # noqa: E731
+    K = (
+        k_ax * outer(r, r)
+        + 2 * k_b * (outer(b_rot1, b_rot1) + outer(b_rot2, b_rot2))
+        + k_b * (outer(b_rot1, b_rot2) + outer(b_rot2, b_rot1))
+        + (axial / length)[..., None, None] * outer(z, z)
+        + ((m1 + m2) / length**2)[..., None, None] * (outer(r, z) + outer(z, r))
+    )
+    return f, K
+
+
+def clearance_pin(u: np.ndarray, frame: Frame, stiffness: float, gap: float,
+                  need_tangent: bool = True, bilateral: bool = False):
+    """Forces (and tangents) of every pin with radial clearance ``gap`` (m).
+
+    Unilateral law (the physics): energy ``k/2 (|d| - gap)_+^2 + k_free/2 |d|^2`` in the
+    relative displacement ``d`` of the forward node from the back node (or from the shaft for
+    the base links at O): free inside the gap, bearing beyond it.
+
+    Bilateral law (``bilateral=True``, the solver's working law): ``k/2 (|d| - gap)^2``, the
+    pin held on the ring ``|d| = gap``. It has no stiffness-free region, so Newton stays
+    well posed, and any of its equilibria with every ``|d| >= gap`` is an equilibrium of the
+    unilateral law (the two coincide there).
+
+    Returns ``(f, K, d)``: B + (P, 4) forces on (back x, back y, forward x, forward y),
+    B + (P, 4, 4), and d, B + (P, 2); without the tangent ``(f, energy, d)``, energy
+    B + (P,), J.
+    """
+    U = u.reshape(u.shape[:-1] + (-1, 3))
+    back, fwd = frame.pins[:, 0], frame.pins[:, 1]
+    u_back = np.where((back >= 0)[:, None], U[..., np.maximum(back, 0), :2], 0.0)
+    d = U[..., fwd, :2] - u_back
+    k_free = _FREE_RATIO * stiffness
+    rho = np.linalg.norm(d, axis=-1)
+    safe = np.maximum(rho, 1e-300)
+    if gap <= 0:
+        stretch = rho
+        ratio = np.ones(d.shape[:-1])
+        radial = np.ones(d.shape[:-1])
+    elif bilateral:
+        stretch = rho - gap
+        ratio = stretch / safe
+        radial = np.ones(d.shape[:-1])
+    else:
+        stretch = np.clip(rho - gap, 0.0, None)
+        ratio = stretch / safe
+        radial = (rho > gap).astype(float)
+    force_fwd = (stiffness * ratio + k_free)[..., None] * d
+    f = np.concatenate([-force_fwd, force_fwd], axis=-1)
+    if not need_tangent:
+        energy = 0.5 * stiffness * stretch**2 + 0.5 * k_free * rho**2
+        return f, energy, d
+    eye = np.eye(2)
+    if gap <= 0:
+        H = np.broadcast_to((stiffness + k_free) * eye, d.shape[:-1] + (2, 2))
+    else:
+        normal = d / safe[..., None]
+        nn = normal[..., :, None] * normal[..., None, :]
+        H = stiffness * (radial[..., None, None] * nn + ratio[..., None, None] * (eye - nn))
+        H = H + k_free * eye
+    K = np.concatenate(
+        [np.concatenate([H, -H], axis=-1), np.concatenate([-H, H], axis=-1)], axis=-2
+    )
+    return f, K, d
+
+
+@dataclass(frozen=True)
+class FrameSolution:
+    """Equilibrium of a batch of postures (batch flattened to B)."""
+
+    X: np.ndarray  # (B, N, 2) undeformed nodes
+    u: np.ndarray  # (B, 3N) displacements
+    holding_torque: np.ndarray  # (B, 2) N m
+    pin_displacement: np.ndarray  # (B, P, 2) m, forward relative to back
+    converged: np.ndarray  # (B,) bool
+    load_factor: np.ndarray  # (B,) load factor reached (1 when converged)
+    iterations: int
+
+
+class FrameSolver:
+    """Newton solver of the frame for a batch of postures with a common design."""
+
+    def __init__(self, design: ScissorDesign, elements_per_half: int = 1,
+                 pin_stiffness: float = 1e3, tolerance: float = 1e-8, max_iterations: int = 40):
+        self.design = design
+        self.frame = build_frame(design, elements_per_half)
+        l_min = float(np.min(design.half_lengths)) / elements_per_half
+        self.k_pin = pin_stiffness * design.axial_stiffness / l_min
+        self.tolerance = tolerance
+        self.max_iterations = max_iterations
+        fixed = self.frame.fixed_dofs
+        self.free = np.setdiff1d(np.arange(self.frame.n_dof), fixed)
+
+    # ---- assembly ---------------------------------------------------------------------------
+    def internal(self, X, u, gap, need_tangent=True, bilateral=False):
+        f_el, K_el = corotational_beam(X, u, self.frame, need_tangent)
+        f_pin, K_pin, _ = clearance_pin(u, self.frame, self.k_pin, gap, need_tangent, bilateral)
+        batch = u.shape[0]
+        vec = np.concatenate([f_el.reshape(batch, -1), f_pin.reshape(batch, -1)], axis=1)
+        F = (self.frame.assemble_force.T @ vec.T).T
+        # the size of the largest member force: residuals are judged against it, since the
+        # pin forces near the singular posture are thousands of times the external load
+        self._magnitude = np.abs(vec).max(axis=1)
+        if not need_tangent:
+            return F, K_el.sum(axis=-1) + K_pin.sum(axis=-1)  # strain energy, J
+        mat = np.concatenate([K_el.reshape(batch, -1), K_pin.reshape(batch, -1)], axis=1)
+        n = self.frame.n_dof
+        K = (self.frame.assemble_tangent.T @ mat.T).T.reshape(batch, n, n)
+        return F, K
+
+    def external(self, batch_load: np.ndarray) -> np.ndarray:
+        """Nodal load vector, (B, 3N), N: weights down, the tip load at a_n's C_n node."""
+        B = batch_load.shape[0]
+        F = np.zeros((B, self.frame.n_nodes, 3))
+        F[:, :, 1] = -self.frame.weights
+        F[:, self.frame.tip_node, :2] += batch_load
+        return F.reshape(B, -1)
+
+    # ---- Newton -----------------------------------------------------------------------------
+    def _newton(self, X, u, F_ext, gap, active, bilateral=False):
+        """Newton with backtracking from ``u`` for the postures in ``active`` (bool mask)."""
+        free = self.free
+        load_scale = np.maximum(np.abs(F_ext[:, free]).max(axis=1), 1e-3)
+        converged = np.zeros(len(u), dtype=bool)
+        iterations = 0
+        todo = np.flatnonzero(active)
+        for _ in range(self.max_iterations):
+            if len(todo) == 0:
+                break
+            iterations += 1
+            Xa, ua, Fa = X[todo], u[todo], F_ext[todo]
+            F_int, K = self.internal(Xa, ua, gap, bilateral=bilateral)
+            residual = (F_int - Fa)[:, free]
+            norm = np.abs(residual).max(axis=1)
+            scale = np.maximum(self._magnitude, load_scale[todo])
+            done = norm < self.tolerance * scale
+            converged[todo[done]] = True
+            keep = ~done
+            if not np.any(keep):
+                todo = todo[:0]
+                break
+            todo, residual, K, norm = todo[keep], residual[keep], K[keep], norm[keep]
+            scale = scale[keep]
+            Kff = K[:, free][:, :, free]
+            try:
+                step = -np.linalg.solve(Kff, residual[..., None])[..., 0]
+            except np.linalg.LinAlgError:
+                step = np.zeros_like(residual)
+                for b in range(len(todo)):  # rare: isolate the singular postures
+                    try:
+                        step[b] = -np.linalg.solve(Kff[b], residual[b])
+                    except np.linalg.LinAlgError:
+                        step[b] = np.nan
+            step = np.where(np.isfinite(step), step, 0.0)
+            # backtracking (Armijo) on the total potential energy: the loads are conservative
+            _, energy0 = self.internal(X[todo], u[todo], gap, False, bilateral)
+            base_u = u[todo].copy()
+            potential0 = energy0 - np.sum(F_ext[todo] * base_u, axis=1)
+            slope = np.sum(residual * step, axis=1)  # d(potential)/d(alpha) at alpha = 0
+            alpha = np.ones(len(todo))
+            accepted = np.zeros(len(todo), dtype=bool)
+            for _ls in range(8):
+                trial = base_u.copy()
+                trial[:, free] += alpha[:, None] * step
+                _, energy = self.internal(X[todo], trial, gap, False, bilateral)
+                potential = energy - np.sum(F_ext[todo] * trial, axis=1)
+                tolerance = 1e-12 * np.abs(potential0) + 1e-14
+                ok = (potential <= potential0 + 1e-4 * alpha * np.minimum(slope, 0) + tolerance) & ~accepted
+                u[todo[ok]] = trial[ok]
+                accepted |= ok
+                if accepted.all():
+                    break
+                alpha = np.where(accepted, alpha, 0.5 * alpha)
+            stuck = ~accepted
+            # no step lowers a residual already near round-off: that is convergence
+            at_floor = stuck & (norm < 1e3 * self.tolerance * scale)
+            converged[todo[at_floor]] = True
+            stuck &= ~at_floor
+            if np.any(stuck):
+                # No step length lowers the energy: the tangent is far from the non-smooth
+                # contact landscape (a pin just inside its gap). The full Newton step then
+                # re-establishes the contacts; failure still shows as no convergence.
+                trial = base_u[stuck].copy()
+                trial[:, free] += step[stuck]
+                u[todo[stuck]] = trial
+            todo = todo[~at_floor]
+        return converged, iterations
+
+    def gap_predictor(self, X, u, gap_old: float, gap_new: float) -> np.ndarray:
+        """Displacement increment (B, 3N) that opens every pin's gap from ``gap_old`` to
+        ``gap_new`` along the pin's present load direction, from one tangent solve.
+
+        Widening the ring law ``k/2 (|d| - g)^2`` by dg at fixed u leaves the residual
+        ``-k dg B^T n`` (n the unit relative displacement of each pin, i.e. minus its load
+        direction), so the Newton predictor is ``K du = k dg B^T n``. In a statically
+        determinate frame this field is (to first order) stress-free: each loaded pin takes up
+        its gap along its force, the kinematic field of the paper's eqs. (20)-(23), here in the
+        deformed configuration.
+        """
+        _, K = self.internal(X, u, gap_old, bilateral=True)
+        _, _, d = clearance_pin(u, self.frame, self.k_pin, gap_old, need_tangent=False)
+        normal = d / np.maximum(np.linalg.norm(d, axis=-1, keepdims=True), 1e-300)
+        B = len(u)
+        n_el = 6 * len(self.frame.elements)
+        pin_vec = self.k_pin * (gap_new - gap_old) * np.concatenate([-normal, normal], axis=-1)
+        vec = np.concatenate([np.zeros((B, n_el)), pin_vec.reshape(B, -1)], axis=1)
+        rhs = (self.frame.assemble_force.T @ vec.T).T
+        free = self.free
+        du = np.zeros_like(u)
+        Kff = K[:, free][:, :, free]
+        du[:, free] = np.linalg.solve(Kff, rhs[:, free, None])[..., 0]
+        return du
+
+    def solve(self, q1, q2, load, clearance: float, load_steps: int = 8, gap_steps: int = 2):
+        """Equilibria of a flat batch of postures (q1, q2: (B,), load: (B, 2))."""
+        X = self.frame.positions(q1, q2)
+        B = len(q1)
+        u = np.zeros((B, self.frame.n_dof))
+        F_full = self.external(load)
+        alive = np.ones(B, dtype=bool)
+        reached = np.zeros(B)
+        iterations = 0
+        # geometric spacing: the response stiffens/softens fastest under the first increments
+        factors = np.linspace(0, 1, load_steps + 1)[1:]
+        for lam in factors:
+            ok, it = self._newton(X, u, lam * F_full, 0.0, alive)
+            iterations += it
+            alive &= ok
+            reached = np.where(alive, lam, reached)
+        if clearance > 0:
+            previous = 0.0
+            for s in np.linspace(0, 1, gap_steps + 1)[1:]:
+                idx = np.flatnonzero(alive)
+                if len(idx):  # predictor: every pin stays in contact
+                    u[idx] += self.gap_predictor(X[idx], u[idx], previous, s * clearance)
+                previous = s * clearance
+                ok, it = self._newton(X, u, F_full, s * clearance, alive, bilateral=True)
+                iterations += it
+                alive &= ok
+            # back to the physical (unilateral) law: where every pin bears this is already
+            # converged; a pin that would need to pull is released and the rest re-balance
+            ok, it = self._newton(X, u, F_full, clearance, alive)
+            iterations += it
+            alive &= ok
+        # stability: the converged equilibrium must be a minimum of the potential energy
+        if np.any(alive):
+            idx = np.flatnonzero(alive)
+            _, K = self.internal(X[idx], u[idx], clearance)
+            Kff = K[:, self.free][:, :, self.free]
+            scale = np.abs(np.diagonal(Kff, axis1=1, axis2=2)).max(axis=1)
+            Kn = Kff / scale[:, None, None]
+            lowest = np.linalg.eigvalsh(0.5 * (Kn + np.swapaxes(Kn, 1, 2)))[:, 0]
+            unstable = lowest < -1e-12
+            alive[idx[unstable]] = False
+        F_int, _ = self.internal(X, u, clearance, need_tangent=False)
+        roots = self.frame.fixed_dofs
+        torque = F_int[:, roots] - F_full[:, roots]
+        _, _, d = clearance_pin(u, self.frame, self.k_pin, clearance, need_tangent=False)
+        u = np.where(alive[:, None], u, np.nan)
+        torque = np.where(alive[:, None], torque, np.nan)
+        return FrameSolution(X=X, u=u, holding_torque=torque, pin_displacement=d,
+                             converged=alive, load_factor=np.where(alive, 1.0, reached),
+                             iterations=iterations)
+
+
+def deform_nonlinear(design: ScissorDesign, q1, q2, load=(0.0, 0.0), clearance=None, *,
+                     elements_per_half: int = 1, load_steps: int = 8, gap_steps: int = 2,
+                     solver: FrameSolver | None = None) -> DeformationResult:
+    """Large-deflection deformation with clearance for a batch of postures (module notes).
+
+    ``q1``, ``q2`` rad (broadcast with ``load`` B + (2,), N); ``clearance`` Ga in m (default
+    the design's). Same result type as :func:`mera.deformation.deform_paper`; ``closed`` is
+    False where no stable equilibrium was found or a segment reached 180 deg.
+    """
+    ga = design.joints.clearance if clearance is None else float(clearance)
+    q1 = np.asarray(q1, dtype=float)
+    q2 = np.asarray(q2, dtype=float)
+    load = np.asarray(load, dtype=float)
+    batch = np.broadcast_shapes(q1.shape, q2.shape, load.shape[:-1])
+    q1f = np.broadcast_to(q1, batch).reshape(-1)
+    q2f = np.broadcast_to(q2, batch).reshape(-1)
+    loadf = np.broadcast_to(load, batch + (2,)).reshape(-1, 2)
+    check_postures(q1f, q2f)
+    solver = solver or FrameSolver(design, elements_per_half)
+    sol = solver.solve(q1f, q2f, loadf, ga, load_steps=load_steps, gap_steps=gap_steps)
+    frame = solver.frame
+    nodes = sol.X + sol.u.reshape(len(q1f), -1, 3)[..., :2]
+    n = design.n
+    D = np.stack([nodes[:, frame.joint_nodes[f"D{k}"]] for k in range(n)], axis=1)
+    E = np.stack([nodes[:, frame.joint_nodes[f"E{k}"]] for k in range(n)], axis=1)
+    C = np.concatenate(
+        [np.zeros((len(q1f), 1, 2)),
+         np.stack([nodes[:, frame.joint_nodes[f"C{k}"]] for k in range(1, n + 1)], axis=1)],
+        axis=1,
+    )
+    ch = frame.segment_chords
+    chord_a = nodes[:, ch[:, 1]] - nodes[:, ch[:, 0]]
+    chord_b = nodes[:, ch[:, 3]] - nodes[:, ch[:, 2]]
+    angle = np.mod(
+        np.arctan2(chord_b[..., 0] * chord_a[..., 1] - chord_b[..., 1] * chord_a[..., 0],
+                   np.sum(chord_a * chord_b, axis=-1)),
+        2 * np.pi,
+    )
+    past = angle >= np.pi  # a segment (tip links included) at or past the singular posture
+    converged = sol.converged
+    first_past = np.where(past.any(axis=1), past.argmax(axis=1) + 1, -1)
+    failed = np.where(~converged, 0, first_past)
+    closed = converged & (first_past < 0)
+    rigid = solve_statics(design, q1f, q2f, loadf)
+    shape = lambda a: a.reshape(batch + a.shape[1:])  # noqa: E731
+    return DeformationResult(
+        model="nonlinear",
+        ideal=JointPositions(D=shape(rigid.positions.D), E=shape(rigid.positions.E),
+                             C=shape(rigid.positions.C)),
+        positions=JointPositions(D=shape(D), E=shape(E), C=shape(C)),
+        opening_angle=shape(angle[:, : n - 1]),
+        motor_torque=shape(sol.holding_torque),
+        rigid_motor_torque=shape(rigid.motor_torque),
+        closed=shape(closed),
+        failed_segment=shape(failed),
+    )

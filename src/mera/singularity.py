@@ -1,0 +1,162 @@
+"""Singularity analysis (paper section V): the extension simulation and the locking verdict.
+
+The extension simulation ramps the base links from the contracted posture towards full
+extension (vertical tilt) and solves every posture of the path with a deformation model
+(the large-deflection model by default), all postures as one batch. The verdict walks the
+path from the contracted end and reports the first thing that stops the arm:
+
+* ``no_equilibrium``: no stable equilibrium exists (a fold of the deformed frame: the upper
+  segments snap through -- the lock the paper observed);
+* ``singular``: a segment's opening angle reaches 180 deg;
+* ``over_torque``: a holding torque exceeds the motor's continuous torque less the reserve;
+* otherwise ``extends``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from .deformation import DeformationResult, deform_paper
+from .deformation.nonlinear import FrameSolver, deform_nonlinear
+from .design import ScissorDesign
+from .extension import extension_path
+from .kinematics import tilt_and_length
+
+VERDICTS = ("extends", "over_torque", "singular", "no_equilibrium")
+
+
+@dataclass(frozen=True)
+class ExtensionRun:
+    """Every posture of the extension path (P postures), SI units."""
+
+    design: ScissorDesign
+    model: str
+    load: np.ndarray  # (2,), N
+    clearance: float  # m
+    q1: np.ndarray  # (P,), rad
+    q2: np.ndarray  # (P,), rad
+    length: np.ndarray  # (P,), m, commanded rho = L cos(Delta/2)
+    result: DeformationResult  # with clearance
+    no_gap: DeformationResult  # the same path with Ga = 0 (for the lost motion)
+
+    @property
+    def base_angle(self) -> np.ndarray:
+        return self.q2 - self.q1
+
+    @property
+    def rigid_torque(self) -> np.ndarray:
+        return self.result.rigid_motor_torque
+
+    @property
+    def torque(self) -> np.ndarray:
+        return self.result.motor_torque
+
+    @property
+    def solved(self) -> np.ndarray:
+        """Postures where the model found a stable equilibrium."""
+        return np.isfinite(self.result.motor_torque).all(axis=-1)
+
+    @property
+    def margin(self) -> np.ndarray:
+        """Margin of each crossing segment to 180 deg, rad, (P, n - 1)."""
+        return np.pi - self.result.opening_angle
+
+    @property
+    def lost_motion(self) -> np.ndarray:
+        """Tip displacement caused by the clearance (with Ga minus without), m, (P, 2)."""
+        return self.result.tip_displacement - self.no_gap.tip_displacement
+
+
+def simulate_extension(design: ScissorDesign, load=(0.0, 0.0), clearance: float | None = None,
+                       points: int = 25, model: str = "nonlinear") -> ExtensionRun:
+    """Solve the extension path (contracted -> extended) with and without clearance."""
+    ga = design.joints.clearance if clearance is None else float(clearance)
+    load = np.asarray(load, dtype=float)
+    q1, q2 = extension_path(design, points)
+    if model == "nonlinear":
+        solver = FrameSolver(design)
+        run = lambda g: deform_nonlinear(design, q1, q2, load, g, solver=solver)  # noqa: E731
+    elif model == "paper":
+        run = lambda g: deform_paper(design, q1, q2, load, g)  # noqa: E731
+    else:
+        raise ValueError(f"unknown model {model!r}")
+    with_gap = run(ga)
+    no_gap = run(0.0) if ga > 0 else with_gap
+    _, length = tilt_and_length(design.total_length, q1, q2)
+    return ExtensionRun(design=design, model=model, load=load, clearance=ga, q1=q1, q2=q2,
+                        length=length, result=with_gap, no_gap=no_gap)
+
+
+@dataclass(frozen=True)
+class Verdict:
+    verdict: str
+    peak_torque: float | None  # N m, largest |holding torque| over the solved postures
+    peak_rigid_torque: float  # N m
+    allowed_torque: float | None  # N m, continuous torque x (1 - reserve)
+    min_margin: float | None  # rad, over the solved postures and segments
+    failure_index: int | None  # index into the path
+    run: ExtensionRun
+
+    def to_dict(self) -> dict[str, Any]:
+        run = self.run
+        i = self.failure_index
+        margins = run.margin
+        solved = run.solved
+        segments = []
+        for k in range(margins.shape[1]):
+            along = margins[solved, k]
+            segments.append({
+                "k": k + 1,
+                "margin_contracted_deg": _deg(margins[0, k]) if solved[0] else None,
+                "min_margin_deg": _deg(along.min()) if along.size else None,
+            })
+        return {
+            "design": run.design.name,
+            "model": run.model,
+            "load": run.load,
+            "clearance": run.clearance,
+            "verdict": self.verdict,
+            "peak_torque": self.peak_torque,
+            "peak_rigid_torque": self.peak_rigid_torque,
+            "allowed_torque": self.allowed_torque,
+            "min_margin_deg": _deg(self.min_margin),
+            "failure_posture": None if i is None else {
+                "q1_deg": float(np.degrees(run.q1[i])), "q2_deg": float(np.degrees(run.q2[i]))},
+            "segments": segments,
+        }
+
+
+def _deg(value) -> float | None:
+    return None if value is None or not np.isfinite(value) else float(np.degrees(value))
+
+
+def judge(run: ExtensionRun, reserve: float = 0.0) -> Verdict:
+    """The verdict of an extension run (module notes); ``reserve`` in [0, 1)."""
+    if not 0 <= reserve < 1:
+        raise ValueError("reserve must be in [0, 1)")
+    limit = run.design.motors.continuous_torque
+    allowed = None if limit is None else limit * (1 - reserve)
+    solved = run.solved
+    torque = np.abs(run.torque).max(axis=-1)
+    opening = run.result.opening_angle
+    past_180 = (~run.result.closed & solved) | (np.nan_to_num(opening, nan=0) >= np.pi).any(axis=-1)
+    over = solved & (torque > allowed) if allowed is not None else np.zeros_like(solved)
+    verdict, index = "extends", None
+    for i in range(len(run.q1)):  # the arm meets the path in order: the first failure counts
+        if not solved[i]:
+            verdict, index = "no_equilibrium", i
+        elif past_180[i]:
+            verdict, index = "singular", i
+        elif over[i]:
+            verdict, index = "over_torque", i
+        if index is not None:
+            break
+    peak = float(torque[solved].max()) if solved.any() else None
+    margins = run.margin[solved]
+    min_margin = float(margins.min()) if margins.size else None
+    return Verdict(verdict=verdict, peak_torque=peak,
+                   peak_rigid_torque=float(np.abs(run.rigid_torque).max()),
+                   allowed_torque=allowed, min_margin=min_margin, failure_index=index, run=run)

@@ -1,0 +1,279 @@
+"""The command line: JSON contracts, paper numbers, and the error behaviour of DESIGN.md.
+
+Most runs call ``mera.cli.main(argv)`` in-process (fast); a few run the real executable to
+prove the exit status and the single ``error:`` line of a separate process.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+
+import pytest
+
+from mera.cli import main
+
+PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
+PROTO = ["--design", "iros2019"]
+CONTRACTED = ["--q1", "5", "--q2", "175"]
+
+
+def run(capsys, *argv: str) -> tuple[int, str, str]:
+    try:
+        main(list(argv))
+        code = 0
+    except SystemExit as exc:
+        code = exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 1)
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def run_json(capsys, *argv: str) -> tuple[dict, str]:
+    code, out, err = run(capsys, *argv, "--json")
+    assert code == 0, err
+    return json.loads(out), err
+
+
+def assert_user_error(code: int, out: str, err: str) -> str:
+    assert code == 2, (code, err)
+    lines = [line for line in err.splitlines() if line.strip()]
+    assert len(lines) == 1, err
+    assert lines[0].startswith("error: ")
+    assert "Traceback" not in err and "Traceback" not in out
+    return lines[0]
+
+
+def joint_names(n: int) -> set[str]:
+    return ({"O"} | {f"D{k}" for k in range(n)} | {f"E{k}" for k in range(n)}
+            | {f"C{k}" for k in range(1, n + 1)})
+
+
+# ---- kinematics -----------------------------------------------------------------------------
+def test_kinematics_json_contract(capsys):
+    data, err = run_json(capsys, "kinematics", *PROTO, *CONTRACTED)
+    assert err == ""
+    for key in ("q1_deg", "q2_deg", "tip", "tilt_deg", "length", "jacobian", "joints"):
+        assert key in data
+    assert data["q1_deg"] == pytest.approx(5) and data["q2_deg"] == pytest.approx(175)
+    assert data["tilt_deg"] == pytest.approx(90)
+    assert data["length"] == pytest.approx(2.0 * math.cos(math.radians(85)))
+    assert data["tip"] == pytest.approx([0.0, data["length"]], abs=1e-12)
+    assert len(data["jacobian"]) == 2 and all(len(row) == 2 for row in data["jacobian"])
+    assert data["jacobian_det"] == pytest.approx(math.sin(math.radians(170)))  # (L/2)^2 sin
+    assert set(data["joints"]) == joint_names(8)
+    assert all(len(j["position"]) == 2 for j in data["joints"].values())
+    assert data["joints"]["C8"]["position"] == pytest.approx(data["tip"])
+    assert data["within_limits"] is True
+
+
+def test_kinematics_ik_round_trips(capsys):
+    fk, _ = run_json(capsys, "kinematics", *PROTO, "--q1", "30", "--q2", "120")
+    x, y = fk["tip"]
+    ik, _ = run_json(capsys, "kinematics", *PROTO, "--ik", repr(x), repr(y))
+    assert ik["q1_deg"] == pytest.approx(30, abs=1e-9)
+    assert ik["q2_deg"] == pytest.approx(120, abs=1e-9)
+    assert ik["tip"] == pytest.approx([x, y], abs=1e-12)
+
+
+def test_human_readable_output(capsys):
+    code, out, err = run(capsys, "kinematics", *PROTO, *CONTRACTED)
+    assert code == 0 and "iros2019" in out and "C8" in out
+    code, out, err = run(capsys, "statics", *PROTO, *CONTRACTED)
+    assert code == 0 and "motor torque" in out
+
+
+# ---- statics --------------------------------------------------------------------------------
+def test_statics_json_contract_and_paper_numbers(capsys):
+    data, err = run_json(capsys, "statics", *PROTO, *CONTRACTED)
+    assert err == ""
+    assert {"motor_torque", "tip", "joints"} <= set(data)
+    assert set(data["joints"]) == joint_names(8)
+    for joint in data["joints"].values():
+        assert len(joint["position"]) == 2 and len(joint["force"]) == 2
+    tau1, tau2 = data["motor_torque"]
+    assert tau1 == pytest.approx(9.21, abs=0.005) and tau2 == pytest.approx(-9.21, abs=0.005)
+    assert tau1 == pytest.approx(9.2, rel=0.01)  # paper, section V
+
+    loaded, _ = run_json(capsys, "statics", *PROTO, *CONTRACTED, "--load", "0", "-9.8")
+    tau1, tau2 = loaded["motor_torque"]
+    assert tau1 == pytest.approx(18.97, abs=0.005) and tau2 == pytest.approx(-18.97, abs=0.005)
+    assert tau1 == pytest.approx(19.0, rel=0.01)  # paper, section V
+    assert loaded["load"] == [0.0, -9.8]
+
+
+# ---- deformation ----------------------------------------------------------------------------
+def test_deform_json_contract_and_clearance_units(capsys):
+    args = ["deform", *PROTO, *CONTRACTED, "--model", "paper"]
+    data, _ = run_json(capsys, *args, "--clearance", "10um")
+    assert {"tip_displacement", "segments", "joints", "motor_torque"} <= set(data)
+    assert len(data["tip_displacement"]) == 2
+    assert [s["k"] for s in data["segments"]] == list(range(1, len(data["segments"]) + 1))
+    assert all(0 < s["opening_angle_deg"] <= 180 for s in data["segments"])
+    assert set(data["joints"]) == joint_names(8)
+    for joint in data["joints"].values():
+        assert len(joint["position"]) == 2 and len(joint["displacement"]) == 2
+    assert data["clearance"] == pytest.approx(1e-5)
+
+    si, _ = run_json(capsys, *args, "--clearance", "1e-5")
+    assert si == data  # exactly: 10um is the float 1e-05, not 10 * 1e-6
+    for same in ("0.01mm", "10 µm", "1e1um", "0.001cm"):
+        assert run_json(capsys, *args, "--clearance", same)[0]["clearance"] == 1e-5
+
+
+def test_clearance_changes_the_deformation(capsys):
+    args = ["deform", *PROTO, *CONTRACTED, "--load", "0", "-9.8"]
+    tight, _ = run_json(capsys, *args, "--clearance", "0")
+    loose, _ = run_json(capsys, *args, "--clearance", "10um")
+    assert abs(loose["tip_displacement"][1]) > abs(tight["tip_displacement"][1])
+
+
+# ---- torque curve ---------------------------------------------------------------------------
+def test_torque_curve_json_and_plot(capsys, tmp_path):
+    args = ["torque-curve", *PROTO, "--load", "0", "0", "--load", "0", "-9.8", "--points", "5"]
+    data, _ = run_json(capsys, *args)
+    assert len(data["curves"]) == 2
+    assert [c["load"] for c in data["curves"]] == [[0.0, 0.0], [0.0, -9.8]]
+    assert all(len(c["tau1"]) == 5 and len(c["tau2"]) == 5 for c in data["curves"])
+    assert data["curves"][0]["tau1"][0] == pytest.approx(9.21, abs=0.005)
+    assert data["curves"][1]["tau1"][0] == pytest.approx(18.97, abs=0.005)
+
+    png = tmp_path / "out.png"
+    code, _, err = run(capsys, *args, "--plot", str(png))
+    assert code == 0, err
+    assert png.read_bytes()[:8] == PNG_MAGIC
+
+    txt = tmp_path / "out.txt"
+    assert_user_error(*run(capsys, *args, "--plot", str(txt)))
+    assert not txt.exists()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out.png"]  # no temporary left over
+
+
+# ---- analyze --------------------------------------------------------------------------------
+def test_analyze_writes_figures_and_summary(capsys, tmp_path):
+    out = tmp_path / "report"
+    code, _, err = run(capsys, "analyze", *PROTO, "--out", str(out))
+    assert code == 0, err
+    names = {p.name for p in out.iterdir()}
+    assert names == {"mechanism.png", "mechanism.svg", "torque_curve.png", "torque_curve.svg",
+                     "summary.json"}
+    assert (out / "mechanism.png").read_bytes()[:8] == PNG_MAGIC
+    assert (out / "torque_curve.png").read_bytes()[:8] == PNG_MAGIC
+    assert b"<svg" in (out / "mechanism.svg").read_bytes()[:2000]
+    summary = json.loads((out / "summary.json").read_text(encoding="utf-8"))
+    assert isinstance(summary, dict) and summary
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]  # scratch removed
+
+
+def test_analyze_into_a_file_is_a_user_error(capsys, tmp_path):
+    blocker = tmp_path / "file"
+    blocker.write_text("keep")
+    assert_user_error(*run(capsys, "analyze", *PROTO, "--out", str(blocker)))
+    assert blocker.read_text() == "keep"
+
+
+# ---- postures -------------------------------------------------------------------------------
+@pytest.mark.parametrize("command", ["kinematics", "statics", "deform"])
+def test_posture_outside_limits_is_evaluated_and_flagged(capsys, command):
+    code, out, err = run(capsys, command, *PROTO, "--q1", "2", "--q2", "178", "--json")
+    assert code == 0
+    assert err.startswith("note:") and "error" not in err
+    data = json.loads(out)
+    assert data["within_limits"] is False
+    assert data["limit_violations"]
+
+
+@pytest.mark.parametrize("q1, q2", [("100", "90"), ("90", "90"), ("nan", "100"), ("10", "190"),
+                                    ("0", "90"), ("-5", "90"), ("10", "inf")])
+def test_impossible_posture_is_an_error(capsys, q1, q2):
+    for command in ("kinematics", "statics"):
+        assert_user_error(*run(capsys, command, *PROTO, "--q1", q1, "--q2", q2, "--json"))
+
+
+# ---- errors ---------------------------------------------------------------------------------
+ERRORS = {
+    "unknown preset": ["kinematics", "--design", "nope", *CONTRACTED],
+    "missing file": ["kinematics", "--design", "{tmp}/missing.toml", *CONTRACTED],
+    "bad toml file": ["statics", "--design", "{tmp}/bad.toml", *CONTRACTED],
+    "invalid design file": ["statics", "--design", "{tmp}/invalid.toml", *CONTRACTED],
+    "design is a directory": ["statics", "--design", "{tmp}", *CONTRACTED],
+    "ik unreachable": ["kinematics", *PROTO, "--ik", "2.5", "0"],
+    "ik non-finite": ["kinematics", *PROTO, "--ik", "nan", "1"],
+    "ik and q1": ["kinematics", *PROTO, "--ik", "0", "1", "--q1", "5"],
+    "missing q1": ["kinematics", *PROTO, "--q2", "175"],
+    "missing q1 statics": ["statics", *PROTO, "--q2", "175"],
+    "missing design": ["kinematics", *CONTRACTED],
+    "unknown option": ["kinematics", *PROTO, *CONTRACTED, "--bogus"],
+    "unknown command": ["kinematic", *PROTO],
+    "bad clearance unit": ["deform", *PROTO, *CONTRACTED, "--clearance", "10furlongs"],
+    "clearance not a number": ["deform", *PROTO, *CONTRACTED, "--clearance", "tight"],
+    "negative clearance": ["deform", *PROTO, *CONTRACTED, "--clearance", "-1um"],
+    "bad model": ["deform", *PROTO, *CONTRACTED, "--model", "magic"],
+    "deform bad plot suffix": ["deform", *PROTO, *CONTRACTED, "--plot", "{tmp}/fig.txt"],
+    "points 1": ["torque-curve", *PROTO, "--points", "1"],
+    "points not int": ["torque-curve", *PROTO, "--points", "many"],
+    "torque-curve one load value": ["torque-curve", *PROTO, "--load", "0"],
+    "torque-curve load not numbers": ["torque-curve", *PROTO, "--load", "a", "b"],
+    "torque-curve load nan": ["torque-curve", *PROTO, "--load", "nan", "0"],
+    "torque-curve stray argument": ["torque-curve", *PROTO, "extra"],
+    "statics one load value": ["statics", *PROTO, *CONTRACTED, "--load", "0"],
+    "statics load not numbers": ["statics", *PROTO, *CONTRACTED, "--load", "a", "b"],
+    "statics load inf": ["statics", *PROTO, *CONTRACTED, "--load", "inf", "0"],
+    "design show unknown": ["design", "show", "nope"],
+}
+
+
+@pytest.fixture
+def error_files(tmp_path):
+    (tmp_path / "bad.toml").write_text('name = "x"\n[scissor\n', encoding="utf-8")
+    (tmp_path / "invalid.toml").write_text('name = "x"\n', encoding="utf-8")
+    return tmp_path
+
+
+@pytest.mark.parametrize("argv", ERRORS.values(), ids=ERRORS.keys())
+def test_user_mistakes_give_one_error_line(capsys, error_files, argv):
+    argv = [a.replace("{tmp}", str(error_files)) for a in argv]
+    before = sorted(p.name for p in error_files.iterdir())
+    line = assert_user_error(*run(capsys, *argv))
+    assert len(line) > len("error: ")
+    assert sorted(p.name for p in error_files.iterdir()) == before  # nothing written
+
+
+def test_error_messages_name_the_problem(capsys, error_files):
+    line = assert_user_error(*run(capsys, "statics", "--design", str(error_files / "invalid.toml"),
+                                  *CONTRACTED))
+    assert "required key is missing" in line
+    line = assert_user_error(*run(capsys, "kinematics", *PROTO, "--ik", "2.5", "0"))
+    assert "reachable" in line
+    line = assert_user_error(*run(capsys, "deform", *PROTO, *CONTRACTED,
+                                  "--clearance", "10furlongs"))
+    assert "--clearance" in line and "furlongs" in line
+
+
+# ---- the real executable --------------------------------------------------------------------
+def _mera(*argv: str, cwd) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "mera", *argv], capture_output=True, text=True,
+                          timeout=60, cwd=cwd)
+
+
+@pytest.mark.parametrize("argv", [
+    ["kinematics", "--design", "iros2019", "--ik", "2.5", "0"],
+    ["statics", "--design", "missing.toml", "--q1", "5", "--q2", "175"],
+    ["torque-curve", "--design", "iros2019", "--points", "5", "--plot", "out.txt"],
+], ids=["unreachable", "missing-file", "bad-plot-suffix"])
+def test_executable_reports_user_errors(tmp_path, argv):
+    proc = _mera(*argv, cwd=tmp_path)
+    assert proc.returncode == 2
+    assert proc.stdout == ""
+    lines = proc.stderr.splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error: ")
+    assert "Traceback" not in proc.stderr
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_executable_success(tmp_path):
+    proc = _mera("statics", "--design", "iros2019", "--q1", "5", "--q2", "175", "--json",
+                 cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    assert json.loads(proc.stdout)["motor_torque"][0] == pytest.approx(9.21, abs=0.005)
