@@ -132,9 +132,12 @@ def format_summary(s: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
-def write_figures(design: ScissorDesign, load, out: str | Path) -> list[Path]:
+def write_figures(design: ScissorDesign, load, out: str | Path,
+                  summary: dict[str, Any] | None = None) -> list[Path]:
     """Mechanism (undeformed/deformed at the contracted posture) and torque-curve figures,
-    PNG and SVG, written into ``out`` only once all are complete."""
+    PNG and SVG, and ``summary.json`` (when given), moved into ``out`` only once all are
+    complete."""
+    from .output import dumps
     from .plotting import mechanism_figure, save_figure, torque_curve_figure
 
     q1, q2 = design.contracted_posture
@@ -147,4 +150,7 @@ def write_figures(design: ScissorDesign, load, out: str | Path) -> list[Path]:
             save_figure(mechanism_figure(design, deformed, load), scratch / f"mechanism.{suffix}")
             save_figure(torque_curve_figure(design, curve), scratch / f"torque_curve.{suffix}")
             names += [f"mechanism.{suffix}", f"torque_curve.{suffix}"]
+        if summary is not None:
+            summary["figures"] = [str(Path(out) / name) for name in names]
+            (scratch / "summary.json").write_text(dumps(summary) + "\n", encoding="utf-8")
     return [Path(out) / name for name in names]

@@ -18,7 +18,7 @@ import typer
 from . import kinematics as kin
 from .design import ScissorDesign, resolve_design
 from .errors import MeraError
-from .output import dumps, table, write_text_atomic
+from .output import dumps, table
 from .units import parse_quantity
 
 app = typer.Typer(
@@ -43,6 +43,13 @@ LoadOpt = Annotated[
 
 class Model(str, Enum):
     paper = "paper"
+    nonlinear = "nonlinear"
+
+
+def _status(closed: bool, failed_segment: int) -> str:
+    if closed:
+        return "ok"
+    return "no_equilibrium" if failed_segment == 0 else "singular"
 
 
 def _posture(design: ScissorDesign, q1_deg: float | None, q2_deg: float | None):
@@ -245,6 +252,10 @@ def statics(
 
 # ---- deformation ----------------------------------------------------------------------------
 def _deform(d: ScissorDesign, q1: float, q2: float, w, clearance_m, model: Model):
+    if model is Model.nonlinear:
+        from .deformation.nonlinear import deform_nonlinear
+
+        return deform_nonlinear(d, q1, q2, w, clearance=clearance_m)
     from .deformation import deform_paper
 
     return deform_paper(d, q1, q2, w, clearance=clearance_m)
@@ -272,7 +283,11 @@ def deform(
     plot: Annotated[Optional[Path], typer.Option("--plot", help="Figure file (.png/.svg).")] = None,
     json_out: JsonOpt = False,
 ) -> None:
-    """Deformed joint positions, tip displacement and segment opening angles."""
+    """Deformed joint positions, tip displacement and segment opening angles.
+
+    ``--model paper``: the paper's eqs. 16-23; ``--model nonlinear``: the large-deflection
+    frame with pin clearance (holding torques on the deformed frame).
+    """
     d = resolve_design(design)
     q1r, q2r = _posture(d, q1, q2)
     w = _load(load)
@@ -289,6 +304,7 @@ def deform(
         "q2_deg": math.degrees(q2r),
         "load": w,
         "clearance": ga,
+        "status": _status(bool(r.closed), int(r.failed_segment)),
         "closed": bool(r.closed),
         "failed_segment": None if int(r.failed_segment) < 0 else int(r.failed_segment),
         "within_limits": not outside,
@@ -314,7 +330,9 @@ def deform(
         f"{d.name}: {r.model} model, q1 = {data['q1_deg']:.4f}°, q2 = {data['q2_deg']:.4f}°, "
         f"load = ({w[0]:g}, {w[1]:g}) N, clearance = {ga * 1e6:g} µm"
     )
-    if not data["closed"]:
+    if data["status"] == "no_equilibrium":
+        typer.echo("no stable equilibrium: the frame snaps through (it locks) at this posture")
+    elif data["status"] == "singular":
         typer.echo(f"the frame does not close: segment {data['failed_segment']} is driven past 180°")
     typer.echo(f"tip displacement = ({tip[0]:.4g}, {tip[1]:.4g}) mm")
     typer.echo(f"motor torque: τ1 = {r.motor_torque[0]:.6g} N·m, τ2 = {r.motor_torque[1]:.6g} N·m")
@@ -408,6 +426,128 @@ def torque_curve_cmd(
     typer.echo(table(rows, header))
 
 
+# ---- singularity analysis ---------------------------------------------------------------
+def _run_extension(design: str, load, clearance: str | None, points: int, model: Model):
+    from .singularity import simulate_extension
+
+    d = resolve_design(design)
+    if points < 2:
+        raise MeraError("--points: need at least 2")
+    return simulate_extension(d, _load(load), _clearance(d, clearance), points, model.value)
+
+
+ClearanceOpt = Annotated[
+    Optional[str], typer.Option("--clearance", help="Joint clearance Ga (m, or e.g. 10um).")
+]
+ExtModelOpt = Annotated[Model, typer.Option("--model", help="Deformation model.")]
+PointsOpt = Annotated[int, typer.Option("--points", help="Postures along the extension.")]
+
+
+@app.command()
+def extend(
+    design: DesignOpt,
+    load: LoadOpt = (0.0, 0.0),
+    clearance: ClearanceOpt = None,
+    points: PointsOpt = 25,
+    model: ExtModelOpt = Model.nonlinear,
+    plot: Annotated[Optional[Path], typer.Option("--plot", help="Figure file (.png/.svg).")] = None,
+    json_out: JsonOpt = False,
+) -> None:
+    """Simulate the extension from the contracted posture: opening angles, holding torque
+    (rigid and deformed) against the motor limit, and the lost motion from clearance."""
+    _check_figure_path(plot)
+    run = _run_extension(design, load, clearance, points, model)
+    if plot is not None:
+        from .plotting import extension_figure, save_figure
+
+        save_figure(extension_figure(run), plot)
+    steps = []
+    for i in range(points):
+        steps.append({
+            "q1_deg": math.degrees(run.q1[i]),
+            "q2_deg": math.degrees(run.q2[i]),
+            "base_angle_deg": math.degrees(run.base_angle[i]),
+            "length": run.length[i],
+            "solved": bool(run.solved[i]),
+            "rigid_motor_torque": run.rigid_torque[i],
+            "motor_torque": run.torque[i],
+            "opening_angle_deg": np.degrees(run.result.opening_angle[i]),
+            "tip_displacement": run.result.tip_displacement[i],
+            "lost_motion": run.lost_motion[i],
+        })
+    data = {
+        "design": run.design.name,
+        "model": run.model,
+        "load": run.load,
+        "clearance": run.clearance,
+        "motor_limit": run.design.motors.continuous_torque,
+        "steps": steps,
+    }
+    if json_out:
+        typer.echo(dumps(data))
+        return
+    typer.echo(
+        f"{run.design.name}: extension with the {run.model} model, load ({run.load[0]:g}, "
+        f"{run.load[1]:g}) N, clearance {run.clearance * 1e6:g} µm"
+    )
+    rows = []
+    for st in steps:
+        rows.append([
+            st["base_angle_deg"], st["length"], float(st["rigid_motor_torque"][0]),
+            float(st["motor_torque"][0]), float(np.nanmax(st["opening_angle_deg"])) if st["solved"] else math.nan,
+            float(st["lost_motion"][1] * 1e3), "yes" if st["solved"] else "NO EQUILIBRIUM",
+        ])
+    typer.echo(table(rows, ["Δ (deg)", "length (m)", "τ1 rigid", "τ1 deformed",
+                            "max opening (deg)", "lost motion y (mm)", "equilibrium"]))
+
+
+@app.command()
+def singularity(
+    design: DesignOpt,
+    load: LoadOpt = (0.0, 0.0),
+    clearance: ClearanceOpt = None,
+    reserve: Annotated[float, typer.Option("--reserve", help="Torque reserve, fraction of the motor's continuous torque kept free.")] = 0.0,
+    points: PointsOpt = 25,
+    model: ExtModelOpt = Model.nonlinear,
+    json_out: JsonOpt = False,
+) -> None:
+    """Will the design extend? Margins to 180°, peak holding torque and a verdict:
+    extends, over_torque, singular or no_equilibrium."""
+    from .singularity import judge
+
+    if not (0.0 <= reserve < 1.0) or not math.isfinite(reserve):
+        raise MeraError("--reserve: must be a fraction in [0, 1)")
+    run = _run_extension(design, load, clearance, points, model)
+    data = judge(run, reserve).to_dict()
+    if json_out:
+        typer.echo(dumps(data))
+        return
+    words = {
+        "extends": "EXTENDS: stable, within torque and away from 180° all the way",
+        "over_torque": "OVER TORQUE: a holding torque exceeds the motor limit",
+        "singular": "SINGULAR: a segment is driven to 180°",
+        "no_equilibrium": "LOCKS: no stable equilibrium (the frame snaps through)",
+    }
+    typer.echo(f"{data['design']}: {words[data['verdict']]}")
+    fp = data["failure_posture"]
+    if fp:
+        typer.echo(f"  first failure at q1 = {fp['q1_deg']:.2f}°, q2 = {fp['q2_deg']:.2f}°")
+    allowed = data["allowed_torque"]
+    peak = data["peak_torque"]
+    typer.echo(
+        f"  peak holding torque {peak:.3f} N·m (rigid {data['peak_rigid_torque']:.3f})"
+        if peak is not None else "  no posture solved"
+    )
+    if allowed is not None:
+        typer.echo(f"  allowed torque {allowed:.3f} N·m")
+    if data["min_margin_deg"] is not None:
+        typer.echo(f"  smallest margin to 180°: {data['min_margin_deg']:.3f}°")
+    typer.echo(table(
+        [[s["k"], s["margin_contracted_deg"], s["min_margin_deg"]] for s in data["segments"]],
+        ["segment", "margin contracted (deg)", "min margin along (deg)"],
+    ))
+
+
 # ---- analyze --------------------------------------------------------------------------------
 @app.command()
 def analyze(
@@ -425,8 +565,7 @@ def analyze(
     if out is not None:
         from .analysis import write_figures
 
-        summary["figures"] = [str(p) for p in write_figures(d, w, out)]
-        write_text_atomic(Path(out) / "summary.json", dumps(summary) + "\n")
+        write_figures(d, w, out, summary)
     if json_out:
         typer.echo(dumps(summary))
         return

@@ -11,16 +11,21 @@ from .kinematics import tilt_and_length
 from .statics import motor_torques
 
 
-def extension_path(design: ScissorDesign, points: int = 101, tilt: float = np.pi / 2):
+def extension_path(design: ScissorDesign, points: int = 101, tilt: float = np.pi / 2,
+                   cluster: bool = False):
     """Postures from the contracted (Delta = max base angle) to the fully extended one
     (Delta = min base angle) at a fixed tilt (rad, default vertical).
 
-    Returns ``(q1, q2)``, rad, shape (points,).
+    ``cluster=True`` spaces the postures quadratically, densest at the contracted end where
+    the deformed frame changes fastest. Returns ``(q1, q2)``, rad, shape (points,).
     """
     if points < 2:
         raise ValueError("an extension path needs at least 2 points")
     lim = design.limits
-    delta = np.radians(np.linspace(lim.max_base_angle_deg, lim.min_base_angle_deg, points))
+    t = np.linspace(0.0, 1.0, points)
+    if cluster:
+        t = t**2
+    delta = np.radians(lim.max_base_angle_deg + t * (lim.min_base_angle_deg - lim.max_base_angle_deg))
     return tilt - 0.5 * delta, tilt + 0.5 * delta
 
 

@@ -38,6 +38,9 @@ def save_figure(fig, path: str | Path) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}-", suffix=path.suffix, dir=path.parent)
     os.close(fd)
+    umask = os.umask(0)
+    os.umask(umask)
+    os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes 0600; a figure is an ordinary file
     try:
         fig.savefig(tmp, dpi=130, bbox_inches="tight")
         os.replace(tmp, path)
@@ -128,4 +131,49 @@ def torque_curve_figure(design: ScissorDesign, curve: TorqueCurve):
     ax.set_title(f"{design.name}: motor torque along the vertical extension ({loads})", fontsize=9)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7, ncols=2)
+    return fig
+
+
+def extension_figure(run):
+    """Opening angles, holding torques and lost motion along the extension (section V)."""
+    design = run.design
+    delta = np.degrees(run.base_angle)
+    fig, axes = plt.subplots(3, 1, figsize=(7, 9), sharex=True)
+    ax = axes[0]
+    excess = np.degrees(run.result.opening_angle - run.base_angle[:, None])
+    for k in range(excess.shape[1]):
+        ax.plot(delta, excess[:, k], lw=1.2, marker=".", label=f"segment {k + 1}")
+    ax.set_ylabel("opening beyond ideal Δ (deg)")
+    margin = np.degrees(np.nanmin(run.margin[run.solved])) if run.solved.any() else np.nan
+    ax.set_title(f"smallest margin to 180° along the path: {margin:.2f}°", fontsize=9)
+    ax.legend(fontsize=7, ncols=4)
+    ax = axes[1]
+    ax.plot(delta, run.rigid_torque[:, 0], color="0.5", lw=1.5, label="τ1 rigid (paper statics)")
+    ax.plot(delta, run.torque[:, 0], color="tab:blue", lw=1.5, label=f"τ1 deformed ({run.model})")
+    limit = design.motors.continuous_torque
+    if limit is not None:
+        ax.axhline(limit, color="tab:red", ls=":", lw=1, label="motor continuous torque")
+    unsolved = ~run.solved
+    if unsolved.any():
+        for x in delta[unsolved]:
+            ax.axvline(x, color="tab:red", alpha=0.15, lw=4)
+        ax.plot([], [], color="tab:red", alpha=0.3, lw=4, label="no equilibrium")
+    ax.set_ylabel("holding torque (N·m)")
+    ax.legend(fontsize=7)
+    ax = axes[2]
+    ax.plot(delta, run.lost_motion[:, 1] * 1e3, color="tab:purple", lw=1.5,
+            label="lost motion from clearance, vertical")
+    ax.plot(delta, run.result.tip_displacement[:, 1] * 1e3, color="tab:green", lw=1.2,
+            label="total tip displacement, vertical")
+    ax.set_ylabel("tip displacement (mm)")
+    ax.set_xlabel("base-link angle Δ = q2 − q1 (deg)  — contracted → extended")
+    ax.legend(fontsize=7)
+    ax.invert_xaxis()
+    for a in axes:
+        a.grid(alpha=0.3)
+    fig.suptitle(
+        f"{design.name}: extension, {describe_load(run.load)}, clearance {run.clearance * 1e6:g} µm",
+        fontsize=10,
+    )
+    fig.tight_layout()
     return fig

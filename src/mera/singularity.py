@@ -75,7 +75,7 @@ def simulate_extension(design: ScissorDesign, load=(0.0, 0.0), clearance: float 
     """Solve the extension path (contracted -> extended) with and without clearance."""
     ga = design.joints.clearance if clearance is None else float(clearance)
     load = np.asarray(load, dtype=float)
-    q1, q2 = extension_path(design, points)
+    q1, q2 = extension_path(design, points, cluster=True)
     if model == "nonlinear":
         solver = FrameSolver(design)
         run = lambda g: deform_nonlinear(design, q1, q2, load, g, solver=solver)  # noqa: E731
