@@ -15,13 +15,14 @@ is free up to ``|d| = Ga``, then bears with a stiff penalty: energy
 Solution path, per posture (all postures of a batch iterate together):
 
 1. load stepping with Ga = 0 (the loads are ramped in ``load_steps`` increments; each
-   increment Newton with backtracking line search on the residual);
+   increment Newton with a backtracking line search on the total potential energy);
 2. gap continuation: with the full load, Ga is opened in ``gap_steps`` increments. Every pin
    of the statically determinate frame is loaded, so it stays in contact and slides to the
    side the load pushes it to: the regime the paper's eqs. (20)-(21) describe.
 
 A posture whose Newton iterations do not converge, or whose converged equilibrium has a
-non-positive-definite stiffness (past a limit point: snap-through), has no equilibrium
+non-positive-definite stiffness (past a limit point: snap-through), is solved again from
+scratch with finer load and gap increments; if it fails again it has no equilibrium
 (``converged = False``): its result is NaN and the load factor reached is reported. A segment
 whose opening angle reaches 180 deg is reported by the caller (``failed_segment``).
 
@@ -38,6 +39,7 @@ import numpy as np
 from ..design import ScissorDesign
 from ..kinematics import JointPositions, check_postures
 from ..statics import solve_statics
+from .blocksolve import BlockTridiagonal
 from .frame import Frame, build_frame
 from .result import DeformationResult
 
@@ -182,9 +184,18 @@ class FrameSolver:
         self.max_iterations = max_iterations
         fixed = self.frame.fixed_dofs
         self.free = np.setdiff1d(np.arange(self.frame.n_dof), fixed)
+        # one block per segment: base links with segment 0, links a_k, b_k with segment k
+        n = self.frame.n_dof
+        free_pairs = (self.free[:, None] * n + self.free[None, :]).reshape(-1)
+        # scatter straight into the reduced (free x free) tangent: no copies per iteration
+        self._assemble_free = self.frame.assemble_tangent.tocsc()[:, free_pairs].tocsr()
+        segment_of_node = (self.frame.node_link // 2)
+        self.blocks = BlockTridiagonal(np.repeat(segment_of_node, 3)[self.free])
 
     # ---- assembly ---------------------------------------------------------------------------
     def internal(self, X, u, gap, need_tangent=True, bilateral=False):
+        """Internal forces (B, 3N) and the tangent on the free DOFs (B, M, M), M = 3N - 2;
+        without the tangent, the strain energy (B,) in its place."""
         f_el, K_el = corotational_beam(X, u, self.frame, need_tangent)
         f_pin, K_pin, _ = clearance_pin(u, self.frame, self.k_pin, gap, need_tangent, bilateral)
         batch = u.shape[0]
@@ -196,8 +207,8 @@ class FrameSolver:
         if not need_tangent:
             return F, K_el.sum(axis=-1) + K_pin.sum(axis=-1)  # strain energy, J
         mat = np.concatenate([K_el.reshape(batch, -1), K_pin.reshape(batch, -1)], axis=1)
-        n = self.frame.n_dof
-        K = (self.frame.assemble_tangent.T @ mat.T).T.reshape(batch, n, n)
+        m = len(self.free)
+        K = (self._assemble_free.T @ mat.T).T.reshape(batch, m, m)
         return F, K
 
     def external(self, batch_load: np.ndarray) -> np.ndarray:
@@ -207,6 +218,25 @@ class FrameSolver:
         F[:, :, 1] = -self.frame.weights
         F[:, self.frame.tip_node, :2] += batch_load
         return F.reshape(B, -1)
+
+    def _solve(self, Kff: np.ndarray, rhs: np.ndarray, want_inertia: bool = False):
+        """Block-tridiagonal solve; a posture whose matrix is singular gets NaN."""
+        try:
+            return self.blocks.solve(Kff, rhs, want_inertia)
+        except np.linalg.LinAlgError:
+            pass
+        x = np.full_like(rhs, np.nan)
+        lowest = np.full(len(rhs), -np.inf)
+        for b in range(len(rhs)):  # rare: isolate the singular postures
+            try:
+                out = self.blocks.solve(Kff[b : b + 1], rhs[b : b + 1], want_inertia)
+            except np.linalg.LinAlgError:
+                continue
+            if want_inertia:
+                x[b], lowest[b] = out[0][0], out[1][0]
+            else:
+                x[b] = out[0]
+        return (x, lowest) if want_inertia else x
 
     # ---- Newton -----------------------------------------------------------------------------
     def _newton(self, X, u, F_ext, gap, active, bilateral=False):
@@ -233,16 +263,8 @@ class FrameSolver:
                 break
             todo, residual, K, norm = todo[keep], residual[keep], K[keep], norm[keep]
             scale = scale[keep]
-            Kff = K[:, free][:, :, free]
-            try:
-                step = -np.linalg.solve(Kff, residual[..., None])[..., 0]
-            except np.linalg.LinAlgError:
-                step = np.zeros_like(residual)
-                for b in range(len(todo)):  # rare: isolate the singular postures
-                    try:
-                        step[b] = -np.linalg.solve(Kff[b], residual[b])
-                    except np.linalg.LinAlgError:
-                        step[b] = np.nan
+            with np.errstate(all="ignore"):
+                step = -self._solve(K, residual)
             step = np.where(np.isfinite(step), step, 0.0)
             # backtracking (Armijo) on the total potential energy: the loads are conservative
             _, energy0 = self.internal(X[todo], u[todo], gap, False, bilateral)
@@ -299,12 +321,32 @@ class FrameSolver:
         rhs = (self.frame.assemble_force.T @ vec.T).T
         free = self.free
         du = np.zeros_like(u)
-        Kff = K[:, free][:, :, free]
-        du[:, free] = np.linalg.solve(Kff, rhs[:, free, None])[..., 0]
-        return du
+        with np.errstate(all="ignore"):
+            du[:, free] = self._solve(K, rhs[:, free])
+        return np.where(np.isfinite(du), du, 0.0)
 
-    def solve(self, q1, q2, load, clearance: float, load_steps: int = 8, gap_steps: int = 2):
-        """Equilibria of a flat batch of postures (q1, q2: (B,), load: (B, 2))."""
+    def solve(self, q1, q2, load, clearance: float, load_steps: int = 1, gap_steps: int = 2,
+              retry_steps: int = 8) -> FrameSolution:
+        """Equilibria of a flat batch of postures (q1, q2: (B,), load: (B, 2)).
+
+        The whole batch first takes the cheap path (``load_steps`` load increments,
+        ``gap_steps`` gap increments); postures that fail are solved again from scratch with
+        ``retry_steps`` increments of each, so that only a real fold ends as no equilibrium.
+        """
+        first = self._solve_once(q1, q2, load, clearance, load_steps, gap_steps)
+        failed = np.flatnonzero(~first.converged)
+        if len(failed) == 0 or retry_steps <= max(load_steps, gap_steps):
+            return first
+        again = self._solve_once(q1[failed], q2[failed], load[failed], clearance,
+                                 retry_steps, retry_steps)
+        merged = {}
+        for name in ("u", "holding_torque", "pin_displacement", "converged", "load_factor"):
+            value = getattr(first, name).copy()
+            value[failed] = getattr(again, name)
+            merged[name] = value
+        return FrameSolution(X=first.X, iterations=first.iterations + again.iterations, **merged)
+
+    def _solve_once(self, q1, q2, load, clearance: float, load_steps: int, gap_steps: int):
         X = self.frame.positions(q1, q2)
         B = len(q1)
         u = np.zeros((B, self.frame.n_dof))
@@ -338,11 +380,11 @@ class FrameSolver:
         if np.any(alive):
             idx = np.flatnonzero(alive)
             _, K = self.internal(X[idx], u[idx], clearance)
-            Kff = K[:, self.free][:, :, self.free]
-            scale = np.abs(np.diagonal(Kff, axis1=1, axis2=2)).max(axis=1)
-            Kn = Kff / scale[:, None, None]
-            lowest = np.linalg.eigvalsh(0.5 * (Kn + np.swapaxes(Kn, 1, 2)))[:, 0]
-            unstable = lowest < -1e-12
+            free = self.free
+            with np.errstate(all="ignore"):
+                _, lowest = self._solve(K, np.zeros((len(idx), len(free))),
+                                        want_inertia=True)
+            unstable = ~(lowest > -1e-12)
             alive[idx[unstable]] = False
         F_int, _ = self.internal(X, u, clearance, need_tangent=False)
         roots = self.frame.fixed_dofs
@@ -356,7 +398,7 @@ class FrameSolver:
 
 
 def deform_nonlinear(design: ScissorDesign, q1, q2, load=(0.0, 0.0), clearance=None, *,
-                     elements_per_half: int = 1, load_steps: int = 8, gap_steps: int = 2,
+                     elements_per_half: int = 1, load_steps: int = 1, gap_steps: int = 2,
                      solver: FrameSolver | None = None) -> DeformationResult:
     """Large-deflection deformation with clearance for a batch of postures (module notes).
 

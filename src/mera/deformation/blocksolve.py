@@ -1,0 +1,71 @@
+"""Batched block-tridiagonal solves for the scissor frame's tangent stiffness.
+
+The scissor is a chain: the nodes of segment k (links a_k, b_k) couple only to each other and,
+through the hinges D_k / E_k, to segments k - 1 and k + 1. With the frame's natural node order
+(base links, then a_1, b_1, a_2, b_2, ...) the stiffness is block tridiagonal with one block
+per segment (about 18 DOFs), so a block Thomas elimination costs ~n blocks x 18^3 instead of
+(6n)^3 per posture, and loops over blocks, never over postures.
+
+Elimination without pivoting across blocks is stable for the symmetric positive-definite
+matrices of stable equilibria. The pivot blocks are the Schur complements of a block LDL^T
+factorisation, so by Sylvester's law of inertia the matrix is positive definite exactly when
+every pivot block is: :meth:`BlockTridiagonal.solve` returns that test for free.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+class BlockTridiagonal:
+    """The block partition of a set of DOFs (each block contiguous in the given order)."""
+
+    def __init__(self, block_of_dof: np.ndarray):
+        """``block_of_dof``: (M,) block index of each DOF of the reduced system, nondecreasing."""
+        block_of_dof = np.asarray(block_of_dof)
+        if np.any(np.diff(block_of_dof) < 0):
+            raise ValueError("blocks must be contiguous and ordered")
+        edges = np.flatnonzero(np.diff(block_of_dof)) + 1
+        self.slices = [slice(a, b) for a, b in zip(np.r_[0, edges], np.r_[edges, len(block_of_dof)])]
+
+    def check_structure(self, K: np.ndarray) -> float:
+        """Largest |entry| outside the three block diagonals (0 for a valid partition)."""
+        mask = np.ones(K.shape[-2:], dtype=bool)
+        for i, si in enumerate(self.slices):
+            for j in (i - 1, i, i + 1):
+                if 0 <= j < len(self.slices):
+                    mask[si, self.slices[j]] = False
+        return float(np.abs(K[..., mask]).max()) if mask.any() else 0.0
+
+    def solve(self, K: np.ndarray, rhs: np.ndarray, want_inertia: bool = False):
+        """Solve ``K x = rhs`` for a batch: K (B, M, M), rhs (B, M).
+
+        Returns ``x`` (B, M), and with ``want_inertia`` also the smallest eigenvalue of the
+        pivot blocks, each scaled by its largest diagonal entry (B,): negative means K is not
+        positive definite.
+        """
+        s = self.slices
+        m = len(s)
+        pivots = [K[:, s[0], s[0]]]
+        reduced = [rhs[:, s[0]]]
+        for i in range(1, m):
+            lower = K[:, s[i], s[i - 1]]
+            upper = K[:, s[i - 1], s[i]]
+            # L = A_i P_{i-1}^{-1}, via one solve for [C_{i-1} | r_{i-1}]
+            both = np.concatenate([upper, reduced[i - 1][..., None]], axis=-1)
+            sol = np.linalg.solve(pivots[i - 1], both)
+            pivots.append(K[:, s[i], s[i]] - lower @ sol[..., :-1])
+            reduced.append(rhs[:, s[i]] - (lower @ sol[..., -1:])[..., 0])
+        x = np.empty_like(rhs)
+        x[:, s[-1]] = np.linalg.solve(pivots[-1], reduced[-1][..., None])[..., 0]
+        for i in range(m - 2, -1, -1):
+            r = reduced[i] - (K[:, s[i], s[i + 1]] @ x[:, s[i + 1], None])[..., 0]
+            x[:, s[i]] = np.linalg.solve(pivots[i], r[..., None])[..., 0]
+        if not want_inertia:
+            return x
+        lowest = np.full(len(rhs), np.inf)
+        for p in pivots:
+            scale = np.abs(np.diagonal(p, axis1=-2, axis2=-1)).max(axis=-1)
+            sym = 0.5 * (p + np.swapaxes(p, -1, -2)) / scale[:, None, None]
+            lowest = np.minimum(lowest, np.linalg.eigvalsh(sym)[:, 0])
+        return x, lowest
