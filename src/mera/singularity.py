@@ -70,24 +70,38 @@ class ExtensionRun:
         return self.result.tip_displacement - self.no_gap.tip_displacement
 
 
-def simulate_extension(design: ScissorDesign, load=(0.0, 0.0), clearance: float | None = None,
-                       points: int = 25, model: str = "nonlinear") -> ExtensionRun:
-    """Solve the extension path (contracted -> extended) with and without clearance."""
+def simulate_extensions(design: ScissorDesign, loads, clearance: float | None = None,
+                        points: int = 25, model: str = "nonlinear",
+                        solver: FrameSolver | None = None) -> list[ExtensionRun]:
+    """The extension path for several tip loads at once (K loads x P postures in one batch),
+    each solved with and without clearance. Returns one :class:`ExtensionRun` per load."""
     ga = design.joints.clearance if clearance is None else float(clearance)
-    load = np.asarray(load, dtype=float)
+    loads = np.atleast_2d(np.asarray(loads, dtype=float))
     q1, q2 = extension_path(design, points, cluster=True)
+    Q1 = np.broadcast_to(q1, (len(loads), points))
+    Q2 = np.broadcast_to(q2, (len(loads), points))
+    W = np.broadcast_to(loads[:, None, :], (len(loads), points, 2))
     if model == "nonlinear":
-        solver = FrameSolver(design)
-        run = lambda g: deform_nonlinear(design, q1, q2, load, g, solver=solver)  # noqa: E731
+        solver = solver or FrameSolver(design)
+        run = lambda g: deform_nonlinear(design, Q1, Q2, W, g, solver=solver)  # noqa: E731
     elif model == "paper":
-        run = lambda g: deform_paper(design, q1, q2, load, g)  # noqa: E731
+        run = lambda g: deform_paper(design, Q1, Q2, W, g)  # noqa: E731
     else:
         raise ValueError(f"unknown model {model!r}")
     with_gap = run(ga)
     no_gap = run(0.0) if ga > 0 else with_gap
     _, length = tilt_and_length(design.total_length, q1, q2)
-    return ExtensionRun(design=design, model=model, load=load, clearance=ga, q1=q1, q2=q2,
-                        length=length, result=with_gap, no_gap=no_gap)
+    return [
+        ExtensionRun(design=design, model=model, load=loads[k], clearance=ga, q1=q1, q2=q2,
+                     length=length, result=with_gap.select(k), no_gap=no_gap.select(k))
+        for k in range(len(loads))
+    ]
+
+
+def simulate_extension(design: ScissorDesign, load=(0.0, 0.0), clearance: float | None = None,
+                       points: int = 25, model: str = "nonlinear") -> ExtensionRun:
+    """Solve the extension path (contracted -> extended) with and without clearance."""
+    return simulate_extensions(design, [load], clearance, points, model)[0]
 
 
 @dataclass(frozen=True)

@@ -8,9 +8,10 @@ the clearance too). Loads keep their direction (gravity, tip load).
 
 Pin law: the relative displacement ``d`` of the forward link's hole from the back link's pin
 is free up to ``|d| = Ga``, then bears with a stiff penalty: energy
-``k/2 (|d| - Ga)_+^2`` with ``k = pin_stiffness * E A / l_min``, plus a vanishing
-``k_free = 1e-9 k`` inside the gap so that an unloaded pin keeps the system regular (it costs
-``k_free Ga``, under 1 mN at the prototype's scale).
+``k/2 (|d| - Ga)_+^2`` with ``k = pin_stiffness * E A / l_min``. A pin that ends up unloaded
+inside its gap gets a vanishing ``k_free = 1e-9 k`` to keep the system regular (it costs
+``k_free Ga``, under 1 mN at the prototype's scale); it is used only in the final pass with
+the physical law, and only for postures where some pin does not bear.
 
 Solution path, per posture (all postures of a batch iterate together):
 
@@ -124,7 +125,8 @@ def clearance_pin(u: np.ndarray, frame: Frame, stiffness: float, gap: float,
     back, fwd = frame.pins[:, 0], frame.pins[:, 1]
     u_back = np.where((back >= 0)[:, None], U[..., np.maximum(back, 0), :2], 0.0)
     d = U[..., fwd, :2] - u_back
-    k_free = _FREE_RATIO * stiffness
+    # the in-gap regulariser only matters where a pin can be free: the unilateral law
+    k_free = _FREE_RATIO * stiffness if (gap > 0 and not bilateral) else 0.0
     rho = np.linalg.norm(d, axis=-1)
     safe = np.maximum(rho, 1e-300)
     if gap <= 0:
@@ -243,6 +245,8 @@ class FrameSolver:
         """Newton with backtracking from ``u`` for the postures in ``active`` (bool mask)."""
         free = self.free
         load_scale = np.maximum(np.abs(F_ext[:, free]).max(axis=1), 1e-3)
+        # the axial forces E A (l - l0)/l0 carry a round-off of about E A eps whatever the load
+        floor = 64 * np.finfo(float).eps * self.frame.axial_stiffness
         converged = np.zeros(len(u), dtype=bool)
         iterations = 0
         todo = np.flatnonzero(active)
@@ -255,7 +259,7 @@ class FrameSolver:
             residual = (F_int - Fa)[:, free]
             norm = np.abs(residual).max(axis=1)
             scale = np.maximum(self._magnitude, load_scale[todo])
-            done = norm < self.tolerance * scale
+            done = norm < np.maximum(self.tolerance * scale, floor)
             converged[todo[done]] = True
             keep = ~done
             if not np.any(keep):
@@ -287,7 +291,7 @@ class FrameSolver:
                 alpha = np.where(accepted, alpha, 0.5 * alpha)
             stuck = ~accepted
             # no step lowers a residual already near round-off: that is convergence
-            at_floor = stuck & (norm < 1e3 * self.tolerance * scale)
+            at_floor = stuck & (norm < np.maximum(1e3 * self.tolerance * scale, floor))
             converged[todo[at_floor]] = True
             stuck &= ~at_floor
             if np.any(stuck):
@@ -373,9 +377,13 @@ class FrameSolver:
                 alive &= ok
             # back to the physical (unilateral) law: where every pin bears this is already
             # converged; a pin that would need to pull is released and the rest re-balance
-            ok, it = self._newton(X, u, F_full, clearance, alive)
-            iterations += it
-            alive &= ok
+            _, _, d = clearance_pin(u, self.frame, self.k_pin, clearance, need_tangent=False)
+            bearing = (np.linalg.norm(d, axis=-1) >= clearance * (1 - 1e-9)).all(axis=-1)
+            polish = alive & ~bearing
+            if np.any(polish):
+                ok, it = self._newton(X, u, F_full, clearance, polish)
+                iterations += it
+                alive &= ok | ~polish
         # stability: the converged equilibrium must be a minimum of the potential energy
         if np.any(alive):
             idx = np.flatnonzero(alive)

@@ -32,6 +32,16 @@ class DeformationResult:
     closed: np.ndarray
     failed_segment: np.ndarray
 
+    def select(self, index) -> DeformationResult:
+        """The result for part of the batch (``index`` into the leading batch axes)."""
+        pick = lambda p: JointPositions(D=p.D[index], E=p.E[index], C=p.C[index])  # noqa: E731
+        return DeformationResult(
+            model=self.model, ideal=pick(self.ideal), positions=pick(self.positions),
+            opening_angle=self.opening_angle[index], motor_torque=self.motor_torque[index],
+            rigid_motor_torque=self.rigid_motor_torque[index], closed=self.closed[index],
+            failed_segment=self.failed_segment[index],
+        )
+
     @property
     def tip_displacement(self) -> np.ndarray:
         """Displacement of the tip pin C_n, m, B + (2,)."""

@@ -1,0 +1,321 @@
+"""The large-deflection model (:mod:`mera.deformation.nonlinear`) against independent routes.
+
+Every expected value comes from somewhere else than the solver under test: the OpenSeesPy FEM
+engine (linear and corotational), the paper model's closed-form bending (eqs. 17-18), the
+unit-load theorem on rigid-body statics, a hand closure of a one-segment frame, or the
+solver's own single-posture runs (batch independence).
+
+The FEM tests are marked ``fem`` and skipped when openseespy cannot be imported, unless
+``MERA_REQUIRE_FEM=1`` (then the module fails to import). The other tests always run.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+import os
+
+import numpy as np
+import pytest
+from scipy.optimize import fsolve
+
+from conftest import make_design
+from mera.deformation import deform_paper
+from mera.deformation.nonlinear import deform_nonlinear
+from mera.design import design_from_dict, resolve_design
+from mera.extension import extension_path
+from mera.kinematics import unit
+from mera.singularity import judge, simulate_extension
+from mera.statics import motor_torques, solve_statics
+
+try:
+    import openseespy.opensees  # noqa: F401
+
+    FEM_REASON = None
+except Exception as err:  # ImportError, or OSError when libblas3/liblapack3 are missing
+    FEM_REASON = f"openseespy is not importable ({type(err).__name__}: {err})"
+    if os.environ.get("MERA_REQUIRE_FEM") == "1":
+        pytest.fail(f"MERA_REQUIRE_FEM=1 but {FEM_REASON}", pytrace=False)
+
+requires_fem = pytest.mark.skipif(FEM_REASON is not None, reason=str(FEM_REASON))
+
+PROTO = resolve_design("iros2019")
+
+
+def build_and_solve(*args, **kwargs):
+    from mera.oracle.opensees import build_and_solve as solve
+
+    return solve(*args, **kwargs)
+
+
+def rel(actual, expected) -> float:
+    """Vector-norm relative error |actual - expected| / |expected| (last axis)."""
+    actual, expected = np.asarray(actual, float), np.asarray(expected, float)
+    return float(np.linalg.norm(actual - expected) / np.linalg.norm(expected))
+
+
+def weightless(design):
+    return design.with_changes(material={"density": 1e-30},
+                               joints={"mass_outer": 0.0, "mass_center": 0.0, "mass_tip": 0.0})
+
+
+def unit_load_lost_motion(design, q1, q2, load, ga) -> np.ndarray:
+    """Tip displacement of the clearances alone, linear regime: e . d_tip = -sum_j F_unit_j . g_j
+    over every pin (D_k, E_k, C_k and the shaft at O), g_j = -Ga unit(F_real_j) the forward
+    link's hole relative to the back link's pin (statics sign conventions)."""
+    real = solve_statics(design, q1, q2, load)
+    out = []
+    for e in np.eye(2):
+        probe = solve_statics(weightless(design), q1, q2, e)
+        work = 0.0
+        for F_unit, F_real in ((probe.force_D, real.force_D), (probe.force_E, real.force_E),
+                               (probe.force_C, real.force_C), (probe.reaction_O, real.reaction_O)):
+            size = np.linalg.norm(F_real, axis=-1, keepdims=True)
+            assert size.min() > 1e-3, "a pin carries (almost) no load: its contact is undefined"
+            work -= np.sum(F_unit * (-ga * F_real / size))
+        out.append(work)
+    return np.array(out)
+
+
+def lost_motion(design, q1, q2, load, ga) -> np.ndarray:
+    """Nonlinear tip displacement with clearance minus the same without (the elastic part)."""
+    with_gap = deform_nonlinear(design, q1, q2, load, ga)
+    no_gap = deform_nonlinear(design, q1, q2, load, 0.0)
+    assert np.all(with_gap.closed) and np.all(no_gap.closed)
+    return with_gap.tip_displacement - no_gap.tip_displacement
+
+
+# ---- 1. Ga = 0 against OpenSees corotational --------------------------------------------------
+
+POSTURES_DEG = [(5.0, 175.0), (10.0, 170.0), (20.0, 160.0), (45.0, 135.0), (75.0, 105.0),
+                (20.0, 100.0)]
+POSTURE_IDS = ["contracted", "base160", "base140", "base90", "base30", "tilted"]
+LOADS = {"none": (0.0, 0.0), "payload": (0.0, -9.8), "oblique": (3.0, -5.0)}
+
+
+@functools.lru_cache(maxsize=None)
+def nonlinear_batch(load: tuple[float, float]):
+    """The six postures as one batch (Ga = 0)."""
+    q1, q2 = np.radians(np.array(POSTURES_DEG)).T
+    return deform_nonlinear(PROTO, q1, q2, load, 0.0)
+
+
+@pytest.mark.fem
+@requires_fem
+@pytest.mark.parametrize("load", LOADS.values(), ids=LOADS.keys())
+@pytest.mark.parametrize("index", range(len(POSTURES_DEG)), ids=POSTURE_IDS)
+def test_no_clearance_matches_corotational_fem(index, load):
+    q1, q2 = np.radians(POSTURES_DEG[index])
+    ref = build_and_solve(PROTO, q1, q2, load, corotational=True, steps=20,
+                          self_weight="nodal", elements_per_half=4)
+    r = nonlinear_batch(load)
+    assert r.closed[index]
+    assert rel(r.tip_displacement[index], ref.tip_displacement) < 0.01
+    assert rel(r.motor_torque[index], ref.motor_torque) < 0.01
+
+
+# ---- 2. small loads: the linear limit ---------------------------------------------------------
+
+@pytest.mark.fem
+@requires_fem
+def test_small_loads_approach_linear_fem():
+    """Weight 1e-6 of the prototype's, no joint parts, 1 mN payload: displacements of a few
+    micrometres, so the corotational frame must give the linear FEM's tip displacement and
+    torques (to 1e-3: the nonlinear model's softer pins are ~4e-4 of it at 170 deg)."""
+    tiny = PROTO.with_changes(material={"density": PROTO.material.density * 1e-6},
+                              joints={"mass_outer": 0.0, "mass_center": 0.0, "mass_tip": 0.0})
+    postures = [(10.0, 170.0), (20.0, 160.0), (45.0, 135.0), (20.0, 100.0)]
+    load = (0.0, -1e-3)
+    q1, q2 = np.radians(np.array(postures)).T
+    r = deform_nonlinear(tiny, q1, q2, load, 0.0)
+    assert r.closed.all(), f"no equilibrium found under a 1 mN load: closed = {r.closed}"
+    for i in range(len(postures)):
+        ref = build_and_solve(tiny, q1[i], q2[i], load, self_weight="nodal")
+        assert rel(r.tip_displacement[i], ref.tip_displacement) < 1e-3, postures[i]
+        assert rel(r.motor_torque[i], ref.motor_torque) < 1e-3, postures[i]
+
+
+# ---- 3. the paper model's bending where its assumptions hold ----------------------------------
+
+def axially_rigid(factor: float):
+    """The prototype's bending stiffness, ``factor`` times its axial stiffness, no weight."""
+    data = PROTO.to_dict()
+    data["section"] = {"area": PROTO.section.cross_section_area * factor,
+                       "second_moment": PROTO.section.in_plane_second_moment,
+                       "outer_width": PROTO.section.outer_width,
+                       "outer_height": PROTO.section.outer_height}
+    data["material"]["density"] = PROTO.material.density / factor * 1e-6
+    data["joints"].update(mass_outer=0.0, mass_center=0.0, mass_tip=0.0)
+    return design_from_dict(data, source="axially rigid")
+
+
+@pytest.mark.parametrize("factor", [10.0, 1e4], ids=["EAx10", "EAx1e4"])
+def test_matches_paper_bending_when_axially_rigid(factor):
+    """No weight, axial compliance negligible, small rotations: the paper's eqs. (17)-(18)
+    (overhanging beams, base cantilevers) are then the exact linear bending field. (With the
+    prototype's own EA the axial part is ~3 % of the tip deflection, at 10x ~0.3 %.)"""
+    design = axially_rigid(factor)
+    postures = [(30.0, 150.0), (45.0, 135.0), (60.0, 120.0), (20.0, 100.0)]
+    q1, q2 = np.radians(np.array(postures)).T
+    load = (3.0, -10.0)
+    r = deform_nonlinear(design, q1, q2, load, 0.0)
+    paper = deform_paper(design, q1, q2, load, 0.0)
+    assert r.closed.all(), f"no equilibrium found: closed = {r.closed}"
+    for i in range(len(postures)):
+        assert rel(r.tip_displacement[i], paper.tip_displacement[i]) < 0.02, postures[i]
+
+
+# ---- 4. clearance: unit-load theorem and hand cases -------------------------------------------
+
+# Ten times the aluminium's modulus: elastic rotations small enough that the clearance field is
+# the linear one to ~1e-4, the links still soft enough for the solver (see test_stiff_links).
+STIFF = 68.6e10
+
+
+@pytest.mark.parametrize("posture", [(30.0, 150.0), (20.0, 100.0)], ids=["open", "tilted"])
+@pytest.mark.parametrize("lengths", [[0.2], [0.15, 0.1, 0.2]], ids=["n1", "n3-nonuniform"])
+def test_lost_motion_obeys_unit_load_theorem(lengths, posture):
+    design = make_design(lengths, youngs=STIFF, outer=0.02, center=0.01, tip=0.05)
+    q1, q2 = np.radians(posture)
+    load, ga = np.array([1.5, -9.8]), 1e-7
+    expected = unit_load_lost_motion(design, q1, q2, load, ga)
+    assert rel(lost_motion(design, q1, q2, load, ga), expected) < 1e-3
+
+
+def test_single_segment_lost_motion_by_hand():
+    """n = 1, weightless, vertical posture, payload only. The tip links are two-force members
+    in compression, so every contact is known by hand: the shaft pushes base link 1 along +u2
+    (it slides -Ga u2), a_1's hole sits another -Ga u2 from D0 (E0 likewise along u1), and at
+    C1 a_1 pushes b_1 along -u1, so b_1's hole sits +Ga u1 from a_1's pin. The rigid closure of
+    the two tip links is then solved by a generic root finder."""
+    l = 0.2
+    design = make_design([l], youngs=STIFF, outer=0.0, density=1e-30)
+    delta = math.radians(120)
+    q1, q2 = math.pi / 2 - delta / 2, math.pi / 2 + delta / 2
+    u1, u2 = unit(q1), unit(q2)
+    load = (0.0, -10.0)
+
+    def by_hand(ga):
+        lower_a, lower_b, gap = l * u1 - 2 * ga * u2, l * u2 - 2 * ga * u1, ga * u1
+        tip = fsolve(lambda c: [np.linalg.norm(c - lower_a) - l,
+                                np.linalg.norm(c + gap - lower_b) - l],
+                     l * (u1 + u2), xtol=1e-15)
+        return tip - l * (u1 + u2)
+
+    ga = 1e-6
+    one, two = lost_motion(design, q1, q2, load, ga), lost_motion(design, q1, q2, load, 2 * ga)
+    assert rel(one, by_hand(ga)) < 1e-3
+    assert rel(two, by_hand(2 * ga)) < 1e-3
+    assert rel(two, 2 * one) < 1e-3  # linear in Ga
+    assert one[1] < -2 * ga  # the geometry amplifies it
+
+
+@pytest.mark.parametrize("posture", [(20.0, 100.0), (60.0, 160.0)], ids=["left", "right"])
+def test_lost_motion_reverses_with_the_load(posture):
+    """Weightless prototype, 100x stiffer, W = (+-20, 0): every pin force reverses with W, so
+    the lost motion is odd in W; each equals the unit-load value for its own load."""
+    design = weightless(PROTO).with_changes(material={"youngs_modulus": 68.6e11})
+    q1, q2 = np.radians(posture)
+    ga = 1e-6
+    loads = np.array([[20.0, 0.0], [-20.0, 0.0]])
+    with_gap = deform_nonlinear(design, q1, q2, loads, ga)
+    no_gap = deform_nonlinear(design, q1, q2, loads, 0.0)
+    assert with_gap.closed.all() and no_gap.closed.all()
+    plus, minus = with_gap.tip_displacement - no_gap.tip_displacement
+    expected_plus = unit_load_lost_motion(design, q1, q2, loads[0], ga)
+    expected_minus = unit_load_lost_motion(design, q1, q2, loads[1], ga)
+    assert rel(plus, expected_plus) < 1e-3
+    assert rel(minus, expected_minus) < 1e-3
+    assert rel(-minus, plus) < 1e-3
+    # the two tip positions with clearance differ by the elastic difference + 2 x lost motion
+    spread = with_gap.tip_displacement[0] - with_gap.tip_displacement[1]
+    elastic = no_gap.tip_displacement[0] - no_gap.tip_displacement[1]
+    assert rel(spread - elastic, 2 * expected_plus) < 1e-3
+
+
+def test_stiff_links_converge():
+    """Near-rigid links (E = 1e16 Pa): the deflection vanishes and the holding torques are
+    the rigid-body ones. A solver whose residual test cannot reach the round-off of E A
+    reports "no equilibrium" here."""
+    design = make_design([0.2], youngs=1e16, outer=0.02)
+    q1, q2 = math.radians(30), math.radians(150)
+    r = deform_nonlinear(design, q1, q2, (0.0, -10.0), 0.0)
+    assert r.closed, f"no equilibrium for a near-rigid frame (failed_segment {r.failed_segment})"
+    np.testing.assert_allclose(r.motor_torque, motor_torques(design, q1, q2, (0.0, -10.0)),
+                               rtol=1e-6)
+    assert np.linalg.norm(r.tip_displacement) < 1e-9
+
+
+# ---- 5. failures and the verdict --------------------------------------------------------------
+
+def test_failed_solve_is_a_result_not_an_exception():
+    q1, q2 = PROTO.contracted_posture
+    r = deform_nonlinear(PROTO, [q1, math.radians(45)], [q2, math.radians(135)], (0.0, -9.8),
+                         10e-6)
+    assert r.closed.tolist() == [False, True]
+    assert r.failed_segment.tolist() == [0, -1]  # 0: no stable equilibrium
+    assert np.isnan(r.motor_torque[0]).all() and np.isnan(r.tip_displacement[0]).all()
+    assert np.isfinite(r.motor_torque[1]).all()
+    np.testing.assert_allclose(r.rigid_motor_torque,
+                               motor_torques(PROTO, [q1, math.radians(45)],
+                                             [q2, math.radians(135)], (0.0, -9.8)))
+
+
+def test_verdict_no_equilibrium_at_the_contracted_posture():
+    v = judge(simulate_extension(PROTO, (0.0, -9.8), 10e-6, points=7))
+    assert v.verdict == "no_equilibrium"
+    assert v.failure_index == 0
+    fp = v.to_dict()["failure_posture"]
+    assert fp["q1_deg"] == pytest.approx(5.0) and fp["q2_deg"] == pytest.approx(175.0)
+
+
+def test_verdict_extends_summarises_its_simulation():
+    v = judge(simulate_extension(PROTO, (0.0, 0.0), 0.0, points=7))
+    assert v.verdict == "extends" and v.failure_index is None
+    q1, q2 = extension_path(PROTO, 7)
+    alone = deform_nonlinear(PROTO, q1, q2, (0.0, 0.0), 0.0)
+    assert alone.closed.all()
+    assert v.peak_torque == pytest.approx(np.abs(alone.motor_torque).max(), rel=1e-9)
+    assert v.peak_rigid_torque == pytest.approx(np.abs(motor_torques(PROTO, q1, q2)).max(),
+                                                rel=1e-12)
+    assert v.peak_torque < PROTO.motors.continuous_torque
+
+
+def test_verdict_over_torque_with_payload_and_no_clearance():
+    v = judge(simulate_extension(PROTO, (0.0, -9.8), 0.0, points=7))
+    assert v.verdict == "over_torque" and v.failure_index == 0
+
+
+@pytest.mark.fem
+@requires_fem
+def test_fem_agrees_the_contracted_payload_is_over_torque():
+    """1 kg, Ga = 0, contracted: the corotational FEM's holding torque exceeds the 22 N m
+    motors too (the rigid statics says 19 N m: the over-torque comes from the deformation)."""
+    q1, q2 = PROTO.contracted_posture
+    ref = build_and_solve(PROTO, q1, q2, (0.0, -9.8), corotational=True, steps=20,
+                          self_weight="nodal")
+    assert np.abs(ref.motor_torque).max() > PROTO.motors.continuous_torque
+    assert np.abs(motor_torques(PROTO, q1, q2, (0.0, -9.8))).max() < 22.0
+    r = deform_nonlinear(PROTO, q1, q2, (0.0, -9.8), 0.0)
+    assert rel(r.motor_torque, ref.motor_torque) < 0.01
+
+
+# ---- 6. batch independence --------------------------------------------------------------------
+
+def test_batch_equals_single_postures():
+    """Five postures with their own loads, one that has no equilibrium: the batch gives each
+    posture exactly what it gets alone (the failing one does not disturb the others)."""
+    postures = np.radians([(5.0, 175.0), (10.0, 170.0), (20.0, 160.0), (20.0, 100.0),
+                           (60.0, 120.0)])
+    loads = np.array([(0.0, -9.8), (0.0, -2.0), (3.0, -5.0), (-20.0, 0.0), (0.0, 0.0)])
+    ga = 10e-6
+    batch = deform_nonlinear(PROTO, postures[:, 0], postures[:, 1], loads, ga)
+    assert batch.closed.tolist() == [False, True, True, True, True]
+    for i in range(len(postures)):
+        alone = deform_nonlinear(PROTO, postures[i, 0], postures[i, 1], loads[i], ga)
+        assert bool(alone.closed) == bool(batch.closed[i])
+        if not alone.closed:
+            assert np.isnan(batch.tip_displacement[i]).all()
+            continue
+        assert rel(batch.tip_displacement[i], alone.tip_displacement) < 1e-9
+        assert rel(batch.motor_torque[i], alone.motor_torque) < 1e-9
