@@ -574,6 +574,10 @@ def analyze(
     typer.echo(format_summary(summary))
 
 
+# ---- commands that live in their own modules (registered here, after the shared options) ---
+from . import cli_design_tools  # noqa: E402,F401  (sweep, solutions, search, report)
+
+
 def _is_click_error(err: BaseException) -> bool:
     # Usage errors come from click, which newer typer releases vendor privately: recognise
     # them by their interface instead of importing a private module.

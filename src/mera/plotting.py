@@ -177,3 +177,75 @@ def extension_figure(run):
     )
     fig.tight_layout()
     return fig
+
+
+def margins_figure(verdict_data: dict, design: ScissorDesign):
+    """Per-segment margin to 180°: at the contracted posture and the smallest along the path."""
+    segs = verdict_data["segments"]
+    k = np.array([s["k"] for s in segs])
+    at_c = np.array([np.nan if s["margin_contracted_deg"] is None else s["margin_contracted_deg"]
+                     for s in segs])
+    along = np.array([np.nan if s["min_margin_deg"] is None else s["min_margin_deg"] for s in segs])
+    fig, ax = plt.subplots(figsize=(7, 3.8))
+    ax.bar(k - 0.2, at_c, width=0.4, label="at the contracted posture")
+    ax.bar(k + 0.2, along, width=0.4, label="smallest along the extension")
+    ax.axhline(0, color="tab:red", lw=1)
+    ax.set_xlabel("crossing segment k (1 = base)")
+    ax.set_ylabel("margin to 180° (deg)")
+    ax.set_xticks(k)
+    load = verdict_data["load"]
+    ax.set_title(f"{design.name}: segment margins, {describe_load(load)}, clearance "
+                 f"{verdict_data['clearance'] * 1e6:g} µm ({verdict_data['model']} model)", fontsize=9)
+    ax.grid(alpha=0.3, axis="y")
+    ax.legend(fontsize=8)
+    return fig
+
+
+def sweep_figure(sweep, quantity: str):
+    """Heat maps over contracted angle × clearance, one panel per payload.
+
+    ``quantity``: ``verdict``, ``peak_torque`` or ``min_margin_deg``.
+    """
+    from matplotlib.colors import BoundaryNorm, ListedColormap
+
+    from .singularity import VERDICTS
+
+    s = sweep.spec
+    angles = np.asarray(s.max_base_angle_deg)
+    gaps = np.asarray(s.clearance) * 1e6
+    K = len(s.payload)
+    fig, axes = plt.subplots(1, K, figsize=(3.6 * K + 1, 3.6), squeeze=False, sharey=True)
+    data = getattr(sweep, quantity)
+    if quantity == "verdict":
+        cmap = ListedColormap(["#4caf50", "#ff9800", "#9c27b0", "#e53935"])
+        norm = BoundaryNorm(np.arange(len(VERDICTS) + 1) - 0.5, cmap.N)
+        label = "verdict"
+    else:
+        cmap = "viridis" if quantity == "peak_torque" else "magma"
+        finite = data[np.isfinite(data)]
+        norm = plt.Normalize(finite.min(), finite.max()) if finite.size else None
+        label = "peak holding torque (N·m)" if quantity == "peak_torque" else "smallest margin to 180° (deg)"
+    image = None
+    for k in range(K):
+        ax = axes[0, k]
+        image = ax.imshow(data[:, :, k], origin="lower", aspect="auto", cmap=cmap, norm=norm)
+        ax.set_xticks(range(len(gaps)), [f"{g:g}" for g in gaps])
+        ax.set_yticks(range(len(angles)), [f"{a:g}" for a in angles])
+        ax.set_xlabel("joint clearance Ga (µm)")
+        ax.set_title(f"payload {s.payload[k]:g} kg", fontsize=9)
+        for a in range(len(angles)):
+            for c in range(len(gaps)):
+                v = data[a, c, k]
+                text = VERDICTS[int(v)].replace("_", "\n") if quantity == "verdict" else (
+                    "-" if not np.isfinite(v) else f"{v:.1f}")
+                ax.text(c, a, text, ha="center", va="center", fontsize=6, color="white")
+    axes[0, 0].set_ylabel("contracted base-link angle (deg)")
+    if quantity == "verdict":
+        cbar = fig.colorbar(image, ax=axes.ravel().tolist(), ticks=range(len(VERDICTS)))
+        cbar.ax.set_yticklabels(VERDICTS, fontsize=7)
+    else:
+        cbar = fig.colorbar(image, ax=axes.ravel().tolist())
+        cbar.set_label(label, fontsize=8)
+    fig.suptitle(f"{sweep.design}: {label} over contracted angle × clearance × payload "
+                 f"({s.model} model)", fontsize=10)
+    return fig

@@ -29,6 +29,25 @@ VERDICTS = ("extends", "over_torque", "singular", "no_equilibrium")
 
 
 @dataclass(frozen=True)
+class AssistSpring:
+    """A torsion spring on the base shaft between the two base links.
+
+    Potential ``PE = k/2 (Delta - Delta_free)^2`` with ``Delta = q2 - q1``: it pushes the base
+    links together (the arm extends) while ``Delta > Delta_free``. ``stiffness`` k in N m/rad,
+    ``free_angle`` in rad.
+    """
+
+    stiffness: float
+    free_angle: float
+
+    def torque(self, q1, q2) -> np.ndarray:
+        """Torque the spring applies to base links 1 and 2, N m, shape batch + (2,):
+        ``-dPE/dq1 = +k (Delta - Delta_free)`` and ``-dPE/dq2 = -k (Delta - Delta_free)``."""
+        stretch = self.stiffness * (np.asarray(q2) - np.asarray(q1) - self.free_angle)
+        return np.stack([stretch, -stretch], axis=-1)
+
+
+@dataclass(frozen=True)
 class ExtensionRun:
     """Every posture of the extension path (P postures), SI units."""
 
@@ -41,18 +60,27 @@ class ExtensionRun:
     length: np.ndarray  # (P,), m, commanded rho = L cos(Delta/2)
     result: DeformationResult  # with clearance
     no_gap: DeformationResult  # the same path with Ga = 0 (for the lost motion)
+    assist: AssistSpring | None = None  # a spring on the base shaft sharing the motors' load
 
     @property
     def base_angle(self) -> np.ndarray:
         return self.q2 - self.q1
 
+    def _motor_share(self, holding: np.ndarray) -> np.ndarray:
+        """What the motors supply of a holding torque once the assist spring takes its part."""
+        if self.assist is None:
+            return holding
+        return holding - self.assist.torque(self.q1, self.q2)
+
     @property
     def rigid_torque(self) -> np.ndarray:
-        return self.result.rigid_motor_torque
+        """Motor torques from rigid statics, N m, (P, 2)."""
+        return self._motor_share(self.result.rigid_motor_torque)
 
     @property
     def torque(self) -> np.ndarray:
-        return self.result.motor_torque
+        """Motor torques holding the deformed frame, N m, (P, 2)."""
+        return self._motor_share(self.result.motor_torque)
 
     @property
     def solved(self) -> np.ndarray:
@@ -72,7 +100,8 @@ class ExtensionRun:
 
 def simulate_extensions(design: ScissorDesign, loads, clearance: float | None = None,
                         points: int = 25, model: str = "nonlinear",
-                        solver: FrameSolver | None = None) -> list[ExtensionRun]:
+                        solver: FrameSolver | None = None,
+                        assist: AssistSpring | None = None) -> list[ExtensionRun]:
     """The extension path for several tip loads at once (K loads x P postures in one batch),
     each solved with and without clearance. Returns one :class:`ExtensionRun` per load."""
     ga = design.joints.clearance if clearance is None else float(clearance)
@@ -93,7 +122,8 @@ def simulate_extensions(design: ScissorDesign, loads, clearance: float | None = 
     _, length = tilt_and_length(design.total_length, q1, q2)
     return [
         ExtensionRun(design=design, model=model, load=loads[k], clearance=ga, q1=q1, q2=q2,
-                     length=length, result=with_gap.select(k), no_gap=no_gap.select(k))
+                     length=length, result=with_gap.select(k), no_gap=no_gap.select(k),
+                     assist=assist)
         for k in range(len(loads))
     ]
 

@@ -1,0 +1,347 @@
+"""Immutable description of the whole MERA arm: vehicle, rotation table, two scissor layers.
+
+MERA (Teshigawara & Asada, IROS 2019, sections I-II, Figs. 1-2) is a locomotion vehicle with a
+rotation table carrying a 4-DOF extender: two 2-DOF scissor layers in series in one vertical
+plane. An :class:`ArmDesign` is validated once and never changes (the Model/Data split: results
+live in separate arrays). SI units everywhere; the only degree values are keys whose names end
+in ``_deg``; motor speeds are in ``_rpm`` as on a motor data sheet.
+
+Frames (see docs/arm.md):
+
+* world: X, Y horizontal, Z up, floor at Z = 0. The vehicle pose (x, y, heading) is given by
+  the scene (it is not planned).
+* arm plane: the vertical plane through the table axis at azimuth ``heading + yaw``; in-plane
+  coordinates (r, h) with r radial (horizontal, away from the table axis) and h up, origin at
+  the layer-1 base shaft O1 (height ``table.shaft_height`` above the floor). Layer 1's
+  scissor frame is this frame (DESIGN.md's x, y), so layer-1 angles q1, q2 are absolute in the
+  arm plane.
+* layer-2 frame: origin O2, the layer-2 base shaft, mounted on layer 1's axis by the mount
+  bracket ``mount.offset`` beyond layer 1's tip pin C_n. The bracket is held on layer 1's axis
+  (see below), and layer 2's own scissor frame is fixed to it: its tilt of 90 deg (mid-range)
+  points at ``mount.mid_direction_deg`` from layer 1's axis (negative: clockwise in the arm
+  plane, i.e. folding over and down when layer 1 leans out). Layer-2 angles q1, q2 are
+  *relative* to the bracket: they are the angles its two motors (on the bracket) read. The
+  absolute direction of layer 2's axis is ``phi1 + mid_direction + (phi2 - 90 deg)``.
+
+The mount (documented assumption; the paper does not describe it): a pin at C_n alone cannot
+carry a moment, so the bracket is the carrier of a bevel-gear differential at C_n whose two
+side gears are fixed to layer 1's two tip links. The carrier angle is then the mean of the two
+tip links' angles, i.e. layer 1's tilt phi1 = (q1 + q2)/2 whatever the extension: layer 2's
+base shaft stays on layer 1's axis. The bracket passes to layer 1 the force of everything it
+carries (its own mass with layer 2's motors, layer 2, end effector and payload) through the
+C_n pin, and the moment of those weights about C_n through the differential, half to each tip
+link. By virtual work (d theta_bracket / dq_i = 1/2) layer 1's motors then hold
+``tau_i = tau_i(tip force) - M/2`` (:mod:`mera.arm.statics`). The end effector is carried at
+layer 2's tip by the same kind of differential, so it stays on layer 2's axis.
+
+TOML layout (every key required unless marked optional)::
+
+    name = "mera"
+    [vehicle]  length, width, height (m; a box on the floor centred on the vehicle origin)
+    [table]    radius, thickness (m; a disc on top of the vehicle), shaft_height (m, layer-1
+               base shaft above the floor), offset_x, offset_y (optional, m, table axis in the
+               vehicle frame), yaw_min_deg, yaw_max_deg, continuous_torque (N m),
+               max_speed_rpm, accel_time_s (optional)
+    [layer1]   design = "iros2019" (preset name, TOML path, or an inline [layer1.design] table),
+               continuous_torque (optional, N m, default the design's), max_speed_rpm,
+               accel_time_s (optional, s from rest to full speed), envelope_depth (optional, m)
+    [layer2]   the same keys
+    [mount]    offset (m, C_n of layer 1 to O2 along layer 1's axis), mass (kg: bracket and
+               layer-2 motors, at O2), mid_direction_deg
+    [end_effector]  offset_axial, offset_normal (m, from layer 2's tip pin, along and normal to
+               layer 2's axis), mass (kg, at the tool point)
+    [payload]  mass (kg, at the tool point)
+    [stowed]   l1_tilt_deg, l2_tilt_deg (optional: both layers contracted at these tilts)
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from pathlib import Path
+from typing import Annotated, Any
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+
+from ..design import ScissorDesign, _format_validation_error, design_from_dict, resolve_design
+from ..errors import DesignError
+
+_Positive = Annotated[float, Field(gt=0, allow_inf_nan=False)]
+_NonNegative = Annotated[float, Field(ge=0, allow_inf_nan=False)]
+_Finite = Annotated[float, Field(allow_inf_nan=False)]
+
+
+class _Table(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True, strict=True)
+
+    @field_validator("*", mode="before")
+    @classmethod
+    def _int_to_float(cls, value: Any, info) -> Any:
+        # TOML writes 1 and 1.0 differently; a length of 1 m is a float here.
+        field = cls.model_fields.get(info.field_name)
+        if isinstance(value, int) and not isinstance(value, bool) and field is not None:
+            if field.annotation in (float,) or "float" in str(field.annotation):
+                return float(value)
+        return value
+
+
+class Vehicle(_Table):
+    length: _Positive
+    width: _Positive
+    height: _Positive
+
+
+class Table(_Table):
+    radius: _Positive
+    thickness: _Positive
+    shaft_height: _Positive
+    offset_x: _Finite = 0.0
+    offset_y: _Finite = 0.0
+    yaw_min_deg: Annotated[float, Field(ge=-360, le=360, allow_inf_nan=False)] = -180.0
+    yaw_max_deg: Annotated[float, Field(ge=-360, le=360, allow_inf_nan=False)] = 180.0
+    continuous_torque: _Positive = 10.0
+    max_speed_rpm: _Positive = 10.0
+    accel_time_s: _Positive = 0.5
+
+    @model_validator(mode="after")
+    def _ordered(self) -> Table:
+        if self.yaw_min_deg >= self.yaw_max_deg:
+            raise ValueError("yaw_min_deg must be below yaw_max_deg")
+        return self
+
+
+class Layer(_Table):
+    """One scissor layer: its :class:`ScissorDesign` and its two motors."""
+
+    design: str | ScissorDesign
+    continuous_torque: _Positive | None = None
+    max_speed_rpm: _Positive
+    accel_time_s: _Positive = 0.5
+    envelope_depth: _Positive | None = None
+
+    @field_validator("design", mode="before")
+    @classmethod
+    def _resolve(cls, value: Any) -> Any:
+        if isinstance(value, dict):
+            return design_from_dict(value, source="layer design")
+        return value
+
+    @model_validator(mode="after")
+    def _has_torque(self) -> Layer:
+        if self.torque_limit is None:
+            raise ValueError("continuous_torque is missing (neither the layer nor its design has one)")
+        return self
+
+    @property
+    def scissor(self) -> ScissorDesign:
+        """The layer's scissor design (a preset name or file is resolved on each access)."""
+        if isinstance(self.design, ScissorDesign):
+            return self.design
+        return resolve_design(self.design)
+
+    @property
+    def torque_limit(self) -> float | None:
+        """Continuous torque of each of the layer's two motors, N m."""
+        if self.continuous_torque is not None:
+            return self.continuous_torque
+        return self.scissor.motors.continuous_torque
+
+    @property
+    def max_speed(self) -> float:
+        """Motor speed limit, rad/s."""
+        return self.max_speed_rpm * 2 * math.pi / 60
+
+    @property
+    def depth(self) -> float:
+        """Out-of-plane depth of the layer's envelope, m.
+
+        Default: two tube widths (``2 * section.outer_width``), the two crossing links of a
+        pair sitting side by side on their pins.
+        """
+        if self.envelope_depth is not None:
+            return self.envelope_depth
+        width = self.scissor.section.outer_width
+        if width is None:
+            raise DesignError("layer design has no section.outer_width: give envelope_depth")
+        return 2.0 * width
+
+    @property
+    def link_depth(self) -> float:
+        """In-plane depth of one link (the tube's outer_height), m."""
+        h = self.scissor.section.outer_height
+        if h is None:
+            raise DesignError("layer design has no section.outer_height (needed for its envelope)")
+        return h
+
+
+class Mount(_Table):
+    offset: _NonNegative
+    mass: _NonNegative
+    mid_direction_deg: Annotated[float, Field(ge=-180, le=180, allow_inf_nan=False)] = -135.0
+
+
+class EndEffector(_Table):
+    offset_axial: _Finite = 0.0
+    offset_normal: _Finite = 0.0
+    mass: _NonNegative = 0.0
+
+
+class Payload(_Table):
+    mass: _NonNegative = 0.0
+
+
+class Stowed(_Table):
+    l1_tilt_deg: Annotated[float, Field(gt=0, lt=180, allow_inf_nan=False)] = 90.0
+    l2_tilt_deg: Annotated[float, Field(gt=0, lt=180, allow_inf_nan=False)] = 90.0
+
+
+class ArmDesign(_Table):
+    """A complete, validated MERA arm (immutable). See the module notes for frames and keys."""
+
+    name: Annotated[str, Field(min_length=1)]
+    vehicle: Vehicle
+    table: Table
+    layer1: Layer
+    layer2: Layer
+    mount: Mount
+    end_effector: EndEffector = EndEffector()
+    payload: Payload = Payload()
+    stowed: Stowed = Stowed()
+
+    @model_validator(mode="after")
+    def _table_above_vehicle(self) -> ArmDesign:
+        if self.table.shaft_height < self.vehicle.height + self.table.thickness:
+            raise ValueError("table.shaft_height must be at or above the table top "
+                             "(vehicle.height + table.thickness)")
+        return self
+
+    @property
+    def layers(self) -> tuple[Layer, Layer]:
+        return (self.layer1, self.layer2)
+
+    @property
+    def mid_direction(self) -> float:
+        """Layer 2's mid-range direction relative to layer 1's axis, rad."""
+        return math.radians(self.mount.mid_direction_deg)
+
+    @property
+    def stowed_joints(self) -> dict[str, float]:
+        """The stowed posture: yaw 0, both layers fully contracted at their stowed tilts, rad."""
+        out = {"yaw": 0.0}
+        for i, (layer, tilt) in enumerate(
+            zip(self.layers, (self.stowed.l1_tilt_deg, self.stowed.l2_tilt_deg)), start=1
+        ):
+            half = math.radians(layer.scissor.limits.max_base_angle_deg) / 2
+            out[f"l{i}q1"] = math.radians(tilt) - half
+            out[f"l{i}q2"] = math.radians(tilt) + half
+        return out
+
+    def to_dict(self) -> dict[str, Any]:
+        """A plain dict (TOML-ready) that :func:`arm_from_dict` reads back."""
+        data = self.model_dump(mode="python", exclude_none=True)
+        for key in ("layer1", "layer2"):
+            layer = getattr(self, key)
+            data[key]["design"] = (
+                layer.design.to_dict() if isinstance(layer.design, ScissorDesign) else layer.design
+            )
+        return data
+
+    def to_toml(self) -> str:
+        import tomli_w
+
+        return tomli_w.dumps(self.to_dict())
+
+
+#: Layer 2 of the ``mera`` preset (documented choice: the paper gives no numbers for it).
+#: A short, light layer for confined spaces: n = 5 segments of 70 mm half-links (L = 0.70 m:
+#: 0.06 m contracted, 0.69 m extended, about a third of layer 1), a 12 x 12 mm aluminium tube
+#: with a 1 mm wall (0.118 kg/m; the layer weighs 0.25 kg), 8 g joint parts at the outer
+#: hinges as in the prototype, the prototype's 10 um bearing clearance and angle limits, and
+#: small 4 N m servo motors (the layer needs about 1.5 N m with the 0.3 kg payload).
+LAYER2_MERA: dict[str, Any] = {
+    "name": "mera-layer2",
+    "scissor": {"segments": 5, "half_link_length": 0.07},
+    "section": {"outer_width": 0.012, "outer_height": 0.012,
+                "inner_width": 0.010, "inner_height": 0.010},
+    "material": {"density": 2690.0, "youngs_modulus": 68.6e9},
+    "joints": {"mass_outer": 0.008, "mass_center": 0.0, "mass_tip": 0.0, "clearance": 10e-6},
+    "motors": {"continuous_torque": 4.0},
+    "limits": {"max_base_angle_deg": 170.0, "min_base_angle_deg": 20.0,
+               "min_tilt_deg": 0.0, "max_tilt_deg": 180.0},
+}
+
+#: The ``mera`` preset: the IROS 2019 prototype as layer 1 on a small vehicle (documented
+#: choices where the paper is silent: vehicle 0.6 x 0.5 x 0.4 m, table 0.2 m radius, layer-1
+#: shaft 0.5 m above the floor, 22 N m / 20 rpm layer-1 motors, a 0.4 kg bracket carrying
+#: layer 2's motors 100 mm beyond layer 1's tip, an end effector (camera) of 0.1 kg 50 mm beyond
+#: layer 2's tip and a 0.2 kg payload).
+MERA: dict[str, Any] = {
+    "name": "mera",
+    "vehicle": {"length": 0.6, "width": 0.5, "height": 0.4},
+    "table": {"radius": 0.2, "thickness": 0.05, "shaft_height": 0.5,
+              "yaw_min_deg": -180.0, "yaw_max_deg": 180.0,
+              "continuous_torque": 10.0, "max_speed_rpm": 10.0, "accel_time_s": 0.5},
+    "layer1": {"design": "iros2019", "max_speed_rpm": 20.0, "accel_time_s": 0.5},
+    "layer2": {"design": LAYER2_MERA, "max_speed_rpm": 30.0, "accel_time_s": 0.3},
+    "mount": {"offset": 0.10, "mass": 0.4, "mid_direction_deg": -135.0},
+    "end_effector": {"offset_axial": 0.05, "offset_normal": 0.0, "mass": 0.1},
+    "payload": {"mass": 0.2},
+    "stowed": {"l1_tilt_deg": 90.0, "l2_tilt_deg": 90.0},
+}
+
+#: Every built-in arm by name.
+ARM_PRESETS: dict[str, dict[str, Any]] = {"mera": MERA}
+
+
+def arm_from_dict(data: dict[str, Any], source: str = "arm", base: Path | None = None) -> ArmDesign:
+    """Validate a dict with the TOML layout; raise :class:`DesignError` naming key and problem.
+
+    A layer ``design`` that names a file is read relative to ``base`` (the TOML's folder) and
+    replaced by its contents, so the arm never depends on the working directory later.
+    """
+    if not isinstance(data, dict):
+        raise DesignError(f"{source}: expected a table of arm keys")
+    data = dict(data)
+    for key in ("layer1", "layer2"):
+        layer = data.get(key)
+        if isinstance(layer, dict) and isinstance(layer.get("design"), str):
+            spec = layer["design"]
+            path = Path(spec) if base is None or Path(spec).is_absolute() else base / spec
+            from ..presets import PRESETS
+
+            if spec not in PRESETS:
+                if not path.exists():
+                    raise DesignError(f"{source}: {key}.design: unknown design {spec!r} "
+                                      f"(not a preset: {', '.join(sorted(PRESETS))}, nor a file)")
+                data[key] = dict(layer, design=resolve_design(path))
+    try:
+        return ArmDesign.model_validate(data)
+    except ValidationError as err:
+        raise DesignError(_format_validation_error(err, source)) from None
+
+
+def load_arm(path: str | Path) -> ArmDesign:
+    """Read an arm TOML file (an arm file, or a scene file with an ``[arm]`` table)."""
+    path = Path(path)
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError) as err:
+        reason = err.strerror if isinstance(err, OSError) and err.strerror else str(err)
+        raise DesignError(f"cannot read arm file {path}: {reason}") from None
+    except tomllib.TOMLDecodeError as err:
+        raise DesignError(f"{path}: not valid TOML: {err}") from None
+    return arm_from_dict(data, source=str(path), base=path.parent)
+
+
+def resolve_arm(spec: str | Path | ArmDesign) -> ArmDesign:
+    """A preset name, a TOML path, or an arm object -> an arm."""
+    if isinstance(spec, ArmDesign):
+        return spec
+    text = str(spec)
+    if text in ARM_PRESETS:
+        return arm_from_dict(ARM_PRESETS[text], source=f"arm preset {text}")
+    path = Path(text)
+    if path.suffix == ".toml" or path.exists():
+        return load_arm(path)
+    raise DesignError(f"unknown arm {text!r}: not a preset ({', '.join(sorted(ARM_PRESETS))}) "
+                      "nor a TOML file")

@@ -1,0 +1,327 @@
+"""Scenes (obstacles, vehicle pose, target) and the arm's collision checks, batch first.
+
+Scene TOML (every key optional unless marked)::
+
+    name = "pipe_inspection"
+    arm = "mera"                  # arm preset or TOML file (relative to the scene file)
+    margin = 0.02                 # m, clearance required between the moving arm and obstacles
+    [vehicle]   x, y (m), heading_deg
+    [target]    point = [X, Y, Z] (m), approach = "down" | "up" | "horizontal" | "any" | [x, y, z]
+    [[planes]]     name, point = [..], normal = [..]   # normal towards the free side
+    [[cylinders]]  name, point = [..], axis = [..], radius      # infinite pipes
+    [[boxes]]      name, center = [..], size = [lx, ly, lz], yaw_deg
+
+Bodies of the arm (docs/arm.md):
+
+* ``vehicle``: the box of the vehicle (length along its heading, width, height, on the floor);
+* ``table``: the rotation table, a 12-sided prism circumscribing its disc;
+* ``layer1``, ``layer2``: each scissor layer by its real envelope: the convex hull of its
+  joints (for uniform links the hexagon O, D_0, D_{n-1}, C_n, E_{n-1}, E_0, whose width is
+  2 l sin(Delta/2): it changes with the extension), inflated by half the link depth in the
+  plane (section ``outer_height``: total width 2 l sin(Delta/2) + outer_height) and extruded
+  out of the plane to the layer's depth (``envelope_depth``, default 2 x ``outer_width``, two
+  tube layers side by side). The inflation is a ball, so the tube's square edges are rounded
+  (radius outer_height/2) and the envelope's two ends are the hull's ends plus that radius;
+* ``bracket``: the segment from layer 1's tip pin to layer 2's base shaft, a capsule of radius
+  half layer 2's depth (the bracket and layer 2's motors).
+
+Checked pairs: every body with every obstacle; layer 2 and the bracket with the vehicle and the
+table; layer 1 with the vehicle; layer 2 with layer 1 (in the plane, exact polygon distance).
+The vehicle and the table may touch an obstacle (the floor): they fail only when they cut it.
+Moving bodies fail when closer than the scene's ``margin``; layer 2 against layer 1 when they
+touch.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Annotated, Any
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
+
+from ..design import _format_validation_error
+from ..errors import DesignError, MeraError
+from . import geometry as geo
+from .design import ArmDesign, resolve_arm
+from .kinematics import ArmState, arm_fk, as_pose
+
+_Vec = tuple[float, float, float]
+_Positive = Annotated[float, Field(gt=0, allow_inf_nan=False)]
+
+
+class _Item(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+def _unit(v, what: str) -> np.ndarray:
+    v = np.asarray(v, dtype=float)
+    n = np.linalg.norm(v)
+    if not np.isfinite(n) or n < 1e-12:
+        raise ValueError(f"{what} must be a non-zero vector")
+    return v / n
+
+
+class PlaneObstacle(_Item):
+    name: str = "plane"
+    point: _Vec
+    normal: _Vec
+
+    @field_validator("normal")
+    @classmethod
+    def _nonzero(cls, v):
+        _unit(v, "normal")
+        return v
+
+
+class CylinderObstacle(_Item):
+    name: str = "pipe"
+    point: _Vec
+    axis: _Vec
+    radius: _Positive
+
+    @field_validator("axis")
+    @classmethod
+    def _nonzero(cls, v):
+        _unit(v, "axis")
+        return v
+
+
+class BoxObstacle(_Item):
+    name: str = "box"
+    center: _Vec
+    size: tuple[_Positive, _Positive, _Positive]
+    yaw_deg: float = 0.0
+
+
+class VehiclePose(_Item):
+    x: float = 0.0
+    y: float = 0.0
+    heading_deg: float = 0.0
+
+    @property
+    def array(self) -> np.ndarray:
+        return np.array([self.x, self.y, math.radians(self.heading_deg)])
+
+
+class Target(_Item):
+    point: _Vec
+    approach: str | _Vec = "any"
+
+
+class Scene(_Item):
+    """A validated scene (immutable): obstacles, the vehicle's pose, an optional target."""
+
+    name: str = "scene"
+    arm: str = "mera"
+    margin: Annotated[float, Field(ge=0, allow_inf_nan=False)] = 0.0
+    vehicle: VehiclePose = VehiclePose()
+    target: Target | None = None
+    planes: tuple[PlaneObstacle, ...] = ()
+    cylinders: tuple[CylinderObstacle, ...] = ()
+    boxes: tuple[BoxObstacle, ...] = ()
+
+    @property
+    def pose(self) -> np.ndarray:
+        return self.vehicle.array
+
+    @property
+    def obstacle_names(self) -> list[str]:
+        return [o.name for o in (*self.planes, *self.cylinders, *self.boxes)]
+
+
+EMPTY_SCENE = Scene(name="empty")
+
+
+def scene_from_dict(data: dict[str, Any], source: str = "scene") -> Scene:
+    try:
+        return Scene.model_validate(data)
+    except ValidationError as err:
+        raise DesignError(_format_validation_error(err, source)) from None
+
+
+def load_scene(path: str | Path) -> tuple[Scene, ArmDesign]:
+    """Read a scene TOML file and its arm (``arm`` key, relative to the file)."""
+    path = Path(path)
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError) as err:
+        reason = err.strerror if isinstance(err, OSError) and err.strerror else str(err)
+        raise MeraError(f"cannot read scene file {path}: {reason}") from None
+    except tomllib.TOMLDecodeError as err:
+        raise MeraError(f"{path}: not valid TOML: {err}") from None
+    scene = scene_from_dict(data, source=str(path))
+    spec = scene.arm
+    candidate = path.parent / spec
+    arm = resolve_arm(candidate if spec.endswith(".toml") and candidate.exists() else spec)
+    return scene, arm
+
+
+# ---- bodies ---------------------------------------------------------------------------------
+def layer_hull(design, q1, q2, origin=(0.0, 0.0)) -> np.ndarray:
+    """Convex hull of a scissor layer's joints in its plane, ccw, B + (6, 2), m.
+
+    Vertices O, (a0, -w), (a1, -w), C_n, (a1, w), (a0, w) in the layer's axial / normal
+    coordinates, with w = max(l_i) sin(Delta/2), a0 = l_1 cos(Delta/2) (the hinges D_0, E_0)
+    and a1 = rho - l_n cos(Delta/2) (D_{n-1}, E_{n-1}). For uniform links this is exactly the
+    joints' hull; otherwise it contains it.
+    """
+    q1, q2 = np.asarray(q1, dtype=float), np.asarray(q2, dtype=float)
+    lengths = design.half_lengths
+    phi = 0.5 * (q1 + q2)
+    half = 0.5 * (q2 - q1)
+    rho = design.total_length * np.cos(half)
+    w = lengths.max() * np.sin(half)
+    a0 = lengths[0] * np.cos(half)
+    a1 = rho - lengths[-1] * np.cos(half)
+    zero = np.zeros_like(rho)
+    axial = np.stack([zero, a0, a1, rho, a1, a0], axis=-1)
+    normal = np.stack([zero, -w, -w, zero, w, w], axis=-1)
+    c, s = np.cos(phi)[..., None], np.sin(phi)[..., None]
+    pts = np.stack([axial * c - normal * s, axial * s + normal * c], axis=-1)
+    return pts + np.asarray(origin, dtype=float)[..., None, :]
+
+
+def _yaw_rotation(yaw) -> np.ndarray:
+    yaw = np.asarray(yaw, dtype=float)
+    c, s, z, o = np.cos(yaw), np.sin(yaw), np.zeros_like(yaw), np.ones_like(yaw)
+    return np.stack([np.stack([c, -s, z], -1), np.stack([s, c, z], -1), np.stack([z, z, o], -1)], -2)
+
+
+def vehicle_body(arm: ArmDesign, pose) -> geo.Polytope:
+    p = as_pose(pose)
+    v = arm.vehicle
+    center = np.stack([p[..., 0], p[..., 1], np.full(p.shape[:-1], 0.5 * v.height)], -1)
+    return geo.box_polytope(center, (v.length, v.width, v.height), _yaw_rotation(p[..., 2]))
+
+
+def table_body(arm: ArmDesign, pose) -> geo.Polytope:
+    from .kinematics import table_axis
+
+    p = as_pose(pose)
+    axis = table_axis(arm, p)
+    t = arm.table
+    k = 12
+    circ = t.radius / math.cos(math.pi / k)
+    ang = 2 * math.pi * (np.arange(k) + 0.5) / k
+    poly = np.stack([circ * np.cos(ang), circ * np.sin(ang)], -1)
+    z0 = arm.vehicle.height + 0.5 * t.thickness
+    origin = np.concatenate([axis, np.full(axis.shape[:-1] + (1,), z0)], -1)
+    shape = origin.shape[:-1]
+    ex = np.broadcast_to([1.0, 0, 0], shape + (3,))
+    ey = np.broadcast_to([0, 1.0, 0], shape + (3,))
+    ez = np.broadcast_to([0, 0, 1.0], shape + (3,))
+    return geo.prism_polytope(np.broadcast_to(poly, shape + poly.shape), origin, ex, ey, ez,
+                              0.5 * t.thickness, 0.0)
+
+
+@dataclass(frozen=True)
+class ArmBodies:
+    """The arm's collision bodies for a batch of postures, and each layer's planar hull."""
+
+    state: ArmState
+    bodies: dict[str, geo.Polytope]
+    hulls: dict[str, np.ndarray]  # "layer1"/"layer2": B + (6, 2), planar, relative to O1
+    radii: dict[str, float]
+
+
+def arm_bodies(arm: ArmDesign, joints, pose=None) -> ArmBodies:
+    q = np.asarray(joints, dtype=float)
+    st = arm_fk(arm, q, pose)
+    fr = st.frame
+    pl = st.planar
+    bodies: dict[str, geo.Polytope] = {}
+    hulls, radii = {}, {}
+    for k, (layer, (a, b), origin) in enumerate(
+        zip(arm.layers, ((q[..., 1], q[..., 2]), (pl.Q1, pl.Q2)), (0.0 * pl.O2, pl.O2)), start=1
+    ):
+        hull = layer_hull(layer.scissor, a, b, origin)
+        r = 0.5 * layer.link_depth
+        t = max(0.5 * layer.depth - r, 0.0)
+        bodies[f"layer{k}"] = geo.prism_polytope(hull, fr.origin, fr.r, fr.z, fr.n, t, r)
+        hulls[f"layer{k}"], radii[f"layer{k}"] = hull, r
+    bodies["bracket"] = geo.segment_polytope(fr.to_world(pl.tip1), fr.to_world(pl.O2),
+                                             0.5 * arm.layer2.depth)
+    return ArmBodies(state=st, bodies=bodies, hulls=hulls, radii=radii)
+
+
+@dataclass(frozen=True)
+class Clearances:
+    """Clearance (m) of each checked pair for a batch of postures.
+
+    ``values`` B + (P,); ``pairs`` the P names "body/obstacle"; ``required`` (P,) the least
+    clearance each pair must keep (the scene's margin for moving bodies, 0 between the two
+    layers, a touching tolerance for the vehicle and the table).
+    """
+
+    pairs: tuple[str, ...]
+    values: np.ndarray
+    required: np.ndarray
+
+    @property
+    def ok(self) -> np.ndarray:
+        return self.values >= self.required
+
+    @property
+    def collision_free(self) -> np.ndarray:
+        return self.ok.all(axis=-1)
+
+    @property
+    def min_clearance(self) -> np.ndarray:
+        """Least clearance over the pairs with obstacles and the vehicle, B (m)."""
+        return self.values.min(axis=-1)
+
+    def colliding(self, index=()) -> list[str]:
+        bad = np.asarray(~self.ok)[index]
+        return [p for p, b in zip(self.pairs, np.atleast_1d(bad)) if b]
+
+
+def _obstacle_clearance(body: geo.Polytope, scene: Scene) -> list[np.ndarray]:
+    out = [geo.halfspace_clearance(body, o.point, geo._normalize(np.asarray(o.normal, float))[0])
+           for o in scene.planes]
+    out += [geo.cylinder_clearance(body, o.point, o.axis, o.radius) for o in scene.cylinders]
+    for o in scene.boxes:
+        box = geo.box_polytope(np.asarray(o.center, float), o.size, _yaw_rotation(math.radians(o.yaw_deg)))
+        out.append(geo.sat_clearance(body, box))
+    return out
+
+
+def clearances(arm: ArmDesign, scene: Scene, joints, pose=None, include_static: bool = True) -> Clearances:
+    """Clearances of every checked pair (module notes) for a batch of joints."""
+    pose = scene.pose if pose is None else pose
+    ab = arm_bodies(arm, joints, pose)
+    batch = np.asarray(joints).shape[:-1]
+    names = scene.obstacle_names
+    values, pairs, required = [], [], []
+    vehicle, table = vehicle_body(arm, pose), table_body(arm, pose)
+    tol = -1e-9
+    if include_static:
+        for label, body in (("vehicle", vehicle), ("table", table)):
+            for name, v in zip(names, _obstacle_clearance(body, scene)):
+                values.append(np.broadcast_to(v, batch)); pairs.append(f"{label}/{name}"); required.append(tol)
+    for label in ("layer1", "bracket", "layer2"):
+        body = ab.bodies[label]
+        for name, v in zip(names, _obstacle_clearance(body, scene)):
+            values.append(v); pairs.append(f"{label}/{name}"); required.append(scene.margin)
+    for label, other, body in (("layer1", "vehicle", vehicle), ("layer2", "vehicle", vehicle),
+                               ("bracket", "vehicle", vehicle), ("layer2", "table", table),
+                               ("bracket", "table", table)):
+        values.append(geo.sat_clearance(ab.bodies[label], body)); pairs.append(f"{label}/{other}")
+        required.append(scene.margin)
+    values.append(geo.polygon_clearance(ab.hulls["layer2"], ab.hulls["layer1"],
+                                        ab.radii["layer1"] + ab.radii["layer2"]))
+    pairs.append("layer2/layer1"); required.append(0.0)
+    vals = np.stack([np.broadcast_to(v, batch) for v in values], axis=-1)
+    return Clearances(pairs=tuple(pairs), values=vals, required=np.array(required))
+
+
+def check_scene(arm: ArmDesign, scene: Scene) -> None:
+    """Refuse a scene whose vehicle or table already cuts an obstacle (raise MeraError)."""
+    for label, body in (("vehicle", vehicle_body(arm, scene.pose)), ("table", table_body(arm, scene.pose))):
+        for name, v in zip(scene.obstacle_names, _obstacle_clearance(body, scene)):
+            if float(v) < -1e-9:
+                raise MeraError(f"scene {scene.name}: the {label} at the given pose cuts "
+                                f"obstacle {name!r} (by {-float(v):.3g} m)")

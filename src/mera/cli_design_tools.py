@@ -1,0 +1,217 @@
+"""``mera sweep``, ``mera solutions``, ``mera search`` and ``mera report`` (issue: sweeps, design
+solutions, design search and the analysis report). Registered on the main app by cli.py."""
+
+from __future__ import annotations
+
+import math
+import sys
+from pathlib import Path
+from typing import Annotated, Optional
+
+import numpy as np
+import typer
+
+from .cli import (ClearanceOpt, DesignOpt, JsonOpt, LoadOpt, _clearance, _load, app)
+from .design import resolve_design
+from .errors import MeraError
+from .output import dumps, table, write_text_atomic
+from .units import parse_quantity
+
+
+def _number_list(text: str, name: str, kind: str | None = None) -> tuple[float, ...]:
+    """``"140:170:10"`` (start:stop:step, stop included) or ``"0,5um,10um"``."""
+    text = text.strip()
+    try:
+        if ":" in text:
+            start, stop, step = (float(v) for v in text.split(":"))
+            if step <= 0 or stop < start:
+                raise ValueError
+            count = int(math.floor((stop - start) / step + 1e-9)) + 1
+            if count > 1000:
+                raise MeraError(f"{name}: more than 1000 values")
+            return tuple(float(start + i * step) for i in range(count))
+        values = [v for v in text.split(",") if v.strip()]
+        if not values:
+            raise ValueError
+        if kind:
+            return tuple(parse_quantity(v, kind, name) for v in values)
+        return tuple(float(v) for v in values)
+    except ValueError:
+        raise MeraError(f"{name}: {text!r} is not a list (a,b,c) or a range (start:stop:step)") from None
+
+
+def _progress_wanted() -> bool:
+    return sys.stderr.isatty()
+
+
+def _mapper(scheduler: str | None):
+    if scheduler is None:
+        return None
+    from .distributed import dask_mapper
+
+    return dask_mapper(scheduler)
+
+
+SchedulerOpt = Annotated[
+    Optional[str],
+    typer.Option("--scheduler", help="Dask: 'local' for a local cluster, or a scheduler address."),
+]
+
+
+@app.command()
+def sweep(
+    design: DesignOpt,
+    angles: Annotated[str, typer.Option("--angles", help="Contracted base angles, deg: a,b,c or start:stop:step.")] = "140:175:5",
+    clearances: Annotated[str, typer.Option("--clearances", help="Joint clearances (m or with unit): a,b,c.")] = "0,5um,10um,15um,20um",
+    payloads: Annotated[str, typer.Option("--payloads", help="Payloads, kg: a,b,c or a range.")] = "0,1,2",
+    points: Annotated[int, typer.Option("--points", help="Postures per extension path.")] = 11,
+    reserve: Annotated[float, typer.Option("--reserve", help="Torque reserve fraction.")] = 0.0,
+    plot_dir: Annotated[Optional[Path], typer.Option("--plot-dir", help="Write the heat maps here.")] = None,
+    csv: Annotated[Optional[Path], typer.Option("--csv", help="Write the table as CSV.")] = None,
+    scheduler: SchedulerOpt = None,
+    json_out: JsonOpt = False,
+) -> None:
+    """Maps of verdict, peak torque and margin over contracted angle × clearance × payload."""
+    from .sweeps import SweepSpec, run_sweep
+
+    d = resolve_design(design)
+    spec = SweepSpec(
+        max_base_angle_deg=_number_list(angles, "--angles"),
+        clearance=_number_list(clearances, "--clearances", "length"),
+        payload=_number_list(payloads, "--payloads"),
+        points=points, reserve=reserve,
+    )
+    if points < 2:
+        raise MeraError("--points: need at least 2")
+    if any(c < 0 for c in spec.clearance) or any(p < 0 for p in spec.payload):
+        raise MeraError("--clearances and --payloads must not be negative")
+    if not 0 <= reserve < 1:
+        raise MeraError("--reserve: must be a fraction in [0, 1)")
+    for a in spec.max_base_angle_deg:
+        if not d.limits.min_base_angle_deg < a < 180:
+            raise MeraError(f"--angles: {a:g} is outside ({d.limits.min_base_angle_deg:g}, 180) deg")
+    result = run_sweep(d, spec, progress=_progress_wanted(), mapper=_mapper(scheduler))
+    rows = result.rows()
+    if csv is not None:
+        header = list(rows[0])
+        lines = [",".join(header)] + [",".join("" if r[h] is None else str(r[h]) for h in header) for r in rows]
+        write_text_atomic(csv, "\n".join(lines) + "\n")
+    if plot_dir is not None:
+        from .output import staged_directory
+        from .plotting import save_figure, sweep_figure
+
+        with staged_directory(plot_dir) as scratch:
+            for q in ("verdict", "peak_torque", "min_margin_deg"):
+                save_figure(sweep_figure(result, q), scratch / f"sweep_{q}.png")
+    if json_out:
+        typer.echo(dumps({"design": d.name, "cells": rows}))
+        return
+    typer.echo(table(
+        [[r["max_base_angle_deg"], r["clearance"] * 1e6, r["payload_kg"], r["verdict"],
+          r["peak_torque"], r["min_margin_deg"]] for r in rows],
+        ["contracted (deg)", "Ga (µm)", "payload (kg)", "verdict", "peak torque (N·m)", "min margin (deg)"],
+    ))
+
+
+@app.command()
+def solutions(
+    design: DesignOpt,
+    load: LoadOpt = (0.0, -9.8),
+    clearance: ClearanceOpt = None,
+    points: Annotated[int, typer.Option("--points", help="Postures per extension path.")] = 15,
+    json_out: JsonOpt = False,
+) -> None:
+    """Design changes that fix the lock, side by side under the same load and clearance."""
+    from .solutions import evaluate_solutions, standard_solutions
+
+    d = resolve_design(design)
+    w = _load(load)
+    rows = evaluate_solutions(standard_solutions(d, w), w, _clearance(d, clearance), points)
+    if json_out:
+        typer.echo(dumps({"design": d.name, "load": w, "solutions": rows}))
+        return
+    typer.echo(table(
+        [[r["name"], r["verdict"], r["peak_torque"], r["min_margin_deg"], r["stroke"],
+          r["extension_ratio"], r["added_mass"]] for r in rows],
+        ["solution", "verdict", "peak motor torque (N·m)", "min margin (deg)", "stroke (m)",
+         "extension ratio", "added mass (kg)"],
+    ))
+
+
+@app.command()
+def search(
+    design: DesignOpt,
+    reach: Annotated[float, typer.Option("--reach", help="Required extended length, m.")] = ...,
+    payload: Annotated[float, typer.Option("--payload", help="Payload, kg.")] = ...,
+    reserve: Annotated[float, typer.Option("--reserve", help="Torque reserve fraction.")] = 0.2,
+    margin: Annotated[float, typer.Option("--margin", help="Required margin to 180°, deg.")] = 5.0,
+    segments: Annotated[str, typer.Option("--segments", help="Segment counts: a,b or start:stop:step.")] = "6:12:1",
+    lengths: Annotated[str, typer.Option("--lengths", help="Half-link lengths (m or with unit).")] = "100mm,110mm,120mm,125mm,130mm,140mm,150mm",
+    angles: Annotated[str, typer.Option("--angles", help="Contracted angles (stoppers), deg.")] = "150,155,160,165,170",
+    tubes: Annotated[Optional[str], typer.Option("--tubes", help="Tube names from the catalogue, comma separated.")] = None,
+    clearance: ClearanceOpt = None,
+    toml: Annotated[Optional[Path], typer.Option("--toml", help="Write the best design as TOML.")] = None,
+    json_out: JsonOpt = False,
+) -> None:
+    """The lightest design in the bounds that reaches, carries the payload and extends."""
+    from .search import TUBES, Bounds, Requirements, search as run_search
+
+    d = resolve_design(design)
+    names = tuple(TUBES) if tubes is None else tuple(t.strip() for t in tubes.split(","))
+    unknown = [t for t in names if t not in TUBES]
+    if unknown:
+        raise MeraError(f"--tubes: unknown tube {unknown[0]!r} (catalogue: {', '.join(TUBES)})")
+    n_values = tuple(int(v) for v in _number_list(segments, "--segments"))
+    if any(n < 1 for n in n_values):
+        raise MeraError("--segments: must be at least 1")
+    l_values = _number_list(lengths, "--lengths", "length")
+    if any(v <= 0 for v in l_values):
+        raise MeraError("--lengths: must be positive")
+    if reach <= 0 or payload < 0 or not 0 <= reserve < 1 or margin < 0:
+        raise MeraError("--reach > 0, --payload >= 0, --reserve in [0, 1), --margin >= 0")
+    bounds = Bounds(segments=n_values, half_link_length=l_values, tubes=names,
+                    max_base_angle_deg=_number_list(angles, "--angles"))
+    req = Requirements(reach=reach, payload=payload, reserve=reserve, margin_deg=margin,
+                       clearance=_clearance(d, clearance))
+    result = run_search(d, req, bounds, progress=_progress_wanted())
+    best = result["best"]
+    if toml is not None:
+        if best is None:
+            raise MeraError("no design in the bounds satisfies the requirements: nothing to write")
+        write_text_atomic(toml, best.to_toml())
+    data = {"best": None if best is None else best.to_dict(), "best_check": result["best_check"],
+            "checked": len(result["tried"]), "candidates": result["candidates"],
+            "lighter_failures": [t for t in result["tried"] if not t["feasible"]][-5:]}
+    if json_out:
+        typer.echo(dumps(data))
+        return
+    if best is None:
+        typer.echo(f"no feasible design among {result['candidates']} candidates")
+        return
+    c = result["best_check"]
+    typer.echo(f"lightest feasible design: {best.name}, {best.total_mass:.3f} kg, reach {c['reach']:.3f} m, "
+               f"peak torque {c['peak_torque']:.2f} of {c['allowed_torque']:.2f} N·m allowed, "
+               f"margin {c['min_margin_deg']:.2f}°")
+    typer.echo(f"({len(result['tried']) - 1} lighter candidates checked and rejected)")
+
+
+@app.command()
+def report(
+    design: DesignOpt = "iros2019",
+    out: Annotated[Path, typer.Option("--out", help="Directory for report.html and its figures.")] = Path("mera-report"),
+    load: LoadOpt = (0.0, -9.8),
+    clearance: ClearanceOpt = None,
+    quick: Annotated[bool, typer.Option("--quick", help="A coarse sweep (seconds instead of tens of seconds).")] = False,
+    scheduler: SchedulerOpt = None,
+) -> None:
+    """The analysis report: one HTML page with the design, torque curves, deformed shape,
+    margins, sweep maps and design solutions."""
+    from .report import FULL_SWEEP, QUICK_SWEEP, build_report
+
+    d = resolve_design(design)
+    w = _load(load)
+    if out.exists() and not out.is_dir():
+        raise MeraError(f"--out: {out} exists and is not a directory")
+    page = build_report(d, out, w, _clearance(d, clearance), QUICK_SWEEP if quick else FULL_SWEEP,
+                        progress=_progress_wanted(), mapper=_mapper(scheduler))
+    typer.echo(f"report written: {page}")

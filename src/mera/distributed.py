@@ -1,0 +1,52 @@
+"""Running sweeps on Dask: a local cluster by default, or a running cluster by address.
+
+The cells of a sweep are pure functions of plain data (:func:`mera.sweeps.sweep_cell`), so
+they give identical numbers wherever they run. ``dask_mapper`` returns a mapper for
+:func:`mera.sweeps.run_sweep` that submits every cell, shows a progress bar on a terminal, and
+yields the results in cell order.
+"""
+
+from __future__ import annotations
+
+import sys
+from contextlib import contextmanager
+from typing import Callable, Iterable, Iterator
+
+from .errors import MeraError
+
+
+@contextmanager
+def _client(scheduler: str) -> Iterator:
+    try:
+        from dask.distributed import Client, LocalCluster
+    except ImportError:  # pragma: no cover - dask is a declared dependency
+        raise MeraError("--scheduler needs dask[distributed]: pip install 'mera-arm[dask]'") from None
+    if scheduler == "local":
+        # threads would share the GIL-bound Python parts of the solver: use processes
+        with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                          dashboard_address=None) as cluster, Client(cluster) as client:
+            yield client
+        return
+    try:
+        client = Client(scheduler, timeout="10s")
+    except (OSError, TimeoutError) as err:
+        raise MeraError(f"--scheduler: cannot reach a Dask scheduler at {scheduler}: {err}") from None
+    with client:
+        yield client
+
+
+def dask_mapper(scheduler: str) -> Callable[[Callable, Iterable[tuple]], Iterable]:
+    """A mapper that runs each call on the Dask cluster ``scheduler`` ('local' or an address)."""
+
+    def mapper(fn, args):
+        args = list(args)
+        with _client(scheduler) as client:
+            futures = [client.submit(fn, *a, pure=False) for a in args]
+            if sys.stderr.isatty():
+                from dask.distributed import progress
+
+                progress(futures)
+            for future in futures:
+                yield future.result()
+
+    return mapper

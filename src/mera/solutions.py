@@ -1,0 +1,110 @@
+"""Design changes that fix the lock, compared side by side under one load and clearance.
+
+Each solution is a modified design (and, for the assist spring, a spring on the base shaft),
+evaluated with the same extension simulation and verdict as ``mera singularity``: peak motor
+torque, smallest margin to 180 deg, stroke (extended minus contracted length), extension ratio
+and the mass it adds.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from .design import ScissorDesign
+from .kinematics import tilt_and_length
+from .singularity import AssistSpring, judge, simulate_extensions
+from .statics import motor_torques
+
+
+@dataclass(frozen=True)
+class Solution:
+    name: str
+    change: str  # what is changed, in words
+    cost: str  # what it costs, in words
+    design: ScissorDesign
+    assist: AssistSpring | None = None
+
+
+def stroke(design: ScissorDesign) -> tuple[float, float, float]:
+    """(contracted length, extended length, stroke), m, along the vertical extension."""
+    L = design.total_length
+    _, rho_c = tilt_and_length(L, *design.contracted_posture)
+    _, rho_e = tilt_and_length(L, *design.extended_posture)
+    return float(rho_c), float(rho_e), float(rho_e - rho_c)
+
+
+def size_assist_spring(design: ScissorDesign, load=(0.0, 0.0)) -> AssistSpring:
+    """A spring that cancels the rigid-body gravity torque at the contracted posture and is
+    relaxed at full extension: ``k = tau_1(contracted) / (Delta_max - Delta_min)``."""
+    q1, q2 = design.contracted_posture
+    tau1 = float(motor_torques(design, q1, q2, load)[0])
+    delta_max = q2 - q1
+    e1, e2 = design.extended_posture
+    delta_min = e2 - e1
+    return AssistSpring(stiffness=tau1 / (delta_max - delta_min), free_angle=delta_min)
+
+
+def standard_solutions(design: ScissorDesign, load=(0.0, 0.0), stopper_deg: float = 160.0,
+                       stiffer_section: dict[str, float] | None = None,
+                       preloaded_clearance: float = 1e-6,
+                       taper: float = 0.2) -> list[Solution]:
+    """The baseline and five fixes: (a) a stopper at ``stopper_deg``; (b) a stiffer, larger
+    section (default 25 x 25 mm tube, 2 mm wall); (c) preloaded bearings (``preloaded_clearance``);
+    (d) an assist spring sized by :func:`size_assist_spring`; (e) non-uniform segments whose
+    half-links taper by ``taper`` from base to tip at the same total length."""
+    section = stiffer_section or {"outer_width": 0.025, "outer_height": 0.025,
+                                  "inner_width": 0.021, "inner_height": 0.021}
+    n = design.n
+    mean = design.half_lengths.mean()
+    tapered = mean * (1 + taper / 2 - taper * np.arange(n) / max(n - 1, 1))
+    tapered *= design.half_lengths.sum() / tapered.sum()
+    return [
+        Solution("baseline", "the design as it is", "-", design),
+        Solution("stopper", f"a stopper keeps the base angle below {stopper_deg:g}°",
+                 "stroke", design.with_changes(limits={"max_base_angle_deg": stopper_deg})),
+        Solution("stiffer section",
+                 f"{section['outer_width'] * 1e3:g}×{section['outer_height'] * 1e3:g} mm tube",
+                 "mass", design.with_changes(section=section)),
+        Solution("preloaded bearings", f"joint clearance {preloaded_clearance * 1e6:g} µm",
+                 "bearing cost, friction",
+                 design.with_changes(joints={"clearance": preloaded_clearance})),
+        Solution("assist spring", "torsion spring on the base shaft cancelling the gravity "
+                 "torque at the contracted posture", "spring, its torque at full extension",
+                 design, size_assist_spring(design, load)),
+        Solution("tapered segments", f"half-links taper {taper:.0%} from base to tip",
+                 "longer base links", design.with_changes(
+                     scissor={"segments": n, "half_link_length": [float(v) for v in tapered]})),
+    ]
+
+
+def evaluate_solutions(solutions: list[Solution], load=(0.0, 0.0), clearance: float | None = None,
+                       points: int = 15, reserve: float = 0.0) -> list[dict[str, Any]]:
+    """One row per solution, all under the same load and clearance (default: the baseline's;
+    a solution that changes the clearance keeps its own)."""
+    base = solutions[0].design
+    ga_base = base.joints.clearance if clearance is None else float(clearance)
+    base_mass = base.total_mass
+    rows = []
+    for sol in solutions:
+        own = sol.design.joints.clearance
+        ga = own if own != base.joints.clearance else ga_base
+        run = simulate_extensions(sol.design, [load], ga, points, assist=sol.assist)[0]
+        v = judge(run, reserve)
+        rho_c, rho_e, travel = stroke(sol.design)
+        rows.append({
+            "name": sol.name, "change": sol.change, "cost": sol.cost,
+            "verdict": v.verdict,
+            "peak_torque": v.peak_torque,
+            "peak_rigid_torque": v.peak_rigid_torque,
+            "min_margin_deg": None if v.min_margin is None else float(np.degrees(v.min_margin)),
+            "contracted_length": rho_c, "extended_length": rho_e, "stroke": travel,
+            "extension_ratio": rho_e / rho_c,
+            "mass": sol.design.total_mass,
+            "added_mass": round(sol.design.total_mass - base_mass, 12),
+            "clearance": ga,
+            "spring_stiffness": None if sol.assist is None else sol.assist.stiffness,
+        })
+    return rows
