@@ -8,7 +8,6 @@ import sys
 from pathlib import Path
 from typing import Annotated, Optional
 
-import numpy as np
 import typer
 
 from .cli import (ClearanceOpt, DesignOpt, JsonOpt, LoadOpt, _clearance, _load, app)

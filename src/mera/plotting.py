@@ -92,14 +92,18 @@ def mechanism_figure(
                 label="deformed" if i == 0 else None)
     ax.plot([], [], color="0.7", lw=2.5, label="undeformed")
     ax.plot(0, 0, marker="s", color="k", ms=7, label="base shaft O")
-    q1 = float(np.broadcast_to(np.arctan2(ideal.D[index][0, 1], ideal.D[index][0, 0]), ()))
+    q1 = float(np.arctan2(ideal.D[index][0, 1], ideal.D[index][0, 0]))
     q2 = float(np.arctan2(ideal.E[index][0, 1], ideal.E[index][0, 0]))
     tip = result.tip_displacement[index] * 1e3
+    status = ""
+    if not bool(np.asarray(result.closed)[index]):
+        failed = int(np.asarray(result.failed_segment)[index])
+        status = ("\nno stable equilibrium: the frame snaps through" if failed == 0
+                  else f"\nthe frame does not close: segment {failed} passes 180°")
     ax.set_title(
         f"{design.name}: q1 = {np.degrees(q1):.1f}°, q2 = {np.degrees(q2):.1f}°, "
         f"{describe_load(load)}\n{result.model} model, displacements ×{exaggeration:g}; "
-        f"tip Δ = ({tip[0]:.3g}, {tip[1]:.3g}) mm"
-        + ("" if bool(np.broadcast_to(result.closed, ())[()] if np.ndim(result.closed) == 0 else result.closed[index]) else "\nframe does not close: a segment passes 180°"),
+        f"tip Δ = ({tip[0]:.3g}, {tip[1]:.3g}) mm{status}",
         fontsize=9,
     )
     ax.set_xlabel("x (m)")

@@ -56,10 +56,6 @@ class Frame:
         u1, u2 = unit(q1)[..., None, :], unit(q2)[..., None, :]
         return self.coeffs[:, :1] * u1 + self.coeffs[:, 1:] * u2
 
-    def element_dofs(self) -> np.ndarray:
-        i, j = self.elements[:, 0], self.elements[:, 1]
-        return np.stack([3 * i, 3 * i + 1, 3 * i + 2, 3 * j, 3 * j + 1, 3 * j + 2], axis=1)
-
 
 def _scatter(dofs: list[np.ndarray], n_dof: int) -> tuple[sparse.csr_matrix, sparse.csr_matrix]:
     """0/1 matrices that add element vectors and matrices into the global ones."""
