@@ -293,19 +293,24 @@ def design_from_dict(data: dict[str, Any], source: str = "design") -> ScissorDes
         raise DesignError(_format_validation_error(err, source)) from None
 
 
-def load_design(path: str | Path) -> ScissorDesign:
-    """Read a design TOML file."""
+def read_toml(path: str | Path, what: str = "design") -> dict[str, Any]:
+    """The tables of a TOML file; unreadable or invalid files raise :class:`DesignError`
+    naming the file and the reason (``what`` names the kind of file in the message)."""
     path = Path(path)
     try:
         text = path.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as err:
         reason = err.strerror if isinstance(err, OSError) and err.strerror else str(err)
-        raise DesignError(f"cannot read design file {path}: {reason}") from None
+        raise DesignError(f"cannot read {what} file {path}: {reason}") from None
     try:
-        data = tomllib.loads(text)
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as err:
         raise DesignError(f"{path}: not valid TOML: {err}") from None
-    return design_from_dict(data, source=str(path))
+
+
+def load_design(path: str | Path) -> ScissorDesign:
+    """Read a design TOML file."""
+    return design_from_dict(read_toml(path), source=str(path))
 
 
 def resolve_design(spec: str | Path | ScissorDesign) -> ScissorDesign:

@@ -6,8 +6,6 @@ written atomically (to a temporary name, then renamed), in the format of their s
 
 from __future__ import annotations
 
-import os
-import tempfile
 from pathlib import Path
 
 import matplotlib
@@ -33,23 +31,15 @@ def describe_load(load) -> str:
 
 
 def save_figure(fig, path: str | Path) -> Path:
-    """Write a figure atomically: a reader never sees a half-written file."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}-", suffix=path.suffix, dir=path.parent)
-    os.close(fd)
-    umask = os.umask(0)
-    os.umask(umask)
-    os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes 0600; a figure is an ordinary file
+    """Write a figure atomically (format from the suffix): never a half-written file."""
+    from .output import atomic_path
+
     try:
-        fig.savefig(tmp, dpi=130, bbox_inches="tight")
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+        with atomic_path(path) as tmp:
+            fig.savefig(tmp, dpi=130, bbox_inches="tight", format=Path(path).suffix[1:] or "png")
     finally:
         plt.close(fig)
-    return path
+    return Path(path)
 
 
 def _links(pos: JointPositions, index=()) -> list[np.ndarray]:

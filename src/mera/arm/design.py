@@ -57,13 +57,18 @@ TOML layout (every key required unless marked optional)::
 from __future__ import annotations
 
 import math
-import tomllib
 from pathlib import Path
 from typing import Annotated, Any
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
-from ..design import ScissorDesign, _format_validation_error, design_from_dict, resolve_design
+from ..design import (
+    ScissorDesign,
+    _format_validation_error,
+    design_from_dict,
+    read_toml,
+    resolve_design,
+)
 from ..errors import DesignError
 
 _Positive = Annotated[float, Field(gt=0, allow_inf_nan=False)]
@@ -273,7 +278,7 @@ LAYER2_MERA: dict[str, Any] = {
 #: The ``mera`` preset: the IROS 2019 prototype as layer 1 on a small vehicle (documented
 #: choices where the paper is silent: vehicle 0.6 x 0.5 x 0.4 m, table 0.2 m radius, layer-1
 #: shaft 0.5 m above the floor, 22 N m / 20 rpm layer-1 motors, a 0.4 kg bracket carrying
-#: layer 2's motors 100 mm beyond layer 1's tip, an end effector (camera) of 0.1 kg 50 mm beyond
+#: layer 2's motors on a 200 mm boom beyond layer 1's tip, an end effector (camera) of 0.1 kg 50 mm beyond
 #: layer 2's tip and a 0.2 kg payload).
 MERA: dict[str, Any] = {
     "name": "mera",
@@ -283,7 +288,7 @@ MERA: dict[str, Any] = {
               "continuous_torque": 10.0, "max_speed_rpm": 10.0, "accel_time_s": 0.5},
     "layer1": {"design": "iros2019", "max_speed_rpm": 20.0, "accel_time_s": 0.5},
     "layer2": {"design": LAYER2_MERA, "max_speed_rpm": 30.0, "accel_time_s": 0.3},
-    "mount": {"offset": 0.10, "mass": 0.4, "mid_direction_deg": -135.0},
+    "mount": {"offset": 0.20, "mass": 0.4, "mid_direction_deg": -135.0},
     "end_effector": {"offset_axial": 0.05, "offset_normal": 0.0, "mass": 0.1},
     "payload": {"mass": 0.2},
     "stowed": {"l1_tilt_deg": 90.0, "l2_tilt_deg": 90.0},
@@ -323,14 +328,7 @@ def arm_from_dict(data: dict[str, Any], source: str = "arm", base: Path | None =
 def load_arm(path: str | Path) -> ArmDesign:
     """Read an arm TOML file (an arm file, or a scene file with an ``[arm]`` table)."""
     path = Path(path)
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError) as err:
-        reason = err.strerror if isinstance(err, OSError) and err.strerror else str(err)
-        raise DesignError(f"cannot read arm file {path}: {reason}") from None
-    except tomllib.TOMLDecodeError as err:
-        raise DesignError(f"{path}: not valid TOML: {err}") from None
-    return arm_from_dict(data, source=str(path), base=path.parent)
+    return arm_from_dict(read_toml(path, "arm"), source=str(path), base=path.parent)
 
 
 def resolve_arm(spec: str | Path | ArmDesign) -> ArmDesign:

@@ -28,10 +28,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import ReachError, MeraError
+from ..errors import MeraError, ReachError
 from ..kinematics import angles_from_tilt_length
 from .design import ArmDesign
-from .kinematics import JOINT_NAMES, arm_fk, as_pose, limit_violations, LIMIT_NAMES, table_axis
+from .kinematics import JOINT_NAMES, LIMIT_NAMES, arm_fk, as_pose, limit_violations, table_axis
 from .scene import EMPTY_SCENE, Scene, clearances
 from .statics import MOTOR_NAMES, arm_statics
 
@@ -143,14 +143,11 @@ def ik_candidates(arm: ArmDesign, target, approach, pose=None, samples: int = 20
     yaw, phi1, rho1, alpha, rho2 = (np.concatenate(c) for c in zip(*rows))
     # a yaw range wider than 360 deg allows a second turn: try yaw - 2 pi and yaw + 2 pi too
     tmin, tmax = math.radians(arm.table.yaw_min_deg), math.radians(arm.table.yaw_max_deg)
-    shifts = [s for s in (-2 * math.pi, 0.0, 2 * math.pi)]
-    yaws = [yaw + s for s in shifts]
+    yaws = [yaw + s for s in (-2 * math.pi, 0.0, 2 * math.pi)]
     keep = [(y >= tmin - 1e-12) & (y <= tmax + 1e-12) for y in yaws]
-    stack = lambda v: np.concatenate([v[k] for k in range(len(shifts))])  # noqa: E731
     yaw = np.concatenate([y[k] for y, k in zip(yaws, keep)])
     sel = lambda v: np.concatenate([v[k] for k in keep])  # noqa: E731
     phi1, rho1, alpha, rho2 = sel(phi1), sel(rho1), sel(alpha), sel(rho2)
-    del stack
     reach = (rho1 > 0) & (rho1 < L1)
     with np.errstate(invalid="ignore"):
         a1, b1 = angles_from_tilt_length(L1, phi1, np.where(reach, rho1, 0.5 * L1))
@@ -221,7 +218,7 @@ def solve_arm_ik(arm: ArmDesign, target, approach="any", scene: Scene | None = N
     else:
         cl_vals = cl.values
     stf = arm_statics(arm, joints, deformation=deformation)
-    clearance = (cl_vals - 0.0).min(-1)
+    clearance = cl_vals.min(-1)
     ref = np.array([arm.stowed_joints[k] for k in JOINT_NAMES]) if start is None else np.asarray(start)
     travel = np.abs(_wrap(joints - ref)).sum(-1)
     sing = stf.singularity_margin.min(-1)

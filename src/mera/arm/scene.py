@@ -35,7 +35,6 @@ touch.
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any
@@ -43,7 +42,7 @@ from typing import Annotated, Any
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
-from ..design import _format_validation_error
+from ..design import _format_validation_error, read_toml
 from ..errors import DesignError, MeraError
 from . import geometry as geo
 from .design import ArmDesign, resolve_arm
@@ -146,14 +145,7 @@ def scene_from_dict(data: dict[str, Any], source: str = "scene") -> Scene:
 def load_scene(path: str | Path) -> tuple[Scene, ArmDesign]:
     """Read a scene TOML file and its arm (``arm`` key, relative to the file)."""
     path = Path(path)
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError) as err:
-        reason = err.strerror if isinstance(err, OSError) and err.strerror else str(err)
-        raise MeraError(f"cannot read scene file {path}: {reason}") from None
-    except tomllib.TOMLDecodeError as err:
-        raise MeraError(f"{path}: not valid TOML: {err}") from None
-    scene = scene_from_dict(data, source=str(path))
+    scene = scene_from_dict(read_toml(path, "scene"), source=str(path))
     spec = scene.arm
     candidate = path.parent / spec
     arm = resolve_arm(candidate if spec.endswith(".toml") and candidate.exists() else spec)

@@ -1,0 +1,193 @@
+"""Collision-free motion in joint space with OMPL (RRT-Connect), checked in batches.
+
+The configuration space is the box of the five joints (mera.arm.kinematics.joint_bounds). A
+posture is valid when it is within every joint limit, every motor holds it within its
+continuous torque (quasi-static, mera.arm.statics) and it is collision-free (mera.arm.scene).
+
+OMPL plans with its RRT-Connect planner and a motion validator written here: a straight joint
+motion is split so that no point of the arm moves more than ``plan_resolution`` between two
+checked postures, and all those postures are checked as one numpy batch. The bound on how far
+the arm moves uses lever arms: ``|dx| <= R0 (|d yaw| + |d l1q1| + |d l1q2|) + R2 (|d l2q1| +
+|d l2q2|)`` with R0 the arm's largest reach from the table axis and R2 layer 2's (plus the
+tool offset): a base-link rotation moves every joint of its layer by at most L times the angle.
+
+The simplified path is then checked again at ``check_resolution`` (default half the smallest
+link width, finer than the links), and planned again with a finer plan resolution if that
+check fails.
+"""
+
+from __future__ import annotations
+
+import gc
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import MeraError
+from .design import ArmDesign
+from .kinematics import joint_bounds, within_limits
+from .scene import Scene, clearances
+from .statics import arm_statics
+
+
+def reach_radii(arm: ArmDesign) -> tuple[float, float]:
+    """Lever arms (m/rad) of the motion bound (module notes): (R0, R2)."""
+    ee = math.hypot(arm.end_effector.offset_axial, arm.end_effector.offset_normal)
+    depth = 0.5 * max(arm.layer1.depth, arm.layer2.depth) + max(arm.layer1.link_depth, arm.layer2.link_depth)
+    r2 = arm.layer2.scissor.total_length + ee + depth
+    r0 = arm.layer1.scissor.total_length + arm.mount.offset + r2 + math.hypot(arm.table.offset_x, arm.table.offset_y)
+    return r0, r2
+
+
+def motion_bound(arm: ArmDesign, dq) -> np.ndarray:
+    """Upper bound (m) of how far any point of the arm moves for a joint change dq (..., 5)."""
+    r0, r2 = reach_radii(arm)
+    a = np.abs(np.asarray(dq, dtype=float))
+    return r0 * a[..., :3].sum(-1) + r2 * a[..., 3:].sum(-1)
+
+
+def default_check_resolution(arm: ArmDesign) -> float:
+    """Half the smallest link width or depth of the two layers, m."""
+    sizes = []
+    for layer in arm.layers:
+        s = layer.scissor.section
+        sizes += [v for v in (s.outer_width, s.outer_height) if v is not None]
+    return 0.5 * min(sizes)
+
+
+def densify(arm: ArmDesign, waypoints, resolution: float) -> np.ndarray:
+    """Joint postures along the straight segments between waypoints, spaced so that no point
+    of the arm moves more than ``resolution`` (m) between two of them. (M, 5)."""
+    W = np.asarray(waypoints, dtype=float)
+    pieces = [W[:1]]
+    for a, b in zip(W[:-1], W[1:]):
+        n = max(1, int(math.ceil(float(motion_bound(arm, b - a)) / resolution)))
+        t = np.arange(1, n + 1)[:, None] / n
+        pieces.append(a + t * (b - a))
+    return np.concatenate(pieces)
+
+
+def validity(arm: ArmDesign, scene: Scene, joints) -> np.ndarray:
+    """Valid postures (joint limits, motor torques, collisions), batch of bool."""
+    q = np.atleast_2d(np.asarray(joints, dtype=float))
+    ok = within_limits(arm, q)
+    if ok.any():
+        sub = q[ok]
+        good = arm_statics(arm, sub).within_torque
+        if good.any():
+            free = clearances(arm, scene, sub[good], include_static=False).collision_free
+            good[good] = free
+        ok[ok] = good
+    return ok
+
+
+def explain_invalid(arm: ArmDesign, scene: Scene, q) -> str:
+    """Why one posture is invalid, for error messages."""
+    from .kinematics import describe_violations
+
+    q = np.asarray(q, dtype=float)
+    bad = describe_violations(arm, q)
+    if bad:
+        return "; ".join(bad)
+    st = arm_statics(arm, q)
+    if not bool(st.within_torque):
+        return "a motor is over its continuous torque"
+    cl = clearances(arm, scene, q, include_static=False)
+    return "collides: " + ", ".join(cl.colliding())
+
+
+@dataclass(frozen=True)
+class Plan:
+    """A collision-free joint path: ``waypoints`` (K, 5) rad, the planner's simplified path;
+    ``checked`` (M, 5) the postures checked at ``check_resolution`` (m) along it."""
+
+    waypoints: np.ndarray
+    checked: np.ndarray
+    check_resolution: float
+    plan_resolution: float
+    collision_free: bool
+    planner: str
+    attempts: int
+
+
+_SEEDED = False
+
+
+def _seed(seed: int) -> None:
+    global _SEEDED
+    from ompl import util as ou
+
+    ou.setLogLevel(ou.LOG_ERROR)
+    if not _SEEDED:  # OMPL takes its seed once, before its first random number generator
+        ou.RNG.setSeed(int(seed))
+        _SEEDED = True
+
+
+def _ompl_plan(arm, scene, start, goal, resolution, time_limit, seed):
+    from ompl import base as ob
+    from ompl import geometric as og
+
+    _seed(seed)
+    low, high = joint_bounds(arm)
+    space = ob.RealVectorStateSpace(5)
+    bounds = ob.RealVectorBounds(5)
+    for i in range(5):
+        bounds.setLow(i, float(low[i]))
+        bounds.setHigh(i, float(high[i]))
+    space.setBounds(bounds)
+    setup = og.SimpleSetup(space)
+    si = setup.getSpaceInformation()
+
+    def to_array(state) -> np.ndarray:
+        return np.array([state[i] for i in range(5)])
+
+    def is_valid(state) -> bool:
+        return bool(validity(arm, scene, to_array(state)[None])[0])
+
+    class BatchMotionValidator(ob.MotionValidator):
+        def checkMotion(self, s1, s2):  # noqa: N802 (OMPL's name)
+            q = densify(arm, np.stack([to_array(s1), to_array(s2)]), resolution)
+            return bool(validity(arm, scene, q[1:]).all())
+
+    setup.setStateValidityChecker(is_valid)
+    validator = BatchMotionValidator(si)
+    si.setMotionValidator(validator)
+    a, b = space.allocState(), space.allocState()
+    for i in range(5):
+        a[i], b[i] = float(start[i]), float(goal[i])
+    setup.setStartAndGoalStates(a, b)
+    planner = og.RRTConnect(si)
+    setup.setPlanner(planner)
+    solved = setup.solve(float(time_limit))
+    if not (solved and setup.haveExactSolutionPath()):
+        return None
+    setup.simplifySolution()
+    path = setup.getSolutionPath()
+    return np.array([to_array(s) for s in path.getStates()])
+
+
+def plan_motion(arm: ArmDesign, scene: Scene, start, goal, *, time_limit: float = 10.0,
+                seed: int = 1, plan_resolution: float = 0.03,
+                check_resolution: float | None = None, attempts: int = 3) -> Plan:
+    """A collision-free path from ``start`` to ``goal`` (joints, rad); raise MeraError if the
+    start or the goal is invalid, or no path is found within ``time_limit`` (s) per attempt."""
+    start, goal = np.asarray(start, dtype=float), np.asarray(goal, dtype=float)
+    fine = default_check_resolution(arm) if check_resolution is None else float(check_resolution)
+    for label, q in (("start", start), ("goal", goal)):
+        if not validity(arm, scene, q[None])[0]:
+            raise MeraError(f"the {label} posture is not valid: {explain_invalid(arm, scene, q)}")
+    res = max(plan_resolution, fine)
+    for attempt in range(1, attempts + 1):
+        waypoints = _ompl_plan(arm, scene, start, goal, res, time_limit, seed)
+        gc.collect()  # release OMPL's objects now, not at interpreter exit
+        if waypoints is not None:
+            waypoints[0], waypoints[-1] = start, goal
+            dense = densify(arm, waypoints, fine)
+            if validity(arm, scene, dense).all():
+                return Plan(waypoints=waypoints, checked=dense, check_resolution=fine,
+                            plan_resolution=res, collision_free=True, planner="ompl.RRTConnect",
+                            attempts=attempt)
+        res = max(0.5 * res, fine)
+    raise MeraError(f"no collision-free motion found in {attempts} attempts of {time_limit:g} s "
+                    "(RRT-Connect); try a longer --time-limit or another IK solution")

@@ -1,0 +1,396 @@
+"""``mera arm ...``: the whole MERA arm on the command line (angles in degrees, else SI).
+
+Joints (``--joints``) are given as ``name=value`` pairs separated by spaces or commas, or as a
+JSON object; ``mera arm ik`` prints each solution's ``joints`` in both forms, so either can be
+pasted back:
+
+    yaw=30 l1q1=40 l1q2=100 l2q1=20 l2q2=120          (degrees)
+    '{"yaw": 30, "l1q1": 40, "l1q2": 100, "l2q1": 20, "l2q2": 120}'
+
+A layer may instead be given by its tilt (deg) and length (m): ``l1tilt=70 l1length=1.5``.
+``yaw`` defaults to 0.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+from typing import Annotated, Optional
+
+import numpy as np
+import typer
+
+from .errors import MeraError
+from .output import dumps, table
+
+arm_app = typer.Typer(help="The whole MERA arm: two scissor layers on a rotation table and a "
+                           "vehicle (FK, statics, IK, planning, URDF).", no_args_is_help=True)
+
+ArmOpt = Annotated[Optional[str], typer.Option("--arm", "-a", help="Arm preset or TOML file "
+                                               "(default: the scene's arm, else 'mera').")]
+SceneOpt = Annotated[Optional[Path], typer.Option("--scene", help="Scene TOML file.")]
+JsonOpt = Annotated[bool, typer.Option("--json", help="Print JSON instead of text.")]
+JointsOpt = Annotated[str, typer.Option("--joints", help="Joints, e.g. 'yaw=30 l1q1=40 l1q2=100 "
+                                        "l2q1=20 l2q2=120' (deg) or a JSON object.")]
+VehicleOpt = Annotated[Optional[tuple[float, float, float]], typer.Option(
+    "--vehicle", help="Vehicle pose X Y (m) HEADING (deg); default the scene's, else 0 0 0.")]
+
+
+def _context(arm: str | None, scene_path: Path | None, vehicle=None):
+    from .arm.design import resolve_arm
+    from .arm.scene import EMPTY_SCENE, check_scene, load_scene
+
+    if scene_path is not None:
+        scene, scene_arm = load_scene(scene_path)
+        a = resolve_arm(arm) if arm is not None else scene_arm
+    else:
+        scene, a = EMPTY_SCENE, resolve_arm(arm or "mera")
+    if vehicle is not None:
+        if not all(math.isfinite(v) for v in vehicle):
+            raise MeraError("--vehicle: values must be finite")
+        scene = scene.model_copy(update={"vehicle": scene.vehicle.model_copy(
+            update={"x": vehicle[0], "y": vehicle[1], "heading_deg": vehicle[2]})})
+    check_scene(a, scene)
+    return a, scene
+
+
+def parse_joints(text: str, arm) -> np.ndarray:
+    """``--joints`` text -> joints (5,), rad (module notes)."""
+    from .kinematics import angles_from_tilt_length
+
+    text = text.strip()
+    if text.startswith("{"):
+        try:
+            data = json.loads(text)
+        except json.JSONDecodeError as err:
+            raise MeraError(f"--joints: not valid JSON: {err.msg}") from None
+        if isinstance(data, dict) and isinstance(data.get("joints"), dict):
+            data = data["joints"]
+        if not isinstance(data, dict):
+            raise MeraError("--joints: a JSON object of joint names is needed")
+    else:
+        data = {}
+        for token in text.replace(",", " ").split():
+            name, sep, value = token.partition("=")
+            if not sep:
+                raise MeraError(f"--joints: {token!r} is not name=value")
+            data[name.strip()] = value
+    values = {}
+    for name, value in data.items():
+        try:
+            values[name.strip().lower()] = float(value)
+        except (TypeError, ValueError):
+            raise MeraError(f"--joints: {name}: {value!r} is not a number") from None
+        if not math.isfinite(values[name.strip().lower()]):
+            raise MeraError(f"--joints: {name} must be finite")
+    known = {"yaw", "l1q1", "l1q2", "l2q1", "l2q2", "l1tilt", "l1length", "l2tilt", "l2length"}
+    unknown = sorted(set(values) - known)
+    if unknown:
+        raise MeraError(f"--joints: unknown joint {unknown[0]!r} (use yaw, l1q1, l1q2, l2q1, l2q2, "
+                        "or l1tilt/l1length, l2tilt/l2length)")
+    q = [math.radians(values.get("yaw", 0.0))]
+    for k, layer in enumerate(arm.layers, start=1):
+        angles = f"l{k}q1" in values or f"l{k}q2" in values
+        tl = f"l{k}tilt" in values or f"l{k}length" in values
+        if angles and tl:
+            raise MeraError(f"--joints: give layer {k} as l{k}q1/l{k}q2 or as l{k}tilt/l{k}length, not both")
+        if angles:
+            if f"l{k}q1" not in values or f"l{k}q2" not in values:
+                raise MeraError(f"--joints: layer {k} needs both l{k}q1 and l{k}q2")
+            q += [math.radians(values[f"l{k}q1"]), math.radians(values[f"l{k}q2"])]
+        elif tl:
+            if f"l{k}tilt" not in values or f"l{k}length" not in values:
+                raise MeraError(f"--joints: layer {k} needs both l{k}tilt and l{k}length")
+            L = layer.scissor.total_length
+            length = values[f"l{k}length"]
+            if not 0 < length < L:
+                raise MeraError(f"--joints: l{k}length must be in (0, {L:g}) m")
+            a, b = angles_from_tilt_length(L, math.radians(values[f"l{k}tilt"]), length)
+            q += [float(a), float(b)]
+        else:
+            raise MeraError(f"--joints: layer {k} is missing (l{k}q1 and l{k}q2)")
+    return np.array(q)
+
+
+def joints_dict(q) -> dict[str, float]:
+    from .arm.kinematics import JOINT_NAMES
+
+    return {n: float(math.degrees(v)) for n, v in zip(JOINT_NAMES, q)}
+
+
+def joints_text(q) -> str:
+    return " ".join(f"{k}={v:.9g}" for k, v in joints_dict(q).items())
+
+
+def _v(p) -> list[float]:
+    return [float(x) for x in np.asarray(p).ravel()]
+
+
+def fk_data(arm, scene, q) -> dict:
+    from .arm.kinematics import arm_fk, describe_violations, table_axis
+    from .arm.scene import vehicle_body
+    from .arm.urdf import SERIAL_JOINTS, serial_values
+    from .kinematics import named_joints
+
+    st = arm_fk(arm, q, scene.pose)
+    pl = st.planar
+    viol = describe_violations(arm, q)
+    layers = {}
+    for k, layer in enumerate(arm.layers, start=1):
+        a, b = q[2 * k - 1], q[2 * k]
+        jp = st.world(k)
+        entry = {
+            "design": layer.scissor.name,
+            "q1_deg": math.degrees(a), "q2_deg": math.degrees(b),
+            "tilt_deg": math.degrees(0.5 * (a + b)),
+            "length": float(layer.scissor.total_length * math.cos(0.5 * (b - a))),
+            "base_angle_deg": math.degrees(b - a),
+            "joints": {n: _v(p) for n, p in named_joints(jp.D, jp.E, jp.C).items()},
+        }
+        if k == 2:
+            entry["axis_deg"] = math.degrees(float(pl.phi2))
+            entry["frame_deg"] = math.degrees(float(pl.frame2))
+        layers[f"layer{k}"] = entry
+    axis = table_axis(arm, scene.pose)
+    pose = scene.pose
+    return {
+        "arm": arm.name,
+        "joints": joints_dict(q),
+        "tip": _v(st.tool),
+        "approach": _v(st.approach),
+        "within_limits": not viol,
+        "limit_violations": viol,
+        "vehicle": {"pose": [float(pose[0]), float(pose[1]), math.degrees(pose[2])],
+                    "corners": vehicle_body(arm, pose).vertices.tolist()},
+        "table": {"axis": [float(axis[0]), float(axis[1])], "shaft": _v(st.frame.origin),
+                  "yaw_deg": math.degrees(q[0]),
+                  "azimuth_deg": math.degrees(pose[2] + q[0])},
+        **layers,
+        "bracket": {"layer1_tip": _v(st.frame.to_world(pl.tip1)),
+                    "layer2_base": _v(st.frame.to_world(pl.O2))},
+        "serial": dict(zip(SERIAL_JOINTS, _v(serial_values(arm, q)))),
+    }
+
+
+@arm_app.command("fk")
+def fk_cmd(joints: JointsOpt, arm: ArmOpt = None, scene: SceneOpt = None,
+           vehicle: VehicleOpt = None, json_out: JsonOpt = False) -> None:
+    """Forward kinematics: every joint of both layers, the table and the vehicle, in 3D."""
+    a, sc = _context(arm, scene, vehicle)
+    q = parse_joints(joints, a)
+    data = fk_data(a, sc, q)
+    if data["limit_violations"]:
+        typer.echo("note: outside the limits: " + "; ".join(data["limit_violations"]), err=True)
+    if json_out:
+        typer.echo(dumps(data))
+        return
+    typer.echo(f"{a.name}: {joints_text(q)}")
+    typer.echo(f"tool = ({', '.join(f'{v:.6g}' for v in data['tip'])}) m, approach = "
+               f"({', '.join(f'{v:.4g}' for v in data['approach'])})")
+    rows = [[f"layer {k}", data[f'layer{k}']['tilt_deg'], data[f'layer{k}']['length'],
+             data[f'layer{k}']['base_angle_deg']] for k in (1, 2)]
+    typer.echo(table(rows, ["", "tilt (deg)", "length (m)", "base angle (deg)"]))
+
+
+@arm_app.command("statics")
+def statics_cmd(joints: JointsOpt, arm: ArmOpt = None,
+                payload: Annotated[Optional[float], typer.Option(help="Payload at the tool, kg (default: the arm's).")] = None,
+                deformation: Annotated[str, typer.Option(help="Singularity margins: rigid, paper or nonlinear.")] = "rigid",
+                json_out: JsonOpt = False) -> None:
+    """Holding torques of the five motors, their margins, each layer's singularity margin."""
+    from .arm.design import resolve_arm
+    from .arm.statics import MOTOR_NAMES, arm_statics
+
+    a = resolve_arm(arm or "mera")
+    q = parse_joints(joints, a)
+    if deformation not in ("rigid", "paper", "nonlinear"):
+        raise MeraError("--deformation: use rigid, paper or nonlinear")
+    if payload is not None and not (math.isfinite(payload) and payload >= 0):
+        raise MeraError("--payload: must be a finite mass >= 0 kg")
+    st = arm_statics(a, q, deformation, payload)
+    data = {
+        "arm": a.name, "joints": joints_dict(q), "deformation": deformation,
+        "payload_kg": a.payload.mass if payload is None else payload,
+        "motors": {n: {"torque": float(t), "limit": float(lim), "margin": float(m)}
+                   for n, t, lim, m in zip(MOTOR_NAMES, st.motor_torque, st.torque_limit, st.torque_margin)},
+        "mount_force": _v(st.mount_force), "mount_moment": float(st.mount_moment),
+        "tool_force": _v(st.tool_force), "tool_moment": float(st.tool_moment),
+        "singularity_margin_deg": _v(np.degrees(st.singularity_margin)),
+        "within_torque": bool(st.within_torque),
+    }
+    if json_out:
+        typer.echo(dumps(data))
+        return
+    typer.echo(f"{a.name}: {joints_text(q)}, payload {data['payload_kg']:g} kg")
+    typer.echo(table([[n, m["torque"], m["limit"], 100 * m["margin"]] for n, m in data["motors"].items()],
+                     ["motor", "torque (N m)", "limit (N m)", "margin (%)"]))
+    typer.echo(f"mount on layer 1: force ({data['mount_force'][0]:.4g}, {data['mount_force'][1]:.4g}) N, "
+               f"moment {data['mount_moment']:.4g} N m")
+    typer.echo(f"singularity margin ({deformation}): layer 1 {data['singularity_margin_deg'][0]:.3g}°, "
+               f"layer 2 {data['singularity_margin_deg'][1]:.3g}°")
+
+
+def _solution_dict(sol, i: int) -> dict:
+    return {
+        "joints": joints_dict(sol.joints[i]),
+        "joints_text": joints_text(sol.joints[i]),
+        "tip": _v(sol.tool[i]),
+        "approach": _v(sol.approach[i]),
+        "collision_free": bool(sol.collision_free[i]),
+        "clearance_m": float(sol.clearance[i]),
+        "torque_margin": float(sol.torque_margin[i]),
+        "motor_torque": _v(sol.motor_torque[i]),
+        "singularity_margin_deg": _v(np.degrees(sol.singularity_margin[i])),
+        "joint_travel_deg": float(np.degrees(sol.travel[i])),
+        "score": float(sol.score[i]),
+    }
+
+
+def _target(target, scene, approach):
+    if target is None:
+        if scene.target is None:
+            raise MeraError("give --target X Y Z (the scene has no [target])")
+        target = scene.target.point
+        if approach is None:
+            approach = scene.target.approach
+    if approach is None:
+        approach = "any"
+    t = np.asarray(target, dtype=float)
+    if not np.all(np.isfinite(t)):
+        raise MeraError("--target: values must be finite")
+    return t, approach
+
+
+TargetOpt = Annotated[Optional[tuple[float, float, float]], typer.Option("--target", help="Target X Y Z, m (world).")]
+ApproachOpt = Annotated[Optional[str], typer.Option("--approach", help="down, up, horizontal, any, or a vector x,y,z.")]
+
+
+@arm_app.command("ik")
+def ik_cmd(target: TargetOpt = None, approach: ApproachOpt = None, arm: ArmOpt = None,
+           scene: SceneOpt = None, vehicle: VehicleOpt = None,
+           count: Annotated[int, typer.Option(min=1, help="Solutions to print.")] = 5,
+           samples: Annotated[int, typer.Option(min=4, help="Samples of layer 2's length.")] = 200,
+           deformation: Annotated[str, typer.Option(help="Singularity margins: rigid, paper or nonlinear.")] = "rigid",
+           json_out: JsonOpt = False) -> None:
+    """Redundant IK: solutions over the two redundant DOF, ranked."""
+    from .arm.ik import solve_arm_ik
+
+    a, sc = _context(arm, scene, vehicle)
+    t, app = _target(target, sc, approach)
+    if deformation not in ("rigid", "paper", "nonlinear"):
+        raise MeraError("--deformation: use rigid, paper or nonlinear")
+    sol = solve_arm_ik(a, t, app, sc, samples=samples, count=count, deformation=deformation)
+    data = {"arm": a.name, "scene": sc.name, "target": _v(t),
+            "approach_spec": app if isinstance(app, str) else _v(app),
+            "candidates": sol.candidates, "stages": sol.stages,
+            "solutions": [_solution_dict(sol, i) for i in range(len(sol.joints))]}
+    if json_out:
+        typer.echo(dumps(data))
+        return
+    typer.echo(f"{a.name}: {len(sol.joints)} solutions for target ({', '.join(f'{v:.4g}' for v in t)}) m, "
+               f"approach {data['approach_spec']} ({sol.candidates} sampled)")
+    for i, s in enumerate(data["solutions"], start=1):
+        typer.echo(f"{i}. {s['joints_text']}")
+        typer.echo(f"   clearance {s['clearance_m']:.3g} m, torque margin {100 * s['torque_margin']:.1f} %, "
+                   f"singularity margin {min(s['singularity_margin_deg']):.3g}°, travel "
+                   f"{s['joint_travel_deg']:.1f}°, approach ({', '.join(f'{v:.3g}' for v in s['approach'])})")
+
+
+@arm_app.command("plan")
+def plan_cmd(scene: Annotated[Path, typer.Option("--scene", help="Scene TOML file.")],
+             target: TargetOpt = None, approach: ApproachOpt = None, arm: ArmOpt = None,
+             vehicle: VehicleOpt = None,
+             animate: Annotated[Optional[Path], typer.Option("--animate", help="Write a GIF of the motion.")] = None,
+             time_limit: Annotated[float, typer.Option("--time-limit", help="Planner time per attempt, s.")] = 10.0,
+             seed: Annotated[int, typer.Option(help="Random seed of the planner.")] = 1,
+             json_out: JsonOpt = False) -> None:
+    """Plan a collision-free motion from the stowed posture to the best reachable IK solution."""
+    from .arm.ik import solve_arm_ik
+    from .arm.kinematics import JOINT_NAMES
+    from .arm.planning import plan_motion
+    from .arm.statics import arm_statics
+    from .arm.trajectory import layer_rates, time_parametrize
+
+    if animate is not None and animate.suffix.lower() != ".gif":
+        raise MeraError(f"--animate: {animate} must end in .gif")
+    if not (math.isfinite(time_limit) and time_limit > 0):
+        raise MeraError("--time-limit must be positive")
+    a, sc = _context(arm, scene, vehicle)
+    t, app = _target(target, sc, approach)
+    start = np.array([a.stowed_joints[k] for k in JOINT_NAMES])
+    sol = solve_arm_ik(a, t, app, sc, count=5, start=start)
+    plan, errors = None, []
+    for i in range(len(sol.joints)):  # the best-ranked solution that the planner can reach
+        try:
+            plan = plan_motion(a, sc, start, sol.joints[i], time_limit=time_limit, seed=seed)
+            break
+        except MeraError as err:
+            errors.append(str(err))
+    if plan is None:
+        raise MeraError(f"no motion to any of the {len(sol.joints)} IK solutions: {errors[-1]}")
+    traj = time_parametrize(a, plan.waypoints)
+    st = arm_statics(a, plan.checked)
+    rates = layer_rates(a, traj)
+    accel = np.abs(np.diff(traj.rates, axis=0) / np.diff(traj.time)[:, None]).max(axis=0)
+    data = {
+        "arm": a.name, "scene": sc.name, "target": _v(t),
+        "approach_spec": app if isinstance(app, str) else _v(app),
+        "goal": _solution_dict(sol, i),
+        "collision_free": plan.collision_free,
+        "duration_s": traj.duration,
+        "waypoints": [{"joints": joints_dict(w), "time_s": float(tw)}
+                      for w, tw in zip(plan.waypoints, traj.waypoint_times)],
+        "planner": plan.planner,
+        "checked_postures": int(len(plan.checked)),
+        "check_resolution_m": plan.check_resolution,
+        "peak_motor_speed": _v(traj.peak_rates), "motor_speed_limit": _v(traj.speed_limit),
+        "peak_motor_accel": _v(accel), "motor_accel_limit": _v(traj.accel_limit),
+        "peak_holding_torque": _v(np.abs(st.motor_torque).max(axis=0)),
+        "motor_torque_limit": _v(st.torque_limit),
+        "peak_extension_rate": [float(np.abs(rates[f"layer{k}_extension_rate"]).max()) for k in (1, 2)],
+    }
+    if animate is not None:
+        from .arm.plotting import save_animation
+
+        save_animation(a, sc, traj.time, traj.joints, animate, target=t)
+        data["animation"] = str(animate)
+    if json_out:
+        typer.echo(dumps(data))
+        return
+    typer.echo(f"{a.name} in {sc.name}: collision-free motion in {traj.duration:.2f} s, "
+               f"{len(plan.waypoints)} waypoints, {len(plan.checked)} postures checked every "
+               f"{1e3 * plan.check_resolution:.0f} mm")
+    typer.echo(f"goal: {data['goal']['joints_text']}")
+    for w in data["waypoints"]:
+        typer.echo(f"  t = {w['time_s']:7.3f} s  " + " ".join(f"{k}={v:.3f}" for k, v in w["joints"].items()))
+
+
+@arm_app.command("urdf")
+def urdf_cmd(out: Annotated[Path, typer.Option("--out", help="URDF file to write.")],
+             arm: ArmOpt = None) -> None:
+    """Export a serial equivalent of the arm (table yaw; per layer tilt + extension) as URDF."""
+    from .arm.design import resolve_arm
+    from .arm.urdf import write_urdf
+
+    a = resolve_arm(arm or "mera")
+    write_urdf(a, out)
+    typer.echo(f"wrote {out}")
+
+
+@arm_app.command("show")
+def show_cmd(out: Annotated[Path, typer.Option("--out", help="Figure file (.png, .svg, .pdf).")],
+             joints: Annotated[Optional[str], typer.Option("--joints", help="Joints (default: stowed).")] = None,
+             arm: ArmOpt = None, scene: SceneOpt = None, vehicle: VehicleOpt = None) -> None:
+    """Figure of the arm in a posture: side view in the arm plane and 3D view."""
+    from .arm.kinematics import JOINT_NAMES
+    from .arm.plotting import arm_figure
+    from .plotting import save_figure
+
+    if out.suffix.lower() not in (".png", ".svg", ".pdf"):
+        raise MeraError(f"--out: {out} must end in .png, .svg or .pdf")
+    a, sc = _context(arm, scene, vehicle)
+    q = parse_joints(joints, a) if joints else np.array([a.stowed_joints[k] for k in JOINT_NAMES])
+    target = None if sc.target is None else sc.target.point
+    save_figure(arm_figure(a, q, sc, target), out)
+    typer.echo(f"wrote {out}")

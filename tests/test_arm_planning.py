@@ -1,0 +1,103 @@
+"""Planned motions: every checked posture collision-free at a resolution finer than the links,
+the trajectory within the motor limits; the shipped pipe-inspection scenario."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from _arm_reference import planar, tool_and_approach
+from mera.arm.ik import solve_arm_ik
+from mera.arm.kinematics import JOINT_NAMES, within_limits
+from mera.arm.planning import plan_motion, validity
+from mera.arm.scene import arm_bodies, clearances, load_scene, scene_from_dict
+from mera.arm.statics import arm_statics
+from mera.arm.trajectory import time_parametrize
+
+EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "pipe_inspection.toml"
+
+
+@pytest.fixture(scope="module")
+def pipe():
+    scene, arm = load_scene(EXAMPLE)
+    start = np.array([arm.stowed_joints[k] for k in JOINT_NAMES])
+    sol = solve_arm_ik(arm, scene.target.point, scene.target.approach, scene)
+    return arm, scene, start, sol
+
+
+def _check_plan(arm, scene, plan):
+    q = plan.checked
+    # resolution: between two checked postures no envelope vertex moves by a link width
+    link = min(arm.layer1.scissor.section.outer_width, arm.layer2.scissor.section.outer_width)
+    verts = np.concatenate([arm_bodies(arm, q, scene.pose).bodies[k].vertices
+                            for k in ("layer1", "layer2", "bracket")], axis=1)
+    step = np.linalg.norm(np.diff(verts, axis=0), axis=-1).max()
+    assert step < link
+    # every checked posture: inside the limits, within the torques, collision-free
+    assert within_limits(arm, q).all()
+    assert arm_statics(arm, q).within_torque.all()
+    c = clearances(arm, scene, q)
+    assert c.collision_free.all()
+    # an independent look at the pipes: no joint of either layer inside a pipe
+    for cyl in scene.cylinders:
+        axis = np.asarray(cyl.axis) / np.linalg.norm(cyl.axis)
+        for qi in q[:: max(1, len(q) // 200)]:
+            p1, p2, *_ = planar(arm, qi)
+            from _arm_reference import world
+
+            pts = np.array([world(arm, qi, p, scene.vehicle.array) for p in sum(p1 + p2, [])])
+            d = pts - np.asarray(cyl.point)
+            dist = np.linalg.norm(d - (d @ axis)[:, None] * axis, axis=1)
+            assert dist.min() > cyl.radius
+    return q
+
+
+def test_pipe_scenario_reaches_the_target_from_above(pipe):
+    arm, scene, start, sol = pipe
+    target = np.asarray(scene.target.point)
+    plan = plan_motion(arm, scene, start, sol.joints[0], time_limit=5.0)
+    assert plan.collision_free
+    _check_plan(arm, scene, plan)
+    tool, approach = tool_and_approach(arm, plan.waypoints[-1], scene.vehicle.array)
+    assert np.linalg.norm(tool - target) < 1e-6
+    assert approach @ np.array([0, 0, -1.0]) > 1 - 1e-12  # from above
+
+
+def test_blocked_straight_motion_is_planned_around(pipe):
+    arm, scene, start, sol = pipe
+    goal = sol.joints[0]
+    # put a box where the straight joint-space motion passes its tool mid-way
+    mid = 0.5 * (start + goal)
+    tool_mid, _ = tool_and_approach(arm, mid, scene.vehicle.array)
+    boxes = [{"name": "blocker", "center": list(tool_mid), "size": [0.12, 0.12, 0.12]}]
+    blocked = scene_from_dict(scene.model_dump() | {"boxes": boxes})
+    line = start + np.linspace(0, 1, 200)[:, None] * (goal - start)
+    assert not validity(arm, blocked, line).all()  # the straight motion is blocked
+    plan = plan_motion(arm, blocked, start, goal, time_limit=10.0)
+    assert len(plan.waypoints) > 2
+    _check_plan(arm, blocked, plan)
+
+
+def test_trajectory_respects_motor_limits(pipe):
+    arm, scene, start, sol = pipe
+    waypoints = np.array([start, 0.5 * (start + sol.joints[0]) + [0.3, 0, 0, 0, 0], sol.joints[0]])
+    tr = time_parametrize(arm, waypoints, sample_dt=0.005)
+    speeds, accels = tr.speed_limit, tr.accel_limit
+    # finite differences of the sampled joints (independent of the profile's own rates)
+    dt = np.diff(tr.time)
+    v = np.diff(tr.joints, axis=0) / dt[:, None]
+    assert np.all(np.abs(v) <= speeds * (1 + 1e-9))
+    a = np.diff(tr.rates, axis=0) / dt[:, None]
+    assert np.all(np.abs(a) <= accels * (1 + 1e-6))
+    # passes through the waypoints at rest, ends at the goal
+    for w, t in zip(waypoints, tr.waypoint_times):
+        i = int(np.argmin(np.abs(tr.time - t)))
+        np.testing.assert_allclose(tr.joints[i], w, atol=1e-12)
+        assert np.abs(tr.rates[i]).max() < 1e-9
+    # at least one motor saturates in every segment (time-optimal for a synchronised stop-go)
+    for k in range(2):
+        sel = (tr.time > tr.waypoint_times[k]) & (tr.time < tr.waypoint_times[k + 1])
+        ratio = np.maximum(np.abs(tr.rates[sel]) / speeds, 0).max()
+        assert ratio > 0.5

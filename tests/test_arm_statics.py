@@ -1,0 +1,71 @@
+"""Arm motor torques against virtual work on the whole arm's potential energy."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from _arm_reference import potential_energy
+from mera.arm.design import MERA, arm_from_dict, resolve_arm
+from mera.arm.statics import arm_statics
+
+
+def _arms():
+    a = resolve_arm("mera")
+    other = dict(MERA, mount=dict(MERA["mount"], offset=0.13, mid_direction_deg=-100.0, mass=0.7),
+                 end_effector={"offset_axial": 0.08, "offset_normal": -0.03, "mass": 0.25},
+                 payload={"mass": 0.9})
+    return [a, arm_from_dict(other)]
+
+
+def _postures(rng, count):
+    q = np.empty((count, 5))
+    q[:, 0] = rng.uniform(-3, 3, count)
+    for k in range(2):
+        delta = rng.uniform(0.4, 2.9, count)
+        tilt = rng.uniform(0.5 * delta + 0.02, np.pi - 0.5 * delta - 0.02)
+        q[:, 1 + 2 * k], q[:, 2 + 2 * k] = tilt - 0.5 * delta, tilt + 0.5 * delta
+    return q
+
+
+@pytest.mark.parametrize("arm", _arms(), ids=["mera", "variant"])
+def test_torques_equal_gradient_of_potential_energy(arm):
+    rng = np.random.default_rng(5)
+    q = _postures(rng, 12)
+    tau = arm_statics(arm, q).motor_torque  # one batch
+    h = 1e-6
+    for i in range(len(q)):
+        grad = np.zeros(5)
+        for j in range(5):
+            dq = np.zeros(5)
+            dq[j] = h
+            grad[j] = (potential_energy(arm, q[i] + dq) - potential_energy(arm, q[i] - dq)) / (2 * h)
+        # tau = dPE/dq (all loads are weights); the table's vertical axis carries none
+        np.testing.assert_allclose(tau[i], grad, atol=2e-6 * max(1.0, np.abs(grad).max()))
+
+
+def test_payload_changes_torques_by_its_virtual_work():
+    arm = resolve_arm("mera")
+    q = _postures(np.random.default_rng(2), 4)
+    extra = 0.5
+    dtau = arm_statics(arm, q, payload=arm.payload.mass + extra).motor_torque - arm_statics(arm, q).motor_torque
+    h = 1e-6
+    for i in range(len(q)):
+        for j in range(1, 5):
+            dq = np.zeros(5)
+            dq[j] = h
+            d = lambda s: potential_energy(arm, q[i] + s * dq, arm.payload.mass + extra) - potential_energy(arm, q[i] + s * dq)  # noqa: E731
+            assert dtau[i, j] == pytest.approx((d(1) - d(-1)) / (2 * h), abs=1e-6)
+
+
+def test_margins_and_singularity():
+    arm = resolve_arm("mera")
+    q = _postures(np.random.default_rng(9), 3)
+    st = arm_statics(arm, q)
+    np.testing.assert_allclose(st.torque_margin, 1 - np.abs(st.motor_torque) / st.torque_limit)
+    np.testing.assert_allclose(st.singularity_margin[:, 0], np.pi - (q[:, 2] - q[:, 1]))
+    paper = arm_statics(arm, q, deformation="paper")
+    np.testing.assert_allclose(paper.motor_torque, st.motor_torque)
+    # the deformed frames stay close to the rigid opening angles at these open postures
+    assert np.all(np.isfinite(paper.singularity_margin))
+    np.testing.assert_allclose(paper.singularity_margin, st.singularity_margin, atol=0.05)
