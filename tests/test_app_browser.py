@@ -1,0 +1,198 @@
+"""``mera app`` in a real headless Chromium (Debian's /usr/bin/chromium, driven by Playwright).
+
+Skipped with a reason when Chromium or Playwright is missing, unless MERA_REQUIRE_BROWSER=1
+(as in CI), where that fails instead. Only loopback traffic: the server listens on 127.0.0.1
+and the browser runs without any background networking. Saves a screenshot of each tab to
+docs/screenshots/.
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from test_app_support import get, running_server
+
+CHROMIUM = Path("/usr/bin/chromium")
+ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+        "--disable-background-networking", "--disable-component-update", "--disable-sync"]
+SHOTS = Path(__file__).resolve().parent.parent / "docs" / "screenshots"
+REQUIRED = os.environ.get("MERA_REQUIRE_BROWSER") == "1"
+WAIT = 20_000  # ms, bound on any one wait in the page
+
+
+def _need(ok: bool, reason: str) -> None:
+    if not ok:
+        if REQUIRED:
+            pytest.fail(f"{reason} (MERA_REQUIRE_BROWSER=1)")
+        pytest.skip(reason)
+
+
+@pytest.fixture(scope="module")
+def server():
+    _need(CHROMIUM.exists(), f"{CHROMIUM} is missing (Debian: apt-get install chromium)")
+    with running_server() as s:
+        yield s
+
+
+@pytest.fixture(scope="module")
+def browser(server):
+    try:
+        from playwright.sync_api import sync_playwright
+    except ImportError:
+        _need(False, "the playwright Python package is not installed (pip install -e '.[test]')")
+    with sync_playwright() as p:
+        b = p.chromium.launch(executable_path=str(CHROMIUM), args=ARGS)
+        yield b
+        b.close()
+
+
+@pytest.fixture
+def page(browser, server):
+    context = browser.new_context(viewport={"width": 1500, "height": 1050}, accept_downloads=True)
+    pg = context.new_page()
+    pg.set_default_timeout(WAIT)
+    pg.goto(server.url)
+    pg.wait_for_selector("#verdict[data-verdict]")
+    pg.wait_for_selector("#fig-mechanism .main-svg")
+    yield pg
+    context.close()
+
+
+def _title(pg, graph: str) -> str:
+    return pg.text_content(f"#{graph} .gtitle") or ""
+
+
+def _change(pg, selector: str, value: str, watch: str) -> float:
+    """Fill a control and wait until ``watch``'s text changes; the latency, s."""
+    before = pg.inner_text(watch)
+    start = time.perf_counter()
+    pg.fill(selector, value)
+    pg.wait_for_function("([s, b]) => document.querySelector(s).innerText !== b",
+                         arg=[watch, before], polling=20)
+    return time.perf_counter() - start
+
+
+def test_a_change_updates_the_views_and_the_verdict(page):
+    assert page.get_attribute("#verdict", "data-verdict") == "extends"
+    assert "Extends" in page.inner_text("#verdict")
+    assert "self-weight" in _title(page, "fig-torque") and "iros2019" in _title(page, "fig-torque")
+    assert "exaggerated" in _title(page, "fig-mechanism")
+    latency = _change(page, "#in-payload", "1", "#verdict")
+    assert page.get_attribute("#verdict", "data-verdict") == "no_equilibrium"
+    assert "Locks" in page.inner_text("#verdict")
+    page.wait_for_function("document.querySelector('#fig-torque .gtitle').textContent"
+                           ".includes('1 kg')")
+    page.wait_for_function("document.querySelector('#fig-mechanism .gtitle').textContent"
+                           ".includes('1 kg')")
+    assert "1 kg" in _title(page, "fig-margins")
+    # a design value: the motors' torque below the self-weight's holding torque
+    _change(page, "#in-payload", "0", "#verdict")
+    latency2 = _change(page, "#in-torque", "9", "#verdict")
+    assert page.get_attribute("#verdict", "data-verdict") == "over_torque"
+    # a posture: only the mechanism view moves
+    latency3 = _change(page, "#in-q1", "30", "#posture-readout")
+    assert "q1 = 30.0°" in _title(page, "fig-mechanism")
+    print(f"\nupdate latency (incl. 0.2 s debounce): payload {latency:.2f} s, "
+          f"torque {latency2:.2f} s, posture {latency3:.2f} s")
+    assert max(latency, latency2, latency3) < 3.0  # about 1 s here; slack for a loaded CI
+
+
+def test_invalid_values_and_a_bad_upload_are_shown_beside_their_control(page, server):
+    page.fill("#in-clearance", "-3")
+    page.wait_for_function("document.querySelector('#err-clearance').innerText.includes("
+                           "'joints.clearance')")
+    assert "views show the last valid design" in page.inner_text("#design-stale")
+    page.fill("#in-clearance", "10")
+    page.wait_for_function("document.querySelector('#err-clearance').innerText === ''")
+    bad = b'name = "bad"\n[scissor]\nsegments = 8\nhalf_link_length = -0.1\n'
+    page.set_input_files("#upload input[type=file]", files=[
+        {"name": "bad.toml", "mimeType": "application/toml", "buffer": bad}])
+    page.wait_for_function("document.querySelector('#err-upload').innerText.length > 0")
+    message = page.inner_text("#err-upload")
+    assert "bad.toml" in message and "scissor.half_link_length" in message, message
+    assert page.input_value("#in-half_link") == "125"  # the form keeps the valid design
+    page.set_input_files("#upload input[type=file]", files=[
+        {"name": "junk.toml", "mimeType": "application/toml", "buffer": b"[[[ not toml"}])
+    page.wait_for_function("document.querySelector('#err-upload').innerText.includes('junk')")
+    assert "not valid TOML" in page.inner_text("#err-upload")
+    # the server still answers, and the page still works
+    assert get(server.url)[0] == 200
+    _change(page, "#in-payload", "1", "#verdict")
+    assert page.get_attribute("#verdict", "data-verdict") == "no_equilibrium"
+    assert server.proc.poll() is None
+
+
+def test_download_reads_back_as_the_same_design(page, tmp_path):
+    from mera.design import resolve_design
+    from mera.search import tube_section
+
+    good = tmp_path / "start.toml"
+    start = resolve_design("iros2019").with_changes(name="uploaded", joints={"clearance": 4e-6})
+    good.write_text(start.to_toml())
+    page.set_input_files("#upload input[type=file]", files=[str(good)])
+    page.wait_for_function("document.querySelector('#in-name').value === 'uploaded'")
+    assert page.input_value("#in-clearance") == "4"
+    page.click("#in-section_kind")
+    page.get_by_role("option", name="25x25x2", exact=True).click()
+    page.wait_for_function("document.querySelector('#in-outer_width').value === '25'")
+    page.fill("#in-segments", "6")
+    page.fill("#in-name", "from-the-page")
+    page.wait_for_function("document.querySelector('#design-summary').innerText"
+                           ".startsWith('from-the-page: ') && document.querySelector("
+                           "'#design-summary').innerText.includes('6 segments')")
+    with page.expect_download() as info:
+        page.click("#download-btn")
+    path = tmp_path / "downloaded.toml"
+    info.value.save_as(path)
+    assert info.value.suggested_filename == "from-the-page.toml"
+    expected = start.with_changes(name="from-the-page", scissor={"segments": 6},
+                                  section=tube_section("25x25x2"))
+    shown = subprocess.run([sys.executable, "-m", "mera", "design", "show", str(path), "--toml"],
+                           capture_output=True, text=True, timeout=60, check=True).stdout
+    assert shown == expected.to_toml()
+    assert resolve_design(path) == expected
+
+
+def test_screenshot_of_the_designer(page):
+    SHOTS.mkdir(parents=True, exist_ok=True)
+    page.wait_for_timeout(300)
+    page.screenshot(path=str(SHOTS / "designer.png"), full_page=True)
+    assert (SHOTS / "designer.png").stat().st_size > 10_000
+
+
+def test_arm_tab_solves_plans_and_plays(page):
+    page.click("#tab-arm")
+    page.wait_for_selector("#ik-solutions")  # the pipe scene's target, approached from above
+    rows = page.locator("#ik-solutions tr").count() - 1
+    assert 1 <= rows <= 5
+    assert "pipe_inspection" in (page.text_content("#fig-arm .gtitle") or "")
+    start = time.perf_counter()
+    page.click("#plan-btn")
+    page.wait_for_function("document.querySelector('#play-status').innerText.includes('played')",
+                           timeout=40_000)
+    took = time.perf_counter() - start
+    status = page.inner_text("#plan-status")
+    assert "collision-free motion" in status, status
+    assert "t = " in (page.text_content("#fig-arm .gtitle") or "")
+    page.wait_for_timeout(300)
+    SHOTS.mkdir(parents=True, exist_ok=True)
+    page.screenshot(path=str(SHOTS / "arm.png"), full_page=True)
+    print(f"\nplan and play: {took:.2f} s; {status}")
+    # a typed target out of reach: the reason, next to the target
+    page.fill("#in-tz", "9")
+    page.wait_for_function("document.querySelector('#err-target').innerText.includes('no IK')")
+    assert page.locator("#ik-solutions").count() == 0
+    # a target picked on the view fills the target fields (then solved or explained)
+    box = page.locator("#fig-arm .nsewdrag").first.bounding_box()
+    page.mouse.click(box["x"] + box["width"] * 0.6, box["y"] + box["height"] * 0.55)
+    page.wait_for_function("document.querySelector('#in-tz').value !== '9'")
+    z = page.input_value("#in-tz")
+    page.wait_for_function("z => document.querySelector('#ik-solutions') !== null || "
+                           "document.querySelector('#err-target').innerText.includes(z)",
+                           arg=f"{float(z):.4g}")
