@@ -195,6 +195,57 @@ def search(
 
 
 @app.command()
+def montecarlo(
+    design: DesignOpt,
+    draws: Annotated[int, typer.Option("--draws", help="Number of random clearance sets.")] = 100_000,
+    low: Annotated[str, typer.Option("--low", help="Smallest joint clearance (m or with unit).")] = "5um",
+    high: Annotated[str, typer.Option("--high", help="Largest joint clearance (m or with unit).")] = "10um",
+    load: LoadOpt = (0.0, 0.0),
+    q1: Annotated[Optional[float], typer.Option("--q1", help="Base link 1 angle, deg (default: contracted).")] = None,
+    q2: Annotated[Optional[float], typer.Option("--q2", help="Base link 2 angle, deg (default: contracted).")] = None,
+    seed: Annotated[int, typer.Option("--seed", help="Random seed.")] = 0,
+    out: Annotated[Optional[Path], typer.Option("--out", help="Write every draw to this .npz file.")] = None,
+    scheduler: SchedulerOpt = None,
+    json_out: JsonOpt = False,
+) -> None:
+    """Monte Carlo of per-joint clearance (uniform in [low, high), the paper's bearing data by
+    default) with the paper's model: tip displacement, lost motion and margin percentiles."""
+    from .kinematics import check_postures
+    from .montecarlo import clearance_monte_carlo
+
+    d = resolve_design(design)
+    lo = parse_quantity(low, "length", "--low")
+    hi = parse_quantity(high, "length", "--high")
+    if (q1 is None) != (q2 is None):
+        raise MeraError("give both --q1 and --q2, or neither (the contracted posture)")
+    posture = None
+    if q1 is not None:
+        posture = tuple(float(v) for v in check_postures(math.radians(q1), math.radians(q2)))
+    if out is not None and out.suffix != ".npz":
+        raise MeraError(f"--out: {out} must end in .npz")
+    result = clearance_monte_carlo(d, draws, lo, hi, _load(load), seed, posture=posture,
+                                   progress=_progress_wanted(), scheduler=scheduler)
+    if out is not None:
+        result.save(out)
+    summary = result.summary()
+    if json_out:
+        typer.echo(dumps({"design": d.name, "low": lo, "high": hi, "load": result.load,
+                          "q1_deg": math.degrees(result.q1), "q2_deg": math.degrees(result.q2),
+                          "summary": summary}))
+        return
+    typer.echo(f"{d.name}: {summary['draws']} draws of per-joint clearance in "
+               f"[{lo * 1e6:g}, {hi * 1e6:g}) µm at q1 = {math.degrees(result.q1):.2f}°, "
+               f"q2 = {math.degrees(result.q2):.2f}°; frame closes in "
+               f"{100 * summary['closed_fraction']:.2f} % of draws")
+    rows = []
+    for name, scale, unit in (("tip_dy", 1e3, "mm"), ("lost_motion_norm", 1e3, "mm"),
+                              ("min_margin", 180 / math.pi, "deg")):
+        st = summary[name]
+        rows.append([f"{name} ({unit})"] + [st[k] * scale for k in ("p1", "p5", "p50", "p95", "p99")])
+    typer.echo(table(rows, ["quantity", "p1", "p5", "p50", "p95", "p99"]))
+
+
+@app.command()
 def report(
     design: DesignOpt = "iros2019",
     out: Annotated[Path, typer.Option("--out", help="Directory for report.html and its figures.")] = Path("mera-report"),

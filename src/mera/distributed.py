@@ -16,7 +16,9 @@ from .errors import MeraError
 
 
 @contextmanager
-def _client(scheduler: str) -> Iterator:
+def client_for(scheduler: str) -> Iterator:
+    """A ``distributed.Client``: ``'local'`` starts a two-process local cluster for the block,
+    anything else is a scheduler address to connect to."""
     try:
         from dask.distributed import Client, LocalCluster
     except ImportError:  # pragma: no cover - dask is a declared dependency
@@ -40,7 +42,7 @@ def dask_mapper(scheduler: str) -> Callable[[Callable, Iterable[tuple]], Iterabl
 
     def mapper(fn, args):
         args = list(args)
-        with _client(scheduler) as client:
+        with client_for(scheduler) as client:
             futures = [client.submit(fn, *a, pure=False) for a in args]
             if sys.stderr.isatty():
                 from dask.distributed import progress

@@ -127,15 +127,26 @@ def segment_lower_forces(
     determinant is ``u_b x u_a = -sin(Delta)``: the statics is singular at Delta = 180 deg,
     the posture the paper analyses. Returns ``(F_a, F_b)``, N.
     """
-    n_a, n_b = perp(u_a), perp(u_b)
+    u_a, u_b, known_sum = np.asarray(u_a), np.asarray(u_b), np.asarray(known_sum)
+    (fax, fay), (fbx, fby) = _segment_lower_forces_xy(
+        u_a[..., 0], u_a[..., 1], u_b[..., 0], u_b[..., 1], half_length,
+        np.asarray(moment_a), np.asarray(moment_b), known_sum[..., 0], known_sum[..., 1])
+    return np.stack([fax, fay], axis=-1), np.stack([fbx, fby], axis=-1)
+
+
+def _segment_lower_forces_xy(uax, uay, ubx, uby, half_length, moment_a, moment_b, sx, sy):
+    """:func:`segment_lower_forces` on x / y components (one array over the batch each; the
+    (..., 2) slices of (..., n, 2) arrays make numpy loop over pairs): same operations, same
+    order, same bits. Returns ``((F_a x, F_a y), (F_b x, F_b y))``."""
+    nax, nay, nbx, nby = -uay, uax, -uby, ubx  # n = u rotated +90 deg
     beta = moment_a / half_length
     delta = moment_b / half_length
-    rest = -known_sum - beta[..., None] * n_a - delta[..., None] * n_b
-    alpha = cross2(rest, u_b) / cross2(u_a, u_b)
-    gamma = cross2(rest, u_a) / cross2(u_b, u_a)
-    return alpha[..., None] * u_a + beta[..., None] * n_a, gamma[..., None] * u_b + delta[
-        ..., None
-    ] * n_b
+    rx = (-sx - beta * nax) - delta * nbx
+    ry = (-sy - beta * nay) - delta * nby
+    alpha = (rx * uby - ry * ubx) / (uax * uby - uay * ubx)  # cross2(u_a, u_b) = -sin(Delta)
+    gamma = (rx * uay - ry * uax) / (ubx * uay - uby * uax)
+    return ((alpha * uax + beta * nax, alpha * uay + beta * nay),
+            (gamma * ubx + delta * nbx, gamma * uby + delta * nby))
 
 
 def base_link_torque(hinge: np.ndarray, hinge_force: np.ndarray, centroid, weight) -> np.ndarray:
@@ -167,28 +178,40 @@ def solve_statics(design: ScissorDesign, q1, q2, load=(0.0, 0.0)) -> StaticsResu
     pos = joint_positions(design, q1, q2)
     u1, u2 = unit(q1), unit(q2)
     w_outer = down(weights.outer)
-
-    force_D = np.empty(batch + (n, 2))
-    force_E = np.empty(batch + (n, 2))
-    force_C = np.empty(batch + (n, 2))
+    # The recursion on x / y components, one array over the batch each: the same operations
+    # in the same order as on (..., 2) vectors, so the same bits, 1.4x faster.
+    u1x, u1y, u2x, u2y = u1[..., 0], u1[..., 1], u2[..., 0], u2[..., 1]
+    wo = -weights.outer  # a joint part's weight (0, wo), N
+    zero = np.zeros(batch)
+    comps = [[None] * n for _ in range(6)]  # D x, D y, E x, E y, C x, C y per segment
+    on_a_x = on_a_y = on_b_x = on_b_y = zero
     for k in range(n, 0, -1):  # loop over segments (tip to base), never over postures
         lower, upper = lengths[k - 1], lengths[k]
-        w_link = down(weights.link[k - 1])
+        wl = -weights.link[k - 1]  # the link's weight (0, wl), N
         centroid_offset = 0.5 * (upper - lower)  # link centroid relative to C_k, along u
         if k < n:
-            on_a_upper = w_outer - force_E[..., k, :]  # a_k is the back link at E_k
-            on_b_upper = w_outer - force_D[..., k, :]
-            pin = down(weights.center) + np.zeros_like(load)
+            on_a_x, on_a_y = 0.0 - comps[2][k], wo - comps[3][k]  # a_k is the back link at E_k
+            on_b_x, on_b_y = 0.0 - comps[0][k], wo - comps[1][k]
+            pin_x, pin_y = 0.0 + zero, -weights.center + zero
         else:
-            on_a_upper = on_b_upper = np.zeros(batch + (2,))
-            pin = down(weights.tip) + load
-        moment_a = cross2(upper * u2, on_a_upper) + cross2(centroid_offset * u2, w_link)
-        moment_b = cross2(upper * u1, on_b_upper) + cross2(centroid_offset * u1, w_link)
-        known = on_a_upper + on_b_upper + 2 * w_link + pin
-        f_a, f_b = segment_lower_forces(u2, u1, lower, moment_a, moment_b, known)
-        force_D[..., k - 1, :] = f_a
-        force_E[..., k - 1, :] = f_b
-        force_C[..., k - 1, :] = -(f_b + on_b_upper + w_link)
+            pin_x, pin_y = 0.0 + load[..., 0], -weights.tip + load[..., 1]
+        # cross2(a, b) = a_x b_y - a_y b_x
+        moment_a = (((upper * u2x) * on_a_y - (upper * u2y) * on_a_x)
+                    + ((centroid_offset * u2x) * wl - (centroid_offset * u2y) * 0.0))
+        moment_b = (((upper * u1x) * on_b_y - (upper * u1y) * on_b_x)
+                    + ((centroid_offset * u1x) * wl - (centroid_offset * u1y) * 0.0))
+        known_x = ((on_a_x + on_b_x) + 2 * 0.0) + pin_x
+        known_y = ((on_a_y + on_b_y) + 2 * wl) + pin_y
+        (fa_x, fa_y), (fb_x, fb_y) = _segment_lower_forces_xy(
+            u2x, u2y, u1x, u1y, lower, moment_a, moment_b, known_x, known_y)
+        comps[0][k - 1], comps[1][k - 1] = fa_x, fa_y
+        comps[2][k - 1], comps[3][k - 1] = fb_x, fb_y
+        comps[4][k - 1] = -((fb_x + on_b_x) + 0.0)
+        comps[5][k - 1] = -((fb_y + on_b_y) + wl)
+    force_D, force_E, force_C = (
+        np.stack([np.stack(comps[2 * j], axis=-1), np.stack(comps[2 * j + 1], axis=-1)], axis=-1)
+        for j in range(3)
+    )
 
     w_base = down(weights.base)
     on_base1 = w_outer - force_D[..., 0, :]

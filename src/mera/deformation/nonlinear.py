@@ -177,7 +177,7 @@ class FrameSolver:
     """Newton solver of the frame for a batch of postures with a common design."""
 
     def __init__(self, design: ScissorDesign, elements_per_half: int = 1,
-                 pin_stiffness: float = 1e3, tolerance: float = 1e-8, max_iterations: int = 40):
+                 pin_stiffness: float = 1e3, tolerance: float = 1e-8, max_iterations: int = 25):
         self.design = design
         self.frame = build_frame(design, elements_per_half)
         l_min = float(np.min(design.half_lengths)) / elements_per_half
@@ -341,14 +341,22 @@ class FrameSolver:
         failed = np.flatnonzero(~first.converged)
         if len(failed) == 0 or retry_steps <= max(load_steps, gap_steps):
             return first
-        again = self._solve_once(q1[failed], q2[failed], load[failed], clearance,
-                                 retry_steps, retry_steps)
+        # refine only the phase that failed: the load ramp (load factor < 1) or the gap opening
+        in_load = first.load_factor[failed] < 1
+        again_parts = []
+        for subset, steps in ((failed[in_load], (retry_steps, retry_steps)),
+                              (failed[~in_load], (load_steps, retry_steps))):
+            if len(subset):
+                again_parts.append((subset, self._solve_once(
+                    q1[subset], q2[subset], load[subset], clearance, *steps)))
         merged = {}
         for name in ("u", "holding_torque", "pin_displacement", "converged", "load_factor"):
             value = getattr(first, name).copy()
-            value[failed] = getattr(again, name)
+            for subset, again in again_parts:
+                value[subset] = getattr(again, name)
             merged[name] = value
-        return FrameSolution(X=first.X, iterations=first.iterations + again.iterations, **merged)
+        again_iterations = sum(again.iterations for _, again in again_parts)
+        return FrameSolution(X=first.X, iterations=first.iterations + again_iterations, **merged)
 
     def _solve_once(self, q1, q2, load, clearance: float, load_steps: int, gap_steps: int):
         X = self.frame.positions(q1, q2)

@@ -29,18 +29,40 @@ Decisions where the extracted text is ambiguous (also in docs/model.md):
   and their upper ends follow with the overhang deflection of eq. (17). When the two circles
   do not meet, the segment has been driven past 180 deg and the frame does not close
   (``closed = False``).
+* Clearance per joint (an addition for tolerance studies, :mod:`mera.montecarlo`): instead of
+  one Ga for every pin, ``clearance`` may map each pin family to its own gaps, broadcast against
+  the batch: ``"O"`` B + (2,) (base links 1 and 2 on the shaft), ``"D"`` and ``"E"`` B + (n,)
+  (D_0..D_{n-1}, E_0..E_{n-1}), ``"C"`` B + (n,) (C_1..C_n). Each pin then takes up its own gap
+  along its force; with every gap equal the result is bit-identical to the scalar call.
+
+Implementation: the redraw runs on one component array per joint and axis (contiguous over the
+postures), and :func:`deform_paper` evaluates large batches in chunks of ``_CHUNK`` postures so
+that the temporaries stay in cache, on several threads (numpy releases the GIL in its loops).
+Every operation is elementwise per posture, so none of this changes a single bit of the
+results (checked against the straightforward implementation, whatever the chunks and threads).
 """
 
 from __future__ import annotations
 
+import os
+from collections.abc import Mapping
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
 
 from ..design import ScissorDesign
+from ..errors import MeraError
 from ..kinematics import JointPositions, unit
 from ..statics import cross2, perp, solve_statics
 from .result import DeformationResult
+
+#: Postures per internal chunk of :func:`deform_paper`: small enough for the temporaries to stay
+#: in cache. Results do not depend on it (every operation is elementwise per posture).
+_CHUNK = 8192
+
+#: The pin families of a per-joint clearance, in the order :func:`joint_gaps` returns them.
+CLEARANCE_KEYS = ("O", "D", "E", "C")
 
 
 def normal_load(force: np.ndarray, link_direction: np.ndarray) -> np.ndarray:
@@ -49,7 +71,9 @@ def normal_load(force: np.ndarray, link_direction: np.ndarray) -> np.ndarray:
     ``P = F . n`` with ``n = (-sin theta, cos theta)`` the link normal; ``force`` and
     ``link_direction`` (unit) broadcast over the last axis of length 2.
     """
-    return np.sum(force * perp(link_direction), axis=-1)
+    force, u = np.asarray(force), np.asarray(link_direction)
+    # F_x (-u_y) + F_y u_x, written without a reduction over the axis of length 2 (same bits)
+    return force[..., 1] * u[..., 0] - force[..., 0] * u[..., 1]
 
 
 def overhang_deflection(load, span, overhang, bending_stiffness: float):
@@ -75,15 +99,18 @@ def deflection_vector(deflection, link_direction: np.ndarray) -> np.ndarray:
     return np.asarray(deflection)[..., None] * perp(link_direction)
 
 
-def clearance_shift(force: np.ndarray, clearance: float) -> np.ndarray:
+def clearance_shift(force: np.ndarray, clearance) -> np.ndarray:
     """Clearance displacement along a force direction, paper eqs. (20)-(21), m.
 
     ``theta = atan2(Fy, Fx)``, ``G = Ga (cos theta, sin theta)``; zero where |F| < 1e-12 N.
+    ``clearance``: Ga, m, a scalar or one gap per force (broadcast with ``force[..., 0]``).
     """
-    magnitude = np.linalg.norm(force, axis=-1)
-    loaded = magnitude > 1e-12
-    theta = np.arctan2(force[..., 1], force[..., 0])
-    return np.where(loaded[..., None], clearance * unit(theta), 0.0)
+    force = np.asarray(force)
+    fx, fy = force[..., 0], force[..., 1]
+    loaded = np.sqrt(fx * fx + fy * fy) > 1e-12
+    theta = np.arctan2(fy, fx)
+    gap = clearance if np.ndim(clearance) == 0 else np.asarray(clearance, dtype=float)[..., None]
+    return np.where(loaded[..., None], gap * unit(theta), 0.0)
 
 
 def close_crossing(
@@ -98,17 +125,29 @@ def close_crossing(
     Finds C_a on link a with ``|C_a - lower_a| = l`` and ``|C_a + shift_c - lower_b| = l``
     (link b's hole is ``shift_c`` from a's pin), the intersection on the ``forward`` side.
     Returns ``(C_a, closes)``; where the circles do not meet, C_a is the midpoint (the segment
-    at 180 deg) and ``closes`` is False.
+    at 180 deg) and ``closes`` is False. (:func:`redraw` runs the same steps on components.)
     """
-    centre_b = lower_b - shift_c
-    chord = centre_b - lower_a
-    half = 0.5 * np.linalg.norm(chord, axis=-1)
+    lower_a, lower_b = np.asarray(lower_a), np.asarray(lower_b)
+    shift_c, forward = np.asarray(shift_c), np.asarray(forward)
+    c, closes = _close_crossing_xy(
+        lower_a[..., 0], lower_a[..., 1], lower_b[..., 0], lower_b[..., 1], half_length,
+        shift_c[..., 0], shift_c[..., 1], forward[..., 0], forward[..., 1])
+    return np.stack(c, axis=-1), closes
+
+
+def _close_crossing_xy(lax, lay, lbx, lby, half_length, scx, scy, fx, fy):
+    """:func:`close_crossing` on x / y components: ``((C_x, C_y), closes)``."""
+    cbx, cby = lbx - scx, lby - scy  # centre of link b's circle
+    chx, chy = cbx - lax, cby - lay
+    half = 0.5 * np.sqrt(chx * chx + chy * chy)
     closes = half < half_length
-    along = chord / np.maximum(2 * half, 1e-300)[..., None]
-    side = perp(along)
-    side = np.where((np.sum(side * forward, axis=-1) < 0)[..., None], -side, side)
+    span = np.maximum(2 * half, 1e-300)
+    ax, ay = chx / span, chy / span
+    flip = (ax * fy - ay * fx) < 0  # the side (-ay, ax) points away from the tip
+    sx = np.where(flip, ay, -ay)
+    sy = np.where(flip, -ax, ax)
     height = np.sqrt(np.clip(half_length**2 - half**2, 0.0, None))
-    return 0.5 * (lower_a + centre_b) + height[..., None] * side, closes
+    return (0.5 * (lax + cbx) + height * sx, 0.5 * (lay + cby) + height * sy), closes
 
 
 def opening_angle(a_lower, a_upper, b_lower, b_upper) -> np.ndarray:
@@ -117,11 +156,65 @@ def opening_angle(a_lower, a_upper, b_lower, b_upper) -> np.ndarray:
     ``a`` is the link D_{k-1}-E_k, ``b`` the link E_{k-1}-D_k. Above pi the segment is past
     the singular posture.
     """
-    chord_a, chord_b = a_upper - a_lower, b_upper - b_lower
-    angle = np.arctan2(cross2(chord_b, chord_a), np.sum(chord_a * chord_b, axis=-1))
+    chord_a = np.asarray(a_upper) - np.asarray(a_lower)
+    chord_b = np.asarray(b_upper) - np.asarray(b_lower)
+    ax, ay, bx, by = chord_a[..., 0], chord_a[..., 1], chord_b[..., 0], chord_b[..., 1]
+    angle = np.arctan2(cross2(chord_b, chord_a), ax * bx + ay * by)
     return np.mod(angle, 2 * np.pi)
 
 
+# ---- clearance per joint ---------------------------------------------------------------------
+def joint_gaps(clearance, batch: tuple[int, ...], n: int):
+    """The gaps of every pin as ``(O, D, E, C)``, m.
+
+    A scalar ``clearance`` is returned four times unchanged (every pin the same Ga). A mapping
+    with the keys ``O`` (base links 1, 2 on the shaft, B + (2,)), ``D``, ``E`` (D_0..D_{n-1},
+    E_0..E_{n-1}, B + (n,)) and ``C`` (C_1..C_n, B + (n,)) is broadcast to ``batch`` + (size,).
+    Raises :class:`~mera.errors.MeraError` for a missing or unknown key, a shape that does not
+    broadcast, or a negative or non-finite gap.
+    """
+    if not isinstance(clearance, Mapping):
+        return clearance, clearance, clearance, clearance
+    given = set(clearance)
+    if given != set(CLEARANCE_KEYS):
+        missing = sorted(set(CLEARANCE_KEYS) - given)
+        unknown = sorted(map(str, given - set(CLEARANCE_KEYS)))
+        raise MeraError("per-joint clearance needs the keys O, D, E, C"
+                        + (f"; missing {', '.join(missing)}" if missing else "")
+                        + (f"; unknown {', '.join(unknown)}" if unknown else ""))
+    out = []
+    for key in CLEARANCE_KEYS:
+        size = 2 if key == "O" else n
+        gap = np.asarray(clearance[key], dtype=float)
+        if not np.all(np.isfinite(gap)) or np.any(gap < 0):
+            raise MeraError(f"clearance {key}: every gap must be a finite value >= 0 m")
+        try:
+            out.append(np.broadcast_to(gap, batch + (size,)))
+        except ValueError:
+            raise MeraError(f"clearance {key}: shape {gap.shape} does not broadcast to the batch "
+                            f"{batch} + ({size},)") from None
+    return tuple(out)
+
+
+def _clearance_batch(clearance) -> tuple[int, ...]:
+    """The batch shape that a per-joint clearance brings (``()`` for a scalar)."""
+    if not isinstance(clearance, Mapping):
+        return ()
+    shapes = [np.shape(clearance[k])[:-1] for k in CLEARANCE_KEYS if k in clearance]
+    try:
+        return np.broadcast_shapes(*shapes)
+    except ValueError:
+        raise MeraError("per-joint clearance arrays do not broadcast together") from None
+
+
+def uniform_clearance(design: ScissorDesign, gap: float) -> dict[str, np.ndarray]:
+    """A per-joint clearance with every pin at ``gap`` (m), for one posture."""
+    n = design.n
+    return {"O": np.full(2, float(gap)), "D": np.full(n, float(gap)),
+            "E": np.full(n, float(gap)), "C": np.full(n, float(gap))}
+
+
+# ---- the redraw ------------------------------------------------------------------------------
 @dataclass(frozen=True)
 class Redraw:
     """Every link's deformed end points from the base-to-tip redraw (batch shape B), m.
@@ -145,95 +238,206 @@ class Redraw:
     failed_segment: np.ndarray
 
 
-def redraw(design: ScissorDesign, st, clearance: float, bending: bool = True) -> Redraw:
+def _by_joint(a: np.ndarray, count: int) -> np.ndarray:
+    """B + (m, 2) -> (m, 2, count) contiguous: one array over the postures per joint and axis."""
+    return np.ascontiguousarray(np.moveaxis(a.reshape((count,) + a.shape[-2:]), 0, -1))
+
+
+def redraw(design: ScissorDesign, st, clearance, bending: bool = True) -> Redraw:
     """The redraw of eqs. (19)-(23) from a statics result ``st`` (see the module notes).
 
-    ``bending=False`` keeps the links straight: the purely kinematic displacement field of the
-    clearances, which the nonlinear model uses as its predictor.
+    ``clearance``: Ga, m, one value for every pin, or a per-joint mapping (:func:`joint_gaps`)
+    broadcast to the batch. ``bending=False`` keeps the links straight: the purely kinematic
+    displacement field of the clearances, which the nonlinear model uses as its predictor.
     """
     ideal = st.positions
     batch = st.motor_torque.shape[:-1]
+    count = int(np.prod(batch, dtype=int))
     n = design.n
     lengths = np.append(design.half_lengths, 0.0)
     ei = design.bending_stiffness if bending else np.inf
     q1 = np.arctan2(ideal.D[..., 0, 1] - ideal.C[..., 0, 1], ideal.D[..., 0, 0] - ideal.C[..., 0, 0])
     q2 = np.arctan2(ideal.E[..., 0, 1] - ideal.C[..., 0, 1], ideal.E[..., 0, 0] - ideal.C[..., 0, 0])
     u1, u2 = unit(q1), unit(q2)
-    forward = u1 + u2
+    forward = (u1 + u2).reshape(count, 2)
+    fwd_x, fwd_y = forward[:, 0].copy(), forward[:, 1].copy()
 
+    gap_O, gap_D, gap_E, gap_C = joint_gaps(clearance, batch, n)
     back_D = st.back_link_force_D(design)  # force on b_k / base 1 at D_k
     back_E = st.back_link_force_E(design)
-    shift_D = clearance_shift(-st.force_D, clearance)  # forward link relative to the pin
-    shift_E = clearance_shift(-st.force_E, clearance)
-    shift_C = clearance_shift(-st.force_C, clearance)  # b_k relative to a_k
-    shift_O = clearance_shift(-st.reaction_O, clearance)  # base link i relative to the shaft
+    shift_D = clearance_shift(-st.force_D, gap_D)  # forward link relative to the pin
+    shift_E = clearance_shift(-st.force_E, gap_E)
+    shift_C = clearance_shift(-st.force_C, gap_C)  # b_k relative to a_k
+    shift_O = clearance_shift(-st.reaction_O, gap_O)  # base link i relative to the shaft
+    load_D = normal_load(back_D, u1[..., None, :])  # eq. (16) at every D_k, E_k: B + (n,)
+    load_E = normal_load(back_E, u2[..., None, :])
 
-    nan = lambda *shape: np.full(batch + shape, np.nan)  # noqa: E731
-    a_lower, a_c, a_upper = nan(n, 2), nan(n, 2), nan(n, 2)
-    b_lower, b_c, b_upper = nan(n, 2), nan(n, 2), nan(n, 2)
     # Base links: rigid rotation to the motor angle about the shifted pivot, cantilever bend.
     l1 = lengths[0]
     pivot = ideal.C[..., 0, None, :] + shift_O
     end = np.stack(
         [
             pivot[..., 0, :] + l1 * u1 + deflection_vector(
-                cantilever_deflection(normal_load(back_D[..., 0, :], u1), l1, ei), u1),
+                cantilever_deflection(load_D[..., 0], l1, ei), u1),
             pivot[..., 1, :] + l1 * u2 + deflection_vector(
-                cantilever_deflection(normal_load(back_E[..., 0, :], u2), l1, ei), u2),
+                cantilever_deflection(load_E[..., 0], l1, ei), u2),
         ],
         axis=-2,
     )
-    top_D, top_E = end[..., 0, :], end[..., 1, :]  # the back link's pins at D_{k-1}, E_{k-1}
-    closed = np.ones(batch, dtype=bool)
-    failed = np.full(batch, -1, dtype=int)
+    # eq. (17) for the upper ends of a_k (at E_k) and b_k (at D_k), k = 1..n-1
+    bend_E = overhang_deflection(load_E[..., 1:], lengths[: n - 1], lengths[1:n], ei)
+    bend_D = overhang_deflection(load_D[..., 1:], lengths[: n - 1], lengths[1:n], ei)
+    bend_E = np.ascontiguousarray(bend_E.reshape(count, n - 1).T)
+    bend_D = np.ascontiguousarray(bend_D.reshape(count, n - 1).T)
+
+    # From here on one contiguous array over the postures per joint and axis.
+    sD, sE, sC = _by_joint(shift_D, count), _by_joint(shift_E, count), _by_joint(shift_C, count)
+    ends = _by_joint(end, count)
+    top_Dx, top_Dy = ends[0]  # the back link's pins at D_{k-1}, E_{k-1}
+    top_Ex, top_Ey = ends[1]
+    out = np.empty((6, n, 2, count))  # a_lower, a_c, a_upper, b_lower, b_c, b_upper
+    closed = np.ones(count, dtype=bool)
+    failed = np.full(count, -1, dtype=int)
     for k in range(1, n + 1):  # segments, base to tip
-        lo_a = top_D + shift_D[..., k - 1, :]
-        lo_b = top_E + shift_E[..., k - 1, :]
-        c_pin, closes = close_crossing(lo_a, lo_b, lengths[k - 1], shift_C[..., k - 1, :], forward)
+        j = k - 1
+        span = lengths[j]
+        lo_ax, lo_ay = top_Dx + sD[j, 0], top_Dy + sD[j, 1]
+        lo_bx, lo_by = top_Ex + sE[j, 0], top_Ey + sE[j, 1]
+        (cx, cy), closes = _close_crossing_xy(lo_ax, lo_ay, lo_bx, lo_by, span,
+                                              sC[j, 0], sC[j, 1], fwd_x, fwd_y)
         failed = np.where(closed & ~closes, k, failed)
         closed = closed & closes
-        c_pin = np.where(closed[..., None], c_pin, np.nan)
-        c_hole = c_pin + shift_C[..., k - 1, :]
-        a_lower[..., k - 1, :], a_c[..., k - 1, :] = lo_a, c_pin
-        b_lower[..., k - 1, :], b_c[..., k - 1, :] = lo_b, c_hole
+        cx = np.where(closed, cx, np.nan)
+        cy = np.where(closed, cy, np.nan)
+        hx, hy = cx + sC[j, 0], cy + sC[j, 1]  # b_k's hole at C_k
+        out[0, j, 0], out[0, j, 1] = lo_ax, lo_ay
+        out[1, j, 0], out[1, j, 1] = cx, cy
+        out[3, j, 0], out[3, j, 1] = lo_bx, lo_by
+        out[4, j, 0], out[4, j, 1] = hx, hy
         if k == n:
-            a_upper[..., k - 1, :] = c_pin
-            b_upper[..., k - 1, :] = c_hole
+            out[2, j, 0], out[2, j, 1] = cx, cy
+            out[5, j, 0], out[5, j, 1] = hx, hy
             break
-        dir_a = (c_pin - lo_a) / lengths[k - 1]
-        dir_b = (c_hole - lo_b) / lengths[k - 1]
-        span, over = lengths[k - 1], lengths[k]
-        bend_E = overhang_deflection(normal_load(back_E[..., k, :], u2), span, over, ei)
-        bend_D = overhang_deflection(normal_load(back_D[..., k, :], u1), span, over, ei)
-        top_E = c_pin + over * dir_a + deflection_vector(bend_E, dir_a)
-        top_D = c_hole + over * dir_b + deflection_vector(bend_D, dir_b)
-        a_upper[..., k - 1, :], b_upper[..., k - 1, :] = top_E, top_D
-    return Redraw(base_pivot=pivot, base_end=end, a_lower=a_lower, a_c=a_c, a_upper=a_upper,
-                  b_lower=b_lower, b_c=b_c, b_upper=b_upper, closed=closed, failed_segment=failed)
+        dax, day = (cx - lo_ax) / span, (cy - lo_ay) / span
+        dbx, dby = (hx - lo_bx) / span, (hy - lo_by) / span
+        over = lengths[k]
+        # upper ends: along the link, plus the eq. (17) deflection along its normal (eq. 19)
+        top_Ex = (cx + over * dax) - bend_E[j] * day
+        top_Ey = (cy + over * day) + bend_E[j] * dax
+        top_Dx = (hx + over * dbx) - bend_D[j] * dby
+        top_Dy = (hy + over * dby) + bend_D[j] * dbx
+        out[2, j, 0], out[2, j, 1] = top_Ex, top_Ey
+        out[5, j, 0], out[5, j, 1] = top_Dx, top_Dy
+    links = np.ascontiguousarray(out.transpose(0, 3, 1, 2)).reshape((6,) + batch + (n, 2))
+    return Redraw(base_pivot=pivot, base_end=end, a_lower=links[0], a_c=links[1],
+                  a_upper=links[2], b_lower=links[3], b_c=links[4], b_upper=links[5],
+                  closed=closed.reshape(batch), failed_segment=failed.reshape(batch))
 
 
-def deform_paper(design: ScissorDesign, q1, q2, load=(0.0, 0.0), clearance=None):
-    """The paper's deformation model for a batch of postures (see the module notes).
-
-    ``q1``, ``q2`` rad; ``load`` W at C_n, N; ``clearance`` Ga, m (default: the design's).
-    Returns a :class:`~mera.deformation.result.DeformationResult`.
-    """
-    ga = design.joints.clearance if clearance is None else float(clearance)
+# ---- the model -------------------------------------------------------------------------------
+def _deform_chunk(design: ScissorDesign, q1, q2, load, clearance):
+    """Statics, redraw and the reported joints of one batch (any shape)."""
     st = solve_statics(design, q1, q2, load)
-    r = redraw(design, st, ga)
+    r = redraw(design, st, clearance)
     n = design.n
     D = np.concatenate([r.base_end[..., :1, :], r.b_upper[..., :-1, :]], axis=-2)
     E = np.concatenate([r.base_end[..., 1:, :], r.a_upper[..., :-1, :]], axis=-2)
     C = np.concatenate([st.positions.C[..., :1, :], r.a_c], axis=-2)
     opening = opening_angle(r.a_lower[..., : n - 1, :], r.a_upper[..., : n - 1, :],
                             r.b_lower[..., : n - 1, :], r.b_upper[..., : n - 1, :])
+    return st, D, E, C, opening, r.closed, r.failed_segment
+
+
+def deform_paper(design: ScissorDesign, q1, q2, load=(0.0, 0.0), clearance=None, *,
+                 threads: int | None = None):
+    """The paper's deformation model for a batch of postures (see the module notes).
+
+    ``q1``, ``q2`` rad; ``load`` W at C_n, N; ``clearance`` Ga, m (default: the design's), or
+    one gap per pin as a mapping ``{"O": B + (2,), "D": B + (n,), "E": B + (n,), "C": B + (n,)}``
+    broadcast with the postures (:func:`joint_gaps`). ``threads``: how many threads evaluate
+    the chunks of a large batch (default: up to 4, one per core; the numbers do not depend on
+    it). Returns a :class:`~mera.deformation.result.DeformationResult`.
+    """
+    if clearance is None:
+        ga = design.joints.clearance
+    elif isinstance(clearance, Mapping):
+        ga = clearance
+    else:
+        ga = float(clearance)
+    q1 = np.asarray(q1, dtype=float)
+    q2 = np.asarray(q2, dtype=float)
+    load = np.asarray(load, dtype=float)
+    batch = np.broadcast_shapes(q1.shape, q2.shape, load.shape[:-1], _clearance_batch(ga))
+    total = int(np.prod(batch, dtype=int))
+    if isinstance(ga, Mapping):
+        ga = dict(zip(CLEARANCE_KEYS, joint_gaps(ga, batch, design.n)))
+        q1, q2 = np.broadcast_to(q1, batch), np.broadcast_to(q2, batch)  # gaps may add axes
+    if total <= _CHUNK:
+        st, D, E, C, opening, closed, failed = _deform_chunk(design, q1, q2, load, ga)
+        ideal, torque = st.positions, st.motor_torque
+    else:
+        ideal, torque, D, E, C, opening, closed, failed = _deform_in_chunks(
+            design, q1, q2, load, ga, batch, total, _threads(threads))
     return DeformationResult(
         model="paper",
-        ideal=st.positions,
+        ideal=ideal,
         positions=JointPositions(D=D, E=E, C=C),
         opening_angle=opening,
-        motor_torque=st.motor_torque,
-        rigid_motor_torque=st.motor_torque,
-        closed=r.closed,
-        failed_segment=r.failed_segment,
+        motor_torque=torque,
+        rigid_motor_torque=torque,
+        closed=closed,
+        failed_segment=failed,
     )
+
+
+def _threads(threads: int | None) -> int:
+    if threads is not None:
+        if int(threads) < 1:
+            raise ValueError("threads must be at least 1")
+        return int(threads)
+    try:
+        cores = len(os.sched_getaffinity(0))
+    except AttributeError:  # pragma: no cover - not on Linux
+        cores = os.cpu_count() or 1
+    return max(1, min(4, cores))
+
+
+def _deform_in_chunks(design, q1, q2, load, ga, batch, total, threads):
+    """:func:`_deform_chunk` over a flattened batch, ``_CHUNK`` postures at a time.
+
+    numpy releases the GIL inside its loops, so ``threads`` threads overlap the chunks; each
+    writes its own rows of the outputs.
+    """
+    n = design.n
+    flat = lambda a, tail=(): np.broadcast_to(a, batch + tail).reshape((total,) + tail)  # noqa: E731
+    q1f, q2f, loadf = flat(q1), flat(q2), flat(load, (2,))
+    gaps = ga if not isinstance(ga, Mapping) else {k: flat(v, v.shape[-1:]) for k, v in ga.items()}
+    shapes = {"iD": (n, 2), "iE": (n, 2), "iC": (n + 1, 2), "D": (n, 2), "E": (n, 2),
+              "C": (n + 1, 2), "opening": (n - 1,), "torque": (2,)}
+    out = {k: np.empty((total,) + s) for k, s in shapes.items()}
+    closed = np.empty(total, dtype=bool)
+    failed = np.empty(total, dtype=int)
+
+    def run(start: int) -> None:
+        part = slice(start, min(start + _CHUNK, total))
+        g = gaps if not isinstance(gaps, Mapping) else {k: v[part] for k, v in gaps.items()}
+        st, D, E, C, opening, ok, fail = _deform_chunk(design, q1f[part], q2f[part],
+                                                       loadf[part], g)
+        for key, value in (("iD", st.positions.D), ("iE", st.positions.E),
+                           ("iC", st.positions.C), ("D", D), ("E", E), ("C", C),
+                           ("opening", opening), ("torque", st.motor_torque)):
+            out[key][part] = value
+        closed[part], failed[part] = ok, fail
+
+    starts = range(0, total, _CHUNK)
+    if threads <= 1:
+        for start in starts:
+            run(start)
+    else:
+        with ThreadPoolExecutor(max_workers=threads) as pool:
+            for _ in pool.map(run, starts):  # re-raises the first error
+                pass
+    shape = lambda a: a.reshape(batch + a.shape[1:])  # noqa: E731
+    ideal = JointPositions(D=shape(out["iD"]), E=shape(out["iE"]), C=shape(out["iC"]))
+    return (ideal, shape(out["torque"]), shape(out["D"]), shape(out["E"]), shape(out["C"]),
+            shape(out["opening"]), shape(closed), shape(failed))

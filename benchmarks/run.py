@@ -1,0 +1,353 @@
+"""Speed of mera's batch paths, each measured side by side with what a user would otherwise run.
+
+    python benchmarks/run.py            # the full run (a few minutes on 2 cores)
+    python benchmarks/run.py --quick    # a smoke run: smaller n, fewer repeats (~30 s)
+    python benchmarks/run.py --json     # a JSON list of records instead of the table
+
+Every figure is the median of repeats; the vectorised call and its baseline run in the same
+process, alternately, on the same inputs. A baseline that would take minutes is timed on a
+subset of the postures and scaled linearly to the same n (the record's ``notes`` say so). Each
+record: ``name, n, seconds, baseline, baseline_seconds, speedup`` plus ``target``, ``met``,
+``notes`` and the machine. See BENCHMARKS.md for the figures and how to read them.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import platform
+import sys
+import time
+import tracemalloc
+from dataclasses import dataclass
+
+import numpy as np
+
+from mera.design import resolve_design
+from mera.extension import extension_path
+
+
+@dataclass(frozen=True)
+class Plan:
+    n: int  # postures of the vectorised benchmarks
+    loop_n: int  # postures of a per-posture Python loop (scaled to n)
+    fem_linear_n: int  # postures of OpenSees linear (scaled to n)
+    fem_corot_n: int  # postures of the 100-point curve solved by OpenSees corotational
+    repeats: int  # repeats of the vectorised calls
+    base_repeats: int  # repeats of the baselines
+    memory_n: tuple[int, int]  # postures of the two memory runs
+    memory_chunk: int
+
+
+FULL = Plan(n=100_000, loop_n=2000, fem_linear_n=50, fem_corot_n=100, repeats=7,
+            base_repeats=3, memory_n=(1_000_000, 10_000_000), memory_chunk=200_000)
+QUICK = Plan(n=10_000, loop_n=200, fem_linear_n=5, fem_corot_n=5, repeats=3, base_repeats=1,
+             memory_n=(100_000, 400_000), memory_chunk=50_000)
+
+
+# ---- machine and timing ----------------------------------------------------------------------
+def machine() -> dict:
+    model = "unknown"
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8") as fh:
+            for line in fh:
+                if line.startswith("model name"):
+                    model = line.split(":", 1)[1].strip()
+                    break
+    except OSError:
+        pass
+    try:
+        cores = len(os.sched_getaffinity(0))
+    except AttributeError:
+        cores = os.cpu_count()
+    return {
+        "cores": cores,
+        "cpu": model,
+        "python": platform.python_version(),
+        "numpy": np.__version__,
+        "OPENBLAS_CORETYPE": os.environ.get("OPENBLAS_CORETYPE"),
+        "OPENBLAS_L2_SIZE": os.environ.get("OPENBLAS_L2_SIZE"),
+    }
+
+
+def side_by_side(fast, slow, repeats: int, base_repeats: int) -> tuple[float, float]:
+    """Median seconds of ``fast`` and ``slow``, alternating runs (after one warm-up of fast)."""
+    fast()
+    t_fast, t_slow = [], []
+    for i in range(max(repeats, base_repeats)):
+        if i < repeats:
+            t = time.perf_counter()
+            fast()
+            t_fast.append(time.perf_counter() - t)
+        if i < base_repeats:
+            t = time.perf_counter()
+            slow()
+            t_slow.append(time.perf_counter() - t)
+    return float(np.median(t_fast)), float(np.median(t_slow))
+
+
+def record(name, n, seconds, baseline, baseline_seconds, *, target, met, notes="") -> dict:
+    return {
+        "name": name,
+        "n": n,
+        "seconds": seconds,
+        "baseline": baseline,
+        "baseline_seconds": baseline_seconds,
+        "speedup": (baseline_seconds / seconds) if baseline_seconds and seconds else None,
+        "target": target,
+        "met": met,
+        "notes": notes,
+    }
+
+
+def _met(plan: Plan, time_ok: bool, speed_ok: bool) -> bool:
+    """A time target is set for 1e5 postures: a smaller (--quick) run judges the speedup only."""
+    return bool(speed_ok and (time_ok or plan.n != 100_000))
+
+
+def _at(plan: Plan) -> str:
+    return "" if plan.n == 100_000 else "; time target (for 1e5) not judged at this n"
+
+
+def postures(n: int, seed: int = 0):
+    """Valid postures over the workspace: base angle 20..170 deg, any tilt that keeps
+    0 < q1 < q2 < pi."""
+    rng = np.random.default_rng(seed)
+    delta = rng.uniform(math.radians(20), math.radians(170), n)
+    tilt = rng.uniform(delta / 2 + 1e-3, np.pi - delta / 2 - 1e-3)
+    return tilt - delta / 2, tilt + delta / 2
+
+
+def _fem_available() -> bool:
+    try:
+        import openseespy.opensees  # noqa: F401
+    except Exception:  # noqa: BLE001 - a missing libblas3 raises an ImportError or OSError
+        return False
+    return True
+
+
+# ---- the benchmarks --------------------------------------------------------------------------
+def bench_statics(plan: Plan, design, fem: bool) -> list[dict]:
+    from mera.kinematics import joint_positions
+    from mera.statics import solve_statics
+
+    q1, q2 = postures(plan.n)
+    load = np.array([0.0, -9.8])
+
+    def fast():
+        joint_positions(design, q1, q2)
+        solve_statics(design, q1, q2, load)
+
+    def loop():
+        for i in range(plan.loop_n):
+            joint_positions(design, q1[i], q2[i])
+            solve_statics(design, q1[i], q2[i], load)
+
+    t, t_loop = side_by_side(fast, loop, plan.repeats, plan.base_repeats)
+    scale = plan.n / plan.loop_n
+    out = [record(
+        f"kinematics+statics, {plan.n:.0e} postures (joint_positions + solve_statics)", plan.n,
+        t, f"per-posture Python loop of the same calls ({plan.loop_n} postures timed, "
+        f"scaled x{scale:g})", t_loop * scale,
+        target="<= 0.5 s for 1e5 postures and >= 100x the loop",
+        met=_met(plan, t <= 0.5, t_loop * scale / t >= 100),
+        notes="1 kg tip load; random postures, base angle 20-170 deg" + _at(plan))]
+    if fem:
+        from mera.oracle.opensees import build_and_solve
+
+        def fem_linear():
+            for i in range(plan.fem_linear_n):
+                build_and_solve(design, q1[i], q2[i], load)
+
+        t, t_fem = side_by_side(fast, fem_linear, plan.repeats, plan.base_repeats)
+        scale = plan.n / plan.fem_linear_n
+        out.append(record(
+            f"kinematics+statics, {plan.n:.0e} postures vs the FEM engine", plan.n, t,
+            f"OpenSeesPy linear solution, one posture per call ({plan.fem_linear_n} postures "
+            f"timed, scaled x{scale:g})", t_fem * scale,
+            target=">= 1000x the FEM engine per posture", met=bool(t_fem * scale / t >= 1000),
+            notes="mera.oracle.opensees.build_and_solve, 4 elements per link portion"))
+    return out
+
+
+def bench_paper(plan: Plan, design) -> list[dict]:
+    from mera.deformation import deform_paper
+
+    q1, q2 = postures(plan.n, seed=1)
+    load = np.array([0.0, -9.8])
+
+    def loop():
+        for i in range(plan.loop_n):
+            deform_paper(design, q1[i], q2[i], load)
+
+    out = []
+    for threads in (None, 1):
+        def fast(threads=threads):
+            deform_paper(design, q1, q2, load, threads=threads)
+
+        t, t_loop = side_by_side(fast, loop, plan.repeats, plan.base_repeats)
+        scale = plan.n / plan.loop_n
+        label = "default threads (one per core)" if threads is None else "1 thread"
+        out.append(record(
+            f"paper deformation model, {plan.n:.0e} postures (deform_paper, {label})", plan.n,
+            t, f"per-posture Python loop of deform_paper ({plan.loop_n} postures timed, "
+            f"scaled x{scale:g})", t_loop * scale,
+            target="<= 0.5 s for 1e5 postures and >= 100x the loop",
+            met=_met(plan, t <= 0.5, t_loop * scale / t >= 100),
+            notes="1 kg tip load, the design's clearance (10 um)" + _at(plan)))
+    return out
+
+
+def bench_nonlinear(plan: Plan, design, fem: bool) -> list[dict]:
+    from mera.deformation.nonlinear import FrameSolver, deform_nonlinear
+
+    q1, q2 = extension_path(design, 100, cluster=True)
+    solver = FrameSolver(design)
+    picks = np.unique(np.linspace(0, 99, plan.fem_corot_n).round().astype(int))
+
+    def fem_corot():
+        from mera.oracle.opensees import build_and_solve
+
+        for i in picks:
+            build_and_solve(design, q1[i], q2[i], (0.0, 0.0), corotational=True, steps=20,
+                            self_weight="nodal")
+
+    out = []
+    for ga in (0.0, 10e-6):
+        def fast(ga=ga):
+            deform_nonlinear(design, q1, q2, (0.0, 0.0), ga, solver=solver)
+
+        if fem:
+            t, t_fem = side_by_side(fast, fem_corot, plan.repeats, plan.base_repeats)
+            t_fem *= 100 / len(picks)
+        else:
+            t, _ = side_by_side(fast, lambda: None, plan.repeats, 0)
+            t_fem = None
+        subset = "all 100 postures" if len(picks) == 100 else \
+            f"{len(picks)} postures timed, scaled x{100 / len(picks):g}"
+        out.append(record(
+            f"nonlinear model, 100-point extension curve, Ga = {ga * 1e6:g} um "
+            "(deform_nonlinear, one batch)", 100, t,
+            f"OpenSeesPy corotational, steps=20, one posture per call, Ga = 0 ({subset})"
+            if fem else None, t_fem,
+            target="<= 0.3 s and >= 5x the FEM engine's corotational solution",
+            met=bool(t <= 0.3 and (t_fem is None or t_fem / t >= 5)),
+            notes="self-weight only; extension_path(design, 100, cluster=True); the FEM model "
+                  "has no clearance, so its Ga = 0 run is the baseline of both rows"))
+    return out
+
+
+def bench_montecarlo(plan: Plan, design) -> list[dict]:
+    from mera.deformation import deform_paper
+    from mera.montecarlo import clearance_draws, clearance_monte_carlo
+
+    q1, q2 = design.contracted_posture
+    gaps = clearance_draws(design, 0, plan.loop_n)
+
+    def loop():
+        for i in range(plan.loop_n):
+            deform_paper(design, q1, q2, (0.0, 0.0), {k: v[i] for k, v in gaps.items()})
+
+    t, t_loop = side_by_side(lambda: clearance_monte_carlo(design, plan.n), loop, plan.repeats,
+                             plan.base_repeats)
+    scale = plan.n / plan.loop_n
+    return [record(
+        f"Monte Carlo of per-joint clearance, {plan.n:.0e} draws (clearance_monte_carlo)",
+        plan.n, t, f"per-draw Python loop of deform_paper ({plan.loop_n} draws timed, scaled "
+        f"x{scale:g})", t_loop * scale, target="(none set)", met=None,
+        notes="26 gaps per draw, uniform 5-10 um; contracted posture, self-weight; "
+              "includes drawing the random numbers")]
+
+
+def bench_memory(plan: Plan, design) -> list[dict]:
+    """Peak traced memory of batch.evaluate for two batch sizes: outputs and inputs grow with
+    N, the working memory (peak minus both) must not."""
+    from mera.batch import evaluate
+
+    out = []
+    for n in plan.memory_n:
+        q1, q2 = postures(n, seed=3)
+        inputs = q1.nbytes + q2.nbytes
+        tracemalloc.start()
+        tracemalloc.reset_peak()
+        t = time.perf_counter()
+        r = evaluate(design, q1, q2, (0.0, -9.8), model="paper", chunk=plan.memory_chunk)
+        seconds = time.perf_counter() - t
+        _, peak = tracemalloc.get_traced_memory()
+        tracemalloc.stop()
+        outputs = sum(a.nbytes for a in r.arrays.values())
+        rec = record(
+            f"memory: batch.evaluate(model='paper', chunk={plan.memory_chunk}), {n:.0e} "
+            "postures", n, seconds, None, None,
+            target="working memory independent of N", met=None,
+            notes=f"tracemalloc peak {peak / 2**20:.0f} MiB = outputs {outputs / 2**20:.0f} MiB "
+                  f"+ working {(peak - outputs) / 2**20:.0f} MiB (the inputs q1, q2, "
+                  f"{inputs / 2**20:.0f} MiB, were made before tracing); seconds under "
+                  "tracemalloc")
+        rec["peak_bytes"] = int(peak)
+        rec["working_bytes"] = int(peak - outputs)
+        out.append(rec)
+        del q1, q2, r
+    small, large = out
+    ratio = large["working_bytes"] / small["working_bytes"]
+    large["met"] = bool(ratio < 1.25)
+    large["notes"] += f"; working memory {ratio:.2f}x that of {small['n']:.0e} postures"
+    return out
+
+
+# ---- main ------------------------------------------------------------------------------------
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--quick", action="store_true", help="smaller n, fewer repeats")
+    parser.add_argument("--json", action="store_true", help="print a JSON list of records")
+    parser.add_argument("--only", nargs="+", metavar="NAME",
+                        choices=["statics", "paper", "nonlinear", "montecarlo", "memory"],
+                        help="run only these benchmarks")
+    parser.add_argument("--no-fem", action="store_true", help="skip the OpenSeesPy baselines")
+    args = parser.parse_args(argv)
+    plan = QUICK if args.quick else FULL
+    design = resolve_design("iros2019")
+    fem = not args.no_fem and _fem_available()
+    info = machine()
+    chosen = args.only or ["statics", "paper", "nonlinear", "montecarlo", "memory"]
+    runners = {
+        "statics": lambda: bench_statics(plan, design, fem),
+        "paper": lambda: bench_paper(plan, design),
+        "nonlinear": lambda: bench_nonlinear(plan, design, fem),
+        "montecarlo": lambda: bench_montecarlo(plan, design),
+        "memory": lambda: bench_memory(plan, design),
+    }
+    log = sys.stderr if args.json else sys.stdout  # with --json, stdout is the JSON alone
+    print(f"machine: {info['cores']} cores, {info['cpu']}; python {info['python']}, numpy "
+          f"{info['numpy']}; OPENBLAS_CORETYPE={info['OPENBLAS_CORETYPE']}, "
+          f"OPENBLAS_L2_SIZE={info['OPENBLAS_L2_SIZE']}; "
+          f"{'quick' if args.quick else 'full'} run, FEM baselines {'on' if fem else 'off'}",
+          file=log, flush=True)
+    records = []
+    for key in chosen:
+        for rec in runners[key]():
+            rec["machine"] = info
+            records.append(rec)
+            print(_line(rec), file=log, flush=True)
+    if args.json:
+        json.dump(records, sys.stdout, indent=2)
+        print()
+    return 0
+
+
+def _line(rec: dict) -> str:
+    met = {True: "met", False: "NOT met", None: "-"}[rec["met"]]
+    text = f"- {rec['name']}: {rec['seconds']:.4g} s"
+    if rec["baseline_seconds"] is not None:
+        text += (f"; baseline {rec['baseline_seconds']:.4g} s ({rec['baseline']}); "
+                 f"speedup {rec['speedup']:.3g}x")
+    text += f"; target {rec['target']}: {met}"
+    if rec["notes"]:
+        text += f" [{rec['notes']}]"
+    return text
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
