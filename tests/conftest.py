@@ -47,3 +47,16 @@ def postures(draw, min_gap: float = 0.05):
 
 
 loads = st.tuples(st.floats(-50, 50), st.floats(-50, 50))
+
+
+def run_cli(capsys, *argv: str) -> tuple[int, str, str]:
+    """Run ``mera ARGV`` in-process: (exit status, stdout, stderr)."""
+    from mera.cli import main
+
+    try:
+        main(list(argv))
+        code = 0
+    except SystemExit as exc:
+        code = exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 1)
+    out, err = capsys.readouterr()
+    return code, out, err

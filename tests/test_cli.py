@@ -13,21 +13,14 @@ import sys
 
 import pytest
 
-from mera.cli import main
+from conftest import run_cli
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 PROTO = ["--design", "iros2019"]
 CONTRACTED = ["--q1", "5", "--q2", "175"]
 
 
-def run(capsys, *argv: str) -> tuple[int, str, str]:
-    try:
-        main(list(argv))
-        code = 0
-    except SystemExit as exc:
-        code = exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 1)
-    out, err = capsys.readouterr()
-    return code, out, err
+run = run_cli  # (exit status, stdout, stderr) of an in-process mera run
 
 
 def run_json(capsys, *argv: str) -> tuple[dict, str]:

@@ -9,20 +9,13 @@ import math
 import pytest
 import tomli_w
 
-from mera.cli import main
 from mera.design import ScissorDesign, design_from_dict, load_design, resolve_design
 from mera.errors import DesignError
 from mera.presets import IROS2019
+from conftest import run_cli
 
 
-def run(capsys, *argv: str) -> tuple[int, str, str]:
-    try:
-        main(list(argv))
-        code = 0
-    except SystemExit as exc:
-        code = exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 1)
-    out, err = capsys.readouterr()
-    return code, out, err
+run = run_cli  # (exit status, stdout, stderr) of an in-process mera run
 
 
 def preset_dict() -> dict:

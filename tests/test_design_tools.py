@@ -16,13 +16,13 @@ import re
 import numpy as np
 import pytest
 
-from mera.cli import main
 from mera.design import resolve_design
 from mera.search import TUBES, Bounds, Requirements, check, search, tube_section
 from mera.singularity import VERDICTS, AssistSpring, judge, simulate_extension, simulate_extensions
 from mera.solutions import evaluate_solutions, size_assist_spring, standard_solutions, stroke
 from mera.sweeps import SweepSpec, run_sweep, sweep_cell
 from test_statics import potential_energy
+from conftest import run_cli
 
 G = 9.80665  # standard gravity, m/s^2 (written here, not imported)
 
@@ -34,14 +34,7 @@ SOLUTION_NAMES = ["baseline", "stopper", "stiffer section", "preloaded bearings"
 
 
 # ---- helpers (independent recomputations) ----------------------------------------------------
-def run(capsys, *argv: str) -> tuple[int, str, str]:
-    try:
-        main(list(argv))
-        code = 0
-    except SystemExit as exc:
-        code = exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 1)
-    out, err = capsys.readouterr()
-    return code, out, err
+run = run_cli  # (exit status, stdout, stderr) of an in-process mera run
 
 
 def run_json(capsys, *argv: str) -> dict:

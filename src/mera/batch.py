@@ -35,6 +35,7 @@ from typing import Any
 
 import numpy as np
 
+from .deformation.paper import worker_threads
 from .design import ScissorDesign, design_from_dict
 from .errors import MeraError
 
@@ -138,7 +139,7 @@ def _min_margin(margins: np.ndarray, q1, q2) -> np.ndarray:
 
 def _run_blocks(run: Callable[[int], None], starts: Iterable[int], threads: int | None) -> None:
     starts = list(starts)
-    threads = _threads(threads)
+    threads = worker_threads(threads)
     if threads <= 1 or len(starts) <= 1:
         for start in starts:
             run(start)
@@ -148,19 +149,6 @@ def _run_blocks(run: Callable[[int], None], starts: Iterable[int], threads: int 
             pass
 
 
-def _threads(threads: int | None) -> int:
-    if threads is not None:
-        if int(threads) < 1:
-            raise MeraError("threads must be at least 1")
-        return int(threads)
-    try:
-        cores = len(os.sched_getaffinity(0))
-    except AttributeError:  # pragma: no cover - not on Linux
-        cores = os.cpu_count() or 1
-    return max(1, min(4, cores))
-
-
-# ---- the batch ---------------------------------------------------------------------------------
 def evaluate(design: ScissorDesign, q1, q2, load=None, *, what: Iterable[str] | None = None,
              model: str = "statics", clearance=None, chunk: int = 200_000,
              progress: bool = False, scheduler=None, threads: int | None = None) -> BatchResult:

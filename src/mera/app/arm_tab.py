@@ -22,6 +22,7 @@ from dash import Input, Output, State, ctx, dcc, html, no_update
 from dash.exceptions import PreventUpdate
 
 from ..errors import MeraError
+from ..arm.plotting import cylinder_section
 
 log = logging.getLogger("mera.app")
 
@@ -112,23 +113,6 @@ def _rect(p: np.ndarray) -> tuple[list, list]:
     return [x0, x1, x1, x0, x0], [y0, y0, y1, y1, y0]
 
 
-def _cylinder_section(state, cyl) -> np.ndarray | None:
-    """A pipe's section by the arm plane, (r, Z) points, or None if parallel to it."""
-    o, n = state.frame.origin, state.frame.n
-    c, u = np.asarray(cyl.point, float), np.asarray(cyl.axis, float)
-    u = u / np.linalg.norm(u)
-    nu = float(n @ u)
-    if abs(nu) < 1e-6:
-        return None
-    v1 = np.cross(u, [0, 0, 1.0]) if abs(u[2]) < 0.9 else np.cross(u, [1.0, 0, 0])
-    v1 /= np.linalg.norm(v1)
-    v2 = np.cross(u, v1)
-    th = np.linspace(0, 2 * np.pi, 61)
-    ring = cyl.radius * (np.cos(th)[:, None] * v1 + np.sin(th)[:, None] * v2)
-    t = -((c - o) @ n + ring @ n) / nu
-    return _plane(state, c + t[:, None] * u + ring)
-
-
 def view_ranges(arm) -> tuple[list[float], list[float]]:
     reach = (arm.layer1.scissor.total_length + arm.mount.offset
              + arm.layer2.scissor.total_length)
@@ -169,7 +153,7 @@ def side_view(arm, scene, joints, target=None, path=None, note: str = "") -> dic
         data.append({"type": "scatter", "x": x, "y": y, "mode": "lines", "name": plane.name,
                      "line": {"color": "#212121", "width": 3}, "hoverinfo": "name"})
     for cyl in scene.cylinders:
-        sec = _cylinder_section(st, cyl)
+        sec = cylinder_section(st, cyl)
         if sec is not None:
             data.append({"type": "scatter", "x": sec[:, 0].tolist(), "y": sec[:, 1].tolist(),
                          "fill": "toself", "mode": "lines", "name": cyl.name,

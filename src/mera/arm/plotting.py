@@ -42,7 +42,7 @@ def _plane_coords(state: ArmState, pts: np.ndarray, index=()) -> np.ndarray:
     return np.stack([(pts - o) @ r, pts[..., 2]], axis=-1)
 
 
-def _cylinder_section(state, cyl, index=()):
+def cylinder_section(state, cyl, index=()):
     """Points of a cylinder's section by the arm plane, in (r, z), or None if parallel."""
     o, n = state.frame.origin[index], state.frame.n[index]
     c, u = np.asarray(cyl.point, float), np.asarray(cyl.axis, float)
@@ -103,7 +103,7 @@ def _draw_scene_side(ax, arm, scene, state, index=()):
         else:
             ax.plot((c - nz * span) / nr, span, color="k", lw=2, label=plane.name)
     for cyl in scene.cylinders:
-        sec = _cylinder_section(state, cyl, index)
+        sec = cylinder_section(state, cyl, index)
         if sec is not None:
             ax.fill(sec[:, 0], sec[:, 1] - shaft, color="tab:green", alpha=0.5, label=cyl.name)
     for box in scene.boxes:

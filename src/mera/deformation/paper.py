@@ -377,7 +377,7 @@ def deform_paper(design: ScissorDesign, q1, q2, load=(0.0, 0.0), clearance=None,
         ideal, torque = st.positions, st.motor_torque
     else:
         ideal, torque, D, E, C, opening, closed, failed = _deform_in_chunks(
-            design, q1, q2, load, ga, batch, total, _threads(threads))
+            design, q1, q2, load, ga, batch, total, worker_threads(threads))
     return DeformationResult(
         model="paper",
         ideal=ideal,
@@ -390,10 +390,12 @@ def deform_paper(design: ScissorDesign, q1, q2, load=(0.0, 0.0), clearance=None,
     )
 
 
-def _threads(threads: int | None) -> int:
+def worker_threads(threads: int | None) -> int:
+    """Threads for chunked evaluation: ``threads`` if given (at least 1), else one per core
+    available to this process, at most 4."""
     if threads is not None:
         if int(threads) < 1:
-            raise ValueError("threads must be at least 1")
+            raise MeraError("threads must be at least 1")
         return int(threads)
     try:
         cores = len(os.sched_getaffinity(0))
