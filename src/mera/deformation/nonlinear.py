@@ -60,8 +60,8 @@ def corotational_beam(X: np.ndarray, u: np.ndarray, frame: Frame, need_tangent: 
     ``N = EA (l - l0)/l0``, ``M1, M2 = (2EI/l0)(2 t1 + t2, t1 + 2 t2)``; global force
     ``f = B^T (N, M1, M2)``, tangent ``B^T D B + (N/l) z z^T + ((M1 + M2)/l^2)(r z^T + z r^T)``
     (Crisfield, Non-linear finite element analysis of solids and structures, vol. 1, ch. 7).
-    Returns ``(f, K)``: B + (E, 6) and B + (E, 6, 6); without the tangent, ``(f, energy)``
-    with the strain energy B + (E,), J.
+    Returns ``(f, K, energy)``: B + (E, 6), B + (E, 6, 6) (None without the tangent) and the
+    strain energy B + (E,), J.
     """
     i, j = frame.elements[:, 0], frame.elements[:, 1]
     d0 = X[..., j, :] - X[..., i, :]
@@ -88,9 +88,9 @@ def corotational_beam(X: np.ndarray, u: np.ndarray, frame: Frame, need_tangent: 
     b_rot1 = e3 - z * inv
     b_rot2 = e6 - z * inv
     f = r * axial[..., None] + b_rot1 * m1[..., None] + b_rot2 * m2[..., None]
+    energy = 0.5 * axial * (length - l0) + 0.5 * (m1 * t1 + m2 * t2)
     if not need_tangent:
-        energy = 0.5 * axial * (length - l0) + 0.5 * (m1 * t1 + m2 * t2)
-        return f, energy
+        return f, None, energy
     k_ax = (ea / l0)[..., None, None]
     k_b = (2 * ei / l0)[..., None, None]
     outer = lambda a, b: a[..., :, None] * b[..., None, :]  # noqa: E731
@@ -101,7 +101,7 @@ def corotational_beam(X: np.ndarray, u: np.ndarray, frame: Frame, need_tangent: 
         + (axial / length)[..., None, None] * outer(z, z)
         + ((m1 + m2) / length**2)[..., None, None] * (outer(r, z) + outer(z, r))
     )
-    return f, K
+    return f, K, energy
 
 
 def clearance_pin(u: np.ndarray, frame: Frame, stiffness: float, gap: float,
@@ -117,8 +117,8 @@ def clearance_pin(u: np.ndarray, frame: Frame, stiffness: float, gap: float,
     well posed, and any of its equilibria with every ``|d| >= gap`` is an equilibrium of the
     unilateral law (the two coincide there).
 
-    Returns ``(f, K, d)``: B + (P, 4) forces on (back x, back y, forward x, forward y),
-    B + (P, 4, 4), and d, B + (P, 2); without the tangent ``(f, energy, d)``, energy
+    Returns ``(f, K, d, energy)``: B + (P, 4) forces on (back x, back y, forward x,
+    forward y), B + (P, 4, 4) (None without the tangent), d, B + (P, 2), and the energy
     B + (P,), J.
     """
     U = u.reshape(u.shape[:-1] + (-1, 3))
@@ -143,9 +143,9 @@ def clearance_pin(u: np.ndarray, frame: Frame, stiffness: float, gap: float,
         radial = (rho > gap).astype(float)
     force_fwd = (stiffness * ratio + k_free)[..., None] * d
     f = np.concatenate([-force_fwd, force_fwd], axis=-1)
+    energy = 0.5 * stiffness * stretch**2 + 0.5 * k_free * rho**2
     if not need_tangent:
-        energy = 0.5 * stiffness * stretch**2 + 0.5 * k_free * rho**2
-        return f, energy, d
+        return f, None, d, energy
     eye = np.eye(2)
     if gap <= 0:
         H = np.broadcast_to((stiffness + k_free) * eye, d.shape[:-1] + (2, 2))
@@ -157,7 +157,7 @@ def clearance_pin(u: np.ndarray, frame: Frame, stiffness: float, gap: float,
     K = np.concatenate(
         [np.concatenate([H, -H], axis=-1), np.concatenate([-H, H], axis=-1)], axis=-2
     )
-    return f, K, d
+    return f, K, d, energy
 
 
 @dataclass(frozen=True)
@@ -196,10 +196,12 @@ class FrameSolver:
 
     # ---- assembly ---------------------------------------------------------------------------
     def internal(self, X, u, gap, need_tangent=True, bilateral=False):
-        """Internal forces (B, 3N) and the tangent on the free DOFs (B, M, M), M = 3N - 2;
-        without the tangent, the strain energy (B,) in its place."""
-        f_el, K_el = corotational_beam(X, u, self.frame, need_tangent)
-        f_pin, K_pin, _ = clearance_pin(u, self.frame, self.k_pin, gap, need_tangent, bilateral)
+        """Internal forces (B, 3N), the tangent on the free DOFs (B, M, M), M = 3N - 2 (None
+        without it), and the strain energy (B,), J."""
+        f_el, K_el, e_el = corotational_beam(X, u, self.frame, need_tangent)
+        f_pin, K_pin, _, e_pin = clearance_pin(u, self.frame, self.k_pin, gap, need_tangent,
+                                               bilateral)
+        energy = e_el.sum(axis=-1) + e_pin.sum(axis=-1)
         batch = u.shape[0]
         vec = np.concatenate([f_el.reshape(batch, -1), f_pin.reshape(batch, -1)], axis=1)
         F = (self.frame.assemble_force.T @ vec.T).T
@@ -207,11 +209,11 @@ class FrameSolver:
         # pin forces near the singular posture are thousands of times the external load
         self._magnitude = np.abs(vec).max(axis=1)
         if not need_tangent:
-            return F, K_el.sum(axis=-1) + K_pin.sum(axis=-1)  # strain energy, J
+            return F, None, energy
         mat = np.concatenate([K_el.reshape(batch, -1), K_pin.reshape(batch, -1)], axis=1)
         m = len(self.free)
         K = (self._assemble_free.T @ mat.T).T.reshape(batch, m, m)
-        return F, K
+        return F, K, energy
 
     def external(self, batch_load: np.ndarray) -> np.ndarray:
         """Nodal load vector, (B, 3N), N: weights down, the tip load at a_n's C_n node."""
@@ -255,7 +257,7 @@ class FrameSolver:
                 break
             iterations += 1
             Xa, ua, Fa = X[todo], u[todo], F_ext[todo]
-            F_int, K = self.internal(Xa, ua, gap, bilateral=bilateral)
+            F_int, K, energy0 = self.internal(Xa, ua, gap, bilateral=bilateral)
             residual = (F_int - Fa)[:, free]
             norm = np.abs(residual).max(axis=1)
             scale = np.maximum(self._magnitude, load_scale[todo])
@@ -266,12 +268,13 @@ class FrameSolver:
                 todo = todo[:0]
                 break
             todo, residual, K, norm = todo[keep], residual[keep], K[keep], norm[keep]
-            scale = scale[keep]
+            scale, energy0 = scale[keep], energy0[keep]
             with np.errstate(all="ignore"):
                 step = -self._solve(K, residual)
             step = np.where(np.isfinite(step), step, 0.0)
-            # backtracking (Armijo) on the total potential energy: the loads are conservative
-            _, energy0 = self.internal(X[todo], u[todo], gap, False, bilateral)
+            # Backtracking on the total potential energy (the loads are conservative), Armijo's
+            # test; a step that halves the residual is taken too, since near a contact switch
+            # (the ring law is not convex) the energy test alone rejects good Newton steps.
             base_u = u[todo].copy()
             potential0 = energy0 - np.sum(F_ext[todo] * base_u, axis=1)
             slope = np.sum(residual * step, axis=1)  # d(potential)/d(alpha) at alpha = 0
@@ -280,10 +283,12 @@ class FrameSolver:
             for _ls in range(8):
                 trial = base_u.copy()
                 trial[:, free] += alpha[:, None] * step
-                _, energy = self.internal(X[todo], trial, gap, False, bilateral)
+                F_trial, _, energy = self.internal(X[todo], trial, gap, False, bilateral)
                 potential = energy - np.sum(F_ext[todo] * trial, axis=1)
                 tolerance = 1e-12 * np.abs(potential0) + 1e-14
-                ok = (potential <= potential0 + 1e-4 * alpha * np.minimum(slope, 0) + tolerance) & ~accepted
+                armijo = potential <= potential0 + 1e-4 * alpha * np.minimum(slope, 0) + tolerance
+                halved = np.abs((F_trial - F_ext[todo])[:, free]).max(axis=1) < 0.5 * norm
+                ok = (armijo | halved) & ~accepted
                 u[todo[ok]] = trial[ok]
                 accepted |= ok
                 if accepted.all():
@@ -315,8 +320,8 @@ class FrameSolver:
         its gap along its force, the kinematic field of the paper's eqs. (20)-(23), here in the
         deformed configuration.
         """
-        _, K = self.internal(X, u, gap_old, bilateral=True)
-        _, _, d = clearance_pin(u, self.frame, self.k_pin, gap_old, need_tangent=False)
+        _, K, _ = self.internal(X, u, gap_old, bilateral=True)
+        _, _, d, _ = clearance_pin(u, self.frame, self.k_pin, gap_old, need_tangent=False)
         normal = d / np.maximum(np.linalg.norm(d, axis=-1, keepdims=True), 1e-300)
         B = len(u)
         n_el = 6 * len(self.frame.elements)
@@ -385,7 +390,7 @@ class FrameSolver:
                 alive &= ok
             # back to the physical (unilateral) law: where every pin bears this is already
             # converged; a pin that would need to pull is released and the rest re-balance
-            _, _, d = clearance_pin(u, self.frame, self.k_pin, clearance, need_tangent=False)
+            _, _, d, _ = clearance_pin(u, self.frame, self.k_pin, clearance, need_tangent=False)
             bearing = (np.linalg.norm(d, axis=-1) >= clearance * (1 - 1e-9)).all(axis=-1)
             polish = alive & ~bearing
             if np.any(polish):
@@ -395,17 +400,17 @@ class FrameSolver:
         # stability: the converged equilibrium must be a minimum of the potential energy
         if np.any(alive):
             idx = np.flatnonzero(alive)
-            _, K = self.internal(X[idx], u[idx], clearance)
+            _, K, _ = self.internal(X[idx], u[idx], clearance)
             free = self.free
             with np.errstate(all="ignore"):
                 _, lowest = self._solve(K, np.zeros((len(idx), len(free))),
                                         want_inertia=True)
             unstable = ~(lowest > -1e-12)
             alive[idx[unstable]] = False
-        F_int, _ = self.internal(X, u, clearance, need_tangent=False)
+        F_int, _, _ = self.internal(X, u, clearance, need_tangent=False)
         roots = self.frame.fixed_dofs
         torque = F_int[:, roots] - F_full[:, roots]
-        _, _, d = clearance_pin(u, self.frame, self.k_pin, clearance, need_tangent=False)
+        _, _, d, _ = clearance_pin(u, self.frame, self.k_pin, clearance, need_tangent=False)
         u = np.where(alive[:, None], u, np.nan)
         torque = np.where(alive[:, None], torque, np.nan)
         return FrameSolution(X=X, u=u, holding_torque=torque, pin_displacement=d,
