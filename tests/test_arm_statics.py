@@ -69,3 +69,21 @@ def test_margins_and_singularity():
     # the deformed frames stay close to the rigid opening angles at these open postures
     assert np.all(np.isfinite(paper.singularity_margin))
     np.testing.assert_allclose(paper.singularity_margin, st.singularity_margin, atol=0.05)
+
+
+def test_nonlinear_margins_accept_a_hanging_layer_two():
+    """Layer 2 hangs below its mount (absolute base-link angles below 0): both deformation
+    models evaluate it, and with its light load both stay close to the rigid margin
+    180 deg - Delta of each layer."""
+    import math
+
+    from mera.arm.design import resolve_arm
+    from mera.arm.statics import arm_statics
+
+    arm = resolve_arm("mera")
+    joints = np.radians([30.0, 40.0, 100.0, 20.0, 120.0])
+    rigid = np.radians([180.0 - 60.0, 180.0 - 100.0])
+    for model in ("paper", "nonlinear"):
+        margin = np.asarray(arm_statics(arm, joints, deformation=model).singularity_margin)
+        assert np.all(np.isfinite(margin))
+        np.testing.assert_allclose(margin, rigid, atol=math.radians(1.0))

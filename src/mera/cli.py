@@ -388,8 +388,8 @@ def torque_curve_cmd(
 
     loads = _repeated_loads(list(ctx.args))
     d = resolve_design(design)
-    if points < 2:
-        raise MeraError("--points: need at least 2")
+    if not 2 <= points <= 1_000_000:
+        raise MeraError("--points: need 2 to 1000000 postures")
     if loads is None:
         loads = np.array([(0.0, 0.0), (0.0, -9.8)])
     _load(loads)
@@ -431,8 +431,8 @@ def _run_extension(design: str, load, clearance: str | None, points: int, model:
     from .singularity import simulate_extension
 
     d = resolve_design(design)
-    if points < 2:
-        raise MeraError("--points: need at least 2")
+    if not 2 <= points <= 5000:
+        raise MeraError("--points: need 2 to 5000 postures")
     return simulate_extension(d, _load(load), _clearance(d, clearance), points, model.value)
 
 
@@ -589,8 +589,14 @@ def _is_click_error(err: BaseException) -> bool:
 
 def main(argv: list[str] | None = None) -> None:
     """Entry point: run the app, turning user mistakes into one ``error:`` line, exit 2."""
+    import warnings
+
     try:
-        code = app(args=argv, standalone_mode=False, prog_name="mera")
+        # Results say where a model has no answer (NaN, a verdict); numerical warnings from
+        # such postures would only add lines to stderr.
+        with warnings.catch_warnings(), np.errstate(all="ignore"):
+            warnings.simplefilter("ignore")
+            code = app(args=argv, standalone_mode=False, prog_name="mera")
     except MeraError as err:
         typer.echo(f"error: {err}", err=True)
         sys.exit(2)
@@ -600,6 +606,10 @@ def main(argv: list[str] | None = None) -> None:
         sys.exit(2)
     except typer.Exit as err:
         sys.exit(err.exit_code)
+    except MemoryError:
+        typer.echo("error: not enough memory for this request: ask for fewer points, draws "
+                   "or samples", err=True)
+        sys.exit(2)
     except typer.Abort:
         typer.echo("error: interrupted", err=True)
         sys.exit(130)

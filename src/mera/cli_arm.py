@@ -75,6 +75,8 @@ def parse_joints(text: str, arm) -> np.ndarray:
             name, sep, value = token.partition("=")
             if not sep:
                 raise MeraError(f"--joints: {token!r} is not name=value")
+            if name.strip() in data:
+                raise MeraError(f"--joints: {name.strip()} is given twice")
             data[name.strip()] = value
     values = {}
     for name, value in data.items():
@@ -98,6 +100,8 @@ def parse_joints(text: str, arm) -> np.ndarray:
         if angles:
             if f"l{k}q1" not in values or f"l{k}q2" not in values:
                 raise MeraError(f"--joints: layer {k} needs both l{k}q1 and l{k}q2")
+            if not values[f"l{k}q1"] < values[f"l{k}q2"]:
+                raise MeraError(f"--joints: l{k}q1 must be smaller than l{k}q2")
             q += [math.radians(values[f"l{k}q1"]), math.radians(values[f"l{k}q2"])]
         elif tl:
             if f"l{k}tilt" not in values or f"l{k}length" not in values:
@@ -270,7 +274,7 @@ ApproachOpt = Annotated[Optional[str], typer.Option("--approach", help="down, up
 def ik_cmd(target: TargetOpt = None, approach: ApproachOpt = None, arm: ArmOpt = None,
            scene: SceneOpt = None, vehicle: VehicleOpt = None,
            count: Annotated[int, typer.Option(min=1, help="Solutions to print.")] = 5,
-           samples: Annotated[int, typer.Option(min=4, help="Samples of layer 2's length.")] = 200,
+           samples: Annotated[int, typer.Option(min=4, max=100_000, help="Samples of layer 2's length.")] = 200,
            deformation: Annotated[str, typer.Option(help="Singularity margins: rigid, paper or nonlinear.")] = "rigid",
            json_out: JsonOpt = False) -> None:
     """Redundant IK: solutions over the two redundant DOF, ranked."""
@@ -303,7 +307,7 @@ def plan_cmd(scene: Annotated[Path, typer.Option("--scene", help="Scene TOML fil
              vehicle: VehicleOpt = None,
              animate: Annotated[Optional[Path], typer.Option("--animate", help="Write a GIF of the motion.")] = None,
              time_limit: Annotated[float, typer.Option("--time-limit", help="Planner time per attempt, s.")] = 10.0,
-             seed: Annotated[int, typer.Option(help="Random seed of the planner.")] = 1,
+             seed: Annotated[int, typer.Option(min=0, help="Random seed of the planner.")] = 1,
              json_out: JsonOpt = False) -> None:
     """Plan a collision-free motion from the stowed posture to the best reachable IK solution."""
     from .arm.ik import solve_arm_ik

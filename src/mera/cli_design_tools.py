@@ -23,20 +23,26 @@ def _number_list(text: str, name: str, kind: str | None = None) -> tuple[float, 
     try:
         if ":" in text:
             start, stop, step = (float(v) for v in text.split(":"))
+            if not all(math.isfinite(v) for v in (start, stop, step)):
+                raise MeraError(f"{name}: values must be finite")
             if step <= 0 or stop < start:
                 raise ValueError
             count = int(math.floor((stop - start) / step + 1e-9)) + 1
             if count > 1000:
                 raise MeraError(f"{name}: more than 1000 values")
-            return tuple(float(start + i * step) for i in range(count))
-        values = [v for v in text.split(",") if v.strip()]
-        if not values:
-            raise ValueError
-        if kind:
-            return tuple(parse_quantity(v, kind, name) for v in values)
-        return tuple(float(v) for v in values)
+            out = tuple(float(start + i * step) for i in range(count))
+        else:
+            values = [v for v in text.split(",") if v.strip()]
+            if not values:
+                raise ValueError
+            out = tuple(parse_quantity(v, kind, name) if kind else float(v) for v in values)
+    except MeraError:
+        raise
     except ValueError:
         raise MeraError(f"{name}: {text!r} is not a list (a,b,c) or a range (start:stop:step)") from None
+    if not all(math.isfinite(v) for v in out):
+        raise MeraError(f"{name}: values must be finite")
+    return out
 
 
 def _progress_wanted() -> bool:
@@ -80,8 +86,12 @@ def sweep(
         payload=_number_list(payloads, "--payloads"),
         points=points, reserve=reserve,
     )
-    if points < 2:
-        raise MeraError("--points: need at least 2")
+    if not 2 <= points <= 5000:
+        raise MeraError("--points: need 2 to 5000 postures")
+    if plot_dir is not None and plot_dir.exists() and not plot_dir.is_dir():
+        raise MeraError(f"--plot-dir: {plot_dir} exists and is not a directory")
+    if csv is not None and csv.is_dir():
+        raise MeraError(f"--csv: {csv} is a directory")
     if any(c < 0 for c in spec.clearance) or any(p < 0 for p in spec.payload):
         raise MeraError("--clearances and --payloads must not be negative")
     if not 0 <= reserve < 1:
@@ -125,6 +135,8 @@ def solutions(
 
     d = resolve_design(design)
     w = _load(load)
+    if not 2 <= points <= 5000:
+        raise MeraError("--points: need 2 to 5000 postures")
     rows = evaluate_solutions(standard_solutions(d, w), w, _clearance(d, clearance), points)
     if json_out:
         typer.echo(dumps({"design": d.name, "load": w, "solutions": rows}))
@@ -160,12 +172,15 @@ def search(
     unknown = [t for t in names if t not in TUBES]
     if unknown:
         raise MeraError(f"--tubes: unknown tube {unknown[0]!r} (catalogue: {', '.join(TUBES)})")
-    n_values = tuple(int(v) for v in _number_list(segments, "--segments"))
-    if any(n < 1 for n in n_values):
-        raise MeraError("--segments: must be at least 1")
+    n_raw = _number_list(segments, "--segments")
+    if any(v != int(v) or v < 1 for v in n_raw):
+        raise MeraError("--segments: whole numbers of at least 1")
+    n_values = tuple(int(v) for v in n_raw)
     l_values = _number_list(lengths, "--lengths", "length")
     if any(v <= 0 for v in l_values):
         raise MeraError("--lengths: must be positive")
+    if not all(math.isfinite(v) for v in (reach, payload, reserve, margin)):
+        raise MeraError("--reach, --payload, --reserve and --margin must be finite")
     if reach <= 0 or payload < 0 or not 0 <= reserve < 1 or margin < 0:
         raise MeraError("--reach > 0, --payload >= 0, --reserve in [0, 1), --margin >= 0")
     bounds = Bounds(segments=n_values, half_link_length=l_values, tubes=names,
@@ -214,6 +229,10 @@ def montecarlo(
     from .montecarlo import clearance_monte_carlo
 
     d = resolve_design(design)
+    if seed < 0:
+        raise MeraError("--seed: must not be negative")
+    if not 1 <= draws <= 10_000_000:
+        raise MeraError("--draws: need 1 to 10000000 draws (use the Python API, chunked, for more)")
     lo = parse_quantity(low, "length", "--low")
     hi = parse_quantity(high, "length", "--high")
     if (q1 is None) != (q2 is None):

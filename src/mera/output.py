@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import errno
 import json
 import math
 import os
@@ -62,13 +63,20 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
     ``path`` (with the permissions a plain ``open()`` would give), otherwise it is removed.
     No reader ever sees a half-written file."""
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}-", suffix=path.suffix, dir=path.parent)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}-", suffix=path.suffix, dir=path.parent)
+    except OSError as err:
+        raise OSError(err.errno, err.strerror, str(path)) from None
     os.close(fd)
     try:
         yield Path(tmp)
         os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes 0600
         os.replace(tmp, path)
+    except OSError as err:
+        Path(tmp).unlink(missing_ok=True)
+        # the user named ``path``, not our temporary file
+        raise OSError(err.errno, err.strerror, str(path)) from None
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
@@ -91,15 +99,28 @@ def _umask() -> int:
 def staged_directory(out: str | Path) -> Iterator[Path]:
     """Yield a scratch directory; on success its files are moved into ``out``.
 
-    An interrupted or failed run leaves ``out`` as it was: no half-written report.
+    A new ``out`` appears by one rename, complete. Into an existing ``out`` the files are moved
+    only after every target has been checked (no file where a directory goes, or the reverse),
+    so a failed or interrupted run leaves ``out`` as it was: no half-written report.
     """
     out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise OSError(errno.ENOTDIR, "exists and is not a directory", str(out))
     out.parent.mkdir(parents=True, exist_ok=True)
     scratch = Path(tempfile.mkdtemp(prefix=f".{out.name}-", dir=out.parent))
     try:
         yield scratch
-        out.mkdir(parents=True, exist_ok=True)
-        for item in sorted(scratch.rglob("*")):
+        if not out.exists():
+            os.chmod(scratch, 0o777 & ~_umask())  # mkdtemp makes 0700
+            os.replace(scratch, out)
+            return
+        items = sorted(scratch.rglob("*"))
+        for item in items:
+            target = out / item.relative_to(scratch)
+            if target.exists() and target.is_dir() != item.is_dir():
+                kind = "a directory" if target.is_dir() else "a file"
+                raise OSError(errno.EEXIST, f"is {kind} in the way", str(target))
+        for item in items:
             target = out / item.relative_to(scratch)
             if item.is_dir():
                 target.mkdir(parents=True, exist_ok=True)

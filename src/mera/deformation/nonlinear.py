@@ -38,7 +38,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..design import ScissorDesign
-from ..kinematics import JointPositions, check_postures
+from ..errors import PostureError
+from ..kinematics import JointPositions
 from ..statics import solve_statics
 from .blocksolve import BlockTridiagonal
 from .frame import Frame, build_frame
@@ -435,7 +436,12 @@ def deform_nonlinear(design: ScissorDesign, q1, q2, load=(0.0, 0.0), clearance=N
     q1f = np.broadcast_to(q1, batch).reshape(-1)
     q2f = np.broadcast_to(q2, batch).reshape(-1)
     loadf = np.broadcast_to(load, batch + (2,)).reshape(-1, 2)
-    check_postures(q1f, q2f)
+    # Any orientation is valid (layer 2 of the arm hangs below its mount, q < 0): only the
+    # base angle must lie in (0, pi). User input is checked by the CLI (check_postures).
+    delta = q2f - q1f
+    if not (np.all(np.isfinite(q1f)) and np.all(np.isfinite(q2f))
+            and np.all((delta > 0) & (delta < np.pi))):
+        raise PostureError("postures need finite angles with 0 < q2 - q1 < 180 deg")
     solver = solver or FrameSolver(design, elements_per_half)
     sol = solver.solve(q1f, q2f, loadf, ga, load_steps=load_steps, gap_steps=gap_steps)
     frame = solver.frame
