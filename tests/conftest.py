@@ -7,6 +7,7 @@ import pytest
 from hypothesis import strategies as st
 
 from mera.design import ScissorDesign, resolve_design
+from mera.statics import solve_statics
 
 
 @pytest.fixture(scope="session")
@@ -60,3 +61,45 @@ def run_cli(capsys, *argv: str) -> tuple[int, str, str]:
         code = exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 1)
     out, err = capsys.readouterr()
     return code, out, err
+
+
+def assert_user_error(code: int, out: str, err: str) -> str:
+    """A user mistake: exit status 2 and one ``error:`` line, no traceback; returns the line."""
+    assert code == 2, (code, err)
+    lines = [line for line in err.splitlines() if line.strip()]
+    assert len(lines) == 1, err
+    assert lines[0].startswith("error: ")
+    assert "Traceback" not in err and "Traceback" not in out
+    return lines[0]
+
+
+def weightless(design):
+    """The same frame without any weight: the design for unit-load (virtual) force systems."""
+    return design.with_changes(material={"density": 1e-30},
+                               joints={"mass_outer": 0.0, "mass_center": 0.0, "mass_tip": 0.0})
+
+
+def unit_load_clearance_displacement(design, q1, q2, load, gaps, require_loaded=False):
+    """Tip displacement from the clearances alone in the linear regime, by the unit-load
+    theorem: e . d_tip = -sum_j F_unit_j . g_j over every pin (D_k, E_k, C_k and the shaft at
+    O), with g_j = -gap_j unit(F_real_j) the forward link's hole relative to the back link's
+    pin (statics sign conventions). ``gaps``: one clearance (m) or per joint
+    {"O": (2,), "D": (n,), "E": (n,), "C": (n,)}. Returns (dx, dy), m."""
+    if not isinstance(gaps, dict):
+        gaps = {"O": gaps, "D": gaps, "E": gaps, "C": gaps}
+    real = solve_statics(design, q1, q2, load)
+    out = []
+    for e in np.eye(2):
+        probe = solve_statics(weightless(design), q1, q2, e)
+        work = 0.0
+        for key, F_unit, F_real in (("D", probe.force_D, real.force_D),
+                                    ("E", probe.force_E, real.force_E),
+                                    ("C", probe.force_C, real.force_C),
+                                    ("O", probe.reaction_O, real.reaction_O)):
+            size = np.linalg.norm(F_real, axis=-1, keepdims=True)
+            if require_loaded:
+                assert size.min() > 1e-3, "a pin carries (almost) no load: its contact is undefined"
+            gap = np.reshape(np.asarray(gaps[key], dtype=float), (-1, 1))
+            work -= np.sum(F_unit * (-gap * F_real / size))
+        out.append(work)
+    return np.array(out)

@@ -11,20 +11,13 @@ import numpy as np
 import pytest
 
 from _arm_reference import tool_and_approach
+from conftest import run_cli
 from mera.arm.design import resolve_arm
-from mera.cli import main
 
 EXAMPLE = str(Path(__file__).resolve().parents[1] / "examples" / "pipe_inspection.toml")
 
 
-def run(capsys, *argv):
-    try:
-        main(list(argv))
-        code = 0
-    except SystemExit as exc:
-        code = exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 1)
-    out, err = capsys.readouterr()
-    return code, out, err
+run = run_cli  # (exit status, stdout, stderr) of an in-process mera run
 
 
 def run_json(capsys, *argv):

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from conftest import make_design
+from conftest import make_design, unit_load_clearance_displacement
 from mera.batch import evaluate, load_npz, save_npz
 from mera.deformation import deform_paper
 from mera.deformation.paper import uniform_clearance
@@ -24,11 +24,6 @@ def random_postures(n: int, seed: int = 0, max_delta_deg: float = 178.0):
     delta = rng.uniform(math.radians(10), math.radians(max_delta_deg), n)
     tilt = rng.uniform(delta / 2 + 1e-3, np.pi - delta / 2 - 1e-3)
     return tilt - delta / 2, tilt + delta / 2
-
-
-def weightless(design):
-    return design.with_changes(material={"density": 1e-30},
-                               joints={"mass_outer": 0.0, "mass_center": 0.0, "mass_tip": 0.0})
 
 
 def assert_same(a: dict, b: dict) -> None:
@@ -173,19 +168,11 @@ def test_per_joint_clearance_obeys_unit_load_theorem(q1d, q2d, lengths):
     assert len({*np.concatenate(list(gaps.values()))}) == 3 * n + 2  # all different
     q1, q2 = math.radians(q1d), math.radians(q2d)
     W = np.array([1.5, -9.8])
-    real = solve_statics(design, q1, q2, W)
     moved = deform_paper(design, q1, q2, W, clearance=gaps)
     assert moved.closed
-    for e in (np.array([1.0, 0.0]), np.array([0.0, 1.0])):
-        probe = solve_statics(weightless(design), q1, q2, e)
-        work = 0.0
-        for F_unit, F_real, ga in ((probe.force_D, real.force_D, gaps["D"]),
-                                   (probe.force_E, real.force_E, gaps["E"]),
-                                   (probe.force_C, real.force_C, gaps["C"]),
-                                   (probe.reaction_O, real.reaction_O, gaps["O"])):
-            gap = -ga[:, None] * F_real / np.linalg.norm(F_real, axis=-1, keepdims=True)
-            work -= np.sum(F_unit * gap)
-        assert moved.tip_displacement @ e == pytest.approx(work, rel=1e-5, abs=1e-15)
+    expected = unit_load_clearance_displacement(design, q1, q2, W, gaps)
+    for axis in (0, 1):
+        assert moved.tip_displacement[axis] == pytest.approx(expected[axis], rel=1e-5, abs=1e-15)
 
 
 # ---- Monte Carlo -----------------------------------------------------------------------------

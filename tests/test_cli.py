@@ -13,7 +13,7 @@ import sys
 
 import pytest
 
-from conftest import run_cli
+from conftest import assert_user_error, run_cli
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 PROTO = ["--design", "iros2019"]
@@ -27,15 +27,6 @@ def run_json(capsys, *argv: str) -> tuple[dict, str]:
     code, out, err = run(capsys, *argv, "--json")
     assert code == 0, err
     return json.loads(out), err
-
-
-def assert_user_error(code: int, out: str, err: str) -> str:
-    assert code == 2, (code, err)
-    lines = [line for line in err.splitlines() if line.strip()]
-    assert len(lines) == 1, err
-    assert lines[0].startswith("error: ")
-    assert "Traceback" not in err and "Traceback" not in out
-    return lines[0]
 
 
 def joint_names(n: int) -> set[str]:

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from conftest import make_design
+from conftest import make_design, unit_load_clearance_displacement, weightless
 from mera.deformation import deform_paper
 from mera.deformation.paper import (
     cantilever_deflection,
@@ -17,11 +17,6 @@ from mera.deformation.paper import (
 )
 from mera.kinematics import unit
 from mera.statics import solve_statics
-
-
-def weightless(design):
-    return design.with_changes(material={"density": 1e-30},
-                               joints={"mass_outer": 0.0, "mass_center": 0.0, "mass_tip": 0.0})
 
 
 POSTURES = [(5.0, 175.0), (30.0, 150.0), (20.0, 100.0), (60.0, 120.0)]
@@ -37,17 +32,11 @@ def test_clearance_field_obeys_unit_load_theorem(q1d, q2d, lengths):
     design = make_design(lengths, youngs=1e30, outer=0.02, center=0.01, tip=0.05)
     q1, q2 = math.radians(q1d), math.radians(q2d)
     W = np.array([1.5, -9.8])
-    real = solve_statics(design, q1, q2, W)
     moved = deform_paper(design, q1, q2, W, clearance=ga)
     assert moved.closed
-    for e in (np.array([1.0, 0.0]), np.array([0.0, 1.0])):
-        probe = solve_statics(weightless(design), q1, q2, e)
-        work = 0.0
-        for F_unit, F_real in ((probe.force_D, real.force_D), (probe.force_E, real.force_E),
-                               (probe.force_C, real.force_C), (probe.reaction_O, real.reaction_O)):
-            gap = -ga * F_real / np.linalg.norm(F_real, axis=-1, keepdims=True)
-            work -= np.sum(F_unit * gap)
-        assert moved.tip_displacement @ e == pytest.approx(work, rel=1e-5, abs=1e-15)
+    expected = unit_load_clearance_displacement(design, q1, q2, W, ga)
+    for axis in (0, 1):
+        assert moved.tip_displacement[axis] == pytest.approx(expected[axis], rel=1e-5, abs=1e-15)
 
 
 @pytest.mark.parametrize("q1d,q2d", POSTURES)

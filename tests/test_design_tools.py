@@ -22,7 +22,7 @@ from mera.singularity import VERDICTS, AssistSpring, judge, simulate_extension, 
 from mera.solutions import evaluate_solutions, size_assist_spring, standard_solutions, stroke
 from mera.sweeps import SweepSpec, run_sweep, sweep_cell
 from test_statics import potential_energy
-from conftest import run_cli
+from conftest import assert_user_error, run_cli
 
 G = 9.80665  # standard gravity, m/s^2 (written here, not imported)
 
@@ -41,15 +41,6 @@ def run_json(capsys, *argv: str) -> dict:
     code, out, err = run(capsys, *argv, "--json")
     assert code == 0, err
     return json.loads(out)
-
-
-def assert_user_error(code: int, out: str, err: str) -> str:
-    assert code == 2, (code, err)
-    lines = [line for line in err.splitlines() if line.strip()]
-    assert len(lines) == 1, err
-    assert lines[0].startswith("error: ")
-    assert "Traceback" not in err and "Traceback" not in out
-    return lines[0]
 
 
 def my_length(design) -> float:

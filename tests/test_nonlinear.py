@@ -19,14 +19,14 @@ import numpy as np
 import pytest
 from scipy.optimize import fsolve
 
-from conftest import make_design
+from conftest import make_design, unit_load_clearance_displacement, weightless
 from mera.deformation import deform_paper
 from mera.deformation.nonlinear import deform_nonlinear
 from mera.design import design_from_dict, resolve_design
 from mera.extension import extension_path
 from mera.kinematics import unit
 from mera.singularity import judge, simulate_extension
-from mera.statics import motor_torques, solve_statics
+from mera.statics import motor_torques
 
 try:
     import openseespy.opensees  # noqa: F401
@@ -54,27 +54,9 @@ def rel(actual, expected) -> float:
     return float(np.linalg.norm(actual - expected) / np.linalg.norm(expected))
 
 
-def weightless(design):
-    return design.with_changes(material={"density": 1e-30},
-                               joints={"mass_outer": 0.0, "mass_center": 0.0, "mass_tip": 0.0})
-
-
 def unit_load_lost_motion(design, q1, q2, load, ga) -> np.ndarray:
-    """Tip displacement of the clearances alone, linear regime: e . d_tip = -sum_j F_unit_j . g_j
-    over every pin (D_k, E_k, C_k and the shaft at O), g_j = -Ga unit(F_real_j) the forward
-    link's hole relative to the back link's pin (statics sign conventions)."""
-    real = solve_statics(design, q1, q2, load)
-    out = []
-    for e in np.eye(2):
-        probe = solve_statics(weightless(design), q1, q2, e)
-        work = 0.0
-        for F_unit, F_real in ((probe.force_D, real.force_D), (probe.force_E, real.force_E),
-                               (probe.force_C, real.force_C), (probe.reaction_O, real.reaction_O)):
-            size = np.linalg.norm(F_real, axis=-1, keepdims=True)
-            assert size.min() > 1e-3, "a pin carries (almost) no load: its contact is undefined"
-            work -= np.sum(F_unit * (-ga * F_real / size))
-        out.append(work)
-    return np.array(out)
+    """The unit-load theorem's clearance displacement; every pin must carry load."""
+    return unit_load_clearance_displacement(design, q1, q2, load, ga, require_loaded=True)
 
 
 def lost_motion(design, q1, q2, load, ga) -> np.ndarray:

@@ -134,6 +134,20 @@ def named_joints(D: np.ndarray, E: np.ndarray, C: np.ndarray) -> dict[str, np.nd
     return out
 
 
+def link_polylines(pos, index=()) -> list[np.ndarray]:
+    """Polylines of every link of one posture (``index`` into the batch), for drawing: the two
+    base links O-D0, O-E0, then for k = 1..n link a_k (D_{k-1}-C_k-E_k) and b_k
+    (E_{k-1}-C_k-D_k), the tip links ending at C_n. ``pos`` has ``D``, ``E``, ``C`` arrays of
+    any point dimension (2D scissor frame or 3D world)."""
+    D, E, C = pos.D[index], pos.E[index], pos.C[index]
+    n = D.shape[0]
+    lines = [np.array([C[0], D[0]]), np.array([C[0], E[0]])]
+    for k in range(1, n + 1):
+        lines.append(np.array([D[k - 1], C[k], E[k] if k < n else C[n]]))
+        lines.append(np.array([E[k - 1], C[k], D[k] if k < n else C[n]]))
+    return lines
+
+
 def joint_positions(design: ScissorDesign, q1, q2) -> JointPositions:
     """Ideal (rigid) positions of every joint for a batch of postures."""
     lengths = design.half_lengths

@@ -18,7 +18,7 @@ import numpy as np  # noqa: E402
 from .deformation.result import DeformationResult  # noqa: E402
 from .design import ScissorDesign  # noqa: E402
 from .extension import TorqueCurve  # noqa: E402
-from .kinematics import JointPositions  # noqa: E402
+from .kinematics import JointPositions, link_polylines  # noqa: E402
 
 
 def describe_load(load) -> str:
@@ -42,19 +42,6 @@ def save_figure(fig, path: str | Path) -> Path:
     return Path(path)
 
 
-def _links(pos: JointPositions, index=()) -> list[np.ndarray]:
-    """Polylines of every link of one posture: base links, then a_k and b_k."""
-    D, E, C = pos.D[index], pos.E[index], pos.C[index]
-    n = D.shape[0]
-    lines = [np.array([C[0], D[0]]), np.array([C[0], E[0]])]
-    for k in range(1, n + 1):
-        upper_a = E[k] if k < n else C[n]
-        upper_b = D[k] if k < n else C[n]
-        lines.append(np.array([D[k - 1], C[k], upper_a]))
-        lines.append(np.array([E[k - 1], C[k], upper_b]))
-    return lines
-
-
 def mechanism_figure(
     design: ScissorDesign,
     result: DeformationResult,
@@ -75,9 +62,9 @@ def mechanism_figure(
         C=ideal.C + exaggeration * disp.C,
     )
     fig, ax = plt.subplots(figsize=(6, 7))
-    for line in _links(ideal, index):
+    for line in link_polylines(ideal, index):
         ax.plot(line[:, 0], line[:, 1], color="0.7", lw=2.5, solid_capstyle="round")
-    for i, line in enumerate(_links(shown, index)):
+    for i, line in enumerate(link_polylines(shown, index)):
         ax.plot(line[:, 0], line[:, 1], color="tab:blue", lw=1.4, marker="o", ms=2.5,
                 label="deformed" if i == 0 else None)
     ax.plot([], [], color="0.7", lw=2.5, label="undeformed")

@@ -188,16 +188,12 @@ def judge(run: ExtensionRun, reserve: float = 0.0) -> Verdict:
     opening = run.result.opening_angle
     past_180 = (~run.result.closed & solved) | (np.nan_to_num(opening, nan=0) >= np.pi).any(axis=-1)
     over = solved & (torque > allowed) if allowed is not None else np.zeros_like(solved)
-    verdict, index = "extends", None
-    for i in range(len(run.q1)):  # the arm meets the path in order: the first failure counts
-        if not solved[i]:
-            verdict, index = "no_equilibrium", i
-        elif past_180[i]:
-            verdict, index = "singular", i
-        elif over[i]:
-            verdict, index = "over_torque", i
-        if index is not None:
-            break
+    # the arm meets the path in order: the first failing posture decides, and at that posture
+    # no equilibrium outranks a segment at 180 deg, which outranks the torque
+    code = np.select([~solved, past_180, over], [3, 2, 1], default=0)  # index into VERDICTS
+    failing = np.flatnonzero(code)
+    index = int(failing[0]) if failing.size else None
+    verdict = VERDICTS[code[index]] if index is not None else "extends"
     peak = float(torque[solved].max()) if solved.any() else None
     margins = run.margin[solved]
     min_margin = float(margins.min()) if margins.size else None

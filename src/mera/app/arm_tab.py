@@ -23,6 +23,7 @@ from dash.exceptions import PreventUpdate
 
 from ..errors import MeraError
 from ..arm.plotting import cylinder_section
+from ..kinematics import link_polylines
 
 log = logging.getLogger("mera.app")
 
@@ -88,16 +89,6 @@ def _plane(state, pts: np.ndarray) -> np.ndarray:
     o, r = state.frame.origin, state.frame.r
     pts = np.asarray(pts, dtype=float)
     return np.stack([(pts - o) @ r, pts[..., 2]], axis=-1)
-
-
-def _links(jp) -> list[np.ndarray]:
-    D, E, C = jp.D, jp.E, jp.C
-    n = D.shape[0]
-    lines = [np.array([C[0], D[0]]), np.array([C[0], E[0]])]
-    for k in range(1, n + 1):
-        lines += [np.array([D[k - 1], C[k], E[k] if k < n else C[n]]),
-                  np.array([E[k - 1], C[k], D[k] if k < n else C[n]])]
-    return lines
 
 
 def _xy(lines, dz: float = 0.0) -> tuple[list, list]:
@@ -179,7 +170,7 @@ def side_view(arm, scene, joints, target=None, path=None, note: str = "") -> dic
                      "fill": "toself", "mode": "lines", "line": {"width": 0},
                      "fillcolor": "rgba(31,119,180,0.12)" if k == 0 else "rgba(255,127,14,0.15)",
                      "name": f"layer {k + 1} envelope", "hoverinfo": "skip"})
-        x, y = _xy(_links(jp), shaft)
+        x, y = _xy(link_polylines(jp), shaft)
         data.append({"type": "scatter", "x": x, "y": y, "mode": "lines",
                      "line": {"color": LAYER_COLORS[k], "width": 2},
                      "name": f"layer {k + 1} ({arm.layers[k].scissor.name})",

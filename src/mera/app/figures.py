@@ -12,25 +12,13 @@ import plotly.graph_objects as go
 
 from ..deformation.result import DeformationResult
 from ..design import ScissorDesign
-from ..kinematics import JointPositions
+from ..kinematics import JointPositions, link_polylines
 from ..plotting import describe_load
 
 GREY, BLUE, ORANGE, RED = "#9e9e9e", "#1f77b4", "#ff7f0e", "#d62728"
 _LAYOUT = dict(template="plotly_white", margin=dict(l=60, r=20, t=70, b=100),
                font=dict(size=12), title_font=dict(size=13),
                legend=dict(orientation="h", yref="container", yanchor="bottom", y=0.01, x=0))
-
-
-def _links(pos: JointPositions, index=()) -> list[np.ndarray]:
-    """Polylines of every link at one posture: the two base links, then a_k and b_k
-    (names of DESIGN.md: a_k = D_{k-1}-C_k-E_k, b_k = E_{k-1}-C_k-D_k, tip links to C_n)."""
-    D, E, C = pos.D[index], pos.E[index], pos.C[index]
-    n = D.shape[0]
-    lines = [np.array([C[0], D[0]]), np.array([C[0], E[0]])]
-    for k in range(1, n + 1):
-        lines.append(np.array([D[k - 1], C[k], E[k] if k < n else C[n]]))
-        lines.append(np.array([E[k - 1], C[k], D[k] if k < n else C[n]]))
-    return lines
 
 
 def _polyline(lines: list[np.ndarray]) -> tuple[list, list]:
@@ -64,13 +52,13 @@ def mechanism_figure(design: ScissorDesign, result: DeformationResult, load,
     shown = JointPositions(D=ideal.D + exaggeration * disp.D, E=ideal.E + exaggeration * disp.E,
                            C=ideal.C + exaggeration * disp.C)
     fig = go.Figure()
-    x, y = _polyline(_links(ideal))
+    x, y = _polyline(link_polylines(ideal))
     fig.add_scatter(x=x, y=y, mode="lines", name="undeformed (rigid)",
                     line=dict(color=GREY, width=5), hoverinfo="skip")
     closed = bool(np.asarray(result.closed))
     failed = int(np.asarray(result.failed_segment))
     if np.isfinite(shown.C).any():
-        x, y = _polyline(_links(shown))
+        x, y = _polyline(link_polylines(shown))
         fig.add_scatter(x=x, y=y, mode="lines+markers", name=f"deformed, ×{exaggeration:g}",
                         line=dict(color=BLUE, width=2), marker=dict(size=5), connectgaps=False)
     tip = result.tip_displacement * 1e3

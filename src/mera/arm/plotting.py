@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..kinematics import link_polylines
 from ..output import atomic_path
 from ..plotting import plt  # (importing mera.plotting sets the Agg backend)
 from .design import ArmDesign
@@ -23,17 +24,6 @@ _LAYER_COLORS = ("tab:blue", "tab:orange")
 def _title(arm: ArmDesign, scene: Scene, extra: str = "") -> str:
     load = f"payload {arm.payload.mass:g} kg + tool {arm.end_effector.mass:g} kg"
     return f"arm {arm.name}, {load}, scene {scene.name}" + (f"\n{extra}" if extra else "")
-
-
-def _links(jp, index=()):
-    D, E, C = jp.D[index], jp.E[index], jp.C[index]
-    n = D.shape[0]
-    lines = [np.array([C[0], D[0]]), np.array([C[0], E[0]])]
-    for k in range(1, n + 1):
-        ua = E[k] if k < n else C[n]
-        ub = D[k] if k < n else C[n]
-        lines += [np.array([D[k - 1], C[k], ua]), np.array([E[k - 1], C[k], ub])]
-    return lines
 
 
 def _plane_coords(state: ArmState, pts: np.ndarray, index=()) -> np.ndarray:
@@ -63,7 +53,7 @@ def cylinder_section(state, cyl, index=()):
 def _draw_side(ax, arm: ArmDesign, scene: Scene, state: ArmState, index=(), ghost=False):
     alpha = 0.25 if ghost else 1.0
     for k, jp in enumerate((state.layer1, state.layer2)):
-        for line in _links(jp, index):
+        for line in link_polylines(jp, index):
             ax.plot(line[:, 0], line[:, 1], color=_LAYER_COLORS[k], lw=1.2, alpha=alpha)
     if not ghost:
         q = state.joints[index]
@@ -138,7 +128,7 @@ def _set_side_limits(ax, arm, state_all):
 def _draw_3d(ax, arm: ArmDesign, scene: Scene, state: ArmState, index=()):
     for k in (1, 2):
         jp = state.world(k)
-        for line in _links(jp, index):
+        for line in link_polylines(jp, index):
             ax.plot(line[:, 0], line[:, 1], line[:, 2], color=_LAYER_COLORS[k - 1], lw=1.0)
     from .scene import table_body, vehicle_body
 

@@ -40,7 +40,7 @@ from pathlib import Path
 from typing import Annotated, Any
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
+from pydantic import AfterValidator, BaseModel, ConfigDict, Field, ValidationError
 
 from ..design import _format_validation_error, read_toml
 from ..errors import DesignError, MeraError
@@ -64,29 +64,28 @@ def _unit(v, what: str) -> np.ndarray:
     return v / n
 
 
+def _nonzero(v):
+    _unit(v, "a direction")  # the error names the key (normal, axis) in front of this
+    return v
+
+
+#: A direction (any length but zero): a plane's normal, a pipe's axis.
+_Direction = Annotated[_Vec, AfterValidator(_nonzero)]
+
+
 class PlaneObstacle(_Item):
     name: str = "plane"
     point: _Vec
-    normal: _Vec
+    normal: _Direction
 
-    @field_validator("normal")
-    @classmethod
-    def _nonzero(cls, v):
-        _unit(v, "normal")
-        return v
 
 
 class CylinderObstacle(_Item):
     name: str = "pipe"
     point: _Vec
-    axis: _Vec
+    axis: _Direction
     radius: _Positive
 
-    @field_validator("axis")
-    @classmethod
-    def _nonzero(cls, v):
-        _unit(v, "axis")
-        return v
 
 
 class BoxObstacle(_Item):
