@@ -301,3 +301,48 @@ def test_batch_equals_single_postures():
             continue
         assert rel(batch.tip_displacement[i], alone.tip_displacement) < 1e-9
         assert rel(batch.motor_torque[i], alone.motor_torque) < 1e-9
+
+
+# ---- 7. the bearing pass against the gap continuation ------------------------------------------
+
+def _continuation(design, q1, q2, load, ga, load_steps, gap_steps):
+    """The displacement path alone (load ramp at Ga = 0, then the gap opened step by step):
+    ``(closed, holding torque, u)``, closed meaning an equilibrium with every segment short of
+    180 deg, as :func:`deform_nonlinear` reports it."""
+    from mera.deformation.nonlinear import FrameSolver, opening_angles
+
+    q1, q2 = np.atleast_1d(q1), np.atleast_1d(q2)
+    loads = np.broadcast_to(np.asarray(load, dtype=float), (len(q1), 2)).copy()
+    solver = FrameSolver(design)
+    sol = solver._solve_once(q1, q2, loads, ga, load_steps, gap_steps)
+    nodes = sol.X + np.nan_to_num(sol.u).reshape(len(q1), -1, 3)[..., :2]
+    closed = sol.converged & (opening_angles(solver.frame, nodes) < np.pi).all(axis=1)
+    return closed, sol.holding_torque, sol.u
+
+
+@pytest.mark.parametrize("load,ga", [((0.0, 0.0), 10e-6), ((0.0, -9.8), 5e-6),
+                                     ((0.0, -19.6), 10e-6)])
+def test_bearing_pass_finds_the_continuations_equilibria(load, ga):
+    """On the prototype's extension path the fast path (pin forces as unknowns, the whole gap
+    at once) closes exactly where following the gap open in 32 steps does, with the same
+    holding torques; the loaded paths include postures that fold."""
+    q1, q2 = extension_path(PROTO, 40, cluster=True)
+    fast = deform_nonlinear(PROTO, q1, q2, load, ga)
+    closed, torque, _ = _continuation(PROTO, q1, q2, load, ga, 8, 32)
+    assert fast.closed.tolist() == closed.tolist()
+    if load[1] != 0:
+        assert not closed.all()  # the lock is part of the comparison
+    assert np.abs(fast.motor_torque[closed] - torque[closed]).max() < 1e-5
+
+
+def test_bearing_pass_solves_a_posture_that_needs_a_fine_continuation():
+    """A near-fold posture (six 0.27 m segments tilted 40 deg, 2.2 kg off-axis, Ga = 20 um)
+    where an 8-step gap continuation stalls: the bearing pass finds the stable equilibrium
+    that a 64-load-step, 128-gap-step continuation reaches."""
+    design = make_design([0.2716] * 6, density=2903.0, outer=0.0987, center=0.0195, tip=0.0249)
+    q1, q2 = extension_path(design, 30, tilt=np.radians(39.78), cluster=True)
+    q1, q2, load, ga = q1[5], q2[5], (12.86, -18.21), 20e-6
+    fast = deform_nonlinear(design, q1, q2, load, ga)
+    closed, torque, _ = _continuation(design, q1, q2, load, ga, 64, 128)
+    assert bool(fast.closed) and bool(closed[0])
+    assert rel(fast.motor_torque, torque[0]) < 1e-7

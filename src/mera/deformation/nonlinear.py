@@ -15,17 +15,26 @@ the physical law, and only for postures where some pin does not bear.
 
 Solution path, per posture (all postures of a batch iterate together):
 
-1. load stepping with Ga = 0 (the loads are ramped in ``load_steps`` increments; each
-   increment Newton with a backtracking line search on the total potential energy);
-2. gap continuation: with the full load, Ga is opened in ``gap_steps`` increments. Every pin
-   of the statically determinate frame is loaded, so it stays in contact and slides to the
-   side the load pushes it to: the regime the paper's eqs. (20)-(21) describe.
+1. with clearance, the bearing pass: the linear solution at Ga = 0 gives every pin's force;
+   then Newton on the displacements and the pin forces together opens every gap at once
+   (:meth:`FrameSolver._solve_bearing`). Every pin of the statically determinate frame is
+   loaded, so it bears and slides to the side its load pushes it to: the regime the paper's
+   eqs. (20)-(21) describe. Taking the pin force as an unknown keeps Newton quadratic where
+   the displacement form crawls (a bearing pin is a pendulum of length Ga there);
+2. the displacement path, for the postures the bearing pass cannot solve and without
+   clearance: load stepping with Ga = 0 (``load_steps`` increments, Newton with a
+   backtracking line search on the total potential energy), then a gap continuation that
+   opens Ga in increments from a tangent predictor, the pins held on their rings (bilateral
+   law), and a last pass with the physical, unilateral law that releases any pin that would
+   have to pull.
 
 A posture whose Newton iterations do not converge, or whose converged equilibrium has a
 non-positive-definite stiffness (past a limit point: snap-through), is solved again from
 scratch with finer load and gap increments; if it fails again it has no equilibrium
 (``converged = False``): its result is NaN and the load factor reached is reported. A segment
-whose opening angle reaches 180 deg is reported by the caller (``failed_segment``).
+whose opening angle reaches 180 deg is reported by the caller (``failed_segment``); the
+bearing pass never settles there (it could land on the snapped-through branch by jumping to
+the full gap), it leaves such postures to the continuation.
 
 Holding torques: the reaction moments at the two clamped base-link rotations of the deformed
 equilibrium.
@@ -105,6 +114,54 @@ def corotational_beam(X: np.ndarray, u: np.ndarray, frame: Frame, need_tangent: 
     return f, K, energy
 
 
+def opening_angles(frame: Frame, nodes: np.ndarray) -> np.ndarray:
+    """Opening angle of every segment (tip links included), (B, n), rad in [0, 2 pi), from
+    the chords of its two links in the deformed nodes (B, N, 2); pi or more is at or past
+    the singular posture."""
+    ch = frame.segment_chords
+    chord_a = nodes[:, ch[:, 1]] - nodes[:, ch[:, 0]]
+    chord_b = nodes[:, ch[:, 3]] - nodes[:, ch[:, 2]]
+    return np.mod(
+        np.arctan2(chord_b[..., 0] * chord_a[..., 1] - chord_b[..., 1] * chord_a[..., 0],
+                   np.sum(chord_a * chord_b, axis=-1)),
+        2 * np.pi,
+    )
+
+
+def pin_displacement(u: np.ndarray, frame: Frame) -> np.ndarray:
+    """Relative displacement B + (P, 2), m, of each pin's forward node from its back node
+    (from the shaft for the base links at O)."""
+    U = u.reshape(u.shape[:-1] + (-1, 3))
+    back, fwd = frame.pins[:, 0], frame.pins[:, 1]
+    u_back = np.where((back >= 0)[:, None], U[..., np.maximum(back, 0), :2], 0.0)
+    return U[..., fwd, :2] - u_back
+
+
+def bearing_pin_compliance(force: np.ndarray, gap: float, stiffness: float):
+    """The bearing pin written in its force ``f`` (B + (P, 2), N, on the forward node).
+
+    A pin that bears sits at ``d = (gap + |f|/k) f/|f|``: its hole touches the pin on the side
+    the force pushes it to, plus the contact compliance 1/k. Linearised, ``dd = C df`` with
+    ``C = I/k + (gap/|f|)(I - n n^T)``, n = f/|f|: radially the contact, tangentially the
+    pin rolling round its ring. Returns ``(n, H)``, H = C^-1 = ``k n n^T + |f|/(gap + |f|/k)
+    (I - n n^T)`` (B + (P, 2, 2), N/m), which equals the tangent of the ring law
+    :func:`clearance_pin` wherever ``f`` is the ring law's own force.
+    """
+    size = np.linalg.norm(force, axis=-1)
+    n = force / np.maximum(size, 1e-300)[..., None]
+    nn = n[..., :, None] * n[..., None, :]
+    tangential = size / (gap + size / stiffness)
+    H = stiffness * nn + tangential[..., None, None] * (np.eye(2) - nn)
+    return n, H
+
+
+def _pin_block(H: np.ndarray) -> np.ndarray:
+    """The 4 x 4 pin stiffness on (back x, back y, forward x, forward y) from its 2 x 2 H."""
+    return np.concatenate(
+        [np.concatenate([H, -H], axis=-1), np.concatenate([-H, H], axis=-1)], axis=-2
+    )
+
+
 def clearance_pin(u: np.ndarray, frame: Frame, stiffness: float, gap: float,
                   need_tangent: bool = True, bilateral: bool = False):
     """Forces (and tangents) of every pin with radial clearance ``gap`` (m).
@@ -122,10 +179,7 @@ def clearance_pin(u: np.ndarray, frame: Frame, stiffness: float, gap: float,
     forward y), B + (P, 4, 4) (None without the tangent), d, B + (P, 2), and the energy
     B + (P,), J.
     """
-    U = u.reshape(u.shape[:-1] + (-1, 3))
-    back, fwd = frame.pins[:, 0], frame.pins[:, 1]
-    u_back = np.where((back >= 0)[:, None], U[..., np.maximum(back, 0), :2], 0.0)
-    d = U[..., fwd, :2] - u_back
+    d = pin_displacement(u, frame)
     # the in-gap regulariser only matters where a pin can be free: the unilateral law
     k_free = _FREE_RATIO * stiffness if (gap > 0 and not bilateral) else 0.0
     rho = np.linalg.norm(d, axis=-1)
@@ -155,10 +209,7 @@ def clearance_pin(u: np.ndarray, frame: Frame, stiffness: float, gap: float,
         nn = normal[..., :, None] * normal[..., None, :]
         H = stiffness * (radial[..., None, None] * nn + ratio[..., None, None] * (eye - nn))
         H = H + k_free * eye
-    K = np.concatenate(
-        [np.concatenate([H, -H], axis=-1), np.concatenate([-H, H], axis=-1)], axis=-2
-    )
-    return f, K, d, energy
+    return f, _pin_block(H), d, energy
 
 
 @dataclass(frozen=True)
@@ -244,32 +295,46 @@ class FrameSolver:
         return (x, lowest) if want_inertia else x
 
     # ---- Newton -----------------------------------------------------------------------------
-    def _newton(self, X, u, F_ext, gap, active, bilateral=False):
-        """Newton with backtracking from ``u`` for the postures in ``active`` (bool mask)."""
-        free = self.free
-        load_scale = np.maximum(np.abs(F_ext[:, free]).max(axis=1), 1e-3)
-        # the axial forces E A (l - l0)/l0 carry a round-off of about E A eps whatever the load
-        floor = 64 * np.finfo(float).eps * self.frame.axial_stiffness
-        converged = np.zeros(len(u), dtype=bool)
+    def _iterate(self, active, iteration):
+        """Run ``iteration(todo) -> (converged, todo)`` (index arrays) on the postures in
+        ``active`` until none is left or ``max_iterations``; returns (converged mask, count)."""
+        converged = np.zeros(len(active), dtype=bool)
         iterations = 0
         todo = np.flatnonzero(active)
         for _ in range(self.max_iterations):
             if len(todo) == 0:
                 break
             iterations += 1
-            Xa, ua, Fa = X[todo], u[todo], F_ext[todo]
-            F_int, K, energy0 = self.internal(Xa, ua, gap, bilateral=bilateral)
+            done, todo = iteration(todo)
+            converged[done] = True
+        return converged, iterations
+
+    def _tolerance(self, F_ext, magnitude, relative=1.0):
+        """Residual tolerance (B,), N: ``relative * tolerance`` of the largest member force or
+        load, never below the round-off of the axial forces E A (l - l0)/l0 (about E A eps
+        whatever the load). Residuals are judged against the member forces since near the
+        singular posture the pin forces are thousands of times the external load."""
+        load_scale = np.maximum(np.abs(F_ext[:, self.free]).max(axis=1), 1e-3)
+        floor = 64 * np.finfo(float).eps * self.frame.axial_stiffness
+        return np.maximum(relative * self.tolerance * np.maximum(magnitude, load_scale), floor)
+
+    def _newton(self, X, u, F_ext, gap, active, bilateral=False):
+        """Newton with backtracking from ``u`` for the postures in ``active`` (bool mask)."""
+        free = self.free
+
+        def iteration(todo):
+            Fa = F_ext[todo]
+            F_int, K, energy0 = self.internal(X[todo], u[todo], gap, bilateral=bilateral)
             residual = (F_int - Fa)[:, free]
             norm = np.abs(residual).max(axis=1)
-            scale = np.maximum(self._magnitude, load_scale[todo])
-            done = norm < np.maximum(self.tolerance * scale, floor)
-            converged[todo[done]] = True
+            magnitude = self._magnitude
+            done = norm < self._tolerance(Fa, magnitude)
             keep = ~done
+            converged = todo[done]
             if not np.any(keep):
-                todo = todo[:0]
-                break
+                return converged, todo[:0]
             todo, residual, K, norm = todo[keep], residual[keep], K[keep], norm[keep]
-            scale, energy0 = scale[keep], energy0[keep]
+            magnitude, energy0, Fa = magnitude[keep], energy0[keep], Fa[keep]
             with np.errstate(all="ignore"):
                 step = -self._solve(K, residual)
             step = np.where(np.isfinite(step), step, 0.0)
@@ -277,7 +342,7 @@ class FrameSolver:
             # test; a step that halves the residual is taken too, since near a contact switch
             # (the ring law is not convex) the energy test alone rejects good Newton steps.
             base_u = u[todo].copy()
-            potential0 = energy0 - np.sum(F_ext[todo] * base_u, axis=1)
+            potential0 = energy0 - np.sum(Fa * base_u, axis=1)
             slope = np.sum(residual * step, axis=1)  # d(potential)/d(alpha) at alpha = 0
             alpha = np.ones(len(todo))
             accepted = np.zeros(len(todo), dtype=bool)
@@ -285,10 +350,10 @@ class FrameSolver:
                 trial = base_u.copy()
                 trial[:, free] += alpha[:, None] * step
                 F_trial, _, energy = self.internal(X[todo], trial, gap, False, bilateral)
-                potential = energy - np.sum(F_ext[todo] * trial, axis=1)
+                potential = energy - np.sum(Fa * trial, axis=1)
                 tolerance = 1e-12 * np.abs(potential0) + 1e-14
                 armijo = potential <= potential0 + 1e-4 * alpha * np.minimum(slope, 0) + tolerance
-                halved = np.abs((F_trial - F_ext[todo])[:, free]).max(axis=1) < 0.5 * norm
+                halved = np.abs((F_trial - Fa)[:, free]).max(axis=1) < 0.5 * norm
                 ok = (armijo | halved) & ~accepted
                 u[todo[ok]] = trial[ok]
                 accepted |= ok
@@ -297,8 +362,7 @@ class FrameSolver:
                 alpha = np.where(accepted, alpha, 0.5 * alpha)
             stuck = ~accepted
             # no step lowers a residual already near round-off: that is convergence
-            at_floor = stuck & (norm < np.maximum(1e3 * self.tolerance * scale, floor))
-            converged[todo[at_floor]] = True
+            at_floor = stuck & (norm < self._tolerance(Fa, magnitude, 1e3))
             stuck &= ~at_floor
             if np.any(stuck):
                 # No step length lowers the energy: the tangent is far from the non-smooth
@@ -307,8 +371,9 @@ class FrameSolver:
                 trial = base_u[stuck].copy()
                 trial[:, free] += step[stuck]
                 u[todo[stuck]] = trial
-            todo = todo[~at_floor]
-        return converged, iterations
+            return np.r_[converged, todo[at_floor]], todo[~at_floor]
+
+        return self._iterate(active, iteration)
 
     def gap_predictor(self, X, u, gap_old: float, gap_new: float) -> np.ndarray:
         """Displacement increment (B, 3N) that opens every pin's gap from ``gap_old`` to
@@ -335,36 +400,140 @@ class FrameSolver:
             du[:, free] = self._solve(K, rhs[:, free])
         return np.where(np.isfinite(du), du, 0.0)
 
+    # ---- the bearing-pin Newton (pin forces as unknowns) ------------------------------------
+    def bearing_residual(self, X, u, force, F_ext, gap):
+        """Residuals and tangent of the frame whose pins all bear, with the pin forces ``force``
+        (B, P, 2) as unknowns beside ``u`` (see :func:`bearing_pin_compliance`).
+
+        Equilibrium ``r1 = F_beam(u) + A^T f - F_ext`` (B, M) on the free DOFs; compatibility
+        ``r2 = A u - (gap + |f|/k) n`` (B, P, 2), m. Eliminating ``df = H (r2 + A du)`` leaves
+        ``K du = -r1 - A^T H r2`` with ``K = K_beam + A^T H A``, the same block tridiagonal
+        shape as the displacement form. Returns ``(r1, r2, K, rhs, H, magnitude)``, magnitude
+        the largest member force (B,), N.
+        """
+        batch = len(u)
+        f_el, K_el, _ = corotational_beam(X, u, self.frame, True)
+        n, H = bearing_pin_compliance(force, gap, self.k_pin)
+        size = np.linalg.norm(force, axis=-1)
+        r2 = pin_displacement(u, self.frame) - (gap + size / self.k_pin)[..., None] * n
+        pin_vec = np.concatenate([-force, force], axis=-1).reshape(batch, -1)
+        vec = np.concatenate([f_el.reshape(batch, -1), pin_vec], axis=1)
+        r1 = (self.frame.assemble_force.T @ vec.T).T[:, self.free] - F_ext[:, self.free]
+        mat = np.concatenate([K_el.reshape(batch, -1), _pin_block(H).reshape(batch, -1)], axis=1)
+        m = len(self.free)
+        K = (self._assemble_free.T @ mat.T).T.reshape(batch, m, m)
+        Hr2 = np.einsum("bpij,bpj->bpi", H, r2)
+        hr_vec = np.concatenate([np.zeros_like(f_el.reshape(batch, -1)),
+                                 np.concatenate([-Hr2, Hr2], axis=-1).reshape(batch, -1)], axis=1)
+        rhs = -r1 - (self.frame.assemble_force.T @ hr_vec.T).T[:, self.free]
+        return r1, r2, K, rhs, H, np.abs(vec).max(axis=1)
+
+    def _newton_bearing(self, X, u, force, F_ext, gap, active):
+        """Newton on ``(u, f)`` for the postures in ``active``; ``u`` and ``force`` are updated
+        in place. Converged when both the force residual and the compatibility residual
+        (as a force, k |r2|) are below the tolerance of :meth:`_newton`. No line search: the
+        postures it would be needed for go down the displacement path (:meth:`solve`)."""
+
+        def iteration(todo):
+            with np.errstate(all="ignore"):
+                r1, r2, K, rhs, H, magnitude = self.bearing_residual(
+                    X[todo], u[todo], force[todo], F_ext[todo], gap)
+            norm = np.maximum(np.abs(r1).max(axis=1), self.k_pin * np.abs(r2).max(axis=(1, 2)))
+            done = norm < self._tolerance(F_ext[todo], magnitude)
+            # a posture whose pin force vanished or whose iterates blew up leaves this path
+            keep = ~done & np.isfinite(norm)
+            converged, todo = todo[done], todo[keep]
+            if len(todo):
+                r2, K, rhs, H = r2[keep], K[keep], rhs[keep], H[keep]
+                du = np.zeros((len(todo), self.frame.n_dof))
+                with np.errstate(all="ignore"):
+                    du[:, self.free] = self._solve(K, rhs)
+                df = np.einsum("bpij,bpj->bpi", H, r2 + pin_displacement(du, self.frame))
+                u[todo] += du
+                force[todo] += df
+            return converged, todo
+
+        return self._iterate(active, iteration)
+
+    # ---- the whole solution ---------------------------------------------------------------
     def solve(self, q1, q2, load, clearance: float, load_steps: int = 1, gap_steps: int = 2,
               retry_steps: int = 8) -> FrameSolution:
         """Equilibria of a flat batch of postures (q1, q2: (B,), load: (B, 2)).
 
-        The whole batch first takes the cheap path (``load_steps`` load increments,
-        ``gap_steps`` gap increments); postures that fail are solved again from scratch with
-        ``retry_steps`` increments of each, so that only a real fold ends as no equilibrium.
+        Without clearance the whole batch takes the displacement path (``load_steps`` load
+        increments); with clearance it first takes the bearing-pin Newton
+        (:meth:`_solve_bearing`), and the postures it cannot solve take the displacement path
+        with ``retry_steps`` gap increments (``load_steps`` load increments at Ga = 0, then
+        the gap opened step by step). Postures that fail in a load ramp are solved again from
+        scratch with ``retry_steps`` increments of each, so that only a real fold ends as no
+        equilibrium. (``gap_steps``: the gap increments of the displacement path when the
+        bearing pass is skipped, ``retry_steps <= gap_steps``.)
         """
-        first = self._solve_once(q1, q2, load, clearance, load_steps, gap_steps)
-        failed = np.flatnonzero(~first.converged)
-        if len(failed) == 0 or retry_steps <= max(load_steps, gap_steps):
-            return first
+        if clearance > 0 and retry_steps > gap_steps:
+            result = self._solve_bearing(q1, q2, load, clearance)
+            result = self._retry(result, q1, q2, load, clearance, (load_steps, retry_steps))
+        else:
+            result = self._solve_once(q1, q2, load, clearance, load_steps, gap_steps)
+        if retry_steps <= max(load_steps, gap_steps):
+            return result
+        failed = np.flatnonzero(~result.converged)
         # refine only the phase that failed: the load ramp (load factor < 1) or the gap opening
-        in_load = first.load_factor[failed] < 1
-        again_parts = []
-        for subset, steps in ((failed[in_load], (retry_steps, retry_steps)),
-                              (failed[~in_load], (load_steps, retry_steps))):
-            if len(subset):
-                again_parts.append((subset, self._solve_once(
-                    q1[subset], q2[subset], load[subset], clearance, *steps)))
+        in_load = result.load_factor[failed] < 1
+        result = self._retry(result, q1, q2, load, clearance, (retry_steps, retry_steps),
+                             failed[in_load])
+        if clearance > 0:  # the gap phase already had retry_steps increments
+            return result
+        return self._retry(result, q1, q2, load, clearance, (load_steps, retry_steps),
+                           failed[~in_load])
+
+    def _retry(self, result: FrameSolution, q1, q2, load, clearance, steps, subset=None):
+        """``result`` with the postures ``subset`` (default: those not converged) solved again
+        along the displacement path with ``steps`` = (load steps, gap steps)."""
+        subset = np.flatnonzero(~result.converged) if subset is None else subset
+        if len(subset) == 0:
+            return result
+        again = self._solve_once(q1[subset], q2[subset], load[subset], clearance, *steps)
         merged = {}
         for name in ("u", "holding_torque", "pin_displacement", "converged", "load_factor"):
-            value = getattr(first, name).copy()
-            for subset, again in again_parts:
-                value[subset] = getattr(again, name)
+            value = getattr(result, name).copy()
+            value[subset] = getattr(again, name)
             merged[name] = value
-        again_iterations = sum(again.iterations for _, again in again_parts)
-        return FrameSolution(X=first.X, iterations=first.iterations + again_iterations, **merged)
+        return FrameSolution(X=result.X, iterations=result.iterations + again.iterations,
+                             **merged)
+
+    def _solve_bearing(self, q1, q2, load, clearance: float) -> FrameSolution:
+        """The fast path with clearance: the linear solution at Ga = 0 gives every pin's force,
+        then Newton on displacements and pin forces together opens all the gaps at once.
+
+        Why: in the displacement form each bearing pin is a pendulum of length Ga, whose
+        tangential stiffness |f|/Ga is tiny beside its radial k; a Newton step that rolls a
+        pin round its ring by dt then leaves a radial error ``k dt^2 / (2 Ga)``, and Newton
+        crawls (about 20 iterations near the contracted posture). With the pin force as an
+        unknown the same nonlinearity is measured against |f|, and Newton converges in about
+        ten iterations without a line search. A posture this path cannot solve (a pin whose
+        force vanishes, an iteration that does not settle, a fold) goes down the displacement
+        path instead (:meth:`solve`).
+        """
+        X = self.frame.positions(q1, q2)
+        B = len(q1)
+        F_full = self.external(load)
+        u = np.zeros((B, self.frame.n_dof))
+        _, K, _ = self.internal(X, u, 0.0)
+        with np.errstate(all="ignore"):
+            u[:, self.free] = self._solve(K, F_full[:, self.free])
+        alive = np.all(np.isfinite(u), axis=1)
+        u[~alive] = 0.0
+        force = self.k_pin * pin_displacement(u, self.frame)
+        ok, iterations = self._newton_bearing(X, u, force, F_full, clearance, alive)
+        alive &= ok
+        # Jumping to the full gap can land past a fold, on the snapped-through branch (a
+        # segment beyond 180 deg). That is decided by following the gap open instead.
+        nodes = X + u.reshape(B, -1, 3)[..., :2]
+        alive &= ~(opening_angles(self.frame, nodes) >= np.pi).any(axis=1)
+        return self._finish(X, u, F_full, clearance, alive, np.zeros(B), iterations + 1)
 
     def _solve_once(self, q1, q2, load, clearance: float, load_steps: int, gap_steps: int):
+        """The displacement path: load increments at Ga = 0, then gap increments."""
         X = self.frame.positions(q1, q2)
         B = len(q1)
         u = np.zeros((B, self.frame.n_dof))
@@ -372,7 +541,6 @@ class FrameSolver:
         alive = np.ones(B, dtype=bool)
         reached = np.zeros(B)
         iterations = 0
-        # geometric spacing: the response stiffens/softens fastest under the first increments
         factors = np.linspace(0, 1, load_steps + 1)[1:]
         for lam in factors:
             ok, it = self._newton(X, u, lam * F_full, 0.0, alive)
@@ -389,9 +557,15 @@ class FrameSolver:
                 ok, it = self._newton(X, u, F_full, s * clearance, alive, bilateral=True)
                 iterations += it
                 alive &= ok
+        return self._finish(X, u, F_full, clearance, alive, reached, iterations)
+
+    def _finish(self, X, u, F_full, clearance, alive, reached, iterations) -> FrameSolution:
+        """From equilibria of the working law to the physical result: the unilateral law, the
+        stability test, the holding torques; postures not ``alive`` become NaN."""
+        if clearance > 0:
             # back to the physical (unilateral) law: where every pin bears this is already
             # converged; a pin that would need to pull is released and the rest re-balance
-            _, _, d, _ = clearance_pin(u, self.frame, self.k_pin, clearance, need_tangent=False)
+            d = pin_displacement(u, self.frame)
             bearing = (np.linalg.norm(d, axis=-1) >= clearance * (1 - 1e-9)).all(axis=-1)
             polish = alive & ~bearing
             if np.any(polish):
@@ -411,7 +585,7 @@ class FrameSolver:
         F_int, _, _ = self.internal(X, u, clearance, need_tangent=False)
         roots = self.frame.fixed_dofs
         torque = F_int[:, roots] - F_full[:, roots]
-        _, _, d, _ = clearance_pin(u, self.frame, self.k_pin, clearance, need_tangent=False)
+        d = pin_displacement(u, self.frame)
         u = np.where(alive[:, None], u, np.nan)
         torque = np.where(alive[:, None], torque, np.nan)
         return FrameSolution(X=X, u=u, holding_torque=torque, pin_displacement=d,
@@ -454,14 +628,7 @@ def deform_nonlinear(design: ScissorDesign, q1, q2, load=(0.0, 0.0), clearance=N
          np.stack([nodes[:, frame.joint_nodes[f"C{k}"]] for k in range(1, n + 1)], axis=1)],
         axis=1,
     )
-    ch = frame.segment_chords
-    chord_a = nodes[:, ch[:, 1]] - nodes[:, ch[:, 0]]
-    chord_b = nodes[:, ch[:, 3]] - nodes[:, ch[:, 2]]
-    angle = np.mod(
-        np.arctan2(chord_b[..., 0] * chord_a[..., 1] - chord_b[..., 1] * chord_a[..., 0],
-                   np.sum(chord_a * chord_b, axis=-1)),
-        2 * np.pi,
-    )
+    angle = opening_angles(frame, nodes)
     past = angle >= np.pi  # a segment (tip links included) at or past the singular posture
     converged = sol.converged
     first_past = np.where(past.any(axis=1), past.argmax(axis=1) + 1, -1)
