@@ -48,19 +48,22 @@ class BlockTridiagonal:
         m = len(s)
         pivots = [K[:, s[0], s[0]]]
         reduced = [rhs[:, s[0]]]
+        # G_i = P_i^-1 C_i and y_i = P_i^-1 r_i from one solve per pivot, for
+        # [C_i | r_i]; the back substitution x_i = y_i - G_i x_{i+1} then needs no solve
+        multipliers, partial = [], []
         for i in range(1, m):
             lower = K[:, s[i], s[i - 1]]
             upper = K[:, s[i - 1], s[i]]
-            # L = A_i P_{i-1}^{-1}, via one solve for [C_{i-1} | r_{i-1}]
             both = np.concatenate([upper, reduced[i - 1][..., None]], axis=-1)
             sol = np.linalg.solve(pivots[i - 1], both)
+            multipliers.append(sol[..., :-1])
+            partial.append(sol[..., -1])
             pivots.append(K[:, s[i], s[i]] - lower @ sol[..., :-1])
             reduced.append(rhs[:, s[i]] - (lower @ sol[..., -1:])[..., 0])
         x = np.empty_like(rhs)
         x[:, s[-1]] = np.linalg.solve(pivots[-1], reduced[-1][..., None])[..., 0]
         for i in range(m - 2, -1, -1):
-            r = reduced[i] - (K[:, s[i], s[i + 1]] @ x[:, s[i + 1], None])[..., 0]
-            x[:, s[i]] = np.linalg.solve(pivots[i], r[..., None])[..., 0]
+            x[:, s[i]] = partial[i] - (multipliers[i] @ x[:, s[i + 1], None])[..., 0]
         if not want_inertia:
             return x
         lowest = np.full(len(rhs), np.inf)

@@ -89,28 +89,31 @@ def corotational_beam(X: np.ndarray, u: np.ndarray, frame: Frame, need_tangent: 
     axial = ea * (length - l0) / l0
     m1 = 2 * ei / l0 * (2 * t1 + t2)
     m2 = 2 * ei / l0 * (t1 + 2 * t2)
-    zero, one = np.zeros_like(c), np.ones_like(c)
-    r = np.stack([-c, -s, zero, c, s, zero], axis=-1)
-    z = np.stack([s, -c, zero, -s, c, zero], axis=-1)
-    inv = (1 / length)[..., None]
-    e3 = np.stack([zero, zero, one, zero, zero, zero], axis=-1)
-    e6 = np.stack([zero, zero, zero, zero, zero, one], axis=-1)
-    b_rot1 = e3 - z * inv
-    b_rot2 = e6 - z * inv
-    f = r * axial[..., None] + b_rot1 * m1[..., None] + b_rot2 * m2[..., None]
+    # the element's B rows as the four vectors V = (r, z, b1, b2) on its 6 DOFs:
+    # r the chord direction, z its normal, b_k = e_rotation_k - z / l
+    V = np.zeros(c.shape + (4, 6))
+    V[..., 0, 0], V[..., 0, 1], V[..., 0, 3], V[..., 0, 4] = -c, -s, c, s
+    V[..., 1, 0], V[..., 1, 1], V[..., 1, 3], V[..., 1, 4] = s, -c, -s, c
+    inv = 1 / length
+    V[..., 2, :] = V[..., 1, :] * -inv[..., None]
+    V[..., 3, :] = V[..., 2, :]
+    V[..., 2, 2] = 1.0
+    V[..., 3, 5] = 1.0
+    Vt = np.swapaxes(V, -1, -2)
+    f = (Vt[..., [0, 2, 3]] @ np.stack([axial, m1, m2], axis=-1)[..., None])[..., 0]
     energy = 0.5 * axial * (length - l0) + 0.5 * (m1 * t1 + m2 * t2)
     if not need_tangent:
         return f, None, energy
-    k_ax = (ea / l0)[..., None, None]
-    k_b = (2 * ei / l0)[..., None, None]
-    outer = lambda a, b: a[..., :, None] * b[..., None, :]  # noqa: E731
-    K = (
-        k_ax * outer(r, r)
-        + 2 * k_b * (outer(b_rot1, b_rot1) + outer(b_rot2, b_rot2))
-        + k_b * (outer(b_rot1, b_rot2) + outer(b_rot2, b_rot1))
-        + (axial / length)[..., None, None] * outer(z, z)
-        + ((m1 + m2) / length**2)[..., None, None] * (outer(r, z) + outer(z, r))
-    )
+    # K = V^T C V: material k_ax r r^T + k_b (b1, b2)[[2, 1], [1, 2]](b1, b2)^T, geometric
+    # (N / l) z z^T + ((M1 + M2) / l^2)(r z^T + z r^T)
+    k_b = 2 * ei / l0
+    C = np.zeros(c.shape + (4, 4))
+    C[..., 0, 0] = ea / l0
+    C[..., 1, 1] = axial * inv
+    C[..., 0, 1] = C[..., 1, 0] = (m1 + m2) * inv**2
+    C[..., 2, 2] = C[..., 3, 3] = 2 * k_b
+    C[..., 2, 3] = C[..., 3, 2] = k_b
+    K = Vt @ (C @ V)
     return f, K, energy
 
 
