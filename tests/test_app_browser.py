@@ -179,6 +179,7 @@ def test_arm_tab_solves_plans_and_plays(page):
     took = time.perf_counter() - start
     status = page.inner_text("#plan-status")
     assert "collision-free motion" in status, status
+    assert "no layer locks" in status, status  # the planner's lock check ran
     assert "t = " in (page.text_content("#fig-arm .gtitle") or "")
     page.wait_for_timeout(300)
     SHOTS.mkdir(parents=True, exist_ok=True)

@@ -14,7 +14,10 @@ from mera.errors import DesignError
 
 def test_preset_numbers():
     arm = resolve_arm("mera")
-    assert arm.layer1.scissor == resolve_design("iros2019")  # layer 1 is the prototype
+    # layer 1 is the prototype with a stopper at 165 deg
+    prototype = resolve_design("iros2019")
+    assert arm.layer1.scissor == prototype.with_changes(
+        name="iros2019-stopper165", limits={"max_base_angle_deg": 165.0})
     assert arm.layer1.torque_limit == 22.0
     l2 = arm.layer2.scissor
     assert l2.total_length == pytest.approx(2 * 5 * 0.07)
@@ -22,7 +25,8 @@ def test_preset_numbers():
     tube = 2690 * (0.012**2 - 0.010**2) * (2 * 0.07 + 2 * (4 * 0.14 + 0.07))
     assert l2.total_mass == pytest.approx(tube + 10 * 0.008)
     stowed = [arm.stowed_joints[k] for k in JOINT_NAMES]
-    assert stowed[2] - stowed[1] == pytest.approx(math.radians(170))
+    assert stowed[2] - stowed[1] == pytest.approx(math.radians(165))  # against the stopper
+    assert stowed[4] - stowed[3] == pytest.approx(math.radians(170))
     assert within_limits(arm, stowed)
 
 

@@ -101,3 +101,54 @@ def test_trajectory_respects_motor_limits(pipe):
         sel = (tr.time > tr.waypoint_times[k]) & (tr.time < tr.waypoint_times[k + 1])
         ratio = np.maximum(np.abs(tr.rates[sel]) / speeds, 0).max()
         assert ratio > 0.5
+
+
+# ---- the lock check ---------------------------------------------------------------------------
+
+def _carried_by_layer1(arm) -> float:
+    """Weight on layer 1's tip, N, from the masses: layer 2, the bracket, the tool, the payload."""
+    from mera.design import GRAVITY
+
+    return GRAVITY * (arm.layer2.scissor.total_mass + arm.mount.mass + arm.end_effector.mass
+                      + arm.payload.mass)
+
+
+def test_the_prototype_as_layer_1_locks_when_stowed(pipe):
+    """With the bare prototype as layer 1 (no stopper), the stowed posture, contracted to 170 deg
+    under what layer 1 carries, has no equilibrium at 10 um: the planner refuses to start, and
+    the nonlinear model applied to layer 1 alone under the weight it carries agrees."""
+    from mera.arm.design import arm_from_dict
+    from mera.deformation.nonlinear import deform_nonlinear
+    from mera.errors import MeraError
+
+    arm, scene, _, sol = pipe
+    data = arm.to_dict()
+    data["layer1"]["design"] = "iros2019"
+    bare = arm_from_dict(data)
+    start = np.array([bare.stowed_joints[k] for k in JOINT_NAMES])
+    assert np.degrees(start[2] - start[1]) == pytest.approx(170)
+    alone = deform_nonlinear(bare.layer1.scissor, start[1], start[2],
+                             (0.0, -_carried_by_layer1(bare)))
+    assert not bool(alone.closed)
+    with pytest.raises(MeraError, match="start posture locks: layer 1"):
+        plan_motion(bare, scene, start, sol.joints[0], time_limit=5.0)
+    # without the check the same request plans (the rigid model sees no problem)
+    plan = plan_motion(bare, scene, start, sol.joints[0], time_limit=5.0, lock_model="none")
+    assert plan.lock_margin is None and plan.collision_free
+
+
+def test_planned_path_keeps_every_layer_out_of_the_lock(pipe):
+    """The shipped arm (layer 1 stopped at 165 deg): the planned path's smallest deformed margin
+    per layer is what the nonlinear model gives on those postures, and it is positive; layer 1
+    alone under the weight it carries closes at the stowed posture."""
+    from mera.deformation.nonlinear import deform_nonlinear
+
+    arm, scene, start, sol = pipe
+    plan = plan_motion(arm, scene, start, sol.joints[0], time_limit=5.0)
+    assert plan.lock_model == "nonlinear"
+    assert (plan.lock_margin > np.radians(5)).all()
+    stowed = deform_nonlinear(arm.layer1.scissor, start[1], start[2],
+                              (0.0, -_carried_by_layer1(arm)))
+    assert bool(stowed.closed)
+    worst_layer1 = np.pi - np.nanmax(stowed.opening_angle)
+    assert plan.lock_margin[0] <= worst_layer1 + 1e-9  # the stowed start is on the path

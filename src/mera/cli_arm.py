@@ -308,11 +308,15 @@ def plan_cmd(scene: Annotated[Path, typer.Option("--scene", help="Scene TOML fil
              animate: Annotated[Optional[Path], typer.Option("--animate", help="Write a GIF of the motion.")] = None,
              time_limit: Annotated[float, typer.Option("--time-limit", help="Planner time per attempt, s.")] = 10.0,
              seed: Annotated[int, typer.Option(min=0, help="Random seed of the planner.")] = 1,
+             lock_check: Annotated[str, typer.Option(
+                 "--lock-check", help="Reject postures where a layer's deformed frame locks: "
+                 "nonlinear (default), paper or none.")] = "nonlinear",
              json_out: JsonOpt = False) -> None:
-    """Plan a collision-free motion from the stowed posture to the best reachable IK solution."""
+    """Plan a collision-free motion from the stowed posture to the best reachable IK solution
+    that no layer locks on (the deformed frame with clearance, under the load it carries)."""
     from .arm.ik import solve_arm_ik
     from .arm.kinematics import JOINT_NAMES
-    from .arm.planning import plan_motion
+    from .arm.planning import LOCK_MODELS, plan_motion
     from .arm.statics import arm_statics
     from .arm.trajectory import layer_rates, time_parametrize
 
@@ -320,6 +324,8 @@ def plan_cmd(scene: Annotated[Path, typer.Option("--scene", help="Scene TOML fil
         raise MeraError(f"--animate: {animate} must end in .gif")
     if not (math.isfinite(time_limit) and time_limit > 0):
         raise MeraError("--time-limit must be positive")
+    if lock_check not in LOCK_MODELS:
+        raise MeraError(f"--lock-check: use {', '.join(LOCK_MODELS)}")
     a, sc = _context(arm, scene, vehicle)
     t, app = _target(target, sc, approach)
     start = np.array([a.stowed_joints[k] for k in JOINT_NAMES])
@@ -327,7 +333,8 @@ def plan_cmd(scene: Annotated[Path, typer.Option("--scene", help="Scene TOML fil
     plan, errors = None, []
     for i in range(len(sol.joints)):  # the best-ranked solution that the planner can reach
         try:
-            plan = plan_motion(a, sc, start, sol.joints[i], time_limit=time_limit, seed=seed)
+            plan = plan_motion(a, sc, start, sol.joints[i], time_limit=time_limit, seed=seed,
+                               lock_model=lock_check)
             break
         except MeraError as err:
             errors.append(str(err))
@@ -353,6 +360,9 @@ def plan_cmd(scene: Annotated[Path, typer.Option("--scene", help="Scene TOML fil
         "peak_holding_torque": _v(np.abs(st.motor_torque).max(axis=0)),
         "motor_torque_limit": _v(st.torque_limit),
         "peak_extension_rate": [float(np.abs(rates[f"layer{k}_extension_rate"]).max()) for k in (1, 2)],
+        "lock_check": plan.lock_model,
+        "min_deformed_margin_deg": None if plan.lock_margin is None
+        else [float(np.degrees(v)) for v in plan.lock_margin],
     }
     if animate is not None:
         from .arm.plotting import save_animation
@@ -366,6 +376,10 @@ def plan_cmd(scene: Annotated[Path, typer.Option("--scene", help="Scene TOML fil
                f"{len(plan.waypoints)} waypoints, {len(plan.checked)} postures checked every "
                f"{1e3 * plan.check_resolution:.0f} mm")
     typer.echo(f"goal: {data['goal']['joints_text']}")
+    if plan.lock_margin is not None:
+        m1, m2 = data["min_deformed_margin_deg"]
+        typer.echo(f"no layer locks ({plan.lock_model} model with the designs' clearance): "
+                   f"smallest deformed margin {m1:.1f}° on layer 1, {m2:.1f}° on layer 2")
     for w in data["waypoints"]:
         typer.echo(f"  t = {w['time_s']:7.3f} s  " + " ".join(f"{k}={v:.3f}" for k, v in w["joints"].items()))
 

@@ -392,7 +392,10 @@ def register(app, context) -> None:
                 "speed": step / (FRAME_MS / 1000)}
         status = (f"collision-free motion from stowed to solution #{int(index) + 1}: "
                   f"{T:.2f} s, {len(plan.waypoints)} waypoints, {len(plan.checked)} postures "
-                  f"checked every {plan.check_resolution * 1e3:.0f} mm ({plan.planner})")
+                  f"checked every {plan.check_resolution * 1e3:.0f} mm ({plan.planner}); no layer "
+                  f"locks (smallest deformed margin "
+                  + " / ".join(f"{np.degrees(m):.1f}°" for m in plan.lock_margin)
+                  + f", {plan.lock_model} model)")
         return data, False, 0, status, ""
 
     @app.callback(

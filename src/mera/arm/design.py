@@ -70,6 +70,7 @@ from ..design import (
     resolve_design,
 )
 from ..errors import DesignError
+from ..presets import IROS2019
 
 _Positive = Annotated[float, Field(gt=0, allow_inf_nan=False)]
 _NonNegative = Annotated[float, Field(ge=0, allow_inf_nan=False)]
@@ -275,7 +276,19 @@ LAYER2_MERA: dict[str, Any] = {
                "min_tilt_deg": 0.0, "max_tilt_deg": 180.0},
 }
 
-#: The ``mera`` preset: the IROS 2019 prototype as layer 1 on a small vehicle (documented
+#: Layer 1 of the ``mera`` preset: the IROS 2019 prototype with a stopper at 165 deg, the
+#: paper's first remedy. The prototype itself, contracted to 170 deg under what layer 1 carries
+#: here (layer 2, bracket, camera and payload: 9.27 N at its tip), has no equilibrium with its
+#: 10 um clearance in the nonlinear model (`mera arm statics --deformation nonlinear`, layer 1
+#: margin 0): the upper segments lock. At 165 deg its deformed frame keeps 11.9 deg to the
+#: singular posture; the price is 0.087 m of stroke (contracted length 0.174 -> 0.261 m).
+LAYER1_MERA: dict[str, Any] = {
+    **IROS2019,
+    "name": "iros2019-stopper165",
+    "limits": {**IROS2019["limits"], "max_base_angle_deg": 165.0},
+}
+
+#: The ``mera`` preset: the IROS 2019 prototype (with a stopper) as layer 1 on a small vehicle (documented
 #: choices where the paper is silent: vehicle 0.6 x 0.5 x 0.4 m, table 0.2 m radius, layer-1
 #: shaft 0.5 m above the floor, 22 N m / 20 rpm layer-1 motors, a 0.4 kg bracket carrying
 #: layer 2's motors on a 200 mm boom beyond layer 1's tip, an end effector (camera) of 0.1 kg 50 mm beyond
@@ -286,7 +299,7 @@ MERA: dict[str, Any] = {
     "table": {"radius": 0.2, "thickness": 0.05, "shaft_height": 0.5,
               "yaw_min_deg": -180.0, "yaw_max_deg": 180.0,
               "continuous_torque": 10.0, "max_speed_rpm": 10.0, "accel_time_s": 0.5},
-    "layer1": {"design": "iros2019", "max_speed_rpm": 20.0, "accel_time_s": 0.5},
+    "layer1": {"design": LAYER1_MERA, "max_speed_rpm": 20.0, "accel_time_s": 0.5},
     "layer2": {"design": LAYER2_MERA, "max_speed_rpm": 30.0, "accel_time_s": 0.3},
     "mount": {"offset": 0.20, "mass": 0.4, "mid_direction_deg": -135.0},
     "end_effector": {"offset_axial": 0.05, "offset_normal": 0.0, "mass": 0.1},

@@ -14,6 +14,16 @@ tool offset): a base-link rotation moves every joint of its layer by at most L t
 The simplified path is then checked again at ``check_resolution`` (default half the smallest
 link width, finer than the links), and planned again with a finer plan resolution if that
 check fails.
+
+Lock check (``lock_model``, default ``nonlinear``): the start, the goal and every checked
+posture of the path must leave each layer's *deformed* frame an equilibrium short of the
+singular posture, under the load that layer carries and with its design's clearance
+(:func:`lock_margins`; the paper's failure mode: near the contracted posture the upper
+segments lock). The rigid torque and collision checks stay inside the planner, since they cost
+microseconds a posture. The lock check runs on the path as one batch, at ``lock_resolution``
+(default 0.05 m of arm motion: no base angle turns more than about 1 deg between two checked
+postures, against deformed margins of several degrees), and a path that passes a locking
+posture is planned again.
 """
 
 from __future__ import annotations
@@ -97,10 +107,33 @@ def explain_invalid(arm: ArmDesign, scene: Scene, q) -> str:
     return "collides: " + ", ".join(cl.colliding())
 
 
+LOCK_MODELS = ("nonlinear", "paper", "none")
+
+
+def lock_margins(arm: ArmDesign, joints, model: str = "nonlinear") -> np.ndarray:
+    """Each layer's deformed singularity margin, B + (2,), rad: 180 deg minus the largest
+    opening angle of its deformed frame (``model`` ``nonlinear`` or ``paper``, with the
+    design's clearance, under the force the layer carries at its tip); 0 where the frame has
+    no equilibrium (it locks)."""
+    if model not in ("nonlinear", "paper"):
+        raise MeraError(f"unknown lock model {model!r}: use nonlinear or paper")
+    return arm_statics(arm, joints, model).singularity_margin
+
+
+def describe_lock(arm: ArmDesign, margins: np.ndarray, model: str) -> str:
+    """Which layers of one posture lock, from its :func:`lock_margins` (2,)."""
+    layers = [f"layer {k + 1} ({(arm.layer1, arm.layer2)[k].scissor.joints.clearance * 1e6:g} "
+              "um clearance)" for k in range(2) if not margins[k] > 0]
+    return (" and ".join(layers) + f" has no equilibrium short of the singular posture under "
+            f"its load ({model} model): the scissor locks")
+
+
 @dataclass(frozen=True)
 class Plan:
     """A collision-free joint path: ``waypoints`` (K, 5) rad, the planner's simplified path;
-    ``checked`` (M, 5) the postures checked at ``check_resolution`` (m) along it."""
+    ``checked`` (M, 5) the postures checked at ``check_resolution`` (m) along it;
+    ``lock_margin`` (2,) rad, the smallest deformed margin of each layer over the postures of
+    the lock check (None without one)."""
 
     waypoints: np.ndarray
     checked: np.ndarray
@@ -109,6 +142,8 @@ class Plan:
     collision_free: bool
     planner: str
     attempts: int
+    lock_model: str = "none"
+    lock_margin: np.ndarray | None = None
 
 
 _SEEDED = False
@@ -169,15 +204,26 @@ def _ompl_plan(arm, scene, start, goal, resolution, time_limit, seed):
 
 def plan_motion(arm: ArmDesign, scene: Scene, start, goal, *, time_limit: float = 10.0,
                 seed: int = 1, plan_resolution: float = 0.03,
-                check_resolution: float | None = None, attempts: int = 3) -> Plan:
-    """A collision-free path from ``start`` to ``goal`` (joints, rad); raise MeraError if the
-    start or the goal is invalid, or no path is found within ``time_limit`` (s) per attempt."""
+                check_resolution: float | None = None, attempts: int = 3,
+                lock_model: str = "nonlinear", lock_resolution: float = 0.05) -> Plan:
+    """A collision-free path from ``start`` to ``goal`` (joints, rad) that no layer locks on
+    (``lock_model``: nonlinear, paper or none); raise MeraError if the start or the goal is
+    invalid or locks, or no path is found within ``time_limit`` (s) per attempt."""
+    if lock_model not in LOCK_MODELS:
+        raise MeraError(f"unknown lock model {lock_model!r}: use {', '.join(LOCK_MODELS)}")
     start, goal = np.asarray(start, dtype=float), np.asarray(goal, dtype=float)
     fine = default_check_resolution(arm) if check_resolution is None else float(check_resolution)
     for label, q in (("start", start), ("goal", goal)):
         if not validity(arm, scene, q[None])[0]:
             raise MeraError(f"the {label} posture is not valid: {explain_invalid(arm, scene, q)}")
+    checks_lock = lock_model != "none"
+    if checks_lock:
+        ends = lock_margins(arm, np.stack([start, goal]), lock_model)
+        for label, margins in zip(("start", "goal"), ends):
+            if not (margins > 0).all():
+                raise MeraError(f"the {label} posture locks: {describe_lock(arm, margins, lock_model)}")
     res = max(plan_resolution, fine)
+    locked = None
     for attempt in range(1, attempts + 1):
         waypoints = _ompl_plan(arm, scene, start, goal, res, time_limit, seed)
         gc.collect()  # release OMPL's objects now, not at interpreter exit
@@ -185,9 +231,26 @@ def plan_motion(arm: ArmDesign, scene: Scene, start, goal, *, time_limit: float 
             waypoints[0], waypoints[-1] = start, goal
             dense = densify(arm, waypoints, fine)
             if validity(arm, scene, dense).all():
+                margin = None
+                if checks_lock:
+                    coarse = densify(arm, waypoints, max(lock_resolution, fine))
+                    margins = lock_margins(arm, coarse, lock_model)
+                    bad = ~(margins > 0).all(axis=-1)
+                    if bad.any():
+                        locked = (coarse[bad.argmax()], margins[bad.argmax()])
+                        res = max(0.5 * res, fine)
+                        seed += 1  # another tree, not the same path again
+                        continue
+                    margin = margins.min(axis=0)
                 return Plan(waypoints=waypoints, checked=dense, check_resolution=fine,
                             plan_resolution=res, collision_free=True, planner="ompl.RRTConnect",
-                            attempts=attempt)
+                            attempts=attempt, lock_model=lock_model, lock_margin=margin)
         res = max(0.5 * res, fine)
+    if locked is not None:
+        q, margins = locked
+        raise MeraError(
+            f"every motion found in {attempts} attempts passes a posture that locks ("
+            + ", ".join(f"{np.degrees(v):.1f}" for v in q) + f" deg): "
+            + describe_lock(arm, margins, lock_model))
     raise MeraError(f"no collision-free motion found in {attempts} attempts of {time_limit:g} s "
                     "(RRT-Connect); try a longer --time-limit or another IK solution")
