@@ -175,7 +175,7 @@ POINTS = 9
 
 @pytest.fixture(scope="module")
 def solved(proto):
-    sols = standard_solutions(proto, LOAD)
+    sols = standard_solutions(proto, LOAD, points=POINTS)
     rows = evaluate_solutions(sols, LOAD, points=POINTS)
     return sols, rows
 
@@ -195,8 +195,11 @@ def test_solution_rows_stroke_and_mass(proto, solved):
         assert row["mass"] == pytest.approx(my_mass(d), rel=1e-12)
         assert row["added_mass"] == pytest.approx(my_mass(d) - base_mass, abs=1e-9)
     by = dict(zip(SOLUTION_NAMES, zip(sols, rows)))
-    # stopper at 160 deg: contracted length L cos(80 deg), L = 2.0 m
-    assert by["stopper"][1]["contracted_length"] == pytest.approx(2.0 * math.cos(math.radians(80)), rel=1e-12)
+    # the stopper's angle: contracted length L cos(angle / 2), L = 2.0 m
+    angle = by["stopper"][0].design.limits.max_base_angle_deg
+    assert angle < proto.limits.max_base_angle_deg
+    assert by["stopper"][1]["contracted_length"] == pytest.approx(
+        2.0 * math.cos(math.radians(angle / 2)), rel=1e-12)
     # stiffer 25x25x2 tube: (625 - 441) - (400 - 256) = 40 mm^2 more over 4.0 m of links
     assert by["stiffer section"][1]["added_mass"] == pytest.approx(40e-6 * 4.0 * 2690.0, rel=1e-9)
     # tapered: same n and L, linear taper of 20 % of the mean from base to tip, no added mass
@@ -502,10 +505,33 @@ def test_search_cli_writes_a_readable_toml(capsys, tmp_path, found):
 
 
 def test_solutions_cli_json(capsys):
-    data = run_json(capsys, "solutions", "-d", "iros2019", "--points", "5")
+    data = run_json(capsys, "solutions", "-d", "iros2019", "--points", "5", "--stopper", "160")
     rows = data["solutions"]
     assert [r["name"] for r in rows] == SOLUTION_NAMES
     for r in rows:
         assert r["verdict"] in VERDICTS
         assert {"peak_torque", "min_margin_deg", "stroke", "extension_ratio", "added_mass"} <= set(r)
     assert rows[1]["contracted_length"] == pytest.approx(2.0 * math.cos(math.radians(80)), rel=1e-12)
+
+
+def test_largest_stopper_is_the_edge_of_extending(proto):
+    """The search's angle extends and the next angle up (0.5 deg) does not, both judged as
+    `mera singularity` does; the prototype without payload needs no stopper; with 2 kg no
+    stopper down to 120 deg helps (the motors are too weak), and the solution falls back."""
+    from mera.singularity import judge, simulate_extension
+    from mera.solutions import largest_stopper
+
+    ga = 10e-6
+    angle = largest_stopper(proto, LOAD, ga, points=POINTS)
+    assert angle is not None and 150 < angle < proto.limits.max_base_angle_deg
+
+    def verdict(a):
+        d = proto.with_changes(limits={"max_base_angle_deg": a})
+        return judge(simulate_extension(d, LOAD, ga, POINTS)).verdict
+
+    assert verdict(angle) == "extends"
+    assert verdict(angle + 0.5) != "extends"
+    assert largest_stopper(proto, (0.0, 0.0), ga, points=POINTS) == proto.limits.max_base_angle_deg
+    heavy = (0.0, -2 * 9.80665)
+    assert largest_stopper(proto, heavy, ga, points=POINTS) is None
+    assert "no contracted angle" in standard_solutions(proto, heavy, points=POINTS)[1].change

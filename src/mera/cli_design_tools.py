@@ -128,6 +128,8 @@ def solutions(
     load: LoadOpt = (0.0, -9.8),
     clearance: ClearanceOpt = None,
     points: Annotated[int, typer.Option("--points", help="Postures per extension path.")] = 15,
+    stopper: Annotated[Optional[float], typer.Option(
+        "--stopper", help="Stopper angle, deg (default: the largest that extends).")] = None,
     json_out: JsonOpt = False,
 ) -> None:
     """Design changes that fix the lock, side by side under the same load and clearance."""
@@ -137,7 +139,12 @@ def solutions(
     w = _load(load)
     if not 2 <= points <= 5000:
         raise MeraError("--points: need 2 to 5000 postures")
-    rows = evaluate_solutions(standard_solutions(d, w), w, _clearance(d, clearance), points)
+    if stopper is not None and not d.limits.min_base_angle_deg < stopper < 180:
+        raise MeraError(f"--stopper: {stopper:g} is outside ({d.limits.min_base_angle_deg:g}, "
+                        "180) deg")
+    ga = _clearance(d, clearance)
+    rows = evaluate_solutions(
+        standard_solutions(d, w, stopper_deg=stopper, clearance=ga, points=points), w, ga, points)
     if json_out:
         typer.echo(dumps({"design": d.name, "load": w, "solutions": rows}))
         return
@@ -147,6 +154,7 @@ def solutions(
         ["solution", "verdict", "peak motor torque (N·m)", "min margin (deg)", "stroke (m)",
          "extension ratio", "added mass (kg)"],
     ))
+    typer.echo(f"stopper: {rows[1]['change']}")
 
 
 @app.command()

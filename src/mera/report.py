@@ -66,7 +66,7 @@ def build_report(design: ScissorDesign, out: str | Path, load=(0.0, -9.8),
         shape_note = ("The large-deflection model finds no stable equilibrium at the contracted "
                       "posture under this load; the shape drawn is the paper model's.")
     sweep: SweepResult = run_sweep(design, sweep_spec, progress=progress, mapper=mapper)
-    solutions = evaluate_solutions(standard_solutions(design, load), load, ga)
+    solutions = evaluate_solutions(standard_solutions(design, load, clearance=ga), load, ga)
     rho_c, rho_e, travel = stroke(design)
 
     figures = {

@@ -8,6 +8,7 @@ and the mass it adds.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -47,14 +48,65 @@ def size_assist_spring(design: ScissorDesign, load=(0.0, 0.0)) -> AssistSpring:
     return AssistSpring(stiffness=tau1 / (delta_max - delta_min), free_angle=delta_min)
 
 
-def standard_solutions(design: ScissorDesign, load=(0.0, 0.0), stopper_deg: float = 160.0,
+def extends(design: ScissorDesign, load=(0.0, 0.0), clearance: float | None = None,
+            points: int = 15, reserve: float = 0.0) -> bool:
+    """Whether the design extends from its contracted limit (the verdict of ``mera
+    singularity``)."""
+    run = simulate_extensions(design, [load], clearance, points)[0]
+    return judge(run, reserve).verdict == "extends"
+
+
+def largest_stopper(design: ScissorDesign, load=(0.0, 0.0), clearance: float | None = None,
+                    points: int = 15, reserve: float = 0.0, lowest_deg: float = 120.0,
+                    resolution_deg: float = 0.5) -> float | None:
+    """The largest contracted base angle (a stopper), deg, from which the design extends under
+    ``load`` and ``clearance``: the stopper that keeps the most stroke. Bisection between
+    ``lowest_deg`` (or just above the extended limit) and the design's own limit, to
+    ``resolution_deg``; None when even ``lowest_deg`` does not extend.
+
+    Assumes that a design that extends from some contracted angle also extends from any
+    smaller one: contracting further only raises the link forces (which grow like tan(Delta/2))
+    and shrinks the margin. The answer itself is always an evaluated angle that extends.
+    """
+    def ok(angle: float) -> bool:
+        return extends(design.with_changes(limits={"max_base_angle_deg": angle}), load,
+                       clearance, points, reserve)
+
+    top = design.limits.max_base_angle_deg
+    low = max(lowest_deg, design.limits.min_base_angle_deg + resolution_deg)
+    if ok(top):
+        return top
+    # candidates on the resolution grid below the design's limit, searched by bisection
+    grid = low + resolution_deg * np.arange(max(0, math.ceil((top - low) / resolution_deg)))
+    if len(grid) == 0 or not ok(float(grid[0])):
+        return None
+    good, bad = 0, len(grid)  # invariant: grid[good] extends; grid[bad] (or top) does not
+    while bad - good > 1:
+        mid = (good + bad) // 2
+        good, bad = (mid, bad) if ok(float(grid[mid])) else (good, mid)
+    return float(grid[good])
+
+
+def standard_solutions(design: ScissorDesign, load=(0.0, 0.0), stopper_deg: float | None = None,
                        stiffer_section: dict[str, float] | None = None,
                        preloaded_clearance: float = 1e-6,
-                       taper: float = 0.2) -> list[Solution]:
-    """The baseline and five fixes: (a) a stopper at ``stopper_deg``; (b) a stiffer, larger
-    section (default 25 x 25 mm tube, 2 mm wall); (c) preloaded bearings (``preloaded_clearance``);
-    (d) an assist spring sized by :func:`size_assist_spring`; (e) non-uniform segments whose
-    half-links taper by ``taper`` from base to tip at the same total length."""
+                       taper: float = 0.2, clearance: float | None = None,
+                       points: int = 15, reserve: float = 0.0) -> list[Solution]:
+    """The baseline and five fixes: (a) a stopper at ``stopper_deg``, by default the largest
+    angle that extends under ``load``, ``clearance``, ``points`` and ``reserve``
+    (:func:`largest_stopper`; 160 deg if no angle down to 120 deg extends); (b) a stiffer,
+    larger section (default 25 x 25 mm tube, 2 mm wall); (c) preloaded bearings
+    (``preloaded_clearance``); (d) an assist spring sized by :func:`size_assist_spring`; (e)
+    non-uniform segments whose half-links taper by ``taper`` from base to tip at the same total
+    length."""
+    if stopper_deg is None:
+        best = largest_stopper(design, load, clearance, points, reserve)
+        stopper_deg, stopper_change = (
+            (160.0, "a stopper at 160°: no contracted angle down to 120° extends")
+            if best is None else
+            (best, f"a stopper at {best:g}°, the largest contracted angle that extends (0.5° steps)"))
+    else:
+        stopper_change = f"a stopper keeps the base angle below {stopper_deg:g}°"
     section = stiffer_section or {"outer_width": 0.025, "outer_height": 0.025,
                                   "inner_width": 0.021, "inner_height": 0.021}
     n = design.n
@@ -63,7 +115,7 @@ def standard_solutions(design: ScissorDesign, load=(0.0, 0.0), stopper_deg: floa
     tapered *= design.half_lengths.sum() / tapered.sum()
     return [
         Solution("baseline", "the design as it is", "-", design),
-        Solution("stopper", f"a stopper keeps the base angle below {stopper_deg:g}°",
+        Solution("stopper", stopper_change,
                  "stroke", design.with_changes(limits={"max_base_angle_deg": stopper_deg})),
         Solution("stiffer section",
                  f"{section['outer_width'] * 1e3:g}×{section['outer_height'] * 1e3:g} mm tube",
