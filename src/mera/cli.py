@@ -209,6 +209,7 @@ def statics(
     ``force`` at D_k/E_k: the pin's force on the forward link; at C_k: on link b_k from a_k;
     at O: the shaft's force on both base links together (see docs/model.md).
     """
+    from .friction import CONTRACTING, EXTENDING, friction_torques
     from .statics import solve_statics
 
     d = resolve_design(design)
@@ -216,6 +217,8 @@ def statics(
     w = _load(load)
     outside = _limits_note(d, q1r, q2r)
     st = solve_statics(d, q1r, q2r, w)
+    friction = {name: friction_torques(d, q1r, q2r, w, rates, statics=st)
+                for name, rates in (("extending", EXTENDING), ("contracting", CONTRACTING))}
     pos = st.positions.named()
     forces = kin.named_joints(st.force_D, st.force_E, np.concatenate([st.reaction_O.sum(0)[None], st.force_C]))
     tau = st.motor_torque
@@ -232,6 +235,9 @@ def statics(
         "within_limits": not outside,
         "limit_violations": outside,
         "reaction_O_per_base_link": st.reaction_O,
+        "friction_coefficient": d.joints.friction_coefficient,
+        "friction_torque_extending": friction["extending"],
+        "friction_torque_contracting": friction["contracting"],
         "joints": {n: {"position": _pos(pos[n]), "force": _pos(forces[n])} for n in pos},
     }
     if json_out:
@@ -242,6 +248,11 @@ def statics(
     )
     lim = "" if limit is None else f"   (motor limit {limit:g} N·m, {100 * data['torque_ratio']:.1f} % used)"
     typer.echo(f"motor torque: τ1 = {tau[0]:.6g} N·m, τ2 = {tau[1]:.6g} N·m{lim}")
+    if d.joints.friction_coefficient > 0:
+        f = friction["extending"]
+        typer.echo(f"joint friction (mu = {d.joints.friction_coefficient:g} at r = "
+                   f"{d.joints.pin_radius * 1e3:g} mm): extending adds {f[0]:+.4g} / "
+                   f"{f[1]:+.4g} N·m, contracting the opposite")
     typer.echo(
         table(
             [[n, j["position"], j["force"], float(np.hypot(*j["force"]))] for n, j in data["joints"].items()],
@@ -511,7 +522,7 @@ def singularity(
     model: ExtModelOpt = Model.nonlinear,
     json_out: JsonOpt = False,
 ) -> None:
-    """Will the design extend? Margins to 180°, peak holding torque and a verdict:
+    """Will the design extend? Margins to 180°, peak motor torque and a verdict:
     extends, over_torque, singular or no_equilibrium."""
     from .singularity import judge
 
@@ -524,7 +535,7 @@ def singularity(
         return
     words = {
         "extends": "EXTENDS: stable, within torque and away from 180° all the way",
-        "over_torque": "OVER TORQUE: a holding torque exceeds the motor limit",
+        "over_torque": "OVER TORQUE: a motor torque exceeds the motor limit",
         "singular": "SINGULAR: a segment is driven to 180°",
         "no_equilibrium": "LOCKS: no stable equilibrium (the frame snaps through)",
     }
@@ -534,8 +545,10 @@ def singularity(
         typer.echo(f"  first failure at q1 = {fp['q1_deg']:.2f}°, q2 = {fp['q2_deg']:.2f}°")
     allowed = data["allowed_torque"]
     peak = data["peak_torque"]
+    what = ("motor torque (holding + joint friction)"
+            if run.design.joints.friction_coefficient > 0 else "holding torque")
     typer.echo(
-        f"  peak holding torque {peak:.3f} N·m (rigid {data['peak_rigid_torque']:.3f})"
+        f"  peak {what} {peak:.3f} N·m (rigid {data['peak_rigid_torque']:.3f})"
         if peak is not None else "  no posture solved"
     )
     if allowed is not None:

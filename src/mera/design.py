@@ -11,7 +11,8 @@ TOML layout (every key below is required unless marked optional)::
     [section]   outer_width, outer_height, inner_width, inner_height   # m, hollow rectangle
                 # or: area (m^2), second_moment (m^4) [, outer_width, outer_height for drawing]
     [material]  density (kg/m^3), youngs_modulus (Pa)
-    [joints]    mass_outer, mass_center, mass_tip (kg), clearance (m, the paper's Ga)
+    [joints]    mass_outer, mass_center, mass_tip (kg), clearance (m, the paper's Ga),
+                friction_coefficient (optional, default 0), pin_radius (optional, m)
     [motors]    continuous_torque (N m)                   # optional table, default: no limit
     [limits]    max_base_angle_deg = 170, min_base_angle_deg = 20,
                 min_tilt_deg = 0, max_tilt_deg = 180      # optional table, these defaults
@@ -129,6 +130,11 @@ class Joints(_Table):
     mass_center: _NonNegative
     mass_tip: _NonNegative
     clearance: _NonNegative
+    # Coulomb friction in every pin and base bearing (mera.friction): moment mu r |F| against
+    # the relative rotation. The paper is silent; 0 (the default) leaves every torque as the
+    # paper's. Ball bearings referred to the bore: mu ~ 0.0015; plain bushings 0.1-0.2.
+    friction_coefficient: _NonNegative = 0.0
+    pin_radius: _Positive = 0.004  # m, the radius the friction acts at (bore radius)
 
 
 class Motors(_Table):

@@ -8,7 +8,9 @@ path from the contracted end and reports the first thing that stops the arm:
 * ``no_equilibrium``: no stable equilibrium exists (a fold of the deformed frame: the upper
   segments snap through -- the lock the paper observed);
 * ``singular``: a segment's opening angle reaches 180 deg;
-* ``over_torque``: a holding torque exceeds the motor's continuous torque less the reserve;
+* ``over_torque``: a motor torque (holding, plus the joints' friction while extending when
+  the design has a friction coefficient) exceeds the motor's continuous torque less the
+  reserve;
 * otherwise ``extends``.
 """
 
@@ -83,6 +85,20 @@ class ExtensionRun:
         return self._motor_share(self.result.motor_torque)
 
     @property
+    def friction_torque(self) -> np.ndarray:
+        """What the joints' Coulomb friction adds to the motor torques while the arm extends,
+        N m, (P, 2) (:mod:`mera.friction`; zero without a friction coefficient)."""
+        from .friction import EXTENDING, friction_torques
+
+        return friction_torques(self.design, self.q1, self.q2, self.load, EXTENDING)
+
+    @property
+    def extending_torque(self) -> np.ndarray:
+        """Motor torques to move the deformed frame towards extension: holding plus friction,
+        N m, (P, 2). The verdict judges these."""
+        return self.torque + self.friction_torque
+
+    @property
     def solved(self) -> np.ndarray:
         """Postures where the model found a stable equilibrium."""
         return np.isfinite(self.result.motor_torque).all(axis=-1)
@@ -137,7 +153,7 @@ def simulate_extension(design: ScissorDesign, load=(0.0, 0.0), clearance: float 
 @dataclass(frozen=True)
 class Verdict:
     verdict: str
-    peak_torque: float | None  # N m, largest |holding torque| over the solved postures
+    peak_torque: float | None  # N m, largest |motor torque| (holding + friction) over the solved postures
     peak_rigid_torque: float  # N m
     allowed_torque: float | None  # N m, continuous torque x (1 - reserve)
     min_margin: float | None  # rad, over the solved postures and segments
@@ -184,7 +200,7 @@ def judge(run: ExtensionRun, reserve: float = 0.0) -> Verdict:
     limit = run.design.motors.continuous_torque
     allowed = None if limit is None else limit * (1 - reserve)
     solved = run.solved
-    torque = np.abs(run.torque).max(axis=-1)
+    torque = np.abs(run.extending_torque).max(axis=-1)
     opening = run.result.opening_angle
     past_180 = (~run.result.closed & solved) | (np.nan_to_num(opening, nan=0) >= np.pi).any(axis=-1)
     over = solved & (torque > allowed) if allowed is not None else np.zeros_like(solved)

@@ -1,0 +1,64 @@
+"""Coulomb friction in the scissor's joints: the extra motor torque to move the arm.
+
+The paper's statics (eqs. 5-15) holds the arm still. To move it, each motor must also overcome
+the friction in every joint it turns. Model (the paper is silent; docs/model.md):
+
+* every pin D_k, E_k, C_k, and each base link's bearing on the shaft at O, resists the
+  relative rotation of the two bodies it joins with a Coulomb moment ``mu r |F|``: ``mu`` the
+  joint's friction coefficient referred to the radius ``r`` (``[joints] friction_coefficient``
+  and ``pin_radius``), ``|F|`` the magnitude of the force the joint carries;
+* the joint forces are the rigid-body ones of :func:`mera.statics.solve_statics`. Friction
+  moments at the pins would change those forces only at the order ``mu r / l`` (below 1% even
+  for a plain bushing with mu = 0.15, r = 4 mm, l = 125 mm), which is neglected;
+* motion is quasi-static: the motors turn at rates ``(w1, w2)``, and each joint's moment
+  opposes the sign of its own relative rate.
+
+Kinematics of the relative rates: in the scissor every link a_k is parallel to base link 2
+(angle q2) and every b_k to base link 1 (angle q1) (:func:`mera.kinematics.joint_positions`),
+so every pin D_k, E_k, C_k turns at ``|w2 - w1|``, the rate of the base angle, whatever the
+segment lengths; base link i turns on the shaft at ``w_i``. By virtual power the friction
+torques at the motors are therefore
+
+    tau_f1 = -s S + sign(w1) mu r |R_O1|,   tau_f2 = +s S + sign(w2) mu r |R_O2|,
+
+with ``S = mu r sum_pins |F|`` and ``s = sign(w2 - w1)`` (the motors *add* these to the holding
+torque; their power ``tau_f . w`` is the power the joints dissipate).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .design import ScissorDesign
+from .statics import StaticsResult, solve_statics
+
+#: Motor rates (w1, w2) of the extending motion: the base angle closes (Delta decreases).
+EXTENDING = (1.0, -1.0)
+#: ... and of the contracting motion.
+CONTRACTING = (-1.0, 1.0)
+
+
+def joint_force_magnitudes(statics: StaticsResult) -> tuple[np.ndarray, np.ndarray]:
+    """(sum of |F| over the pins D_k, E_k, C_k, B; |R_O| of each base link, B + (2,)), N."""
+    pins = (np.linalg.norm(statics.force_D, axis=-1).sum(axis=-1)
+            + np.linalg.norm(statics.force_E, axis=-1).sum(axis=-1)
+            + np.linalg.norm(statics.force_C, axis=-1).sum(axis=-1))
+    return pins, np.linalg.norm(statics.reaction_O, axis=-1)
+
+
+def friction_torques(design: ScissorDesign, q1, q2, load=(0.0, 0.0), rates=EXTENDING,
+                     statics: StaticsResult | None = None) -> np.ndarray:
+    """Friction torques, N m, B + (2,), that the motors add to the holding torque to move at
+    motor rates ``rates`` (B + (2,) or a pair; only their signs matter) from the posture
+    (q1, q2) under the tip ``load`` (module notes). Zero when the design's
+    ``friction_coefficient`` is 0 or a motor is at rest on a joint's rate."""
+    statics = solve_statics(design, q1, q2, load) if statics is None else statics
+    mu_r = design.joints.friction_coefficient * design.joints.pin_radius
+    pins, bearings = joint_force_magnitudes(statics)
+    w = np.asarray(rates, dtype=float)
+    w1, w2 = w[..., 0], w[..., 1]
+    s = np.sign(w2 - w1)
+    scissor = mu_r * pins * s
+    tau1 = -scissor + np.sign(w1) * mu_r * bearings[..., 0]
+    tau2 = scissor + np.sign(w2) * mu_r * bearings[..., 1]
+    return np.stack(np.broadcast_arrays(tau1, tau2), axis=-1)
