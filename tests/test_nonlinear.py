@@ -1,7 +1,7 @@
 """The large-deflection model (:mod:`mera.deformation.nonlinear`) against independent routes.
 
 Every expected value comes from somewhere else than the solver under test: the OpenSeesPy FEM
-engine (linear and corotational), the paper model's closed-form bending (eqs. 17-18), the
+engine (linear and corotational, and with its pins seated in their clearance), the paper model's closed-form bending (eqs. 17-18), the
 unit-load theorem on rigid-body statics, a hand closure of a one-segment frame, or the
 solver's own single-posture runs (batch independence).
 
@@ -94,6 +94,40 @@ def test_no_clearance_matches_corotational_fem(index, load):
     assert r.closed[index]
     assert rel(r.tip_displacement[index], ref.tip_displacement) < 0.01
     assert rel(r.motor_torque[index], ref.motor_torque) < 0.01
+
+
+CLEARANCE_CASES = [((5.0, 175.0), (0.0, 0.0), 10e-6), ((20.0, 160.0), (0.0, -9.8), 10e-6),
+                   ((45.0, 135.0), (0.0, -9.8), 10e-6), ((60.0, 120.0), (0.0, -9.8), 20e-6),
+                   ((20.0, 100.0), (3.0, -5.0), 10e-6)]
+
+
+@pytest.mark.fem
+@requires_fem
+@pytest.mark.parametrize("posture,load,ga", CLEARANCE_CASES,
+                         ids=[f"{a:g}-{b:g}_{w[0]:g},{w[1]:g}N_{g * 1e6:g}um"
+                              for (a, b), w, g in CLEARANCE_CASES])
+def test_clearance_matches_corotational_fem_with_seated_pins(posture, load, ga):
+    """With clearance in every pin and base bearing, against OpenSees' corotational frame
+    whose pins are seated at Ga along their own force directions, found by a fixed point from
+    the rigid statics (:func:`mera.oracle.opensees.solve_with_clearance`, nothing of mera's
+    solver). The lost motion (the tip with Ga minus without, each model against itself) and
+    the holding torques agree to 0.1%; the contracted posture included, where the clearance
+    moves the tip by 21 mm."""
+    from mera.oracle.opensees import solve_with_clearance
+
+    q1, q2 = np.radians(posture)
+    fem, _ = solve_with_clearance(PROTO, q1, q2, load, ga, self_weight="nodal",
+                                  pin_stiffness_factor=1e3)
+    fem0 = build_and_solve(PROTO, q1, q2, load, corotational=True, steps=20,
+                           self_weight="nodal", pin_stiffness_factor=1e3)
+    ours = deform_nonlinear(PROTO, q1, q2, load, ga)
+    ours0 = deform_nonlinear(PROTO, q1, q2, load, 0.0)
+    assert bool(ours.closed)
+    lost_fem = fem.tip_displacement - fem0.tip_displacement
+    lost_ours = ours.tip_displacement - ours0.tip_displacement
+    assert np.linalg.norm(lost_fem) > 0.5e-3  # the clearance matters here
+    assert rel(lost_ours, lost_fem) < 1e-3
+    assert rel(ours.motor_torque, fem.motor_torque) < 1e-3
 
 
 # ---- 2. small loads: the linear limit ---------------------------------------------------------

@@ -22,6 +22,10 @@ Model
   node j = the *forward* link (a_{k+1} at D_k; b_{k+1} at E_k; b_k at C_k).
 * The two base links each have their own node at O, fully fixed (x, y, rotation): the motor
   clamps its base link to the shaft, so the reaction moment there is the motor torque.
+* Clearance (``pin_offsets``, :func:`solve_with_clearance`): a pin's forward link is seated at
+  an offset e from the back link's pin, entered as the equivalent nodal loads +-k e of the
+  spring law k (u_j - u_i - e); with offsets at O1/O2 each base link's node at O keeps only
+  its rotation clamped and hangs on a fixed shaft node through such a pin.
 * Loads (gravity -y, ``GRAVITY`` of :mod:`mera.design`):
   link self-weight ``w = mass_per_length * g`` as a uniform element load
   (``eleLoad -beamUniform``) given in each element's LOCAL axes (x_l along node i -> j,
@@ -133,12 +137,17 @@ def build_and_solve(
     self_weight: Literal["element", "nodal"] = "element",
     tolerance: float = 1e-14,
     max_iterations: int = 50,
+    pin_offsets: dict[str, np.ndarray] | None = None,
 ) -> FemResult:
     """Build the OpenSees frame of ``design`` at posture (q1, q2) (rad) and solve it.
 
     ``load``: tip load W = (Wx, Wy) at C_n, N. ``corotational``: large-displacement
     (Corotational) beams instead of Linear ones; ``steps``: number of equal load steps.
     ``elements_per_half``: elements per link portion between two joints (>= 4).
+    ``pin_offsets``: {joint: e (2,), m} seats each listed pin's forward link at ``e`` from the
+    back link's pin (the pin spring carries ``k (u_j - u_i - e)``), for the clearance model of
+    :func:`solve_with_clearance`; the joints ``O1``, ``O2`` are base links 1, 2 on the shaft,
+    which then hold their base links through a pin instead of a clamp in translation.
     Raises ``RuntimeError`` if the analysis does not converge. See the module doc for the
     model and every sign convention.
     """
@@ -197,27 +206,31 @@ def build_and_solve(
                 previous = (node_tag, p)
         links[name] = link
 
-    ops.fix(links["base1"].nodes["O"], 1, 1, 1)
-    ops.fix(links["base2"].nodes["O"], 1, 1, 1)
+    offsets = {} if pin_offsets is None else {k: np.asarray(v, dtype=float) for k, v in pin_offsets.items()}
+    pin_list = [(joint, links[back].nodes[joint], links[forward].nodes[joint])
+                for joint, back, forward in _pins(n)]
+    base_pinned = "O1" in offsets or "O2" in offsets
+    for i, name in enumerate(("base1", "base2"), start=1):
+        tag = links[name].nodes["O"]
+        if base_pinned:
+            # the motor clamps the rotation; the shaft holds the base link through its bearing
+            ops.fix(tag, 0, 0, 1)
+            node_tag += 1
+            ops.node(node_tag, float(xy["O"][0]), float(xy["O"][1]))
+            ops.fix(node_tag, 1, 1, 1)
+            pin_list.append((f"O{i}", node_tag, tag))
+        else:
+            ops.fix(tag, 1, 1, 1)
 
     pin_stiffness = pin_stiffness_factor * E * A / h_min
     ops.uniaxialMaterial("Elastic", 1, pin_stiffness)
     pin_elements = {}
-    for joint, back, forward in _pins(n):
+    pin_nodes = {}
+    for joint, i_node, j_node in pin_list:
         element_tag += 1
-        ops.element(
-            "zeroLength",
-            element_tag,
-            links[back].nodes[joint],
-            links[forward].nodes[joint],
-            "-mat",
-            1,
-            1,
-            "-dir",
-            1,
-            2,
-        )
+        ops.element("zeroLength", element_tag, i_node, j_node, "-mat", 1, 1, "-dir", 1, 2)
         pin_elements[joint] = element_tag
+        pin_nodes[joint] = (i_node, j_node)
 
     ops.timeSeries("Linear", 1)
     ops.pattern("Plain", 1, 1)
@@ -244,7 +257,14 @@ def build_and_solve(
     for k in range(1, n):
         add(links[f"a{k}"].nodes[f"C{k}"], (0.0, -j.mass_center * GRAVITY))
     add(links[f"a{n}"].nodes[f"C{n}"], load + np.array([0.0, -j.mass_tip * GRAVITY]))
-    for tag, force in nodal.items():
+    # a seat offset e as equivalent nodal loads: k (u_j - u_i - e) = k (u_j - u_i) - k e
+    seat: dict[int, np.ndarray] = {}
+    for joint, e in offsets.items():
+        i_node, j_node = pin_nodes[joint]
+        seat[j_node] = seat.get(j_node, np.zeros(2)) + pin_stiffness * e
+        seat[i_node] = seat.get(i_node, np.zeros(2)) - pin_stiffness * e
+    for tag in set(nodal) | set(seat):
+        force = nodal.get(tag, np.zeros(2)) + seat.get(tag, np.zeros(2))
         ops.load(tag, float(force[0]), float(force[1]), 0.0)
 
     ops.constraints("Plain")
@@ -277,15 +297,18 @@ def build_and_solve(
         nonlocal spread
         j_node = ops.eleNodes(pin_elements[joint])[1]
         from_beams = beam_force[j_node] - nodal.get(j_node, np.zeros(2))
-        from_spring = -np.asarray(ops.eleForce(pin_elements[joint])[3:5], dtype=float)
+        from_spring = (-np.asarray(ops.eleForce(pin_elements[joint])[3:5], dtype=float)
+                       + pin_stiffness * offsets.get(joint, np.zeros(2)))
         spread = max(spread, float(np.max(np.abs(from_beams - from_spring))))
         return from_beams
 
     force_D = np.array([pin_force(f"D{k}") for k in range(n)])
     force_E = np.array([pin_force(f"E{k}") for k in range(n)])
     force_C = np.array([pin_force(f"C{k}") for k in range(1, n + 1)])
-    r1 = np.asarray(ops.nodeReaction(links["base1"].nodes["O"]))
-    r2 = np.asarray(ops.nodeReaction(links["base2"].nodes["O"]))
+    r1 = np.asarray(ops.nodeReaction(links["base1"].nodes["O"]), dtype=float)
+    r2 = np.asarray(ops.nodeReaction(links["base2"].nodes["O"]), dtype=float)
+    if base_pinned:  # the clamp holds only the rotation: the shaft force comes through the pin
+        r1[:2], r2[:2] = pin_force("O1"), pin_force("O2")
 
     def disp(tag: int) -> np.ndarray:
         return np.asarray(ops.nodeDisp(tag)[:2], dtype=float)
@@ -310,3 +333,52 @@ def build_and_solve(
         steps=steps,
         spring_readout_error=spread,
     )
+
+
+def _pin_forces_by_joint(result) -> dict[str, np.ndarray]:
+    """{joint: force of the pin on its forward link} from a FemResult or a StaticsResult
+    (same conventions): D_k, E_k, C_k and the shaft's pins O1, O2 on the base links."""
+    n = len(result.force_D)
+    out = {f"D{k}": result.force_D[k] for k in range(n)}
+    out.update({f"E{k}": result.force_E[k] for k in range(n)})
+    out.update({f"C{k}": result.force_C[k - 1] for k in range(1, n + 1)})
+    out.update({"O1": result.reaction_O[0], "O2": result.reaction_O[1]})
+    return out
+
+
+def solve_with_clearance(design: ScissorDesign, q1: float, q2: float, load=(0.0, 0.0),
+                         clearance: float | None = None, *,
+                         direction_tolerance: float = 1e-8,
+                         max_rounds: int = 15, **kwargs) -> tuple[FemResult, int]:
+    """The frame with a radial clearance ``clearance`` (m, default the design's) in every pin
+    and in both base bearings, every pin bearing: OpenSees' corotational solution, found
+    independently of mera's solver.
+
+    A bearing pin with clearance seats its forward link at ``Ga m`` from the pin, m the
+    direction opposite to the force the pin exerts on that link (the hole's wall touches the
+    pin where it is pushed). The directions are not known beforehand, so this is a fixed
+    point: start from the rigid statics' force directions (:mod:`mera.statics`), solve the
+    frame with those seats (``pin_offsets`` of :func:`build_and_solve`), take the new force
+    directions, and repeat until no direction changes by more than ``direction_tolerance``
+    (rad; a seat error of 1e-8 Ga).
+    Returns (the last solution, the number of frame solves). ``kwargs`` go to
+    :func:`build_and_solve` (``corotational=True`` and ``steps=20`` by default).
+    Raises ``RuntimeError`` if the directions do not settle in ``max_rounds`` solves.
+    """
+    from ..statics import solve_statics
+
+    ga = design.joints.clearance if clearance is None else float(clearance)
+    # under the large seat loads k Ga the displacement increments stall at 1e-13..1e-11 m:
+    # converge to 1e-10 m, 1e-5 of the clearance
+    kwargs = {"corotational": True, "steps": 20, "tolerance": 1e-10, **kwargs}
+    forces = _pin_forces_by_joint(solve_statics(design, float(q1), float(q2), load))
+    for rounds in range(1, max_rounds + 1):
+        seats = {j: -ga * f / np.linalg.norm(f) for j, f in forces.items()}
+        fem = build_and_solve(design, q1, q2, load, pin_offsets=seats, **kwargs)
+        forces = _pin_forces_by_joint(fem)
+        change = max(float(np.linalg.norm(-ga * f / np.linalg.norm(f) - seats[j])) / ga
+                     for j, f in forces.items())
+        if change < direction_tolerance:
+            return fem, rounds
+    raise RuntimeError(f"seat directions did not settle in {max_rounds} solves "
+                       f"(last change {change:.2e} rad) at q1={q1!r}, q2={q2!r}")
