@@ -207,12 +207,25 @@ def bench_nonlinear(plan: Plan, design, fem: bool) -> list[dict]:
     solver = FrameSolver(design)
     picks = np.unique(np.linspace(0, 99, plan.fem_corot_n).round().astype(int))
 
-    def fem_corot(load=(0.0, 0.0)):
-        from mera.oracle.opensees import build_and_solve
+    failures = {}
 
+    def fem_corot(load=(0.0, 0.0), ga=0.0):
+        """OpenSees corotational, posture by posture; with clearance the seated-pin model
+        (a fixed point of 3-4 frame solves per posture). Postures it cannot solve (past a
+        fold) count with the time they took."""
+        from mera.oracle.opensees import build_and_solve, solve_with_clearance
+
+        failed = 0
         for i in picks:
-            build_and_solve(design, q1[i], q2[i], load, corotational=True, steps=20,
-                            self_weight="nodal")
+            try:
+                if ga > 0:
+                    solve_with_clearance(design, q1[i], q2[i], load, ga, self_weight="nodal")
+                else:
+                    build_and_solve(design, q1[i], q2[i], load, corotational=True, steps=20,
+                                    self_weight="nodal")
+            except RuntimeError:
+                failed += 1
+        failures[(ga, load)] = failed
 
     out = []
     # the two target rows (self-weight), then the 1 kg payload for the record (no target)
@@ -221,8 +234,8 @@ def bench_nonlinear(plan: Plan, design, fem: bool) -> list[dict]:
             deform_nonlinear(design, q1, q2, load, ga, solver=solver)
 
         if fem:
-            t, t_fem = side_by_side(fast, lambda load=load: fem_corot(load), plan.repeats,
-                                    plan.base_repeats)
+            t, t_fem = side_by_side(fast, lambda load=load, ga=ga: fem_corot(load, ga),
+                                    plan.repeats, plan.base_repeats)
             t_fem *= 100 / len(picks)
         else:
             t, _ = side_by_side(fast, lambda: None, plan.repeats, 0)
@@ -230,18 +243,22 @@ def bench_nonlinear(plan: Plan, design, fem: bool) -> list[dict]:
         subset = "all 100 postures" if len(picks) == 100 else \
             f"{len(picks)} postures timed, scaled x{100 / len(picks):g}"
         payload = load[1] != 0
+        baseline = ("OpenSeesPy corotational, steps=20, one posture per call"
+                    + (f", pins seated in the {ga * 1e6:g} um clearance (solve_with_clearance)"
+                       if ga > 0 else "") + f" ({subset})")
+        failed = failures.get((ga, load), 0)
         out.append(record(
             f"nonlinear model, 100-point extension curve, Ga = {ga * 1e6:g} um"
             f"{', 1 kg tip load' if payload else ''} (deform_nonlinear, one batch)", 100, t,
-            f"OpenSeesPy corotational, steps=20, one posture per call, Ga = 0 ({subset})"
-            if fem else None, t_fem,
+            baseline if fem else None, t_fem,
             target=None if payload else
             "<= 0.3 s and >= 5x the FEM engine's corotational solution",
             met=None if payload else bool(t <= 0.3 and (t_fem is None or t_fem / t >= 5)),
             notes=("9.8 N tip load: the postures near the contracted end fold (no equilibrium) "
                    "and are decided by the gap continuation; " if payload else
-                   "self-weight only; ") + "extension_path(design, 100, cluster=True); the FEM "
-                  "model has no clearance, so its Ga = 0 run is the baseline"))
+                   "self-weight only; ") + "extension_path(design, 100, cluster=True)"
+                  + (f"; {failed} postures without an FEM solution (timed until they failed)"
+                     if failed else "")))
     return out
 
 

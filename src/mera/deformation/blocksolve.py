@@ -20,13 +20,26 @@ import numpy as np
 class BlockTridiagonal:
     """The block partition of a set of DOFs (each block contiguous in the given order)."""
 
-    def __init__(self, block_of_dof: np.ndarray):
-        """``block_of_dof``: (M,) block index of each DOF of the reduced system, nondecreasing."""
+    def __init__(self, block_of_dof: np.ndarray, pattern: np.ndarray | None = None):
+        """``block_of_dof``: (M,) block index of each DOF of the reduced system, nondecreasing.
+        ``pattern``: (M, M) bool, the entries that can be nonzero (default: all). Two
+        neighbouring segments couple only through the translations of their hinge pins, so
+        block i couples to just a few DOFs of block i + 1: with the pattern the elimination
+        carries only those columns (4 of 18 for the scissor), not the whole block."""
         block_of_dof = np.asarray(block_of_dof)
         if np.any(np.diff(block_of_dof) < 0):
             raise ValueError("blocks must be contiguous and ordered")
         edges = np.flatnonzero(np.diff(block_of_dof)) + 1
         self.slices = [slice(a, b) for a, b in zip(np.r_[0, edges], np.r_[edges, len(block_of_dof)])]
+        # coupled[i]: the DOFs of block i + 1 (local indices) that couple to block i
+        self.coupled = []
+        for si, sj in zip(self.slices[:-1], self.slices[1:]):
+            size = sj.stop - sj.start
+            if pattern is None:
+                self.coupled.append(np.arange(size))
+                continue
+            upper, lower = pattern[si, sj], pattern[sj, si]
+            self.coupled.append(np.flatnonzero(upper.any(axis=0) | lower.any(axis=1)))
 
     def check_structure(self, K: np.ndarray) -> float:
         """Largest |entry| outside the three block diagonals (0 for a valid partition)."""
@@ -48,22 +61,30 @@ class BlockTridiagonal:
         m = len(s)
         pivots = [K[:, s[0], s[0]]]
         reduced = [rhs[:, s[0]]]
-        # G_i = P_i^-1 C_i and y_i = P_i^-1 r_i from one solve per pivot, for
-        # [C_i | r_i]; the back substitution x_i = y_i - G_i x_{i+1} then needs no solve
+        # G_i = P_i^-1 C_i and y_i = P_i^-1 r_i from one solve per pivot for [C_i | r_i], C_i
+        # cut to the coupled columns c; the Schur update then touches only (c, c) of the next
+        # pivot, and the back substitution x_i = y_i - G_i x_{i+1}[c] needs no solve
         multipliers, partial = [], []
         for i in range(1, m):
-            lower = K[:, s[i], s[i - 1]]
-            upper = K[:, s[i - 1], s[i]]
+            c = self.coupled[i - 1] + s[i].start
+            lower = K[:, c, s[i - 1]]  # (B, |c|, block i - 1)
+            upper = K[:, s[i - 1], c]
             both = np.concatenate([upper, reduced[i - 1][..., None]], axis=-1)
             sol = np.linalg.solve(pivots[i - 1], both)
             multipliers.append(sol[..., :-1])
             partial.append(sol[..., -1])
-            pivots.append(K[:, s[i], s[i]] - lower @ sol[..., :-1])
-            reduced.append(rhs[:, s[i]] - (lower @ sol[..., -1:])[..., 0])
+            local = self.coupled[i - 1]
+            pivot = K[:, s[i], s[i]].copy()
+            pivot[:, local[:, None], local] -= lower @ sol[..., :-1]
+            pivots.append(pivot)
+            r = rhs[:, s[i]].copy()
+            r[:, local] -= (lower @ sol[..., -1:])[..., 0]
+            reduced.append(r)
         x = np.empty_like(rhs)
         x[:, s[-1]] = np.linalg.solve(pivots[-1], reduced[-1][..., None])[..., 0]
         for i in range(m - 2, -1, -1):
-            x[:, s[i]] = partial[i] - (multipliers[i] @ x[:, s[i + 1], None])[..., 0]
+            c = self.coupled[i] + s[i + 1].start
+            x[:, s[i]] = partial[i] - (multipliers[i] @ x[:, c, None])[..., 0]
         if not want_inertia:
             return x
         lowest = np.full(len(rhs), np.inf)

@@ -247,7 +247,9 @@ class FrameSolver:
         # scatter straight into the reduced (free x free) tangent: no copies per iteration
         self._assemble_free = self.frame.assemble_tangent.tocsc()[:, free_pairs].tocsr()
         segment_of_node = (self.frame.node_link // 2)
-        self.blocks = BlockTridiagonal(np.repeat(segment_of_node, 3)[self.free])
+        m = len(self.free)
+        pattern = (np.asarray(abs(self._assemble_free).sum(axis=0)).ravel() > 0).reshape(m, m)
+        self.blocks = BlockTridiagonal(np.repeat(segment_of_node, 3)[self.free], pattern)
 
     # ---- assembly ---------------------------------------------------------------------------
     def internal(self, X, u, gap, need_tangent=True, bilateral=False):
@@ -336,8 +338,9 @@ class FrameSolver:
             converged = todo[done]
             if not np.any(keep):
                 return converged, todo[:0]
-            todo, residual, K, norm = todo[keep], residual[keep], K[keep], norm[keep]
-            magnitude, energy0, Fa = magnitude[keep], energy0[keep], Fa[keep]
+            if not keep.all():  # (a full boolean index would copy K for nothing)
+                todo, residual, K, norm = todo[keep], residual[keep], K[keep], norm[keep]
+                magnitude, energy0, Fa = magnitude[keep], energy0[keep], Fa[keep]
             with np.errstate(all="ignore"):
                 step = -self._solve(K, residual)
             step = np.where(np.isfinite(step), step, 0.0)
@@ -404,6 +407,17 @@ class FrameSolver:
         return np.where(np.isfinite(du), du, 0.0)
 
     # ---- the bearing-pin Newton (pin forces as unknowns) ------------------------------------
+    def rigid_pin_forces(self, q1, q2, load) -> np.ndarray:
+        """The pins' forces of the rigid statics in this frame's pin order and sign (the
+        resisting force at the forward node, minus the force on the forward link), (B, P, 2)."""
+        st = solve_statics(self.design, q1, q2, load)
+        by_name = {"O1": st.reaction_O[:, 0], "O2": st.reaction_O[:, 1]}
+        for k in range(self.design.n):
+            by_name[f"D{k}"], by_name[f"E{k}"] = st.force_D[:, k], st.force_E[:, k]
+            by_name[f"C{k + 1}"] = st.force_C[:, k]
+        return -np.stack([by_name[name] for name in self.frame.pin_names], axis=1)
+
+
     def bearing_residual(self, X, u, force, F_ext, gap):
         """Residuals and tangent of the frame whose pins all bear, with the pin forces ``force``
         (B, P, 2) as unknowns beside ``u`` (see :func:`bearing_pin_compliance`).
@@ -447,7 +461,8 @@ class FrameSolver:
             keep = ~done & np.isfinite(norm)
             converged, todo = todo[done], todo[keep]
             if len(todo):
-                r2, K, rhs, H = r2[keep], K[keep], rhs[keep], H[keep]
+                if not keep.all():  # (a full boolean index would copy K for nothing)
+                    r2, K, rhs, H = r2[keep], K[keep], rhs[keep], H[keep]
                 du = np.zeros((len(todo), self.frame.n_dof))
                 with np.errstate(all="ignore"):
                     du[:, self.free] = self._solve(K, rhs)
@@ -505,8 +520,8 @@ class FrameSolver:
                              **merged)
 
     def _solve_bearing(self, q1, q2, load, clearance: float) -> FrameSolution:
-        """The fast path with clearance: the linear solution at Ga = 0 gives every pin's force,
-        then Newton on displacements and pin forces together opens all the gaps at once.
+        """The fast path with clearance: the rigid statics gives every pin's force, then Newton
+        on displacements and pin forces together opens all the gaps at once.
 
         Why: in the displacement form each bearing pin is a pendulum of length Ga, whose
         tangential stiffness |f|/Ga is tiny beside its radial k; a Newton step that rolls a
@@ -521,19 +536,17 @@ class FrameSolver:
         B = len(q1)
         F_full = self.external(load)
         u = np.zeros((B, self.frame.n_dof))
-        _, K, _ = self.internal(X, u, 0.0)
-        with np.errstate(all="ignore"):
-            u[:, self.free] = self._solve(K, F_full[:, self.free])
-        alive = np.all(np.isfinite(u), axis=1)
-        u[~alive] = 0.0
-        force = self.k_pin * pin_displacement(u, self.frame)
+        # the start: the undeformed frame carrying the rigid statics' pin forces (eqs. 5-15);
+        # the first Newton step is then the linear solution with every gap opened
+        force = self.rigid_pin_forces(q1, q2, load)
+        alive = np.all(np.isfinite(force), axis=(1, 2))
         ok, iterations = self._newton_bearing(X, u, force, F_full, clearance, alive)
         alive &= ok
         # Jumping to the full gap can land past a fold, on the snapped-through branch (a
         # segment beyond 180 deg). That is decided by following the gap open instead.
         nodes = X + u.reshape(B, -1, 3)[..., :2]
         alive &= ~(opening_angles(self.frame, nodes) >= np.pi).any(axis=1)
-        return self._finish(X, u, F_full, clearance, alive, np.zeros(B), iterations + 1)
+        return self._finish(X, u, F_full, clearance, alive, np.zeros(B), iterations)
 
     def _solve_once(self, q1, q2, load, clearance: float, load_steps: int, gap_steps: int):
         """The displacement path: load increments at Ga = 0, then gap increments."""

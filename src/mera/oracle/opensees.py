@@ -362,15 +362,18 @@ def solve_with_clearance(design: ScissorDesign, q1: float, q2: float, load=(0.0,
     directions, and repeat until no direction changes by more than ``direction_tolerance``
     (rad; a seat error of 1e-8 Ga).
     Returns (the last solution, the number of frame solves). ``kwargs`` go to
-    :func:`build_and_solve` (``corotational=True`` and ``steps=20`` by default).
+    :func:`build_and_solve` (by default ``corotational=True``, ``steps=20``,
+    ``pin_stiffness_factor=1e3``, ``tolerance=1e-10``).
     Raises ``RuntimeError`` if the directions do not settle in ``max_rounds`` solves.
     """
     from ..statics import solve_statics
 
     ga = design.joints.clearance if clearance is None else float(clearance)
     # under the large seat loads k Ga the displacement increments stall at 1e-13..1e-11 m:
-    # converge to 1e-10 m, 1e-5 of the clearance
-    kwargs = {"corotational": True, "steps": 20, "tolerance": 1e-10, **kwargs}
+    # converge to 1e-10 m, 1e-5 of the clearance; pins 1e3 E A / h stiff (mera's own
+    # stiffness; at 1e6 the seat loads k Ga are so large that Newton stalls in round-off)
+    kwargs = {"corotational": True, "steps": 20, "tolerance": 1e-10,
+              "pin_stiffness_factor": 1e3, **kwargs}
     forces = _pin_forces_by_joint(solve_statics(design, float(q1), float(q2), load))
     for rounds in range(1, max_rounds + 1):
         seats = {j: -ga * f / np.linalg.norm(f) for j, f in forces.items()}
