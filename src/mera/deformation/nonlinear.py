@@ -15,7 +15,7 @@ the physical law, and only for postures where some pin does not bear.
 
 Solution path, per posture (all postures of a batch iterate together):
 
-1. with clearance, the bearing pass: the linear solution at Ga = 0 gives every pin's force;
+1. with clearance, the bearing pass: the rigid statics (eqs. 5-15) gives every pin's force;
    then Newton on the displacements and the pin forces together opens every gap at once
    (:meth:`FrameSolver._solve_bearing`). Every pin of the statically determinate frame is
    loaded, so it bears and slides to the side its load pushes it to: the regime the paper's
@@ -527,10 +527,10 @@ class FrameSolver:
         tangential stiffness |f|/Ga is tiny beside its radial k; a Newton step that rolls a
         pin round its ring by dt then leaves a radial error ``k dt^2 / (2 Ga)``, and Newton
         crawls (about 20 iterations near the contracted posture). With the pin force as an
-        unknown the same nonlinearity is measured against |f|, and Newton converges in about
-        ten iterations without a line search. A posture this path cannot solve (a pin whose
-        force vanishes, an iteration that does not settle, a fold) goes down the displacement
-        path instead (:meth:`solve`).
+        unknown the same nonlinearity is measured against |f|, and Newton converges in 5-8
+        iterations for most postures (17 at worst on the prototype) without a line search. A
+        posture this path cannot solve (a pin whose force vanishes, an iteration that does not
+        settle, a fold) goes down the displacement path instead (:meth:`solve`).
         """
         X = self.frame.positions(q1, q2)
         B = len(q1)
