@@ -197,3 +197,24 @@ def test_a_burst_of_requests_is_answered_and_the_server_keeps_answering(proto):
         assert get(server.url, timeout=10)[0] == 200
         assert time.perf_counter() - t < 5
         assert server.proc.poll() is None
+
+
+def test_arm_with_the_designers_layer_1():
+    """The arm tab's layer-1 switch: the design dict replaces the scissor, the rest of the arm
+    stays; a design the arm cannot use is a MeraError naming the problem."""
+    from mera.app.arm_tab import arm_with_layer1, stowed
+    from mera.arm.design import resolve_arm
+    from mera.errors import MeraError
+
+    arm = resolve_arm("mera")
+    assert arm_with_layer1(arm, None) is arm
+    proto = resolve_design("iros2019")
+    mine = arm_with_layer1(arm, proto.to_dict())
+    assert mine.layer1.scissor == proto
+    assert mine.layer2 == arm.layer2 and mine.mount == arm.mount
+    q = stowed(mine)
+    assert np.degrees(q[2] - q[1]) == pytest.approx(proto.limits.max_base_angle_deg)
+    no_motor = proto.to_dict()
+    no_motor.pop("motors")
+    with pytest.raises(MeraError, match="continuous_torque"):
+        arm_with_layer1(arm, no_motor)

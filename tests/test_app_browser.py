@@ -197,3 +197,23 @@ def test_arm_tab_solves_plans_and_plays(page):
     page.wait_for_function("z => document.querySelector('#ik-solutions') !== null || "
                            "document.querySelector('#err-target').innerText.includes(z)",
                            arg=f"{float(z):.4g}")
+
+
+def test_arm_tab_takes_the_designers_design_as_layer_1(page):
+    """With the box ticked the arm's layer 1 is the Designer tab's design: here the bare
+    prototype, contracted to 170 deg when stowed. The planner then refuses to start, since that
+    layer locks under what it carries (the reason of the preset's 165 deg stopper)."""
+    page.click("#tab-arm")
+    page.wait_for_selector("#ik-solutions")
+    page.check("#in-arm-layer1 input[type=checkbox]")
+    page.wait_for_function(
+        "document.querySelector('#arm-layer1-note').innerText.includes('iros2019')")
+    page.wait_for_selector("#ik-solutions")
+    page.click("#plan-btn")
+    page.wait_for_function("document.querySelector('#err-plan').innerText.includes('locks')",
+                           timeout=40_000)
+    message = page.inner_text("#err-plan")
+    assert "start posture locks: layer 1" in message, message
+    # unticked, the arm's own layer 1 plans again
+    page.uncheck("#in-arm-layer1 input[type=checkbox]")
+    page.wait_for_function("document.querySelector('#arm-layer1-note').innerText === ''")

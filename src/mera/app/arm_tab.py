@@ -240,6 +240,10 @@ def layout(context) -> html.Div:
         html.H3("Scene"),
         html.Div(f"{sc.name} ({source}); arm {arm.name}; obstacles: {obstacles}; required "
                  f"clearance {sc.margin * 1e3:g} mm", className="note"),
+        dcc.Checklist(id="in-arm-layer1", value=[],
+                      options=[{"label": " layer 1: the design of the Designer tab (else the "
+                                f"arm's own, {arm.layer1.scissor.name})", "value": "designer"}]),
+        html.Div(id="arm-layer1-note", className="note"),
         html.H3("Target (world frame, m)"),
         _field("tx", "X", f"{target[0]:g}"),
         _field("ty", "Y", f"{target[1]:g}"),
@@ -272,6 +276,7 @@ def layout(context) -> html.Div:
     ])
     return html.Div(id="arm-tab", className="main", children=[
         controls, views,
+        dcc.Store(id="arm-layer1", data=None),
         dcc.Store(id="arm-solutions", data=None),
         dcc.Store(id="arm-plan", data=None),
         dcc.Store(id="arm-shown", data=stowed(arm).tolist()),
@@ -306,24 +311,59 @@ def _solutions_table(sol) -> html.Table:
     return html.Table(rows, id="ik-solutions")
 
 
+def arm_with_layer1(arm, layer1: dict | None):
+    """``arm`` with its layer-1 scissor replaced by the design dict ``layer1`` (None: as it
+    is); raises MeraError (DesignError) naming the problem."""
+    if not layer1:
+        return arm
+    from ..arm.design import arm_from_dict
+
+    data = arm.to_dict()
+    data["layer1"] = {**data["layer1"], "design": layer1}
+    return arm_from_dict(data, source="arm with the designer's layer 1")
+
+
 def register(app, context) -> None:
-    sc, arm, _ = context
+    sc, base_arm, _ = context
     if sc is None:
         return
-    start = stowed(arm)
+    arms: dict[str, object] = {}  # the arms of recent designer designs, by their JSON
+
+    def current(layer1):
+        """(arm, stowed posture) of a request: the scene's arm, or it with the designer's
+        design as layer 1."""
+        import json
+
+        key = json.dumps(layer1, sort_keys=True)
+        if key not in arms:
+            if len(arms) > 8:
+                arms.clear()
+            arms[key] = arm_with_layer1(base_arm, layer1)
+        a = arms[key]
+        return a, stowed(a)
+
+    @app.callback(
+        Output("arm-layer1", "data"), Output("arm-layer1-note", "children"),
+        Input("in-arm-layer1", "value"), Input("design", "data"),
+    )
+    def on_layer1(choice, design):
+        if "designer" not in (choice or []) or not design:
+            return None, ""
+        return design, f"layer 1 is the designer's {design.get('name', 'design')}"
 
     @app.callback(
         Output("arm-solutions", "data"), Output("in-solution", "options"),
         Output("in-solution", "value"), Output("ik-table", "children"),
         Output("err-target", "children"),
         Input("in-tx", "value"), Input("in-ty", "value"), Input("in-tz", "value"),
-        Input("in-approach", "value"),
+        Input("in-approach", "value"), Input("arm-layer1", "data"),
     )
-    def on_target(tx, ty, tz, approach):
+    def on_target(tx, ty, tz, approach, layer1):
         from . import compute
         from ..arm.ik import solve_arm_ik
 
         try:
+            arm, start = current(layer1)
             t = _target(tx, ty, tz)
             with compute.slot():
                 sol = solve_arm_ik(arm, t, approach or "any", sc, count=5, start=start)
@@ -339,14 +379,16 @@ def register(app, context) -> None:
 
     @app.callback(
         Output("in-tx", "value"), Output("in-ty", "value"), Output("in-tz", "value"),
-        Input("fig-arm", "clickData"), State("arm-shown", "data"), prevent_initial_call=True,
+        Input("fig-arm", "clickData"), State("arm-shown", "data"), State("arm-layer1", "data"),
+        prevent_initial_call=True,
     )
-    def on_click(click, shown):
+    def on_click(click, shown, layer1):
         try:
+            arm, start = current(layer1)
             point = click["points"][0]
             r, z = float(point["x"]), float(point["y"])
             w = click_to_world(arm, sc, shown or start, r, z)
-        except (KeyError, IndexError, TypeError, ValueError):
+        except (KeyError, IndexError, TypeError, ValueError, MeraError):
             raise PreventUpdate from None
         return f"{w[0]:.3f}", f"{w[1]:.3f}", f"{w[2]:.3f}"
 
@@ -355,10 +397,10 @@ def register(app, context) -> None:
         Output("arm-interval", "n_intervals"), Output("plan-status", "children"),
         Output("err-plan", "children"),
         Input("plan-btn", "n_clicks"), State("arm-solutions", "data"),
-        State("in-solution", "value"), prevent_initial_call=True,
+        State("in-solution", "value"), State("arm-layer1", "data"), prevent_initial_call=True,
         running=[(Output("plan-btn", "disabled"), True, False)],
     )
-    def on_plan(n_clicks, solutions, index):
+    def on_plan(n_clicks, solutions, index, layer1):
         from ..arm.planning import plan_motion
         from ..arm.trajectory import time_parametrize
 
@@ -369,6 +411,7 @@ def register(app, context) -> None:
         if not _plan_lock.acquire(blocking=False):
             return no_update, no_update, no_update, "", "busy: another motion is being planned"
         try:
+            arm, start = current(layer1)
             goal = np.asarray(solutions["joints"][int(index)], dtype=float)
             plan = plan_motion(arm, sc, start, goal, time_limit=PLAN_TIME,
                                attempts=PLAN_ATTEMPTS)
@@ -414,10 +457,12 @@ def register(app, context) -> None:
         Output("arm-interval", "disabled", allow_duplicate=True),
         Input("arm-interval", "n_intervals"), Input("in-solution", "value"),
         Input("arm-solutions", "data"), State("arm-plan", "data"),
-        State("arm-interval", "disabled"), prevent_initial_call=True,
+        State("arm-interval", "disabled"), State("arm-layer1", "data"),
+        prevent_initial_call=True,
     )
-    def on_frame(n, index, solutions, plan, disabled):
+    def on_frame(n, index, solutions, plan, disabled, layer1):
         try:
+            arm, start = current(layer1)
             target = solutions["target"] if solutions else None
             trigger = ctx.triggered_id
             if trigger == "arm-interval" and plan and not disabled:
