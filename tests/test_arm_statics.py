@@ -87,3 +87,21 @@ def test_nonlinear_margins_accept_a_hanging_layer_two():
         margin = np.asarray(arm_statics(arm, joints, deformation=model).singularity_margin)
         assert np.all(np.isfinite(margin))
         np.testing.assert_allclose(margin, rigid, atol=math.radians(1.0))
+
+
+def test_a_one_segment_layer_that_locks_has_no_margin():
+    """A layer of one segment has no crossing opening angle: its deformed margin is the base
+    angle's, but 0 where its frame has no equilibrium (the planner's lock check relies on it)."""
+    from mera.arm.statics import _deformed_margin
+    from mera.deformation.nonlinear import deform_nonlinear
+    from mera.design import resolve_design
+
+    one = resolve_design("iros2019").with_changes(scissor={"segments": 1})
+    q1 = np.radians(np.array([1.0, 30.0]))
+    q2 = np.radians(np.array([179.0, 150.0]))
+    load = np.array([[0.0, -9.8], [0.0, -9.8]])
+    closed = deform_nonlinear(one, q1, q2, load).closed
+    margin = _deformed_margin(one, q1, q2, load, "nonlinear")
+    assert not closed[0] and closed[1]
+    assert margin[0] == 0.0
+    assert margin[1] == pytest.approx(np.pi - (q2[1] - q1[1]))

@@ -535,3 +535,19 @@ def test_largest_stopper_is_the_edge_of_extending(proto):
     heavy = (0.0, -2 * 9.80665)
     assert largest_stopper(proto, heavy, ga, points=POINTS) is None
     assert "no contracted angle" in standard_solutions(proto, heavy, points=POINTS)[1].change
+
+
+def test_stopper_never_widens_the_design(capsys):
+    """A stopper only narrows the range: with no extending angle the fallback stays within the
+    design's own limit, and `--stopper` above the limit is a user error."""
+    from conftest import assert_user_error, run_cli
+
+    narrow = resolve_design("iros2019").with_changes(limits={"max_base_angle_deg": 110.0})
+    heavy = (0.0, -400.0)
+    sols = standard_solutions(narrow, heavy, points=3)
+    stopper = sols[1].design.limits.max_base_angle_deg
+    assert stopper <= narrow.limits.max_base_angle_deg
+    assert "no contracted angle" in sols[1].change
+    assert stroke(sols[1].design)[2] <= stroke(narrow)[2] + 1e-12
+    line = assert_user_error(*run_cli(capsys, "solutions", "-d", "iros2019", "--stopper", "175"))
+    assert "--stopper" in line

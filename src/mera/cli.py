@@ -548,7 +548,7 @@ def singularity(
     what = ("motor torque (holding + joint friction)"
             if run.design.joints.friction_coefficient > 0 else "holding torque")
     typer.echo(
-        f"  peak {what} {peak:.3f} N·m (rigid {data['peak_rigid_torque']:.3f})"
+        f"  peak {what} {peak:.3f} N·m (rigid holding {data['peak_rigid_torque']:.3f})"
         if peak is not None else "  no posture solved"
     )
     if allowed is not None:

@@ -337,6 +337,8 @@ def plan_cmd(scene: Annotated[Path, typer.Option("--scene", help="Scene TOML fil
                                lock_model=lock_check)
             break
         except MeraError as err:
+            if str(err).startswith("the start posture"):
+                raise  # no other goal can help
             errors.append(str(err))
     if plan is None:
         raise MeraError(f"no motion to any of the {len(sol.joints)} IK solutions: {errors[-1]}")

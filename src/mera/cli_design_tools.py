@@ -139,9 +139,11 @@ def solutions(
     w = _load(load)
     if not 2 <= points <= 5000:
         raise MeraError("--points: need 2 to 5000 postures")
-    if stopper is not None and not d.limits.min_base_angle_deg < stopper < 180:
+    if stopper is not None and not (d.limits.min_base_angle_deg < stopper
+                                    <= d.limits.max_base_angle_deg):
         raise MeraError(f"--stopper: {stopper:g} is outside ({d.limits.min_base_angle_deg:g}, "
-                        "180) deg")
+                        f"{d.limits.max_base_angle_deg:g}] deg (a stopper can only narrow the "
+                        "design's range)")
     ga = _clearance(d, clearance)
     rows = evaluate_solutions(
         standard_solutions(d, w, stopper_deg=stopper, clearance=ga, points=points), w, ga, points)

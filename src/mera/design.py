@@ -133,8 +133,9 @@ class Joints(_Table):
     # Coulomb friction in every pin and base bearing (mera.friction): moment mu r |F| against
     # the relative rotation. The paper is silent; 0 (the default) leaves every torque as the
     # paper's. Ball bearings referred to the bore: mu ~ 0.0015; plain bushings 0.1-0.2.
-    friction_coefficient: _NonNegative = 0.0
-    pin_radius: _Positive = 0.004  # m, the radius the friction acts at (bore radius)
+    friction_coefficient: Annotated[float, Field(ge=0, le=1, allow_inf_nan=False)] = 0.0
+    # m, the radius the friction acts at (bore radius); a pin wider than 0.1 m is a typo
+    pin_radius: Annotated[float, Field(gt=0, le=0.1, allow_inf_nan=False)] = 0.004
 
 
 class Motors(_Table):

@@ -73,10 +73,10 @@ def largest_stopper(design: ScissorDesign, load=(0.0, 0.0), clearance: float | N
                        clearance, points, reserve)
 
     top = design.limits.max_base_angle_deg
-    low = max(lowest_deg, design.limits.min_base_angle_deg + resolution_deg)
     if ok(top):
         return top
     # candidates on the resolution grid below the design's limit, searched by bisection
+    low = _search_floor(design, lowest_deg, resolution_deg)
     grid = low + resolution_deg * np.arange(max(0, math.ceil((top - low) / resolution_deg)))
     if len(grid) == 0 or not ok(float(grid[0])):
         return None
@@ -87,6 +87,13 @@ def largest_stopper(design: ScissorDesign, load=(0.0, 0.0), clearance: float | N
     return float(grid[good])
 
 
+def _search_floor(design: ScissorDesign, lowest_deg: float, resolution_deg: float) -> float:
+    """The smallest stopper angle :func:`largest_stopper` tries, deg: ``lowest_deg``, but never
+    at or below the extended limit, nor above the design's own contracted limit."""
+    floor = design.limits.min_base_angle_deg + resolution_deg
+    return max(floor, min(lowest_deg, design.limits.max_base_angle_deg))
+
+
 def standard_solutions(design: ScissorDesign, load=(0.0, 0.0), stopper_deg: float | None = None,
                        stiffer_section: dict[str, float] | None = None,
                        preloaded_clearance: float = 1e-6,
@@ -94,17 +101,21 @@ def standard_solutions(design: ScissorDesign, load=(0.0, 0.0), stopper_deg: floa
                        points: int = 15, reserve: float = 0.0) -> list[Solution]:
     """The baseline and five fixes: (a) a stopper at ``stopper_deg``, by default the largest
     angle that extends under ``load``, ``clearance``, ``points`` and ``reserve``
-    (:func:`largest_stopper`; 160 deg if no angle down to 120 deg extends); (b) a stiffer,
+    (:func:`largest_stopper`; the lowest angle it tries, 120 deg, if none extends); (b) a stiffer,
     larger section (default 25 x 25 mm tube, 2 mm wall); (c) preloaded bearings
     (``preloaded_clearance``); (d) an assist spring sized by :func:`size_assist_spring`; (e)
     non-uniform segments whose half-links taper by ``taper`` from base to tip at the same total
     length."""
     if stopper_deg is None:
         best = largest_stopper(design, load, clearance, points, reserve)
-        stopper_deg, stopper_change = (
-            (160.0, "a stopper at 160°: no contracted angle down to 120° extends")
-            if best is None else
-            (best, f"a stopper at {best:g}°, the largest contracted angle that extends (0.5° steps)"))
+        if best is None:  # shown at the lowest angle tried: no stopper down to it helps
+            stopper_deg = _search_floor(design, 120.0, 0.5)
+            stopper_change = (f"a stopper at {stopper_deg:g}°: no contracted angle down to "
+                              f"{stopper_deg:g}° extends")
+        else:
+            stopper_deg = best
+            stopper_change = (f"a stopper at {best:g}°, the largest contracted angle that "
+                              "extends (0.5° steps)")
     else:
         stopper_change = f"a stopper keeps the base angle below {stopper_deg:g}°"
     section = stiffer_section or {"outer_width": 0.025, "outer_height": 0.025,

@@ -155,7 +155,7 @@ def _deformed_margin(design: ScissorDesign, q1, q2, load, model: str) -> np.ndar
 
         res = deform_nonlinear(design, q1, q2, load)
     if design.n < 2:  # no crossing segment: the base angle is the only opening angle
-        return np.pi - (np.asarray(q2) - np.asarray(q1))
+        return np.where(res.closed, np.pi - (np.asarray(q2) - np.asarray(q1)), 0.0)
     angles = res.opening_angle
     opening = np.where(np.isfinite(angles), angles, -np.inf).max(axis=-1)  # NaN: no equilibrium
     return np.where(res.closed & np.isfinite(opening), np.pi - opening, 0.0)
