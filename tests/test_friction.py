@@ -102,3 +102,30 @@ def test_the_verdict_counts_friction_while_extending():
         expected = np.abs(r.torque + friction_torques(d, r.q1, r.q2, (0.0, -9.8))).max()
         assert v.peak_torque == pytest.approx(expected, rel=1e-12)
         assert 0 < v.peak_torque / base - 1 < at_most
+
+
+def test_extend_and_statics_report_the_friction(capsys, tmp_path):
+    """`mera extend --json` adds, at each posture, the friction that `mera statics --json`
+    reports for extending at that posture; without friction the two torques are equal."""
+    import json
+
+    from conftest import run_cli
+
+    path = tmp_path / "bushings.toml"
+    path.write_text(resolve_design("iros2019").with_changes(
+        name="bushings", joints={"friction_coefficient": 0.15}).to_toml())
+    code, out, _ = run_cli(capsys, "extend", "--design", str(path), "--load", "0", "-9.8",
+                           "--clearance", "0", "--points", "3", "--json")
+    assert code == 0
+    steps = json.loads(out)["steps"]
+    for st_ in steps:
+        code, out, _ = run_cli(capsys, "statics", "--design", str(path), "--q1",
+                               repr(st_["q1_deg"]), "--q2", repr(st_["q2_deg"]),
+                               "--load", "0", "-9.8", "--json")
+        fric = json.loads(out)["friction_torque_extending"]
+        assert np.allclose(np.subtract(st_["extending_torque"], st_["motor_torque"]), fric,
+                           rtol=1e-9, atol=1e-12)
+        assert np.abs(fric).max() > 0.1
+    code, out, _ = run_cli(capsys, "extend", "--design", "iros2019", "--points", "3", "--json")
+    for st_ in json.loads(out)["steps"]:
+        assert st_["extending_torque"] == st_["motor_torque"]

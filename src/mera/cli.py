@@ -465,13 +465,16 @@ def extend(
     json_out: JsonOpt = False,
 ) -> None:
     """Simulate the extension from the contracted posture: opening angles, holding torque
-    (rigid and deformed) against the motor limit, and the lost motion from clearance."""
+    (rigid and deformed; with joint friction also the torque to extend) against the motor
+    limit, and the lost motion from clearance."""
     _check_figure_path(plot)
     run = _run_extension(design, load, clearance, points, model)
     if plot is not None:
         from .plotting import extension_figure, save_figure
 
         save_figure(extension_figure(run), plot)
+    friction = run.friction_torque  # zero without a friction coefficient
+    with_friction = run.design.joints.friction_coefficient > 0
     steps = []
     for i in range(points):
         steps.append({
@@ -482,6 +485,8 @@ def extend(
             "solved": bool(run.solved[i]),
             "rigid_motor_torque": run.rigid_torque[i],
             "motor_torque": run.torque[i],
+            "friction_torque": friction[i],
+            "extending_torque": run.torque[i] + friction[i],
             "opening_angle_deg": np.degrees(run.result.opening_angle[i]),
             "tip_displacement": run.result.tip_displacement[i],
             "lost_motion": run.lost_motion[i],
@@ -505,10 +510,13 @@ def extend(
     for st in steps:
         rows.append([
             st["base_angle_deg"], st["length"], float(st["rigid_motor_torque"][0]),
-            float(st["motor_torque"][0]), float(np.nanmax(st["opening_angle_deg"])) if st["solved"] else math.nan,
+            float(st["motor_torque"][0]),
+            *([float(st["extending_torque"][0])] if with_friction else []),
+            float(np.nanmax(st["opening_angle_deg"])) if st["solved"] else math.nan,
             float(st["lost_motion"][1] * 1e3), "yes" if st["solved"] else "NO EQUILIBRIUM",
         ])
     typer.echo(table(rows, ["Δ (deg)", "length (m)", "τ1 rigid", "τ1 deformed",
+                            *(["τ1 extending (+ friction)"] if with_friction else []),
                             "max opening (deg)", "lost motion y (mm)", "equilibrium"]))
 
 
