@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 from hypothesis import strategies as st
@@ -71,6 +73,26 @@ def assert_user_error(code: int, out: str, err: str) -> str:
     assert lines[0].startswith("error: ")
     assert "Traceback" not in err and "Traceback" not in out
     return lines[0]
+
+
+def rigid_linked(lengths):
+    """Near-rigid links (E = 1e30) with joint parts everywhere: every pin loaded, the linear
+    regime of the unit-load theorem for small clearances."""
+    return make_design(lengths, youngs=1e30, outer=0.02, center=0.01, tip=0.05)
+
+
+def assert_paper_clearance_obeys_unit_load(design, q1d, q2d, gaps):
+    """The paper model's tip displacement with the clearances ``gaps`` (one value or per
+    joint) equals the unit-load theorem's, at (q1d, q2d) deg under a (1.5, -9.8) N load."""
+    from mera.deformation import deform_paper
+
+    q1, q2 = math.radians(q1d), math.radians(q2d)
+    W = np.array([1.5, -9.8])
+    moved = deform_paper(design, q1, q2, W, clearance=gaps)
+    assert moved.closed
+    expected = unit_load_clearance_displacement(design, q1, q2, W, gaps)
+    for axis in (0, 1):
+        assert moved.tip_displacement[axis] == pytest.approx(expected[axis], rel=1e-5, abs=1e-15)
 
 
 def weightless(design):

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from conftest import make_design, unit_load_clearance_displacement
+from conftest import assert_paper_clearance_obeys_unit_load, rigid_linked
 from mera.batch import evaluate, load_npz, save_npz
 from mera.deformation import deform_paper
 from mera.deformation.paper import uniform_clearance
@@ -160,19 +160,13 @@ def test_per_joint_clearance_arrays_broadcast_per_posture(proto):
 def test_per_joint_clearance_obeys_unit_load_theorem(q1d, q2d, lengths):
     """As test_clearance_field_obeys_unit_load_theorem, with a different small gap at every pin:
     e . d_tip = -sum_j F_unit_j . g_j, each loaded pin taking up its own gap along its force."""
-    design = make_design(lengths, youngs=1e30, outer=0.02, center=0.01, tip=0.05)
+    design = rigid_linked(lengths)
     n = design.n
     rng = np.random.default_rng(int(q1d * 10 + len(lengths)))
     gaps = {"O": rng.uniform(0.5e-9, 1.5e-9, 2), "D": rng.uniform(0.5e-9, 1.5e-9, n),
             "E": rng.uniform(0.5e-9, 1.5e-9, n), "C": rng.uniform(0.5e-9, 1.5e-9, n)}
     assert len({*np.concatenate(list(gaps.values()))}) == 3 * n + 2  # all different
-    q1, q2 = math.radians(q1d), math.radians(q2d)
-    W = np.array([1.5, -9.8])
-    moved = deform_paper(design, q1, q2, W, clearance=gaps)
-    assert moved.closed
-    expected = unit_load_clearance_displacement(design, q1, q2, W, gaps)
-    for axis in (0, 1):
-        assert moved.tip_displacement[axis] == pytest.approx(expected[axis], rel=1e-5, abs=1e-15)
+    assert_paper_clearance_obeys_unit_load(design, q1d, q2d, gaps)
 
 
 # ---- Monte Carlo -----------------------------------------------------------------------------

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from conftest import make_design, unit_load_clearance_displacement, weightless
+from conftest import assert_paper_clearance_obeys_unit_load, make_design, rigid_linked, weightless
 from mera.deformation import deform_paper
 from mera.deformation.paper import (
     cantilever_deflection,
@@ -28,15 +28,7 @@ def test_clearance_field_obeys_unit_load_theorem(q1d, q2d, lengths):
     """Rigid links, small clearance: e . d_tip = -sum_j F_unit_j . g_j over every pin
     (g_j: forward link relative to back link; shaft reactions at O), the linear regime in which
     each loaded pin takes up Ga along its force."""
-    ga = 1e-9
-    design = make_design(lengths, youngs=1e30, outer=0.02, center=0.01, tip=0.05)
-    q1, q2 = math.radians(q1d), math.radians(q2d)
-    W = np.array([1.5, -9.8])
-    moved = deform_paper(design, q1, q2, W, clearance=ga)
-    assert moved.closed
-    expected = unit_load_clearance_displacement(design, q1, q2, W, ga)
-    for axis in (0, 1):
-        assert moved.tip_displacement[axis] == pytest.approx(expected[axis], rel=1e-5, abs=1e-15)
+    assert_paper_clearance_obeys_unit_load(rigid_linked(lengths), q1d, q2d, 1e-9)
 
 
 @pytest.mark.parametrize("q1d,q2d", POSTURES)

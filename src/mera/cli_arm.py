@@ -316,7 +316,7 @@ def plan_cmd(scene: Annotated[Path, typer.Option("--scene", help="Scene TOML fil
     that no layer locks on (the deformed frame with clearance, under the load it carries)."""
     from .arm.ik import solve_arm_ik
     from .arm.kinematics import JOINT_NAMES
-    from .arm.planning import LOCK_MODELS, plan_motion
+    from .arm.planning import LOCK_MODELS, check_endpoint, plan_motion
     from .arm.statics import arm_statics
     from .arm.trajectory import layer_rates, time_parametrize
 
@@ -329,6 +329,7 @@ def plan_cmd(scene: Annotated[Path, typer.Option("--scene", help="Scene TOML fil
     a, sc = _context(arm, scene, vehicle)
     t, app = _target(target, sc, approach)
     start = np.array([a.stowed_joints[k] for k in JOINT_NAMES])
+    check_endpoint(a, sc, start, "start", lock_check)  # no goal helps a start that fails
     sol = solve_arm_ik(a, t, app, sc, count=5, start=start)
     plan, errors = None, []
     for i in range(len(sol.joints)):  # the best-ranked solution that the planner can reach
@@ -337,8 +338,6 @@ def plan_cmd(scene: Annotated[Path, typer.Option("--scene", help="Scene TOML fil
                                lock_model=lock_check)
             break
         except MeraError as err:
-            if str(err).startswith("the start posture"):
-                raise  # no other goal can help
             errors.append(str(err))
     if plan is None:
         raise MeraError(f"no motion to any of the {len(sol.joints)} IK solutions: {errors[-1]}")

@@ -320,19 +320,25 @@ def load_design(path: str | Path) -> ScissorDesign:
     return design_from_dict(read_toml(path), source=str(path))
 
 
+def resolve_named(spec, kind: type, presets: dict, from_dict, load, what: str,
+                  preset_source: str):
+    """A ``kind`` object, a preset name of ``presets`` or a TOML path -> a ``kind`` object:
+    the one rule for designs and arms (``from_dict(data, source=...)``, ``load(path)``)."""
+    if isinstance(spec, kind):
+        return spec
+    text = str(spec)
+    if text in presets:
+        return from_dict(presets[text], source=f"{preset_source} {text}")
+    path = Path(text)
+    if path.suffix == ".toml" or path.exists():
+        return load(path)
+    raise DesignError(f"unknown {what} {text!r}: not a preset ({', '.join(sorted(presets))}) "
+                      "nor a TOML file")
+
+
 def resolve_design(spec: str | Path | ScissorDesign) -> ScissorDesign:
     """A preset name, a TOML path, or a design object -> a design."""
     from .presets import PRESETS
 
-    if isinstance(spec, ScissorDesign):
-        return spec
-    spec_str = str(spec)
-    if spec_str in PRESETS:
-        return design_from_dict(PRESETS[spec_str], source=f"preset {spec_str}")
-    path = Path(spec_str)
-    if path.suffix == ".toml" or path.exists():
-        return load_design(path)
-    raise DesignError(
-        f"unknown design {spec_str!r}: not a preset ({', '.join(sorted(PRESETS))}) "
-        "nor a TOML file"
-    )
+    return resolve_named(spec, ScissorDesign, PRESETS, design_from_dict, load_design,
+                         "design", "preset")

@@ -52,10 +52,14 @@ def friction_torques(design: ScissorDesign, q1, q2, load=(0.0, 0.0), rates=EXTEN
     motor rates ``rates`` (B + (2,) or a pair; only their signs matter) from the posture
     (q1, q2) under the tip ``load`` (module notes). Zero when the design's
     ``friction_coefficient`` is 0 or a motor is at rest on a joint's rate."""
-    statics = solve_statics(design, q1, q2, load) if statics is None else statics
     mu_r = design.joints.friction_coefficient * design.joints.pin_radius
-    pins, bearings = joint_force_magnitudes(statics)
     w = np.asarray(rates, dtype=float)
+    if mu_r == 0:  # the paper's frictionless joints: no statics needed
+        shape = np.broadcast_shapes(np.shape(q1), np.shape(q2), np.shape(load)[:-1],
+                                    w.shape[:-1])
+        return np.zeros(shape + (2,))
+    statics = solve_statics(design, q1, q2, load) if statics is None else statics
+    pins, bearings = joint_force_magnitudes(statics)
     w1, w2 = w[..., 0], w[..., 1]
     s = np.sign(w2 - w1)
     scissor = mu_r * pins * s

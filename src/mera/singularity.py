@@ -17,6 +17,7 @@ path from the contracted end and reports the first thing that stops the arm:
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Any
 
 import numpy as np
@@ -84,7 +85,7 @@ class ExtensionRun:
         """Motor torques holding the deformed frame, N m, (P, 2)."""
         return self._motor_share(self.result.motor_torque)
 
-    @property
+    @cached_property
     def friction_torque(self) -> np.ndarray:
         """What the joints' Coulomb friction adds to the motor torques while the arm extends,
         N m, (P, 2) (:mod:`mera.friction`; zero without a friction coefficient)."""

@@ -68,6 +68,7 @@ from ..design import (
     design_from_dict,
     read_toml,
     resolve_design,
+    resolve_named,
 )
 from ..errors import DesignError
 from ..presets import IROS2019
@@ -346,13 +347,5 @@ def load_arm(path: str | Path) -> ArmDesign:
 
 def resolve_arm(spec: str | Path | ArmDesign) -> ArmDesign:
     """A preset name, a TOML path, or an arm object -> an arm."""
-    if isinstance(spec, ArmDesign):
-        return spec
-    text = str(spec)
-    if text in ARM_PRESETS:
-        return arm_from_dict(ARM_PRESETS[text], source=f"arm preset {text}")
-    path = Path(text)
-    if path.suffix == ".toml" or path.exists():
-        return load_arm(path)
-    raise DesignError(f"unknown arm {text!r}: not a preset ({', '.join(sorted(ARM_PRESETS))}) "
-                      "nor a TOML file")
+    return resolve_named(spec, ArmDesign, ARM_PRESETS, arm_from_dict, load_arm, "arm",
+                         "arm preset")

@@ -202,26 +202,33 @@ def _ompl_plan(arm, scene, start, goal, resolution, time_limit, seed):
     return np.array([to_array(s) for s in path.getStates()])
 
 
+def check_endpoint(arm: ArmDesign, scene: Scene, q, label: str,
+                   lock_model: str = "nonlinear") -> None:
+    """Raise MeraError naming the problem if the posture ``q`` (the ``label`` of a motion:
+    start or goal) is invalid, or locks under ``lock_model`` (nonlinear, paper or none)."""
+    if lock_model not in LOCK_MODELS:
+        raise MeraError(f"unknown lock model {lock_model!r}: use {', '.join(LOCK_MODELS)}")
+    q = np.asarray(q, dtype=float)
+    if not validity(arm, scene, q[None])[0]:
+        raise MeraError(f"the {label} posture is not valid: {explain_invalid(arm, scene, q)}")
+    if lock_model != "none":
+        margins = lock_margins(arm, q, lock_model)
+        if not (margins > 0).all():
+            raise MeraError(f"the {label} posture locks: {describe_lock(arm, margins, lock_model)}")
+
+
 def plan_motion(arm: ArmDesign, scene: Scene, start, goal, *, time_limit: float = 10.0,
                 seed: int = 1, plan_resolution: float = 0.03,
                 check_resolution: float | None = None, attempts: int = 3,
                 lock_model: str = "nonlinear", lock_resolution: float = 0.05) -> Plan:
     """A collision-free path from ``start`` to ``goal`` (joints, rad) that no layer locks on
     (``lock_model``: nonlinear, paper or none); raise MeraError if the start or the goal is
-    invalid or locks, or no path is found within ``time_limit`` (s) per attempt."""
-    if lock_model not in LOCK_MODELS:
-        raise MeraError(f"unknown lock model {lock_model!r}: use {', '.join(LOCK_MODELS)}")
+    invalid or locks (:func:`check_endpoint`), or no path is found within ``time_limit`` (s)
+    per attempt."""
     start, goal = np.asarray(start, dtype=float), np.asarray(goal, dtype=float)
     fine = default_check_resolution(arm) if check_resolution is None else float(check_resolution)
-    for label, q in (("start", start), ("goal", goal)):
-        if not validity(arm, scene, q[None])[0]:
-            raise MeraError(f"the {label} posture is not valid: {explain_invalid(arm, scene, q)}")
-    checks_lock = lock_model != "none"
-    if checks_lock:
-        ends = lock_margins(arm, np.stack([start, goal]), lock_model)
-        for label, margins in zip(("start", "goal"), ends):
-            if not (margins > 0).all():
-                raise MeraError(f"the {label} posture locks: {describe_lock(arm, margins, lock_model)}")
+    check_endpoint(arm, scene, start, "start", lock_model)
+    check_endpoint(arm, scene, goal, "goal", lock_model)
     res = max(plan_resolution, fine)
     locked = None
     for attempt in range(1, attempts + 1):
@@ -232,14 +239,14 @@ def plan_motion(arm: ArmDesign, scene: Scene, start, goal, *, time_limit: float 
             dense = densify(arm, waypoints, fine)
             if validity(arm, scene, dense).all():
                 margin = None
-                if checks_lock:
+                if lock_model != "none":
                     coarse = densify(arm, waypoints, max(lock_resolution, fine))
                     margins = lock_margins(arm, coarse, lock_model)
                     bad = ~(margins > 0).all(axis=-1)
                     if bad.any():
                         locked = (coarse[bad.argmax()], margins[bad.argmax()])
-                        res = max(0.5 * res, fine)
                         seed += 1  # another tree, not the same path again
+                        res = max(0.5 * res, fine)
                         continue
                     margin = margins.min(axis=0)
                 return Plan(waypoints=waypoints, checked=dense, check_resolution=fine,
@@ -250,7 +257,7 @@ def plan_motion(arm: ArmDesign, scene: Scene, start, goal, *, time_limit: float 
         q, margins = locked
         raise MeraError(
             f"every motion found in {attempts} attempts passes a posture that locks ("
-            + ", ".join(f"{np.degrees(v):.1f}" for v in q) + f" deg): "
+            + ", ".join(f"{np.degrees(v):.1f}" for v in q) + " deg): "
             + describe_lock(arm, margins, lock_model))
     raise MeraError(f"no collision-free motion found in {attempts} attempts of {time_limit:g} s "
                     "(RRT-Connect); try a longer --time-limit or another IK solution")

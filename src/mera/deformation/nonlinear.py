@@ -494,15 +494,12 @@ class FrameSolver:
             result = self._solve_once(q1, q2, load, clearance, load_steps, gap_steps)
         if retry_steps <= max(load_steps, gap_steps):
             return result
+        # Only a failure in the load ramp (load factor < 1) is worth a finer solve now: with
+        # clearance the gap phase already had retry_steps increments, and without clearance a
+        # failure at the full load would be solved again identically.
         failed = np.flatnonzero(~result.converged)
-        # refine only the phase that failed: the load ramp (load factor < 1) or the gap opening
-        in_load = result.load_factor[failed] < 1
-        result = self._retry(result, q1, q2, load, clearance, (retry_steps, retry_steps),
-                             failed[in_load])
-        if clearance > 0:  # the gap phase already had retry_steps increments
-            return result
-        return self._retry(result, q1, q2, load, clearance, (load_steps, retry_steps),
-                           failed[~in_load])
+        in_load = failed[result.load_factor[failed] < 1]
+        return self._retry(result, q1, q2, load, clearance, (retry_steps, retry_steps), in_load)
 
     def _retry(self, result: FrameSolution, q1, q2, load, clearance, steps, subset=None):
         """``result`` with the postures ``subset`` (default: those not converged) solved again
