@@ -7,7 +7,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from conftest import designs, loads, make_design, postures
@@ -30,9 +30,11 @@ def _link_angles(design, q1, q2):
     return base, a, b
 
 
-def _dissipation(design, q1, q2, load, w, h=1e-7):
+def _dissipation(design, q1, q2, load, w):
     """Power dissipated by the joints, W, at motor rates w: each joint's |F| from the statics
-    times its relative rotation rate from finite differences of the link angles."""
+    times its relative rotation rate from finite differences of the link angles (a step of
+    1e-6 rad for the faster motor, whatever the rates' size, so round-off stays at 1e-9)."""
+    h = 1e-6 / max(float(np.abs(w).max()), 1e-300)
     st_ = solve_statics(design, q1, q2, load)
     (b0, b1), a, b = _link_angles(design, q1, q2)
     (B0, B1), A, Bb = _link_angles(design, q1 + h * w[0], q2 + h * w[1])
@@ -56,6 +58,8 @@ def _dissipation(design, q1, q2, load, w, h=1e-7):
 @settings(max_examples=40, deadline=None)
 @given(designs(), postures(), loads, st.tuples(st.floats(-2, 2), st.floats(-2, 2)),
        st.floats(0.001, 0.3))
+@example(make_design([0.25] * 4, density=500.0, outer=0.0), (3.0, 3.0625), (0.0, 0.0),
+         (0.0, 1e-5), 0.25)  # tiny rates: the finite differences must not lose them
 def test_friction_torques_do_the_work_the_joints_dissipate(design, posture, load, w, mu):
     """Virtual power: the motors' friction torques times their rates equal the sum over all
     joints of mu r |F| |relative rate|, the rates taken from the joint positions."""
