@@ -1,0 +1,465 @@
+"""Path-following of the frame's equilibrium in one parameter, with fold detection.
+
+The large-deflection frame (:mod:`mera.deformation.nonlinear`) is followed along one parameter
+``p`` from a stable start, for a batch of independent problems at once (one posture, load and
+clearance each; all problems iterate together, each with its own step size):
+
+* ``clearance``: the pins' radial gap Ga, m, from Ga = 0 (the load held);
+* ``payload``: a multiplier lambda on the tip load W, from lambda = 0 (self-weight and the
+  clearance held);
+* ``angle``: the base-link angle Delta = q2 - q1, rad, at a fixed tilt (load and clearance
+  held).
+
+Method: pseudo-arc-length continuation (Keller). The state is ``x = (u / u_ref, p / p_ref)``
+(displacements on the free DOFs scaled by the size of the start's tangent, so that the first
+step goes at 45 degrees between them; the parameter by its natural scale). Each step predicts
+along the unit tangent, ``x + h t``, and corrects by Newton on the equilibrium ``R(u, p) = 0``
+together with the hyperplane ``t . (x - x_pred) = 0``, solved by bordering: two solves with
+the block-tridiagonal tangent K per iteration. The tangent of the next step solves
+``K du/dp = -dR/dp``; its sign is kept along the branch (``t_new . t_old > 0``), so the path
+passes a limit point, where ``dp/ds`` changes sign, without stopping there.
+
+Events, checked between consecutive accepted points, the first along the path deciding:
+
+* ``fold``: ``dp/ds`` turns negative, a true limit point (the parameter turns back);
+* ``bifurcation``: the tangent K loses positive definiteness (Sylvester's inertia, from the
+  block factorisation) while ``dp/ds`` keeps its sign;
+* ``singular``: a segment's opening angle reaches 180 deg;
+* ``torque``: (only if a torque limit is given) the largest holding torque reaches it.
+
+Each event is then located on the arc between the two points by a safeguarded secant
+(Illinois) on its test function (``dp/ds``, the inertia's lowest scaled eigenvalue,
+``pi - max opening``, ``limit - |tau|``), each trial a corrector solve from the bracket's
+start, until the parameter moves by less than the problem's tolerance. At a fold ``p(s)`` is
+flat, so the located parameter is accurate to second order in the arc's residual width.
+
+Assumption (the pin law): the path follows the bilateral ring law ``k/2 (|d| - Ga)^2`` with
+every pin bearing, the regime of the paper's eqs. (20)-(21) and of every loaded pin of the
+statically determinate scissor; whether each pin still bears (its force pushes outwards) at
+the critical state is reported (``all_pins_bear``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .nonlinear import FrameSolver, opening_angles
+
+PARAMETERS = ("clearance", "payload", "angle")
+# natural scale of each parameter (p_ref): 1 um of clearance, the load itself, 1 deg
+PARAMETER_SCALE = {"clearance": 1e-6, "payload": 1.0, "angle": np.radians(1.0)}
+# located-event tolerance on the parameter, in its own units (tighter than issue 11 asks:
+# 0.005 um, 0.1 % and 0.01 deg)
+PARAMETER_TOLERANCE = {"clearance": 1e-9, "payload": 2e-4, "angle": np.radians(0.002)}
+
+MAX_CORRECTOR_ITERATIONS = 10
+GROWTH_ITERATIONS = 4  # a corrector that converges in this many iterations lets h grow
+STEP_GROWTH, STEP_SHRINK = 1.6, 0.4
+MAX_TURN_COS = np.cos(np.radians(25.0))  # a step whose tangent turns more is retaken shorter
+MIN_STEP = 1e-7  # scaled arc length: below it a problem stops (``stalled``)
+LOCATE_ITERATIONS = 30
+FD_STEP = 1e-6  # relative finite-difference step of dR/dp (in units of p_ref)
+
+
+@dataclass(frozen=True)
+class PathEvent:
+    """Where each problem's branch stops (batch B), SI units.
+
+    ``kind``: "fold", "bifurcation", "singular", "torque", "bound" (the parameter reached
+    ``p_max`` with nothing found), "unstable_start" (no stable start state) or "stalled" (the
+    step fell below its floor: no answer). ``parameter``: the located critical value (the
+    bound for "bound", the start for "unstable_start", NaN for "stalled"). ``u``: the state
+    there (B, 3N); ``mode``: the critical mode (B, 3N), unit norm, the branch tangent's
+    displacement part at a fold, the lowest eigenvector of K at a bifurcation, else zeros.
+    ``torque``: holding torques there (B, 2), N m. ``steps``: accepted continuation steps.
+    """
+
+    kind: np.ndarray  # (B,) object
+    parameter: np.ndarray  # (B,)
+    u: np.ndarray  # (B, 3N)
+    mode: np.ndarray  # (B, 3N)
+    torque: np.ndarray  # (B, 2)
+    opening: np.ndarray  # (B, n) rad, every segment (tip links included)
+    all_pins_bear: np.ndarray  # (B,) bool
+    steps: np.ndarray  # (B,) int
+    history_parameter: list  # per problem, the accepted parameters (for plots and tests)
+    history_torque: list  # per problem, the accepted holding torques (k, 2)
+
+
+class ParameterPath:
+    """The equilibrium problem ``R(u, p) = F_int(X(p), u; Ga(p)) - F_ext(p)`` of a batch.
+
+    ``kind`` one of :data:`PARAMETERS`; ``q1``, ``q2`` (B,) rad, the posture (for ``angle`` only
+    its tilt (q1 + q2)/2 is used); ``load`` (B, 2) N at the tip; ``clearance`` (B,) m (the fixed
+    clearance for ``payload`` and ``angle``).
+    """
+
+    def __init__(self, solver: FrameSolver, kind: str, q1, q2, load, clearance,
+                 friction: bool = False):
+        if kind not in PARAMETERS:
+            raise ValueError(f"unknown continuation parameter {kind!r}")
+        self.solver, self.kind = solver, kind
+        self.q1 = np.asarray(q1, dtype=float)
+        self.q2 = np.asarray(q2, dtype=float)
+        self.load = np.asarray(load, dtype=float)
+        self.clearance = np.asarray(clearance, dtype=float)
+        self.tilt = 0.5 * (self.q1 + self.q2)
+        self.scale = PARAMETER_SCALE[kind]
+        # add the joints' Coulomb friction while extending to the judged torque
+        self.friction = friction and solver.design.joints.friction_coefficient > 0
+
+    # the three ingredients of R at parameter values p (rows idx of the batch)
+    def geometry(self, idx, p):
+        return self.solver.frame.positions(*self.posture(idx, p))
+
+    def gap(self, idx, p):
+        return p if self.kind == "clearance" else self.clearance[idx]
+
+    def external(self, idx, p):
+        if self.kind == "payload":
+            return self.solver.external(p[:, None] * self.load[idx])
+        return self.solver.external(self.load[idx])
+
+    def _internal(self, idx, u, p, need_tangent):
+        """Internal forces (b, 3N) and free tangent (b, M, M), each problem at its own gap."""
+        X = self.geometry(idx, p)
+        gap = self.gap(idx, p)
+        if np.ndim(gap) == 0 or np.all(gap == gap[0]):
+            g = float(np.ravel(gap)[0]) if np.ndim(gap) else float(gap)
+            F, K, _ = self.solver.internal(X, u, g, need_tangent, bilateral=True)
+            return F, K, self.solver._magnitude
+        # per-problem gaps (clearance continuation): the ring law is evaluated row by row
+        # group, since FrameSolver takes one gap per call; rows with equal gaps share a call
+        F = np.empty_like(u)
+        K = None
+        mag = np.empty(len(u))
+        for g in np.unique(gap):
+            rows = np.flatnonzero(gap == g)
+            Fg, Kg, _ = self.solver.internal(X[rows], u[rows], float(g), need_tangent,
+                                             bilateral=True)
+            F[rows], mag[rows] = Fg, self.solver._magnitude
+            if need_tangent:
+                if K is None:
+                    K = np.empty((len(u),) + Kg.shape[1:])
+                K[rows] = Kg
+        return F, K, mag
+
+    def residual(self, idx, u, p, need_tangent=True):
+        """``(R, K, F_ext, magnitude)``: R on the free DOFs (b, M), N."""
+        F, K, magnitude = self._internal(idx, u, p, need_tangent)
+        F_ext = self.external(idx, p)
+        return (F - F_ext)[:, self.solver.free], K, F_ext, magnitude
+
+    def dR_dp(self, idx, u, p):
+        """dR/dp on the free DOFs times p_ref (b, M): exact for the payload, central
+        differences of the internal forces otherwise (no tangent needed)."""
+        free = self.solver.free
+        if self.kind == "payload":
+            tip = self.solver.external(self.load[idx]) - self.solver.external(0 * self.load[idx])
+            return -tip[:, free] * self.scale
+        eps = FD_STEP * self.scale
+        plus, _, _ = self._internal(idx, u, p + eps, False)
+        minus, _, _ = self._internal(idx, u, p - eps, False)
+        return (plus - minus)[:, free] / (2 * FD_STEP)
+
+    def torque(self, idx, u, p):
+        """Holding torques (b, 2), N m: reaction moments at the clamped base rotations."""
+        F, _, _ = self._internal(idx, u, p, False)
+        roots = self.solver.frame.fixed_dofs
+        torque = F[:, roots] - self.external(idx, p)[:, roots]
+        if self.friction:
+            from ..friction import EXTENDING, friction_torques
+
+            q1, q2 = self.posture(idx, p)
+            lam = p if self.kind == "payload" else 1.0
+            torque = torque + friction_torques(self.solver.design, q1, q2,
+                                               np.asarray(lam)[..., None] * self.load[idx],
+                                               EXTENDING)
+        return torque
+
+    def posture(self, idx, p):
+        """(q1, q2) of the rows at parameter p, rad."""
+        if self.kind == "angle":
+            return self.tilt[idx] - 0.5 * p, self.tilt[idx] + 0.5 * p
+        return self.q1[idx], self.q2[idx]
+
+    def opening(self, idx, u, p):
+        X = self.geometry(idx, p)
+        nodes = X + u.reshape(len(u), -1, 3)[..., :2]
+        return opening_angles(self.solver.frame, nodes)
+
+
+def _unit_tangent(b, t_prev, u_ref):
+    """Unit tangent (b, M + 1) in scaled variables from du/dp~ = ``b`` (b, M), oriented along
+    ``t_prev`` (None: the parameter increasing)."""
+    t = np.concatenate([b / u_ref[:, None], np.ones((len(b), 1))], axis=1)
+    t /= np.linalg.norm(t, axis=1, keepdims=True)
+    if t_prev is not None:
+        t *= np.where(np.sum(t * t_prev, axis=1) < 0, -1.0, 1.0)[:, None]
+    return t
+
+
+class Continuation:
+    """Batched pseudo-arc-length continuation of a :class:`ParameterPath` (module notes)."""
+
+    def __init__(self, path: ParameterPath, p_start, u_start, p_max, torque_limit=None,
+                 first_step: float = 0.5, max_step: float = 25.0, max_steps: int = 400):
+        self.path = path
+        self.solver = path.solver
+        self.p_start = np.asarray(p_start, dtype=float)
+        self.u_start = np.asarray(u_start, dtype=float)
+        self.p_max = np.broadcast_to(np.asarray(p_max, dtype=float), self.p_start.shape)
+        # per problem, N m (inf: none); judged on holding torque plus the path's friction
+        self.torque_limit = (None if torque_limit is None else
+                             np.broadcast_to(np.asarray(torque_limit, float), self.p_start.shape))
+        self.first_step, self.max_step, self.max_steps = first_step, max_step, max_steps
+        self.tol_p = PARAMETER_TOLERANCE[path.kind] / path.scale  # in scaled units
+
+    # ---- one corrector from (u0, p0) along t0 by an arc step h (all rows in idx) ---------------
+    def correct(self, idx, u0, p0, t0, h, u_ref):
+        """Newton on R = 0 and the hyperplane through the predictor; returns (u, p, ok,
+        iterations) with u (b, 3N), p (b,) physical, ok (b,) bool."""
+        free = self.solver.free
+        scale = self.path.scale
+        M = len(free)
+        u = u0.copy()
+        u[:, free] += h[:, None] * t0[:, :M] * u_ref[:, None]
+        pt = p0 / scale + h * t0[:, M]
+        target_v = u[:, free] / u_ref[:, None]
+        target_p = pt.copy()
+        ok = np.zeros(len(idx), dtype=bool)
+        iterations = np.zeros(len(idx), dtype=int)
+        todo = np.arange(len(idx))
+        for it in range(MAX_CORRECTOR_ITERATIONS):
+            if len(todo) == 0:
+                break
+            rows = idx[todo]
+            with np.errstate(all="ignore"):
+                R, K, F_ext, magnitude = self.path.residual(rows, u[todo], pt[todo] * scale)
+                g = (np.sum(t0[todo, :M] * (u[todo][:, free] / u_ref[todo, None]
+                                            - target_v[todo]), axis=1)
+                     + t0[todo, M] * (pt[todo] - target_p[todo]))
+            norm = np.abs(R).max(axis=1)
+            tol = self.solver._tolerance(F_ext, magnitude)
+            done = (norm < tol) & (np.abs(g) < 1e-8 * np.maximum(1.0, np.abs(h[todo])))
+            ok[todo[done]] = True
+            iterations[todo[done]] = it
+            keep = ~done & np.isfinite(norm)
+            todo = todo[keep]
+            if len(todo) == 0:
+                break
+            R, K, g = R[keep], K[keep], g[keep]
+            rows = idx[todo]
+            Rp = self.path.dR_dp(rows, u[todo], pt[todo] * scale)
+            with np.errstate(all="ignore"):
+                a = self.solver._solve(K, -R)
+                b = self.solver._solve(K, -Rp)
+                tv = t0[todo, :M] / u_ref[todo, None]
+                dp = (-g - np.sum(tv * a, axis=1)) / (np.sum(tv * b, axis=1) + t0[todo, M])
+                du = a + b * dp[:, None]
+            bad = ~(np.all(np.isfinite(du), axis=1) & np.isfinite(dp))
+            du[bad], dp[bad] = 0.0, 0.0
+            uu = u[todo]
+            uu[:, free] += du
+            u[todo] = uu
+            pt[todo] += dp
+            todo = todo[~bad]
+        return u, pt * scale, ok, iterations
+
+    def point_data(self, idx, u, p, t_prev, u_ref):
+        """At converged points: unit tangent, inertia's lowest value, opening angles, torque."""
+        scale = self.path.scale
+        _, K, _, _ = self.path.residual(idx, u, p)
+        Rp = self.path.dR_dp(idx, u, p)
+        with np.errstate(all="ignore"):
+            b, lowest = self.solver._solve(K, -Rp, want_inertia=True)
+        t = _unit_tangent(np.where(np.isfinite(b), b, 0.0), t_prev, u_ref)
+        return t, lowest, self.path.opening(idx, u, p), self.path.torque(idx, u, p)
+
+    def _tests(self, t, lowest, opening, torque, idx):
+        """The event test functions (b, 4), each positive on the safe side: dp/ds, the
+        inertia, the margin to 180 deg, the torque margin."""
+        M = len(self.solver.free)
+        margin = np.pi - np.nan_to_num(opening, nan=2 * np.pi).max(axis=1)
+        if self.torque_limit is None:
+            tq = np.ones(len(t))
+        else:
+            tq = self.torque_limit[idx] - np.abs(torque).max(axis=1)
+        return np.stack([t[:, M], lowest, margin, tq], axis=1)
+
+    # ---- the whole run ------------------------------------------------------------------------
+    def run(self) -> PathEvent:
+        path, solver = self.path, self.solver
+        B = len(self.p_start)
+        M = len(solver.free)
+        idx_all = np.arange(B)
+        u = self.u_start.copy()
+        p = self.p_start.copy()
+        kind = np.full(B, None, dtype=object)
+        steps = np.zeros(B, dtype=int)
+        hist_p = [[float(v)] for v in p]
+        hist_t = [[] for _ in range(B)]
+        start_ok = np.all(np.isfinite(u), axis=1)
+        u = np.where(start_ok[:, None], u, 0.0)
+        # the start's tangent and stability
+        Rp = path.dR_dp(idx_all, u, p)
+        _, K, _, _ = path.residual(idx_all, u, p)
+        with np.errstate(all="ignore"):
+            b, lowest = solver._solve(K, -Rp, want_inertia=True)
+        b = np.where(np.isfinite(b), b, 0.0)
+        u_ref = np.maximum(np.linalg.norm(b, axis=1), 1e-12)
+        t = _unit_tangent(b, None, u_ref)
+        opening = path.opening(idx_all, u, p)
+        torque = path.torque(idx_all, u, p)
+        tests = self._tests(t, lowest, opening, torque, idx_all)
+        for k in range(B):
+            hist_t[k].append(torque[k].copy())
+        unstable = ~start_ok | ~(lowest > 0) | (tests[:, 2] <= 0) | (tests[:, 3] <= 0)
+        kind[unstable] = "unstable_start"
+        h = np.full(B, self.first_step)
+        active = np.flatnonzero(kind == None)  # noqa: E711
+        event_at = {}  # problem -> (u0, p0, t0, tests0, h, event column)
+        for _ in range(self.max_steps):
+            if len(active) == 0:
+                break
+            hh = np.minimum(h[active], self.max_step)
+            un, pn, ok, its = self.correct(active, u[active], p[active], t[active], hh,
+                                           u_ref[active])
+            if np.any(ok):
+                a = active[ok]
+                tn, low_n, op_n, tq_n = self.point_data(a, un[ok], pn[ok], t[a], u_ref[a])
+                tests_n = self._tests(tn, low_n, op_n, tq_n, a)
+                turn = np.sum(tn * t[a], axis=1)
+                sharp = (turn < MAX_TURN_COS) & (tests_n[:, 0] > 0)  # not a fold: too long
+                crossed = tests_n <= 0
+                for j, k in enumerate(a):
+                    if sharp[j] and not crossed[j].any():
+                        h[k] *= STEP_SHRINK
+                        continue
+                    if crossed[j].any():
+                        # the first test along the arc decides; a fold outranks a loss of
+                        # stability seen at the same point (at a fold K turns singular too)
+                        cols = np.flatnonzero(crossed[j])
+                        col = 0 if 0 in cols else int(cols[0])
+                        event_at[k] = (u[k].copy(), p[k], t[k].copy(), tests[k].copy(),
+                                       float(hh[j]), col)
+                        kind[k] = ("fold", "bifurcation", "singular", "torque")[col]
+                        continue
+                    u[k], p[k], t[k], tests[k] = un[ok][j], pn[ok][j], tn[j], tests_n[j]
+                    steps[k] += 1
+                    hist_p[k].append(float(p[k]))
+                    hist_t[k].append(tq_n[j].copy())
+                    if its[ok][j] <= GROWTH_ITERATIONS:
+                        h[k] *= STEP_GROWTH
+                    if p[k] >= self.p_max[k]:
+                        kind[k] = "bound"
+            h[active[~ok]] *= STEP_SHRINK
+            kind[active[(h[active] < MIN_STEP) & (kind[active] == None)]] = "stalled"  # noqa: E711
+            active = np.flatnonzero(kind == None)  # noqa: E711
+        kind[kind == None] = "stalled"  # noqa: E711  (max_steps exhausted)
+        mode = np.zeros_like(u)
+        parameter = np.where(kind == "bound", np.minimum(p, self.p_max), p)
+        parameter = np.where(kind == "unstable_start", self.p_start, parameter)
+        parameter = np.where(kind == "stalled", np.nan, parameter)
+        if event_at:
+            self._locate(event_at, kind, u, parameter, mode, u_ref, hist_p, hist_t)
+        torque = path.torque(idx_all, u, np.nan_to_num(parameter))
+        opening = path.opening(idx_all, u, np.nan_to_num(parameter))
+        d = _pin_gap_ratio(path, idx_all, u, np.nan_to_num(parameter))
+        return PathEvent(kind=kind, parameter=parameter, u=u, mode=mode, torque=torque,
+                         opening=opening, all_pins_bear=d, steps=steps,
+                         history_parameter=hist_p, history_torque=hist_t)
+
+    def _locate(self, event_at, kind, u, parameter, mode, u_ref, hist_p, hist_t):
+        """Locate each bracketed event on its arc (Illinois secant on the test function), all
+        such problems together; writes the located state into ``u``, ``parameter``, ``mode``."""
+        keys = np.array(sorted(event_at))
+        M = len(self.solver.free)
+        u0 = np.stack([event_at[k][0] for k in keys])
+        p0 = np.array([event_at[k][1] for k in keys])
+        t0 = np.stack([event_at[k][2] for k in keys])
+        col = np.array([event_at[k][5] for k in keys])
+        f_lo = np.array([event_at[k][3][event_at[k][5]] for k in keys])
+        s_lo = np.zeros(len(keys))
+        s_hi = np.array([event_at[k][4] for k in keys])
+        f_hi = np.full(len(keys), np.nan)
+        ref = u_ref[keys]
+        # the far end's test values (the state there was not kept: recompute by correction)
+        best_u, best_p, best_t = u0.copy(), p0.copy(), t0.copy()
+        uh, ph, okh, _ = self.correct(keys, u0, p0, t0, s_hi, ref)
+        th, lowh, oph, tqh = self.point_data(keys, uh, ph, t0, ref)
+        f_hi = self._tests(th, lowh, oph, tqh, keys)[np.arange(len(keys)), col]
+        side = np.zeros(len(keys), dtype=int)  # Illinois: halve the end kept twice
+        last_p = p0.copy()
+        done = ~okh | ~np.isfinite(f_hi)
+        for _ in range(LOCATE_ITERATIONS):
+            todo = np.flatnonzero(~done)
+            if len(todo) == 0:
+                break
+            denom = f_lo[todo] - f_hi[todo]
+            s = np.where(denom != 0, s_lo[todo] + f_lo[todo] * (s_hi[todo] - s_lo[todo]) / denom,
+                         0.5 * (s_lo[todo] + s_hi[todo]))
+            s = np.clip(s, s_lo[todo] + 0.01 * (s_hi[todo] - s_lo[todo]),
+                        s_hi[todo] - 0.01 * (s_hi[todo] - s_lo[todo]))
+            us, ps, oks, _ = self.correct(keys[todo], u0[todo], p0[todo], t0[todo], s, ref[todo])
+            ts, lows, ops, tqs = self.point_data(keys[todo], us, ps, t0[todo], ref[todo])
+            fs = self._tests(ts, lows, ops, tqs, keys[todo])[np.arange(len(todo)), col[todo]]
+            for j, i in enumerate(todo):
+                if not oks[j] or not np.isfinite(fs[j]):
+                    s_hi[i] = s[j]  # a failed correction: shorten the bracket from above
+                    continue
+                if fs[j] > 0:
+                    s_lo[i], f_lo[i] = s[j], fs[j]
+                    best_u[i], best_p[i], best_t[i] = us[j], ps[j], ts[j]
+                    if side[i] == 1:
+                        f_hi[i] *= 0.5
+                    side[i] = 1
+                else:
+                    s_hi[i], f_hi[i] = s[j], fs[j]
+                    if side[i] == -1:
+                        f_lo[i] *= 0.5
+                    side[i] = -1
+                moved = abs(ps[j] - last_p[i]) / self.path.scale
+                last_p[i] = ps[j]
+                if moved < self.tol_p or (s_hi[i] - s_lo[i]) < 1e-12:
+                    done[i] = True
+                    if fs[j] <= 0 or col[i] != 0:
+                        best_u[i], best_p[i], best_t[i] = us[j], ps[j], ts[j]
+        for j, k in enumerate(keys):
+            u[k], parameter[k] = best_u[j], best_p[j]
+            hist_p[k].append(float(best_p[j]))
+            vec = np.zeros(u.shape[1])
+            if kind[k] == "fold":
+                vec[self.solver.free] = best_t[j, :M] * ref[j]
+            elif kind[k] == "bifurcation":
+                _, K, _, _ = self.path.residual(np.array([k]), best_u[j:j + 1],
+                                                best_p[j:j + 1])
+                w, V = np.linalg.eigh(0.5 * (K[0] + K[0].T))
+                vec[self.solver.free] = V[:, 0]
+            norm = np.linalg.norm(vec)
+            mode[k] = vec / norm if norm > 0 else vec
+        torque = self.path.torque(keys, best_u, best_p)
+        for j, k in enumerate(keys):
+            hist_t[k].append(torque[j])
+
+
+def _pin_gap_ratio(path: ParameterPath, idx, u, p) -> np.ndarray:
+    """Whether every pin bears at the state: |d| >= Ga (within round-off) (B,) bool."""
+    from .nonlinear import pin_displacement
+
+    d = np.linalg.norm(pin_displacement(u, path.solver.frame), axis=-1)
+    gap = np.broadcast_to(path.gap(idx, p), (len(idx),))
+    return np.all(d >= gap[:, None] * (1 - 1e-6), axis=1) | (gap <= 0)
+
+
+def mode_segment(solver: FrameSolver, path: ParameterPath, idx, u, p, mode) -> np.ndarray:
+    """The segment (1-based, tip links = n) whose opening angle moves most along the critical
+    mode (B,) int: the segment that leads the snap. 0 where there is no mode."""
+    eps = 1e-6 / np.maximum(np.abs(mode).max(axis=1), 1e-300)
+    a0 = path.opening(idx, u, p)
+    a1 = path.opening(idx, u + eps[:, None] * mode, p)
+    change = np.abs(np.angle(np.exp(1j * (a1 - a0))))
+    has = np.abs(mode).max(axis=1) > 0
+    return np.where(has, change.argmax(axis=1) + 1, 0)
