@@ -1,0 +1,187 @@
+"""Critical values located by continuation (mera.critical), against independent routes.
+
+* the critical clearance against the displacement path's gap continuation (load stepping at
+  Ga = 0, then 128 gap increments with the bilateral law, the unilateral polish and the
+  inertia test: no continuation code), bisected in Ga;
+* the limit payload at Ga = 0 against OpenSees' corotational frame under load control
+  (bisected on convergence), and at 10 um against the displacement path;
+* the three continuations against each other: the limit payload at the critical clearance of
+  the same load is 1, and the torque at the critical angle is the motors' limit.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+
+import numpy as np
+import pytest
+
+from mera.critical import critical_angle, critical_clearance, limit_payload
+from mera.deformation.nonlinear import FrameSolver, deform_nonlinear
+
+from conftest import assert_user_error, run_cli
+
+R = math.radians
+KG = (0.0, -9.8)
+
+
+@pytest.fixture(scope="module")
+def solver(proto):
+    return FrameSolver(proto)
+
+
+@pytest.fixture(scope="module")
+def heavy_joints(proto):
+    """21 g at every joint (outer hinges, crossing pins and the tip)."""
+    return proto.with_changes(joints={"mass_center": 0.021, "mass_tip": 0.021})
+
+
+def _displacement_path_stable(solver, q1, q2, load, gap):
+    """An equilibrium by the displacement path alone (8 load steps, 128 gap steps)."""
+    sol = solver._solve_once(np.array([q1]), np.array([q2]), np.array([load], float), gap, 8, 128)
+    return bool(sol.converged[0])
+
+
+@pytest.mark.parametrize("load", [(0.0, 0.0), KG])
+def test_critical_clearance_matches_the_gap_continuation(proto, solver, load):
+    c = critical_clearance(proto, R(5), R(175), load, solver=solver)[0]
+    assert c.kind == "fold" and c.critical is not None
+    ga = c.critical
+    # the independent route: stable just below, none just above (1 % bracket, issue 11)
+    assert _displacement_path_stable(solver, R(5), R(175), load, 0.995 * ga)
+    assert not _displacement_path_stable(solver, R(5), R(175), load, 1.005 * ga)
+    assert 1 <= c.mode_segment <= proto.n
+    assert c.all_pins_bear
+
+
+def test_limit_payload_matches_the_displacement_path(proto, solver):
+    c = limit_payload(proto, R(5), R(175), KG, 10e-6, solver=solver)[0]
+    assert c.kind == "fold"
+    lam = c.critical
+    assert c.critical_load == pytest.approx([0.0, -9.8 * lam])
+    assert _displacement_path_stable(solver, R(5), R(175), (0.0, -9.8 * 0.99 * lam), 10e-6)
+    assert not _displacement_path_stable(solver, R(5), R(175), (0.0, -9.8 * 1.01 * lam), 10e-6)
+
+
+def test_payload_and_clearance_continuations_meet_on_the_fold(proto, solver):
+    """Two different paths to one fold: at the critical clearance of 1 kg, 1 kg is the limit."""
+    ga = critical_clearance(proto, R(5), R(175), KG, solver=solver)[0].critical
+    lam = limit_payload(proto, R(5), R(175), KG, ga, solver=solver)[0].critical
+    assert lam == pytest.approx(1.0, rel=2e-3)
+
+
+def test_critical_clearance_falls_as_the_payload_rises(proto, solver):
+    loads = [(0.0, -9.8 * kg) for kg in (0.0, 0.25, 0.5, 1.0)]
+    values = [c.critical for c in critical_clearance(proto, R(5), R(175), loads, solver=solver)]
+    assert all(v is not None for v in values)
+    assert np.all(np.diff(values) < 0)
+
+
+def test_critical_angle_is_where_the_torque_reaches_the_limit(proto, solver):
+    c = critical_angle(proto, KG, 10e-6, solver=solver)[0]
+    assert c.extra["limited_by"] == "torque"
+    angle = c.critical
+    assert c.extra["stability_limit"] > angle
+    # independent: the nonlinear model (bearing pass + continuation fall-back) at the
+    # contracted posture just below and above the located angle
+    for delta, below in ((angle - 0.02, True), (angle + 0.02, False)):
+        q1, q2 = R(90 - delta / 2), R(90 + delta / 2)
+        torque = deform_nonlinear(proto, q1, q2, KG, 10e-6, solver=solver).motor_torque
+        assert (np.abs(torque).max() < 22.0) == below
+    # the stability limit: an equilibrium just below it, none just above
+    stab = c.extra["stability_limit"]
+    for delta, below in ((stab - 0.05, True), (stab + 0.05, False)):
+        assert _displacement_path_stable(solver, R(90 - delta / 2), R(90 + delta / 2), KG,
+                                         10e-6) == below
+
+
+def test_reserve_lowers_the_critical_angle(proto, solver):
+    free = critical_angle(proto, KG, 10e-6, solver=solver)[0].critical
+    kept = critical_angle(proto, KG, 10e-6, reserve=0.1, solver=solver)[0].critical
+    assert kept < free
+
+
+def test_heavy_joints_every_parameter(heavy_joints):
+    solver = FrameSolver(heavy_joints)
+    W = (0.0, -9.8)
+    ga = critical_clearance(heavy_joints, R(5), R(175), W, solver=solver)[0]
+    lam = limit_payload(heavy_joints, R(5), R(175), W, 0.0, solver=solver)[0]
+    ang = critical_angle(heavy_joints, W, 10e-6, solver=solver)[0]
+    # the issue's observation: about 1 um of clearance loses the equilibrium under 9.8 N
+    assert ga.kind == "fold" and 0.5e-6 < ga.critical < 1.5e-6
+    assert _displacement_path_stable(solver, R(5), R(175), W, 0.99 * ga.critical)
+    assert not _displacement_path_stable(solver, R(5), R(175), W, 1.01 * ga.critical)
+    # stable at Ga = 0 with 9.8 N, so the limit multiplier there exceeds 1
+    assert lam.critical > 1.0
+    assert ang.critical is not None and ang.critical < 175.0
+
+
+def test_unstable_without_clearance_gives_zero(proto, solver):
+    c = critical_clearance(proto, R(5), R(175), (0.0, -9.8 * 1.5), solver=solver)[0]
+    assert c.critical == 0.0 and "without clearance" in c.reason
+
+
+def test_far_from_the_lock_reaches_the_bound(proto, solver):
+    c = critical_clearance(proto, R(60), R(120), KG, solver=solver)[0]
+    assert c.critical is None and c.kind == "bound" and "1 mm" in c.reason
+
+
+def test_cli_critical_json(capsys):
+    import json
+
+    code, out, _ = run_cli(capsys, "critical", "-d", "iros2019", "--vary", "payload",
+                           "--q1", "5", "--q2", "175", "--load", "0", "-9.8", "--json")
+    assert code == 0
+    data = json.loads(out)
+    for key in ("vary", "critical", "unit", "critical_load", "reason", "mode_segment", "torque",
+                "tip_displacement", "opening_angles_deg"):
+        assert key in data
+    assert data["critical_load"][1] == pytest.approx(-9.8 * data["critical"])
+
+
+@pytest.mark.parametrize("argv", [
+    ["--vary", "clearance", "--q1", "175", "--q2", "5"],
+    ["--vary", "clearance"],
+    ["--vary", "payload", "--q1", "5", "--q2", "175"],
+    ["--vary", "payload", "--q1", "5", "--q2", "175", "--load", "0", "nan"],
+    ["--vary", "payload", "--q1", "5", "--q2", "175", "--load", "0", "-9.8",
+     "--clearance", "-1um"],
+    ["--vary", "angle", "--q1", "5", "--q2", "175"],
+    ["--vary", "angle", "--reserve", "1.5"],
+    ["--vary", "speed"],
+])
+def test_cli_critical_user_errors(capsys, argv):
+    assert_user_error(*run_cli(capsys, "critical", "-d", "iros2019", *argv))
+
+
+def _opensees():
+    try:
+        import openseespy.opensees  # noqa: F401
+    except Exception as err:
+        if os.environ.get("MERA_REQUIRE_FEM") == "1":
+            pytest.fail(f"MERA_REQUIRE_FEM=1 but openseespy is not importable: {err}")
+        pytest.skip(f"openseespy is not importable: {err}")
+
+
+@pytest.mark.fem
+def test_limit_payload_at_zero_clearance_matches_opensees(proto, solver):
+    """OpenSees' corotational frame (4 elements per half, no mera code), all loads ramped
+    together in 40 load-control steps: a stable equilibrium exists below the limit payload,
+    none above it (load control cannot pass a fold). Agreement within 1 %."""
+    _opensees()
+    from mera.oracle.opensees import build_and_solve
+
+    lam = limit_payload(proto, R(5), R(175), KG, 0.0, solver=solver)[0].critical
+
+    def converges(factor):
+        try:
+            build_and_solve(proto, R(5), R(175), (0.0, -9.8 * factor), corotational=True,
+                            steps=40, elements_per_half=4, self_weight="nodal",
+                            tolerance=1e-12)
+        except RuntimeError:
+            return False
+        return True
+
+    assert converges(0.99 * lam)
+    assert not converges(1.01 * lam)
