@@ -109,6 +109,11 @@ def test_sweep_cells_equal_single_runs(proto, serial):
                 v = judge(simulate_extension(d, (0.0, -m * G), ga, points=7))
                 seen.add(v.verdict)
                 assert VERDICTS[serial.verdict[a, c, k]] == v.verdict, (angle, ga, m)
+                if v.peak_torque is None:  # locked at the contracted posture: no branch
+                    assert v.locked_at_contracted and v.min_margin is None
+                    assert np.isnan(serial.peak_torque[a, c, k])
+                    assert np.isnan(serial.min_margin_deg[a, c, k])
+                    continue
                 assert serial.peak_torque[a, c, k] == pytest.approx(v.peak_torque, rel=1e-9, abs=1e-9)
                 assert serial.min_margin_deg[a, c, k] == pytest.approx(
                     math.degrees(v.min_margin), rel=1e-9, abs=1e-9)
@@ -126,7 +131,8 @@ def test_sweep_cli_equals_singularity_cli(proto, capsys, tmp_path):
     assert set(data) == {"design", "cells"}
     cells = data["cells"]
     assert len(cells) == 8
-    keys = {"max_base_angle_deg", "clearance", "payload_kg", "verdict", "peak_torque", "min_margin_deg"}
+    keys = {"max_base_angle_deg", "clearance", "payload_kg", "verdict", "peak_torque",
+            "min_margin_deg", "critical_clearance"}
     for cell in cells:
         assert set(cell) == keys
     combos = {(c["max_base_angle_deg"], c["clearance"], c["payload_kg"]) for c in cells}
@@ -222,6 +228,9 @@ def test_solution_verdicts_equal_single_runs(proto, solved):
         ga = 1e-6 if sol.name == "preloaded bearings" else proto.joints.clearance
         v = judge(simulate_extension(sol.design, LOAD, ga, points=POINTS))
         assert row["verdict"] == v.verdict, sol.name
+        if v.peak_torque is None:  # locked at its contracted posture: no branch
+            assert row["peak_torque"] is None and row["min_margin_deg"] is None
+            continue
         assert row["peak_torque"] == pytest.approx(v.peak_torque, rel=1e-9)
         assert row["min_margin_deg"] == pytest.approx(math.degrees(v.min_margin), rel=1e-9)
 
@@ -273,9 +282,11 @@ def test_assist_spring_subtracts_exactly_its_torque(proto, solved):
     # rigid motor torque 1 at the contracted posture is cancelled by the spring
     assert helped.rigid_torque[0, 0] == pytest.approx(0.0, abs=1e-9)
     by = dict(zip(SOLUTION_NAMES, rows))
-    assert by["baseline"]["peak_torque"] == pytest.approx(peak_abs(bare.result.motor_torque), rel=1e-12)
-    assert by["assist spring"]["peak_torque"] == pytest.approx(
-        peak_abs(bare.result.motor_torque - mine), rel=1e-12)
+    # the spring loads the clamped base links only: the frame, and so its lock, is unchanged.
+    # Both lock at the contracted posture, so neither has a branch to take a peak on.
+    np.testing.assert_array_equal(helped.solved, bare.solved)
+    assert not bare.solved[0]
+    assert by["baseline"]["peak_torque"] is None and by["assist spring"]["peak_torque"] is None
     assert by["assist spring"]["peak_rigid_torque"] == pytest.approx(
         float(np.abs(bare.result.rigid_motor_torque - mine).max()), rel=1e-12)
     assert by["assist spring"]["spring_stiffness"] == pytest.approx(spring.stiffness)

@@ -451,6 +451,8 @@ ClearanceOpt = Annotated[
     Optional[str], typer.Option("--clearance", help="Joint clearance Ga (m, or e.g. 10um).")
 ]
 ExtModelOpt = Annotated[Model, typer.Option("--model", help="Deformation model.")]
+from .singularity import DEFAULT_POINTS  # noqa: E402  (one resolution everywhere)
+
 PointsOpt = Annotated[int, typer.Option("--points", help="Postures along the extension.")]
 
 
@@ -459,7 +461,7 @@ def extend(
     design: DesignOpt,
     load: LoadOpt = (0.0, 0.0),
     clearance: ClearanceOpt = None,
-    points: PointsOpt = 25,
+    points: PointsOpt = DEFAULT_POINTS,
     model: ExtModelOpt = Model.nonlinear,
     plot: Annotated[Optional[Path], typer.Option("--plot", help="Figure file (.png/.svg).")] = None,
     json_out: JsonOpt = False,
@@ -491,12 +493,18 @@ def extend(
             "tip_displacement": run.result.tip_displacement[i],
             "lost_motion": run.lost_motion[i],
         })
+    from .singularity import judge
+
+    verdict = judge(run)  # the verdict engine of `mera singularity`: the same numbers
     data = {
         "design": run.design.name,
         "model": run.model,
         "load": run.load,
         "clearance": run.clearance,
         "motor_limit": run.design.motors.continuous_torque,
+        "verdict": verdict.verdict,
+        "peak_torque": verdict.peak_torque,
+        "min_margin_deg": None if verdict.min_margin is None else math.degrees(verdict.min_margin),
         "steps": steps,
     }
     if json_out:
@@ -518,6 +526,15 @@ def extend(
     typer.echo(table(rows, ["Δ (deg)", "length (m)", "τ1 rigid", "τ1 deformed",
                             *(["τ1 extending (+ friction)"] if with_friction else []),
                             "max opening (deg)", "lost motion y (mm)", "equilibrium"]))
+    typer.echo(f"verdict: {data['verdict']}; " + _branch_summary(data))
+
+
+def _branch_summary(data: dict) -> str:
+    """Peak torque and smallest margin on the stable branch, as every command words them."""
+    if data["peak_torque"] is None:
+        return "no stable branch from the contracted posture (it locks there: `mera critical`)"
+    return (f"peak torque {data['peak_torque']:.3f} N·m, smallest margin to 180° "
+            f"{data['min_margin_deg']:.3f}° on the stable branch")
 
 
 @app.command()
@@ -526,7 +543,7 @@ def singularity(
     load: LoadOpt = (0.0, 0.0),
     clearance: ClearanceOpt = None,
     reserve: Annotated[float, typer.Option("--reserve", help="Torque reserve, fraction of the motor's continuous torque kept free.")] = 0.0,
-    points: PointsOpt = 25,
+    points: PointsOpt = DEFAULT_POINTS,
     model: ExtModelOpt = Model.nonlinear,
     json_out: JsonOpt = False,
 ) -> None:
@@ -537,7 +554,7 @@ def singularity(
     if not (0.0 <= reserve < 1.0) or not math.isfinite(reserve):
         raise MeraError("--reserve: must be a fraction in [0, 1)")
     run = _run_extension(design, load, clearance, points, model)
-    data = judge(run, reserve).to_dict()
+    data = judge(run, reserve, explain=True).to_dict()
     if json_out:
         typer.echo(dumps(data))
         return
@@ -551,22 +568,37 @@ def singularity(
     fp = data["failure_posture"]
     if fp:
         typer.echo(f"  first failure at q1 = {fp['q1_deg']:.2f}°, q2 = {fp['q2_deg']:.2f}°")
-    allowed = data["allowed_torque"]
-    peak = data["peak_torque"]
-    what = ("motor torque (holding + joint friction)"
-            if run.design.joints.friction_coefficient > 0 else "holding torque")
-    typer.echo(
-        f"  peak {what} {peak:.3f} N·m (rigid holding {data['peak_rigid_torque']:.3f})"
-        if peak is not None else "  no posture solved"
-    )
-    if allowed is not None:
-        typer.echo(f"  allowed torque {allowed:.3f} N·m")
-    if data["min_margin_deg"] is not None:
-        typer.echo(f"  smallest margin to 180°: {data['min_margin_deg']:.3f}°")
-    typer.echo(table(
-        [[s["k"], s["margin_contracted_deg"], s["min_margin_deg"]] for s in data["segments"]],
-        ["segment", "margin contracted (deg)", "min margin along (deg)"],
-    ))
+    if data["allowed_torque"] is not None:
+        typer.echo(f"  allowed torque {data['allowed_torque']:.3f} N·m")
+    typer.echo(f"  {_branch_summary(data)}")
+    if data["peak_torque"] is not None:
+        typer.echo(table(
+            [[s["k"], s["margin_contracted_deg"], s["min_margin_deg"]] for s in data["segments"]],
+            ["segment", "margin contracted (deg)", "min margin along (deg)"],
+        ))
+    if data["critical"]:
+        typer.echo(format_lock(data["critical"]))
+
+
+def format_lock(critical: dict) -> str:
+    """The critical values of a design that does not extend (:func:`mera.singularity.explain_lock`)."""
+    def value(entry, fmt):
+        return entry["reason"] if entry["critical"] is None else fmt(entry["critical"])
+
+    lines = ["why, at the contracted posture (located by continuation, `mera critical`):"]
+    lines.append("  critical clearance, self-weight only: "
+                 + value(critical["clearance_self_weight"], lambda v: f"{v * 1e6:.3f} µm"))
+    lines.append("  critical clearance under the load: "
+                 + value(critical["clearance_under_load"], lambda v: f"{v * 1e6:.3f} µm"))
+    if critical["payload"] is not None:
+        lines.append("  limit payload at this clearance: " + value(
+            critical["payload"], lambda v: f"{v:.4f} × the load"))
+    ang = critical["angle"]
+    lines.append("  largest contracted angle that extends: " + value(
+        ang, lambda v: f"{v:.2f}° (limited by {ang['limited_by']})"))
+    if critical["mode_segment"]:
+        lines.append(f"  the snap is led by segment {critical['mode_segment']}")
+    return "\n".join(lines)
 
 
 # ---- analyze --------------------------------------------------------------------------------

@@ -14,6 +14,7 @@ from .cli import (ClearanceOpt, DesignOpt, JsonOpt, LoadOpt, _clearance, _load, 
 from .design import resolve_design
 from .errors import MeraError
 from .output import dumps, table, write_text_atomic
+from .singularity import DEFAULT_POINTS
 from .units import parse_quantity
 
 
@@ -69,7 +70,7 @@ def sweep(
     angles: Annotated[str, typer.Option("--angles", help="Contracted base angles, deg: a,b,c or start:stop:step.")] = "140:175:5",
     clearances: Annotated[str, typer.Option("--clearances", help="Joint clearances (m or with unit): a,b,c.")] = "0,5um,10um,15um,20um",
     payloads: Annotated[str, typer.Option("--payloads", help="Payloads, kg: a,b,c or a range.")] = "0,1,2",
-    points: Annotated[int, typer.Option("--points", help="Postures per extension path.")] = 11,
+    points: Annotated[int, typer.Option("--points", help="Postures per extension path.")] = DEFAULT_POINTS,
     reserve: Annotated[float, typer.Option("--reserve", help="Torque reserve fraction.")] = 0.0,
     plot_dir: Annotated[Optional[Path], typer.Option("--plot-dir", help="Write the heat maps here.")] = None,
     csv: Annotated[Optional[Path], typer.Option("--csv", help="Write the table as CSV.")] = None,
@@ -127,7 +128,7 @@ def solutions(
     design: DesignOpt,
     load: LoadOpt = (0.0, -9.8),
     clearance: ClearanceOpt = None,
-    points: Annotated[int, typer.Option("--points", help="Postures per extension path.")] = 15,
+    points: Annotated[int, typer.Option("--points", help="Postures per extension path.")] = DEFAULT_POINTS,
     stopper: Annotated[Optional[float], typer.Option(
         "--stopper", help="Stopper angle, deg (default: the largest that extends).")] = None,
     json_out: JsonOpt = False,

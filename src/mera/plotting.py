@@ -217,9 +217,12 @@ def sweep_figure(sweep, quantity: str):
         for a in range(len(angles)):
             for c in range(len(gaps)):
                 v = data[a, c, k]
+                locked = VERDICTS[int(sweep.verdict[a, c, k])] in ("no_equilibrium", "singular")
                 text = VERDICTS[int(v)].replace("_", "\n") if quantity == "verdict" else (
-                    "-" if not np.isfinite(v) else f"{v:.1f}")
-                ax.text(c, a, text, ha="center", va="center", fontsize=6, color="white")
+                    "locked" if locked else "-" if not np.isfinite(v) else f"{v:.1f}")
+                ax.text(c, a, text, ha="center", va="center", fontsize=6,
+                        color="#b71c1c" if locked and quantity != "verdict" else "white")
+        _draw_lock_boundary(ax, sweep, k, gaps)
     axes[0, 0].set_ylabel("contracted base-link angle (deg)")
     if quantity == "verdict":
         cbar = fig.colorbar(image, ax=axes.ravel().tolist(), ticks=range(len(VERDICTS)))
@@ -230,3 +233,20 @@ def sweep_figure(sweep, quantity: str):
     fig.suptitle(f"{sweep.design}: {label} over contracted angle × clearance × payload "
                  f"({s.model} model)", fontsize=10)
     return fig
+
+
+def _draw_lock_boundary(ax, sweep, k: int, gaps_um: np.ndarray) -> None:
+    """The critical clearance against the contracted angle (payload k) over a sweep map whose
+    columns are the clearances: cells right of the line lock (the boundary is located by
+    continuation, not read off the cells)."""
+    ga = getattr(sweep, "critical_clearance", None)
+    if ga is None or len(gaps_um) < 2 or np.any(np.diff(gaps_um) <= 0):
+        return
+    um = ga[:, k] * 1e6
+    # clearance (um) -> the map's column coordinate, linear between the swept clearances
+    x = np.interp(um, gaps_um, np.arange(len(gaps_um)), left=-0.5, right=len(gaps_um) - 0.5)
+    y = np.arange(len(um))
+    ax.plot(x, y, color="#00e5ff", lw=1.6, marker="o", ms=3,
+            label="lock boundary (critical Ga)")
+    if k == 0:
+        ax.legend(fontsize=6, loc="lower left")

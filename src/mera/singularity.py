@@ -69,6 +69,16 @@ class ExtensionRun:
     def base_angle(self) -> np.ndarray:
         return self.q2 - self.q1
 
+    def _motor_share_at(self, result: DeformationResult, q1, q2) -> np.ndarray:
+        """Motor torques to extend (holding less the spring, plus friction) at other
+        postures of the same case (the extremum refinement of :func:`judge`)."""
+        from .friction import EXTENDING, friction_torques
+
+        holding = result.motor_torque
+        if self.assist is not None:
+            holding = holding - self.assist.torque(q1, q2)
+        return holding + friction_torques(self.design, q1, q2, self.load, EXTENDING)
+
     def _motor_share(self, holding: np.ndarray) -> np.ndarray:
         """What the motors supply of a holding torque once the assist spring takes its part."""
         if self.assist is None:
@@ -151,27 +161,48 @@ def simulate_extension(design: ScissorDesign, load=(0.0, 0.0), clearance: float 
     return simulate_extensions(design, [load], clearance, points, model)[0]
 
 
+# One resolution for every place that shows a verdict (singularity, extend, sweep, solutions,
+# report, app): the same case gives the same numbers everywhere.
+DEFAULT_POINTS = 25
+REFINE_POINTS, REFINE_ROUNDS = 9, 3  # interior extremum refinement (see :func:`judge`)
+
+
 @dataclass(frozen=True)
 class Verdict:
+    """The verdict of one extension (module notes), SI units.
+
+    ``peak_torque`` and ``min_margin`` are taken on the stable branch that starts at the
+    contracted posture: the postures before the first failure (and the failing posture itself
+    for ``over_torque``, whose torque is what exceeds); an extremum inside the path is refined
+    between its neighbours, so that the numbers converge with ``points``. A design that locks
+    at its contracted posture has neither (None): its lock is described by the critical values
+    (``critical``, from :func:`explain_lock`), not by torques of postures beyond the lock.
+    """
+
     verdict: str
-    peak_torque: float | None  # N m, largest |motor torque| (holding + friction) over the solved postures
+    peak_torque: float | None  # N m, largest |motor torque| (holding + friction) on the branch
     peak_rigid_torque: float  # N m
     allowed_torque: float | None  # N m, continuous torque x (1 - reserve)
-    min_margin: float | None  # rad, over the solved postures and segments
+    min_margin: float | None  # rad, smallest margin to 180 deg on the branch
     failure_index: int | None  # index into the path
     run: ExtensionRun
+    branch_end: int = 0  # postures [0, branch_end) form the stable branch
+    critical: dict[str, Any] | None = None  # explain_lock's values, when asked for
+
+    @property
+    def locked_at_contracted(self) -> bool:
+        return self.failure_index == 0 and self.verdict in ("no_equilibrium", "singular")
 
     def to_dict(self) -> dict[str, Any]:
         run = self.run
         i = self.failure_index
-        margins = run.margin
-        solved = run.solved
+        margins = run.margin[: self.branch_end]
         segments = []
         for k in range(margins.shape[1]):
-            along = margins[solved, k]
+            along = margins[:, k]
             segments.append({
                 "k": k + 1,
-                "margin_contracted_deg": _deg(margins[0, k]) if solved[0] else None,
+                "margin_contracted_deg": _deg(along[0]) if len(along) else None,
                 "min_margin_deg": _deg(along.min()) if along.size else None,
             })
         return {
@@ -179,7 +210,9 @@ class Verdict:
             "model": run.model,
             "load": run.load,
             "clearance": run.clearance,
+            "points": len(run.q1),
             "verdict": self.verdict,
+            "locked_at_contracted": self.locked_at_contracted,
             "peak_torque": self.peak_torque,
             "peak_rigid_torque": self.peak_rigid_torque,
             "allowed_torque": self.allowed_torque,
@@ -187,6 +220,7 @@ class Verdict:
             "failure_posture": None if i is None else {
                 "q1_deg": float(np.degrees(run.q1[i])), "q2_deg": float(np.degrees(run.q2[i]))},
             "segments": segments,
+            "critical": self.critical,
         }
 
 
@@ -194,26 +228,120 @@ def _deg(value) -> float | None:
     return None if value is None or not np.isfinite(value) else float(np.degrees(value))
 
 
-def judge(run: ExtensionRun, reserve: float = 0.0) -> Verdict:
-    """The verdict of an extension run (module notes); ``reserve`` in [0, 1)."""
-    if not 0 <= reserve < 1:
-        raise ValueError("reserve must be in [0, 1)")
-    limit = run.design.motors.continuous_torque
-    allowed = None if limit is None else limit * (1 - reserve)
+def _failure_codes(run: ExtensionRun, allowed: float | None) -> np.ndarray:
+    """Per posture: 0 fine, 1 over torque, 2 a segment at 180 deg, 3 no equilibrium."""
     solved = run.solved
     torque = np.abs(run.extending_torque).max(axis=-1)
     opening = run.result.opening_angle
     past_180 = (~run.result.closed & solved) | (np.nan_to_num(opening, nan=0) >= np.pi).any(axis=-1)
     over = solved & (torque > allowed) if allowed is not None else np.zeros_like(solved)
-    # the arm meets the path in order: the first failing posture decides, and at that posture
-    # no equilibrium outranks a segment at 180 deg, which outranks the torque
-    code = np.select([~solved, past_180, over], [3, 2, 1], default=0)  # index into VERDICTS
+    # at one posture no equilibrium outranks a segment at 180 deg, which outranks the torque
+    return np.select([~solved, past_180, over], [3, 2, 1], default=0)
+
+
+def _refine_extrema(run: ExtensionRun, end: int, peak: float, margin: float):
+    """Peak torque and smallest margin with any interior extremum of the branch [0, end)
+    refined: REFINE_ROUNDS rounds of REFINE_POINTS postures between the extremum's
+    neighbours (a bracket that shrinks each round), solved like the path."""
+    if end < 3:
+        return peak, margin
+    torque = np.abs(run.extending_torque[:end]).max(axis=-1)
+    margins = run.margin[:end].min(axis=-1)
+    tilt = 0.5 * (run.q1[0] + run.q2[0])
+    for values, sign in ((torque, 1.0), (margins, -1.0)):
+        i = int(np.argmax(sign * values))
+        if i == 0 or i == end - 1:
+            continue
+        lo, hi = run.base_angle[i - 1], run.base_angle[i + 1]
+        for _ in range(REFINE_ROUNDS):
+            delta = np.linspace(lo, hi, REFINE_POINTS)
+            extra = _solve_postures(run, tilt - delta / 2, tilt + delta / 2)
+            ok = np.isfinite(extra.motor_torque).all(axis=-1) & extra.closed
+            if not ok.any():
+                break
+            tq = np.abs(run._motor_share_at(extra, tilt - delta / 2, tilt + delta / 2)).max(-1)
+            mg = (np.pi - extra.opening_angle).min(axis=-1)
+            vals = np.where(ok, tq if sign > 0 else mg, -np.inf if sign > 0 else np.inf)
+            j = int(np.argmax(sign * vals))
+            if sign > 0:
+                peak = max(peak, float(vals[j]))
+            else:
+                margin = min(margin, float(vals[j]))
+            lo, hi = delta[max(j - 1, 0)], delta[min(j + 1, len(delta) - 1)]
+    return peak, margin
+
+
+def _solve_postures(run: ExtensionRun, q1, q2) -> DeformationResult:
+    if run.model == "nonlinear":
+        return deform_nonlinear(run.design, q1, q2, run.load, run.clearance)
+    return deform_paper(run.design, q1, q2, run.load, run.clearance)
+
+
+def judge(run: ExtensionRun, reserve: float = 0.0, explain: bool = False) -> Verdict:
+    """The verdict of an extension run (module notes, :class:`Verdict`); ``reserve`` in
+    [0, 1). ``explain``: for a design that does not extend, attach the critical values of
+    :func:`explain_lock` (a few continuations, about a second)."""
+    if not 0 <= reserve < 1:
+        raise ValueError("reserve must be in [0, 1)")
+    limit = run.design.motors.continuous_torque
+    allowed = None if limit is None else limit * (1 - reserve)
+    code = _failure_codes(run, allowed)
+    # the arm meets the path in order: the first failing posture decides
     failing = np.flatnonzero(code)
     index = int(failing[0]) if failing.size else None
     verdict = VERDICTS[code[index]] if index is not None else "extends"
-    peak = float(torque[solved].max()) if solved.any() else None
-    margins = run.margin[solved]
+    if index is None:
+        end = len(code)
+    elif code[index] == 1:
+        end = index + 1  # the torque that exceeds belongs to the branch
+    else:
+        end = index
+    torque = np.abs(run.extending_torque[:end]).max(axis=-1)
+    margins = run.margin[:end]
+    peak = float(torque.max()) if end else None
     min_margin = float(margins.min()) if margins.size else None
+    if end and run.model in ("nonlinear", "paper"):
+        peak, min_margin = _refine_extrema(run, end, peak, min_margin)
+    critical = None
+    if explain and verdict != "extends" and run.model == "nonlinear":
+        critical = explain_lock(run.design, run.load, run.clearance, reserve)
     return Verdict(verdict=verdict, peak_torque=peak,
                    peak_rigid_torque=float(np.abs(run.rigid_torque).max()),
-                   allowed_torque=allowed, min_margin=min_margin, failure_index=index, run=run)
+                   allowed_torque=allowed, min_margin=min_margin, failure_index=index, run=run,
+                   branch_end=end, critical=critical)
+
+
+def assess(design: ScissorDesign, load=(0.0, 0.0), clearance: float | None = None,
+           points: int = DEFAULT_POINTS, model: str = "nonlinear", reserve: float = 0.0,
+           assist: AssistSpring | None = None, explain: bool = False) -> Verdict:
+    """The one verdict engine: the extension simulated and judged (every command and the app
+    call this, with :data:`DEFAULT_POINTS` unless the user asks for another resolution)."""
+    run = simulate_extensions(design, [load], clearance, points, model, assist=assist)[0]
+    return judge(run, reserve, explain)
+
+
+def explain_lock(design: ScissorDesign, load, clearance: float, reserve: float = 0.0
+                 ) -> dict[str, Any]:
+    """Why and where a design locks (SI; angles in deg): at the contracted posture the
+    critical clearance under self-weight and under ``load``, the limit payload multiplier of
+    ``load`` at ``clearance``, and the largest contracted angle that extends (the stopper that
+    fixes it), with the segment that leads the critical mode."""
+    from .critical import critical_angle, critical_clearance, limit_payload
+
+    solver = FrameSolver(design)
+    q1, q2 = design.contracted_posture
+    load = np.asarray(load, dtype=float)
+    loads = np.stack([np.zeros(2), load])
+    ga_sw, ga_load = critical_clearance(design, q1, q2, loads, solver=solver)
+    out = {
+        "clearance_self_weight": ga_sw.to_dict(),
+        "clearance_under_load": ga_load.to_dict(),
+        "payload": (limit_payload(design, q1, q2, load, clearance, solver=solver)[0].to_dict()
+                    if np.any(load) else None),
+        "angle": critical_angle(design, load, clearance, reserve=reserve,
+                                solver=solver)[0].to_dict(),
+    }
+    segs = [v["mode_segment"] for v in (out["clearance_under_load"], out["payload"] or {})
+            if v.get("mode_segment")]
+    out["mode_segment"] = segs[0] if segs else None
+    return out

@@ -15,7 +15,7 @@ from typing import Any, Callable, Iterable
 import numpy as np
 
 from .design import GRAVITY, ScissorDesign, design_from_dict
-from .singularity import VERDICTS, judge, simulate_extensions
+from .singularity import DEFAULT_POINTS, VERDICTS, judge, simulate_extensions
 
 
 @dataclass(frozen=True)
@@ -25,7 +25,7 @@ class SweepSpec:
     max_base_angle_deg: tuple[float, ...]
     clearance: tuple[float, ...]  # m
     payload: tuple[float, ...]  # kg
-    points: int = 15
+    points: int = DEFAULT_POINTS
     model: str = "nonlinear"
     reserve: float = 0.0
 
@@ -58,7 +58,11 @@ class SweepResult:
     spec: SweepSpec
     verdict: np.ndarray  # int codes into mera.singularity.VERDICTS
     peak_torque: np.ndarray  # N m (NaN where no posture had an equilibrium)
-    min_margin_deg: np.ndarray  # deg
+    min_margin_deg: np.ndarray  # deg (NaN where the cell locks: no margin without a branch)
+    # (A, K) m: the lock boundary, the critical clearance at each contracted angle and payload
+    # (located by continuation, mera.critical); inf where stable up to its bound; None if not
+    # computed
+    critical_clearance: np.ndarray | None = None
 
     def verdict_names(self) -> np.ndarray:
         return np.array(VERDICTS, dtype=object)[self.verdict]
@@ -75,6 +79,8 @@ class SweepResult:
                         "verdict": VERDICTS[self.verdict[a, c, k]],
                         "peak_torque": self.peak_torque[a, c, k],
                         "min_margin_deg": self.min_margin_deg[a, c, k],
+                        "critical_clearance": None if self.critical_clearance is None
+                        else self.critical_clearance[a, k],
                     })
         return out
 
@@ -82,8 +88,23 @@ class SweepResult:
 Mapper = Callable[[Callable, Iterable[tuple]], Iterable]
 
 
+def lock_boundary(design: ScissorDesign, angles_deg, payloads_kg) -> np.ndarray:
+    """The critical clearance (m) at each contracted base-link angle (deg) and payload (kg),
+    (A, K): the lock boundary of the sweep maps, all A x K continuations as one batch
+    (:func:`mera.critical.critical_clearance`); inf where stable up to its bound."""
+    from .critical import critical_clearance
+
+    delta = np.radians(np.asarray(angles_deg, dtype=float))[:, None]
+    loads = np.stack(np.broadcast_arrays(0.0, -np.asarray(payloads_kg, float)[None, :] * GRAVITY),
+                     axis=-1)
+    q1, q2 = np.pi / 2 - delta / 2, np.pi / 2 + delta / 2
+    values = critical_clearance(design, q1, q2, loads)
+    ga = np.array([np.inf if v.critical is None else v.critical for v in values])
+    return ga.reshape(len(delta), -1)
+
+
 def run_sweep(design: ScissorDesign, spec: SweepSpec, *, progress: bool = False,
-              mapper: Mapper | None = None) -> SweepResult:
+              mapper: Mapper | None = None, boundary: bool = True) -> SweepResult:
     """Evaluate every cell of ``spec``; ``mapper(fn, argument_tuples)`` yields the cells' results
     in order (default: here, one after another, with a progress bar if ``progress``)."""
     for angle in spec.max_base_angle_deg:
@@ -107,8 +128,10 @@ def run_sweep(design: ScissorDesign, spec: SweepSpec, *, progress: bool = False,
     margin = np.full(shape, np.nan)
     for (a, c), (codes, peaks, margins) in zip(cells, mapper(sweep_cell, args)):
         verdict[a, c], peak[a, c], margin[a, c] = codes, peaks, margins
+    critical = (lock_boundary(design, spec.max_base_angle_deg, spec.payload)
+                if boundary and spec.model == "nonlinear" else None)
     return SweepResult(design=design.name, spec=spec, verdict=verdict, peak_torque=peak,
-                       min_margin_deg=margin)
+                       min_margin_deg=margin, critical_clearance=critical)
 
 
 def _local_mapper(progress: bool) -> Mapper:

@@ -210,7 +210,7 @@ def register(app) -> None:
         return ([html.Div(headline, className="headline"), html.Div(text, className="detail")],
                 {"background": colour}, verdict, torque, margins,
                 f"verdict: nonlinear model, {ext['points']} postures along the vertical "
-                f"extension (the CLI's default is 25), evaluated in {took:.2f} s")
+                f"extension{_preview_note(ext['points'])}, evaluated in {took:.2f} s")
 
     # ---- views: the mechanism at the posture shown -----------------------------------------
     @app.callback(
@@ -297,3 +297,13 @@ def _readout(design, result, q1: float, q2: float) -> Any:
         html.Div(("outside the design's limits: " + "; ".join(outside)) if outside else "",
                  className="note"),
     ])
+
+
+def _preview_note(points: int) -> str:
+    """Whether the page's verdict is the CLI's (same resolution) or a coarser preview."""
+    from ..singularity import DEFAULT_POINTS
+
+    if points >= DEFAULT_POINTS:
+        return " (as `mera singularity`)"
+    return (f" (a preview: `mera singularity` uses {DEFAULT_POINTS} postures, and its verdict "
+            "is final)")

@@ -30,7 +30,7 @@ from ..errors import MeraError
 WORKERS = 2
 WAIT = 15.0
 #: Postures along the extension for the prototype's 8 segments (the CLI's default is 25).
-POINTS = 11
+from ..singularity import DEFAULT_POINTS as POINTS  # the CLI's resolution: one answer
 
 _slots = threading.BoundedSemaphore(WORKERS)
 
@@ -87,7 +87,8 @@ _postures = _Cache(64)
 
 
 def path_points(design: ScissorDesign) -> int:
-    """Postures along the extension path: 11 up to 8 segments, then fewer (at least 5)."""
+    """Postures along the extension path: the CLI's default (25) up to 8 segments, then fewer
+    (at least 5): a preview, which the page labels as such."""
     return int(max(5, min(POINTS, (POINTS * 8) // design.n)))
 
 
