@@ -30,7 +30,7 @@ SPEC = SweepSpec(max_base_angle_deg=(160.0, 170.0), clearance=(0.0, 10e-6), payl
                  points=7)
 
 SOLUTION_NAMES = ["baseline", "stopper", "stiffer section", "preloaded bearings",
-                  "assist spring", "tapered segments"]
+                  "assist spring", "tapered segments", "tilted extension"]
 
 
 # ---- helpers (independent recomputations) ----------------------------------------------------
@@ -226,8 +226,11 @@ def test_solution_verdicts_equal_single_runs(proto, solved):
         if sol.assist is not None:
             continue
         ga = 1e-6 if sol.name == "preloaded bearings" else proto.joints.clearance
-        v = judge(simulate_extension(sol.design, LOAD, ga, points=POINTS))
+        v = judge(simulate_extensions(sol.design, [LOAD], ga, POINTS, tilt=sol.tilt)[0])
         assert row["verdict"] == v.verdict, sol.name
+        # the verdict engine and the continuation agree on the lock at the contracted posture
+        if row["critical_clearance"] is not None and v.verdict in ("extends", "no_equilibrium"):
+            assert (row["critical_clearance"] > ga) == (v.verdict == "extends"), sol.name
         if v.peak_torque is None:  # locked at its contracted posture: no branch
             assert row["peak_torque"] is None and row["min_margin_deg"] is None
             continue

@@ -153,9 +153,11 @@ def solutions(
         return
     typer.echo(table(
         [[r["name"], r["verdict"], r["peak_torque"], r["min_margin_deg"], r["stroke"],
-          r["extension_ratio"], r["added_mass"]] for r in rows],
+          r["extension_ratio"], r["added_mass"],
+          None if r["critical_clearance"] is None else r["critical_clearance"] * 1e6,
+          r["limit_payload"]] for r in rows],
         ["solution", "verdict", "peak motor torque (N·m)", "min margin (deg)", "stroke (m)",
-         "extension ratio", "added mass (kg)"],
+         "extension ratio", "added mass (kg)", "critical Ga (µm)", "limit payload (× load)"],
     ))
     typer.echo(f"stopper: {rows[1]['change']}")
 

@@ -128,12 +128,13 @@ class ExtensionRun:
 def simulate_extensions(design: ScissorDesign, loads, clearance: float | None = None,
                         points: int = 25, model: str = "nonlinear",
                         solver: FrameSolver | None = None,
-                        assist: AssistSpring | None = None) -> list[ExtensionRun]:
+                        assist: AssistSpring | None = None,
+                        tilt: float = np.pi / 2) -> list[ExtensionRun]:
     """The extension path for several tip loads at once (K loads x P postures in one batch),
     each solved with and without clearance. Returns one :class:`ExtensionRun` per load."""
     ga = design.joints.clearance if clearance is None else float(clearance)
     loads = np.atleast_2d(np.asarray(loads, dtype=float))
-    q1, q2 = extension_path(design, points, cluster=True)
+    q1, q2 = extension_path(design, points, tilt=tilt, cluster=True)
     Q1 = np.broadcast_to(q1, (len(loads), points))
     Q2 = np.broadcast_to(q2, (len(loads), points))
     W = np.broadcast_to(loads[:, None, :], (len(loads), points, 2))
@@ -313,10 +314,12 @@ def judge(run: ExtensionRun, reserve: float = 0.0, explain: bool = False) -> Ver
 
 def assess(design: ScissorDesign, load=(0.0, 0.0), clearance: float | None = None,
            points: int = DEFAULT_POINTS, model: str = "nonlinear", reserve: float = 0.0,
-           assist: AssistSpring | None = None, explain: bool = False) -> Verdict:
+           assist: AssistSpring | None = None, explain: bool = False,
+           tilt: float = np.pi / 2) -> Verdict:
     """The one verdict engine: the extension simulated and judged (every command and the app
     call this, with :data:`DEFAULT_POINTS` unless the user asks for another resolution)."""
-    run = simulate_extensions(design, [load], clearance, points, model, assist=assist)[0]
+    run = simulate_extensions(design, [load], clearance, points, model, assist=assist,
+                              tilt=tilt)[0]
     return judge(run, reserve, explain)
 
 

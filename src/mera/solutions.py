@@ -16,7 +16,7 @@ import numpy as np
 
 from .design import ScissorDesign
 from .kinematics import tilt_and_length
-from .singularity import AssistSpring, judge, simulate_extensions
+from .singularity import DEFAULT_POINTS, AssistSpring, assess
 from .statics import motor_torques
 
 
@@ -27,6 +27,7 @@ class Solution:
     cost: str  # what it costs, in words
     design: ScissorDesign
     assist: AssistSpring | None = None
+    tilt: float = np.pi / 2  # rad, the tilt of the extension path
 
 
 def stroke(design: ScissorDesign) -> tuple[float, float, float]:
@@ -49,47 +50,83 @@ def size_assist_spring(design: ScissorDesign, load=(0.0, 0.0)) -> AssistSpring:
 
 
 def extends(design: ScissorDesign, load=(0.0, 0.0), clearance: float | None = None,
-            points: int = 15, reserve: float = 0.0) -> bool:
+            points: int = DEFAULT_POINTS, reserve: float = 0.0, tilt: float = np.pi / 2) -> bool:
     """Whether the design extends from its contracted limit (the verdict of ``mera
     singularity``)."""
-    run = simulate_extensions(design, [load], clearance, points)[0]
-    return judge(run, reserve).verdict == "extends"
+    return assess(design, load, clearance, points, reserve=reserve, tilt=tilt).verdict == "extends"
+
+
+STOPPER_RESOLUTION_DEG = 0.01  # the located critical angle is rounded down to this
 
 
 def largest_stopper(design: ScissorDesign, load=(0.0, 0.0), clearance: float | None = None,
-                    points: int = 15, reserve: float = 0.0, lowest_deg: float = 120.0,
-                    resolution_deg: float = 0.5) -> float | None:
+                    points: int = DEFAULT_POINTS, reserve: float = 0.0,
+                    lowest_deg: float = 120.0) -> float | None:
     """The largest contracted base angle (a stopper), deg, from which the design extends under
-    ``load`` and ``clearance``: the stopper that keeps the most stroke. Bisection between
-    ``lowest_deg`` (or just above the extended limit) and the design's own limit, to
-    ``resolution_deg``; None when even ``lowest_deg`` does not extend.
+    ``load`` and ``clearance``: the critical angle located by continuation
+    (:func:`mera.critical.critical_angle`), rounded down to 0.01 deg, never above the design's
+    own limit; None when it lies below ``lowest_deg`` (no useful stopper) or the verdict engine
+    does not confirm that the design extends from it.
 
     Assumes that a design that extends from some contracted angle also extends from any
     smaller one: contracting further only raises the link forces (which grow like tan(Delta/2))
-    and shrinks the margin. The answer itself is always an evaluated angle that extends.
+    and shrinks the margin.
     """
-    def ok(angle: float) -> bool:
-        return extends(design.with_changes(limits={"max_base_angle_deg": angle}), load,
-                       clearance, points, reserve)
+    from .critical import critical_angle
 
     top = design.limits.max_base_angle_deg
-    if ok(top):
-        return top
-    # candidates on the resolution grid below the design's limit, searched by bisection
-    low = _search_floor(design, lowest_deg, resolution_deg)
-    grid = low + resolution_deg * np.arange(max(0, math.ceil((top - low) / resolution_deg)))
-    if len(grid) == 0 or not ok(float(grid[0])):
+    value = critical_angle(design, load, clearance, reserve=reserve)[0]
+    if value.kind == "bound":
+        angle = top
+    elif value.critical is None or value.kind == "unstable_start":
         return None
-    good, bad = 0, len(grid)  # invariant: grid[good] extends; grid[bad] (or top) does not
-    while bad - good > 1:
-        mid = (good + bad) // 2
-        good, bad = (mid, bad) if ok(float(grid[mid])) else (good, mid)
-    return float(grid[good])
+    else:
+        angle = min(top, math.floor(value.critical / STOPPER_RESOLUTION_DEG)
+                    * STOPPER_RESOLUTION_DEG)
+    angle = round(angle, 6)
+    if angle < _search_floor(design, lowest_deg, STOPPER_RESOLUTION_DEG):
+        return None
+    stopped = design.with_changes(limits={"max_base_angle_deg": angle})
+    return angle if extends(stopped, load, clearance, points, reserve) else None
+
+
+def largest_tilt(design: ScissorDesign, load=(0.0, 0.0), clearance: float | None = None,
+                 points: int = DEFAULT_POINTS, reserve: float = 0.0,
+                 step_deg: float = 5.0) -> float | None:
+    """The steepest tilt (deg, at most 90, on a ``step_deg`` grid) along which the design
+    extends from its full contracted angle: the extension along a tilted path that keeps the
+    whole stroke (the arm then raises its tilt extended). The critical clearance at the
+    contracted posture of every tilt is found in one batch; the steepest tilt whose critical
+    clearance exceeds the case's is then confirmed by the verdict engine (and the next lower
+    ones tried if the torque fails). None when no tilt down to ``step_deg`` extends."""
+    from .critical import critical_clearance
+
+    ga = design.joints.clearance if clearance is None else float(clearance)
+    q1c, q2c = design.contracted_posture
+    half = 0.5 * (q2c - q1c)
+    lowest = lowest_tilt_deg(design)
+    tilts = np.arange(90.0, 0.0, -step_deg)
+    tilts = np.append(tilts[tilts >= lowest], lowest)
+    phi = np.radians(tilts)
+    values = critical_clearance(design, phi - half, phi + half, np.asarray(load, float))
+    stable = [v.kind == "bound" or (v.critical is not None and v.critical > ga) for v in values]
+    for tilt, ok in zip(tilts, stable):
+        if ok and extends(design, load, ga, points, reserve, np.radians(tilt)):
+            return float(tilt)
+    return None
+
+
+def lowest_tilt_deg(design: ScissorDesign) -> float:
+    """The lowest tilt, deg (on a 0.5 deg grid), at which the contracted posture keeps
+    0 < q1 < q2 < 180 deg (the frame's convention; a tilt below it puts base link 1 under
+    the horizontal)."""
+    q1c, q2c = design.contracted_posture
+    return float(math.floor(np.degrees(0.5 * (q2c - q1c)) * 2 + 1) / 2)
 
 
 def _search_floor(design: ScissorDesign, lowest_deg: float, resolution_deg: float) -> float:
-    """The smallest stopper angle :func:`largest_stopper` tries, deg: ``lowest_deg``, but never
-    at or below the extended limit, nor above the design's own contracted limit."""
+    """The smallest stopper angle :func:`largest_stopper` accepts, deg: ``lowest_deg``, but
+    never at or below the extended limit, nor above the design's own contracted limit."""
     floor = design.limits.min_base_angle_deg + resolution_deg
     return max(floor, min(lowest_deg, design.limits.max_base_angle_deg))
 
@@ -98,14 +135,16 @@ def standard_solutions(design: ScissorDesign, load=(0.0, 0.0), stopper_deg: floa
                        stiffer_section: dict[str, float] | None = None,
                        preloaded_clearance: float = 1e-6,
                        taper: float = 0.2, clearance: float | None = None,
-                       points: int = 15, reserve: float = 0.0) -> list[Solution]:
-    """The baseline and five fixes: (a) a stopper at ``stopper_deg``, by default the largest
+                       points: int = DEFAULT_POINTS, reserve: float = 0.0,
+                       tilted: bool = True) -> list[Solution]:
+    """The baseline and six fixes: (a) a stopper at ``stopper_deg``, by default the largest
     angle that extends under ``load``, ``clearance``, ``points`` and ``reserve``
     (:func:`largest_stopper`; the lowest angle it tries, 120 deg, if none extends); (b) a stiffer,
     larger section (default 25 x 25 mm tube, 2 mm wall); (c) preloaded bearings
     (``preloaded_clearance``); (d) an assist spring sized by :func:`size_assist_spring`; (e)
     non-uniform segments whose half-links taper by ``taper`` from base to tip at the same total
-    length."""
+    length; (f) with ``tilted``, the extension along the steepest tilted path that extends
+    (:func:`largest_tilt`), the design unchanged: the arm extends tilted, then raises."""
     if stopper_deg is None:
         best = largest_stopper(design, load, clearance, points, reserve)
         if best is None:  # shown at the lowest angle tried: no stopper down to it helps
@@ -115,7 +154,7 @@ def standard_solutions(design: ScissorDesign, load=(0.0, 0.0), stopper_deg: floa
         else:
             stopper_deg = best
             stopper_change = (f"a stopper at {best:g}°, the largest contracted angle that "
-                              "extends (0.5° steps)")
+                              "extends (located by continuation, rounded down to 0.01°)")
     else:
         stopper_change = f"a stopper keeps the base angle below {stopper_deg:g}°"
     section = stiffer_section or {"outer_width": 0.025, "outer_height": 0.025,
@@ -124,7 +163,7 @@ def standard_solutions(design: ScissorDesign, load=(0.0, 0.0), stopper_deg: floa
     mean = design.half_lengths.mean()
     tapered = mean * (1 + taper / 2 - taper * np.arange(n) / max(n - 1, 1))
     tapered *= design.half_lengths.sum() / tapered.sum()
-    return [
+    out = [
         Solution("baseline", "the design as it is", "-", design),
         Solution("stopper", stopper_change,
                  "stroke", design.with_changes(limits={"max_base_angle_deg": stopper_deg})),
@@ -141,12 +180,29 @@ def standard_solutions(design: ScissorDesign, load=(0.0, 0.0), stopper_deg: floa
                  "longer base links", design.with_changes(
                      scissor={"segments": n, "half_link_length": [float(v) for v in tapered]})),
     ]
+    if tilted:
+        tilt = largest_tilt(design, load, clearance, points, reserve)
+        if tilt is None:
+            low = lowest_tilt_deg(design)
+            out.append(Solution(
+                "tilted extension", f"no tilt extends: fully contracted, the tilt must stay "
+                f"above {low:g}° (0 < q1 < q2 < 180°); shown at {low:g}°", "-", design,
+                tilt=np.radians(low)))
+        else:
+            out.append(Solution("tilted extension", f"extend along a {tilt:g}° tilt, then raise",
+                                "the raise is at full length", design, tilt=np.radians(tilt)))
+    return out
 
 
 def evaluate_solutions(solutions: list[Solution], load=(0.0, 0.0), clearance: float | None = None,
-                       points: int = 15, reserve: float = 0.0) -> list[dict[str, Any]]:
+                       points: int = DEFAULT_POINTS, reserve: float = 0.0
+                       ) -> list[dict[str, Any]]:
     """One row per solution, all under the same load and clearance (default: the baseline's;
-    a solution that changes the clearance keeps its own)."""
+    a solution that changes the clearance keeps its own), judged by the verdict engine
+    (:func:`mera.singularity.assess`), with each one's critical clearance (under ``load``)
+    and limit payload multiplier (at its clearance) at its contracted posture."""
+    from .critical import critical_clearance, limit_payload
+
     base = solutions[0].design
     ga_base = base.joints.clearance if clearance is None else float(clearance)
     base_mass = base.total_mass
@@ -154,8 +210,13 @@ def evaluate_solutions(solutions: list[Solution], load=(0.0, 0.0), clearance: fl
     for sol in solutions:
         own = sol.design.joints.clearance
         ga = own if own != base.joints.clearance else ga_base
-        run = simulate_extensions(sol.design, [load], ga, points, assist=sol.assist)[0]
-        v = judge(run, reserve)
+        v = assess(sol.design, load, ga, points, reserve=reserve, assist=sol.assist,
+                   tilt=sol.tilt)
+        q1c, q2c = sol.design.contracted_posture
+        half = 0.5 * (q2c - q1c)
+        posture = (sol.tilt - half, sol.tilt + half)
+        ga_star = critical_clearance(sol.design, *posture, load)[0]
+        lam = limit_payload(sol.design, *posture, load, ga)[0] if np.any(load) else None
         rho_c, rho_e, travel = stroke(sol.design)
         rows.append({
             "name": sol.name, "change": sol.change, "cost": sol.cost,
@@ -169,5 +230,9 @@ def evaluate_solutions(solutions: list[Solution], load=(0.0, 0.0), clearance: fl
             "added_mass": round(sol.design.total_mass - base_mass, 12),
             "clearance": ga,
             "spring_stiffness": None if sol.assist is None else sol.assist.stiffness,
+            "tilt_deg": float(np.degrees(sol.tilt)),
+            "critical_clearance": ga_star.critical,
+            "critical_clearance_reason": ga_star.reason,
+            "limit_payload": None if lam is None else lam.critical,
         })
     return rows
