@@ -123,28 +123,10 @@ class ParameterPath:
         return self.solver.external(self.load[idx])
 
     def _internal(self, idx, u, p, need_tangent):
-        """Internal forces (b, 3N) and free tangent (b, M, M), each problem at its own gap."""
-        X = self.geometry(idx, p)
-        gap = self.gap(idx, p)
-        if np.ndim(gap) == 0 or np.all(gap == gap[0]):
-            g = float(np.ravel(gap)[0]) if np.ndim(gap) else float(gap)
-            F, K, _ = self.solver.internal(X, u, g, need_tangent, bilateral=True)
-            return F, K, self.solver._magnitude
-        # per-problem gaps (clearance continuation): the ring law is evaluated row by row
-        # group, since FrameSolver takes one gap per call; rows with equal gaps share a call
-        F = np.empty_like(u)
-        K = None
-        mag = np.empty(len(u))
-        for g in np.unique(gap):
-            rows = np.flatnonzero(gap == g)
-            Fg, Kg, _ = self.solver.internal(X[rows], u[rows], float(g), need_tangent,
-                                             bilateral=True)
-            F[rows], mag[rows] = Fg, self.solver._magnitude
-            if need_tangent:
-                if K is None:
-                    K = np.empty((len(u),) + Kg.shape[1:])
-                K[rows] = Kg
-        return F, K, mag
+        """Internal forces (b, 3N), free tangent (b, M, M) and largest member force (b,), each
+        problem at its own clearance (the bilateral ring law, module notes)."""
+        gap = np.broadcast_to(self.gap(idx, p), (len(idx),))
+        return self.solver.internal_ring(self.geometry(idx, p), u, gap, need_tangent)
 
     def residual(self, idx, u, p, need_tangent=True):
         """``(R, K, F_ext, magnitude)``: R on the free DOFs (b, M), N."""

@@ -55,6 +55,7 @@ from .frame import Frame, build_frame
 from .result import DeformationResult
 
 _FREE_RATIO = 1e-9
+TINY_LENGTH = 1e-300  # m: guards the unit vector of a pin displacement that is exactly zero
 
 
 def _wrap(angle: np.ndarray) -> np.ndarray:
@@ -215,6 +216,30 @@ def clearance_pin(u: np.ndarray, frame: Frame, stiffness: float, gap: float,
     return f, _pin_block(H), d, energy
 
 
+def ring_pin(u: np.ndarray, frame: Frame, stiffness: float, gap: np.ndarray,
+             need_tangent: bool = True):
+    """The bilateral ring law of :func:`clearance_pin` with one clearance per posture.
+
+    ``gap``: (B,) m, each row's clearance (0 gives the linear pin ``k d``, the limit of the
+    ring law). Energy ``k/2 (|d| - gap)^2``; returns ``(f, K)`` as :func:`clearance_pin`
+    (forces B + (P, 4), tangents B + (P, 4, 4) or None). Used where a batch follows the
+    clearance itself (:mod:`mera.deformation.continuation`).
+    """
+    d = pin_displacement(u, frame)
+    g = np.asarray(gap, dtype=float)[:, None]
+    rho = np.linalg.norm(d, axis=-1)
+    safe = np.maximum(rho, TINY_LENGTH)
+    ratio = (rho - g) / safe
+    force_fwd = (stiffness * ratio)[..., None] * d
+    f = np.concatenate([-force_fwd, force_fwd], axis=-1)
+    if not need_tangent:
+        return f, None
+    normal = d / safe[..., None]
+    nn = normal[..., :, None] * normal[..., None, :]
+    H = stiffness * (nn + ratio[..., None, None] * (np.eye(2) - nn))
+    return f, _pin_block(H)
+
+
 @dataclass(frozen=True)
 class FrameSolution:
     """Equilibrium of a batch of postures (batch flattened to B)."""
@@ -252,6 +277,28 @@ class FrameSolver:
         self.blocks = BlockTridiagonal(np.repeat(segment_of_node, 3)[self.free], pattern)
 
     # ---- assembly ---------------------------------------------------------------------------
+    def assemble(self, f_el, K_el, f_pin, K_pin):
+        """Global internal forces (B, 3N) and the free tangent (B, M, M) (None without the
+        element tangents) from element and pin contributions; also the largest member force
+        (B,), N."""
+        batch = f_el.shape[0]
+        vec = np.concatenate([f_el.reshape(batch, -1), f_pin.reshape(batch, -1)], axis=1)
+        F = (self.frame.assemble_force.T @ vec.T).T
+        magnitude = np.abs(vec).max(axis=1)
+        if K_el is None:
+            return F, None, magnitude
+        mat = np.concatenate([K_el.reshape(batch, -1), K_pin.reshape(batch, -1)], axis=1)
+        m = len(self.free)
+        K = (self._assemble_free.T @ mat.T).T.reshape(batch, m, m)
+        return F, K, magnitude
+
+    def internal_ring(self, X, u, gap_rows, need_tangent=True):
+        """:meth:`internal` with the bilateral ring law and one clearance per row
+        (:func:`ring_pin`): ``(F, K, magnitude)``."""
+        f_el, K_el, _ = corotational_beam(X, u, self.frame, need_tangent)
+        f_pin, K_pin = ring_pin(u, self.frame, self.k_pin, gap_rows, need_tangent)
+        return self.assemble(f_el, K_el, f_pin, K_pin)
+
     def internal(self, X, u, gap, need_tangent=True, bilateral=False):
         """Internal forces (B, 3N), the tangent on the free DOFs (B, M, M), M = 3N - 2 (None
         without it), and the strain energy (B,), J."""
