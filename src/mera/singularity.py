@@ -30,6 +30,11 @@ from .kinematics import tilt_and_length
 
 VERDICTS = ("extends", "over_torque", "singular", "no_equilibrium")
 
+# One resolution for every place that shows a verdict (singularity, extend, sweep, solutions,
+# report, app): the same case gives the same numbers everywhere.
+DEFAULT_POINTS = 25
+REFINE_POINTS, REFINE_ROUNDS = 9, 3  # interior extremum refinement (see :func:`judge`)
+
 
 @dataclass(frozen=True)
 class AssistSpring:
@@ -160,12 +165,6 @@ def simulate_extension(design: ScissorDesign, load=(0.0, 0.0), clearance: float 
                        points: int = 25, model: str = "nonlinear") -> ExtensionRun:
     """Solve the extension path (contracted -> extended) with and without clearance."""
     return simulate_extensions(design, [load], clearance, points, model)[0]
-
-
-# One resolution for every place that shows a verdict (singularity, extend, sweep, solutions,
-# report, app): the same case gives the same numbers everywhere.
-DEFAULT_POINTS = 25
-REFINE_POINTS, REFINE_ROUNDS = 9, 3  # interior extremum refinement (see :func:`judge`)
 
 
 @dataclass(frozen=True)
