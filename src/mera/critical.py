@@ -61,6 +61,12 @@ class CriticalValue:
     clearance: float | None  # m, the fixed clearance (payload, angle)
     posture_deg: list[float] | None  # q1, q2 (clearance, payload)
     extra: dict[str, Any] = field(default_factory=dict)
+    # the frame at the critical state, for figures (not in the JSON): deformed nodes (N, 2), m,
+    # the translational part of the critical mode (N, 2) (zeros without a mode), and each
+    # node's link (N,)
+    nodes: np.ndarray | None = field(default=None, repr=False)
+    mode_nodes: np.ndarray | None = field(default=None, repr=False)
+    node_link: np.ndarray | None = field(default=None, repr=False)
 
     @property
     def critical_load(self) -> list[float] | None:
@@ -104,6 +110,8 @@ def _values(design, solver, path, event: PathEvent, vary, load, clearance, q1, q
     param = np.nan_to_num(event.parameter)
     seg = mode_segment(solver, path, idx, event.u, param, event.mode)
     tip = event.u.reshape(B, -1, 3)[:, solver.frame.tip_node, :2]
+    nodes = path.geometry(idx, param) + event.u.reshape(B, -1, 3)[..., :2]
+    mode_xy = event.mode.reshape(B, -1, 3)[..., :2]
     out = []
     for b in range(B):
         kind = event.kind[b]
@@ -125,6 +133,8 @@ def _values(design, solver, path, event: PathEvent, vary, load, clearance, q1, q
                                                            if np.ndim(clearance) else clearance),
             posture_deg=None if q1 is None else [float(np.degrees(q1[b])),
                                                  float(np.degrees(q2[b]))],
+            nodes=nodes[b] if has_state else None, mode_nodes=mode_xy[b] if has_state else None,
+            node_link=solver.frame.node_link,
         ))
     return out
 

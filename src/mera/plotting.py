@@ -250,3 +250,33 @@ def _draw_lock_boundary(ax, sweep, k: int, gaps_um: np.ndarray) -> None:
             label="lock boundary (critical Ga)")
     if k == 0:
         ax.legend(fontsize=6, loc="lower left")
+
+
+def critical_mode_figure(design: ScissorDesign, value, title: str | None = None):
+    """The frame at a located critical state (a :class:`mera.critical.CriticalValue`), grey,
+    with its critical mode added (red, its largest node motion scaled to a fifth of the frame's
+    height there): the shape in which the frame snaps, and the segment that leads it."""
+    nodes, mode, link = value.nodes, value.mode_nodes, value.node_link
+    extent = np.ptp(nodes, axis=0)
+    fig, ax = plt.subplots(figsize=(6.5, max(3.0, min(8.0, 6.5 * extent[1] / max(extent[0], 1e-9)
+                                                       + 1.5))))
+    size = float(np.abs(mode).max()) if mode is not None else 0.0
+    scale = 0.2 * extent[1] / size if size > 0 else 0.0
+    for k in np.unique(link):
+        on = np.flatnonzero(link == k)  # a link's nodes are stored in order along it
+        ax.plot(nodes[on, 0], nodes[on, 1], color="0.6", lw=2.2, solid_capstyle="round",
+                label="at the critical state" if k == 0 else None)
+        moved = nodes[on] + scale * mode[on]
+        if scale > 0:
+            ax.plot(moved[:, 0], moved[:, 1], color="tab:red", lw=1.2,
+                    label="+ critical mode (scaled)" if k == 0 else None)
+    ax.plot(0, 0, marker="s", color="k", ms=7, label="base shaft O")
+    seg = value.mode_segment
+    ax.set_title(title or (f"critical {value.vary}: {value.kind}"
+                           + (f", led by segment {seg}" if seg else "")), fontsize=10)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, loc="lower right")
+    return fig

@@ -19,14 +19,14 @@ import numpy as np
 from . import __version__
 from .design import ScissorDesign
 from .output import dumps, staged_directory
-from .singularity import judge, simulate_extension
+from .singularity import DEFAULT_POINTS, explain_lock, judge, lock_values, simulate_extension
 from .solutions import evaluate_solutions, standard_solutions, stroke
 from .sweeps import SweepResult, SweepSpec, run_sweep
 
 FULL_SWEEP = SweepSpec(max_base_angle_deg=(140.0, 150.0, 160.0, 165.0, 170.0, 175.0),
-                       clearance=(0.0, 5e-6, 10e-6, 20e-6), payload=(0.0, 1.0, 2.0), points=11)
+                       clearance=(0.0, 5e-6, 10e-6, 20e-6), payload=(0.0, 1.0, 2.0))
 QUICK_SWEEP = SweepSpec(max_base_angle_deg=(150.0, 170.0), clearance=(0.0, 10e-6),
-                        payload=(0.0, 1.0), points=7)
+                        payload=(0.0, 1.0))
 
 
 def _cell(value: Any) -> str:
@@ -50,14 +50,17 @@ def build_report(design: ScissorDesign, out: str | Path, load=(0.0, -9.8),
     from .deformation import deform_paper
     from .deformation.nonlinear import deform_nonlinear
     from .extension import torque_curve
-    from .plotting import (describe_load, extension_figure, margins_figure, mechanism_figure,
-                           save_figure, sweep_figure, torque_curve_figure)
+    from .plotting import (critical_mode_figure, describe_load, extension_figure,
+                           margins_figure, mechanism_figure, save_figure, sweep_figure,
+                           torque_curve_figure)
 
     load = np.asarray(load, dtype=float)
     ga = design.joints.clearance if clearance is None else float(clearance)
     q1, q2 = design.contracted_posture
-    run = simulate_extension(design, load, ga, points=25)
+    run = simulate_extension(design, load, ga, points=DEFAULT_POINTS)
+    lock = lock_values(design, load, ga)
     verdict = judge(run).to_dict()
+    verdict["critical"] = explain_lock(design, load, ga, values=lock)
     curve = torque_curve(design, [(0.0, 0.0), load], points=61)
     shape = deform_nonlinear(design, q1, q2, load, ga)
     shape_note = ""
@@ -78,6 +81,11 @@ def build_report(design: ScissorDesign, out: str | Path, load=(0.0, -9.8),
         "sweep_peak_torque.png": sweep_figure(sweep, "peak_torque"),
         "sweep_margin.png": sweep_figure(sweep, "min_margin_deg"),
     }
+    mode_source = next((v for v in (lock["clearance_under_load"], lock["payload"],
+                                    lock["clearance_self_weight"])
+                        if v is not None and v.kind in ("fold", "bifurcation")), None)
+    if mode_source is not None:
+        figures["critical_mode.png"] = critical_mode_figure(design, mode_source)
     words = {"extends": "extends", "over_torque": "exceeds the motor torque",
              "singular": "drives a segment to 180°", "no_equilibrium": "locks (no stable equilibrium)"}
     d = design
@@ -96,8 +104,10 @@ def build_report(design: ScissorDesign, out: str | Path, load=(0.0, -9.8),
     fp = verdict["failure_posture"]
     where = "" if fp is None else f" (first at q1 = {fp['q1_deg']:.2f}°, q2 = {fp['q2_deg']:.2f}°)"
     solution_rows = [[r["name"], r["change"], r["cost"], r["verdict"], r["peak_torque"],
-                      r["min_margin_deg"], r["stroke"], r["extension_ratio"], r["added_mass"]]
+                      r["min_margin_deg"], r["stroke"], r["extension_ratio"], r["added_mass"],
+                      _um(r["critical_clearance"]), r["limit_payload"]]
                      for r in solutions]
+    lock_rows, fix_text = _lock_section(verdict, lock, solutions, d, ga)
     sweep_rows = [[r["max_base_angle_deg"], r["clearance"] * 1e6, r["payload_kg"], r["verdict"],
                    r["peak_torque"], r["min_margin_deg"]] for r in sweep.rows()]
 
@@ -125,9 +135,15 @@ Asada, IROS 2019 (rigid statics, eqs. 5–15), and mera's large-deflection frame
 clearance (docs/model.md).</p>
 <h2>Verdict</h2>
 <p class="verdict {verdict['verdict']}">The design {words[verdict['verdict']]}{html.escape(where)}.</p>
-<p>Peak holding torque {_cell(verdict['peak_torque'])} N·m on the deformed frame
-(rigid {_cell(verdict['peak_rigid_torque'])} N·m) against {_cell(verdict['allowed_torque'])} N·m;
-smallest margin to 180° {_cell(verdict['min_margin_deg'])}°.</p>
+<p>{_branch_text(verdict)}</p>
+<p>{html.escape(fix_text)}</p>
+<h2>Where it locks</h2>
+<p>Each value is the end of the stable branch of the large-deflection frame, followed by
+pseudo-arc-length continuation from a stable start and located to 0.001 µm, 0.02 % or 0.002°
+(docs/model.md, "Critical values"), at the contracted posture
+q1 = {math.degrees(q1):.2f}°, q2 = {math.degrees(q2):.2f}°.</p>
+{_table(["quantity", "value", "event", "segment leading the mode"], lock_rows)}
+{fig("critical_mode.png", "The frame at the located fold and its critical mode") if mode_source is not None else ""}
 <h2>Design</h2>
 {_table(["quantity", "value"], design_rows)}
 <h2>Torque along the extension</h2>
@@ -146,7 +162,7 @@ smallest margin to 180° {_cell(verdict['min_margin_deg'])}°.</p>
 {_table(["contracted angle (deg)", "clearance (µm)", "payload (kg)", "verdict", "peak torque (N·m)", "min margin (deg)"], sweep_rows)}
 </details>
 <h2>Design solutions under the same load and clearance</h2>
-{_table(["solution", "change", "cost", "verdict", "peak motor torque (N·m)", "min margin (deg)", "stroke (m)", "extension ratio", "added mass (kg)"], solution_rows)}
+{_table(["solution", "change", "cost", "verdict", "peak motor torque (N·m)", "min margin (deg)", "stroke (m)", "extension ratio", "added mass (kg)", "critical clearance (µm)", "limit payload (× load)"], solution_rows)}
 </body></html>
 """
     with staged_directory(out) as scratch:
@@ -158,3 +174,55 @@ smallest margin to 180° {_cell(verdict['min_margin_deg'])}°.</p>
             "solutions": solutions, "sweep": sweep.rows(), "figures": list(figures)}) + "\n",
             encoding="utf-8")
     return Path(out) / "report.html"
+
+
+def _um(value: float | None) -> float | None:
+    return None if value is None else value * 1e6
+
+
+def _branch_text(verdict: dict) -> str:
+    if verdict["peak_torque"] is None:
+        return ("It locks at its contracted posture: there is no stable branch to take a peak "
+                "torque or a margin on (the critical values below say how far it is from one).")
+    return (f"Peak holding torque {_cell(verdict['peak_torque'])} N·m on the deformed frame "
+            f"(rigid {_cell(verdict['peak_rigid_torque'])} N·m) against "
+            f"{_cell(verdict['allowed_torque'])} N·m; smallest margin to 180° "
+            f"{_cell(verdict['min_margin_deg'])}°, on the stable branch from the contracted "
+            "posture.")
+
+
+def _lock_section(verdict: dict, lock: dict, solutions: list[dict], design, ga: float):
+    """Rows of the critical-value table and the sentence that names the fix."""
+    def row(name, value, text):
+        if value is None:
+            return None
+        shown = value.reason if value.critical is None else text(value.critical)
+        return [name, shown, value.kind, value.mode_segment]
+
+    ang = lock["angle"]
+    rows = [r for r in (
+        row("critical clearance, self-weight only", lock["clearance_self_weight"],
+            lambda v: f"{v * 1e6:.3f} µm (the design has {ga * 1e6:g} µm)"),
+        row("critical clearance under the load", lock["clearance_under_load"],
+            lambda v: f"{v * 1e6:.3f} µm (the design has {ga * 1e6:g} µm)"),
+        row("limit payload at the design's clearance", lock["payload"],
+            lambda v: f"{v:.4f} × the load"),
+        row("largest contracted angle that extends", ang,
+            lambda v: f"{v:.2f}° (limited by {ang.extra['limited_by']}; stable up to "
+                      + ("–" if ang.extra["stability_limit"] is None
+                         else f"{ang.extra['stability_limit']:.2f}°") + ")"),
+    ) if r is not None]
+    allowed = design.motors.continuous_torque
+    fixes = [r for r in solutions[1:] if r["verdict"] == "extends"]
+    if verdict["verdict"] == "extends":
+        text = "No fix is needed."
+    elif not fixes:
+        text = "None of the design changes below extends under this load and clearance."
+    else:
+        best = fixes[0]
+        peak = "" if best["peak_torque"] is None else f", peak {best['peak_torque']:.3f}"
+        limit = "" if allowed is None else f" of {allowed:g} N·m"
+        text = (f"Fix: {best['change']}: it extends{peak}{limit}"
+                + (f" (also extending: {', '.join(r['name'] for r in fixes[1:])})."
+                   if len(fixes) > 1 else "."))
+    return rows, text

@@ -322,27 +322,36 @@ def assess(design: ScissorDesign, load=(0.0, 0.0), clearance: float | None = Non
     return judge(run, reserve, explain)
 
 
-def explain_lock(design: ScissorDesign, load, clearance: float, reserve: float = 0.0
-                 ) -> dict[str, Any]:
-    """Why and where a design locks (SI; angles in deg): at the contracted posture the
-    critical clearance under self-weight and under ``load``, the limit payload multiplier of
-    ``load`` at ``clearance``, and the largest contracted angle that extends (the stopper that
-    fixes it), with the segment that leads the critical mode."""
+def lock_values(design: ScissorDesign, load, clearance: float | None = None,
+                reserve: float = 0.0) -> dict[str, Any]:
+    """How far a design is from its lock, at its contracted posture (the critical values of
+    :mod:`mera.critical`, located by continuation): ``clearance_self_weight`` and
+    ``clearance_under_load`` (the critical clearance), ``payload`` (the limit multiplier of
+    ``load`` at ``clearance``; None without a load) and ``angle`` (the largest contracted angle
+    that extends: the stopper that fixes a lock). Values are :class:`mera.critical.CriticalValue`."""
     from .critical import critical_angle, critical_clearance, limit_payload
 
+    ga = design.joints.clearance if clearance is None else float(clearance)
     solver = FrameSolver(design)
     q1, q2 = design.contracted_posture
     load = np.asarray(load, dtype=float)
-    loads = np.stack([np.zeros(2), load])
-    ga_sw, ga_load = critical_clearance(design, q1, q2, loads, solver=solver)
-    out = {
-        "clearance_self_weight": ga_sw.to_dict(),
-        "clearance_under_load": ga_load.to_dict(),
-        "payload": (limit_payload(design, q1, q2, load, clearance, solver=solver)[0].to_dict()
+    ga_sw, ga_load = critical_clearance(design, q1, q2, np.stack([np.zeros(2), load]),
+                                        solver=solver)
+    return {
+        "clearance_self_weight": ga_sw,
+        "clearance_under_load": ga_load,
+        "payload": (limit_payload(design, q1, q2, load, ga, solver=solver)[0]
                     if np.any(load) else None),
-        "angle": critical_angle(design, load, clearance, reserve=reserve,
-                                solver=solver)[0].to_dict(),
+        "angle": critical_angle(design, load, ga, reserve=reserve, solver=solver)[0],
     }
+
+
+def explain_lock(design: ScissorDesign, load, clearance: float | None = None,
+                 reserve: float = 0.0, values: dict[str, Any] | None = None) -> dict[str, Any]:
+    """:func:`lock_values` as plain data (SI; angles in deg), with ``mode_segment``, the
+    segment that leads the snap under the load (from the clearance or payload fold)."""
+    values = values or lock_values(design, load, clearance, reserve)
+    out = {k: None if v is None else v.to_dict() for k, v in values.items()}
     segs = [v["mode_segment"] for v in (out["clearance_under_load"], out["payload"] or {})
             if v.get("mode_segment")]
     out["mode_segment"] = segs[0] if segs else None

@@ -187,7 +187,8 @@ class Continuation:
     """Batched pseudo-arc-length continuation of a :class:`ParameterPath` (module notes)."""
 
     def __init__(self, path: ParameterPath, p_start, u_start, p_max, torque_limit=None,
-                 first_step: float = 0.5, max_step: float = 25.0, max_steps: int = 400):
+                 first_step: float = 0.5, max_step: float = 25.0, max_steps: int = 400,
+                 land_on_bound: bool = False):
         self.path = path
         self.solver = path.solver
         self.p_start = np.asarray(p_start, dtype=float)
@@ -197,6 +198,8 @@ class Continuation:
         self.torque_limit = (None if torque_limit is None else
                              np.broadcast_to(np.asarray(torque_limit, float), self.p_start.shape))
         self.first_step, self.max_step, self.max_steps = first_step, max_step, max_steps
+        # land exactly on p_max (the state there is wanted, not only "stable up to it")
+        self.land_on_bound = land_on_bound
         self.tol_p = PARAMETER_TOLERANCE[path.kind] / path.scale  # in scaled units
 
     # ---- one corrector from (u0, p0) along t0 by an arc step h (all rows in idx) ---------------
@@ -329,6 +332,15 @@ class Continuation:
                                        float(hh[j]), col)
                         kind[k] = ("fold", "bifurcation", "singular", "torque")[col]
                         continue
+                    if self.land_on_bound and pn[ok][j] >= self.p_max[k]:
+                        if not self._land(k, u, p, u_ref):
+                            h[k] *= STEP_SHRINK  # closer first, then land again
+                            continue
+                        kind[k] = "bound"
+                        steps[k] += 1
+                        hist_p[k].append(float(p[k]))
+                        hist_t[k].append(path.torque(np.array([k]), u[k:k + 1], p[k:k + 1])[0])
+                        continue
                     u[k], p[k], t[k], tests[k] = un[ok][j], pn[ok][j], tn[j], tests_n[j]
                     steps[k] += 1
                     hist_p[k].append(float(p[k]))
@@ -353,6 +365,19 @@ class Continuation:
         return PathEvent(kind=kind, parameter=parameter, u=u, mode=mode, torque=torque,
                          opening=opening, all_pins_bear=d, steps=steps,
                          history_parameter=hist_p, history_torque=hist_t)
+
+    def _land(self, k, u, p, u_ref) -> bool:
+        """Correct problem k from its last accepted point onto p = p_max exactly (a corrector
+        whose hyperplane fixes the parameter); updates ``u``, ``p`` on success."""
+        M = len(self.solver.free)
+        along_p = np.zeros((1, M + 1))
+        along_p[0, M] = 1.0
+        rows = np.array([k])
+        h = np.array([(self.p_max[k] - p[k]) / self.path.scale])
+        ul, pl, okl, _ = self.correct(rows, u[rows], p[rows], along_p, h, u_ref[rows])
+        if okl[0]:
+            u[k], p[k] = ul[0], self.p_max[k]
+        return bool(okl[0])
 
     def _locate(self, event_at, kind, u, parameter, mode, u_ref, hist_p, hist_t):
         """Locate each bracketed event on its arc (Illinois secant on the test function), all
@@ -445,3 +470,17 @@ def mode_segment(solver: FrameSolver, path: ParameterPath, idx, u, p, mode) -> n
     change = np.abs(np.angle(np.exp(1j * (a1 - a0))))
     has = np.abs(mode).max(axis=1) > 0
     return np.where(has, change.argmax(axis=1) + 1, 0)
+
+
+def equilibria_by_clearance(solver: FrameSolver, q1, q2, load, clearance: float):
+    """The bilateral-law equilibrium at ``clearance`` (m) of each posture (q1, q2 (B,) rad,
+    load (B, 2) N), reached by following the clearance from Ga = 0 on the stable branch.
+    Returns ``(u, ok)``: (B, 3N) displacements and (B,) whether the branch reaches the
+    clearance (False: it folds, bifurcates or reaches 180 deg before, or has no stable start).
+    The rescue of :meth:`FrameSolver.solve` for postures its load and gap stepping misses."""
+    B = len(q1)
+    start = solver.solve(q1, q2, load, 0.0, load_steps=1, retry_steps=8)
+    path = ParameterPath(solver, "clearance", q1, q2, load, np.zeros(B))
+    event = Continuation(path, np.zeros(B), start.u, clearance, land_on_bound=True).run()
+    ok = (event.kind == "bound") & np.isclose(event.parameter, clearance, rtol=1e-12, atol=0)
+    return event.u, ok

@@ -537,6 +537,7 @@ class FrameSolver:
         if clearance > 0 and retry_steps > gap_steps:
             result = self._solve_bearing(q1, q2, load, clearance)
             result = self._retry(result, q1, q2, load, clearance, (load_steps, retry_steps))
+            result = self._rescue(result, q1, q2, load, clearance)
         else:
             result = self._solve_once(q1, q2, load, clearance, load_steps, gap_steps)
         if retry_steps <= max(load_steps, gap_steps):
@@ -561,6 +562,33 @@ class FrameSolver:
             value[subset] = getattr(again, name)
             merged[name] = value
         return FrameSolution(X=result.X, iterations=result.iterations + again.iterations,
+                             **merged)
+
+    def _rescue(self, result: FrameSolution, q1, q2, load, clearance) -> FrameSolution:
+        """``result`` with the postures it has no equilibrium for followed instead along the
+        clearance from Ga = 0 by pseudo-arc-length continuation
+        (:func:`mera.deformation.continuation.equilibria_by_clearance`): a posture counts as
+        locked only where the stable branch ends before the clearance -- the same answer as the
+        critical clearance -- not where a fixed step schedule happened to fail."""
+        from .continuation import equilibria_by_clearance
+
+        failed = np.flatnonzero(~result.converged)
+        if len(failed) == 0:
+            return result
+        u, ok = equilibria_by_clearance(self, q1[failed], q2[failed], load[failed], clearance)
+        if not ok.any():
+            return result
+        idx = failed[ok]
+        X = result.X[idx]
+        u = u[ok]
+        found = self._finish(X, u, self.external(load[idx]), clearance,
+                             np.ones(len(idx), dtype=bool), np.ones(len(idx)), 0)
+        merged = {}
+        for name in ("u", "holding_torque", "pin_displacement", "converged", "load_factor"):
+            value = getattr(result, name).copy()
+            value[idx] = getattr(found, name)
+            merged[name] = value
+        return FrameSolution(X=result.X, iterations=result.iterations + found.iterations,
                              **merged)
 
     def _solve_bearing(self, q1, q2, load, clearance: float) -> FrameSolution:
