@@ -47,9 +47,9 @@ class Model(str, Enum):
 
 
 def _status(closed: bool, failed_segment: int) -> str:
-    if closed:
-        return "ok"
-    return "no_equilibrium" if failed_segment == 0 else "singular"
+    from .deformation.models import Status, status_of
+
+    return Status(int(status_of(closed, failed_segment))).word
 
 
 def _posture(design: ScissorDesign, q1_deg: float | None, q2_deg: float | None):

@@ -22,8 +22,9 @@ from typing import Any
 
 import numpy as np
 
-from .deformation import DeformationResult, deform_paper
-from .deformation.nonlinear import FrameSolver, deform_nonlinear
+from .deformation import DeformationResult
+from .deformation.models import get_model
+from .deformation.nonlinear import FrameSolver
 from .design import ScissorDesign
 from .extension import extension_path
 from .kinematics import tilt_and_length
@@ -122,7 +123,7 @@ class ExtensionRun:
     @property
     def margin(self) -> np.ndarray:
         """Margin of each crossing segment to 180 deg, rad, (P, n - 1)."""
-        return np.pi - self.result.opening_angle
+        return self.result.margin
 
     @property
     def lost_motion(self) -> np.ndarray:
@@ -143,13 +144,13 @@ def simulate_extensions(design: ScissorDesign, loads, clearance: float | None = 
     Q1 = np.broadcast_to(q1, (len(loads), points))
     Q2 = np.broadcast_to(q2, (len(loads), points))
     W = np.broadcast_to(loads[:, None, :], (len(loads), points, 2))
-    if model == "nonlinear":
+    entry = get_model(model)
+    model = entry.name
+    if model == "nonlinear":  # one frame solver for both passes
         solver = solver or FrameSolver(design)
-        run = lambda g: deform_nonlinear(design, Q1, Q2, W, g, solver=solver)  # noqa: E731
-    elif model == "paper":
-        run = lambda g: deform_paper(design, Q1, Q2, W, g)  # noqa: E731
+        run = lambda g: entry.solve(design, Q1, Q2, W, g, solver=solver)  # noqa: E731
     else:
-        raise ValueError(f"unknown model {model!r}")
+        run = lambda g: entry.solve(design, Q1, Q2, W, g)  # noqa: E731
     with_gap = run(ga)
     no_gap = run(0.0) if ga > 0 else with_gap
     _, length = tilt_and_length(design.total_length, q1, q2)
@@ -260,7 +261,7 @@ def _refine_extrema(run: ExtensionRun, end: int, peak: float, margin: float):
             if not ok.any():
                 break
             tq = np.abs(run._motor_share_at(extra, tilt - delta / 2, tilt + delta / 2)).max(-1)
-            mg = (np.pi - extra.opening_angle).min(axis=-1)
+            mg = extra.margin.min(axis=-1)
             vals = np.where(ok, tq if sign > 0 else mg, -np.inf if sign > 0 else np.inf)
             j = int(np.argmax(sign * vals))
             if sign > 0:
@@ -272,9 +273,7 @@ def _refine_extrema(run: ExtensionRun, end: int, peak: float, margin: float):
 
 
 def _solve_postures(run: ExtensionRun, q1, q2) -> DeformationResult:
-    if run.model == "nonlinear":
-        return deform_nonlinear(run.design, q1, q2, run.load, run.clearance)
-    return deform_paper(run.design, q1, q2, run.load, run.clearance)
+    return get_model(run.model).solve(run.design, q1, q2, run.load, run.clearance)
 
 
 def judge(run: ExtensionRun, reserve: float = 0.0, explain: bool = False) -> Verdict:
@@ -300,7 +299,7 @@ def judge(run: ExtensionRun, reserve: float = 0.0, explain: bool = False) -> Ver
     margins = run.margin[:end]
     peak = float(torque.max()) if end else None
     min_margin = float(margins.min()) if margins.size else None
-    if end and run.model in ("nonlinear", "paper"):
+    if end and run.model != "rigid":
         peak, min_margin = _refine_extrema(run, end, peak, min_margin)
     critical = None
     if explain and verdict != "extends" and run.model == "nonlinear":

@@ -32,6 +32,20 @@ class DeformationResult:
     closed: np.ndarray
     failed_segment: np.ndarray
 
+    @property
+    def status(self) -> np.ndarray:
+        """:class:`mera.deformation.models.Status` code of every posture (int array)."""
+        from .models import status_of
+
+        return status_of(self.closed, self.failed_segment)
+
+    @property
+    def margin(self) -> np.ndarray:
+        """Margin of each crossing segment to 180 deg, rad, B + (n - 1,); NaN where the
+        posture has no stable equilibrium (a margin belongs to an equilibrium only)."""
+        solved = np.isfinite(self.motor_torque).all(axis=-1)
+        return np.where(solved[..., None], np.pi - self.opening_angle, np.nan)
+
     def select(self, index) -> DeformationResult:
         """The result for part of the batch (``index`` into the leading batch axes)."""
         pick = lambda p: JointPositions(D=p.D[index], E=p.E[index], C=p.C[index])  # noqa: E731
