@@ -13,7 +13,9 @@ TOML layout (every key below is required unless marked optional)::
     [material]  density (kg/m^3), youngs_modulus (Pa)
     [joints]    mass_outer, mass_center, mass_tip (kg), clearance (m, the paper's Ga),
                 friction_coefficient (optional, default 0), pin_radius (optional, m)
-    [motors]    continuous_torque (N m)                   # optional table, default: no limit
+    [motors]    continuous_torque, peak_torque (N m), torque_constant (N m/A, motor shaft),
+                gear_ratio, efficiency, rotor_inertia (kg m^2, reflected), max_speed (rad/s,
+                output), current_limit (A)          # optional table, every key optional
     [limits]    max_base_angle_deg = 170, min_base_angle_deg = 20,
                 min_tilt_deg = 0, max_tilt_deg = 180      # optional table, these defaults
 
@@ -139,7 +141,25 @@ class Joints(_Table):
 
 
 class Motors(_Table):
-    continuous_torque: _Positive | None = None
+    """The two base-link motors (identical), every value at the gearbox's output unless named
+    otherwise. All optional: a check whose data is missing is skipped and named
+    (:mod:`mera.motors`)."""
+
+    continuous_torque: _Positive | None = None  # N m, the RMS torque rating
+    peak_torque: _Positive | None = None  # N m, the instantaneous torque rating
+    torque_constant: _Positive | None = None  # N m/A at the motor shaft (before the gear)
+    gear_ratio: Annotated[float, Field(gt=0, le=1e5, allow_inf_nan=False)] | None = None
+    efficiency: Annotated[float, Field(gt=0, le=1, allow_inf_nan=False)] | None = None
+    rotor_inertia: _NonNegative | None = None  # kg m^2, reflected through the gear (N^2 J)
+    max_speed: _Positive | None = None  # rad/s at the output
+    current_limit: _Positive | None = None  # A, the drive's limit
+
+    @model_validator(mode="after")
+    def _peak_above_continuous(self) -> Motors:
+        if (self.peak_torque is not None and self.continuous_torque is not None
+                and self.peak_torque < self.continuous_torque):
+            raise ValueError("peak_torque must not be below continuous_torque")
+        return self
 
 
 class Limits(_Table):

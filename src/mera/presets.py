@@ -33,7 +33,21 @@ IROS2019: dict[str, Any] = {
         # The paper's bearing data sheet: 5-10 um radial internal clearance.
         "clearance": 10e-6,
     },
-    "motors": {"continuous_torque": 22.0},
+    # Only continuous_torque is the paper's ("the continuous torque capability of motors used
+    # is 22 Nm"); the paper names no motor, gearbox or drive, so every other value is an
+    # ASSUMPTION for a typical 24 V gearmotor of that class (docs/dynamics.md):
+    "motors": {
+        "continuous_torque": 22.0,  # paper, section V
+        "peak_torque": 44.0,  # assumed: 2x continuous, a gearbox's usual intermittent rating
+        "torque_constant": 0.04,  # assumed, N m/A at the motor shaft
+        "gear_ratio": 100.0,  # assumed
+        "efficiency": 0.75,  # assumed: a multi-stage planetary gearbox
+        "rotor_inertia": 0.05,  # assumed: a 5e-6 kg m^2 rotor reflected through 100:1
+        "max_speed": 2.0944,  # assumed: 20 rpm at the output, as the `mera` arm preset's layer 1
+        # assumed: the drive limited to the rated current, the current of the continuous
+        # torque when motoring: 22 / (0.04 * 100 * 0.75) = 7.33 A
+        "current_limit": 7.33,
+    },
     "limits": {
         "max_base_angle_deg": 170.0,
         "min_base_angle_deg": 20.0,

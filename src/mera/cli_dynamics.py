@@ -1,0 +1,129 @@
+"""``mera dynamics``: the motors along a motion of the scissor (torque, speed, current, power,
+energy) against their limits, with a fixed duration or the fastest timing. Registered on the
+main app by cli.py."""
+
+from __future__ import annotations
+
+import math
+from enum import Enum
+from pathlib import Path
+from typing import Annotated, Optional
+
+import numpy as np
+import typer
+
+from .cli import DesignOpt, JsonOpt, LoadOpt, _check_figure_path, _load, app
+from .design import resolve_design
+from .errors import MeraError
+from .output import dumps, table
+
+#: The duration of a motion when neither --duration nor --timing optimal is given, s.
+DEFAULT_DURATION = 2.0
+
+
+class Motion(str, Enum):
+    extend = "extend"
+    contract = "contract"
+    tilt = "tilt"
+
+
+class Timing(str, Enum):
+    fixed = "fixed"
+    optimal = "optimal"
+
+
+def _payload(value: float) -> float:
+    if not (math.isfinite(value) and 0 <= value <= 1e4):
+        raise MeraError("--payload: must be a mass from 0 to 10000 kg")
+    return float(value)
+
+
+def dynamics_data(run, design, motion: str, timing: str, payload: float, load) -> dict:
+    """The JSON of ``mera dynamics``: the summary of :class:`mera.motors.MotorRun` and the
+    sampled series."""
+    return {
+        "design": design.name,
+        "motion": motion,
+        "timing": timing,
+        "payload_kg": payload,
+        "load": load,
+        **run.to_dict(),
+        "series": {
+            "time_s": run.time,
+            "q1_deg": np.degrees(run.joints[:, 0]),
+            "q2_deg": np.degrees(run.joints[:, 1]),
+            "torque": run.torque,
+            "speed": run.speed,
+            "current": run.current,
+            "power": run.power,
+        },
+    }
+
+
+@app.command()
+def dynamics(
+    design: DesignOpt,
+    motion: Annotated[Motion, typer.Option("--motion", help="extend, contract or tilt.")] = Motion.extend,
+    duration: Annotated[Optional[float], typer.Option(
+        "--duration", help=f"Duration of the motion, s (default {DEFAULT_DURATION:g}; "
+        "minimum-jerk profile).")] = None,
+    timing: Annotated[Timing, typer.Option(
+        "--timing", help="fixed (--duration) or optimal: the fastest motion within the "
+        "torque, current and speed limits (needs toppra).")] = Timing.fixed,
+    load: LoadOpt = (0.0, 0.0),
+    payload: Annotated[float, typer.Option(
+        "--payload", help="Mass carried at the tip pin, kg (weight and inertia; --load is a "
+        "force without inertia).")] = 0.0,
+    plot: Annotated[Optional[Path], typer.Option("--plot", help="Figure file (.png/.svg/.pdf).")] = None,
+    json_out: JsonOpt = False,
+) -> None:
+    """Torque, speed, current and power of both motors along a motion, peak and RMS against
+    the ratings, energy, and a verdict naming the first limit exceeded."""
+    from .dynamics import ScissorDynamics
+    from .timing import fastest_timing, fixed_duration, motion_endpoints, motor_run
+
+    d = resolve_design(design)
+    w = _load(load)
+    mass = _payload(payload)
+    _check_figure_path(plot)
+    if timing is Timing.optimal and duration is not None:
+        raise MeraError("give --duration or --timing optimal, not both")
+    if duration is not None and not (math.isfinite(duration) and 0 < duration <= 1e6):
+        raise MeraError("--duration: must be a positive number of seconds (at most 1e6)")
+    dyn = ScissorDynamics.of(d, mass, w)
+    start, end = motion_endpoints(d, motion.value)
+    if timing is Timing.optimal:
+        timed = fastest_timing(dyn, start, end)
+    else:
+        timed = fixed_duration(start, end, DEFAULT_DURATION if duration is None else duration)
+    run = motor_run(dyn, timed)
+    data = dynamics_data(run, d, motion.value, timing.value, mass, w)
+    if plot is not None:
+        from .motor_plot import motor_run_figure
+        from .plotting import save_figure
+
+        title = (f"{d.name}: {motion.value} in {run.duration:.3g} s ({timing.value} timing), "
+                 f"payload {mass:g} kg, load ({w[0]:g}, {w[1]:g}) N")
+        save_figure(motor_run_figure(run, title), plot)
+    if json_out:
+        typer.echo(dumps(data))
+        return
+    m = d.motors
+    typer.echo(f"{d.name}: {motion.value} in {run.duration:.4g} s ({timing.value} timing), "
+               f"payload {mass:g} kg, load ({w[0]:g}, {w[1]:g}) N")
+    current = run.peak_current
+    rows = []
+    for i in range(2):
+        rows.append([f"motor {i + 1}", float(run.peak_torque[i]), m.peak_torque,
+                     float(run.rms_torque[i]), m.continuous_torque, float(run.peak_speed[i]),
+                     m.max_speed, None if current is None else float(current[i]),
+                     m.current_limit])
+    typer.echo(table([[c if c is not None else "-" for c in r] for r in rows],
+                     ["", "peak τ (N·m)", "peak_torque", "RMS τ (N·m)", "continuous",
+                      "peak ω (rad/s)", "max_speed", "peak i (A)", "current_limit"]))
+    typer.echo(f"energy {run.energy:.4g} J into the gearboxes (net work {run.work:.4g} J)")
+    for note in run.not_checked:
+        typer.echo(f"note: {note}")
+    typer.echo(f"verdict: {run.verdict}")
+    if len(run.exceedances) > 1:
+        typer.echo("also exceeded: " + ", ".join(run.exceeded))
