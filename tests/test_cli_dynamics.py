@@ -1,0 +1,89 @@
+"""``mera dynamics`` on the command line: JSON keys, verdicts, figures and user mistakes."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+from conftest import assert_user_error, run_cli
+
+from mera.timing import toppra_available
+
+KEYS = {"duration_s", "peak_torque", "rms_torque", "peak_speed", "peak_current", "energy_j",
+        "verdict", "exceeded"}
+
+
+def _json(capsys, *argv):
+    code, out, err = run_cli(capsys, "dynamics", *argv, "--json")
+    assert code == 0, err
+    return json.loads(out)
+
+
+def test_json_has_the_issue_keys_and_agrees_with_its_limits(capsys):
+    data = _json(capsys, "-d", "iros2019", "--payload", "1", "--duration", "2")
+    assert KEYS <= set(data)
+    assert data["duration_s"] == pytest.approx(2.0)
+    limits = data["limits"]
+    over = {"current_limit": max(data["peak_current"]) > limits["current_limit"],
+            "max_speed": max(data["peak_speed"]) > limits["max_speed"],
+            "peak_torque": max(data["peak_torque"]) > limits["peak_torque"],
+            "continuous_torque": max(data["rms_torque"]) > limits["continuous_torque"]}
+    assert set(data["exceeded"]) == {k for k, v in over.items() if v}
+    # the prototype with 1 kg in 2 s, under the stated motor data: the current limit breaks
+    assert "current_limit" in data["exceeded"]
+    assert data["verdict"].startswith("current_limit exceeded")
+    assert len(data["series"]["time_s"]) == len(data["series"]["torque"])
+
+
+def test_without_a_torque_constant_the_current_is_null_and_named(capsys, tmp_path):
+    from mera import resolve_design
+
+    design = resolve_design("iros2019").with_changes(motors={"torque_constant": None})
+    path = tmp_path / "d.toml"
+    path.write_text(design.to_toml())
+    data = _json(capsys, "-d", str(path))
+    assert data["peak_current"] is None
+    assert "no torque_constant: current not checked" in data["not_checked"]
+    code, out, _ = run_cli(capsys, "dynamics", "-d", str(path))
+    assert code == 0 and "note: no torque_constant: current not checked" in out
+
+
+@pytest.mark.skipif(not toppra_available(), reason="toppra not installed")
+def test_optimal_timing_is_within_every_limit_but_the_rms(capsys):
+    data = _json(capsys, "-d", "iros2019", "--timing", "optimal", "--payload", "1")
+    assert data["timing"] == "optimal"
+    assert set(data["exceeded"]) <= {"continuous_torque"}
+    slow = _json(capsys, "-d", "iros2019", "--payload", "1", "--duration", "2")
+    assert data["duration_s"] < slow["duration_s"]
+
+
+def test_text_output_and_plot(capsys, tmp_path):
+    fig = tmp_path / "motors.png"
+    code, out, err = run_cli(capsys, "dynamics", "-d", "iros2019", "--motion", "tilt",
+                             "--duration", "1.5", "--plot", str(fig))
+    assert code == 0, err
+    assert "verdict:" in out and "motor 1" in out
+    assert fig.stat().st_size > 10_000
+
+
+@pytest.mark.parametrize("argv", [
+    ("--duration", "0"),
+    ("--duration", "-1"),
+    ("--duration", "nan"),
+    ("--duration", "2", "--timing", "optimal"),
+    ("--payload", "-1"),
+    ("--load", "nan", "0"),
+    ("--plot", "figure.txt"),
+    ("--motion", "jump"),
+])
+def test_user_mistakes_are_one_error_line(capsys, argv):
+    assert_user_error(*run_cli(capsys, "dynamics", "-d", "iros2019", *argv))
+
+
+def test_unwritable_plot_path_is_an_error_and_leaves_nothing(capsys, tmp_path):
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    line = assert_user_error(*run_cli(capsys, "dynamics", "-d", "iros2019", "--plot",
+                                      str(blocker / "fig.png")))
+    assert "fig.png" in line
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["file"]

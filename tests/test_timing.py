@@ -1,0 +1,123 @@
+"""Timing of the scissor's motions: the minimum-jerk profile, and toppra's time-optimal timing
+checked by mera's own dynamics (limits kept, one of them active, no faster timing feasible)."""
+
+from __future__ import annotations
+
+import sys
+
+import numpy as np
+import pytest
+
+from mera.dynamics import ScissorDynamics
+from mera.errors import MeraError
+from mera.motors import torque_bounds
+from mera.timing import (LIMIT_SHARE, fastest_timing, fixed_duration, motion_endpoints,
+                         motor_run, toppra_available)
+
+needs_toppra = pytest.mark.skipif(not toppra_available(),
+                                  reason="toppra not installed (pip install 'mera-arm[dynamics]')")
+
+
+def test_minimum_jerk_profile_starts_and_ends_at_rest(proto):
+    start, end = motion_endpoints(proto, "extend")
+    m = fixed_duration(start, end, 2.0, 2001)
+    np.testing.assert_allclose(m.joints[[0, -1]], [start, end], atol=1e-15)
+    np.testing.assert_allclose(m.rates[[0, -1]], 0.0, atol=1e-15)
+    # rates and accelerations are the derivatives of the positions (central differences)
+    dt = m.time[1] - m.time[0]
+    np.testing.assert_allclose(np.gradient(m.joints, dt, axis=0)[1:-1], m.rates[1:-1], atol=1e-5)
+    np.testing.assert_allclose(np.gradient(m.rates, dt, axis=0)[1:-1], m.accelerations[1:-1],
+                               atol=1e-4)
+    assert np.abs(m.rates).max(axis=0) == pytest.approx(1.875 * np.abs(end - start) / 2.0, rel=1e-6)
+
+
+@pytest.mark.parametrize("motion", ["extend", "contract", "tilt"])
+def test_motions_stay_inside_the_design_limits(proto, motion):
+    from mera.kinematics import limit_violations
+
+    start, end = motion_endpoints(proto, motion)
+    m = fixed_duration(start, end, 1.0)
+    assert not limit_violations(proto, m.joints[:, 0], m.joints[:, 1]).any()
+
+
+def _ratios(dyn, motion, start, end):
+    """Each sample's use of the torque/current bounds and of the speed limit (1 = at it)."""
+    run = motor_run(dyn, motion)
+    lower, upper = torque_bounds(dyn.design.motors, np.broadcast_to(end - start, run.torque.shape))
+    torque = np.maximum(run.torque / upper, run.torque / lower)
+    speed = np.abs(run.speed) / dyn.design.motors.max_speed
+    return torque, speed, run
+
+
+@needs_toppra
+@pytest.mark.parametrize("payload", [0.0, 1.0])
+def test_fastest_extension_keeps_every_limit_and_rides_one(proto, payload):
+    dyn = ScissorDynamics.of(proto, payload)
+    start, end = motion_endpoints(proto, "extend")
+    # toppra's own constant-acceleration trajectory, resampled finely, torques by mera
+    fine = fastest_timing(dyn, start, end, samples=4001)
+    torque, speed, run = _ratios(dyn, fine, start, end)
+    assert torque.max() <= 1.0 + 1e-3 and speed.max() <= 1.0 + 1e-9
+    assert max(torque.max(), speed.max()) >= 0.99 * LIMIT_SHARE  # a limit is active
+    # most of the motion runs at one limit or another (bang-bang, or cruising at max speed)
+    active = np.maximum(torque.max(axis=1), speed.max(axis=1)) >= 0.98
+    assert active.mean() > 0.9
+    assert run.verdict == "within every limit checked" or run.exceeded == ["continuous_torque"]
+    np.testing.assert_allclose(run.joints[[0, -1]], [start, end], atol=1e-9)
+
+
+@needs_toppra
+def test_no_faster_timing_of_the_same_path_is_feasible(proto):
+    """The minimum-jerk profile in 95 % of the optimal time must break a limit; in a long time
+    it keeps them all."""
+    dyn = ScissorDynamics.of(proto, 1.0)
+    start, end = motion_endpoints(proto, "extend")
+    best = fastest_timing(dyn, start, end).duration
+    quick = motor_run(dyn, fixed_duration(start, end, 0.95 * best))
+    assert set(quick.exceeded) & {"peak_torque", "current_limit", "max_speed"}
+    slow = motor_run(dyn, fixed_duration(start, end, 5.0))
+    assert slow.exceeded == []
+
+
+@needs_toppra
+def test_payload_slows_the_fastest_extension(proto):
+    start, end = motion_endpoints(proto, "extend")
+    light = fastest_timing(ScissorDynamics.of(proto, 0.0), start, end).duration
+    heavy = fastest_timing(ScissorDynamics.of(proto, 1.0), start, end).duration
+    # the speed limit alone would allow |dq| / max_speed at best
+    floor = np.abs(end - start).max() / proto.motors.max_speed
+    assert floor < light < heavy
+
+
+@needs_toppra
+def test_speed_limit_alone_gives_the_bang_free_floor(proto):
+    """Only max_speed, no inertia bound: the optimum cruises at max speed all the way (toppra
+    allows any acceleration), so the time is |dq| / max_speed."""
+    only_speed = proto.with_changes(motors={"peak_torque": None, "torque_constant": None,
+                                            "current_limit": None})
+    start, end = motion_endpoints(only_speed, "extend")
+    t = fastest_timing(ScissorDynamics.of(only_speed), start, end, gridpoints=400).duration
+    floor = np.abs(end - start).max() / (only_speed.motors.max_speed * LIMIT_SHARE)
+    assert t == pytest.approx(floor, rel=1e-2)
+
+
+@needs_toppra
+def test_motors_too_weak_to_hold_have_no_timing(proto):
+    weak = proto.with_changes(motors={"current_limit": 1.0})
+    with pytest.raises(MeraError, match="no feasible timing"):
+        fastest_timing(ScissorDynamics.of(weak, 1.0), *motion_endpoints(weak, "extend"))
+
+
+def test_no_limit_at_all_is_an_error(proto):
+    bare = proto.with_changes(motors={"peak_torque": None, "torque_constant": None,
+                                      "current_limit": None, "max_speed": None})
+    if not toppra_available():
+        pytest.skip("toppra not installed")
+    with pytest.raises(MeraError, match="nothing bounds the fastest motion"):
+        fastest_timing(ScissorDynamics.of(bare), *motion_endpoints(bare, "extend"))
+
+
+def test_without_toppra_the_optimal_timing_says_what_to_install(proto, monkeypatch):
+    monkeypatch.setitem(sys.modules, "toppra", None)  # import toppra now raises ImportError
+    with pytest.raises(MeraError, match="needs toppra"):
+        fastest_timing(ScissorDynamics.of(proto), *motion_endpoints(proto, "extend"))
