@@ -284,6 +284,31 @@ def bench_montecarlo(plan: Plan, design) -> list[dict]:
               "includes drawing the random numbers")]
 
 
+def bench_dynamics(plan: Plan, design) -> list[dict]:
+    """Inverse dynamics (M qdd + h + G) of random states, 1 kg payload."""
+    from mera.dynamics import ScissorDynamics
+
+    dyn = ScissorDynamics.of(design, payload=1.0)
+    q1, q2 = postures(plan.n, seed=4)
+    rng = np.random.default_rng(5)
+    q = np.stack([q1, q2], -1)
+    qd, qdd = rng.normal(size=q.shape), rng.normal(size=q.shape) * 5
+
+    def loop():
+        for i in range(plan.loop_n):
+            dyn.inverse_dynamics(q[i], qd[i], qdd[i])
+
+    t, t_loop = side_by_side(lambda: dyn.inverse_dynamics(q, qd, qdd), loop, plan.repeats,
+                             plan.base_repeats)
+    scale = plan.n / plan.loop_n
+    return [record(
+        f"scissor inverse dynamics (ScissorDynamics.inverse_dynamics), {plan.n:.0e} states",
+        plan.n, t, f"the same call state by state in a Python loop ({plan.loop_n} timed, "
+        f"scaled x{scale:g})", t_loop * scale, target="<= 0.5 s",
+        met=_met(plan, t <= 0.5, True), notes="random postures, rates and accelerations; "
+        "1 kg payload; frictionless joints (the prototype's)" + _at(plan))]
+
+
 def bench_memory(plan: Plan, design) -> list[dict]:
     """Peak traced memory of batch.evaluate for two batch sizes: outputs and inputs grow with
     N, the working memory (peak minus both) must not."""
@@ -326,7 +351,8 @@ def main(argv=None) -> int:
     parser.add_argument("--quick", action="store_true", help="smaller n, fewer repeats")
     parser.add_argument("--json", action="store_true", help="print a JSON list of records")
     parser.add_argument("--only", nargs="+", metavar="NAME",
-                        choices=["statics", "paper", "nonlinear", "montecarlo", "memory"],
+                        choices=["statics", "paper", "nonlinear", "montecarlo", "dynamics",
+                                 "memory"],
                         help="run only these benchmarks")
     parser.add_argument("--no-fem", action="store_true", help="skip the OpenSeesPy baselines")
     args = parser.parse_args(argv)
@@ -334,12 +360,13 @@ def main(argv=None) -> int:
     design = resolve_design("iros2019")
     fem = not args.no_fem and _fem_available()
     info = machine()
-    chosen = args.only or ["statics", "paper", "nonlinear", "montecarlo", "memory"]
+    chosen = args.only or ["statics", "paper", "nonlinear", "montecarlo", "dynamics", "memory"]
     runners = {
         "statics": lambda: bench_statics(plan, design, fem),
         "paper": lambda: bench_paper(plan, design),
         "nonlinear": lambda: bench_nonlinear(plan, design, fem),
         "montecarlo": lambda: bench_montecarlo(plan, design),
+        "dynamics": lambda: bench_dynamics(plan, design),
         "memory": lambda: bench_memory(plan, design),
     }
     log = sys.stderr if args.json else sys.stdout  # with --json, stdout is the JSON alone
