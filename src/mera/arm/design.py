@@ -109,6 +109,9 @@ class Table(_Table):
     continuous_torque: _Positive = 10.0
     max_speed_rpm: _Positive = 10.0
     accel_time_s: _Positive = 0.5
+    # kg m^2 about the table axis: the turntable and its motor's reflected rotor (the arm's
+    # dynamics, mera.arm.dynamics; default 0: the layers' inertia alone)
+    inertia: _NonNegative = 0.0
 
     @model_validator(mode="after")
     def _ordered(self) -> Table:
