@@ -311,6 +311,12 @@ def plan_cmd(scene: Annotated[Path, typer.Option("--scene", help="Scene TOML fil
              lock_check: Annotated[str, typer.Option(
                  "--lock-check", help="Reject postures where a layer's deformed frame locks: "
                  "nonlinear (default), paper or none.")] = "nonlinear",
+             dynamics: Annotated[bool, typer.Option(
+                 "--dynamics", help="Check the motors along the motion with the arm's "
+                 "dynamics: torque, speed, current, RMS (docs/dynamics.md).")] = False,
+             timing: Annotated[str, typer.Option(
+                 "--timing", help="trapezoid (default) or optimal: the fastest timing within "
+                 "the torque, current, speed and acceleration limits (needs toppra).")] = "trapezoid",
              json_out: JsonOpt = False) -> None:
     """Plan a collision-free motion from the stowed posture to the best reachable IK solution
     that no layer locks on (the deformed frame with clearance, under the load it carries)."""
@@ -326,6 +332,8 @@ def plan_cmd(scene: Annotated[Path, typer.Option("--scene", help="Scene TOML fil
         raise MeraError("--time-limit must be positive")
     if lock_check not in LOCK_MODELS:
         raise MeraError(f"--lock-check: use {', '.join(LOCK_MODELS)}")
+    if timing not in ("trapezoid", "optimal"):
+        raise MeraError("--timing: use trapezoid or optimal")
     a, sc = _context(arm, scene, vehicle)
     t, app = _target(target, sc, approach)
     start = np.array([a.stowed_joints[k] for k in JOINT_NAMES])
@@ -341,7 +349,12 @@ def plan_cmd(scene: Annotated[Path, typer.Option("--scene", help="Scene TOML fil
             errors.append(str(err))
     if plan is None:
         raise MeraError(f"no motion to any of the {len(sol.joints)} IK solutions: {errors[-1]}")
-    traj = time_parametrize(a, plan.waypoints)
+    if timing == "optimal":
+        from .arm.motors import optimal_trajectory
+
+        traj = optimal_trajectory(a, plan.waypoints)
+    else:
+        traj = time_parametrize(a, plan.waypoints)
     st = arm_statics(a, plan.checked)
     rates = layer_rates(a, traj)
     accel = np.abs(np.diff(traj.rates, axis=0) / np.diff(traj.time)[:, None]).max(axis=0)
@@ -364,7 +377,12 @@ def plan_cmd(scene: Annotated[Path, typer.Option("--scene", help="Scene TOML fil
         "lock_check": plan.lock_model,
         "min_deformed_margin_deg": None if plan.lock_margin is None
         else [float(np.degrees(v)) for v in plan.lock_margin],
+        "timing": timing,
     }
+    if dynamics:
+        from .arm.motors import arm_motor_runs, dynamics_summary
+
+        data["dynamics"] = dynamics_summary(arm_motor_runs(a, traj))
     if animate is not None:
         from .arm.plotting import save_animation
 
@@ -383,6 +401,14 @@ def plan_cmd(scene: Annotated[Path, typer.Option("--scene", help="Scene TOML fil
                    f"smallest deformed margin {m1:.1f}° on layer 1, {m2:.1f}° on layer 2")
     for w in data["waypoints"]:
         typer.echo(f"  t = {w['time_s']:7.3f} s  " + " ".join(f"{k}={v:.3f}" for k, v in w["joints"].items()))
+    if dynamics:
+        for name, g in data["dynamics"]["groups"].items():
+            current = "" if g["peak_current"] is None else \
+                f", peak current {max(g['peak_current']):.3g} A"
+            typer.echo(f"{name}: peak torque {max(g['peak_torque']):.4g} N·m, RMS "
+                       f"{max(g['rms_torque']):.4g} N·m, peak speed {max(g['peak_speed']):.3g} "
+                       f"rad/s{current}")
+        typer.echo(f"dynamics verdict: {data['dynamics']['verdict']}")
 
 
 @arm_app.command("urdf")

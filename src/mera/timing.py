@@ -100,18 +100,33 @@ def toppra_available() -> bool:
 LIMIT_SHARE = 0.999
 
 
-def _motor_constraint(dyn: ScissorDynamics, share: float):
+@dataclass(frozen=True)
+class PathDynamics:
+    """What the time-optimal timing needs of a robot's dynamics along a path, on arrays of
+    gridpoints (G, dof): ``mass_matrix(q)`` (G, dof, dof); ``bias(q, qs)`` the velocity terms
+    at path rate ``qs`` (quadratic in it); ``static(q, qs)`` the torques at rest (gravity,
+    loads, and friction signed by the way of travel ``qs``); ``torque_bounds(qs)`` (lower,
+    upper) each (G, dof), infinite where unbounded; ``max_speed`` (dof,) rad/s or None;
+    ``acceleration_limit`` (dof,) rad/s^2 or None."""
+
+    mass_matrix: object
+    bias: object
+    static: object
+    torque_bounds: object
+    max_speed: np.ndarray | None = None
+    acceleration_limit: np.ndarray | None = None
+
+
+def _torque_constraint(dyn: PathDynamics, dof: int, share: float):
     """toppra's canonical linear constraint ``a u + b x + c = tau``, ``lower <= tau <= upper``
-    at every gridpoint, built from mera's dynamics and motor bounds."""
+    at every gridpoint, from mera's dynamics and motor bounds."""
     from toppra.constraint import DiscretizationType, LinearConstraint
     from toppra.constraint.linear_constraint import canlinear_colloc_to_interpolate
-
-    from .motors import torque_bounds
 
     class MotorTorque(LinearConstraint):
         def __init__(self):
             super().__init__()
-            self.dof = 2
+            self.dof = dof
             # both ends of every constant-acceleration step obey the limits, not the first
             # alone (collocation), so the motion between gridpoints stays within them to
             # second order in the step
@@ -119,49 +134,48 @@ def _motor_constraint(dyn: ScissorDynamics, share: float):
 
         def compute_constraint_params(self, path, gridpoints, *args, **kwargs):
             q, qs, qss = path(gridpoints), path(gridpoints, 1), path(gridpoints, 2)
-            k = dyn.constants
             M = dyn.mass_matrix(q)
             a = np.einsum("nij,nj->ni", M, qs)
-            b = np.einsum("nij,nj->ni", M, qss) + velocity_terms(k, q, qs)
-            c = dyn.holding_torques(q)
-            if dyn.design.joints.friction_coefficient > 0:
-                c = c + dyn.friction_torques(q, qs)  # only the sign of the rates matters
-            lower, upper = torque_bounds(dyn.design.motors, qs)
-            eye = np.eye(2)
-            F = np.broadcast_to(np.concatenate([eye, -eye]), (len(gridpoints), 4, 2)).copy()
-            g = np.concatenate([upper, -lower], axis=-1) * share
+            b = np.einsum("nij,nj->ni", M, qss) + dyn.bias(q, qs)
+            c = dyn.static(q, qs)
+            lower, upper = dyn.torque_bounds(qs)
+            finite = np.isfinite(upper[0]) | np.isfinite(lower[0])  # bounded motors only
+            eye = np.eye(dof)[finite]
+            F = np.broadcast_to(np.concatenate([eye, -eye]), (len(gridpoints),) + (
+                2 * len(eye), dof)).copy()
+            g = np.concatenate([upper[:, finite], -lower[:, finite]], axis=-1) * share
             return canlinear_colloc_to_interpolate(a, b, c, F, g, None, None, gridpoints)
 
     return MotorTorque()
 
 
-def fastest_timing(dyn: ScissorDynamics, start, end, gridpoints: int = 300,
-                   acceleration_limit=None, samples: int | None = None) -> TimedMotion:
-    """The time-optimal motion from rest to rest along the straight joint path (module notes).
+def time_optimal(dyn: PathDynamics, start, end, gridpoints: int = 300,
+                 samples: int | None = None) -> TimedMotion:
+    """The time-optimal motion from rest to rest along the straight joint path from ``start``
+    to ``end`` (rad, (dof,)) under ``dyn``'s limits, by toppra (module notes).
 
-    ``acceleration_limit``: optional joint accelerations, rad/s^2, (2,). Raises
-    :class:`MeraError` when toppra is not installed, when no limit bounds the motion, or when
-    the motors cannot hold some posture of the path (no feasible timing). The result is
-    sampled at toppra's gridpoints (``samples=None``) or at ``samples`` equal time steps.
+    Raises :class:`MeraError` when toppra is not installed, when no limit bounds the motion,
+    or when no timing is feasible (the motors cannot hold some posture of the path). The result
+    is sampled at toppra's gridpoints (``samples=None``) or at ``samples`` equal time steps of
+    toppra's own constant-acceleration trajectory.
     """
     if not toppra_available():
         raise MeraError("--timing optimal needs toppra: pip install 'mera-arm[dynamics]'")
     import toppra
     from toppra.constraint import JointAccelerationConstraint, JointVelocityConstraint
 
-    motors = dyn.design.motors
     start, end = np.asarray(start, dtype=float), np.asarray(end, dtype=float)
+    dof = len(start)
     path = toppra.SplineInterpolator([0.0, 1.0], np.stack([start, end]))
     constraints = []
-    if motors.max_speed is not None:
-        constraints.append(JointVelocityConstraint(np.full(2, motors.max_speed * LIMIT_SHARE)))
-    if acceleration_limit is not None:
+    if dyn.max_speed is not None:
+        constraints.append(JointVelocityConstraint(np.asarray(dyn.max_speed) * LIMIT_SHARE))
+    if dyn.acceleration_limit is not None:
         constraints.append(JointAccelerationConstraint(
-            np.asarray(acceleration_limit, dtype=float) * LIMIT_SHARE))
-    bounded_torque = motors.peak_torque is not None or (
-        motors.current_limit is not None and motors.torque_constant is not None)
-    if bounded_torque:
-        constraints.append(_motor_constraint(dyn, LIMIT_SHARE))
+            np.asarray(dyn.acceleration_limit, dtype=float) * LIMIT_SHARE))
+    lower, upper = dyn.torque_bounds(np.broadcast_to(end - start, (1, dof)))
+    if np.isfinite(upper).any() or np.isfinite(lower).any():
+        constraints.append(_torque_constraint(dyn, dof, LIMIT_SHARE))
     if not constraints:
         raise MeraError("no peak_torque, current_limit with torque_constant, or max_speed in "
                         "[motors]: nothing bounds the fastest motion")
@@ -186,6 +200,34 @@ def fastest_timing(dyn: ScissorDynamics, start, end, gridpoints: int = 300,
     qs, qss = path(grid, 1), path(grid, 2)
     return TimedMotion(time=t, joints=path(grid), rates=qs * sd[:, None],
                        accelerations=qs * u[:, None] + qss * x[:, None], method="optimal")
+
+
+def scissor_path_dynamics(dyn: ScissorDynamics, acceleration_limit=None) -> PathDynamics:
+    """The scissor's dynamics and motor limits in the form :func:`time_optimal` takes."""
+    from .motors import torque_bounds
+
+    def static(q, qs):
+        c = dyn.holding_torques(q)
+        if dyn.design.joints.friction_coefficient > 0:
+            c = c + dyn.friction_torques(q, qs)  # only the sign of the rates matters
+        return c
+
+    motors = dyn.design.motors
+    return PathDynamics(
+        mass_matrix=dyn.mass_matrix,
+        bias=lambda q, qs: velocity_terms(dyn.constants, q, qs),
+        static=static,
+        torque_bounds=lambda qs: torque_bounds(motors, qs),
+        max_speed=None if motors.max_speed is None else np.full(2, motors.max_speed),
+        acceleration_limit=acceleration_limit)
+
+
+def fastest_timing(dyn: ScissorDynamics, start, end, gridpoints: int = 300,
+                   acceleration_limit=None, samples: int | None = None) -> TimedMotion:
+    """The scissor's time-optimal motion from rest to rest along the straight joint path
+    (:func:`time_optimal`); ``acceleration_limit``: optional joint accelerations, rad/s^2."""
+    return time_optimal(scissor_path_dynamics(dyn, acceleration_limit), start, end,
+                        gridpoints, samples)
 
 
 def motor_run(dyn: ScissorDynamics, motion: TimedMotion):

@@ -46,20 +46,21 @@ def _profile(V: float, A: float):
 
 
 def _s_of_t(t, T, v, ramp, A):
-    """Path parameter s(t) and rate ds/dt of the trapezoid, arrays."""
+    """Path parameter s(t), rate ds/dt and acceleration of the trapezoid, arrays."""
     t = np.clip(t, 0.0, T)
     s1 = 0.5 * A * ramp**2
     up, down = t < ramp, t > T - ramp
     s = np.where(up, 0.5 * A * t**2,
                  np.where(down, 1.0 - 0.5 * A * (T - t) ** 2, s1 + v * (t - ramp)))
     rate = np.where(up, A * t, np.where(down, A * (T - t), v))
-    return s, rate
+    accel = np.where(up, A, np.where(down, -A, 0.0))
+    return s, rate, accel
 
 
 @dataclass(frozen=True)
 class Trajectory:
-    """Sampled trajectory: ``time`` (N,) s, ``joints`` (N, 5) rad, ``rates`` (N, 5) rad/s;
-    ``segment_times`` (K - 1,) s; ``waypoint_times`` (K,) s."""
+    """Sampled trajectory: ``time`` (N,) s, ``joints`` (N, 5) rad, ``rates`` (N, 5) rad/s,
+    ``accelerations`` (N, 5) rad/s^2; ``segment_times`` (K - 1,) s; ``waypoint_times`` (K,) s."""
 
     time: np.ndarray
     joints: np.ndarray
@@ -68,6 +69,7 @@ class Trajectory:
     waypoint_times: np.ndarray
     speed_limit: np.ndarray
     accel_limit: np.ndarray
+    accelerations: np.ndarray
 
     @property
     def duration(self) -> float:
@@ -82,7 +84,8 @@ def time_parametrize(arm: ArmDesign, waypoints, sample_dt: float = 0.02) -> Traj
     """Synchronised trapezoidal profiles along a joint path (module notes)."""
     W = np.asarray(waypoints, dtype=float)
     w, a = motor_limits(arm)
-    times, qs, rates, seg_T = [np.zeros(1)], [W[:1]], [np.zeros((1, 5))], []
+    times, qs, rates, accels, seg_T = [np.zeros(1)], [W[:1]], [np.zeros((1, 5))], \
+        [np.zeros((1, 5))], []
     t0 = 0.0
     for p, q in zip(W[:-1], W[1:]):
         d = np.abs(q - p)
@@ -95,17 +98,18 @@ def time_parametrize(arm: ArmDesign, waypoints, sample_dt: float = 0.02) -> Traj
         T, v, ramp = _profile(V, A)
         n = max(2, int(math.ceil(T / sample_dt)))
         t = np.linspace(0.0, T, n + 1)[1:]
-        s, sd = _s_of_t(t, T, v, ramp, A)
+        s, sd, sdd = _s_of_t(t, T, v, ramp, A)
         times.append(t0 + t)
         qs.append(p + s[:, None] * (q - p))
         rates.append(sd[:, None] * (q - p))
+        accels.append(sdd[:, None] * (q - p))
         seg_T.append(T)
         t0 += T
     seg = np.array(seg_T)
     return Trajectory(time=np.concatenate(times), joints=np.concatenate(qs),
                       rates=np.concatenate(rates), segment_times=seg,
                       waypoint_times=np.concatenate([[0.0], np.cumsum(seg)]),
-                      speed_limit=w, accel_limit=a)
+                      speed_limit=w, accel_limit=a, accelerations=np.concatenate(accels))
 
 
 def layer_rates(arm: ArmDesign, traj: Trajectory) -> dict[str, np.ndarray]:
