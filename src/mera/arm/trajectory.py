@@ -7,8 +7,8 @@ parameter s in [0, 1] has peak rate V = min_i w_i/|dq_i| and acceleration A = mi
 (w_i the motor's speed limit, a_i = w_i / accel_time_i), so no motor exceeds its speed or its
 acceleration, and the motion stays exactly on the checked straight segment (it stops at each
 waypoint). Holding torques are quasi-static (mera.arm.statics): the planner only keeps
-postures whose holding torques are within the continuous torques; inertial torques are
-neglected (documented in docs/arm.md).
+postures whose holding torques are within the continuous torques; the inertial torques of a
+trajectory are checked by mera.arm.motors (``mera arm plan --dynamics``).
 
 The layers' tilt and extension rates follow from the motor rates by the coupled drive
 (:func:`mera.kinematics.coupled_drive_rates`).
