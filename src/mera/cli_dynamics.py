@@ -127,3 +127,24 @@ def dynamics(
     typer.echo(f"verdict: {run.verdict}")
     if len(run.exceedances) > 1:
         typer.echo("also exceeded: " + ", ".join(run.exceeded))
+
+
+# ---- MJCF export --------------------------------------------------------------------------
+from .cli import design_app  # noqa: E402
+
+
+@design_app.command("mjcf")
+def design_mjcf(
+    out: Annotated[Path, typer.Option("--out", help="MJCF file to write (.xml).")],
+    design: DesignOpt = "iros2019",
+    payload: Annotated[float, typer.Option("--payload", help="Mass at the tip pin, kg.")] = 0.0,
+) -> None:
+    """Export the scissor as a MuJoCo MJCF model: the closed chain with an equality
+    constraint at every crossing pin, every link's mass and inertia, the motors as actuators
+    (docs/dynamics.md)."""
+    from .mjcf import mjcf_text
+    from .output import write_text_atomic
+
+    d = resolve_design(design)
+    write_text_atomic(out, mjcf_text(d, _payload(payload)))
+    typer.echo(f"wrote {out}")

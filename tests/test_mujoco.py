@@ -1,0 +1,98 @@
+"""mera's dynamics against MuJoCo on the exported MJCF model: inverse dynamics (mj_inverse)
+along random states, and a forward simulation of the fastest extension under the motor limits."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from conftest import assert_user_error, make_design, run_cli
+
+from mera.dynamics import ScissorDynamics
+from mera.mjcf import mjcf_text, tree_map
+from mera.motors import torque_bounds
+from mera.timing import fastest_timing, motion_endpoints, toppra_available
+
+mujoco = pytest.importorskip("mujoco", reason="MuJoCo not installed (pip install 'mera-arm[mujoco]')")
+
+
+def _model(design, payload=0.0):
+    model = mujoco.MjModel.from_xml_string(mjcf_text(design, payload))
+    return model, mujoco.MjData(model)
+
+
+def _designs(proto):
+    uneven = make_design([0.14, 0.12, 0.10, 0.09], outer=0.03, center=0.015, tip=0.05)
+    return [(proto, 0.0), (proto, 1.0), (uneven.with_changes(motors={"rotor_inertia": 0.02}), 0.4)]
+
+
+def test_mjcf_masses_and_constraints(proto):
+    model, data = _model(proto, 1.0)
+    assert model.nv == 2 * proto.n + 2 and model.neq == proto.n and model.nu == 2
+    assert model.body_mass.sum() == pytest.approx(proto.total_mass + 1.0, rel=1e-12)
+    mujoco.mj_forward(model, data)  # the reference posture closes every pin
+    assert np.abs(data.efc_pos).max() < 1e-12
+
+
+@pytest.mark.parametrize("case", range(3))
+def test_inverse_dynamics_agrees_with_mj_inverse(proto, case):
+    design, payload = _designs(proto)[case]
+    model, data = _model(design, payload)
+    G, q_ref = tree_map(design), np.array(design.contracted_posture)
+    dyn = ScissorDynamics.of(design, payload)
+    rng = np.random.default_rng(case)
+    for _ in range(20):
+        delta = rng.uniform(0.4, 2.9)
+        tilt = rng.uniform(delta / 2 + 0.05, np.pi - delta / 2 - 0.05)
+        q = np.array([tilt - delta / 2, tilt + delta / 2])
+        qd, qdd = rng.normal(size=2) * 2, rng.normal(size=2) * 5
+        data.qpos[:], data.qvel[:], data.qacc[:] = G @ (q - q_ref), G @ qd, G @ qdd
+        mujoco.mj_inverse(model, data)
+        # the states satisfy every pin exactly, so the soft constraints push nothing
+        assert np.abs(data.efc_pos).max() < 1e-9
+        # motor torques by virtual power: tau . qd = qfrc_inverse . (G qd) for every qd
+        theirs = G.T @ data.qfrc_inverse
+        ours = dyn.inverse_dynamics(q, qd, qdd)
+        np.testing.assert_allclose(ours, theirs, rtol=1e-6, atol=1e-6 * np.abs(ours).max())
+
+
+@pytest.mark.skipif(not toppra_available(), reason="toppra not installed")
+@pytest.mark.parametrize("payload", [0.0, 1.0])
+def test_mujoco_extends_in_the_optimal_time_under_the_motor_limits(proto, payload):
+    """MuJoCo integrates the closed chain under motor torques clipped to the torque/current
+    bounds: mera's feed-forward along toppra's timing plus a PD on the base links. It reaches
+    the extended posture (within 0.5 deg) in the optimal time within 5 %."""
+    dyn = ScissorDynamics.of(proto, payload)
+    start, end = motion_endpoints(proto, "extend")
+    best = fastest_timing(dyn, start, end, samples=4001)
+    feed = dyn.inverse_dynamics(best.joints, best.rates, best.accelerations)
+    model, data = _model(proto, payload)
+    G, q_ref = tree_map(proto), np.array(proto.contracted_posture)
+    base = [model.joint(f"base{i}_hinge").qposadr[0] for i in (1, 2)]
+    lower, upper = torque_bounds(proto.motors, end - start)
+    reached, opening = None, 0.0
+    while data.time < 1.5 * best.duration and reached is None:
+        t = data.time
+        q, qd = data.qpos[base] + q_ref, data.qvel[base]
+        target = [np.interp(t, best.time, best.joints[:, i]) for i in (0, 1)]
+        rate = [np.interp(t, best.time, best.rates[:, i]) for i in (0, 1)]
+        ff = [np.interp(t, best.time, feed[:, i]) for i in (0, 1)]
+        tau = np.asarray(ff) + 400.0 * (np.asarray(target) - q) + 40.0 * (np.asarray(rate) - qd)
+        data.ctrl[:] = np.clip(tau, lower, upper)
+        mujoco.mj_step(model, data)
+        opening = max(opening, float(np.abs(data.efc_pos).max()))
+        if np.abs(q - end).max() < np.radians(0.5):
+            reached = data.time
+    assert reached is not None
+    assert reached == pytest.approx(best.duration, rel=0.05)
+    assert opening < 5e-3  # the soft pins open by a few mm at most (docs/dynamics.md)
+
+
+def test_design_mjcf_command_writes_a_model_mujoco_loads(capsys, tmp_path):
+    out = tmp_path / "scissor.xml"
+    code, _, err = run_cli(capsys, "design", "mjcf", "--design", "iros2019", "--out", str(out))
+    assert code == 0, err
+    assert mujoco.MjModel.from_xml_path(str(out)).neq == 8
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    line = assert_user_error(*run_cli(capsys, "design", "mjcf", "--out", str(blocker / "m.xml")))
+    assert "m.xml" in line
