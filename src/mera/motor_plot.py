@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import numpy as np
-
 from .motors import MotorRun, torque_bounds
 from .plotting import plt
 
