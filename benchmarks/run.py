@@ -20,6 +20,7 @@ import os
 import platform
 import sys
 import time
+from pathlib import Path
 import tracemalloc
 from dataclasses import dataclass
 
@@ -309,6 +310,59 @@ def bench_dynamics(plan: Plan, design) -> list[dict]:
         "1 kg payload; frictionless joints (the prototype's)" + _at(plan))]
 
 
+def bench_critical(plan: Plan, design) -> list[dict]:
+    """Critical values by continuation (issue 11): one posture's critical clearance against a
+    bisection with the displacement path's gap stepping; the lock boundary; the report."""
+    import shutil
+    import tempfile
+
+    from mera.critical import critical_clearance
+    from mera.deformation.nonlinear import FrameSolver
+    from mera.report import build_report
+    from mera.sweeps import lock_boundary
+
+    q1, q2 = np.radians(5.0), np.radians(175.0)
+    W = (0.0, -9.8)
+
+    def located():
+        return critical_clearance(design, q1, q2, W)[0].critical
+
+    def bisection():
+        """The route without continuation: is there an equilibrium at Ga (8 load steps, 128
+        gap steps)? bisected to 0.005 um between 0 and 20 um."""
+        solver = FrameSolver(design)
+        lo, hi = 0.0, 20e-6
+        while hi - lo > 5e-9:
+            mid = 0.5 * (lo + hi)
+            ok = solver._solve_once(np.array([q1]), np.array([q2]), np.array([W]), mid, 8,
+                                    128).converged[0]
+            lo, hi = (mid, hi) if ok else (lo, mid)
+        return lo
+
+    t, t_base = side_by_side(located, bisection, plan.repeats, 1)
+    rows = [record("critical clearance of one posture (5/175 deg, 9.8 N), continuation", 1, t,
+                   "bisection to 0.005 um on the displacement path (128 gap steps)", t_base,
+                   target="<= 0.5 s", met=t <= 0.5,
+                   notes=f"Ga* = {located() * 1e6:.4f} um, bisection {bisection() * 1e6:.4f} um")]
+    angles = np.linspace(150.0, 175.0, 30)
+    start = time.perf_counter()
+    lock_boundary(design, angles, (0.0, 1.0, 2.0))
+    t_map = time.perf_counter() - start
+    rows.append(record("lock boundary: critical clearance at 30 contracted angles x 3 payloads",
+                       90, t_map, None, None, target="<= 10 s", met=t_map <= 10,
+                       notes="one batch of 90 continuations"))
+    scratch = Path(tempfile.mkdtemp())
+    try:
+        start = time.perf_counter()
+        build_report(design, scratch / "report")
+        t_rep = time.perf_counter() - start
+    finally:
+        shutil.rmtree(scratch, ignore_errors=True)
+    rows.append(record("mera report on the prototype (1 kg, 10 um), everything included", 1,
+                       t_rep, None, None, target="<= 15 s", met=t_rep <= 15))
+    return rows
+
+
 def bench_memory(plan: Plan, design) -> list[dict]:
     """Peak traced memory of batch.evaluate for two batch sizes: outputs and inputs grow with
     N, the working memory (peak minus both) must not."""
@@ -352,7 +406,7 @@ def main(argv=None) -> int:
     parser.add_argument("--json", action="store_true", help="print a JSON list of records")
     parser.add_argument("--only", nargs="+", metavar="NAME",
                         choices=["statics", "paper", "nonlinear", "montecarlo", "dynamics",
-                                 "memory"],
+                                 "critical", "memory"],
                         help="run only these benchmarks")
     parser.add_argument("--no-fem", action="store_true", help="skip the OpenSeesPy baselines")
     args = parser.parse_args(argv)
@@ -360,13 +414,15 @@ def main(argv=None) -> int:
     design = resolve_design("iros2019")
     fem = not args.no_fem and _fem_available()
     info = machine()
-    chosen = args.only or ["statics", "paper", "nonlinear", "montecarlo", "dynamics", "memory"]
+    chosen = args.only or ["statics", "paper", "nonlinear", "montecarlo", "dynamics", "critical",
+                           "memory"]
     runners = {
         "statics": lambda: bench_statics(plan, design, fem),
         "paper": lambda: bench_paper(plan, design),
         "nonlinear": lambda: bench_nonlinear(plan, design, fem),
         "montecarlo": lambda: bench_montecarlo(plan, design),
         "dynamics": lambda: bench_dynamics(plan, design),
+        "critical": lambda: bench_critical(plan, design),
         "memory": lambda: bench_memory(plan, design),
     }
     log = sys.stderr if args.json else sys.stdout  # with --json, stdout is the JSON alone

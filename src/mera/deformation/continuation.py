@@ -45,7 +45,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .nonlinear import FrameSolver, opening_angles
+from .nonlinear import TINY_LENGTH, FrameSolver, opening_angles, pin_displacement
 
 PARAMETERS = ("clearance", "payload", "angle")
 # natural scale of each parameter (p_ref): 1 um of clearance, the load itself, 1 deg
@@ -141,6 +141,15 @@ class ParameterPath:
         if self.kind == "payload":
             tip = self.solver.external(self.load[idx]) - self.solver.external(0 * self.load[idx])
             return -tip[:, free] * self.scale
+        if self.kind == "clearance":
+            # only the pins feel the gap: the ring law's force k (|d| - g) n moves by -k n dg
+            d = pin_displacement(u, self.solver.frame)
+            n = d / np.maximum(np.linalg.norm(d, axis=-1, keepdims=True), TINY_LENGTH)
+            k = self.solver.k_pin
+            pins = np.concatenate([k * n, -k * n], axis=-1).reshape(len(u), -1)
+            beams = np.zeros((len(u), 6 * len(self.solver.frame.elements)))
+            vec = np.concatenate([beams, pins], axis=1)
+            return (self.solver.frame.assemble_force.T @ vec.T).T[:, free] * self.scale
         eps = FD_STEP * self.scale
         plus, _, _ = self._internal(idx, u, p + eps, False)
         minus, _, _ = self._internal(idx, u, p - eps, False)
@@ -188,7 +197,7 @@ class Continuation:
 
     def __init__(self, path: ParameterPath, p_start, u_start, p_max, torque_limit=None,
                  first_step: float = 0.5, max_step: float = 25.0, max_steps: int = 400,
-                 land_on_bound: bool = False):
+                 land_on_bound: bool = False, locate: bool = True):
         self.path = path
         self.solver = path.solver
         self.p_start = np.asarray(p_start, dtype=float)
@@ -200,6 +209,7 @@ class Continuation:
         self.first_step, self.max_step, self.max_steps = first_step, max_step, max_steps
         # land exactly on p_max (the state there is wanted, not only "stable up to it")
         self.land_on_bound = land_on_bound
+        self.locate = locate  # False: report where each event was bracketed, unlocated
         self.tol_p = PARAMETER_TOLERANCE[path.kind] / path.scale  # in scaled units
 
     # ---- one corrector from (u0, p0) along t0 by an arc step h (all rows in idx) ---------------
@@ -357,7 +367,7 @@ class Continuation:
         parameter = np.where(kind == "bound", np.minimum(p, self.p_max), p)
         parameter = np.where(kind == "unstable_start", self.p_start, parameter)
         parameter = np.where(kind == "stalled", np.nan, parameter)
-        if event_at:
+        if event_at and self.locate:
             self._locate(event_at, kind, u, parameter, mode, u_ref, hist_p, hist_t)
         torque = path.torque(idx_all, u, np.nan_to_num(parameter))
         opening = path.opening(idx_all, u, np.nan_to_num(parameter))
@@ -454,8 +464,6 @@ class Continuation:
 
 def _pin_gap_ratio(path: ParameterPath, idx, u, p) -> np.ndarray:
     """Whether every pin bears at the state: |d| >= Ga (within round-off) (B,) bool."""
-    from .nonlinear import pin_displacement
-
     d = np.linalg.norm(pin_displacement(u, path.solver.frame), axis=-1)
     gap = np.broadcast_to(path.gap(idx, p), (len(idx),))
     return np.all(d >= gap[:, None] * (1 - 1e-6), axis=1) | (gap <= 0)
@@ -481,6 +489,7 @@ def equilibria_by_clearance(solver: FrameSolver, q1, q2, load, clearance: float)
     B = len(q1)
     start = solver.solve(q1, q2, load, 0.0, load_steps=1, retry_steps=8)
     path = ParameterPath(solver, "clearance", q1, q2, load, np.zeros(B))
-    event = Continuation(path, np.zeros(B), start.u, clearance, land_on_bound=True).run()
+    event = Continuation(path, np.zeros(B), start.u, clearance, land_on_bound=True,
+                         locate=False).run()
     ok = (event.kind == "bound") & np.isclose(event.parameter, clearance, rtol=1e-12, atol=0)
     return event.u, ok
