@@ -598,6 +598,7 @@ def analyze(
 # ---- commands that live in their own modules (registered here, after the shared options) ---
 from . import cli_design_tools  # noqa: E402,F401  (sweep, solutions, search, report)
 from . import cli_app  # noqa: E402,F401
+from . import cli_calibrate  # noqa: E402,F401  (calibrate)
 from .cli_arm import arm_app  # noqa: E402
 app.add_typer(arm_app, name="arm")
 

@@ -14,6 +14,7 @@ TOML layout (every key below is required unless marked optional)::
     [joints]    mass_outer, mass_center, mass_tip (kg), clearance (m, the paper's Ga),
                 friction_coefficient (optional, default 0), pin_radius (optional, m)
     [motors]    continuous_torque (N m)                   # optional table, default: no limit
+                q1_offset_deg, q2_offset_deg (optional, deg: encoder zero offsets, see below)
     [limits]    max_base_angle_deg = 170, min_base_angle_deg = 20,
                 min_tilt_deg = 0, max_tilt_deg = 180      # optional table, these defaults
 
@@ -140,6 +141,17 @@ class Joints(_Table):
 
 class Motors(_Table):
     continuous_torque: _Positive | None = None
+    # Encoder zero offsets, deg, found by `mera calibrate` (mera.calibration): base link i
+    # stands at the motor's reading plus q{i}_offset_deg. Every model takes the base links'
+    # true angles; only the measurement files (readings) and the compensated IK (commands)
+    # are in readings. Unset means 0; more than 30 deg is a typo, not an offset.
+    q1_offset_deg: Annotated[float, Field(ge=-30, le=30, allow_inf_nan=False)] | None = None
+    q2_offset_deg: Annotated[float, Field(ge=-30, le=30, allow_inf_nan=False)] | None = None
+
+    @property
+    def zero_offsets(self) -> np.ndarray:
+        """(q1, q2) encoder zero offsets, rad: true base-link angle = reading + offset."""
+        return np.radians([self.q1_offset_deg or 0.0, self.q2_offset_deg or 0.0])
 
 
 class Limits(_Table):

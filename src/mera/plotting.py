@@ -230,3 +230,42 @@ def sweep_figure(sweep, quantity: str):
     fig.suptitle(f"{sweep.design}: {label} over contracted angle × clearance × payload "
                  f"({s.model} model)", fontsize=10)
     return fig
+
+
+def calibration_figure(result):
+    """Residuals of a calibration (:class:`mera.calibration.CalibrationResult`): the miss of
+    every measured point before and after the fit by row (left, log scale), and the fitted
+    residuals' x and y against the base angle with the +-2 sigma band (right)."""
+    data = result.data
+    before = np.linalg.norm(result.residuals_before, axis=-1) * 1e3
+    after = np.linalg.norm(result.residuals_after, axis=-1) * 1e3
+    rows = np.arange(1, len(data) + 1)
+    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 4.2))
+    for k, name in enumerate(data.points):
+        ax1.plot(rows, before[:, k], "o", mfc="none", color=f"C{k}",
+                 label=f"{name}, starting design")
+        ax1.plot(rows, after[:, k], "o", color=f"C{k}", label=f"{name}, calibrated")
+    ax1.set_yscale("log")
+    ax1.set_xlabel("measurement row")
+    ax1.set_ylabel("|model − measured| (mm)")
+    ax1.set_title(f"RMS {result.rms_before * 1e3:.3g} → {result.rms_after * 1e3:.3g} mm")
+    ax1.legend(fontsize=7)
+    delta = np.degrees(data.q2 - data.q1)
+    for k, name in enumerate(data.points):
+        for axis, marker in ((0, "o"), (1, "s")):
+            ax2.plot(delta, result.residuals_after[:, k, axis] * 1e3, marker, ms=4,
+                     color=f"C{k}", alpha=0.8 if axis else 0.5,
+                     label=f"{name} {'xy'[axis]}")
+    sigma = result.sigma_estimated if result.sigma is None else float(np.median(result.sigma))
+    ax2.axhspan(-2e3 * sigma, 2e3 * sigma, color="0.9", zorder=0,
+                label=f"±2σ ({'estimated' if result.sigma is None else 'sigma_m'})")
+    ax2.axhline(0, color="0.5", lw=0.8)
+    ax2.set_xlabel("base angle Δ = q2 − q1 (deg, readings)")
+    ax2.set_ylabel("calibrated residual (mm)")
+    ax2.set_title("residuals after the fit")
+    ax2.legend(fontsize=7)
+    fitted = ", ".join(p.name for p in result.parameters)
+    fig.suptitle(f"{result.initial_design.name}: calibration of {fitted} "
+                 f"({result.model} model, {len(data)} rows)")
+    fig.tight_layout()
+    return fig
