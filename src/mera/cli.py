@@ -150,18 +150,35 @@ def kinematics(
     ik: Annotated[
         Optional[tuple[float, float]], typer.Option("--ik", help="Target tip X Y, m.")
     ] = None,
+    compensate: Annotated[bool, typer.Option(
+        "--compensate", help="With --ik: the motor commands whose deformed tip (nonlinear "
+        "model, clearance seated by the load) lands on the target.")] = False,
+    load: Annotated[Optional[tuple[float, float]], typer.Option(
+        "--load", help="With --compensate: tip load WX WY at C_n, N.")] = None,
+    clearance: Annotated[Optional[str], typer.Option(
+        "--clearance", help="With --compensate: joint clearance Ga (m, or e.g. 10um).")] = None,
     json_out: JsonOpt = False,
 ) -> None:
-    """Forward kinematics of a posture, or inverse kinematics of a tip target (eqs. 1-4)."""
+    """Forward kinematics of a posture, or inverse kinematics of a tip target (eqs. 1-4);
+    ``--ik X Y --compensate`` aims the deformed tip instead (docs/calibration.md)."""
     d = resolve_design(design)
+    if not compensate and (load is not None or clearance is not None):
+        raise MeraError("--load and --clearance go with --ik X Y --compensate")
+    if compensate and ik is None:
+        raise MeraError("--compensate needs a target: --ik X Y")
+    extra = {}
     if ik is not None:
         if q1 is not None or q2 is not None:
             raise MeraError("give either --q1/--q2 or --ik, not both")
         x, y = ik
         if not (math.isfinite(x) and math.isfinite(y)):
             raise MeraError("--ik: target must be finite")
-        a, b = kin.solve_ik(d, x, y)
-        q1r, q2r = float(a), float(b)
+        if compensate:
+            extra = _compensated(d, x, y, load, clearance)
+            q1r, q2r = extra.pop("_base")
+        else:
+            a, b = kin.solve_ik(d, x, y)
+            q1r, q2r = float(a), float(b)
     else:
         q1r, q2r = _posture(d, q1, q2)
     outside = _limits_note(d, q1r, q2r)
@@ -183,9 +200,23 @@ def kinematics(
         "within_limits": not outside,
         "limit_violations": outside,
         "joints": {name: {"position": _pos(p)} for name, p in joints.items()},
-    }
+    } | extra
     if json_out:
         typer.echo(dumps(data))
+        return
+    if extra:
+        typer.echo(
+            f"{d.name}: compensated IK of ({x:g}, {y:g}) m under load ({extra['load'][0]:g}, "
+            f"{extra['load'][1]:g}) N, clearance {extra['clearance'] * 1e6:g} µm "
+            "(nonlinear model)")
+        typer.echo(
+            f"command q1 = {extra['q1_deg']:.4f}°, q2 = {extra['q2_deg']:.4f}°: deformed tip "
+            f"{extra['residual_m'] * 1e3:.3g} mm from the target")
+        miss = extra["rigid_ik_error_m"]
+        rigid = ("the rigid command locks under this load" if miss is None or not
+                 math.isfinite(miss) else f"its deformed tip misses by {miss * 1e3:.4g} mm")
+        typer.echo(f"rigid IK  q1 = {extra['rigid_q1_deg']:.4f}°, q2 = "
+                   f"{extra['rigid_q2_deg']:.4f}°: {rigid}")
         return
     typer.echo(
         f"{d.name}: q1 = {data['q1_deg']:.4f}°, q2 = {data['q2_deg']:.4f}°, "
@@ -193,6 +224,33 @@ def kinematics(
     )
     typer.echo(f"tip = ({tip[0]:.6g}, {tip[1]:.6g}) m, det J = {data['jacobian_det']:.6g} m²")
     typer.echo(table([[n, p["position"]] for n, p in data["joints"].items()], ["joint", "position (m)"]))
+
+
+def _compensated(d: ScissorDesign, x: float, y: float, load, clearance) -> dict:
+    """The ``--compensate`` keys of ``mera kinematics --ik`` (and the base-link angles)."""
+    from .compensation import compensated_ik, require_ok
+
+    w = _load((0.0, 0.0) if load is None else load)
+    ga = _clearance(d, clearance)
+    r = compensated_ik(d, (x, y), w, clearance=ga)
+    require_ok(r)
+    return {
+        "_base": (float(r.base_q1[0]), float(r.base_q2[0])),
+        "q1_deg": math.degrees(r.q1[0]),
+        "q2_deg": math.degrees(r.q2[0]),
+        "rigid_q1_deg": math.degrees(r.rigid_q1[0]),
+        "rigid_q2_deg": math.degrees(r.rigid_q2[0]),
+        "target": [x, y],
+        "load": w,
+        "clearance": ga,
+        "model": "nonlinear",
+        "deformed_tip": r.deformed_tip[0],
+        "rigid_deformed_tip": r.rigid_tip[0],
+        "rigid_ik_error_m": float(r.rigid_error[0]),
+        "residual_m": float(r.residual[0]),
+        "tolerance_m": r.tolerance,
+        "iterations": r.iterations,
+    }
 
 
 # ---- statics --------------------------------------------------------------------------------

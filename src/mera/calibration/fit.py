@@ -17,7 +17,7 @@ Checks (the ``warnings`` of the result):
 * identifiability: a pair whose correlation is 0.95 or more cannot be separated by these
   measurements; the fit then tries three extra measurements on the model (the same postures
   under another load, postures over the design's whole range, joint positions) and names
-  those that bring the correlation below 0.9. A parameter that does not move any measured
+  the (at most two) that bring the correlation lowest, below 0.95. A parameter that does not move any measured
   point, and a direction of the parameters that the Jacobian does not see, are reported too.
 * model misfit: with a known sigma, a chi-square test of the residuals (p < 0.001); with or
   without it, a test for residuals that follow the posture and load: an F test of a small
@@ -41,10 +41,9 @@ from ..errors import MeraError
 from .measurements import Measurements, point_positions
 from .parameters import PARAMETERS, apply_parameters, read_parameter, scales
 
-#: Correlation from which two parameters count as not separable, and below which an extra
-#: measurement counts as separating them.
+#: Correlation from which two parameters count as not separable (an extra measurement that
+#: brings it below this separates them).
 CORRELATION_WARN = 0.95
-CORRELATION_OK = 0.9
 #: p-value below which the residuals say that the model does not fit.
 MISFIT_P = 1e-3
 #: A residual (weighted) where the model has no equilibrium: a 1 m miss.
@@ -387,8 +386,9 @@ def _candidates(prob: _Problem) -> list[tuple[str, Measurements]]:
         other = np.array([0.0, -9.80665]) if np.hypot(*w) < 1e-9 else np.zeros(2)
         if np.hypot(*w) >= 1e-9 and np.hypot(*w) < 5.0:
             other = 2 * w
-        out.append((f"the same postures under another tip load (e.g. ({other[0]:g}, "
-                     f"{other[1]:g}) N)",
+        which = ("without the payload" if np.hypot(*other) == 0
+                 else f"e.g. with a tip load of ({other[0]:g}, {other[1]:.3g}) N")
+        out.append((f"the same postures under another tip load ({which})",
                      _concat(data, _with(data, load=np.broadcast_to(other, loads.shape)))))
     else:
         heavier = loads + loads[np.argmax(np.hypot(*loads.T))]
@@ -473,7 +473,8 @@ def _identifiability(prob: _Problem, x, J, corr, singular, check_separation, sep
         key = f"{names[i]}/{names[j]}"
         line = (f"{names[i]} and {names[j]} cannot be separated by these measurements "
                 f"(correlation {corr[i, j]:+.3f})")
-        helps = sorted(((abs(c[i, j]), text) for text, c in tried if abs(c[i, j]) < CORRELATION_OK))
+        helps = sorted((abs(c[i, j]), text) for text, c in tried
+                       if abs(c[i, j]) < CORRELATION_WARN)[:2]
         separation[key] = {text: float(c[i, j]) for text, c in tried}
         if helps:
             line += ": measure " + "; or ".join(f"{t} (correlation {v:.2f})" for v, t in helps)

@@ -1,0 +1,275 @@
+"""Calibration (issue 15): the measurement files, the fit, its intervals and warnings.
+
+The data sets are synthetic: made by the models themselves with known parameters and
+Gaussian noise, so every check compares the fit with a known truth.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from conftest import assert_user_error, run_cli
+from mera.calibration import (apply_parameters, calibrate, format_measurements,
+                              load_measurements, parse_fit, parse_measurements, predict)
+from mera.calibration.synthetic import random_postures, synthesize
+from mera.design import load_design, resolve_design
+from mera.errors import MeraError
+
+ROOT = Path(__file__).resolve().parents[1]
+EXAMPLE = ROOT / "examples" / "measurements_synthetic.csv"
+SCRIPT = ROOT / "examples" / "make_measurements_synthetic.py"
+PROTO = resolve_design("iros2019")
+SIGMA = 1e-4
+
+
+def example_script():
+    spec = importlib.util.spec_from_file_location("make_measurements_synthetic", SCRIPT)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def data_set(true, rows, seed, model="nonlinear", points=("tip",), **postures):
+    rng = np.random.default_rng(seed)
+    q1, q2, load = random_postures(true, rows, rng, **postures)
+    return synthesize(true, q1, q2, load, SIGMA, rng, points=points, model=model)
+
+
+# ---- the file format ------------------------------------------------------------------------
+def test_example_file_is_the_scripts_output_and_says_synthetic():
+    text = EXAMPLE.read_text()
+    assert text == example_script().make()
+    header = [line for line in text.splitlines() if line.startswith("#")]
+    assert "SYNTHETIC" in header[0]
+    assert any("sigma = 0.1 mm" in line for line in header)
+
+
+def test_csv_round_trip():
+    data = data_set(PROTO, 5, seed=1, points=("tip", "C4", "E2"))
+    again = parse_measurements(format_measurements(data, ["a comment"]), PROTO)
+    assert again.points == ("tip", "C4", "E2")
+    for name in ("load", "measured", "sigma"):  # exactly; the angles pass through degrees
+        np.testing.assert_array_equal(getattr(again, name), getattr(data, name))
+    np.testing.assert_allclose(again.q1, data.q1, rtol=1e-15)
+    np.testing.assert_allclose(again.q2, data.q2, rtol=1e-15)
+
+
+def test_columns_in_any_order_without_sigma(tmp_path):
+    rows = ["tip_y,tip_x,load_y,load_x,q2_deg,q1_deg", "1.0,0.1,0,0,120,30"]
+    data = parse_measurements("\n".join(rows), PROTO)
+    assert data.sigma is None
+    assert data.measured[0, 0] == pytest.approx([0.1, 1.0])
+    assert math.degrees(data.q1[0]) == pytest.approx(30)
+
+
+GOOD = "q1_deg,q2_deg,load_x,load_y,tip_x,tip_y\n30,120,0,0,0.5,1.2\n40,130,0,-9.8,0.4,1.2\n"
+
+
+@pytest.mark.parametrize("text, words", [
+    ("q1_deg,q2_deg,load_x,tip_x,tip_y\n30,120,0,0.5,1.2\n", ["missing column load_y"]),
+    (GOOD.replace("0.4,1.2", "0.4,abc"), ["row 2 (line 3)", "column tip_y", "'abc'"]),
+    (GOOD.replace("0.4,1.2", "0.4,nan"), ["row 2 (line 3)", "column tip_y", "not finite"]),
+    (GOOD.replace("0.4,1.2", "0.4,inf"), ["row 2", "column tip_y", "not finite"]),
+    (GOOD.replace("40,130", "4,179"), ["row 2", "columns q1_deg, q2_deg",
+                                       "max_base_angle_deg"]),
+    (GOOD.replace("40,130", "-4,130"), ["row 2", "column q1_deg", "outside 0..180"]),
+    (GOOD.replace("40,130", "130,40"), ["row 2", "q1 must be smaller"]),
+    (GOOD.replace("tip_y\n", "tip_y,D9_x,D9_y\n"), ["D9_x", "D0..7"]),
+    (GOOD.replace("tip_y\n", "tip_y,D3_x\n"), ["D3_y is missing"]),
+    (GOOD.replace("tip_y\n", "tip_y,camera\n"), ["'camera'"]),
+    (GOOD.replace("0.4,1.2", "0.4"), ["row 2", "5 cells"]),
+])
+def test_bad_files_name_row_and_column(capsys, tmp_path, text, words):
+    path = tmp_path / "bad.csv"
+    path.write_text(text)
+    code, out, err = run_cli(capsys, "calibrate", "--design", "iros2019", "--data", str(path),
+                             "--fit", "clearance")
+    line = assert_user_error(code, out, err)
+    for word in words:
+        assert word in line
+
+
+def test_fewer_rows_than_parameters(capsys, tmp_path):
+    path = tmp_path / "two.csv"
+    path.write_text(GOOD)
+    code, out, err = run_cli(capsys, "calibrate", "--design", "iros2019", "--data", str(path),
+                             "--fit", "clearance,youngs_modulus,mass_outer")
+    assert "2 rows for 3 parameters" in assert_user_error(code, out, err)
+
+
+def test_bad_fit_names():
+    with pytest.raises(MeraError, match="unknown parameter 'stiffness'"):
+        parse_fit("clearance,stiffness")
+    with pytest.raises(MeraError, match="fit one of them"):
+        parse_fit("youngs_modulus,ei_scale")
+
+
+def test_locked_row_is_refused():
+    data = data_set(PROTO, 6, seed=2)
+    q1, q2, load = data.q1.copy(), data.q2.copy(), data.load.copy()
+    q1[3], q2[3], load[3] = math.radians(5), math.radians(175), (0.0, -40.0)
+    locked = type(data)(q1=q1, q2=q2, load=load, points=data.points, measured=data.measured,
+                        sigma=data.sigma, lines=data.lines, source="f.csv")
+    with pytest.raises(MeraError, match=r"f.csv row 4 \(line 5\): the nonlinear model finds no "
+                                        "equilibrium"):
+        calibrate(PROTO, locked, ["clearance"])
+
+
+# ---- parameters -----------------------------------------------------------------------------
+def test_parameters_change_the_design_as_named():
+    d = apply_parameters(PROTO, {"ei_scale": 1.1, "length_scale": 1.01, "q2_offset": -0.1,
+                                 "mass_tip": 0.2})
+    assert d.bending_stiffness == pytest.approx(1.1 * PROTO.bending_stiffness)
+    assert d.axial_stiffness == pytest.approx(PROTO.axial_stiffness)
+    assert d.total_mass == pytest.approx(PROTO.total_mass * 1.01 + 0.2 - 0.01 * (
+        2 * PROTO.n * 0.021), rel=1e-9)
+    assert d.total_length == pytest.approx(2.02)
+    assert np.degrees(d.motors.zero_offsets) == pytest.approx([0.0, -0.1])
+    # a zero offset turns the readings into the base links' angles
+    data = data_set(PROTO, 3, seed=3)
+    shifted = apply_parameters(PROTO, {"q1_offset": 0.5})
+    moved = data.subset(np.arange(3))
+    pred_a, _ = predict(shifted, moved, "paper")
+    moved = type(data)(q1=data.q1 + np.radians(0.5), q2=data.q2, load=data.load,
+                       points=data.points, measured=data.measured, sigma=data.sigma,
+                       lines=data.lines)
+    pred_b, _ = predict(PROTO, moved, "paper")
+    np.testing.assert_allclose(pred_a, pred_b, atol=1e-15)
+
+
+# ---- the fit: recovery, misfit, identifiability -----------------------------------------------
+def test_cli_recovers_the_example(capsys, tmp_path):
+    true = example_script().TRUE
+    out, plot = tmp_path / "cal.toml", tmp_path / "res.png"
+    code, text, err = run_cli(capsys, "calibrate", "--design", "iros2019", "--data",
+                              str(EXAMPLE), "--fit", ",".join(true), "--out", str(out),
+                              "--plot", str(plot), "--json")
+    assert code == 0, err
+    report = json.loads(text)
+    for key in ("parameters", "correlation", "rms_before_m", "rms_after_m", "max_residual_m",
+                "warnings"):
+        assert key in report
+    assert report["warnings"] == []
+    for name, value in true.items():
+        p = report["parameters"][name]
+        assert set(p) >= {"value", "low", "high", "unit"}
+        assert p["low"] < value < p["high"], (name, p)
+    assert report["rms_after_m"] < 0.5 * report["rms_before_m"]
+    # the residual RMS of a distance in 2D with sigma per coordinate is sqrt(2) sigma
+    assert report["rms_after_m"] == pytest.approx(math.sqrt(2) * SIGMA, rel=0.25)
+    names = list(true)
+    assert list(report["correlation"]) == names
+    assert report["correlation"]["clearance"]["clearance"] == pytest.approx(1.0)
+    calibrated = load_design(out)
+    assert calibrated.joints.clearance == pytest.approx(report["parameters"]["clearance"]["value"])
+    assert calibrated.motors.q1_offset_deg == pytest.approx(
+        report["parameters"]["q1_offset"]["value"])
+    assert plot.read_bytes().startswith(b"\x89PNG")
+
+
+def test_text_output(capsys):
+    code, out, err = run_cli(capsys, "calibrate", "--design", "iros2019", "--data",
+                             str(EXAMPLE), "--fit", "clearance,youngs_modulus", "--model",
+                             "paper")
+    assert code == 0, err
+    assert "95 % interval" in out and "RMS residual" in out and "correlation" in out
+
+
+def test_misfit_paper_data_fitted_by_the_nonlinear_model():
+    true = apply_parameters(PROTO, {"clearance": 12e-6, "youngs_modulus": 66e9})
+    fit = ["clearance", "youngs_modulus", "q1_offset", "q2_offset"]
+    paper = data_set(true, 30, seed=4, model="paper")
+    result = calibrate(PROTO, paper, fit, model="nonlinear")
+    assert any("does not fit" in w for w in result.warnings), result.warnings
+    # the same postures made by the nonlinear model: no such warning
+    same = data_set(true, 30, seed=4, model="nonlinear")
+    result = calibrate(PROTO, same, fit, model="nonlinear")
+    assert not any("does not fit" in w for w in result.warnings), result.warnings
+
+
+def test_misfit_without_sigma_uses_the_structure_test():
+    true = apply_parameters(PROTO, {"clearance": 12e-6, "youngs_modulus": 66e9})
+    paper = data_set(true, 30, seed=5, model="paper")
+    blind = paper.subset(np.arange(30))
+    blind = type(blind)(**{**blind.__dict__, "sigma": None})
+    result = calibrate(PROTO, blind, ["clearance", "youngs_modulus"], model="nonlinear")
+    assert result.sigma is None and result.sigma_estimated > 0
+    assert any("follow the posture" in w for w in result.warnings), result.warnings
+
+
+def test_ei_and_clearance_under_one_load_cannot_be_separated():
+    # the issue's example: tip data under a single load over a narrow posture range
+    true = apply_parameters(PROTO, {"ei_scale": 0.95, "clearance": 12e-6})
+    data = data_set(true, 20, seed=6, payloads_kg=(1.0,), base_angle_deg=(100, 140),
+                    tilt_deg=(85, 95))
+    result = calibrate(PROTO, data, ["ei_scale", "clearance"])
+    line = next(w for w in result.warnings if "cannot be separated" in w)
+    assert line.startswith("ei_scale and clearance cannot be separated")
+    assert "postures over the design's range" in line and "another tip load" in line
+    # the two suggestions, tried on the model, separate them (|correlation| < 0.95)
+    tried = result.separation["ei_scale/clearance"]
+    assert max(abs(c) for t, c in tried.items() if "joint" not in t) < 0.95
+
+
+def test_inseparable_parameters_are_named_with_the_measurement_that_separates_them():
+    # one payload only: a stiffer frame and heavier joint parts bend it alike
+    true = apply_parameters(PROTO, {"youngs_modulus": 66e9, "mass_outer": 0.024})
+    data = data_set(true, 20, seed=6, payloads_kg=(1.0,), model="paper")
+    result = calibrate(PROTO, data, ["youngs_modulus", "mass_outer"], model="paper")
+    line = next(w for w in result.warnings if "cannot be separated" in w)
+    assert "youngs_modulus and mass_outer" in line
+    assert "another tip load" in line
+    assert abs(result.correlation[0, 1]) > 0.95
+    # with the second load it asks for, they separate and the warning goes
+    rng = np.random.default_rng(7)
+    both = synthesize(true, np.r_[data.q1, data.q1], np.r_[data.q2, data.q2],
+                      np.concatenate([data.load, np.zeros_like(data.load)]), SIGMA, rng,
+                      model="paper")
+    result = calibrate(PROTO, both, ["youngs_modulus", "mass_outer"], model="paper")
+    assert not any("cannot be separated" in w for w in result.warnings), result.warnings
+    assert abs(result.correlation[0, 1]) < 0.95
+
+
+def test_bootstrap_intervals(capsys):
+    code, out, err = run_cli(capsys, "calibrate", "--design", "iros2019", "--data",
+                             str(EXAMPLE), "--fit", "clearance,q1_offset", "--model", "paper",
+                             "--bootstrap", "20", "--json")
+    assert code == 0, err
+    report = json.loads(out)
+    assert report["bootstrap"] == 20 and report["bootstrap_converged"] >= 18
+    p = report["parameters"]["clearance"]
+    assert p["bootstrap_low"] < p["value"] < p["bootstrap_high"]
+
+
+# ---- coverage of the intervals --------------------------------------------------------------
+def coverage(sets: int, model: str, seed: int = 2015):
+    """Fraction of the 95 % intervals that hold the true value, over ``sets`` synthetic data
+    sets with random true parameters, 10-30 rows and sigma = 0.1 mm."""
+    rng = np.random.default_rng(seed)
+    names = ["clearance", "youngs_modulus", "mass_outer", "q1_offset", "q2_offset"]
+    hits = total = 0
+    for s in range(sets):
+        truth = {"clearance": rng.uniform(5e-6, 15e-6),
+                 "youngs_modulus": rng.uniform(62e9, 75e9),
+                 "mass_outer": rng.uniform(0.015, 0.03),
+                 "q1_offset": rng.uniform(-0.2, 0.2),
+                 "q2_offset": rng.uniform(-0.2, 0.2)}
+        true = apply_parameters(PROTO, truth)
+        data = data_set(true, int(rng.integers(10, 31)), seed=1000 + s, model=model)
+        result = calibrate(PROTO, data, names, model=model, check_separation=False)
+        for p in result.parameters:
+            hits += p.low <= truth[p.name] <= p.high
+            total += 1
+    return hits / total
+
+
+def test_interval_coverage():
+    share = coverage(50, "paper")
+    print(f"coverage of the 95 % intervals over 50 data sets (5 parameters): {share:.1%}")
+    assert 0.90 <= share <= 0.99
