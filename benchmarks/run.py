@@ -320,13 +320,82 @@ def bench_memory(plan: Plan, design) -> list[dict]:
     return out
 
 
+def bench_calibration(plan: Plan, design) -> list[dict]:
+    """`mera calibrate`'s fit: 30 synthetic measurements, 4 parameters, nonlinear model."""
+    from mera.calibration import apply_parameters, calibrate, predict
+    from mera.calibration.synthetic import random_postures, synthesize
+
+    rng = np.random.default_rng(15)
+    true = apply_parameters(design, {"clearance": 13e-6, "youngs_modulus": 65e9,
+                                     "q1_offset": 0.06, "q2_offset": -0.04})
+    data = synthesize(true, *random_postures(true, 30, rng), 1e-4, rng)
+    names = ["clearance", "youngs_modulus", "q1_offset", "q2_offset"]
+    runs = []
+
+    def fit():
+        runs.append(calibrate(design, data, names))
+
+    def one_row_at_a_time():  # one residual evaluation, posture by posture
+        for r in range(len(data)):
+            predict(design, data.subset([r]))
+
+    t, t_row = side_by_side(fit, one_row_at_a_time, max(plan.repeats // 2, 2), plan.base_repeats)
+    evaluations = runs[-1].evaluations
+    return [record(
+        "calibration: 30 measurements, 4 parameters (clearance, E, both zero offsets), "
+        "nonlinear model (mera.calibration.calibrate)", 30, t,
+        f"the same {evaluations} model evaluations with one model call per row (one evaluation "
+        f"timed, x{evaluations})", t_row * evaluations, target="<= 5 s", met=bool(t <= 5.0),
+        notes=f"{evaluations} batched model evaluations (fit, central-difference Jacobian for "
+              "the intervals, misfit tests); every value inside its 95 % interval: "
+              + str(all(p.low <= v <= p.high for p, v in zip(
+                  runs[-1].parameters, [13e-6, 65e9, 0.06, -0.04])))),
+    ]
+
+
+def bench_compensation(plan: Plan, design) -> list[dict]:
+    """Compensated IK of random targets under random loads, in one batch."""
+    from mera.compensation import compensated_ik
+    from mera.kinematics import forward_kinematics
+
+    n = 200 if plan is FULL else 40
+    rng = np.random.default_rng(16)
+    delta = np.radians(rng.uniform(25.0, 167.0, n))
+    tilt = np.clip(np.radians(rng.uniform(40.0, 140.0, n)), delta / 2 + 0.05,
+                   np.pi - delta / 2 - 0.05)
+    target = forward_kinematics(design.total_length, tilt - delta / 2, tilt + delta / 2)
+    load = np.stack([rng.uniform(-3, 3, n), -rng.uniform(0, 9.8, n)], axis=-1)
+    results = []
+    timed = 10
+
+    def batch():
+        results.append(compensated_ik(design, target, load))
+
+    def loop():
+        for i in range(timed):
+            compensated_ik(design, target[i], load[i])
+
+    t, t_loop = side_by_side(batch, loop, max(plan.repeats // 2, 2), plan.base_repeats)
+    r = results[-1]
+    ok = r.status == "ok"
+    per = t / n
+    return [record(
+        f"compensated IK (mera.compensation.compensated_ik), {n} random targets and loads, "
+        "one batch", n, t, f"the same, target by target ({timed} timed, x{n / timed:g})",
+        t_loop * n / timed, target="<= 50 ms per target", met=bool(per <= 0.05),
+        notes=f"{per * 1e3:.2f} ms per target; {ok.sum()} of {n} solved, largest residual "
+              f"{np.nanmax(r.residual[ok]) * 1e3:.2g} mm; median rigid-IK miss "
+              f"{np.nanmedian(r.rigid_error) * 1e3:.3g} mm; {r.iterations} iterations")]
+
+
 # ---- main ------------------------------------------------------------------------------------
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--quick", action="store_true", help="smaller n, fewer repeats")
     parser.add_argument("--json", action="store_true", help="print a JSON list of records")
     parser.add_argument("--only", nargs="+", metavar="NAME",
-                        choices=["statics", "paper", "nonlinear", "montecarlo", "memory"],
+                        choices=["statics", "paper", "nonlinear", "montecarlo", "memory",
+                                 "calibration", "compensation"],
                         help="run only these benchmarks")
     parser.add_argument("--no-fem", action="store_true", help="skip the OpenSeesPy baselines")
     args = parser.parse_args(argv)
@@ -334,13 +403,16 @@ def main(argv=None) -> int:
     design = resolve_design("iros2019")
     fem = not args.no_fem and _fem_available()
     info = machine()
-    chosen = args.only or ["statics", "paper", "nonlinear", "montecarlo", "memory"]
+    chosen = args.only or ["statics", "paper", "nonlinear", "montecarlo", "memory",
+                           "calibration", "compensation"]
     runners = {
         "statics": lambda: bench_statics(plan, design, fem),
         "paper": lambda: bench_paper(plan, design),
         "nonlinear": lambda: bench_nonlinear(plan, design, fem),
         "montecarlo": lambda: bench_montecarlo(plan, design),
         "memory": lambda: bench_memory(plan, design),
+        "calibration": lambda: bench_calibration(plan, design),
+        "compensation": lambda: bench_compensation(plan, design),
     }
     log = sys.stderr if args.json else sys.stdout  # with --json, stdout is the JSON alone
     print(f"machine: {info['cores']} cores, {info['cpu']}; python {info['python']}, numpy "

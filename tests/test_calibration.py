@@ -269,7 +269,10 @@ def coverage(sets: int, model: str, seed: int = 2015):
     return hits / total
 
 
-def test_interval_coverage():
-    share = coverage(50, "paper")
-    print(f"coverage of the 95 % intervals over 50 data sets (5 parameters): {share:.1%}")
+@pytest.mark.parametrize("model", ["nonlinear", "paper"])
+def test_interval_coverage(model):
+    # measured: nonlinear 95.6 %, paper 96.0 % (250 intervals each; ~80 s and ~10 s)
+    share = coverage(50, model)
+    print(f"{model}: coverage of the 95 % intervals over 50 data sets (5 parameters): "
+          f"{share:.1%}")
     assert 0.90 <= share <= 0.99

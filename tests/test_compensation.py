@@ -1,0 +1,135 @@
+"""Compensated IK (issue 15): the deformed tip lands on the target.
+
+Every check solves the deformed forward kinematics again, independently of the compensation's
+own iterations: a fresh frame solver, from scratch, at the commanded angles.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from conftest import assert_user_error, run_cli
+from mera.calibration import apply_parameters
+from mera.compensation import compensated_ik, require_ok
+from mera.deformation.nonlinear import FrameSolver, deform_nonlinear
+from mera.design import resolve_design
+from mera.errors import ReachError
+from mera.kinematics import forward_kinematics
+
+PROTO = resolve_design("iros2019")
+PROMISE = 1e-4  # m: the compensated tip lands within 0.1 mm
+
+
+def deformed_tip(design, q1_cmd, q2_cmd, load, clearance=None):
+    """The nonlinear model's tip at motor commands, solved from scratch (fresh solver)."""
+    offsets = design.motors.zero_offsets
+    r = deform_nonlinear(design, np.asarray(q1_cmd) + offsets[0], np.asarray(q2_cmd) + offsets[1],
+                         load, clearance=clearance, solver=FrameSolver(design))
+    assert np.all(r.closed)
+    return r.positions.tip
+
+
+def random_targets(design, count, rng):
+    lim = design.limits
+    delta = np.radians(rng.uniform(lim.min_base_angle_deg + 5, lim.max_base_angle_deg - 3, count))
+    tilt = np.radians(rng.uniform(40, 140, count))
+    tilt = np.clip(tilt, delta / 2 + 0.05, np.pi - delta / 2 - 0.05)
+    target = forward_kinematics(design.total_length, tilt - delta / 2, tilt + delta / 2)
+    load = np.stack([rng.uniform(-3, 3, count), -rng.uniform(0, 9.8, count)], axis=-1)
+    return target, load
+
+
+def test_round_trip_random_targets_and_loads():
+    rng = np.random.default_rng(15)
+    target, load = random_targets(PROTO, 40, rng)
+    r = compensated_ik(PROTO, target, load)
+    ok = r.status == "ok"
+    assert ok.mean() >= 0.9, dict(zip(*np.unique(r.status, return_counts=True)))
+    tip = deformed_tip(PROTO, r.q1[ok], r.q2[ok], load[ok])
+    miss = np.linalg.norm(tip - target[ok], axis=1)
+    assert miss.max() < PROMISE
+    # and the rigid IK misses by millimetres
+    assert np.nanmedian(r.rigid_error) > 1e-3
+    # every target the solver gave up on says why
+    for i in np.flatnonzero(~ok):
+        assert r.status[i] in ("locks", "outside_limits")
+
+
+def test_contracted_posture_under_a_payload():
+    # the prototype's contracted posture with 1 kg: the rigid command itself locks
+    target = forward_kinematics(PROTO.total_length, *PROTO.contracted_posture)
+    r = compensated_ik(PROTO, target, (0.0, -9.80665))
+    assert r.status[0] == "ok" and math.isnan(r.rigid_error[0])
+    tip = deformed_tip(PROTO, r.q1, r.q2, (0.0, -9.80665))
+    assert np.linalg.norm(tip - target) < PROMISE
+    # without payload the rigid IK misses by about 35 mm
+    r = compensated_ik(PROTO, target)
+    assert 0.02 < r.rigid_error[0] < 0.05
+    assert np.linalg.norm(deformed_tip(PROTO, r.q1, r.q2, (0, 0)) - target) < PROMISE
+
+
+def test_commands_honour_the_zero_offsets_and_the_clearance():
+    design = apply_parameters(PROTO, {"q1_offset": 0.3, "q2_offset": -0.2})
+    target = np.array([0.4, 1.3])
+    r = compensated_ik(design, target, (0.0, -4.9), clearance=20e-6)
+    assert r.status[0] == "ok"
+    assert math.degrees(r.base_q1[0] - r.q1[0]) == pytest.approx(0.3)
+    assert math.degrees(r.base_q2[0] - r.q2[0]) == pytest.approx(-0.2)
+    tip = deformed_tip(design, r.q1, r.q2, (0.0, -4.9), clearance=20e-6)
+    assert np.linalg.norm(tip - target) < PROMISE
+    plain = compensated_ik(PROTO, target, (0.0, -4.9), clearance=20e-6)
+    assert math.degrees(plain.q1[0] - r.q1[0]) == pytest.approx(0.3, abs=1e-6)
+
+
+def test_refusals_say_which():
+    L = PROTO.total_length
+    # beyond the extended limit: the posture leaves the design's limits
+    far = compensated_ik(PROTO, (0.0, L * math.cos(math.radians(9.5))), (0.0, -9.8))
+    assert far.status[0] == "outside_limits"
+    with pytest.raises(ReachError, match="leaves the design's limits.*min_base_angle_deg"):
+        require_ok(far)
+    # folded far past the contracted posture under a heavy load: no equilibrium
+    near = compensated_ik(PROTO, (0.0, 0.05), (0.0, -9.8))
+    assert near.status[0] == "locks"
+    with pytest.raises(ReachError, match="locks"):
+        require_ok(near)
+    with pytest.raises(ReachError, match="outside the reachable set"):
+        compensated_ik(PROTO, (0.0, 2.5))
+
+
+def test_cli_json_contract(capsys):
+    code, out, err = run_cli(capsys, "kinematics", "--design", "iros2019", "--ik", "0.5", "1.2",
+                             "--compensate", "--load", "0", "-9.8", "--clearance", "10um",
+                             "--json")
+    assert code == 0, err
+    data = json.loads(out)
+    for key in ("q1_deg", "q2_deg", "rigid_q1_deg", "rigid_q2_deg", "deformed_tip",
+                "rigid_ik_error_m", "residual_m"):
+        assert key in data
+    assert data["residual_m"] < PROMISE
+    assert data["rigid_ik_error_m"] > 1e-3
+    tip = deformed_tip(PROTO, math.radians(data["q1_deg"]), math.radians(data["q2_deg"]),
+                       (0.0, -9.8), clearance=10e-6)
+    assert np.linalg.norm(tip - [0.5, 1.2]) < PROMISE
+    # the rigid angles are the paper's IK
+    rigid, _ = run_cli(capsys, "kinematics", "--design", "iros2019", "--ik", "0.5", "1.2",
+                       "--json")[1:]
+    assert json.loads(rigid)["q1_deg"] == pytest.approx(data["rigid_q1_deg"])
+
+
+@pytest.mark.parametrize("argv, words", [
+    (["--ik", "0", "1.9726", "--compensate", "--load", "0", "-9.8"],
+     ["leaves the design's limits", "min_base_angle_deg"]),
+    (["--ik", "0", "0.05", "--compensate", "--load", "0", "-9.8"], ["locks"]),
+    (["--q1", "30", "--q2", "120", "--compensate"], ["--compensate needs a target"]),
+    (["--ik", "0", "1", "--load", "0", "-9.8"], ["go with --ik X Y --compensate"]),
+])
+def test_cli_refusals(capsys, argv, words):
+    code, out, err = run_cli(capsys, "kinematics", "--design", "iros2019", *argv)
+    line = assert_user_error(code, out, err)
+    for word in words:
+        assert word in line
