@@ -133,3 +133,84 @@ def test_cli_refusals(capsys, argv, words):
     line = assert_user_error(code, out, err)
     for word in words:
         assert word in line
+
+
+def test_app_shows_the_rigid_deformed_and_compensated_tip():
+    from mera.app import compute
+    from mera.app.figures import mechanism_figure
+
+    q1, q2 = math.radians(10), math.radians(168)
+    load = (0.0, -4.9)
+    result = compute.posture(PROTO, q1, q2, load, "nonlinear")
+    comp = compute.compensation(PROTO, q1, q2, load)
+    fig = mechanism_figure(PROTO, result, load, 10.0, comp)
+    names = [t.name for t in fig.data]
+    assert "rigid tip (eqs. 1-2): the target" in names
+    assert "deformed tip, ×10" in names
+    landed = next(t for t in fig.data if t.name.startswith("compensated"))
+    target = forward_kinematics(PROTO.total_length, q1, q2)
+    assert np.hypot(landed.x[0] - target[0], landed.y[0] - target[1]) < PROMISE
+    assert "the rigid command misses by" in fig.layout.title.text
+
+
+# ---- the whole arm ----------------------------------------------------------------------------
+def stiff_arm():
+    from mera.arm.design import arm_from_dict, resolve_arm
+
+    data = resolve_arm("mera").to_dict()
+    for key in ("layer1", "layer2"):
+        design = resolve_design(data[key]["design"]) if isinstance(data[key]["design"], str) \
+            else resolve_design("iros2019").with_changes(**data[key]["design"])
+        data[key]["design"] = design.with_changes(material={"youngs_modulus": 1e20},
+                                                  joints={"clearance": 0.0}).to_dict()
+    return arm_from_dict(data)
+
+
+def test_deformed_arm_fk_of_a_stiff_arm_is_the_rigid_fk():
+    from mera.arm.compensation import deformed_tool
+    from mera.arm.kinematics import planar_fk
+
+    arm = stiff_arm()
+    q = np.radians([[0, 20, 80, 10, 150], [10, 40, 120, 30, 100], [0, 5, 150, 60, 160]])
+    d = deformed_tool(arm, q)
+    rigid = planar_fk(arm, q)
+    np.testing.assert_allclose(d.tool, rigid.tool, atol=1e-9)
+    np.testing.assert_allclose(d.approach, rigid.phi2, atol=1e-9)
+
+
+def test_arm_compensated_ik_lands_on_the_target():
+    from mera.arm.compensation import compensate_joints, deformed_tool
+    from mera.arm.design import resolve_arm
+    from mera.arm.ik import solve_arm_ik
+    from mera.arm.kinematics import arm_fk, plane_frame
+
+    arm = resolve_arm("mera")
+    target = np.array([1.2, 0.0, 1.81])
+    sol = solve_arm_ik(arm, target, "down", count=3)
+    comp = compensate_joints(arm, sol.joints)
+    assert list(comp.status) == ["ok"] * 3
+    assert np.all(comp.tool_error > 5e-3)  # the rigid solutions miss by about 13 mm
+    # the deformed arm solved again (fresh frame solvers) at the compensated joints
+    check = deformed_tool(arm, comp.joints)
+    world = plane_frame(arm, comp.joints).to_world(check.tool)
+    assert np.linalg.norm(world - target, axis=1).max() < PROMISE
+    np.testing.assert_allclose(check.approach, -np.pi / 2, atol=1e-5)  # still "down"
+    assert np.allclose(arm_fk(arm, sol.joints).tool, target, atol=1e-9)
+
+
+def test_cli_arm_ik_and_plan_compensate(capsys):
+    code, out, err = run_cli(capsys, "arm", "ik", "--scene", "examples/pipe_inspection.toml",
+                             "--compensate", "--count", "2", "--json")
+    assert code == 0, err
+    data = json.loads(out)
+    assert data["compensated"] is True and len(data["solutions"]) == 2
+    for s in data["solutions"]:
+        assert s["residual_m"] < PROMISE and s["rigid_tool_error_m"] > 5e-3
+        assert s["joints"] != s["rigid_joints"]
+    code, out, err = run_cli(capsys, "arm", "plan", "--scene", "examples/pipe_inspection.toml",
+                             "--compensate", "--json")
+    assert code == 0, err
+    plan = json.loads(out)
+    assert plan["compensated"] is True and plan["goal"]["residual_m"] < PROMISE
+    last = plan["waypoints"][-1]["joints"]
+    assert last == pytest.approx(plan["goal"]["joints"], abs=1e-6)

@@ -251,6 +251,33 @@ def _solution_dict(sol, i: int) -> dict:
     }
 
 
+def _compensated_solutions(a, sol, solutions: list[dict]):
+    """The IK solutions with compensated joints (mera.arm.compensation): those whose
+    compensation succeeds (their dicts and joint arrays, rad), and the reasons for the
+    others; all failing is an error."""
+    from .arm.compensation import compensate_joints
+    from .errors import ReachError
+
+    comp = compensate_joints(a, sol.joints)
+    kept, dropped, joints = [], [], []
+    for i, s in enumerate(solutions):
+        if comp.status[i] != "ok":
+            dropped.append({"rank": i + 1, "status": str(comp.status[i]),
+                            "reason": comp.explain(i)})
+            continue
+        kept.append(s | {
+            "rigid_joints": s["joints"], "rigid_joints_text": s["joints_text"],
+            "joints": joints_dict(comp.joints[i]), "joints_text": joints_text(comp.joints[i]),
+            "rigid_tool_error_m": float(comp.tool_error[i]),
+            "residual_m": float(comp.residual[i]),
+            "approach_error_deg": float(np.degrees(comp.approach_error[i])),
+        })
+        joints.append(comp.joints[i])
+    if not kept:
+        raise ReachError(f"no compensated IK solution: {dropped[0]['reason']}")
+    return kept, dropped, joints
+
+
 def _target(target, scene, approach):
     if target is None:
         if scene.target is None:
@@ -276,6 +303,9 @@ def ik_cmd(target: TargetOpt = None, approach: ApproachOpt = None, arm: ArmOpt =
            count: Annotated[int, typer.Option(min=1, help="Solutions to print.")] = 5,
            samples: Annotated[int, typer.Option(min=4, max=100_000, help="Samples of layer 2's length.")] = 200,
            deformation: Annotated[str, typer.Option(help="Singularity margins: rigid, paper or nonlinear.")] = "rigid",
+           compensate: Annotated[bool, typer.Option(
+               "--compensate", help="Correct each solution so that the deformed arm's tool "
+               "(nonlinear layers under the loads of the arm statics) lands on the target.")] = False,
            json_out: JsonOpt = False) -> None:
     """Redundant IK: solutions over the two redundant DOF, ranked."""
     from .arm.ik import solve_arm_ik
@@ -285,17 +315,30 @@ def ik_cmd(target: TargetOpt = None, approach: ApproachOpt = None, arm: ArmOpt =
     if deformation not in ("rigid", "paper", "nonlinear"):
         raise MeraError("--deformation: use rigid, paper or nonlinear")
     sol = solve_arm_ik(a, t, app, sc, samples=samples, count=count, deformation=deformation)
+    solutions = [_solution_dict(sol, i) for i in range(len(sol.joints))]
+    dropped = []
+    if compensate:
+        solutions, dropped, _ = _compensated_solutions(a, sol, solutions)
     data = {"arm": a.name, "scene": sc.name, "target": _v(t),
             "approach_spec": app if isinstance(app, str) else _v(app),
-            "candidates": sol.candidates, "stages": sol.stages,
-            "solutions": [_solution_dict(sol, i) for i in range(len(sol.joints))]}
+            "candidates": sol.candidates, "stages": sol.stages, "compensated": compensate,
+            "solutions": solutions}
+    if compensate:
+        data["not_compensated"] = dropped
     if json_out:
         typer.echo(dumps(data))
         return
-    typer.echo(f"{a.name}: {len(sol.joints)} solutions for target ({', '.join(f'{v:.4g}' for v in t)}) m, "
-               f"approach {data['approach_spec']} ({sol.candidates} sampled)")
+    typer.echo(f"{a.name}: {len(solutions)} solutions for target ({', '.join(f'{v:.4g}' for v in t)}) m, "
+               f"approach {data['approach_spec']} ({sol.candidates} sampled)"
+               + (", compensated for the layers' deformation" if compensate else ""))
+    for d in dropped:
+        typer.echo(f"note: rigid solution {d['rank']} dropped: {d['reason']}")
     for i, s in enumerate(data["solutions"], start=1):
         typer.echo(f"{i}. {s['joints_text']}")
+        if compensate:
+            typer.echo(f"   rigid {s['rigid_joints_text']}: its deformed tool misses by "
+                       f"{s['rigid_tool_error_m'] * 1e3:.3g} mm; compensated residual "
+                       f"{s['residual_m'] * 1e3:.2g} mm")
         typer.echo(f"   clearance {s['clearance_m']:.3g} m, torque margin {100 * s['torque_margin']:.1f} %, "
                    f"singularity margin {min(s['singularity_margin_deg']):.3g}°, travel "
                    f"{s['joint_travel_deg']:.1f}°, approach ({', '.join(f'{v:.3g}' for v in s['approach'])})")
@@ -311,6 +354,9 @@ def plan_cmd(scene: Annotated[Path, typer.Option("--scene", help="Scene TOML fil
              lock_check: Annotated[str, typer.Option(
                  "--lock-check", help="Reject postures where a layer's deformed frame locks: "
                  "nonlinear (default), paper or none.")] = "nonlinear",
+             compensate: Annotated[bool, typer.Option(
+                 "--compensate", help="Plan to compensated goals: IK solutions corrected so "
+                 "that the deformed arm's tool lands on the target.")] = False,
              json_out: JsonOpt = False) -> None:
     """Plan a collision-free motion from the stowed posture to the best reachable IK solution
     that no layer locks on (the deformed frame with clearance, under the load it carries)."""
@@ -331,16 +377,20 @@ def plan_cmd(scene: Annotated[Path, typer.Option("--scene", help="Scene TOML fil
     start = np.array([a.stowed_joints[k] for k in JOINT_NAMES])
     check_endpoint(a, sc, start, "start", lock_check)  # no goal helps a start that fails
     sol = solve_arm_ik(a, t, app, sc, count=5, start=start)
+    goals = [_solution_dict(sol, i) for i in range(len(sol.joints))]
+    goal_joints = list(sol.joints)
+    if compensate:
+        goals, _, goal_joints = _compensated_solutions(a, sol, goals)
     plan, errors = None, []
-    for i in range(len(sol.joints)):  # the best-ranked solution that the planner can reach
+    for i, q_goal in enumerate(goal_joints):  # the best-ranked one the planner can reach
         try:
-            plan = plan_motion(a, sc, start, sol.joints[i], time_limit=time_limit, seed=seed,
+            plan = plan_motion(a, sc, start, q_goal, time_limit=time_limit, seed=seed,
                                lock_model=lock_check)
             break
         except MeraError as err:
             errors.append(str(err))
     if plan is None:
-        raise MeraError(f"no motion to any of the {len(sol.joints)} IK solutions: {errors[-1]}")
+        raise MeraError(f"no motion to any of the {len(goals)} IK solutions: {errors[-1]}")
     traj = time_parametrize(a, plan.waypoints)
     st = arm_statics(a, plan.checked)
     rates = layer_rates(a, traj)
@@ -348,7 +398,8 @@ def plan_cmd(scene: Annotated[Path, typer.Option("--scene", help="Scene TOML fil
     data = {
         "arm": a.name, "scene": sc.name, "target": _v(t),
         "approach_spec": app if isinstance(app, str) else _v(app),
-        "goal": _solution_dict(sol, i),
+        "goal": goals[i],
+        "compensated": compensate,
         "collision_free": plan.collision_free,
         "duration_s": traj.duration,
         "waypoints": [{"joints": joints_dict(w), "time_s": float(tw)}

@@ -240,7 +240,9 @@ def register(app) -> None:
             from .figures import auto_exaggeration
 
             factor = factor or auto_exaggeration(design, result)
-            fig = mechanism_figure(design, result, load, factor)
+            comp = (compute.compensation(design, a, b, load)
+                    if model == "nonlinear" else None)
+            fig = mechanism_figure(design, result, load, factor, comp)
             readout = _readout(design, result, a, b)
         except MeraError as err:
             return empty_figure(str(err)), "", str(err), ""

@@ -84,6 +84,7 @@ class _Cache:
 
 _extensions = _Cache(32)
 _postures = _Cache(64)
+_compensations = _Cache(64)
 
 
 def path_points(design: ScissorDesign) -> int:
@@ -137,3 +138,15 @@ def posture(design: ScissorDesign, q1: float, q2: float, load, model: str):
     fn = deform_nonlinear if model == "nonlinear" else deform_paper
     return _postures.get(_key(design, (q1, q2), load, model),
                          lambda: fn(design, q1, q2, load))
+
+
+def compensation(design: ScissorDesign, q1: float, q2: float, load):
+    """The compensated IK (:func:`mera.compensation.compensated_ik`) of this posture's rigid
+    tip: the commands whose deformed tip (nonlinear model) lands where eqs. 1-2 put it."""
+    from ..compensation import compensated_ik
+    from ..kinematics import forward_kinematics
+
+    load = np.asarray(load, dtype=float)
+    target = forward_kinematics(design.total_length, q1, q2)
+    return _compensations.get(_key(design, (q1, q2), load),
+                              lambda: compensated_ik(design, target, load))

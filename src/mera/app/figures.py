@@ -45,8 +45,13 @@ def auto_exaggeration(design: ScissorDesign, result: DeformationResult) -> float
 
 
 def mechanism_figure(design: ScissorDesign, result: DeformationResult, load,
-                     exaggeration: float) -> go.Figure:
-    """The mechanism at one posture: undeformed (grey) and deformed (blue, exaggerated)."""
+                     exaggeration: float, compensation=None) -> go.Figure:
+    """The mechanism at one posture: undeformed (grey) and deformed (blue, exaggerated).
+
+    With ``compensation`` (a :class:`mera.compensation.CompensatedIK` of this posture's rigid
+    tip) it also marks the rigid tip (the target), the deformed tip, and where the deformed
+    tip of the compensated command lands (true scale: on the target), and the title says by
+    how much the rigid command misses."""
     ideal = result.ideal
     disp = result.displacements()
     shown = JointPositions(D=ideal.D + exaggeration * disp.D, E=ideal.E + exaggeration * disp.E,
@@ -61,6 +66,9 @@ def mechanism_figure(design: ScissorDesign, result: DeformationResult, load,
         x, y = _polyline(link_polylines(shown))
         fig.add_scatter(x=x, y=y, mode="lines+markers", name=f"deformed, ×{exaggeration:g}",
                         line=dict(color=BLUE, width=2), marker=dict(size=5), connectgaps=False)
+    comp_text = ""
+    if compensation is not None:
+        comp_text = _compensation_markers(fig, ideal, shown, compensation, exaggeration)
     tip = result.tip_displacement * 1e3
     q1 = math.atan2(ideal.D[0, 1], ideal.D[0, 0])
     q2 = math.atan2(ideal.E[0, 1], ideal.E[0, 0])
@@ -75,11 +83,36 @@ def mechanism_figure(design: ScissorDesign, result: DeformationResult, load,
         title=dict(text=(f"{design.name}: mechanism at q1 = {math.degrees(q1):.1f}°, "
                          f"q2 = {math.degrees(q2):.1f}°, {describe_load(load)}<br>"
                          f"<sup>{result.model} model, displacements exaggerated "
-                         f"×{exaggeration:g}; {tip_text}</sup>{status}")),
+                         f"×{exaggeration:g}; {tip_text}{comp_text}</sup>{status}")),
     )
     fig.update_xaxes(title_text="x (m)", zeroline=True)
     fig.update_yaxes(title_text="y (m)", scaleanchor="x", scaleratio=1)
     return fig
+
+
+def _compensation_markers(fig, ideal, shown, comp, exaggeration) -> str:
+    """The rigid / deformed / compensated tip markers; returns the title's words."""
+    target = ideal.tip
+    fig.add_scatter(x=[float(target[0])], y=[float(target[1])], mode="markers",
+                    name="rigid tip (eqs. 1-2): the target",
+                    marker=dict(symbol="x", size=11, color=GREY))
+    if np.isfinite(shown.tip).all():
+        fig.add_scatter(x=[float(shown.tip[0])], y=[float(shown.tip[1])], mode="markers",
+                        name=f"deformed tip, ×{exaggeration:g}",
+                        marker=dict(symbol="circle", size=9, color=BLUE))
+    if comp.status[0] != "ok":
+        return "<br>compensated IK: " + comp.explain(0)
+    landed = comp.deformed_tip[0]
+    fig.add_scatter(x=[float(landed[0])], y=[float(landed[1])], mode="markers",
+                    name="compensated command's deformed tip (true scale)",
+                    marker=dict(symbol="circle-open", size=15, color="#2ca02c",
+                                line=dict(width=2)))
+    miss = comp.rigid_error[0]
+    rigid = (f"the rigid command misses by {miss * 1e3:.3g} mm" if np.isfinite(miss)
+             else "the rigid command locks")
+    return (f"<br>{rigid}; compensated command q1 = {math.degrees(comp.q1[0]):.2f}°, "
+            f"q2 = {math.degrees(comp.q2[0]):.2f}° lands within "
+            f"{comp.residual[0] * 1e3:.2g} mm")
 
 
 def torque_figure(design: ScissorDesign, ext: dict, load, current_delta: float | None = None):
