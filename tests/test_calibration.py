@@ -44,8 +44,14 @@ def data_set(true, rows, seed, model="nonlinear", points=("tip",), **postures):
 # ---- the file format ------------------------------------------------------------------------
 def test_example_file_is_the_scripts_output_and_says_synthetic():
     text = EXAMPLE.read_text()
-    assert text == example_script().make()
+    again = example_script().make()
     header = [line for line in text.splitlines() if line.startswith("#")]
+    assert header == [line for line in again.splitlines() if line.startswith("#")]
+    # the numbers to round-off (another BLAS may change the solver's last bits)
+    a, b = parse_measurements(text, PROTO), parse_measurements(again, PROTO)
+    np.testing.assert_allclose(a.measured, b.measured, rtol=0, atol=1e-12)
+    np.testing.assert_array_equal(a.load, b.load)
+    np.testing.assert_allclose(a.q1, b.q1, rtol=1e-15)
     assert "SYNTHETIC" in header[0]
     assert any("sigma = 0.1 mm" in line for line in header)
 
@@ -127,19 +133,22 @@ def test_parameters_change_the_design_as_named():
                                  "mass_tip": 0.2})
     assert d.bending_stiffness == pytest.approx(1.1 * PROTO.bending_stiffness)
     assert d.axial_stiffness == pytest.approx(PROTO.axial_stiffness)
-    assert d.total_mass == pytest.approx(PROTO.total_mass * 1.01 + 0.2 - 0.01 * (
-        2 * PROTO.n * 0.021), rel=1e-9)
-    assert d.total_length == pytest.approx(2.02)
+    joint_parts = 2 * PROTO.n * PROTO.joints.mass_outer  # the prototype's only joint parts
+    links = PROTO.total_mass - joint_parts
+    assert d.total_mass == pytest.approx(1.01 * links + joint_parts + 0.2)
+    assert d.total_length == pytest.approx(1.01 * PROTO.total_length)
     assert np.degrees(d.motors.zero_offsets) == pytest.approx([0.0, -0.1])
-    # a zero offset turns the readings into the base links' angles
+    assert apply_parameters(PROTO, {}) == PROTO
+
+
+def test_zero_offsets_turn_readings_into_base_link_angles():
     data = data_set(PROTO, 3, seed=3)
     shifted = apply_parameters(PROTO, {"q1_offset": 0.5})
-    moved = data.subset(np.arange(3))
-    pred_a, _ = predict(shifted, moved, "paper")
-    moved = type(data)(q1=data.q1 + np.radians(0.5), q2=data.q2, load=data.load,
-                       points=data.points, measured=data.measured, sigma=data.sigma,
-                       lines=data.lines)
-    pred_b, _ = predict(PROTO, moved, "paper")
+    pred_a, _ = predict(shifted, data, "paper")
+    turned = type(data)(q1=data.q1 + np.radians(0.5), q2=data.q2, load=data.load,
+                        points=data.points, measured=data.measured, sigma=data.sigma,
+                        lines=data.lines)
+    pred_b, _ = predict(PROTO, turned, "paper")
     np.testing.assert_allclose(pred_a, pred_b, atol=1e-15)
 
 

@@ -326,7 +326,7 @@ def calibrate(design: ScissorDesign, data: Measurements, fit: Sequence[str],
                  "interval is one-sided" for i, nm in enumerate(names) if at_bound[i]]
     warnings += _misfit(prob, J, r, known, chi2, dof, p_value, after)
     return CalibrationResult(
-        design=prob.design_at(x).model_copy(update={"name": f"{design.name}-calibrated"}),
+        design=prob.design_at(x).with_changes(name=f"{design.name}-calibrated"),
         initial_design=design, model=model, data=data, parameters=tuple(params),
         correlation=corr, residuals_before=before, residuals_after=after,
         sigma=row_sigma if known else None,
