@@ -104,15 +104,15 @@ def _compensation_markers(fig, ideal, shown, comp, exaggeration) -> str:
         return "<br>compensated IK: " + comp.explain(0)
     landed = comp.deformed_tip[0]
     fig.add_scatter(x=[float(landed[0])], y=[float(landed[1])], mode="markers",
-                    name="compensated command's deformed tip (true scale)",
+                    name=(f"compensated command's deformed tip (true scale, "
+                          f"{comp.residual[0] * 1e3:.1g} mm off)"),
                     marker=dict(symbol="circle-open", size=15, color="#2ca02c",
                                 line=dict(width=2)))
     miss = comp.rigid_error[0]
     rigid = (f"the rigid command misses by {miss * 1e3:.3g} mm" if np.isfinite(miss)
              else "the rigid command locks")
-    return (f"<br>{rigid}; compensated command q1 = {math.degrees(comp.q1[0]):.2f}°, "
-            f"q2 = {math.degrees(comp.q2[0]):.2f}° lands within "
-            f"{comp.residual[0] * 1e3:.2g} mm")
+    return (f"<br>{rigid}; compensated: q1 = {math.degrees(comp.q1[0]):.2f}°, "
+            f"q2 = {math.degrees(comp.q2[0]):.2f}°")
 
 
 def torque_figure(design: ScissorDesign, ext: dict, load, current_delta: float | None = None):
