@@ -285,3 +285,27 @@ def test_interval_coverage(model):
     print(f"{model}: coverage of the 95 % intervals over 50 data sets (5 parameters): "
           f"{share:.1%}")
     assert 0.90 <= share <= 0.99
+
+
+def test_scales_and_tip_mass_are_recovered_and_written_back(tmp_path):
+    truth = {"length_scale": 1.002, "ei_scale": 0.97, "mass_tip": 0.05}
+    true = apply_parameters(PROTO, truth)
+    data = data_set(true, 25, seed=9, model="paper")
+    result = calibrate(PROTO, data, list(truth), model="paper")
+    for p in result.parameters:
+        assert p.low <= truth[p.name] <= p.high, p
+    path = tmp_path / "cal.toml"
+    path.write_text(result.design.to_toml())
+    again = load_design(path)
+    assert again.bending_stiffness == pytest.approx(
+        result.parameters[1].value * PROTO.bending_stiffness)
+    assert again.total_length == pytest.approx(result.parameters[0].value * 2.0)
+
+
+def test_a_fit_that_does_not_converge_says_so():
+    data = load_measurements(EXAMPLE, PROTO)
+    result = calibrate(PROTO, data, ["clearance", "youngs_modulus", "mass_outer"],
+                       model="paper", max_evaluations=2)
+    assert not result.converged
+    assert "did not converge" in result.warnings[0] and "best found" in result.warnings[0]
+    assert result.rms_after < result.rms_before  # the best values found so far

@@ -50,6 +50,8 @@ MISFIT_P = 1e-3
 _NO_EQUILIBRIUM_MISS = 1.0
 #: Finite-difference step, in units of each parameter's scale.
 _STEP = 1e-2
+#: Distance from the bounds of a fit's start, in units of each parameter's scale.
+_INSIDE = 0.05
 
 
 # ---- the model at given parameters ----------------------------------------------------------
@@ -85,6 +87,14 @@ class _Problem:
         self.bounds = ((lo - self.start) / self.scale, (hi - self.start) / self.scale)
         self.sigma = np.broadcast_to(np.asarray(sigma, dtype=float), (len(data),))
         self.evaluations = 0
+
+    def inside(self, x) -> np.ndarray:
+        """``x`` moved off its bounds by 5 % of each scale. The trust region reflective
+        method sizes its first step by the distance to the bounds: from a parameter at its
+        bound (a joint mass of 0) it would take steps of 1e-10 and stop at once."""
+        lo, hi = self.bounds
+        margin = np.minimum(_INSIDE, 0.25 * (hi - lo))
+        return np.clip(np.asarray(x, dtype=float), lo + margin, hi - margin)
 
     def values(self, x) -> np.ndarray:
         return self.start + self.scale * np.asarray(x)
@@ -275,7 +285,8 @@ def calibrate(design: ScissorDesign, data: Measurements, fit: Sequence[str],
         raise MeraError(f"{data.where(bad[0])}: the {model} model finds no equilibrium at this "
                         f"posture and load with the starting design (it locks); rows {rows}: "
                         "drop them or start from closer parameters")
-    res = optimize.least_squares(prob, x0, jac="2-point", bounds=prob.bounds, method="trf",
+    res = optimize.least_squares(prob, prob.inside(x0), jac="2-point", bounds=prob.bounds,
+                                 method="trf",
                                  diff_step=_STEP, x_scale=1.0, max_nfev=max_evaluations,
                                  xtol=1e-10, ftol=1e-10, gtol=1e-10)
     x = res.x
@@ -360,7 +371,8 @@ def _bootstrap(prob: _Problem, x_hat, count: int, seed: int):
         sub = _Problem(prob.design, prob.data.subset(pick), prob.names, prob.model,
                        prob.sigma[pick])
         try:
-            res = optimize.least_squares(sub, x_hat, jac="2-point", bounds=prob.bounds,
+            res = optimize.least_squares(sub, prob.inside(x_hat), jac="2-point",
+                                         bounds=prob.bounds,
                                          method="trf", diff_step=_STEP, max_nfev=20)
         except ValueError:
             continue
