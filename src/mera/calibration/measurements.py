@@ -26,7 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..design import ScissorDesign
+from ..design import ScissorDesign, read_text_file
 from ..errors import MeraError
 from ..kinematics import LIMIT_NAMES, limit_violations
 
@@ -204,12 +204,7 @@ def check_angles(data: Measurements, design: ScissorDesign | None) -> None:
 
 def load_measurements(path: str | Path, design: ScissorDesign | None = None) -> Measurements:
     """Read a measurement CSV file (:func:`parse_measurements`)."""
-    path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as err:
-        reason = err.strerror if isinstance(err, OSError) and err.strerror else str(err)
-        raise MeraError(f"cannot read measurement file {path}: {reason}") from None
+    text = read_text_file(path, "measurement")
     return parse_measurements(text, design, source=str(path))
 
 
