@@ -16,6 +16,7 @@ TOML layout (every key below is required unless marked optional)::
     [motors]    continuous_torque, peak_torque (N m), torque_constant (N m/A, motor shaft),
                 gear_ratio, efficiency, rotor_inertia (kg m^2, reflected), max_speed (rad/s,
                 output), current_limit (A)          # optional table, every key optional
+                q1_offset_deg, q2_offset_deg (optional, deg: encoder zero offsets, see below)
     [limits]    max_base_angle_deg = 170, min_base_angle_deg = 20,
                 min_tilt_deg = 0, max_tilt_deg = 180      # optional table, these defaults
 
@@ -160,6 +161,18 @@ class Motors(_Table):
                 and self.peak_torque < self.continuous_torque):
             raise ValueError("peak_torque must not be below continuous_torque")
         return self
+
+    # Encoder zero offsets, deg, found by `mera calibrate` (mera.calibration): base link i
+    # stands at the motor's reading plus q{i}_offset_deg. Every model takes the base links'
+    # true angles; only the measurement files (readings) and the compensated IK (commands)
+    # are in readings. Unset means 0; more than 30 deg is a typo, not an offset.
+    q1_offset_deg: Annotated[float, Field(ge=-30, le=30, allow_inf_nan=False)] | None = None
+    q2_offset_deg: Annotated[float, Field(ge=-30, le=30, allow_inf_nan=False)] | None = None
+
+    @property
+    def zero_offsets(self) -> np.ndarray:
+        """(q1, q2) encoder zero offsets, rad: true base-link angle = reading + offset."""
+        return np.radians([self.q1_offset_deg or 0.0, self.q2_offset_deg or 0.0])
 
 
 class Limits(_Table):
@@ -320,15 +333,22 @@ def design_from_dict(data: dict[str, Any], source: str = "design") -> ScissorDes
         raise DesignError(_format_validation_error(err, source)) from None
 
 
+def read_text_file(path: str | Path, what: str) -> str:
+    """A UTF-8 text file; an unreadable one raises :class:`DesignError` naming the file and
+    the reason (``what`` names the kind of file in the message)."""
+    path = Path(path)
+    try:
+        return path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as err:
+        reason = err.strerror if isinstance(err, OSError) and err.strerror else str(err)
+        raise DesignError(f"cannot read {what} file {path}: {reason}") from None
+
+
 def read_toml(path: str | Path, what: str = "design") -> dict[str, Any]:
     """The tables of a TOML file; unreadable or invalid files raise :class:`DesignError`
     naming the file and the reason (``what`` names the kind of file in the message)."""
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as err:
-        reason = err.strerror if isinstance(err, OSError) and err.strerror else str(err)
-        raise DesignError(f"cannot read {what} file {path}: {reason}") from None
+    text = read_text_file(path, what)
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as err:
