@@ -85,7 +85,9 @@ def test_load_and_posture_controls(proto):
 
 
 def test_work_per_request_is_bounded(proto):
-    assert compute.path_points(proto) == 11
+    from mera.singularity import DEFAULT_POINTS
+
+    assert compute.path_points(proto) == DEFAULT_POINTS  # the CLI's resolution: one answer
     big = proto.with_changes(scissor={"segments": MAX_SEGMENTS})
     assert compute.path_points(big) * big.n <= compute.POINTS * 8
     start = time.perf_counter()

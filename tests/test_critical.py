@@ -150,6 +150,8 @@ def test_cli_critical_json(capsys):
     ["--vary", "angle", "--q1", "5", "--q2", "175"],
     ["--vary", "angle", "--reserve", "1.5"],
     ["--vary", "speed"],
+    ["--vary", "clearance", "--q1", "5", "--q2", "175", "--model", "paper"],
+    ["--vary", "clearance", "--q1", "5", "--q2", "175", "--model", "fem"],
 ])
 def test_cli_critical_user_errors(capsys, argv):
     assert_user_error(*run_cli(capsys, "critical", "-d", "iros2019", *argv))

@@ -33,6 +33,9 @@ def critical(
     reserve: Annotated[float, typer.Option(
         "--reserve", help="Torque reserve for --vary angle, fraction of the continuous torque "
         "kept free.")] = 0.0,
+    model: Annotated[str, typer.Option(
+        "--model", help="Deformation model to follow: nonlinear (the only one with folds).")
+    ] = "nonlinear",
     json_out: JsonOpt = False,
 ) -> None:
     """Where the design locks: the largest clearance (--vary clearance) or load multiplier
@@ -41,6 +44,12 @@ def critical(
     large-deflection frame (docs/model.md, "Critical values")."""
     from . import critical as crit
 
+    from .deformation.models import ModelError, get_model
+
+    entry = get_model(model)
+    if not entry.follows_folds:
+        raise ModelError(f"--model {model}: the {entry.name} model has no equilibrium branch to "
+                         "follow to a fold (use nonlinear)")
     d = resolve_design(design)
     w = _load(load)
     if not (0.0 <= reserve < 1.0) or not math.isfinite(reserve):
