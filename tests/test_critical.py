@@ -187,3 +187,33 @@ def test_limit_payload_at_zero_clearance_matches_opensees(proto, solver):
 
     assert converges(0.99 * lam)
     assert not converges(1.01 * lam)
+
+
+@pytest.mark.fem
+def test_a_stiffer_frame_folds_where_opensees_loses_its_seats():
+    """150 x stiffer links (E = 1e13 Pa) at 20/160 deg under 9.8 N. Here the displacement path's
+    gap stepping fails from about 200 um on, even with 1024 steps, and the corrector's residual
+    stalls at round-off on the way (the path once ended as "stalled"). The independent route is
+    OpenSees' corotational frame with every pin seated at Ga along its force (the fixed point
+    of mera.oracle.opensees.solve_with_clearance): it settles at 0.99 Ga* and its seat
+    directions swing away (the snap) at 1.01 Ga*."""
+    _opensees()
+    from conftest import make_design
+    from mera.oracle.opensees import solve_with_clearance
+
+    stiff = make_design([0.125] * 8, youngs=1e13, outer=0.021)
+    c = critical_clearance(stiff, R(20), R(160), KG)[0]
+    assert c.kind == "fold" and 300e-6 < c.critical < 1e-3
+
+    def settles(gap):
+        try:
+            solve_with_clearance(stiff, R(20), R(160), KG, gap, direction_tolerance=1e-7,
+                                 max_rounds=25)
+        except RuntimeError:
+            return False
+        return True
+
+    assert settles(0.99 * c.critical)
+    assert not settles(1.01 * c.critical)
+    # and the nonlinear model itself, now that failed postures are followed by continuation
+    assert bool(deform_nonlinear(stiff, R(20), R(160), KG, 0.9 * c.critical).closed)

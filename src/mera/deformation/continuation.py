@@ -60,6 +60,7 @@ STEP_GROWTH, STEP_SHRINK = 1.6, 0.4
 MAX_TURN_COS = np.cos(np.radians(25.0))  # a step whose tangent turns more is retaken shorter
 MIN_STEP = 1e-7  # scaled arc length: below it a problem stops (``stalled``)
 LOCATE_ITERATIONS = 30
+FLOOR_FACTOR = 1e3  # a corrector residual this close to the tolerance may be round-off
 FD_STEP = 1e-6  # relative finite-difference step of dR/dp (in units of p_ref)
 
 
@@ -227,6 +228,7 @@ class Continuation:
         ok = np.zeros(len(idx), dtype=bool)
         iterations = np.zeros(len(idx), dtype=int)
         todo = np.arange(len(idx))
+        previous = np.full(len(idx), np.inf)  # the last residual norm of each row
         for it in range(MAX_CORRECTOR_ITERATIONS):
             if len(todo) == 0:
                 break
@@ -238,7 +240,12 @@ class Continuation:
                      + t0[todo, M] * (pt[todo] - target_p[todo]))
             norm = np.abs(R).max(axis=1)
             tol = self.solver._tolerance(F_ext, magnitude)
-            done = (norm < tol) & (np.abs(g) < 1e-8 * np.maximum(1.0, np.abs(h[todo])))
+            # converged; or stalled at round-off (a residual within FLOOR_FACTOR of the
+            # tolerance that no longer halves: as FrameSolver._newton accepts it)
+            at_floor = (norm < FLOOR_FACTOR * tol) & (norm > 0.5 * previous[todo])
+            done = (((norm < tol) | at_floor)
+                    & (np.abs(g) < 1e-8 * np.maximum(1.0, np.abs(h[todo]))))
+            previous[todo] = norm
             ok[todo[done]] = True
             iterations[todo[done]] = it
             keep = ~done & np.isfinite(norm)
