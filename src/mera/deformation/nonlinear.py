@@ -253,6 +253,16 @@ class FrameSolution:
     iterations: int
 
 
+def _merged(result: FrameSolution, subset: np.ndarray, again: FrameSolution) -> FrameSolution:
+    """``result`` with the postures ``subset`` replaced by ``again``'s (same order)."""
+    merged = {}
+    for name in ("u", "holding_torque", "pin_displacement", "converged", "load_factor"):
+        value = getattr(result, name).copy()
+        value[subset] = getattr(again, name)
+        merged[name] = value
+    return FrameSolution(X=result.X, iterations=result.iterations + again.iterations, **merged)
+
+
 class FrameSolver:
     """Newton solver of the frame for a batch of postures with a common design."""
 
@@ -556,13 +566,7 @@ class FrameSolver:
         if len(subset) == 0:
             return result
         again = self._solve_once(q1[subset], q2[subset], load[subset], clearance, *steps)
-        merged = {}
-        for name in ("u", "holding_torque", "pin_displacement", "converged", "load_factor"):
-            value = getattr(result, name).copy()
-            value[subset] = getattr(again, name)
-            merged[name] = value
-        return FrameSolution(X=result.X, iterations=result.iterations + again.iterations,
-                             **merged)
+        return _merged(result, subset, again)
 
     def _rescue(self, result: FrameSolution, q1, q2, load, clearance) -> FrameSolution:
         """``result`` with the postures it has no equilibrium for followed instead along the
@@ -583,13 +587,7 @@ class FrameSolver:
         u = u[ok]
         found = self._finish(X, u, self.external(load[idx]), clearance,
                              np.ones(len(idx), dtype=bool), np.ones(len(idx)), 0)
-        merged = {}
-        for name in ("u", "holding_torque", "pin_displacement", "converged", "load_factor"):
-            value = getattr(result, name).copy()
-            value[idx] = getattr(found, name)
-            merged[name] = value
-        return FrameSolution(X=result.X, iterations=result.iterations + found.iterations,
-                             **merged)
+        return _merged(result, idx, found)
 
     def _solve_bearing(self, q1, q2, load, clearance: float) -> FrameSolution:
         """The fast path with clearance: the rigid statics gives every pin's force, then Newton
