@@ -178,6 +178,13 @@ def side_view(arm, scene, joints, target=None, path=None, note: str = "") -> dic
     b = np.array([pl.tip1, pl.O2])
     data.append({"type": "scatter", "x": b[:, 0].tolist(), "y": (b[:, 1] + shaft).tolist(),
                  "mode": "lines", "line": {"color": "#000", "width": 4}, "name": "bracket"})
+    from ..arm.scene import tool_outline
+
+    body = tool_outline(arm, st)
+    data.append({"type": "scatter", "x": body[:, 0].tolist(), "y": (body[:, 1] + shaft).tolist(),
+                 "fill": "toself", "mode": "lines", "line": {"color": "#d62728", "width": 1},
+                 "fillcolor": "rgba(214,39,40,0.25)", "name": f"tool ({arm.tool.shape})",
+                 "hoverinfo": "name"})
     if path is not None and len(path):
         tool_path = _plane(st, np.asarray(path, float))
         data.append({"type": "scatter", "x": tool_path[:, 0].tolist(),

@@ -51,6 +51,11 @@ TOML layout (every key required unless marked optional)::
     [end_effector]  offset_axial, offset_normal (m, from layer 2's tip pin, along and normal to
                layer 2's axis), mass (kg, at the tool point)
     [payload]  mass (kg, at the tool point)
+    [tool]     optional: the collision body of the end effector and the payload it carries,
+               from layer 2's tip pin to the tool point. shape = "capsule" (default; radius,
+               default 0.02 m), "cylinder" (radius) or "box" (size = [width in the arm plane,
+               depth out of it], m). The body ends at the tool point (a capsule's segment
+               stops one radius short of it, so its round end touches the tool point).
     [stowed]   l1_tilt_deg, l2_tilt_deg (optional: both layers contracted at these tilts)
 """
 
@@ -197,6 +202,48 @@ class Payload(_Table):
     mass: _NonNegative = 0.0
 
 
+TOOL_SHAPES = ("capsule", "cylinder", "box")
+
+
+class Tool(_Table):
+    """The tool's collision body (module notes): a capsule, cylinder or box from layer 2's tip
+    pin to the tool point."""
+
+    shape: str = "capsule"
+    radius: _Positive | None = None
+    size: tuple[_Positive, _Positive] | None = None
+
+    @field_validator("size", mode="before")
+    @classmethod
+    def _size_floats(cls, value: Any) -> Any:
+        if isinstance(value, list):
+            value = tuple(value)
+        if isinstance(value, tuple):
+            return tuple(float(v) if isinstance(v, int) and not isinstance(v, bool) else v
+                         for v in value)
+        return value
+
+    @model_validator(mode="after")
+    def _shape_keys(self) -> Tool:
+        if self.shape not in TOOL_SHAPES:
+            raise ValueError(f"shape {self.shape!r}: use {', '.join(TOOL_SHAPES)}")
+        if self.shape == "box":
+            if self.size is None:
+                raise ValueError("a box tool needs size = [width, depth] (m)")
+            if self.radius is not None:
+                raise ValueError("a box tool has a size, not a radius")
+        elif self.size is not None:
+            raise ValueError(f"a {self.shape} tool has a radius, not a size")
+        return self
+
+    @property
+    def body_radius(self) -> float:
+        """Radius of a capsule or cylinder (default 0.02 m); half the larger side of a box."""
+        if self.shape == "box":
+            return 0.5 * max(self.size)
+        return 0.02 if self.radius is None else self.radius
+
+
 class Stowed(_Table):
     l1_tilt_deg: Annotated[float, Field(gt=0, lt=180, allow_inf_nan=False)] = 90.0
     l2_tilt_deg: Annotated[float, Field(gt=0, lt=180, allow_inf_nan=False)] = 90.0
@@ -213,6 +260,7 @@ class ArmDesign(_Table):
     mount: Mount
     end_effector: EndEffector = EndEffector()
     payload: Payload = Payload()
+    tool: Tool = Tool()
     stowed: Stowed = Stowed()
 
     @model_validator(mode="after")

@@ -32,7 +32,7 @@ from ..errors import MeraError, ReachError
 from ..kinematics import angles_from_tilt_length
 from .design import ArmDesign
 from .kinematics import JOINT_NAMES, LIMIT_NAMES, arm_fk, as_pose, limit_violations, table_axis
-from .scene import EMPTY_SCENE, Scene, clearances
+from .scene import EMPTY_SCENE, Scene, clearances, point_clearances
 from .statics import MOTOR_NAMES, arm_statics
 
 APPROACHES = ("down", "up", "horizontal", "any")
@@ -157,6 +157,20 @@ def ik_candidates(arm: ArmDesign, target, approach, pose=None, samples: int = 20
     return joints, reach
 
 
+def check_target(arm: ArmDesign, scene: Scene, target, pose, where: str = "target") -> None:
+    """Refuse a target inside an obstacle, the vehicle or the table, or closer to an obstacle
+    than the scene's margin (the tool body ends at the tool point, so its clearance there is at
+    most the target's own): raise ReachError naming the body."""
+    worst = min(point_clearances(arm, scene, target, pose), key=lambda nv: nv[1])
+    name, value = worst
+    if value < 0:
+        raise ReachError(f"{where}: the target is inside {name!r} ({-value * 1e3:.1f} mm deep)")
+    if name not in ("vehicle", "table") and value < scene.margin:
+        raise ReachError(f"{where}: the target is {value * 1e3:.1f} mm from {name!r}, less than "
+                         f"the scene's margin ({scene.margin * 1e3:g} mm): the tool cannot "
+                         "reach it without touching")
+
+
 def solve_arm_ik(arm: ArmDesign, target, approach="any", scene: Scene | None = None,
                  pose=None, samples: int = 200, any_samples: int = 48, count: int = 5,
                  deformation: str = "rigid", start=None, include_colliding: bool = False) -> IKSolutions:
@@ -170,6 +184,7 @@ def solve_arm_ik(arm: ArmDesign, target, approach="any", scene: Scene | None = N
     approach = parse_approach(approach) if not isinstance(approach, np.ndarray) else approach
     where = f"target ({target[0]:.4g}, {target[1]:.4g}, {target[2]:.4g}) m, approach " + (
         approach if isinstance(approach, str) else "(" + ", ".join(f"{v:.3g}" for v in approach) + ")")
+    check_target(arm, scene, target, pose, where)
     joints, reach = ik_candidates(arm, target, approach, pose, samples, any_samples)
     stages = {"sampled": int(len(joints))}
     if len(joints) == 0:
@@ -218,7 +233,7 @@ def solve_arm_ik(arm: ArmDesign, target, approach="any", scene: Scene | None = N
     else:
         cl_vals = cl.values
     stf = arm_statics(arm, joints, deformation=deformation)
-    clearance = cl_vals.min(-1)
+    clearance = cl_vals[:, cl.ranked].min(-1)  # layer 1 / vehicle is not ranked (mera.arm.scene)
     ref = np.array([arm.stowed_joints[k] for k in JOINT_NAMES]) if start is None else np.asarray(start)
     travel = np.abs(_wrap(joints - ref)).sum(-1)
     sing = stf.singularity_margin.min(-1)

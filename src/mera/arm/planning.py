@@ -11,6 +11,11 @@ the arm moves uses lever arms: ``|dx| <= R0 (|d yaw| + |d l1q1| + |d l1q2|) + R2
 |d l2q2|)`` with R0 the arm's largest reach from the table axis and R2 layer 2's (plus the
 tool offset): a base-link rotation moves every joint of its layer by at most L times the angle.
 
+A straight joint motion from the start to the goal is checked first (as one batch at
+``check_resolution``) and taken when it is free. RRT-Connect's step is 5 % of the joint box's
+extent (OMPL's default is 20 %: too long to grow out of a goal near an obstacle, such as the
+tool just over a pipe), and the path's simplification gets at most 1 s.
+
 The simplified path is then checked again at ``check_resolution`` (default half the smallest
 link width, finer than the links), and planned again with a finer plan resolution if that
 check fails.
@@ -44,6 +49,7 @@ from .statics import arm_statics
 def reach_radii(arm: ArmDesign) -> tuple[float, float]:
     """Lever arms (m/rad) of the motion bound (module notes): (R0, R2)."""
     ee = math.hypot(arm.end_effector.offset_axial, arm.end_effector.offset_normal)
+    ee += arm.tool.body_radius * math.sqrt(2)  # the tool body's farthest point from its axis end
     depth = 0.5 * max(arm.layer1.depth, arm.layer2.depth) + max(arm.layer1.link_depth, arm.layer2.link_depth)
     r2 = arm.layer2.scissor.total_length + ee + depth
     r0 = arm.layer1.scissor.total_length + arm.mount.offset + r2 + math.hypot(arm.table.offset_x, arm.table.offset_y)
@@ -148,6 +154,11 @@ class Plan:
 
 _SEEDED = False
 
+#: RRT-Connect's step as a fraction of the joint box's extent (OMPL's default: 0.2).
+RANGE_FRACTION = 0.05
+#: Seconds at most for OMPL's path simplification.
+SIMPLIFY_TIME = 1.0
+
 
 def _seed(seed: int) -> None:
     global _SEEDED
@@ -193,11 +204,15 @@ def _ompl_plan(arm, scene, start, goal, resolution, time_limit, seed):
         a[i], b[i] = float(start[i]), float(goal[i])
     setup.setStartAndGoalStates(a, b)
     planner = og.RRTConnect(si)
+    # short steps: a goal close to an obstacle (the tool over a pipe) sits in a narrow part
+    # of the space, which the default step (a fifth of the space's extent) keeps missing
+    planner.setRange(RANGE_FRACTION * space.getMaximumExtent())
     setup.setPlanner(planner)
     solved = setup.solve(float(time_limit))
     if not (solved and setup.haveExactSolutionPath()):
         return None
-    setup.simplifySolution()
+    # shortcutting calls the (Python) motion validator many times: give it a budget
+    setup.simplifySolution(min(float(time_limit), SIMPLIFY_TIME))
     path = setup.getSolutionPath()
     return np.array([to_array(s) for s in path.getStates()])
 
@@ -232,8 +247,13 @@ def plan_motion(arm: ArmDesign, scene: Scene, start, goal, *, time_limit: float 
     res = max(plan_resolution, fine)
     locked = None
     for attempt in range(1, attempts + 1):
-        waypoints = _ompl_plan(arm, scene, start, goal, res, time_limit, seed)
-        gc.collect()  # release OMPL's objects now, not at interpreter exit
+        straight = np.stack([start, goal])
+        planner = "ompl.RRTConnect"
+        if attempt == 1 and validity(arm, scene, densify(arm, straight, fine)).all():
+            waypoints, planner = straight, "straight"  # the straight motion is free
+        else:
+            waypoints = _ompl_plan(arm, scene, start, goal, res, time_limit, seed)
+            gc.collect()  # release OMPL's objects now, not at interpreter exit
         if waypoints is not None:
             waypoints[0], waypoints[-1] = start, goal
             dense = densify(arm, waypoints, fine)
@@ -250,7 +270,7 @@ def plan_motion(arm: ArmDesign, scene: Scene, start, goal, *, time_limit: float 
                         continue
                     margin = margins.min(axis=0)
                 return Plan(waypoints=waypoints, checked=dense, check_resolution=fine,
-                            plan_resolution=res, collision_free=True, planner="ompl.RRTConnect",
+                            plan_resolution=res, collision_free=True, planner=planner,
                             attempts=attempt, lock_model=lock_model, lock_margin=margin)
         res = max(0.5 * res, fine)
     if locked is not None:

@@ -65,6 +65,10 @@ def _draw_side(ax, arm: ArmDesign, scene: Scene, state: ArmState, index=(), ghos
                     label=f"layer {k + 1} envelope")
         b = np.array([pl.tip1[index], pl.O2[index]])
         ax.plot(b[:, 0], b[:, 1], color="k", lw=3, label="bracket")
+        from .scene import tool_outline
+
+        body = tool_outline(arm, state, index)
+        ax.fill(body[:, 0], body[:, 1], color="tab:red", alpha=0.3, label=f"tool ({arm.tool.shape})")
         tool = pl.tool[index]
         ax.plot(*tool, marker="*", color="tab:red", ms=10, label="tool point")
 

@@ -23,13 +23,21 @@ Bodies of the arm (docs/arm.md):
   tube layers side by side). The inflation is a ball, so the tube's square edges are rounded
   (radius outer_height/2) and the envelope's two ends are the hull's ends plus that radius;
 * ``bracket``: the segment from layer 1's tip pin to layer 2's base shaft, a capsule of radius
-  half layer 2's depth (the bracket and layer 2's motors).
+  half layer 2's depth (the bracket and layer 2's motors);
+* ``tool``: the end effector with its payload, from layer 2's tip pin to the tool point, by the
+  arm's ``[tool]`` table (:func:`tool_body`: a capsule by default, 20 mm radius, or a cylinder
+  or a box). It ends at the tool point, so a target's own clearance bounds the tool's.
 
-Checked pairs: every body with every obstacle; layer 2 and the bracket with the vehicle and the
-table; layer 1 with the vehicle; layer 2 with layer 1 (in the plane, exact polygon distance).
-The vehicle and the table may touch an obstacle (the floor): they fail only when they cut it.
-Moving bodies fail when closer than the scene's ``margin``; layer 2 against layer 1 when they
-touch.
+Checked pairs: every moving body (layer 1, bracket, layer 2, tool) with every obstacle; layer
+2, the bracket and the tool with the vehicle and the table; layer 1 with the vehicle; layer 2
+with layer 1 (in the plane, exact polygon distance); the tool with layer 1. The vehicle and the
+table may touch an obstacle (the floor): they fail only when they cut it. Moving bodies fail
+when closer than the scene's ``margin``; layer 2 and the tool against layer 1 when they touch.
+
+Layer 1 against the vehicle is checked but not *ranked* (:attr:`Clearances.ranked`): every
+joint of layer 1 lies above its base shaft (0 < q1 < q2 < 180 deg), so that pair's clearance
+is the same for nearly every posture (shaft height - vehicle height - half the link depth
+whenever the shaft is over the vehicle) and would cap every posture's least clearance.
 """
 
 from __future__ import annotations
@@ -209,6 +217,72 @@ def table_body(arm: ArmDesign, pose) -> geo.Polytope:
                               0.5 * t.thickness, 0.0)
 
 
+def tool_length(arm: ArmDesign) -> float:
+    """Distance from layer 2's tip pin to the tool point, m (the same in every posture)."""
+    return math.hypot(arm.end_effector.offset_axial, arm.end_effector.offset_normal)
+
+
+def _tool_axes(arm: ArmDesign, st: ArmState):
+    """World tip pin a, unit axis u (tip pin to tool point; layer 2's axis if they coincide),
+    in-plane normal v and the plane normal n, each B + (3,)."""
+    fr, pl = st.frame, st.planar
+    a = fr.to_world(pl.tip2)
+    length = tool_length(arm)
+    u = (fr.to_world(pl.tool) - a) / length if length > 1e-12 else st.approach
+    v = np.cross(fr.n, u)  # in the arm plane, normal to the tool's axis
+    return a, u, v, fr.n
+
+
+#: Sides of the prism that stands in for a cylindrical tool (circumscribed: conservative by
+#: 1/cos(pi/16) - 1 = 1.9 % of the radius).
+_CYL_SIDES = 16
+
+
+def tool_body(arm: ArmDesign, st: ArmState) -> geo.Polytope:
+    """The tool's collision body (module notes) for the postures of ``st``.
+
+    capsule: the segment from the tip pin to one radius short of the tool point (none if the
+    tool is shorter than its radius: a ball at the tip pin), inflated by the radius, so its
+    round end reaches the tool point; cylinder: from the tip pin to the tool point, a
+    circumscribed 16-sided prism; box: from the tip pin to the tool point, ``size`` = (width
+    in the arm plane, depth out of it).
+    """
+    tool = arm.tool
+    a, u, v, n = _tool_axes(arm, st)
+    length = tool_length(arm)
+    if tool.shape == "capsule":
+        r = tool.body_radius
+        return geo.segment_polytope(a, a + max(length - r, 0.0) * u, r)
+    mid = a + 0.5 * length * u
+    if tool.shape == "box":
+        return geo.box_polytope(mid, (length, *tool.size), np.stack([u, v, n], axis=-1))
+    r = tool.body_radius / math.cos(math.pi / _CYL_SIDES)
+    ang = 2 * math.pi * (np.arange(_CYL_SIDES) + 0.5) / _CYL_SIDES
+    poly = np.stack([r * np.cos(ang), r * np.sin(ang)], -1)
+    return geo.prism_polytope(np.broadcast_to(poly, mid.shape[:-1] + poly.shape), mid, v,
+                              np.cross(u, v), u, 0.5 * length, 0.0)
+
+
+def tool_outline(arm: ArmDesign, st: ArmState, index=()) -> np.ndarray:
+    """The tool body's section by the arm plane, planar (r, h about O1), a closed (K, 2)
+    polygon, for figures."""
+    pl = st.planar
+    a, b = np.asarray(pl.tip2[index], float), np.asarray(pl.tool[index], float)
+    d = b - a
+    length = float(np.hypot(*d))
+    u = d / length if length > 1e-12 else np.asarray(pl.approach[index], float)
+    v = np.array([-u[1], u[0]])
+    tool = arm.tool
+    if tool.shape == "capsule":
+        r = tool.body_radius
+        end = a + max(length - r, 0.0) * u
+        th = np.linspace(-np.pi / 2, np.pi / 2, 13)
+        cap = lambda c, s: c + r * (np.cos(th)[:, None] * s * u + np.sin(th)[:, None] * s * v)  # noqa: E731
+        return np.vstack([cap(end, 1.0), cap(a, -1.0), cap(end, 1.0)[:1]])
+    half = 0.5 * (tool.size[0] if tool.shape == "box" else 2 * tool.body_radius)
+    return np.array([a - half * v, b - half * v, b + half * v, a + half * v, a - half * v])
+
+
 @dataclass(frozen=True)
 class ArmBodies:
     """The arm's collision bodies for a batch of postures, and each layer's planar hull."""
@@ -236,6 +310,7 @@ def arm_bodies(arm: ArmDesign, joints, pose=None) -> ArmBodies:
         hulls[f"layer{k}"], radii[f"layer{k}"] = hull, r
     bodies["bracket"] = geo.segment_polytope(fr.to_world(pl.tip1), fr.to_world(pl.O2),
                                              0.5 * arm.layer2.depth)
+    bodies["tool"] = tool_body(arm, st)
     return ArmBodies(state=st, bodies=bodies, hulls=hulls, radii=radii)
 
 
@@ -245,12 +320,14 @@ class Clearances:
 
     ``values`` B + (P,); ``pairs`` the P names "body/obstacle"; ``required`` (P,) the least
     clearance each pair must keep (the scene's margin for moving bodies, 0 between the two
-    layers, a touching tolerance for the vehicle and the table).
+    layers, a touching tolerance for the vehicle and the table); ``ranked`` (P,) the pairs
+    that count in :attr:`min_clearance` (all but layer 1 against the vehicle: module notes).
     """
 
     pairs: tuple[str, ...]
     values: np.ndarray
     required: np.ndarray
+    ranked: np.ndarray | None = None
 
     @property
     def ok(self) -> np.ndarray:
@@ -262,8 +339,14 @@ class Clearances:
 
     @property
     def min_clearance(self) -> np.ndarray:
-        """Least clearance over the pairs with obstacles and the vehicle, B (m)."""
-        return self.values.min(axis=-1)
+        """Least clearance over the ranked pairs, B (m)."""
+        if self.ranked is None:
+            return self.values.min(axis=-1)
+        return self.values[..., self.ranked].min(axis=-1)
+
+    def pair(self, name: str) -> np.ndarray:
+        """The clearance of one pair ("tool/pipe"), B (m)."""
+        return self.values[..., self.pairs.index(name)]
 
     def colliding(self, index=()) -> list[str]:
         bad = np.asarray(~self.ok)[index]
@@ -293,20 +376,36 @@ def clearances(arm: ArmDesign, scene: Scene, joints, pose=None, include_static: 
         for label, body in (("vehicle", vehicle), ("table", table)):
             for name, v in zip(names, _obstacle_clearance(body, scene)):
                 values.append(np.broadcast_to(v, batch)); pairs.append(f"{label}/{name}"); required.append(tol)
-    for label in ("layer1", "bracket", "layer2"):
+    for label in ("layer1", "bracket", "layer2", "tool"):
         body = ab.bodies[label]
         for name, v in zip(names, _obstacle_clearance(body, scene)):
             values.append(v); pairs.append(f"{label}/{name}"); required.append(scene.margin)
     for label, other, body in (("layer1", "vehicle", vehicle), ("layer2", "vehicle", vehicle),
-                               ("bracket", "vehicle", vehicle), ("layer2", "table", table),
-                               ("bracket", "table", table)):
+                               ("bracket", "vehicle", vehicle), ("tool", "vehicle", vehicle),
+                               ("layer2", "table", table), ("bracket", "table", table),
+                               ("tool", "table", table)):
         values.append(geo.sat_clearance(ab.bodies[label], body)); pairs.append(f"{label}/{other}")
         required.append(scene.margin)
     values.append(geo.polygon_clearance(ab.hulls["layer2"], ab.hulls["layer1"],
                                         ab.radii["layer1"] + ab.radii["layer2"]))
     pairs.append("layer2/layer1"); required.append(0.0)
+    values.append(geo.sat_clearance(ab.bodies["tool"], ab.bodies["layer1"]))
+    pairs.append("tool/layer1"); required.append(0.0)
     vals = np.stack([np.broadcast_to(v, batch) for v in values], axis=-1)
-    return Clearances(pairs=tuple(pairs), values=vals, required=np.array(required))
+    ranked = np.array([p != "layer1/vehicle" for p in pairs])
+    return Clearances(pairs=tuple(pairs), values=vals, required=np.array(required), ranked=ranked)
+
+
+def point_clearances(arm: ArmDesign, scene: Scene, point, pose=None) -> list[tuple[str, float]]:
+    """Clearance (m) of one point from every obstacle, the vehicle and the table: (name, value)
+    pairs, negative inside."""
+    pose = scene.pose if pose is None else pose
+    p = np.asarray(point, dtype=float)
+    dot = geo.segment_polytope(p, p, 0.0)
+    out = [(name, float(v)) for name, v in zip(scene.obstacle_names, _obstacle_clearance(dot, scene))]
+    for label, body in (("vehicle", vehicle_body(arm, pose)), ("table", table_body(arm, pose))):
+        out.append((label, float(geo.sat_clearance(dot, body))))
+    return out
 
 
 def check_scene(arm: ArmDesign, scene: Scene) -> None:
