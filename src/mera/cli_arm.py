@@ -301,6 +301,23 @@ def ik_cmd(target: TargetOpt = None, approach: ApproachOpt = None, arm: ArmOpt =
                    f"{s['joint_travel_deg']:.1f}°, approach ({', '.join(f'{v:.3g}' for v in s['approach'])})")
 
 
+def _plan_to_best(a, sc, t, app, start, time_limit, seed, lock_check):
+    """(IK solutions, index, plan): a motion to the best-ranked IK solution that the planner
+    reaches."""
+    from .arm.ik import solve_arm_ik
+    from .arm.planning import plan_motion
+
+    sol = solve_arm_ik(a, t, app, sc, count=5, start=start)
+    errors = []
+    for i in range(len(sol.joints)):
+        try:
+            return sol, i, plan_motion(a, sc, start, sol.joints[i], time_limit=time_limit,
+                                       seed=seed, lock_model=lock_check)
+        except MeraError as err:
+            errors.append(str(err))
+    raise MeraError(f"no motion to any of the {len(sol.joints)} IK solutions: {errors[-1]}")
+
+
 @arm_app.command("plan")
 def plan_cmd(scene: Annotated[Path, typer.Option("--scene", help="Scene TOML file.")],
              target: TargetOpt = None, approach: ApproachOpt = None, arm: ArmOpt = None,
@@ -314,9 +331,8 @@ def plan_cmd(scene: Annotated[Path, typer.Option("--scene", help="Scene TOML fil
              json_out: JsonOpt = False) -> None:
     """Plan a collision-free motion from the stowed posture to the best reachable IK solution
     that no layer locks on (the deformed frame with clearance, under the load it carries)."""
-    from .arm.ik import solve_arm_ik
     from .arm.kinematics import JOINT_NAMES
-    from .arm.planning import LOCK_MODELS, check_endpoint, plan_motion
+    from .arm.planning import LOCK_MODELS, check_endpoint
     from .arm.statics import arm_statics
     from .arm.trajectory import layer_rates, time_parametrize
 
@@ -330,17 +346,7 @@ def plan_cmd(scene: Annotated[Path, typer.Option("--scene", help="Scene TOML fil
     t, app = _target(target, sc, approach)
     start = np.array([a.stowed_joints[k] for k in JOINT_NAMES])
     check_endpoint(a, sc, start, "start", lock_check)  # no goal helps a start that fails
-    sol = solve_arm_ik(a, t, app, sc, count=5, start=start)
-    plan, errors = None, []
-    for i in range(len(sol.joints)):  # the best-ranked solution that the planner can reach
-        try:
-            plan = plan_motion(a, sc, start, sol.joints[i], time_limit=time_limit, seed=seed,
-                               lock_model=lock_check)
-            break
-        except MeraError as err:
-            errors.append(str(err))
-    if plan is None:
-        raise MeraError(f"no motion to any of the {len(sol.joints)} IK solutions: {errors[-1]}")
+    sol, i, plan = _plan_to_best(a, sc, t, app, start, time_limit, seed, lock_check)
     traj = time_parametrize(a, plan.waypoints)
     st = arm_statics(a, plan.checked)
     rates = layer_rates(a, traj)
@@ -383,6 +389,110 @@ def plan_cmd(scene: Annotated[Path, typer.Option("--scene", help="Scene TOML fil
                    f"smallest deformed margin {m1:.1f}° on layer 1, {m2:.1f}° on layer 2")
     for w in data["waypoints"]:
         typer.echo(f"  t = {w['time_s']:7.3f} s  " + " ".join(f"{k}={v:.3f}" for k, v in w["joints"].items()))
+
+
+@arm_app.command("park")
+def park_cmd(scene: Annotated[Path, typer.Option("--scene", help="Scene TOML file.")],
+             target: TargetOpt = None, approach: ApproachOpt = None, arm: ArmOpt = None,
+             start: Annotated[Optional[tuple[float, float, float]], typer.Option(
+                 "--from", help="The vehicle's present pose X Y (m) HEADING (deg); default the "
+                 "scene's.")] = None,
+             rank: Annotated[str, typer.Option(help="Rank poses by distance (from --from) or score.")] = "distance",
+             count: Annotated[int, typer.Option(min=1, max=100, help="Poses to print.")] = 5,
+             distances: Annotated[int, typer.Option(min=1, max=200, help="Table-axis distances from the target tried.")] = 8,
+             bearings: Annotated[int, typer.Option(min=1, max=360, help="Directions around the target tried.")] = 16,
+             headings: Annotated[int, typer.Option(min=1, max=360, help="Vehicle headings tried at each place.")] = 8,
+             min_torque_margin: Annotated[float, typer.Option(
+                 "--min-torque-margin", help="Least torque margin of every motor (0.05: 5 %).")] = 0.05,
+             min_lock_margin: Annotated[float, typer.Option(
+                 "--min-lock-margin", help="Least deformed margin to the lock of each layer, deg.")] = 2.0,
+             lock_check: Annotated[str, typer.Option(
+                 "--lock-check", help="Lock model: nonlinear (default), paper or none.")] = "nonlinear",
+             plan: Annotated[bool, typer.Option("--plan/--no-plan", help="Plan the motion at the best pose.")] = True,
+             time_limit: Annotated[float, typer.Option("--time-limit", help="Planner time per attempt, s.")] = 10.0,
+             seed: Annotated[int, typer.Option(min=0, help="Random seed of the planner.")] = 1,
+             json_out: JsonOpt = False) -> None:
+    """Where to park: vehicle poses (x, y, heading) from which the target is reachable from
+    the approach, collision-free, with torque and lock margins, ranked; for the best one the
+    IK solution and the planned motion."""
+    import time
+
+    from .arm.kinematics import JOINT_NAMES
+    from .arm.parking import RANKS, find_parking
+    from .arm.planning import LOCK_MODELS
+    from .arm.trajectory import time_parametrize
+
+    if rank not in RANKS:
+        raise MeraError(f"--rank: use {', '.join(RANKS)}")
+    if lock_check not in LOCK_MODELS:
+        raise MeraError(f"--lock-check: use {', '.join(LOCK_MODELS)}")
+    if not (math.isfinite(min_torque_margin) and min_torque_margin < 1):
+        raise MeraError("--min-torque-margin must be finite and below 1")
+    if not (math.isfinite(min_lock_margin) and 0 <= min_lock_margin < 180):
+        raise MeraError("--min-lock-margin must be in [0, 180) deg")
+    if not (math.isfinite(time_limit) and time_limit > 0):
+        raise MeraError("--time-limit must be positive")
+    a, sc = _context(arm, scene, start)
+    t, app = _target(target, sc, approach)
+    t0 = time.perf_counter()
+    found = find_parking(a, sc, t, app, sc.pose, rank=rank, count=count, distances=distances,
+                         bearings=bearings, headings=headings, min_torque_margin=min_torque_margin,
+                         lock_model=lock_check, min_lock_margin=math.radians(min_lock_margin))
+    search_s = time.perf_counter() - t0
+
+    def pose_dict(p) -> dict:
+        return {"x": float(p[0]), "y": float(p[1]), "heading_deg": math.degrees(float(p[2]))}
+
+    poses = [{**pose_dict(p), "drive_m": float(dr), "score": float(s), "clearance_m": float(c),
+              "torque_margin": float(tm), "lock_margin_deg": math.degrees(float(lm)),
+              "joints": joints_dict(q), "joints_text": joints_text(q)}
+             for p, dr, s, c, tm, lm, q in zip(found.poses, found.drive, found.score,
+                                                found.clearance, found.torque_margin,
+                                                found.lock_margin, found.joints)]
+    data = {"arm": a.name, "scene": sc.name, "target": _v(t),
+            "approach_spec": app if isinstance(app, str) else _v(app),
+            "from": pose_dict(sc.pose), "rank": rank, "search_time_s": search_s,
+            "stages": found.stages, "poses": poses, "best": None}
+    if plan:
+        stowed = np.array([a.stowed_joints[k] for k in JOINT_NAMES])
+        errors = []
+        for k, p in enumerate(found.poses):  # the best pose whose motion can be planned
+            parked = sc.model_copy(update={"vehicle": sc.vehicle.model_copy(update=pose_dict(p))})
+            try:
+                sol, i, mp = _plan_to_best(a, parked, t, app, stowed, time_limit, seed, lock_check)
+            except MeraError as err:
+                errors.append(str(err))
+                continue
+            traj = time_parametrize(a, mp.waypoints)
+            data["best"] = {"rank": k + 1, "pose": pose_dict(p), "goal": _solution_dict(sol, i),
+                            "plan": {"planner": mp.planner, "duration_s": traj.duration,
+                                     "waypoints": [{"joints": joints_dict(w), "time_s": float(tw)}
+                                                   for w, tw in zip(mp.waypoints, traj.waypoint_times)],
+                                     "checked_postures": int(len(mp.checked)),
+                                     "check_resolution_m": mp.check_resolution}}
+            break
+        if data["best"] is None:
+            raise MeraError(f"no motion could be planned at any of the {len(found.poses)} "
+                            f"parking poses: {errors[-1]}")
+    if json_out:
+        typer.echo(dumps(data))
+        return
+    typer.echo(f"{a.name} in {sc.name}: {len(poses)} parking poses for target "
+               f"({', '.join(f'{v:.4g}' for v in t)}) m, approach {data['approach_spec']} "
+               f"(found in {search_s:.2f} s; ranked by {rank} from "
+               f"{sc.pose[0]:g} {sc.pose[1]:g} {math.degrees(sc.pose[2]):g}°)")
+    typer.echo(table([[k + 1, f"{p['x']:.3f}", f"{p['y']:.3f}", f"{p['heading_deg']:.1f}",
+                       f"{p['drive_m']:.2f}", f"{p['score']:.2f}", f"{1e3 * p['clearance_m']:.0f}",
+                       f"{100 * p['torque_margin']:.1f}", f"{p['lock_margin_deg']:.1f}"]
+                      for k, p in enumerate(poses)],
+                     ["#", "x (m)", "y (m)", "heading (deg)", "drive (m)", "score",
+                      "clearance (mm)", "torque margin (%)", "lock margin (deg)"]))
+    best = data["best"]
+    if best is not None:
+        typer.echo(f"at pose #{best['rank']}: goal {best['goal']['joints_text']}")
+        typer.echo(f"  motion in {best['plan']['duration_s']:.2f} s, "
+                   f"{len(best['plan']['waypoints'])} waypoints ({best['plan']['planner']}), "
+                   f"goal clearance {1e3 * best['goal']['clearance_m']:.0f} mm")
 
 
 @arm_app.command("urdf")

@@ -168,8 +168,9 @@ def sat_clearance(A: Polytope, B: Polytope) -> np.ndarray:
     cross = cross.reshape(cross.shape[:-3] + (-1, 3))
     parts = [np.broadcast_to(x, batch + x.shape[-2:]) for x in (A.normals, B.normals, cross)]
     axes, ok = _normalize(np.concatenate(parts, axis=-2))
-    pa = np.einsum("...ki,...vi->...kv", axes, np.broadcast_to(A.vertices, batch + A.vertices.shape[-2:]))
-    pb = np.einsum("...ki,...vi->...kv", axes, np.broadcast_to(B.vertices, batch + B.vertices.shape[-2:]))
+    # batched matrix products (far faster than einsum over broadcast batch axes)
+    pa = axes @ np.swapaxes(A.vertices, -1, -2)
+    pb = axes @ np.swapaxes(B.vertices, -1, -2)
     sep = np.maximum(pb.min(-1) - pa.max(-1), pa.min(-1) - pb.max(-1))
     sep = np.where(ok, sep, -np.inf)
     return sep.max(axis=-1) - A.radius - B.radius

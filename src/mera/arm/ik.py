@@ -112,9 +112,10 @@ def _alphas(approach, psi: float, n_any: int) -> np.ndarray:
 
 
 def ik_candidates(arm: ArmDesign, target, approach, pose=None, samples: int = 200,
-                  any_samples: int = 48):
+                  any_samples: int = 48, yaw_limits: bool = True):
     """Every sampled solution of the closed form (before filtering): joints C x 5 (rad),
-    plus a mask of those whose layer-1 length is in reach."""
+    plus a mask of those whose layer-1 length is in reach. ``yaw_limits=False`` keeps every
+    yaw (wrapped to [-pi, pi), one turn) whatever the table's range."""
     pose = as_pose(pose)
     target = np.asarray(target, dtype=float)
     l1, l2 = arm.layer1.scissor, arm.layer2.scissor
@@ -141,13 +142,21 @@ def ik_candidates(arm: ArmDesign, target, approach, pose=None, samples: int = 20
     if not rows:
         return np.empty((0, 5)), np.empty(0, bool)
     yaw, phi1, rho1, alpha, rho2 = (np.concatenate(c) for c in zip(*rows))
+    if not yaw_limits:
+        return _closed_form(arm, yaw, phi1, rho1, alpha, rho2)
     # a yaw range wider than 360 deg allows a second turn: try yaw - 2 pi and yaw + 2 pi too
     tmin, tmax = math.radians(arm.table.yaw_min_deg), math.radians(arm.table.yaw_max_deg)
     yaws = [yaw + s for s in (-2 * math.pi, 0.0, 2 * math.pi)]
     keep = [(y >= tmin - 1e-12) & (y <= tmax + 1e-12) for y in yaws]
     yaw = np.concatenate([y[k] for y, k in zip(yaws, keep)])
     sel = lambda v: np.concatenate([v[k] for k in keep])  # noqa: E731
-    phi1, rho1, alpha, rho2 = sel(phi1), sel(rho1), sel(alpha), sel(rho2)
+    return _closed_form(arm, yaw, sel(phi1), sel(rho1), sel(alpha), sel(rho2))
+
+
+def _closed_form(arm: ArmDesign, yaw, phi1, rho1, alpha, rho2):
+    """Joints (C x 5) from the yaw, layer 1's tilt and length, the approach angle and layer 2's
+    length (module notes, step 3), and the mask of those whose layer 1 is in reach."""
+    L1, L2 = arm.layer1.scissor.total_length, arm.layer2.scissor.total_length
     reach = (rho1 > 0) & (rho1 < L1)
     with np.errstate(invalid="ignore"):
         a1, b1 = angles_from_tilt_length(L1, phi1, np.where(reach, rho1, 0.5 * L1))
@@ -158,10 +167,16 @@ def ik_candidates(arm: ArmDesign, target, approach, pose=None, samples: int = 20
 
 
 def check_target(arm: ArmDesign, scene: Scene, target, pose, where: str = "target") -> None:
-    """Refuse a target inside an obstacle, the vehicle or the table, or closer to an obstacle
-    than the scene's margin (the tool body ends at the tool point, so its clearance there is at
-    most the target's own): raise ReachError naming the body."""
-    worst = min(point_clearances(arm, scene, target, pose), key=lambda nv: nv[1])
+    """Refuse a target inside an obstacle, the vehicle or the table (those two only when
+    ``pose`` is given), or closer to an obstacle than the scene's margin (the tool body ends at
+    the tool point, so its clearance there is at most the target's own): raise ReachError
+    naming the body."""
+    values = point_clearances(arm, scene, target, pose)
+    if pose is None:
+        values = values[:len(scene.obstacle_names)]
+    if not values:
+        return
+    worst = min(values, key=lambda nv: nv[1])
     name, value = worst
     if value < 0:
         raise ReachError(f"{where}: the target is inside {name!r} ({-value * 1e3:.1f} mm deep)")

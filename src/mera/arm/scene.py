@@ -10,6 +10,8 @@ Scene TOML (every key optional unless marked)::
     [[planes]]     name, point = [..], normal = [..]   # normal towards the free side
     [[cylinders]]  name, point = [..], axis = [..], radius      # infinite pipes
     [[boxes]]      name, center = [..], size = [lx, ly, lz], yaw_deg
+    [[forbidden]]  name, polygon = [[x, y], ...]   # a convex floor area the vehicle may not
+                                                   # enter (mera arm park), m
 
 Bodies of the arm (docs/arm.md):
 
@@ -48,7 +50,7 @@ from pathlib import Path
 from typing import Annotated, Any
 
 import numpy as np
-from pydantic import AfterValidator, BaseModel, ConfigDict, Field, ValidationError
+from pydantic import AfterValidator, BaseModel, ConfigDict, Field, ValidationError, field_validator
 
 from ..design import _format_validation_error, read_toml
 from ..errors import DesignError, MeraError
@@ -103,6 +105,26 @@ class BoxObstacle(_Item):
     yaw_deg: float = 0.0
 
 
+class ForbiddenArea(_Item):
+    """A convex polygon on the floor (world X, Y, m) that the vehicle's footprint may not
+    overlap; stored counter-clockwise."""
+
+    name: str = "forbidden"
+    polygon: tuple[tuple[float, float], ...]
+
+    @field_validator("polygon", mode="after")
+    @classmethod
+    def _convex(cls, value):
+        pts = np.asarray(value, dtype=float)
+        if len(pts) < 3 or not np.all(np.isfinite(pts)):
+            raise ValueError("a polygon needs at least 3 finite [x, y] points")
+        e = np.roll(pts, -1, axis=0) - pts
+        turn = e[:, 0] * np.roll(e, -1, axis=0)[:, 1] - e[:, 1] * np.roll(e, -1, axis=0)[:, 0]
+        if not (np.all(turn > 1e-12) or np.all(turn < -1e-12)):
+            raise ValueError("the polygon must be convex, with no repeated or collinear points")
+        return tuple(map(tuple, pts if turn[0] > 0 else pts[::-1]))
+
+
 class VehiclePose(_Item):
     x: float = 0.0
     y: float = 0.0
@@ -129,6 +151,7 @@ class Scene(_Item):
     planes: tuple[PlaneObstacle, ...] = ()
     cylinders: tuple[CylinderObstacle, ...] = ()
     boxes: tuple[BoxObstacle, ...] = ()
+    forbidden: tuple[ForbiddenArea, ...] = ()
 
     @property
     def pose(self) -> np.ndarray:
@@ -363,8 +386,11 @@ def _obstacle_clearance(body: geo.Polytope, scene: Scene) -> list[np.ndarray]:
     return out
 
 
-def clearances(arm: ArmDesign, scene: Scene, joints, pose=None, include_static: bool = True) -> Clearances:
-    """Clearances of every checked pair (module notes) for a batch of joints."""
+def clearances(arm: ArmDesign, scene: Scene, joints, pose=None, include_static: bool = True,
+               with_vehicle: bool = True) -> Clearances:
+    """Clearances of every checked pair (module notes) for a batch of joints; without the
+    pairs of the arm with the vehicle and the table if ``with_vehicle`` is False (the pairs
+    that a vehicle's heading changes, for mera.arm.parking)."""
     pose = scene.pose if pose is None else pose
     ab = arm_bodies(arm, joints, pose)
     batch = np.asarray(joints).shape[:-1]
@@ -383,7 +409,7 @@ def clearances(arm: ArmDesign, scene: Scene, joints, pose=None, include_static: 
     for label, other, body in (("layer1", "vehicle", vehicle), ("layer2", "vehicle", vehicle),
                                ("bracket", "vehicle", vehicle), ("tool", "vehicle", vehicle),
                                ("layer2", "table", table), ("bracket", "table", table),
-                               ("tool", "table", table)):
+                               ("tool", "table", table))[:7 if with_vehicle else 0]:
         values.append(geo.sat_clearance(ab.bodies[label], body)); pairs.append(f"{label}/{other}")
         required.append(scene.margin)
     values.append(geo.polygon_clearance(ab.hulls["layer2"], ab.hulls["layer1"],
@@ -399,7 +425,7 @@ def clearances(arm: ArmDesign, scene: Scene, joints, pose=None, include_static: 
 def point_clearances(arm: ArmDesign, scene: Scene, point, pose=None) -> list[tuple[str, float]]:
     """Clearance (m) of one point from every obstacle, the vehicle and the table: (name, value)
     pairs, negative inside."""
-    pose = scene.pose if pose is None else pose
+    pose = scene.pose if pose is None else pose  # (the obstacles need none)
     p = np.asarray(point, dtype=float)
     dot = geo.segment_polytope(p, p, 0.0)
     out = [(name, float(v)) for name, v in zip(scene.obstacle_names, _obstacle_clearance(dot, scene))]
