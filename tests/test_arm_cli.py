@@ -63,13 +63,13 @@ def test_urdf_matches_fk(capsys, tmp_path):
     robot = yourdfpy.URDF.load(str(out), build_scene_graph=True, load_meshes=False)
     for joints in ("yaw=30 l1q1=40 l1q2=100 l2q1=20 l2q2=120", "yaw=-120 l1q1=60 l1q2=150 l2q1=70 l2q2=100"):
         fk = run_json(capsys, "arm", "fk", "--joints", joints)
-        robot.update_cfg(fk["serial"])
+        robot.update_cfg(fk["urdf_joints"])
         T = robot.get_transform("tool", "vehicle")
         np.testing.assert_allclose(T[:3, 3], fk["tip"], atol=1e-9)
         np.testing.assert_allclose(T[:3, 0], fk["approach"], atol=1e-9)
-        np.testing.assert_allclose(robot.get_transform("l1_tip", "vehicle")[:3, 3],
+        np.testing.assert_allclose(robot.get_transform("bracket", "vehicle")[:3, 3],
                                    fk["bracket"]["layer1_tip"], atol=1e-9)
-        np.testing.assert_allclose(robot.get_transform("l2_base", "vehicle")[:3, 3],
+        np.testing.assert_allclose(robot.get_transform("l2_frame", "vehicle")[:3, 3],
                                    fk["bracket"]["layer2_base"], atol=1e-9)
 
 

@@ -134,7 +134,7 @@ def _v(p) -> list[float]:
 def fk_data(arm, scene, q) -> dict:
     from .arm.kinematics import arm_fk, describe_violations, table_axis
     from .arm.scene import vehicle_body
-    from .arm.urdf import SERIAL_JOINTS, serial_values
+    from .arm.urdf import URDF_JOINTS, urdf_joint_values
     from .kinematics import named_joints
 
     st = arm_fk(arm, q, scene.pose)
@@ -173,7 +173,7 @@ def fk_data(arm, scene, q) -> dict:
         **layers,
         "bracket": {"layer1_tip": _v(st.frame.to_world(pl.tip1)),
                     "layer2_base": _v(st.frame.to_world(pl.O2))},
-        "serial": dict(zip(SERIAL_JOINTS, _v(serial_values(arm, q)))),
+        "urdf_joints": dict(zip(URDF_JOINTS, _v(urdf_joint_values(arm, q)))),
     }
 
 
@@ -498,7 +498,8 @@ def park_cmd(scene: Annotated[Path, typer.Option("--scene", help="Scene TOML fil
 @arm_app.command("urdf")
 def urdf_cmd(out: Annotated[Path, typer.Option("--out", help="URDF file to write.")],
              arm: ArmOpt = None) -> None:
-    """Export a serial equivalent of the arm (table yaw; per layer tilt + extension) as URDF."""
+    """Export the arm as URDF: every scissor link its own link (box of the tube, inertial),
+    placed by mimic joints of each layer's q1 and delta = q2 - q1."""
     from .arm.design import resolve_arm
     from .arm.urdf import write_urdf
 

@@ -37,11 +37,12 @@ layer 2's tip by the same kind of differential, so it stays on layer 2's axis.
 TOML layout (every key required unless marked optional)::
 
     name = "mera"
-    [vehicle]  length, width, height (m; a box on the floor centred on the vehicle origin)
+    [vehicle]  length, width, height (m; a box on the floor centred on the vehicle origin),
+               mass (optional, kg, default 0: only the URDF's inertial uses it)
     [table]    radius, thickness (m; a disc on top of the vehicle), shaft_height (m, layer-1
                base shaft above the floor), offset_x, offset_y (optional, m, table axis in the
                vehicle frame), yaw_min_deg, yaw_max_deg, continuous_torque (N m),
-               max_speed_rpm, accel_time_s (optional)
+               max_speed_rpm, accel_time_s (optional), mass (optional, kg, URDF only)
     [layer1]   design = "iros2019" (preset name, TOML path, or an inline [layer1.design] table),
                continuous_torque (optional, N m, default the design's), max_speed_rpm,
                accel_time_s (optional, s from rest to full speed), envelope_depth (optional, m)
@@ -101,6 +102,7 @@ class Vehicle(_Table):
     length: _Positive
     width: _Positive
     height: _Positive
+    mass: _NonNegative = 0.0  # only the URDF's inertial uses it
 
 
 class Table(_Table):
@@ -114,6 +116,7 @@ class Table(_Table):
     continuous_torque: _Positive = 10.0
     max_speed_rpm: _Positive = 10.0
     accel_time_s: _Positive = 0.5
+    mass: _NonNegative = 0.0  # only the URDF's inertial uses it
 
     @model_validator(mode="after")
     def _ordered(self) -> Table:
