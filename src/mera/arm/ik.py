@@ -15,8 +15,10 @@ approach angle alpha), all samples as one batch:
    the paper's eqs. 3-4): layer 1 (phi1, rho1); layer 2 (phi2 = alpha - phi1 - mid + 90 deg
    in its bracket frame, rho2).
 
+A target inside an obstacle (or the vehicle, or the table), or nearer an obstacle than the
+scene's margin, is refused first: the tool's body ends at the tool point (mera.arm.scene).
 The samples are filtered (reach, each layer's limits, the table's yaw range, the motor torques,
-collisions) and ranked by a score that adds, each clipped to [0, 1]: clearance / 0.1 m, torque
+collisions, the tool's body among them) and ranked by a score that adds, each clipped to [0, 1]: clearance / 0.1 m, torque
 margin (1 - |tau|/limit of the worst motor), singularity margin / 30 deg (the smaller layer's
 180 deg - opening angle), minus the joint travel from the stowed (or given) posture / 180 deg.
 """
@@ -118,9 +120,8 @@ def ik_candidates(arm: ArmDesign, target, approach, pose=None, samples: int = 20
     yaw (wrapped to [-pi, pi), one turn) whatever the table's range."""
     pose = as_pose(pose)
     target = np.asarray(target, dtype=float)
-    l1, l2 = arm.layer1.scissor, arm.layer2.scissor
-    L1, L2 = l1.total_length, l2.total_length
-    lim2 = l2.limits
+    l2 = arm.layer2.scissor
+    L2, lim2 = l2.total_length, l2.limits
     n_rho = samples if not (isinstance(approach, str) and approach == "any") else max(samples // 4, 20)
     delta2 = np.linspace(math.radians(lim2.min_base_angle_deg), math.radians(lim2.max_base_angle_deg), n_rho)
     rho2_all = L2 * np.cos(0.5 * delta2)
