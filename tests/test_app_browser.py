@@ -181,6 +181,13 @@ def test_arm_tab_solves_plans_and_plays(page):
     assert "collision-free motion" in status, status
     assert "no layer locks" in status, status  # the planner's lock check ran
     assert "t = " in (page.text_content("#fig-arm .gtitle") or "")
+    # the 3D view follows the motion too: every link of both layers, the scene, the tool path
+    title3 = page.text_content("#fig-arm-3d .gtitle") or ""
+    assert "3D view" in title3 and "t = " in title3
+    assert page.locator("#fig-arm-3d .gl-container canvas").count() >= 1
+    legend = page.text_content("#fig-arm-3d .legend") or ""
+    for name in ("layer 1", "layer 2", "pipe", "tool (capsule)", "planned tool path"):
+        assert name in legend, legend
     page.wait_for_timeout(300)
     SHOTS.mkdir(parents=True, exist_ok=True)
     page.screenshot(path=str(SHOTS / "arm.png"), full_page=True)

@@ -509,18 +509,31 @@ def urdf_cmd(out: Annotated[Path, typer.Option("--out", help="URDF file to write
 
 
 @arm_app.command("show")
-def show_cmd(out: Annotated[Path, typer.Option("--out", help="Figure file (.png, .svg, .pdf).")],
+def show_cmd(out: Annotated[Path, typer.Option("--out", help="Figure file (.png, .svg, .pdf; "
+                                               ".html with --3d).")],
              joints: Annotated[Optional[str], typer.Option("--joints", help="Joints (default: stowed).")] = None,
-             arm: ArmOpt = None, scene: SceneOpt = None, vehicle: VehicleOpt = None) -> None:
-    """Figure of the arm in a posture: side view in the arm plane and 3D view."""
+             arm: ArmOpt = None, scene: SceneOpt = None, vehicle: VehicleOpt = None,
+             three_d: Annotated[bool, typer.Option("--3d", help="The 3D view alone: an interactive "
+                                                   "page (.html, plotly) or a figure.")] = False) -> None:
+    """Figure of the arm in a posture: side view in the arm plane and 3D view (--3d: the 3D
+    view of the scene and every scissor link, interactive as .html)."""
     from .arm.kinematics import JOINT_NAMES
-    from .arm.plotting import arm_figure
+    from .arm.plotting import arm_figure, arm_figure_3d
     from .plotting import save_figure
 
-    if out.suffix.lower() not in (".png", ".svg", ".pdf"):
-        raise MeraError(f"--out: {out} must end in .png, .svg or .pdf")
+    kinds = (".png", ".svg", ".pdf") + ((".html",) if three_d else ())
+    if out.suffix.lower() not in kinds:
+        raise MeraError(f"--out: {out} must end in {', '.join(kinds)}"
+                        + ("" if three_d else " (.html needs --3d)"))
     a, sc = _context(arm, scene, vehicle)
     q = parse_joints(joints, a) if joints else np.array([a.stowed_joints[k] for k in JOINT_NAMES])
     target = None if sc.target is None else sc.target.point
-    save_figure(arm_figure(a, q, sc, target), out)
+    if out.suffix.lower() == ".html":
+        from .arm.view3d import arm_view3d, write_view3d_html
+
+        write_view3d_html(arm_view3d(a, q, sc, target), out)
+    elif three_d:
+        save_figure(arm_figure_3d(a, q, sc, target), out)
+    else:
+        save_figure(arm_figure(a, q, sc, target), out)
     typer.echo(f"wrote {out}")

@@ -23,6 +23,7 @@ from dash.exceptions import PreventUpdate
 
 from ..errors import MeraError
 from ..arm.plotting import cylinder_section
+from ..arm.view3d import arm_view3d
 from ..kinematics import link_polylines
 
 log = logging.getLogger("mera.app")
@@ -278,6 +279,10 @@ def layout(context) -> html.Div:
             dcc.Graph(id="fig-arm", style={"height": "700px"}, config={"displaylogo": False},
                       figure=side_view(arm, sc, stowed(arm), target, note="stowed")),
         ]),
+        html.Div(className="card", children=[
+            dcc.Graph(id="fig-arm-3d", style={"height": "600px"}, config={"displaylogo": False},
+                      figure=arm_view3d(arm, stowed(arm), sc, target, note="stowed")),
+        ]),
         html.Div(id="ik-table", className="readout"),
         html.Div(id="play-status", className="note"),
     ])
@@ -459,7 +464,7 @@ def register(app, context) -> None:
         return False, 0
 
     @app.callback(
-        Output("fig-arm", "figure"), Output("arm-shown", "data"),
+        Output("fig-arm", "figure"), Output("fig-arm-3d", "figure"), Output("arm-shown", "data"),
         Output("play-status", "children"),
         Output("arm-interval", "disabled", allow_duplicate=True),
         Input("arm-interval", "n_intervals"), Input("in-solution", "value"),
@@ -479,12 +484,14 @@ def register(app, context) -> None:
                 note = (f"t = {plan['time'][i]:.2f} s of {plan['duration']:.2f} s"
                         + (f" (played ×{plan['speed']:.1f})" if plan["speed"] > 1.01 else ""))
                 fig = side_view(arm, sc, q, plan["target"], plan["tool_path"], note)
-                return fig, q, ("motion played" if done else "playing: " + note), done
+                fig3 = arm_view3d(arm, q, sc, plan["target"], plan["tool_path"], note)
+                return fig, fig3, q, ("motion played" if done else "playing: " + note), done
             if solutions and index is not None:
                 q = solutions["joints"][int(index)]
-                fig = side_view(arm, sc, q, target, note=f"IK solution #{int(index) + 1}")
-                return fig, q, "", no_update
-            fig = side_view(arm, sc, start, target, note="stowed")
-            return fig, start.tolist(), "", no_update
+                note = f"IK solution #{int(index) + 1}"
+                return (side_view(arm, sc, q, target, note=note),
+                        arm_view3d(arm, q, sc, target, note=note), q, "", no_update)
+            return (side_view(arm, sc, start, target, note="stowed"),
+                    arm_view3d(arm, start, sc, target, note="stowed"), start.tolist(), "", no_update)
         except (MeraError, KeyError, IndexError, TypeError, ValueError) as err:
-            return no_update, no_update, f"cannot draw: {err}", True
+            return no_update, no_update, no_update, f"cannot draw: {err}", True

@@ -200,7 +200,7 @@ def solve_arm_ik(arm: ArmDesign, target, approach="any", scene: Scene | None = N
     approach = parse_approach(approach) if not isinstance(approach, np.ndarray) else approach
     where = f"target ({target[0]:.4g}, {target[1]:.4g}, {target[2]:.4g}) m, approach " + (
         approach if isinstance(approach, str) else "(" + ", ".join(f"{v:.3g}" for v in approach) + ")")
-    check_target(arm, scene, target, pose, where)
+    check_target(arm, scene, target, pose, f"no IK solution for {where}")
     joints, reach = ik_candidates(arm, target, approach, pose, samples, any_samples)
     stages = {"sampled": int(len(joints))}
     if len(joints) == 0:

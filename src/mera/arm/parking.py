@@ -170,7 +170,8 @@ def find_parking(arm: ArmDesign, scene: Scene, target, approach="any", start_pos
         raise MeraError("target needs 3 finite coordinates X Y Z (m)")
     start_pose = scene.pose if start_pose is None else np.asarray(start_pose, dtype=float)
     approach = parse_approach(approach) if not isinstance(approach, np.ndarray) else approach
-    check_target(arm, scene, target, None)
+    check_target(arm, scene, target, None, "no parking pose for target ("
+                 + ", ".join(f"{v:.4g}" for v in target) + ") m")
     if isinstance(approach, str) and approach == "any":
         per_distance = max(2, per_distance // 4)  # per approach angle
     l1, l2 = arm.layer1.scissor, arm.layer2.scissor

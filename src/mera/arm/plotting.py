@@ -183,6 +183,30 @@ def arm_figure(arm: ArmDesign, joints, scene: Scene | None = None, target=None, 
     return fig
 
 
+def arm_figure_3d(arm: ArmDesign, joints, scene: Scene | None = None, target=None):
+    """The 3D view alone, larger (``mera arm show --3d --out F.png``): every link, the scene,
+    the tool's body and the target."""
+    from .view3d import tool_points
+
+    scene = EMPTY_SCENE if scene is None else scene
+    q = np.asarray(joints, dtype=float)
+    state = arm_fk(arm, q, scene.pose)
+    fig = plt.figure(figsize=(9, 8))
+    ax = fig.add_subplot(1, 1, 1, projection="3d")
+    _draw_3d(ax, arm, scene, state)
+    pts = tool_points(arm, state)
+    ax.scatter(pts[:, 0], pts[:, 1], pts[:, 2], color="tab:red", s=2, alpha=0.4,
+               label=f"tool ({arm.tool.shape})")
+    if target is not None:
+        ax.scatter(*np.asarray(target, float), color="tab:purple", marker="x", s=60, label="target")
+    ax.legend(loc="upper left", fontsize=7)
+    qd = np.degrees(q)
+    fig.suptitle(_title(arm, scene, f"3D view: yaw {qd[0]:.1f}°, layer 1 q = ({qd[1]:.1f}°, "
+                                    f"{qd[2]:.1f}°), layer 2 q = ({qd[3]:.1f}°, {qd[4]:.1f}°)"),
+                 fontsize=10)
+    return fig
+
+
 def save_animation(arm: ArmDesign, scene: Scene, time, joints, path, target=None, fps: int = 10) -> Path:
     """A GIF of a trajectory in the side view (frames at ``fps`` from the sampled trajectory)."""
     from matplotlib.animation import FuncAnimation, PillowWriter
