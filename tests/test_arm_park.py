@@ -172,3 +172,13 @@ def test_unknown_rank_is_refused(pipe):
     scene, arm = pipe
     with pytest.raises(MeraError, match="rank"):
         find_parking(arm, scene, scene.target.point, "down", rank="nearest")
+
+
+def test_an_approach_vector_fixes_the_arm_plane(pipe):
+    scene, arm = pipe
+    target = np.asarray(scene.target.point)
+    approach = np.array([1.0, 0.0, -1.0]) / math.sqrt(2)
+    found = find_parking(arm, scene, target, "1,0,-1", FAR)
+    _check_poses(arm, scene, target, found, FAR, approach)
+    for pose in found.poses:  # the table axis on the approach's vertical plane through the target
+        assert abs(pose[1] - target[1]) < 1e-9
