@@ -8,18 +8,22 @@ never with ``mera.arm.scene``'s own checker.
 
 from __future__ import annotations
 
+import json
 import math
+import os
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from _arm_reference import planar, world
+from _arm_reference import planar, tool_and_approach, world
 from conftest import run_cli
 from mera.arm.design import arm_from_dict, resolve_arm
 from mera.arm.ik import solve_arm_ik
 from mera.arm.kinematics import JOINT_NAMES, joint_bounds, within_limits
-from mera.arm.planning import plan_motion, validity
+from mera.arm.planning import validity
 from mera.arm.scene import clearances, load_scene, scene_from_dict
 from mera.errors import DesignError, MeraError
 
@@ -171,41 +175,50 @@ def test_target_closer_than_the_margin_is_refused():
         solve_arm_ik(arm, [1.2, 0.0, 1.79], "down", scene)
 
 
-def _plan_first(arm, scene, target, time_limit):
-    """The CLI's choice: the best-ranked IK solution that the planner reaches (shorter time)."""
-    start = np.array([arm.stowed_joints[k] for k in JOINT_NAMES])
-    sol = solve_arm_ik(arm, target, "any", scene, count=5, start=start)
-    for goal in sol.joints:
-        try:
-            return plan_motion(arm, scene, start, goal, time_limit=time_limit, attempts=1)
-        except MeraError:
-            continue
-    return None
-
-
-def _check_path_independently(arm, scene, plan, per_segment=600):
+def _check_path_independently(arm, scene, waypoints, per_segment=600):
     """Fine sampling of every straight segment of the plan: the tool's least clearance from
     each obstacle (m). Between two of the planner's checked postures no point moves more than
     its check resolution, so the body may come up to half of it closer than the margin."""
     worst = {}
-    for a, b in zip(plan.waypoints[:-1], plan.waypoints[1:]):
+    for a, b in zip(waypoints[:-1], waypoints[1:]):
         for t in np.linspace(0.0, 1.0, per_segment):
             for name, v in independent_tool_clearance(arm, scene, a + t * (b - a)).items():
                 worst[name] = min(worst.get(name, np.inf), v)
     return worst
 
 
+@pytest.fixture(scope="module")
+def reproduction_plans():
+    """The issue's two plan reproductions run as it ran them: ``mera arm plan ... --approach
+    any`` with seed 1, each in a fresh process (OMPL takes its seed once per process, so this is
+    the same search every time; the time limit only bounds it)."""
+    procs = {t: subprocess.Popen([sys.executable, "-m", "mera", "arm", "plan", "--scene",
+                                  str(EXAMPLE), "--target", *map(str, t), "--approach", "any",
+                                  "--seed", "1", "--time-limit", "30", "--json"],
+                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                                 env={**os.environ, "MPLBACKEND": "Agg"})
+             for t in ((1.75, 0.0, 1.75), (1.4, 0.0, 1.95))}
+    out = {}
+    for t, proc in procs.items():
+        stdout, stderr = proc.communicate(timeout=600)
+        assert proc.returncode == 0, stderr
+        out[t] = json.loads(stdout)
+    return out
+
+
 @pytest.mark.parametrize("target", [(1.75, 0.0, 1.75), (1.4, 0.0, 1.95)])
-def test_reproduction_paths_keep_the_tool_clear(target):
+def test_reproduction_paths_keep_the_tool_clear(reproduction_plans, target):
+    """Before, the first passed the tool 5.7 mm inside the pipe and the second 1.4 mm from it:
+    now both are planned around, every straight segment sampled finely."""
     scene, arm = load_scene(EXAMPLE)
-    plan = _plan_first(arm, scene, target, time_limit=4.0)
-    if target == (1.4, 0.0, 1.95):
-        assert plan is not None  # the one that passed 1.4 mm from the pipe is planned around
-    if plan is None:
-        return  # refused: no motion found in the time given (the issue allows either)
-    worst = _check_path_independently(arm, scene, plan)
-    assert min(worst.values()) >= scene.margin - 0.5 * plan.check_resolution
+    data = reproduction_plans[target]
+    assert data["collision_free"]
+    waypoints = np.radians([[w["joints"][k] for k in JOINT_NAMES] for w in data["waypoints"]])
+    worst = _check_path_independently(arm, scene, waypoints)
+    assert min(worst.values()) >= scene.margin - 0.5 * data["check_resolution_m"]
     assert worst["pipe"] > 0.0
+    tool, _ = tool_and_approach(arm, waypoints[-1], scene.vehicle.array)
+    assert np.linalg.norm(tool - np.asarray(target)) < 1e-6
 
 
 def test_layer1_vehicle_pair_is_checked_but_not_ranked():
