@@ -301,23 +301,6 @@ def ik_cmd(target: TargetOpt = None, approach: ApproachOpt = None, arm: ArmOpt =
                    f"{s['joint_travel_deg']:.1f}°, approach ({', '.join(f'{v:.3g}' for v in s['approach'])})")
 
 
-def _plan_to_best(a, sc, t, app, start, time_limit, seed, lock_check):
-    """(IK solutions, index, plan): a motion to the best-ranked IK solution that the planner
-    reaches."""
-    from .arm.ik import solve_arm_ik
-    from .arm.planning import plan_motion
-
-    sol = solve_arm_ik(a, t, app, sc, count=5, start=start)
-    errors = []
-    for i in range(len(sol.joints)):
-        try:
-            return sol, i, plan_motion(a, sc, start, sol.joints[i], time_limit=time_limit,
-                                       seed=seed, lock_model=lock_check)
-        except MeraError as err:
-            errors.append(str(err))
-    raise MeraError(f"no motion to any of the {len(sol.joints)} IK solutions: {errors[-1]}")
-
-
 @arm_app.command("plan")
 def plan_cmd(scene: Annotated[Path, typer.Option("--scene", help="Scene TOML file.")],
              target: TargetOpt = None, approach: ApproachOpt = None, arm: ArmOpt = None,
@@ -331,8 +314,9 @@ def plan_cmd(scene: Annotated[Path, typer.Option("--scene", help="Scene TOML fil
              json_out: JsonOpt = False) -> None:
     """Plan a collision-free motion from the stowed posture to the best reachable IK solution
     that no layer locks on (the deformed frame with clearance, under the load it carries)."""
+    from .arm.ik import solve_arm_ik
     from .arm.kinematics import JOINT_NAMES
-    from .arm.planning import LOCK_MODELS, check_endpoint
+    from .arm.planning import LOCK_MODELS, check_endpoint, plan_motion
     from .arm.statics import arm_statics
     from .arm.trajectory import layer_rates, time_parametrize
 
@@ -346,7 +330,17 @@ def plan_cmd(scene: Annotated[Path, typer.Option("--scene", help="Scene TOML fil
     t, app = _target(target, sc, approach)
     start = np.array([a.stowed_joints[k] for k in JOINT_NAMES])
     check_endpoint(a, sc, start, "start", lock_check)  # no goal helps a start that fails
-    sol, i, plan = _plan_to_best(a, sc, t, app, start, time_limit, seed, lock_check)
+    sol = solve_arm_ik(a, t, app, sc, count=5, start=start)
+    plan, errors = None, []
+    for i in range(len(sol.joints)):  # the best-ranked solution that the planner can reach
+        try:
+            plan = plan_motion(a, sc, start, sol.joints[i], time_limit=time_limit, seed=seed,
+                               lock_model=lock_check)
+            break
+        except MeraError as err:
+            errors.append(str(err))
+    if plan is None:
+        raise MeraError(f"no motion to any of the {len(sol.joints)} IK solutions: {errors[-1]}")
     traj = time_parametrize(a, plan.waypoints)
     st = arm_statics(a, plan.checked)
     rates = layer_rates(a, traj)
@@ -389,6 +383,67 @@ def plan_cmd(scene: Annotated[Path, typer.Option("--scene", help="Scene TOML fil
                    f"smallest deformed margin {m1:.1f}° on layer 1, {m2:.1f}° on layer 2")
     for w in data["waypoints"]:
         typer.echo(f"  t = {w['time_s']:7.3f} s  " + " ".join(f"{k}={v:.3f}" for k, v in w["joints"].items()))
+
+
+@arm_app.command("urdf")
+def urdf_cmd(out: Annotated[Path, typer.Option("--out", help="URDF file to write.")],
+             arm: ArmOpt = None) -> None:
+    """Export the arm as URDF: every scissor link its own link (box of the tube, inertial),
+    placed by mimic joints of each layer's q1 and delta = q2 - q1."""
+    from .arm.design import resolve_arm
+    from .arm.urdf import write_urdf
+
+    a = resolve_arm(arm or "mera")
+    write_urdf(a, out)
+    typer.echo(f"wrote {out}")
+
+
+@arm_app.command("show")
+def show_cmd(out: Annotated[Path, typer.Option("--out", help="Figure file (.png, .svg, .pdf; "
+                                               ".html with --3d).")],
+             joints: Annotated[Optional[str], typer.Option("--joints", help="Joints (default: stowed).")] = None,
+             arm: ArmOpt = None, scene: SceneOpt = None, vehicle: VehicleOpt = None,
+             three_d: Annotated[bool, typer.Option("--3d", help="The 3D view alone: an interactive "
+                                                   "page (.html, plotly) or a figure.")] = False) -> None:
+    """Figure of the arm in a posture: side view in the arm plane and 3D view (--3d: the 3D
+    view of the scene and every scissor link, interactive as .html)."""
+    from .arm.kinematics import JOINT_NAMES
+    from .arm.plotting import arm_figure, arm_figure_3d
+    from .plotting import save_figure
+
+    kinds = (".png", ".svg", ".pdf") + ((".html",) if three_d else ())
+    if out.suffix.lower() not in kinds:
+        raise MeraError(f"--out: {out} must end in {', '.join(kinds)}"
+                        + ("" if three_d else " (.html needs --3d)"))
+    a, sc = _context(arm, scene, vehicle)
+    q = parse_joints(joints, a) if joints else np.array([a.stowed_joints[k] for k in JOINT_NAMES])
+    target = None if sc.target is None else sc.target.point
+    if out.suffix.lower() == ".html":
+        from .arm.view3d import arm_view3d, write_view3d_html
+
+        write_view3d_html(arm_view3d(a, q, sc, target), out)
+    elif three_d:
+        save_figure(arm_figure_3d(a, q, sc, target), out)
+    else:
+        save_figure(arm_figure(a, q, sc, target), out)
+    typer.echo(f"wrote {out}")
+
+
+def _plan_to_best(a, sc, t, app, start, time_limit, seed, lock_check):
+    """(IK solutions, index, plan): a motion to the best-ranked IK solution that the planner
+    reaches."""
+    from .arm.ik import solve_arm_ik
+    from .arm.planning import plan_motion
+
+    sol = solve_arm_ik(a, t, app, sc, count=5, start=start)
+    errors = []
+    for i in range(len(sol.joints)):
+        try:
+            return sol, i, plan_motion(a, sc, start, sol.joints[i], time_limit=time_limit,
+                                       seed=seed, lock_model=lock_check)
+        except MeraError as err:
+            errors.append(str(err))
+    raise MeraError(f"no motion to any of the {len(sol.joints)} IK solutions: {errors[-1]}")
 
 
 @arm_app.command("park")
@@ -493,47 +548,3 @@ def park_cmd(scene: Annotated[Path, typer.Option("--scene", help="Scene TOML fil
         typer.echo(f"  motion in {best['plan']['duration_s']:.2f} s, "
                    f"{len(best['plan']['waypoints'])} waypoints ({best['plan']['planner']}), "
                    f"goal clearance {1e3 * best['goal']['clearance_m']:.0f} mm")
-
-
-@arm_app.command("urdf")
-def urdf_cmd(out: Annotated[Path, typer.Option("--out", help="URDF file to write.")],
-             arm: ArmOpt = None) -> None:
-    """Export the arm as URDF: every scissor link its own link (box of the tube, inertial),
-    placed by mimic joints of each layer's q1 and delta = q2 - q1."""
-    from .arm.design import resolve_arm
-    from .arm.urdf import write_urdf
-
-    a = resolve_arm(arm or "mera")
-    write_urdf(a, out)
-    typer.echo(f"wrote {out}")
-
-
-@arm_app.command("show")
-def show_cmd(out: Annotated[Path, typer.Option("--out", help="Figure file (.png, .svg, .pdf; "
-                                               ".html with --3d).")],
-             joints: Annotated[Optional[str], typer.Option("--joints", help="Joints (default: stowed).")] = None,
-             arm: ArmOpt = None, scene: SceneOpt = None, vehicle: VehicleOpt = None,
-             three_d: Annotated[bool, typer.Option("--3d", help="The 3D view alone: an interactive "
-                                                   "page (.html, plotly) or a figure.")] = False) -> None:
-    """Figure of the arm in a posture: side view in the arm plane and 3D view (--3d: the 3D
-    view of the scene and every scissor link, interactive as .html)."""
-    from .arm.kinematics import JOINT_NAMES
-    from .arm.plotting import arm_figure, arm_figure_3d
-    from .plotting import save_figure
-
-    kinds = (".png", ".svg", ".pdf") + ((".html",) if three_d else ())
-    if out.suffix.lower() not in kinds:
-        raise MeraError(f"--out: {out} must end in {', '.join(kinds)}"
-                        + ("" if three_d else " (.html needs --3d)"))
-    a, sc = _context(arm, scene, vehicle)
-    q = parse_joints(joints, a) if joints else np.array([a.stowed_joints[k] for k in JOINT_NAMES])
-    target = None if sc.target is None else sc.target.point
-    if out.suffix.lower() == ".html":
-        from .arm.view3d import arm_view3d, write_view3d_html
-
-        write_view3d_html(arm_view3d(a, q, sc, target), out)
-    elif three_d:
-        save_figure(arm_figure_3d(a, q, sc, target), out)
-    else:
-        save_figure(arm_figure(a, q, sc, target), out)
-    typer.echo(f"wrote {out}")

@@ -111,12 +111,12 @@ class Table(_Table):
     shaft_height: _Positive
     offset_x: _Finite = 0.0
     offset_y: _Finite = 0.0
+    mass: _NonNegative = 0.0  # only the URDF's inertial uses it
     yaw_min_deg: Annotated[float, Field(ge=-360, le=360, allow_inf_nan=False)] = -180.0
     yaw_max_deg: Annotated[float, Field(ge=-360, le=360, allow_inf_nan=False)] = 180.0
     continuous_torque: _Positive = 10.0
     max_speed_rpm: _Positive = 10.0
     accel_time_s: _Positive = 0.5
-    mass: _NonNegative = 0.0  # only the URDF's inertial uses it
 
     @model_validator(mode="after")
     def _ordered(self) -> Table:
