@@ -15,8 +15,10 @@ approach angle alpha), all samples as one batch:
    the paper's eqs. 3-4): layer 1 (phi1, rho1); layer 2 (phi2 = alpha - phi1 - mid + 90 deg
    in its bracket frame, rho2).
 
+A target inside an obstacle (or the vehicle, or the table), or nearer an obstacle than the
+scene's margin, is refused first: the tool's body ends at the tool point (mera.arm.scene).
 The samples are filtered (reach, each layer's limits, the table's yaw range, the motor torques,
-collisions) and ranked by a score that adds, each clipped to [0, 1]: clearance / 0.1 m, torque
+collisions, the tool's body among them) and ranked by a score that adds, each clipped to [0, 1]: clearance / 0.1 m, torque
 margin (1 - |tau|/limit of the worst motor), singularity margin / 30 deg (the smaller layer's
 180 deg - opening angle), minus the joint travel from the stowed (or given) posture / 180 deg.
 """
@@ -32,7 +34,7 @@ from ..errors import MeraError, ReachError
 from ..kinematics import angles_from_tilt_length
 from .design import ArmDesign
 from .kinematics import JOINT_NAMES, LIMIT_NAMES, arm_fk, as_pose, limit_violations, table_axis
-from .scene import EMPTY_SCENE, Scene, clearances
+from .scene import EMPTY_SCENE, Scene, clearances, point_clearances
 from .statics import MOTOR_NAMES, arm_statics
 
 APPROACHES = ("down", "up", "horizontal", "any")
@@ -112,14 +114,14 @@ def _alphas(approach, psi: float, n_any: int) -> np.ndarray:
 
 
 def ik_candidates(arm: ArmDesign, target, approach, pose=None, samples: int = 200,
-                  any_samples: int = 48):
+                  any_samples: int = 48, yaw_limits: bool = True):
     """Every sampled solution of the closed form (before filtering): joints C x 5 (rad),
-    plus a mask of those whose layer-1 length is in reach."""
+    plus a mask of those whose layer-1 length is in reach. ``yaw_limits=False`` keeps every
+    yaw (wrapped to [-pi, pi), one turn) whatever the table's range."""
     pose = as_pose(pose)
     target = np.asarray(target, dtype=float)
-    l1, l2 = arm.layer1.scissor, arm.layer2.scissor
-    L1, L2 = l1.total_length, l2.total_length
-    lim2 = l2.limits
+    l2 = arm.layer2.scissor
+    L2, lim2 = l2.total_length, l2.limits
     n_rho = samples if not (isinstance(approach, str) and approach == "any") else max(samples // 4, 20)
     delta2 = np.linspace(math.radians(lim2.min_base_angle_deg), math.radians(lim2.max_base_angle_deg), n_rho)
     rho2_all = L2 * np.cos(0.5 * delta2)
@@ -141,13 +143,21 @@ def ik_candidates(arm: ArmDesign, target, approach, pose=None, samples: int = 20
     if not rows:
         return np.empty((0, 5)), np.empty(0, bool)
     yaw, phi1, rho1, alpha, rho2 = (np.concatenate(c) for c in zip(*rows))
+    if not yaw_limits:
+        return _closed_form(arm, yaw, phi1, rho1, alpha, rho2)
     # a yaw range wider than 360 deg allows a second turn: try yaw - 2 pi and yaw + 2 pi too
     tmin, tmax = math.radians(arm.table.yaw_min_deg), math.radians(arm.table.yaw_max_deg)
     yaws = [yaw + s for s in (-2 * math.pi, 0.0, 2 * math.pi)]
     keep = [(y >= tmin - 1e-12) & (y <= tmax + 1e-12) for y in yaws]
     yaw = np.concatenate([y[k] for y, k in zip(yaws, keep)])
     sel = lambda v: np.concatenate([v[k] for k in keep])  # noqa: E731
-    phi1, rho1, alpha, rho2 = sel(phi1), sel(rho1), sel(alpha), sel(rho2)
+    return _closed_form(arm, yaw, sel(phi1), sel(rho1), sel(alpha), sel(rho2))
+
+
+def _closed_form(arm: ArmDesign, yaw, phi1, rho1, alpha, rho2):
+    """Joints (C x 5) from the yaw, layer 1's tilt and length, the approach angle and layer 2's
+    length (module notes, step 3), and the mask of those whose layer 1 is in reach."""
+    L1, L2 = arm.layer1.scissor.total_length, arm.layer2.scissor.total_length
     reach = (rho1 > 0) & (rho1 < L1)
     with np.errstate(invalid="ignore"):
         a1, b1 = angles_from_tilt_length(L1, phi1, np.where(reach, rho1, 0.5 * L1))
@@ -155,6 +165,26 @@ def ik_candidates(arm: ArmDesign, target, approach, pose=None, samples: int = 20
         a2, b2 = angles_from_tilt_length(L2, phi2, rho2)
     joints = np.stack([yaw, a1, b1, a2, b2], axis=-1)
     return joints, reach
+
+
+def check_target(arm: ArmDesign, scene: Scene, target, pose, where: str = "target") -> None:
+    """Refuse a target inside an obstacle, the vehicle or the table (those two only when
+    ``pose`` is given), or closer to an obstacle than the scene's margin (the tool body ends at
+    the tool point, so its clearance there is at most the target's own): raise ReachError
+    naming the body."""
+    values = point_clearances(arm, scene, target, pose)
+    if pose is None:
+        values = values[:len(scene.obstacle_names)]
+    if not values:
+        return
+    worst = min(values, key=lambda nv: nv[1])
+    name, value = worst
+    if value < 0:
+        raise ReachError(f"{where}: the target is inside {name!r} ({-value * 1e3:.1f} mm deep)")
+    if name not in ("vehicle", "table") and value < scene.margin:
+        raise ReachError(f"{where}: the target is {value * 1e3:.1f} mm from {name!r}, less than "
+                         f"the scene's margin ({scene.margin * 1e3:g} mm): the tool cannot "
+                         "reach it without touching")
 
 
 def solve_arm_ik(arm: ArmDesign, target, approach="any", scene: Scene | None = None,
@@ -170,6 +200,7 @@ def solve_arm_ik(arm: ArmDesign, target, approach="any", scene: Scene | None = N
     approach = parse_approach(approach) if not isinstance(approach, np.ndarray) else approach
     where = f"target ({target[0]:.4g}, {target[1]:.4g}, {target[2]:.4g}) m, approach " + (
         approach if isinstance(approach, str) else "(" + ", ".join(f"{v:.3g}" for v in approach) + ")")
+    check_target(arm, scene, target, pose, f"no IK solution for {where}")
     joints, reach = ik_candidates(arm, target, approach, pose, samples, any_samples)
     stages = {"sampled": int(len(joints))}
     if len(joints) == 0:
@@ -218,7 +249,7 @@ def solve_arm_ik(arm: ArmDesign, target, approach="any", scene: Scene | None = N
     else:
         cl_vals = cl.values
     stf = arm_statics(arm, joints, deformation=deformation)
-    clearance = cl_vals.min(-1)
+    clearance = cl_vals[:, cl.ranked].min(-1)  # layer 1 / vehicle is not ranked (mera.arm.scene)
     ref = np.array([arm.stowed_joints[k] for k in JOINT_NAMES]) if start is None else np.asarray(start)
     travel = np.abs(_wrap(joints - ref)).sum(-1)
     sing = stf.singularity_margin.min(-1)
