@@ -217,3 +217,70 @@ def test_a_stiffer_frame_folds_where_opensees_loses_its_seats():
     assert not settles(1.01 * c.critical)
     # and the nonlinear model itself, now that failed postures are followed by continuation
     assert bool(deform_nonlinear(stiff, R(20), R(160), KG, 0.9 * c.critical).closed)
+
+
+# ---- regressions found in review ------------------------------------------------------------
+def test_a_batch_member_does_not_depend_on_the_rest_of_the_batch(proto, solver):
+    """Each problem's bracket is its own (a corrector failing for another problem in the same
+    step once handed this one a wrong arc length: -4.4 %)."""
+    q1 = np.radians([6.0, 4.25, 5.0])
+    q2 = np.radians([174.0, 175.75, 175.0])
+    loads = [(0.0, -9.8), (0.0, 0.0), (4.0, -3.0)]
+    batch = critical_clearance(proto, q1, q2, loads, solver=solver)
+    for b in range(3):
+        alone = critical_clearance(proto, q1[b], q2[b], loads[b], solver=solver)[0]
+        assert batch[b].critical == pytest.approx(alone.critical, rel=1e-9)
+
+
+def test_the_limit_load_does_not_depend_on_the_size_of_the_given_load(proto, solver):
+    limits = []
+    for size in (0.98, 9.8, 980.0, 9800.0):
+        c = limit_payload(proto, R(5), R(175), (0.0, -size), 10e-6, solver=solver)[0]
+        assert c.kind == "fold"
+        limits.append(c.critical * size)
+    assert np.ptp(limits) < 1e-3 * np.mean(limits)  # 0.1 % of the limit load
+
+
+def test_an_unloading_pin_is_not_called_a_bifurcation(proto, solver):
+    """Under a side or upward load a pin's force falls to almost nothing before the tangent
+    turns indefinite: the ring law's edge, reported as such and without a limit, while the
+    frame solver still finds stable equilibria well past it."""
+    c = limit_payload(proto, R(5), R(175), (0.0, 9.8), 10e-6, solver=solver)[0]
+    assert c.kind == "contact" and c.critical is None and "pin unloads" in c.reason
+    assert bool(deform_nonlinear(proto, R(5), R(175), (0.0, 9.8 * 2), 10e-6,
+                                 solver=solver).closed)
+
+
+def test_a_stopper_for_a_side_load_where_the_continuation_stops_short(proto):
+    from mera.singularity import assess
+    from mera.solutions import largest_stopper
+
+    W = (-3.0, -9.8)
+    assert critical_angle(proto, W, 10e-6)[0].kind == "contact"
+    angle = largest_stopper(proto, W, 10e-6)
+    assert angle is not None and 160 < angle < 170
+    stopped = proto.with_changes(limits={"max_base_angle_deg": angle})
+    assert assess(stopped, W, 10e-6).verdict == "extends"
+    above = proto.with_changes(limits={"max_base_angle_deg": angle + 0.02})
+    assert assess(above, W, 10e-6).verdict != "extends"
+
+
+def test_nothing_extends_gives_no_angle(proto):
+    c = critical_angle(proto, (0.0, -9.8), 1e-3)[0]
+    assert c.critical is None and c.kind == "unstable_start" and c.reason
+
+
+def test_a_stiff_three_segment_design_folds_where_the_displacement_path_does():
+    """Ten times the prototype's E, 3 segments, self-weight: du/dp grows by orders of
+    magnitude along the angle, which once ran the step count out ("stalled")."""
+    from mera.design import resolve_design
+
+    d3 = resolve_design("iros2019").with_changes(
+        scissor={"segments": 3, "half_link_length": 0.125},
+        material={"youngs_modulus": 68.6e10})
+    s3 = FrameSolver(d3)
+    c = critical_angle(d3, (0.0, 0.0), 10e-6, solver=s3)[0]
+    assert c.kind == "fold" and c.extra["limited_by"] == "stability"
+    for delta, below in ((c.critical - 0.05, True), (c.critical + 0.05, False)):
+        assert _displacement_path_stable(s3, R(90 - delta / 2), R(90 + delta / 2), (0.0, 0.0),
+                                         10e-6) == below

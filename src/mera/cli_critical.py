@@ -10,6 +10,7 @@ from typing import Annotated, Optional
 import typer
 
 from .cli import ClearanceOpt, DesignOpt, JsonOpt, LoadOpt, _clearance, _load, _posture, app
+from .critical import ANGLE_BOUND_DEG
 from .design import resolve_design
 from .errors import MeraError
 from .output import dumps, table
@@ -96,8 +97,11 @@ def format_critical(data: dict) -> str:
         lines.append(f"  {data['reason']}")
     if vary == "angle":
         stab = data.get("stability_limit")
+        words = {"bound": f"no limit up to {ANGLE_BOUND_DEG:g}°", "stalled": "the continuation stalled: "
+                 "no answer", "unstable_start": "no stable equilibrium even fully extended"}
         lines.append(f"  limited by: {data.get('limited_by')}; stable up to "
-                     + ("(no limit found)" if stab is None else f"{stab:.3f}°"))
+                     + (words.get(data.get("stability_kind"), "–") if stab is None
+                        else f"{stab:.3f}°"))
     if data["mode_segment"]:
         lines.append(f"  the critical mode is led by segment {data['mode_segment']}")
     if data["torque"] is not None:

@@ -41,6 +41,8 @@ KIND_WORDS = {
     "bifurcation": "a bifurcation: the frame loses stability without the parameter turning back",
     "singular": "a segment reaches 180 deg",
     "torque": "a motor reaches its torque limit",
+    "contact": ("a pin unloads and crosses its clearance, and no stable equilibrium is found "
+                "past it"),
 }
 
 
@@ -50,7 +52,7 @@ class CriticalValue:
 
     vary: str
     critical: float | None
-    kind: str  # fold | bifurcation | singular | torque | bound | unstable_start | stalled
+    kind: str  # fold | bifurcation | singular | torque | contact | bound | unstable_start | stalled
     reason: str | None
     mode_segment: int | None  # 1-based segment leading the critical mode (n: the tip links)
     torque: list[float] | None  # N m at the critical state
@@ -117,7 +119,10 @@ def _values(design, solver, path, event: PathEvent, vary, load, clearance, q1, q
         kind = event.kind[b]
         value = event.parameter[b]
         has_state = kind in KIND_WORDS or kind == "unstable_start"
-        critical = None if kind in ("bound", "stalled") else float(value) * scale
+        # nothing extends at all: no angle to give (clearance and payload then give 0)
+        nothing = vary == "angle" and kind == "unstable_start"
+        critical = (None if kind in ("bound", "stalled", "contact") or nothing
+                    else float(value) * scale)
         out.append(CriticalValue(
             vary=vary, critical=critical, kind=kind, reason=reasons[b],
             mode_segment=int(seg[b]) if kind in ("fold", "bifurcation") else None,
@@ -139,7 +144,12 @@ def _values(design, solver, path, event: PathEvent, vary, load, clearance, q1, q
     return out
 
 
-def _reason(kind: str, what: str, bound_text: str, start_text: str) -> str | None:
+def _reason(kind: str, what: str, bound_text: str, start_text: str,
+            where: str | None = None) -> str | None:
+    if kind == "contact":
+        return (f"{what}: at {where} a pin unloads; the continuation follows every pin bearing "
+                "and stops there, so the limit past it is not located (the sampled verdict of "
+                "`mera singularity` still applies)")
     if kind == "bound":
         return f"stable up to {bound_text}"
     if kind == "unstable_start":
@@ -165,7 +175,8 @@ def critical_clearance(design: ScissorDesign, q1, q2, load=(0.0, 0.0), *,
     event = Continuation(path, np.zeros(len(q1)), start.u, bound).run()
     reasons = [_reason(k, "clearance", f"Ga = {bound * 1e3:g} mm",
                        "no stable equilibrium even without clearance: the critical clearance "
-                       "is 0") for k in event.kind]
+                       "is 0", f"Ga = {v * 1e6:.4g} um") for k, v in zip(event.kind,
+                                                                          event.parameter)]
     return _values(design, solver, path, event, "clearance", load, None, q1, q2, reasons)
 
 
@@ -185,7 +196,8 @@ def limit_payload(design: ScissorDesign, q1, q2, load, clearance: float | None =
     event = Continuation(path, np.zeros(len(q1)), start.u, bound).run()
     reasons = [_reason(k, "payload", f"{bound:g} x the load",
                        "no stable equilibrium under self-weight alone at this clearance: the "
-                       "limit payload is 0") for k in event.kind]
+                       "limit payload is 0", f"{v:.4g} x the load")
+               for k, v in zip(event.kind, event.parameter)]
     return _values(design, solver, path, event, "payload", load, ga, q1, q2, reasons)
 
 
@@ -221,7 +233,8 @@ def critical_angle(design: ScissorDesign, load=(0.0, 0.0), clearance: float | No
                          np.radians(bound_deg), torque_limit=limits).run()
     reasons = [_reason(k, "contracted angle", f"{bound_deg:g} deg",
                        "no stable equilibrium (or torque over the limit) even at the extended "
-                       "limit") for k in event.kind]
+                       "limit", f"{np.degrees(v):.4g} deg")
+               for k, v in zip(event.kind, event.parameter)]
     both = _values(design, solver, path, event, "angle", loads2, ga, None, None, reasons,
                    scale=np.degrees(1.0))
     out = []

@@ -75,19 +75,43 @@ def largest_stopper(design: ScissorDesign, load=(0.0, 0.0), clearance: float | N
     from .critical import critical_angle
 
     top = design.limits.max_base_angle_deg
+    floor = _search_floor(design, lowest_deg, STOPPER_RESOLUTION_DEG)
     value = critical_angle(design, load, clearance, reserve=reserve)[0]
     if value.kind == "bound":
         angle = top
-    elif value.critical is None or value.kind == "unstable_start":
+    elif value.kind == "unstable_start":
         return None
+    elif value.critical is None:  # the continuation stopped short (a pin unloads): bisect
+        return _bisect_stopper(design, load, clearance, points, reserve, floor)
     else:
         angle = min(top, math.floor(value.critical / STOPPER_RESOLUTION_DEG)
                     * STOPPER_RESOLUTION_DEG)
     angle = round(angle, 6)
-    if angle < _search_floor(design, lowest_deg, STOPPER_RESOLUTION_DEG):
+    if angle < floor:
         return None
     stopped = design.with_changes(limits={"max_base_angle_deg": angle})
     return angle if extends(stopped, load, clearance, points, reserve) else None
+
+
+def _bisect_stopper(design, load, clearance, points, reserve, floor: float) -> float | None:
+    """The largest stopper on the 0.01 deg grid from ``floor`` to the design's limit that the
+    verdict engine says extends, by bisection (for cases the continuation cannot follow)."""
+    def ok(angle: float) -> bool:
+        stopped = design.with_changes(limits={"max_base_angle_deg": angle})
+        return extends(stopped, load, clearance, points, reserve)
+
+    top = design.limits.max_base_angle_deg
+    if ok(top):
+        return top
+    grid = floor + STOPPER_RESOLUTION_DEG * np.arange(
+        max(0, math.ceil((top - floor) / STOPPER_RESOLUTION_DEG)))
+    if len(grid) == 0 or not ok(float(grid[0])):
+        return None
+    good, bad = 0, len(grid)  # invariant: grid[good] extends; grid[bad] (or top) does not
+    while bad - good > 1:
+        mid = (good + bad) // 2
+        good, bad = (mid, bad) if ok(float(grid[mid])) else (good, mid)
+    return round(float(grid[good]), 6)
 
 
 def largest_tilt(design: ScissorDesign, load=(0.0, 0.0), clearance: float | None = None,
@@ -154,7 +178,8 @@ def standard_solutions(design: ScissorDesign, load=(0.0, 0.0), stopper_deg: floa
         else:
             stopper_deg = best
             stopper_change = (f"a stopper at {best:g}°, the largest contracted angle that "
-                              "extends (located by continuation, rounded down to 0.01°)")
+                              "extends (located by continuation, rounded down to 0.01°; bisected on the "
+                              "verdict where the continuation stops short)")
     else:
         stopper_change = f"a stopper keeps the base angle below {stopper_deg:g}°"
     section = stiffer_section or {"outer_width": 0.025, "outer_height": 0.025,

@@ -25,7 +25,11 @@ Events, checked between consecutive accepted points, the first along the path de
 * ``bifurcation``: the tangent K loses positive definiteness (Sylvester's inertia, from the
   block factorisation) while ``dp/ds`` keeps its sign;
 * ``singular``: a segment's opening angle reaches 180 deg;
-* ``torque``: (only if a torque limit is given) the largest holding torque reaches it.
+* ``torque``: (only if a torque limit is given) the largest holding torque reaches it;
+* ``contact``: the ring law stops being the physics: a pin unloads (its force changes sign,
+  and a fresh solve that re-seats every pin finds no stable equilibrium), or K turns
+  indefinite while a pin carries under 1 % of the largest pin force. The real pin may leave
+  its ring there, which this path does not follow: the position is reported, no limit.
 
 Each event is then located on the arc between the two points by a safeguarded secant
 (Illinois) on its test function (``dp/ds``, the inertia's lowest scaled eigenvalue,
@@ -60,6 +64,7 @@ STEP_GROWTH, STEP_SHRINK = 1.6, 0.4
 MAX_TURN_COS = np.cos(np.radians(25.0))  # a step whose tangent turns more is retaken shorter
 MIN_STEP = 1e-7  # scaled arc length: below it a problem stops (``stalled``)
 LOCATE_ITERATIONS = 30
+CONTACT_RATIO = 1e-2  # a pin below this share of the largest pin force is all but unloaded
 FLOOR_FACTOR = 1e3  # a corrector residual this close to the tolerance may be round-off
 FD_STEP = 1e-6  # relative finite-difference step of dR/dp (in units of p_ref)
 
@@ -85,6 +90,7 @@ class PathEvent:
     opening: np.ndarray  # (B, n) rad, every segment (tip links included)
     all_pins_bear: np.ndarray  # (B,) bool
     steps: np.ndarray  # (B,) int
+    switches: np.ndarray  # (B,) int, pins re-seated on the other side of their clearance
     history_parameter: list  # per problem, the accepted parameters (for plots and tests)
     history_torque: list  # per problem, the accepted holding torques (k, 2)
 
@@ -108,6 +114,12 @@ class ParameterPath:
         self.clearance = np.asarray(clearance, dtype=float)
         self.tilt = 0.5 * (self.q1 + self.q2)
         self.scale = PARAMETER_SCALE[kind]
+        if kind == "payload":
+            # a step of the order of the frame's own weight, whatever the size of the load
+            # (the multiplier's scale would otherwise follow the units of --load)
+            size = float(np.abs(self.load).max()) if self.load.size else 0.0
+            weight = solver.design.total_mass * 9.80665
+            self.scale = weight / size if size > 0 else 1.0
         # add the joints' Coulomb friction while extending to the judged torque
         self.friction = friction and solver.design.joints.friction_coefficient > 0
 
@@ -171,6 +183,21 @@ class ParameterPath:
                                                EXTENDING)
         return torque
 
+    def fresh(self, idx, p):
+        """Equilibria (b, 3N) at parameter values p by the frame solver itself (its bearing
+        pass seats every pin along its rigid-statics force), without its own rescue; NaN
+        where it finds none."""
+        q1, q2 = self.posture(idx, p)
+        load = self.load[idx] * (p[:, None] if self.kind == "payload" else 1.0)
+        gap = np.broadcast_to(self.gap(idx, p), (len(idx),))
+        out = np.full((len(idx), self.solver.frame.n_dof), np.nan)
+        for g in np.unique(gap):  # one clearance per solve
+            rows = np.flatnonzero(gap == g)
+            sol = self.solver.solve(np.atleast_1d(q1)[rows], np.atleast_1d(q2)[rows], load[rows],
+                                    float(g), load_steps=1, retry_steps=8, rescue=False)
+            out[rows] = sol.u
+        return out
+
     def posture(self, idx, p):
         """(q1, q2) of the rows at parameter p, rad."""
         if self.kind == "angle":
@@ -197,7 +224,7 @@ class Continuation:
     """Batched pseudo-arc-length continuation of a :class:`ParameterPath` (module notes)."""
 
     def __init__(self, path: ParameterPath, p_start, u_start, p_max, torque_limit=None,
-                 first_step: float = 0.5, max_step: float = 25.0, max_steps: int = 400,
+                 first_step: float = 0.5, max_step: float = 1e3, max_steps: int = 400,
                  land_on_bound: bool = False, locate: bool = True):
         self.path = path
         self.solver = path.solver
@@ -272,7 +299,7 @@ class Continuation:
 
     def point_data(self, idx, u, p, t_prev, u_ref):
         """At converged points: unit tangent, inertia's lowest value, opening angles, torque."""
-        scale = self.path.scale
+        self._last_u, self._last_p = u, p
         _, K, _, _ = self.path.residual(idx, u, p)
         Rp = self.path.dR_dp(idx, u, p)
         with np.errstate(all="ignore"):
@@ -281,15 +308,25 @@ class Continuation:
         return t, lowest, self.path.opening(idx, u, p), self.path.torque(idx, u, p)
 
     def _tests(self, t, lowest, opening, torque, idx):
-        """The event test functions (b, 4), each positive on the safe side: dp/ds, the
-        inertia, the margin to 180 deg, the torque margin."""
+        """The event test functions (b, 5), each positive on the safe side: dp/ds, the
+        inertia, the margin to 180 deg, the torque margin, and the smallest pin's ring force
+        relative to the largest (negative: a pin would pull)."""
         M = len(self.solver.free)
         margin = np.pi - np.nan_to_num(opening, nan=2 * np.pi).max(axis=1)
         if self.torque_limit is None:
             tq = np.ones(len(t))
         else:
             tq = self.torque_limit[idx] - np.abs(torque).max(axis=1)
-        return np.stack([t[:, M], lowest, margin, tq], axis=1)
+        return np.stack([t[:, M], lowest, margin, tq, self._pin_force_ratio(idx)], axis=1)
+
+    def _pin_force_ratio(self, idx):
+        """min over pins of the ring force k (|d| - Ga), over the largest |force| (b,), at the
+        states last given to :meth:`point_data` (kept there as ``_last_u``, ``_last_p``)."""
+        u, p = self._last_u, self._last_p
+        d = np.linalg.norm(pin_displacement(u, self.solver.frame), axis=-1)
+        gap = np.broadcast_to(self.path.gap(idx, p), (len(idx),))[:, None]
+        force = d - gap
+        return force.min(axis=1) / np.maximum(np.abs(force).max(axis=1), TINY_LENGTH)
 
     # ---- the whole run ------------------------------------------------------------------------
     def run(self) -> PathEvent:
@@ -315,12 +352,14 @@ class Continuation:
         t = _unit_tangent(b, None, u_ref)
         opening = path.opening(idx_all, u, p)
         torque = path.torque(idx_all, u, p)
+        self._last_u, self._last_p = u, p
         tests = self._tests(t, lowest, opening, torque, idx_all)
         for k in range(B):
             hist_t[k].append(torque[k].copy())
         unstable = ~start_ok | ~(lowest > 0) | (tests[:, 2] <= 0) | (tests[:, 3] <= 0)
         kind[unstable] = "unstable_start"
         h = np.full(B, self.first_step)
+        switches = np.zeros(B, dtype=int)  # pins re-seated after unloading (contact switches)
         active = np.flatnonzero(kind == None)  # noqa: E711
         event_at = {}  # problem -> (u0, p0, t0, tests0, h, event column)
         for _ in range(self.max_steps):
@@ -335,35 +374,63 @@ class Continuation:
                 tests_n = self._tests(tn, low_n, op_n, tq_n, a)
                 turn = np.sum(tn * t[a], axis=1)
                 sharp = (turn < MAX_TURN_COS) & (tests_n[:, 0] > 0)  # not a fold: too long
-                crossed = tests_n <= 0
+                crossed = tests_n[:, :4] <= 0
+                unloads = tests_n[:, 4] < 0  # a pin's ring force changes sign
+                hh_ok, un_ok, pn_ok, its_ok = hh[ok], un[ok], pn[ok], its[ok]
                 for j, k in enumerate(a):
-                    if sharp[j] and not crossed[j].any():
-                        h[k] *= STEP_SHRINK
-                        continue
-                    if crossed[j].any():
-                        # the first test along the arc decides; a fold outranks a loss of
-                        # stability seen at the same point (at a fold K turns singular too)
-                        cols = np.flatnonzero(crossed[j])
-                        col = 0 if 0 in cols else int(cols[0])
-                        event_at[k] = (u[k].copy(), p[k], t[k].copy(), tests[k].copy(),
-                                       float(hh[j]), col)
-                        kind[k] = ("fold", "bifurcation", "singular", "torque")[col]
-                        continue
-                    if self.land_on_bound and pn[ok][j] >= self.p_max[k]:
-                        if not self._land(k, u, p, u_ref):
+                    if self.land_on_bound and pn_ok[j] >= self.p_max[k]:
+                        # land first: an event past the bound is not on the way to it
+                        landed = self._land(k, u, p, u_ref, t)
+                        if landed is None:
                             h[k] *= STEP_SHRINK  # closer first, then land again
                             continue
                         kind[k] = "bound"
                         steps[k] += 1
                         hist_p[k].append(float(p[k]))
-                        hist_t[k].append(path.torque(np.array([k]), u[k:k + 1], p[k:k + 1])[0])
+                        hist_t[k].append(landed)
                         continue
-                    u[k], p[k], t[k], tests[k] = un[ok][j], pn[ok][j], tn[j], tests_n[j]
+                    if sharp[j] and not crossed[j].any():
+                        h[k] *= STEP_SHRINK
+                        continue
+                    if crossed[j].any():
+                        # the first test to cross along the arc decides (linear estimate of
+                        # where each crosses); a fold outranks a loss of stability seen at
+                        # the same point (at a fold K turns singular too)
+                        cols = np.flatnonzero(crossed[j])
+                        f0, f1 = tests[k, cols], tests_n[j, cols]
+                        where = np.where(f0 > f1, f0 / np.where(f0 > f1, f0 - f1, 1.0), 0.0)
+                        where = np.where(cols == 0, where - 1e-9, where)
+                        col = int(cols[np.argmin(where)])
+                        event_at[k] = (u[k].copy(), p[k], t[k].copy(), tests[k].copy(),
+                                       float(hh_ok[j]), col)
+                        kind[k] = ("fold", "bifurcation", "singular", "torque")[col]
+                        if col == 1 and min(tests[k, 4], tests_n[j, 4]) < CONTACT_RATIO:
+                            # K turns indefinite while a pin is all but unloaded: the ring law
+                            # holds that pin on its ring, where the real one may leave it, so
+                            # this is the edge of the law's validity, not a located limit
+                            kind[k] = "contact"
+                        continue
+                    if unloads[j]:
+                        # a pin's force passes through zero: in the physical (unilateral)
+                        # law it crosses its clearance and seats on the other side, which the
+                        # ring law cannot follow. Re-seat every pin from a fresh solve at the
+                        # new parameter (FrameSolver's bearing pass) and go on from there.
+                        if not self._reseat(k, pn_ok[j], u, p, t, tests, u_ref):
+                            kind[k] = "contact"
+                            event_at.pop(k, None)
+                        else:
+                            switches[k] += 1
+                            steps[k] += 1
+                            hist_p[k].append(float(p[k]))
+                            hist_t[k].append(path.torque(np.array([k]), u[k:k + 1],
+                                                         p[k:k + 1])[0])
+                        continue
+                    u[k], p[k], t[k], tests[k] = un_ok[j], pn_ok[j], tn[j], tests_n[j]
                     steps[k] += 1
                     hist_p[k].append(float(p[k]))
                     hist_t[k].append(tq_n[j].copy())
-                    if its[ok][j] <= GROWTH_ITERATIONS:
-                        h[k] *= STEP_GROWTH
+                    if its_ok[j] <= GROWTH_ITERATIONS:
+                        h[k] = min(h[k] * STEP_GROWTH, self.max_step)
                     if p[k] >= self.p_max[k]:
                         kind[k] = "bound"
             h[active[~ok]] *= STEP_SHRINK
@@ -380,21 +447,44 @@ class Continuation:
         opening = path.opening(idx_all, u, np.nan_to_num(parameter))
         d = _pin_gap_ratio(path, idx_all, u, np.nan_to_num(parameter))
         return PathEvent(kind=kind, parameter=parameter, u=u, mode=mode, torque=torque,
-                         opening=opening, all_pins_bear=d, steps=steps,
+                         opening=opening, all_pins_bear=d, steps=steps, switches=switches,
                          history_parameter=hist_p, history_torque=hist_t)
 
-    def _land(self, k, u, p, u_ref) -> bool:
+    def _land(self, k, u, p, u_ref, t):
         """Correct problem k from its last accepted point onto p = p_max exactly (a corrector
-        whose hyperplane fixes the parameter); updates ``u``, ``p`` on success."""
+        whose hyperplane fixes the parameter). On success, if no event lies between (the
+        landed state is stable, below 180 deg and the torque limit, every pin bearing),
+        updates ``u``, ``p`` and returns the torques there; else None."""
         M = len(self.solver.free)
         along_p = np.zeros((1, M + 1))
         along_p[0, M] = 1.0
         rows = np.array([k])
         h = np.array([(self.p_max[k] - p[k]) / self.path.scale])
         ul, pl, okl, _ = self.correct(rows, u[rows], p[rows], along_p, h, u_ref[rows])
-        if okl[0]:
-            u[k], p[k] = ul[0], self.p_max[k]
-        return bool(okl[0])
+        if not okl[0]:
+            return None
+        pl = np.array([self.p_max[k]])
+        tl, low, op, tq = self.point_data(rows, ul, pl, t[rows], u_ref[rows])
+        tests = self._tests(tl, low, op, tq, rows)[0]
+        if np.any(tests[1:4] <= 0) or tests[4] < 0 or tl[0, M] * t[k, M] < 0:
+            return None
+        u[k], p[k] = ul[0], self.p_max[k]
+        return tq[0]
+
+    def _reseat(self, k, p_new, u, p, t, tests, u_ref) -> bool:
+        """Problem k from a fresh solve at ``p_new`` (every pin seated along its force by the
+        bearing pass): updates its state, tangent and tests; False if that solve finds no
+        stable equilibrium, or one past an event."""
+        rows = np.array([k])
+        fresh = self.path.fresh(rows, np.array([p_new]))
+        if not np.all(np.isfinite(fresh)):
+            return False
+        tn, low, op, tq = self.point_data(rows, fresh, np.array([p_new]), t[rows], u_ref[rows])
+        tn_tests = self._tests(tn, low, op, tq, rows)[0]
+        if np.any(tn_tests[1:4] <= 0) or tn_tests[4] < 0:
+            return False
+        u[k], p[k], t[k], tests[k] = fresh[0], p_new, tn[0], tn_tests
+        return True
 
     def _locate(self, event_at, kind, u, parameter, mode, u_ref, hist_p, hist_t):
         """Locate each bracketed event on its arc (Illinois secant on the test function), all
@@ -447,9 +537,12 @@ class Continuation:
                     side[i] = -1
                 moved = abs(ps[j] - last_p[i]) / self.path.scale
                 last_p[i] = ps[j]
-                if moved < self.tol_p or (s_hi[i] - s_lo[i]) < 1e-12:
+                # the payload's tolerance is relative (0.02 % of the multiplier)
+                tolerance = (PARAMETER_TOLERANCE["payload"] * max(abs(ps[j]), 1e-12)
+                             / self.path.scale if self.path.kind == "payload" else self.tol_p)
+                if moved < tolerance or (s_hi[i] - s_lo[i]) < 1e-12:
                     done[i] = True
-                    if fs[j] <= 0 or col[i] != 0:
+                    if col[i] == 0:  # at a fold either side has the same parameter
                         best_u[i], best_p[i], best_t[i] = us[j], ps[j], ts[j]
         for j, k in enumerate(keys):
             u[k], parameter[k] = best_u[j], best_p[j]
@@ -457,7 +550,7 @@ class Continuation:
             vec = np.zeros(u.shape[1])
             if kind[k] == "fold":
                 vec[self.solver.free] = best_t[j, :M] * ref[j]
-            elif kind[k] == "bifurcation":
+            elif kind[k] in ("bifurcation", "contact"):
                 _, K, _, _ = self.path.residual(np.array([k]), best_u[j:j + 1],
                                                 best_p[j:j + 1])
                 w, V = np.linalg.eigh(0.5 * (K[0] + K[0].T))

@@ -532,7 +532,7 @@ class FrameSolver:
 
     # ---- the whole solution ---------------------------------------------------------------
     def solve(self, q1, q2, load, clearance: float, load_steps: int = 1, gap_steps: int = 2,
-              retry_steps: int = 8) -> FrameSolution:
+              retry_steps: int = 8, rescue: bool = True) -> FrameSolution:
         """Equilibria of a flat batch of postures (q1, q2: (B,), load: (B, 2)).
 
         Without clearance the whole batch takes the displacement path (``load_steps`` load
@@ -547,7 +547,8 @@ class FrameSolver:
         if clearance > 0 and retry_steps > gap_steps:
             result = self._solve_bearing(q1, q2, load, clearance)
             result = self._retry(result, q1, q2, load, clearance, (load_steps, retry_steps))
-            result = self._rescue(result, q1, q2, load, clearance)
+            if rescue:
+                result = self._rescue(result, q1, q2, load, clearance)
         else:
             result = self._solve_once(q1, q2, load, clearance, load_steps, gap_steps)
         if retry_steps <= max(load_steps, gap_steps):
