@@ -36,14 +36,19 @@ DesignOpt = Annotated[str, typer.Option("--design", "-d", help="Preset name or T
 JsonOpt = Annotated[bool, typer.Option("--json", help="Print JSON instead of a table.")]
 Q1Opt = Annotated[Optional[float], typer.Option("--q1", help="Base link 1 angle, deg.")]
 Q2Opt = Annotated[Optional[float], typer.Option("--q2", help="Base link 2 angle, deg.")]
+def _model_names() -> tuple[str, ...]:
+    from .deformation.models import MODELS
+
+    return tuple(MODELS)
+
+
 LoadOpt = Annotated[
     tuple[float, float], typer.Option("--load", help="Tip load WX WY at C_n, N.")
 ]
 
 
-class Model(str, Enum):
-    paper = "paper"
-    nonlinear = "nonlinear"
+# the deformation models of the registry (mera.deformation.models): one name set everywhere
+Model = Enum("Model", {name: name for name in _model_names()}, type=str)
 
 
 def _status(closed: bool, failed_segment: int) -> str:
@@ -321,13 +326,9 @@ def statics(
 
 # ---- deformation ----------------------------------------------------------------------------
 def _deform(d: ScissorDesign, q1: float, q2: float, w, clearance_m, model: Model):
-    if model is Model.nonlinear:
-        from .deformation.nonlinear import deform_nonlinear
+    from .deformation.models import get_model
 
-        return deform_nonlinear(d, q1, q2, w, clearance=clearance_m)
-    from .deformation import deform_paper
-
-    return deform_paper(d, q1, q2, w, clearance=clearance_m)
+    return get_model(model.value).solve(d, q1, q2, w, clearance_m)
 
 
 def _clearance(d: ScissorDesign, text: str | None) -> float:
