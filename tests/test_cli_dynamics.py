@@ -87,3 +87,25 @@ def test_unwritable_plot_path_is_an_error_and_leaves_nothing(capsys, tmp_path):
                                       str(blocker / "fig.png")))
     assert "fig.png" in line
     assert sorted(p.name for p in tmp_path.iterdir()) == ["file"]
+
+
+def test_a_design_that_forbids_upright_runs_inside_its_limits_or_is_refused(capsys, tmp_path):
+    """max_tilt_deg = 80: the extension runs at tilt 80 deg and says so; min_tilt_deg = 95:
+    the tilt motion has no room and is refused before any work."""
+    from mera import resolve_design
+
+    path = tmp_path / "d.toml"
+    path.write_text(resolve_design("iros2019").with_changes(
+        limits={"max_tilt_deg": 80.0}).to_toml())
+    data = _json(capsys, "-d", str(path), "--motion", "extend")
+    tilts = [(data["start_deg"][0] + data["start_deg"][1]) / 2,
+             (data["end_deg"][0] + data["end_deg"][1]) / 2]
+    assert tilts == pytest.approx([80.0, 80.0])
+    q1, q2 = data["series"]["q1_deg"], data["series"]["q2_deg"]
+    assert max((a + b) / 2 for a, b in zip(q1, q2)) <= 80.0 + 1e-9
+    code, out, _ = run_cli(capsys, "dynamics", "-d", str(path), "--motion", "extend")
+    assert code == 0 and "at tilt 80 deg" in out
+    path.write_text(resolve_design("iros2019").with_changes(
+        limits={"min_tilt_deg": 95.0}).to_toml())
+    line = assert_user_error(*run_cli(capsys, "dynamics", "-d", str(path), "--motion", "tilt"))
+    assert "min_tilt_deg" in line

@@ -40,6 +40,39 @@ def test_motions_stay_inside_the_design_limits(proto, motion):
     assert not limit_violations(proto, m.joints[:, 0], m.joints[:, 1]).any()
 
 
+@pytest.mark.parametrize("limits, tilt", [({"max_tilt_deg": 80.0}, 80.0),
+                                           ({"min_tilt_deg": 100.0}, 100.0)])
+@pytest.mark.parametrize("motion", ["extend", "contract", "tilt"])
+def test_motions_keep_a_tilt_range_that_excludes_upright(proto, limits, tilt, motion):
+    """[limits] that forbid the upright posture: extend/contract run at the allowed tilt
+    nearest upright, tilt starts there; every sample stays inside, checked by the tilt
+    (q1 + q2) / 2 and the base angle q2 - q1 worked out here."""
+    design = proto.with_changes(limits=limits)
+    if motion == "tilt" and tilt > 90:  # no room to swing down from the lowest allowed tilt
+        with pytest.raises(MeraError, match="min_tilt_deg = 100"):
+            motion_endpoints(design, motion)
+        return
+    start, end = motion_endpoints(design, motion)
+    q = fixed_duration(start, end, 1.0).joints
+    tilts, bases = np.degrees(q.sum(axis=1) / 2), np.degrees(q[:, 1] - q[:, 0])
+    lim = design.limits
+    assert tilts.min() >= lim.min_tilt_deg - 1e-9 and tilts.max() <= lim.max_tilt_deg + 1e-9
+    assert bases.min() >= lim.min_base_angle_deg - 1e-9
+    assert bases.max() <= lim.max_base_angle_deg + 1e-9
+    assert tilts[0] == pytest.approx(tilt, abs=1e-9)
+    if motion == "tilt":
+        assert tilts[-1] == pytest.approx(45.0, abs=1e-9)
+    else:
+        assert tilts[-1] == pytest.approx(tilt, abs=1e-9)
+        assert sorted([bases[0], bases[-1]]) == pytest.approx([20.0, 170.0])
+
+
+def test_a_tilt_motion_the_limits_leave_no_room_for_is_refused(proto):
+    design = proto.with_changes(limits={"min_tilt_deg": 95.0})
+    with pytest.raises(MeraError, match="min_tilt_deg = 95"):
+        motion_endpoints(design, "tilt")
+
+
 def _ratios(dyn, motion, start, end):
     """Each sample's use of the torque/current bounds and of the speed limit (1 = at it)."""
     run = motor_run(dyn, motion)

@@ -44,6 +44,8 @@ def dynamics_data(run, design, motion: str, timing: str, payload: float, load) -
     return {
         "design": design.name,
         "motion": motion,
+        "start_deg": np.degrees(run.joints[0]),
+        "end_deg": np.degrees(run.joints[-1]),
         "timing": timing,
         "payload_kg": payload,
         "load": load,
@@ -122,6 +124,12 @@ def dynamics(
                      ["", "peak τ (N·m)", "peak_torque", "RMS τ (N·m)", "continuous",
                       "peak ω (rad/s)", "max_speed", "peak i (A)", "current_limit"]))
     typer.echo(f"energy {run.energy:.4g} J into the gearboxes (net work {run.work:.4g} J)")
+    tilts = np.degrees([start.sum(), end.sum()]) / 2  # (start tilt, end tilt)
+    if motion is not Motion.tilt and abs(tilts[0] - 90) > 1e-9:
+        typer.echo(f"note: at tilt {tilts[0]:g} deg, the nearest upright that [limits] "
+                   "min_tilt_deg .. max_tilt_deg allow")
+    elif motion is Motion.tilt:
+        typer.echo(f"note: tilt from {tilts[0]:g} to {tilts[1]:g} deg")
     for note in run.not_checked:
         typer.echo(f"note: {note}")
     typer.echo(f"verdict: {run.verdict}")

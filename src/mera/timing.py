@@ -3,10 +3,15 @@
 Motions (straight lines in joint space, so the base links turn at constant ratio):
 
 * ``extend``: from the contracted posture to the extended one, upright (tilt 90 deg), the
-  motion whose torques the paper's Fig. 13 traces;
+  motion whose torques the paper's Fig. 13 traces; at the tilt nearest upright that
+  ``[limits] min_tilt_deg .. max_tilt_deg`` allows when 90 deg is outside them;
 * ``contract``: the same, backwards;
-* ``tilt``: the extended scissor swung from upright down to a tilt of 45 deg (or the lowest
-  the design's limits allow above that).
+* ``tilt``: the extended scissor swung from upright (or the tilt nearest it within the limits)
+  down to a tilt of 45 deg (or the lowest the design's limits allow above that); refused when
+  the limits leave no tilt below that start.
+
+Both ends are inside the limits, and so is the whole straight path: tilt and base angle are
+linear in the joints, and the limits are intervals of them.
 
 Timings, both at rest at either end:
 
@@ -42,15 +47,35 @@ def motion_endpoints(design: ScissorDesign, motion: str) -> tuple[np.ndarray, np
     """(start, end) joints (q1, q2), rad, of a named motion (module notes)."""
     if motion not in MOTIONS:
         raise MeraError(f"--motion: use {', '.join(MOTIONS)}")
-    contracted = np.array(design.contracted_posture)
-    extended = np.array(design.extended_posture)
+    lim = design.limits
+    # the tilt nearest upright within [min_tilt_deg, max_tilt_deg]
+    tilt = math.radians(min(max(90.0, lim.min_tilt_deg), lim.max_tilt_deg))
+    lean = tilt - math.pi / 2
+    contracted = np.array(design.contracted_posture) + lean
+    extended = np.array(design.extended_posture) + lean
     if motion == "extend":
-        return contracted, extended
+        return _inside(design, motion, contracted, extended)
     if motion == "contract":
-        return extended, contracted
-    half = math.radians(design.limits.min_base_angle_deg) / 2
-    lowest = max(TILT_TARGET, math.radians(design.limits.min_tilt_deg), half + math.radians(1))
-    return extended, extended + (lowest - math.pi / 2)
+        return _inside(design, motion, extended, contracted)
+    half = math.radians(lim.min_base_angle_deg) / 2
+    lowest = max(TILT_TARGET, math.radians(lim.min_tilt_deg), half + math.radians(1))
+    if lowest >= tilt - math.radians(1):
+        raise MeraError(
+            f"--motion tilt: [limits] min_tilt_deg = {lim.min_tilt_deg:g} leaves no tilt to "
+            f"swing down to from {math.degrees(tilt):g} deg (the tilt nearest upright within "
+            f"max_tilt_deg = {lim.max_tilt_deg:g})")
+    return _inside(design, motion, extended, extended + (lowest - tilt))
+
+
+def _inside(design: ScissorDesign, motion: str, start, end):
+    """``(start, end)`` once both are checked inside the limits (and so the straight path)."""
+    from .kinematics import LIMIT_NAMES, limit_violations
+
+    flags = limit_violations(design, *np.stack([start, end]).T).any(axis=0)
+    if flags.any():
+        names = ", ".join(n for n, f in zip(LIMIT_NAMES, flags) if f)
+        raise MeraError(f"--motion {motion}: the design's [limits] leave no such motion ({names})")
+    return start, end
 
 
 @dataclass(frozen=True)
