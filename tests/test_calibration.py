@@ -256,6 +256,50 @@ def test_bootstrap_intervals(capsys):
     assert p["bootstrap_low"] < p["value"] < p["bootstrap_high"]
 
 
+@pytest.mark.parametrize("argv, words", [
+    (("--bootstrap", "2", "--seed", "-1"), "--seed"),
+    (("--bootstrap", "501"), "--bootstrap"),
+    (("--bootstrap", "-1"), "--bootstrap"),
+    (("--sigma", "nan"), "--sigma"),
+    (("--sigma", "0.1mm"), "sigma_m column"),  # the example file has sigma_m
+])
+def test_numeric_mistakes_are_refused_before_the_fit(capsys, tmp_path, argv, words):
+    out = tmp_path / "good.toml"
+    line = assert_user_error(*run_cli(capsys, "calibrate", "--design", "iros2019", "--data",
+                                      str(EXAMPLE), "--fit", "clearance", "--model", "paper",
+                                      "--out", str(out), *argv))
+    assert words in line
+    assert not out.exists()
+
+
+def test_output_paths_are_checked_before_the_fit_and_nothing_is_left(capsys, tmp_path):
+    blocker = tmp_path / "f"
+    blocker.write_text("x")
+    (tmp_path / "dir.toml").mkdir()
+    for extra, words in [(("--plot", str(blocker / "x.png")), f"{blocker} is not a directory"),
+                         (("--plot", str(blocker / "sub" / "x.png")),
+                          f"{blocker} is not a directory"),
+                         (("--out", str(tmp_path / "dir.toml")), "is a directory")]:
+        argv = ["--out", str(tmp_path / "good.toml"), *extra]
+        line = assert_user_error(*run_cli(capsys, "calibrate", "--design", "iros2019", "--data",
+                                          str(EXAMPLE), "--fit", "clearance", "--model",
+                                          "paper", *argv))
+        assert words in line, line
+        assert sorted(p.name for p in tmp_path.iterdir()) == ["dir.toml", "f"]
+        assert list((tmp_path / "dir.toml").iterdir()) == []
+
+
+def test_a_byte_order_mark_is_not_part_of_the_first_column(tmp_path):
+    path = tmp_path / "excel.csv"
+    # as a spreadsheet saves it: the mark, then the header line (no comment lines above it)
+    lines = [ln for ln in EXAMPLE.read_text().splitlines() if not ln.startswith("#")]
+    assert lines[0].startswith("q1_deg")
+    path.write_bytes(b"\xef\xbb\xbf" + "\n".join(lines).encode())
+    again, plain = load_measurements(path, PROTO), load_measurements(EXAMPLE, PROTO)
+    np.testing.assert_array_equal(again.q1, plain.q1)
+    np.testing.assert_array_equal(again.measured, plain.measured)
+
+
 # ---- coverage of the intervals --------------------------------------------------------------
 def coverage(sets: int, model: str, seed: int = 2015):
     """Fraction of the 95 % intervals that hold the true value, over ``sets`` synthetic data

@@ -68,6 +68,7 @@ def test_text_output_and_plot(capsys, tmp_path):
 
 @pytest.mark.parametrize("argv", [
     ("--duration", "0"),
+    ("--duration", "0.001"),  # below the 10 ms the profile is meant for
     ("--duration", "-1"),
     ("--duration", "nan"),
     ("--duration", "2", "--timing", "optimal"),
@@ -83,10 +84,15 @@ def test_user_mistakes_are_one_error_line(capsys, argv):
 def test_unwritable_plot_path_is_an_error_and_leaves_nothing(capsys, tmp_path):
     blocker = tmp_path / "file"
     blocker.write_text("x")
+    for target in (blocker / "fig.png", blocker / "sub" / "fig.png"):
+        line = assert_user_error(*run_cli(capsys, "dynamics", "-d", "iros2019", "--plot",
+                                          str(target)))
+        assert f"{blocker} is not a directory" in line, line
+    (tmp_path / "d.png").mkdir()
     line = assert_user_error(*run_cli(capsys, "dynamics", "-d", "iros2019", "--plot",
-                                      str(blocker / "fig.png")))
-    assert "fig.png" in line
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["file"]
+                                      str(tmp_path / "d.png")))
+    assert "is a directory" in line
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["d.png", "file"]
 
 
 def test_a_design_that_forbids_upright_runs_inside_its_limits_or_is_refused(capsys, tmp_path):

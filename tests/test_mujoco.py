@@ -95,4 +95,10 @@ def test_design_mjcf_command_writes_a_model_mujoco_loads(capsys, tmp_path):
     blocker = tmp_path / "file"
     blocker.write_text("x")
     line = assert_user_error(*run_cli(capsys, "design", "mjcf", "--out", str(blocker / "m.xml")))
-    assert "m.xml" in line
+    assert f"{blocker} is not a directory" in line
+    line = assert_user_error(*run_cli(capsys, "design", "mjcf", "--out", str(tmp_path / "m.txt")))
+    assert "must end in .xml" in line
+    (tmp_path / "d.xml").mkdir()
+    line = assert_user_error(*run_cli(capsys, "design", "mjcf", "--out", str(tmp_path / "d.xml")))
+    assert "is a directory" in line
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["d.xml", "file", "scissor.xml"]

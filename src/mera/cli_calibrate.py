@@ -9,10 +9,11 @@ from typing import Annotated, Optional
 import numpy as np
 import typer
 
-from .cli import DesignOpt, JsonOpt, Model, _check_figure_path, app
+from .cli import DesignOpt, JsonOpt, Model, app
+from .cli_paths import check_output_path, figure_bytes, write_outputs
 from .design import resolve_design
 from .errors import MeraError
-from .output import dumps, table, write_text_atomic
+from .output import dumps, table
 from .units import parse_quantity
 
 # how each unit is shown in the text table: (unit, factor, label)
@@ -25,6 +26,13 @@ def _shown(value: float, unit: str) -> str:
     if value is None or not math.isfinite(value):
         return "-"
     return f"{value * factor:.6g}{' ' + label if label else ''}"
+
+
+#: The most row resamplings ``--bootstrap`` takes: a few minutes of refits at most.
+MAX_BOOTSTRAP = 500
+#: The largest ``--seed`` (numpy's generators take any non-negative integer; 2^32 - 1 is
+#: what every seeding convention accepts).
+MAX_SEED = 2**32 - 1
 
 
 @app.command()
@@ -43,9 +51,12 @@ def calibrate(
                                                 "(TOML).")] = None,
     plot: Annotated[Optional[Path], typer.Option("--plot", help="Residual figure "
                                                  "(.png/.svg/.pdf).")] = None,
-    bootstrap: Annotated[int, typer.Option("--bootstrap", help="Row resamplings for "
-                                           "bootstrap intervals (0: none).")] = 0,
-    seed: Annotated[int, typer.Option("--seed", help="Seed of the bootstrap.")] = 0,
+    bootstrap: Annotated[int, typer.Option("--bootstrap", help=(
+        f"Row resamplings for bootstrap intervals (0: none; at most {MAX_BOOTSTRAP}). Each "
+        "one is a refit: about 0.3 s for two parameters on 30 rows with the nonlinear "
+        "model."))] = 0,
+    seed: Annotated[int, typer.Option("--seed", help=f"Seed of the bootstrap, 0 to "
+                                      f"{MAX_SEED}.")] = 0,
     json_out: JsonOpt = False,
 ) -> None:
     """Fit design parameters to measured tip (and joint) positions: values with 95 %
@@ -56,30 +67,38 @@ def calibrate(
 
     d = resolve_design(design)
     names = parse_fit(fit)
-    if not 0 <= bootstrap <= 10_000:
-        raise MeraError("--bootstrap: need 0 to 10000 resamplings")
+    if not 0 <= bootstrap <= MAX_BOOTSTRAP:
+        raise MeraError(f"--bootstrap: need 0 to {MAX_BOOTSTRAP} resamplings")
+    if not 0 <= seed <= MAX_SEED:
+        raise MeraError(f"--seed: need an integer from 0 to {MAX_SEED}")
     sigma_m = None
     if sigma is not None:
         sigma_m = parse_quantity(sigma, "length", "--sigma")
-        if sigma_m <= 0:
-            raise MeraError("--sigma: must be positive")
-    _check_figure_path(plot)
-    if out is not None and out.suffix.lower() != ".toml":
-        raise MeraError(f"--out: {out} must end in .toml")
+        if not (math.isfinite(sigma_m) and sigma_m > 0):
+            raise MeraError("--sigma: must be a positive length")
+    check_output_path(plot, "--plot", (".png", ".svg", ".pdf"))
+    check_output_path(out, "--out", (".toml",))
+    if out is not None and plot is not None and out.resolve() == plot.resolve():
+        raise MeraError("--out and --plot name the same file")
     measurements = load_measurements(data, d)
+    if sigma_m is not None and measurements.sigma is not None:
+        raise MeraError(f"--sigma: {data} has a sigma_m column, which the fit uses; "
+                        "--sigma is for files without one")
     result = run_calibration(d, measurements, names, model=model.value, sigma=sigma_m,
                              bootstrap=bootstrap, seed=seed)
+    outputs = []  # every output produced before any is written
+    if plot is not None:
+        from .plotting import calibration_figure
+
+        outputs.append((plot, figure_bytes(calibration_figure(result), plot)))
     if out is not None:
         fitted = ", ".join(f"{p.name} = {p.value:.6g} {p.unit}" for p in result.parameters)
         header = (f"# calibrated by `mera calibrate` from {data} ({result.model} model, "
                   f"{len(measurements)} rows)\n# starting design: {d.name}; fitted: {fitted}\n"
                   f"# RMS residual {result.rms_before * 1e3:.4g} mm -> "
                   f"{result.rms_after * 1e3:.4g} mm\n")
-        write_text_atomic(out, header + result.design.to_toml())
-    if plot is not None:
-        from .plotting import calibration_figure, save_figure
-
-        save_figure(calibration_figure(result), plot)
+        outputs.append((out, header + result.design.to_toml()))
+    write_outputs(outputs)
     report = result.to_dict()
     if json_out:
         typer.echo(dumps(report | {"calibrated_design": result.design.to_dict()}))

@@ -12,13 +12,17 @@ from typing import Annotated, Optional
 import numpy as np
 import typer
 
-from .cli import DesignOpt, JsonOpt, LoadOpt, _check_figure_path, _load, app
+from .cli import DesignOpt, JsonOpt, LoadOpt, _load, app
+from .cli_paths import check_output_path, figure_bytes, write_outputs
 from .design import resolve_design
 from .errors import MeraError
 from .output import dumps, table
 
 #: The duration of a motion when neither --duration nor --timing optimal is given, s.
 DEFAULT_DURATION = 2.0
+#: The range --duration takes, s: below 10 ms no geared motor follows a minimum-jerk profile
+#: (the accelerations grow as 1/T^2), above 1e6 s the motion is statics.
+DURATION_RANGE = (0.01, 1e6)
 
 
 class Motion(str, Enum):
@@ -68,7 +72,7 @@ def dynamics(
     motion: Annotated[Motion, typer.Option("--motion", help="extend, contract or tilt.")] = Motion.extend,
     duration: Annotated[Optional[float], typer.Option(
         "--duration", help=f"Duration of the motion, s (default {DEFAULT_DURATION:g}; "
-        "minimum-jerk profile).")] = None,
+        f"{DURATION_RANGE[0]:g} to {DURATION_RANGE[1]:g}; minimum-jerk profile).")] = None,
     timing: Annotated[Timing, typer.Option(
         "--timing", help="fixed (--duration) or optimal: the fastest motion within the "
         "torque, current and speed limits (needs toppra).")] = Timing.fixed,
@@ -87,11 +91,12 @@ def dynamics(
     d = resolve_design(design)
     w = _load(load)
     mass = _payload(payload)
-    _check_figure_path(plot)
+    check_output_path(plot, "--plot", (".png", ".svg", ".pdf"))
     if timing is Timing.optimal and duration is not None:
         raise MeraError("give --duration or --timing optimal, not both")
-    if duration is not None and not (math.isfinite(duration) and 0 < duration <= 1e6):
-        raise MeraError("--duration: must be a positive number of seconds (at most 1e6)")
+    low, high = DURATION_RANGE
+    if duration is not None and not (math.isfinite(duration) and low <= duration <= high):
+        raise MeraError(f"--duration: must be from {low:g} to {high:g} s")
     dyn = ScissorDynamics.of(d, mass, w)
     start, end = motion_endpoints(d, motion.value)
     if timing is Timing.optimal:
@@ -102,11 +107,10 @@ def dynamics(
     data = dynamics_data(run, d, motion.value, timing.value, mass, w)
     if plot is not None:
         from .motor_plot import motor_run_figure
-        from .plotting import save_figure
 
         title = (f"{d.name}: {motion.value} in {run.duration:.3g} s ({timing.value} timing), "
                  f"payload {mass:g} kg, load ({w[0]:g}, {w[1]:g}) N")
-        save_figure(motor_run_figure(run, title), plot)
+        write_outputs([(plot, figure_bytes(motor_run_figure(run, title), plot))])
     if json_out:
         typer.echo(dumps(data))
         return
@@ -151,8 +155,8 @@ def design_mjcf(
     constraint at every crossing pin, every link's mass and inertia, the motors as actuators
     (docs/dynamics.md)."""
     from .mjcf import mjcf_text
-    from .output import write_text_atomic
 
+    check_output_path(out, "--out", (".xml",))
     d = resolve_design(design)
-    write_text_atomic(out, mjcf_text(d, _payload(payload)))
+    write_outputs([(out, mjcf_text(d, _payload(payload)))])
     typer.echo(f"wrote {out}")

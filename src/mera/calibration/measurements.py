@@ -204,7 +204,8 @@ def check_angles(data: Measurements, design: ScissorDesign | None) -> None:
 
 def load_measurements(path: str | Path, design: ScissorDesign | None = None) -> Measurements:
     """Read a measurement CSV file (:func:`parse_measurements`)."""
-    text = read_text_file(path, "measurement")
+    # utf-8-sig: a spreadsheet's byte order mark is not part of the first column's name
+    text = read_text_file(path, "measurement").removeprefix("\ufeff")
     return parse_measurements(text, design, source=str(path))
 
 
