@@ -99,17 +99,77 @@ def test_fastest_extension_keeps_every_limit_and_rides_one(proto, payload):
     np.testing.assert_allclose(run.joints[[0, -1]], [start, end], atol=1e-9)
 
 
+def _phase_plane_duration(dyn, start, end, points=20001):
+    """The time-optimal rest-to-rest duration along the straight joint path by the classic
+    phase-plane route (Bobrow; Shin & McKay), written here from scratch: x = sd^2 on a fine
+    grid of s, the maximum-velocity curve by bisection, a forward pass at the largest path
+    acceleration and a backward pass at the smallest, each clamped to that curve, and
+    T = sum of 2 ds / (sd_k + sd_k+1). Shares no code with mera.timing: the path dynamics
+    tau = a(s) sdd + b(s) sd^2 + c(s) come from mera's inverse dynamics alone, and the motor
+    bounds are worked out here from the design's motor data."""
+    m = dyn.design.motors
+    assert dyn.design.joints.friction_coefficient == 0  # else c would depend on the way
+    s = np.linspace(0.0, 1.0, points)
+    ds = s[1] - s[0]
+    qs = np.broadcast_to(end - start, (points, 2))
+    q = start + s[:, None] * (end - start)
+    zero = np.zeros_like(qs)
+    c = dyn.inverse_dynamics(q, zero, zero)
+    a = dyn.inverse_dynamics(q, zero, qs) - c  # M(q) q'   (q'' = 0 on a straight line)
+    b = dyn.inverse_dynamics(q, qs, zero) - c  # the velocity terms, quadratic in q' sd
+    # output torque bounds: the current limit through the gear, efficiency against the motor
+    # when it drives (torque along its motion), for it when it brakes; then the peak torque
+    at_output = m.current_limit * m.torque_constant * m.gear_ratio
+    drive, brake = min(at_output * m.efficiency, m.peak_torque), min(
+        at_output / m.efficiency, m.peak_torque)
+    way = np.sign(end - start)
+    upper = np.where(way > 0, drive, brake)
+    lower = np.where(way > 0, -brake, -drive)
+    x_speed = (m.max_speed / np.abs(end - start)).min() ** 2
+
+    def accel_range(k, x):
+        """(smallest, largest) sdd at gridpoints k with sd^2 = x (each batch)."""
+        lo_t = (lower - b[k] * x[:, None] - c[k]) / a[k]
+        hi_t = (upper - b[k] * x[:, None] - c[k]) / a[k]
+        return (np.maximum(lo_t, hi_t).min(axis=1), np.minimum(lo_t, hi_t).max(axis=1))[::-1]
+
+    every = np.arange(points)
+    low_x, high_x = np.zeros(points), np.full(points, x_speed)
+    ok = accel_range(every, high_x)
+    done = ok[0] <= ok[1]  # the speed limit bounds x there
+    for _ in range(80):  # bisection of the maximum-velocity curve where the torques bound it
+        mid = 0.5 * (low_x + high_x)
+        u_min, u_max = accel_range(every, mid)
+        feasible = u_min <= u_max
+        low_x = np.where(feasible, mid, low_x)
+        high_x = np.where(feasible, high_x, mid)
+    mvc = np.where(done, x_speed, low_x)
+    forward = np.zeros(points)
+    for k in range(points - 1):
+        u = accel_range(np.array([k]), forward[k:k + 1])[1][0]
+        forward[k + 1] = min(max(forward[k] + 2 * ds * u, 0.0), mvc[k + 1])
+    backward = np.zeros(points)
+    for k in range(points - 1, 0, -1):
+        u = accel_range(np.array([k]), backward[k:k + 1])[0][0]
+        backward[k - 1] = min(max(backward[k] - 2 * ds * u, 0.0), mvc[k - 1])
+    sd = np.sqrt(np.minimum(forward, backward))
+    return float(np.sum(2 * ds / (sd[:-1] + sd[1:])))
+
+
 @needs_toppra
-def test_no_faster_timing_of_the_same_path_is_feasible(proto):
-    """The minimum-jerk profile in 95 % of the optimal time must break a limit; in a long time
-    it keeps them all."""
-    dyn = ScissorDynamics.of(proto, 1.0)
+@pytest.mark.parametrize("payload", [0.0, 1.0])
+def test_the_fastest_extension_agrees_with_a_phase_plane_integration(proto, payload):
+    """toppra's duration against an independent time-optimal solution of the same problem
+    (same path, torque/current and speed bounds): within 1 %. mera keeps LIMIT_SHARE = 99.9 %
+    of each limit and a 300-step grid, so it may be slower by a few tenths of a percent, never
+    faster. Measured: 0.7322 vs 0.7312 s (0 kg), 1.3857 vs 1.3793 s (1 kg)."""
+    dyn = ScissorDynamics.of(proto, payload)
     start, end = motion_endpoints(proto, "extend")
     best = fastest_timing(dyn, start, end).duration
-    quick = motor_run(dyn, fixed_duration(start, end, 0.95 * best))
-    assert set(quick.exceeded) & {"peak_torque", "current_limit", "max_speed"}
-    slow = motor_run(dyn, fixed_duration(start, end, 5.0))
-    assert slow.exceeded == []
+    reference = _phase_plane_duration(dyn, start, end)
+    print(f"payload {payload:g} kg: toppra {best:.4f} s, phase plane {reference:.4f} s")
+    assert best == pytest.approx(reference, rel=0.01)
+    assert best >= reference * (1 - 1e-3)
 
 
 @needs_toppra
