@@ -198,6 +198,87 @@ def test_arm_compensated_ik_lands_on_the_target():
     assert np.allclose(arm_fk(arm, sol.joints).tool, target, atol=1e-9)
 
 
+def _tip_link_turn(result, n):
+    """Mean rotation (rad, (B,)) of the two tip links D_n-1 -> C_n and E_n-1 -> C_n,
+    deformed against rigid, worked out here from the two results' joint positions."""
+    turns = []
+    for side in ("D", "E"):
+        angle = []
+        for pos in (result.positions, result.ideal):
+            chord = pos.C[:, n] - getattr(pos, side)[:, n - 1]
+            angle.append(np.arctan2(chord[:, 1], chord[:, 0]))
+        turns.append(np.angle(np.exp(1j * (angle[0] - angle[1]))))
+    return 0.5 * (turns[0] + turns[1])
+
+
+def _composed_tool(arm, q, lateral=0.0):
+    """The deformed tool point (B, 2) in the arm plane, composed here from two separate
+    deform_nonlinear calls (fresh solvers), one per layer, under the loads worked out here:
+    layer 2 the tool's weight at its tip pin; layer 1 the weight of everything the bracket
+    carries (layer 2's scissor, the mount, the tool) at its tip pin. ``lateral``: an extra
+    force (B,) N on layer 1's tip pin normal to its axis (the sizing of the left-out moment)."""
+    g = 9.80665
+    d1, d2 = arm.layer1.scissor, arm.layer2.scissor
+    m_tool = arm.end_effector.mass + arm.payload.mass
+    carried = d2.total_mass + arm.mount.mass + m_tool
+    tilt1 = 0.5 * (q[:, 1] + q[:, 2])
+    normal1 = np.stack([-np.sin(tilt1), np.cos(tilt1)], axis=1)
+    force1 = np.array([0.0, -carried * g]) + lateral[:, None] * normal1
+    r1 = deform_nonlinear(d1, q[:, 1], q[:, 2], force1, solver=FrameSolver(d1))
+    axis1 = tilt1 + _tip_link_turn(r1, d1.n)  # the bracket turns with layer 1's tip links
+    o2 = r1.positions.tip + arm.mount.offset * np.stack([np.cos(axis1), np.sin(axis1)], 1)
+    frame2 = axis1 + math.radians(arm.mount.mid_direction_deg) - np.pi / 2
+    Q1, Q2 = q[:, 3] + frame2, q[:, 4] + frame2
+    r2 = deform_nonlinear(d2, Q1, Q2, np.array([0.0, -m_tool * g]), solver=FrameSolver(d2))
+    assert np.all(r1.closed) and np.all(r2.closed)
+    axis2 = 0.5 * (Q1 + Q2) + _tip_link_turn(r2, d2.n)
+    ee = arm.end_effector
+    return (o2 + r2.positions.tip
+            + ee.offset_axial * np.stack([np.cos(axis2), np.sin(axis2)], 1)
+            + ee.offset_normal * np.stack([-np.sin(axis2), np.cos(axis2)], 1))
+
+
+def test_arm_compensated_ik_checked_by_separate_layer_models():
+    """The compensated joints checked without mera.arm.compensation: each layer's nonlinear
+    frame called on its own, the loads and the chain composed here.
+
+    What the model leaves out: the moment about layer 1's tip pin C_n1 of everything the
+    bracket carries (layer 2 hangs beside the pin, not on it; -1.1 to -1.2 N m here). It enters the
+    holding torques (arm_statics takes it off each motor as -M/2) but not the frames, which take
+    forces at the tip pin only. Its size: the moment is the tilt moment (tau1 + tau2) of a force
+    M / rho1 normal to layer 1's axis at the tip pin, and that force, added to layer 1's load,
+    moves the tool by 0.44-0.49 mm (measured, the three solutions): an estimate of the error
+    the left-out moment makes, five times the 0.1 mm that the compensation promises against
+    its own model."""
+    from mera.arm.compensation import compensate_joints
+    from mera.arm.design import resolve_arm
+    from mera.arm.ik import solve_arm_ik
+    from mera.arm.kinematics import plane_frame, planar_fk
+    from mera.arm.statics import scissor_mass_points
+
+    arm = resolve_arm("mera")
+    target = np.array([1.2, 0.0, 1.81])
+    comp = compensate_joints(arm, solve_arm_ik(arm, target, "down", count=3).joints)
+    assert list(comp.status) == ["ok"] * 3
+    q = comp.joints
+    tool = _composed_tool(arm, q, np.zeros(len(q)))
+    world = plane_frame(arm, q).to_world(tool)
+    assert np.linalg.norm(world - target, axis=1).max() < PROMISE
+    # the left-out moment, from the rigid positions of what the bracket carries
+    g, pl = 9.80665, planar_fk(arm, q)
+    mass2, pos2 = scissor_mass_points(arm.layer2.scissor, pl.Q1, pl.Q2, pl.O2)
+    m_tool = arm.end_effector.mass + arm.payload.mass
+    arm_x = ((mass2 * (pos2[..., 0] - pl.tip1[:, None, 0])).sum(axis=1)
+             + arm.mount.mass * (pl.O2[:, 0] - pl.tip1[:, 0])
+             + m_tool * (pl.tool[:, 0] - pl.tip1[:, 0]))
+    moment = -g * arm_x
+    moved = _composed_tool(arm, q, moment / pl.rho1)
+    error = np.linalg.norm(moved - tool, axis=1)
+    print(f"left-out moment {moment} N m; tool moved by {error * 1e3} mm")
+    assert np.all(np.abs(moment) > 1.0)
+    assert np.all((error > 0.3e-3) & (error < 0.7e-3))
+
+
 def test_cli_arm_ik_and_plan_compensate(capsys):
     code, out, err = run_cli(capsys, "arm", "ik", "--scene", "examples/pipe_inspection.toml",
                              "--compensate", "--count", "2", "--json")
