@@ -6,7 +6,10 @@ Deformed FK (:func:`deformed_tool`), batch first, in the arm plane:
    layer 2 carries the tool load (end effector and payload) at its tip pin, layer 1 the total
    weight of what the bracket carries at its tip pin. As in the statics' singularity margins,
    the moments of those loads about the tip pins are not in the deformation models (they
-   enter the holding torques only);
+   enter the holding torques only). For the ``mera`` arm reaching (1.2, 0, 1.81) m "down" the
+   one on layer 1's tip pin is about -1.2 N m; as the same tilt moment from a force normal to
+   layer 1's axis it would move the tool by about 0.5 mm, the size of what the compensation
+   cannot correct (tests/test_compensation.py);
 2. layer 1 deforms under that force (nonlinear frame, the design's clearance): its tip pin
    moves to C_n1', and the bracket, the carrier of the differential whose side gears are the
    two tip links (mera.arm.design), turns with the mean rotation of the two deformed tip
