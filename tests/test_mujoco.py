@@ -25,6 +25,19 @@ def _designs(proto):
     return [(proto, 0.0), (proto, 1.0), (uneven.with_changes(motors={"rotor_inertia": 0.02}), 0.4)]
 
 
+def test_mjcf_motor_forcerange_is_the_driving_bound(proto):
+    """The current limit through the gear, with the efficiency against the motor (driving):
+    7.33 A x 0.04 N m/A x 100 x 0.75 = 21.99 N m, both ways; the braking bound (/ 0.75,
+    39.09 N m) is named in a comment, not exported."""
+    m = proto.motors
+    model, _ = _model(proto, 0.0)
+    driving = m.current_limit * m.torque_constant * m.gear_ratio * m.efficiency
+    np.testing.assert_allclose(model.actuator_forcerange, [[-driving, driving]] * 2, rtol=1e-9)
+    assert driving == pytest.approx(21.99)
+    text = mjcf_text(proto, 0.0)
+    assert "39.09 N m" in text and "21.99 N m" in text
+
+
 def test_mjcf_masses_and_constraints(proto):
     model, data = _model(proto, 1.0)
     assert model.nv == 2 * proto.n + 2 and model.neq == proto.n and model.nu == 2
@@ -69,6 +82,9 @@ def test_mujoco_extends_in_the_optimal_time_under_the_motor_limits(proto, payloa
     G, q_ref = tree_map(proto), np.array(proto.contracted_posture)
     base = [model.joint(f"base{i}_hinge").qposadr[0] for i in (1, 2)]
     lower, upper = torque_bounds(proto.motors, end - start)
+    # the export limits both ways to the driving torque (it cannot know the way of travel);
+    # this controller knows it and brakes as hard as the current limit allows
+    model.actuator_forcerange[:] = np.stack([lower, upper], axis=1)
     reached, opening = None, 0.0
     while data.time < 1.5 * best.duration and reached is None:
         t = data.time

@@ -12,8 +12,13 @@ are ``connect`` equality constraints between a_k and b_k. The model is compiled 
 posture (``reference``, default the contracted one), where every hinge reads 0:
 :func:`tree_map` gives the tree's joint angles of a posture. Joint parts, the tip part and a
 payload are welded point bodies at their pins; motor rotors are the base hinges' ``armature``.
-The motors' ``forcerange`` is the largest torque they can give: ``peak_torque``, or else the
-current limit's braking torque (the driving one is lower: docs/dynamics.md).
+The motors' ``forcerange`` is the torque they can give in every state, both ways: the driving
+bound ``current_limit k_t N eta`` (or ``peak_torque`` if lower). Braking, the current limit
+allows ``current_limit k_t N / eta`` (docs/dynamics.md), but the bound then depends on the
+sign of the motor's speed, which a MuJoCo ``forcerange`` cannot follow: the export keeps the
+lower, always-available bound (a simulation brakes no harder than the motors surely can), and
+says the braking bound in a comment. A controller that knows the way of travel clips its
+``ctrl`` to :func:`mera.motors.torque_bounds` and may widen ``actuator_forcerange``.
 """
 
 from __future__ import annotations
@@ -133,15 +138,19 @@ def mjcf_text(design: ScissorDesign, payload: float = 0.0, reference=None) -> st
     connects = "".join(
         f'<connect body1="a{k}" body2="b{k}" anchor="{_f(lengths[k - 1])} 0 0" solref="{SOLREF}"/>'
         for k in range(1, n + 1))
-    lower, upper = torque_bounds(design.motors, np.array([1.0]))
-    limit = max(abs(float(lower[0])), abs(float(upper[0])))
+    lower, upper = torque_bounds(design.motors, np.array([1.0]))  # driving up, braking down
+    limit, braking = sorted([abs(float(lower[0])), abs(float(upper[0]))])  # driving first
     force = (f' forcelimited="true" forcerange="{_f(-limit)} {_f(limit)}"'
              if math.isfinite(limit) else "")
+    note = (f"<!-- motor forcerange: the driving bound {limit:.4g} N m both ways; braking, "
+            f"the current limit allows {braking:.4g} N m, which a forcerange cannot follow "
+            "(it depends on the way the motor turns) -->" if math.isfinite(limit)
+            and braking > limit else "")
     actuators = "".join(f'<motor name="motor{i}" joint="base{i}_hinge" gear="1"{force}/>'
                         for i in (1, 2))
     text = (f'<mujoco model={quoteattr(design.name)}>'
             f'<compiler angle="radian" autolimits="true"/>'
             f'<option gravity="0 {_f(-GRAVITY)} 0" timestep="0.0005"/>'
             f'<worldbody>{body("base1")}{body("base2")}</worldbody>'
-            f'<equality>{connects}</equality><actuator>{actuators}</actuator></mujoco>')
+            f'<equality>{connects}</equality><actuator>{note}{actuators}</actuator></mujoco>')
     return minidom.parseString(text).toprettyxml(indent="  ")
