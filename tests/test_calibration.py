@@ -174,7 +174,24 @@ def test_cli_recovers_the_example(capsys, tmp_path):
     assert report["rms_after_m"] == pytest.approx(math.sqrt(2) * SIGMA, rel=0.25)
     names = list(true)
     assert list(report["correlation"]) == names
-    assert report["correlation"]["clearance"]["clearance"] == pytest.approx(1.0)
+    # the correlations against (J^T W J)^-1 from central differences of the model worked out
+    # here at the fitted values (steps of 1e-3 of each value's size)
+    data = load_measurements(EXAMPLE, PROTO)
+    fitted = {n: report["parameters"][n]["value"] for n in names}
+    size = {"clearance": 1e-5, "youngs_modulus": 7e10, "mass_outer": 0.02, "q1_offset": 1.0,
+            "q2_offset": 1.0}
+    columns = []
+    for n in names:
+        h = 1e-3 * size[n]
+        plus, _ = predict(apply_parameters(PROTO, fitted | {n: fitted[n] + h}), data)
+        minus, _ = predict(apply_parameters(PROTO, fitted | {n: fitted[n] - h}), data)
+        columns.append(((plus - minus) / (2 * h) / data.sigma[:, None, None]).ravel())
+    J = np.stack(columns, axis=1)
+    cov = np.linalg.inv(J.T @ J)
+    corr = cov / np.sqrt(np.outer(np.diag(cov), np.diag(cov)))
+    theirs = np.array([[report["correlation"][a][b] for b in names] for a in names])
+    np.testing.assert_allclose(theirs, corr, atol=0.02)
+    assert np.abs(corr - np.eye(len(names))).max() > 0.3  # some pair really is correlated
     calibrated = load_design(out)
     assert calibrated.joints.clearance == pytest.approx(report["parameters"]["clearance"]["value"])
     assert calibrated.motors.q1_offset_deg == pytest.approx(
@@ -252,8 +269,26 @@ def test_bootstrap_intervals(capsys):
     assert code == 0, err
     report = json.loads(out)
     assert report["bootstrap"] == 20 and report["bootstrap_converged"] >= 18
-    p = report["parameters"]["clearance"]
-    assert p["bootstrap_low"] < p["value"] < p["bootstrap_high"]
+    # the paper model on the nonlinear model's data misfits (chi2/dof 8.3, both warnings):
+    # the Jacobian interval, scaled by the file's sigma_m, ignores the misfit, the resampled
+    # rows carry it, so the bootstrap is wider (measured 3.5x and 1.9x)
+    assert len(report["warnings"]) == 2
+    for p in report["parameters"].values():
+        assert p["bootstrap_low"] < p["value"] < p["bootstrap_high"]
+        assert (p["bootstrap_high"] - p["bootstrap_low"]) > 1.5 * (p["high"] - p["low"])
+
+
+def test_bootstrap_width_matches_the_jacobian_interval_of_a_well_modelled_fit():
+    """Data from the paper model fitted by the paper model, with the noise known: both
+    intervals estimate the same spread. 200 resamplings put ~10 % of sampling noise on a
+    percentile width; measured ratios 1.06 and 0.91 (0.67 to 1.14 over three seeds)."""
+    truth = {"clearance": 1.2e-5, "q1_offset": 0.05}
+    data = data_set(apply_parameters(PROTO, truth), 25, seed=3, model="paper")
+    result = calibrate(PROTO, data, list(truth), model="paper", bootstrap=200, seed=1)
+    assert result.bootstrap_converged == 200 and result.warnings == ()
+    for p in result.parameters:
+        ratio = (p.bootstrap_high - p.bootstrap_low) / (p.high - p.low)
+        assert 0.6 < ratio < 1.5, (p.name, ratio)
 
 
 @pytest.mark.parametrize("argv, words", [
@@ -322,13 +357,24 @@ def coverage(sets: int, model: str, seed: int = 2015):
     return hits / total
 
 
-@pytest.mark.parametrize("model", ["nonlinear", "paper"])
-def test_interval_coverage(model):
-    # measured: nonlinear 95.6 %, paper 96.0 % (250 intervals each; ~80 s and ~10 s)
-    share = coverage(50, model)
-    print(f"{model}: coverage of the 95 % intervals over 50 data sets (5 parameters): "
-          f"{share:.1%}")
+def test_interval_coverage_paper():
+    # measured 96.0 % (250 intervals, ~10 s)
+    share = coverage(50, "paper")
+    print(f"paper: coverage of the 95 % intervals over 50 data sets (5 parameters): {share:.1%}")
     assert 0.90 <= share <= 0.99
+
+
+def test_interval_coverage_nonlinear():
+    """15 data sets, 75 intervals (~25 s; the 50 of the paper variant took 80 s here).
+    The band: were the intervals exact 95 % ones, the misses would be Binomial(75, 0.05)
+    (mean 3.75; treating the 5 intervals of a set as independent), and P(misses > 9) =
+    0.41 %: so at most 9 misses (share >= 66/75 = 88 %) fails a correct fit once in 240
+    seeds. No upper end: P(no miss) is 2.1 %, too likely to call too wide. Measured: 71/75
+    = 94.7 % (this seed). It catches gross undercoverage only: at a true 80 % it fails with
+    probability 0.95, at 90 % only 0.21; the paper variant's 50 sets do the finer check."""
+    share = coverage(15, "nonlinear")
+    print(f"nonlinear: coverage of the 95 % intervals over 15 data sets: {share:.1%}")
+    assert share >= 66 / 75
 
 
 def test_scales_and_tip_mass_are_recovered_and_written_back(tmp_path):
