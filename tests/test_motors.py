@@ -119,5 +119,26 @@ def test_net_work_of_an_extension_is_the_rise_of_the_centre_of_mass(proto, paylo
         mass, pos = scissor_mass_points(proto, q[0], q[1])
         tip = proto.total_length * math.sin(q[0]) / 2 + proto.total_length * math.sin(q[1]) / 2
         heights.append(GRAVITY * (float(mass @ pos[:, 1]) + payload * tip))
-    assert run.work == pytest.approx(heights[1] - heights[0], rel=1e-5)
-    assert run.energy >= run.work  # no regeneration, gear losses on the way
+    rise = heights[1] - heights[0]
+    assert run.work == pytest.approx(rise, rel=1e-5)
+    # in 1.5 s both motors drive all the way (power >= 0: they lift faster than the links
+    # could fall), so what goes into the gearboxes is the rise over the efficiency; back down
+    # they brake all the way, and with no regeneration nothing goes in
+    assert run.power.min() >= -1e-12
+    assert run.energy == pytest.approx(rise / proto.motors.efficiency, rel=1e-5)
+    back = motor_run(ScissorDynamics.of(proto, payload), fixed_duration(end, start, 1.5, 4001))
+    assert back.power.max() <= 1e-12 and back.energy == 0.0
+    assert back.work == pytest.approx(-rise, rel=1e-5)
+
+
+def test_with_no_motor_data_the_verdict_says_nothing_was_checked(proto):
+    bare = proto.with_changes(motors={key: None for key in FULL})
+    run = motor_run(ScissorDynamics.of(bare, 1.0), fixed_duration(*motion_endpoints(bare,
+                                                                                  "extend"), 0.2))
+    assert run.exceedances == ()
+    assert run.verdict.startswith("nothing checked")
+    # one limit is enough for "within every limit checked"
+    some = proto.with_changes(motors={key: None for key in FULL} | {"max_speed": 100.0})
+    run = motor_run(ScissorDynamics.of(some, 1.0), fixed_duration(*motion_endpoints(some,
+                                                                                  "extend"), 2.0))
+    assert run.verdict == "within every limit checked"

@@ -173,6 +173,33 @@ def test_the_fastest_extension_agrees_with_a_phase_plane_integration(proto, payl
 
 
 @needs_toppra
+@pytest.mark.parametrize("motion", ["extend", "contract"])
+def test_energy_and_rms_of_the_fastest_motion_are_integrated_finely(proto, motion):
+    """toppra's 300 gridpoints are unevenly spaced in time: the integrals come from its
+    trajectory at 20001 equal time steps. Checked against 100001 samples of that trajectory,
+    torques by mera's inverse dynamics, integrated here (the contraction with 1 kg took
+    0.705 J at the gridpoints, 0.860 J finely: the braking motion drives in short bursts)."""
+    dyn = ScissorDynamics.of(proto, 1.0)
+    start, end = motion_endpoints(proto, motion)
+    run = motor_run(dyn, fastest_timing(dyn, start, end))
+    ref = fastest_timing(dyn, start, end, samples=100001)
+    tau = dyn.inverse_dynamics(ref.joints, ref.rates, ref.accelerations)
+    power = tau * ref.rates
+    dt = ref.time[1] - ref.time[0]
+
+    def trapezoid(v):
+        return dt * (v[1:] + v[:-1]).sum(axis=0) / 2
+
+    energy = trapezoid(np.maximum(power, 0)).sum() / proto.motors.efficiency
+    rms = np.sqrt(trapezoid(tau**2) / ref.duration)
+    assert run.energy == pytest.approx(energy, rel=2e-3)
+    assert run.rms_torque == pytest.approx(rms, rel=1e-3)
+    assert run.work == pytest.approx(trapezoid(power).sum(), rel=1e-3)
+    # the peaks stay those of the gridpoints, the states toppra constrained
+    assert len(run.time) == 301
+
+
+@needs_toppra
 def test_payload_slows_the_fastest_extension(proto):
     start, end = motion_endpoints(proto, "extend")
     light = fastest_timing(ScissorDynamics.of(proto, 0.0), start, end).duration

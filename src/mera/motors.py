@@ -129,6 +129,9 @@ class MotorRun:
     motors: Motors
     exceedances: tuple[Exceedance, ...] = field(default=())  # in time order
     not_checked: tuple[str, ...] = field(default=())
+    #: the same motion sampled finely, for the integrals (RMS torque, energy, work), where
+    #: these samples are coarse (toppra's gridpoints); None: these samples serve for all
+    fine: MotorRun | None = None
 
     @property
     def duration(self) -> float:
@@ -140,6 +143,8 @@ class MotorRun:
 
     @property
     def rms_torque(self) -> np.ndarray:
+        if self.fine is not None:
+            return self.fine.rms_torque
         if self.duration <= 0:
             return self.peak_torque
         return np.sqrt(_integral(self.torque**2, self.time) / self.duration)
@@ -155,12 +160,16 @@ class MotorRun:
     @property
     def energy(self) -> float:
         """J the motors put into their gearboxes (module notes)."""
+        if self.fine is not None:
+            return self.fine.energy
         _, eta = gear(self.motors)
         return float(_integral(np.maximum(self.power, 0.0) / eta, self.time).sum())
 
     @property
     def work(self) -> float:
         """Net work at the outputs, J."""
+        if self.fine is not None:
+            return self.fine.work
         return float(_integral(self.power, self.time).sum())
 
     @property
@@ -173,6 +182,11 @@ class MotorRun:
     def verdict(self) -> str:
         if self.exceedances:
             return self.exceedances[0].describe()
+        m = self.motors
+        if (m.peak_torque is None and m.max_speed is None and m.continuous_torque is None
+                and (m.current_limit is None or m.torque_constant is None)):
+            return ("nothing checked: [motors] gives no peak_torque, max_speed, "
+                    "continuous_torque or current_limit with torque_constant")
         return "within every limit checked"
 
     def to_dict(self) -> dict:
@@ -211,12 +225,17 @@ def _first_crossing(key: str, values: np.ndarray, bound: float, time) -> Exceeda
     return Exceedance(key, int(motor) + 1, float(time[i]), float(abs(values[i, motor])), bound)
 
 
-def check_motors(time, joints, torque, speed, motors: Motors, travel=None) -> MotorRun:
+def check_motors(time, joints, torque, speed, motors: Motors, travel=None,
+                 fine=None) -> MotorRun:
     """Currents, power and every check of a sampled motion (arrays (N,), (N, 2) each).
 
     ``travel`` (2,) or (N, 2): the way each motor travels, which decides driving or braking
     where its speed is zero (at the ends of a rest-to-rest motion); default: the speed alone.
+    ``fine``: optional (time, joints, torque, speed) of the same motion sampled finely: the
+    RMS torque, energy and work are integrated over those, the peaks checked at these.
     """
+    if fine is not None:
+        fine = check_motors(*fine, motors, travel=travel)
     time = np.asarray(time, dtype=float)
     torque, speed = np.asarray(torque, dtype=float), np.asarray(speed, dtype=float)
     direction = speed
@@ -227,7 +246,7 @@ def check_motors(time, joints, torque, speed, motors: Motors, travel=None) -> Mo
     run = MotorRun(time=time, joints=np.asarray(joints, dtype=float), torque=torque,
                    speed=speed, current=current, power=torque * speed,
                    direction=np.sign(direction), motors=motors,
-                   not_checked=tuple(missing_checks(motors)))
+                   not_checked=tuple(missing_checks(motors)), fine=fine)
     found = []
     for key, values in (("peak_torque", torque), ("max_speed", speed),
                         ("current_limit", current)):

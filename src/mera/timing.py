@@ -87,6 +87,10 @@ class TimedMotion:
     rates: np.ndarray
     accelerations: np.ndarray
     method: str  # "fixed" or "optimal"
+    #: the same motion sampled finely (toppra's constant-acceleration trajectory at equal time
+    #: steps) where the samples above are toppra's gridpoints: for the integrals (RMS torque,
+    #: energy, work), which the gridpoints' uneven, coarse steps would misjudge
+    fine: TimedMotion | None = None
 
     @property
     def duration(self) -> float:
@@ -123,6 +127,9 @@ def toppra_available() -> bool:
 #: numerical slack of its own, and a motion that rides a limit to round-off is what a verdict
 #: should call "within".
 LIMIT_SHARE = 0.999
+
+#: Equal time steps of the time-optimal motion's integrals (RMS torque, energy, work).
+FINE_SAMPLES = 20001
 
 
 @dataclass(frozen=True)
@@ -223,8 +230,12 @@ def time_optimal(dyn: PathDynamics, start, end, gridpoints: int = 300,
     u = np.append(u, u[-1])
     t = np.concatenate([[0.0], np.cumsum(2 * ds / (sd[:-1] + sd[1:]))])
     qs, qss = path(grid, 1), path(grid, 2)
+    tf = np.linspace(0.0, traj.duration, FINE_SAMPLES)
+    fine = TimedMotion(time=tf, joints=traj(tf), rates=traj(tf, 1), accelerations=traj(tf, 2),
+                       method="optimal")
     return TimedMotion(time=t, joints=path(grid), rates=qs * sd[:, None],
-                       accelerations=qs * u[:, None] + qss * x[:, None], method="optimal")
+                       accelerations=qs * u[:, None] + qss * x[:, None], method="optimal",
+                       fine=fine)
 
 
 def scissor_path_dynamics(dyn: ScissorDynamics, acceleration_limit=None) -> PathDynamics:
@@ -261,5 +272,10 @@ def motor_run(dyn: ScissorDynamics, motion: TimedMotion):
 
     torque = dyn.inverse_dynamics(motion.joints, motion.rates, motion.accelerations)
     travel = motion.joints[-1] - motion.joints[0]  # a straight path: one way all along
+    fine = None
+    if motion.fine is not None:  # the integrals from the fine samples, the peaks from these
+        f = motion.fine
+        fine = (f.time, f.joints, dyn.inverse_dynamics(f.joints, f.rates, f.accelerations),
+                f.rates)
     return check_motors(motion.time, motion.joints, torque, motion.rates, dyn.design.motors,
-                        travel=travel)
+                        travel=travel, fine=fine)
