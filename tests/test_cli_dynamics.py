@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import json
 
+import numpy as np
+
 import pytest
 from conftest import assert_user_error, run_cli
 
@@ -23,15 +25,27 @@ def test_json_has_the_issue_keys_and_agrees_with_its_limits(capsys):
     data = _json(capsys, "-d", "iros2019", "--payload", "1", "--duration", "2")
     assert KEYS <= set(data)
     assert data["duration_s"] == pytest.approx(2.0)
-    limits = data["limits"]
-    over = {"current_limit": max(data["peak_current"]) > limits["current_limit"],
-            "max_speed": max(data["peak_speed"]) > limits["max_speed"],
-            "peak_torque": max(data["peak_torque"]) > limits["peak_torque"],
-            "continuous_torque": max(data["rms_torque"]) > limits["continuous_torque"]}
-    assert set(data["exceeded"]) == {k for k, v in over.items() if v}
-    # the prototype with 1 kg in 2 s, under the stated motor data: the current limit breaks
-    assert "current_limit" in data["exceeded"]
+    # at rest at the start (the minimum-jerk profile starts with zero acceleration) the
+    # torque is the statics' holding torque with the payload's weight at the tip pin, and the
+    # motors drive: i = tau / (k_t N eta), by hand from the preset's motor data
+    from mera import resolve_design
+    from mera.statics import motor_torques
+
+    d = resolve_design("iros2019")
+    q0 = np.radians([data["series"]["q1_deg"][0], data["series"]["q2_deg"][0]])
+    hold = motor_torques(d, q0[0], q0[1], (0.0, -9.80665))
+    np.testing.assert_allclose(data["series"]["torque"][0], hold, rtol=1e-9)
+    np.testing.assert_allclose(data["series"]["current"][0], hold / (0.04 * 100 * 0.75),
+                               rtol=1e-9)  # 6.33 A
+    # the first sample over 7.33 A is the verdict's crossing; the speeds stay below
+    # 2.0944 rad/s, which the profile's peak 1.875 |dq| / T = 1.227 rad/s shows by hand
+    current = np.abs(np.array(data["series"]["current"]))
+    first = np.argmax((current > 7.33).any(axis=1))
+    assert data["first_exceeded"]["time_s"] == pytest.approx(data["series"]["time_s"][first])
     assert data["verdict"].startswith("current_limit exceeded")
+    # each motor travels 75 deg (the base angle 170 -> 20 deg, shared)
+    assert max(data["peak_speed"]) == pytest.approx(1.875 * np.radians(75) / 2, rel=1e-6)
+    assert data["exceeded"] == ["current_limit"]
     assert len(data["series"]["time_s"]) == len(data["series"]["torque"])
 
 

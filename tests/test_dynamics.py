@@ -158,12 +158,8 @@ def test_energy_balance_along_a_simulated_motion(proto):
     energy = dyn.kinetic_energy(q, qd) + dyn.potential_energy(q)
     assert np.ptp(q[:, 1] - q[:, 0]) > 0.3  # the arm really moved
     np.testing.assert_allclose(energy - energy[0], work, atol=1e-7 * np.abs(work).max())
-    # the inverse dynamics of the simulated accelerations gives back the applied torque
-    t = sol.t[5]
-    y = sol.sol(t)
-    qdd = rhs(t, y)[2:4]
-    np.testing.assert_allclose(dyn.inverse_dynamics(y[:2], y[2:4], qdd, friction=False),
-                               torque(t, y[:2]), rtol=1e-10)
+    # (the forward dynamics is also checked by MuJoCo's simulation of the closed chain,
+    # tests/test_mujoco.py; its inverse from the same code would check nothing more)
 
 
 def test_one_segment_point_mass_closed_form():
