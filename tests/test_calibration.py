@@ -358,14 +358,14 @@ def coverage(sets: int, model: str, seed: int = 2015):
 
 
 def test_interval_coverage_paper():
-    # measured 96.0 % (250 intervals, ~10 s)
+    # measured 96.0 % (250 intervals, ~3.5 s)
     share = coverage(50, "paper")
     print(f"paper: coverage of the 95 % intervals over 50 data sets (5 parameters): {share:.1%}")
     assert 0.90 <= share <= 0.99
 
 
 def test_interval_coverage_nonlinear():
-    """15 data sets, 75 intervals (~25 s; the 50 of the paper variant took 80 s here).
+    """15 data sets, 75 intervals (14 s in the full suite; 50 sets took 80 s).
     The band: were the intervals exact 95 % ones, the misses would be Binomial(75, 0.05)
     (mean 3.75; treating the 5 intervals of a set as independent), and P(misses > 9) =
     0.41 %: so at most 9 misses (share >= 66/75 = 88 %) fails a correct fit once in 240
