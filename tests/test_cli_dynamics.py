@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import json
 
+import numpy as np
+
 import pytest
 from conftest import assert_user_error, run_cli
 
@@ -23,15 +25,27 @@ def test_json_has_the_issue_keys_and_agrees_with_its_limits(capsys):
     data = _json(capsys, "-d", "iros2019", "--payload", "1", "--duration", "2")
     assert KEYS <= set(data)
     assert data["duration_s"] == pytest.approx(2.0)
-    limits = data["limits"]
-    over = {"current_limit": max(data["peak_current"]) > limits["current_limit"],
-            "max_speed": max(data["peak_speed"]) > limits["max_speed"],
-            "peak_torque": max(data["peak_torque"]) > limits["peak_torque"],
-            "continuous_torque": max(data["rms_torque"]) > limits["continuous_torque"]}
-    assert set(data["exceeded"]) == {k for k, v in over.items() if v}
-    # the prototype with 1 kg in 2 s, under the stated motor data: the current limit breaks
-    assert "current_limit" in data["exceeded"]
+    # at rest at the start (the minimum-jerk profile starts with zero acceleration) the
+    # torque is the statics' holding torque with the payload's weight at the tip pin, and the
+    # motors drive: i = tau / (k_t N eta), by hand from the preset's motor data
+    from mera import resolve_design
+    from mera.statics import motor_torques
+
+    d = resolve_design("iros2019")
+    q0 = np.radians([data["series"]["q1_deg"][0], data["series"]["q2_deg"][0]])
+    hold = motor_torques(d, q0[0], q0[1], (0.0, -9.80665))
+    np.testing.assert_allclose(data["series"]["torque"][0], hold, rtol=1e-9)
+    np.testing.assert_allclose(data["series"]["current"][0], hold / (0.04 * 100 * 0.75),
+                               rtol=1e-9)  # 6.33 A
+    # the first sample over 7.33 A is the verdict's crossing; the speeds stay below
+    # 2.0944 rad/s, which the profile's peak 1.875 |dq| / T = 1.227 rad/s shows by hand
+    current = np.abs(np.array(data["series"]["current"]))
+    first = np.argmax((current > 7.33).any(axis=1))
+    assert data["first_exceeded"]["time_s"] == pytest.approx(data["series"]["time_s"][first])
     assert data["verdict"].startswith("current_limit exceeded")
+    # each motor travels 75 deg (the base angle 170 -> 20 deg, shared)
+    assert max(data["peak_speed"]) == pytest.approx(1.875 * np.radians(75) / 2, rel=1e-6)
+    assert data["exceeded"] == ["current_limit"]
     assert len(data["series"]["time_s"]) == len(data["series"]["torque"])
 
 
@@ -68,6 +82,7 @@ def test_text_output_and_plot(capsys, tmp_path):
 
 @pytest.mark.parametrize("argv", [
     ("--duration", "0"),
+    ("--duration", "0.001"),  # below the 10 ms the profile is meant for
     ("--duration", "-1"),
     ("--duration", "nan"),
     ("--duration", "2", "--timing", "optimal"),
@@ -83,7 +98,34 @@ def test_user_mistakes_are_one_error_line(capsys, argv):
 def test_unwritable_plot_path_is_an_error_and_leaves_nothing(capsys, tmp_path):
     blocker = tmp_path / "file"
     blocker.write_text("x")
+    for target in (blocker / "fig.png", blocker / "sub" / "fig.png"):
+        line = assert_user_error(*run_cli(capsys, "dynamics", "-d", "iros2019", "--plot",
+                                          str(target)))
+        assert f"{blocker} is not a directory" in line, line
+    (tmp_path / "d.png").mkdir()
     line = assert_user_error(*run_cli(capsys, "dynamics", "-d", "iros2019", "--plot",
-                                      str(blocker / "fig.png")))
-    assert "fig.png" in line
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["file"]
+                                      str(tmp_path / "d.png")))
+    assert "is a directory" in line
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["d.png", "file"]
+
+
+def test_a_design_that_forbids_upright_runs_inside_its_limits_or_is_refused(capsys, tmp_path):
+    """max_tilt_deg = 80: the extension runs at tilt 80 deg and says so; min_tilt_deg = 95:
+    the tilt motion has no room and is refused before any work."""
+    from mera import resolve_design
+
+    path = tmp_path / "d.toml"
+    path.write_text(resolve_design("iros2019").with_changes(
+        limits={"max_tilt_deg": 80.0}).to_toml())
+    data = _json(capsys, "-d", str(path), "--motion", "extend")
+    tilts = [(data["start_deg"][0] + data["start_deg"][1]) / 2,
+             (data["end_deg"][0] + data["end_deg"][1]) / 2]
+    assert tilts == pytest.approx([80.0, 80.0])
+    q1, q2 = data["series"]["q1_deg"], data["series"]["q2_deg"]
+    assert max((a + b) / 2 for a, b in zip(q1, q2)) <= 80.0 + 1e-9
+    code, out, _ = run_cli(capsys, "dynamics", "-d", str(path), "--motion", "extend")
+    assert code == 0 and "at tilt 80 deg" in out
+    path.write_text(resolve_design("iros2019").with_changes(
+        limits={"min_tilt_deg": 95.0}).to_toml())
+    line = assert_user_error(*run_cli(capsys, "dynamics", "-d", str(path), "--motion", "tilt"))
+    assert "min_tilt_deg" in line
