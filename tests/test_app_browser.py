@@ -217,3 +217,39 @@ def test_arm_tab_takes_the_designers_design_as_layer_1(page):
     # unticked, the arm's own layer 1 plans again
     page.uncheck("#in-arm-layer1 input[type=checkbox]")
     page.wait_for_function("document.querySelector('#arm-layer1-note').innerText === ''")
+
+
+def test_a_callback_forged_in_the_page_is_refused(page, server):
+    """A script in the page posts the arm tab's target callback with a server path as the
+    layer-1 design (issue 12): the answer is an input error, the path is never opened."""
+    import json
+
+    from mera.design import resolve_design
+    from test_app_support import callback_body
+
+    deps = json.loads(get(server.url + "_dash-dependencies")[1])
+    body = callback_body(deps, "arm-solutions", {
+        "in-tx.value": "1", "in-ty.value": "0", "in-tz.value": "1.5",
+        "in-approach.value": "any", "arm-layer1.data": "/etc/passwd"})
+    answer = page.evaluate("""async (body) => {
+        const r = await fetch('/_dash-update-component', {method: 'POST',
+            headers: {'Content-Type': 'application/json'}, body: JSON.stringify(body)});
+        return {status: r.status, text: await r.text()};
+    }""", body)
+    assert answer["status"] == 200, answer
+    message = json.loads(answer["text"])["response"]["err-target"]["children"]
+    assert "a path or a preset name is not accepted" in message, message
+    assert "root:" not in answer["text"]
+    # a forged NaN load from the page: an input error, not a verdict
+    body = callback_body(deps, "fig-torque", {
+        "design.data": resolve_design("iros2019").to_dict(), "load.data": [0, 0]})
+    text = json.dumps(body).replace('"value": [0, 0]', '"value": [NaN, 0]')
+    answer = page.evaluate("""async (text) => {
+        const r = await fetch('/_dash-update-component', {method: 'POST',
+            headers: {'Content-Type': 'application/json'}, body: text});
+        return {status: r.status, text: await r.text()};
+    }""", text)
+    assert answer["status"] == 200, answer
+    verdict = json.loads(answer["text"])["response"]["verdict"]
+    assert verdict["data-verdict"] == "error" and "finite" in json.dumps(verdict)
+    assert server.proc.poll() is None

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Annotated, Optional
+from typing import Annotated, List, Optional
 
 import typer
 
@@ -20,6 +20,9 @@ def app_cmd(
     scene: Annotated[Optional[str], typer.Option("--scene", help="Arm scene TOML for the arm "
                                                   "tab (default: the pipe-inspection example).")]
     = None,
+    allow_host: Annotated[Optional[List[str]], typer.Option(
+        "--allow-host", help="A further host name the page may be reached by (repeatable; "
+        "by default only loopback names and the --host address are answered).")] = None,
 ) -> None:
     """Start the local web page: scissor designer and MERA arm. Prints its address; Ctrl-C
     stops it."""
@@ -28,4 +31,4 @@ def app_cmd(
 
     if not 0 <= port <= 65535:
         raise MeraError("--port: must be between 0 and 65535")
-    serve(create_app(design, scene), host, port)
+    serve(create_app(design, scene), host, port, allow_hosts=tuple(allow_host or ()))

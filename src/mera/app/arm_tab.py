@@ -22,6 +22,8 @@ from dash import Input, Output, State, ctx, dcc, html, no_update
 from dash.exceptions import PreventUpdate
 
 from ..errors import MeraError
+from .guard import (design_of, index_of, joints_of, number_of, plan_of, point_of,
+                    solutions_of)
 from ..arm.plotting import cylinder_section
 from ..kinematics import link_polylines
 
@@ -30,6 +32,10 @@ log = logging.getLogger("mera.app")
 PLAN_TIME = 5.0  # s per planner attempt
 PLAN_ATTEMPTS = 2
 MAX_FRAMES = 60
+#: IK solutions listed (and accepted back from the page).
+SOLUTIONS = 5
+#: Largest tool path a page may send back for the playback (points).
+MAX_PATH = 5_000
 FRAME_MS = 100  # playback interval
 APPROACHES = ("down", "up", "horizontal", "any")
 LAYER_COLORS = ("#1f77b4", "#ff7f0e")
@@ -313,13 +319,18 @@ def _solutions_table(sol) -> html.Table:
 
 def arm_with_layer1(arm, layer1: dict | None):
     """``arm`` with its layer-1 scissor replaced by the design dict ``layer1`` (None: as it
-    is); raises MeraError (DesignError) naming the problem."""
-    if not layer1:
+    is); raises MeraError (DesignError) naming the problem.
+
+    ``layer1`` comes from the page: it must be a table of design keys, validated here
+    (:func:`mera.app.guard.design_of`) and handed to the arm as a design object, so that no
+    string a page sends is ever taken for a preset name or a file to read."""
+    if layer1 is None:
         return arm
     from ..arm.design import arm_from_dict
 
+    design = design_of(layer1, "layer 1")
     data = arm.to_dict()
-    data["layer1"] = {**data["layer1"], "design": layer1}
+    data["layer1"] = {**data["layer1"], "design": design}
     return arm_from_dict(data, source="arm with the designer's layer 1")
 
 
@@ -332,9 +343,7 @@ def register(app, context) -> None:
     def current(layer1):
         """(arm, stowed posture) of a request: the scene's arm, or it with the designer's
         design as layer 1."""
-        import json
-
-        key = json.dumps(layer1, sort_keys=True)
+        key = None if layer1 is None else design_of(layer1, "layer 1").to_toml()
         if key not in arms:
             if len(arms) > 8:
                 arms.clear()
@@ -347,9 +356,13 @@ def register(app, context) -> None:
         Input("in-arm-layer1", "value"), Input("design", "data"),
     )
     def on_layer1(choice, design):
-        if "designer" not in (choice or []) or not design:
+        if not isinstance(choice, list) or "designer" not in choice or not design:
             return None, ""
-        return design, f"layer 1 is the designer's {design.get('name', 'design')}"
+        try:
+            d = design_of(design, "layer 1")
+        except MeraError as err:
+            return None, f"layer 1 stays the arm's own: {err}"
+        return d.to_dict(), f"layer 1 is the designer's {d.name}"
 
     @app.callback(
         Output("arm-solutions", "data"), Output("in-solution", "options"),
@@ -365,8 +378,11 @@ def register(app, context) -> None:
         try:
             arm, start = current(layer1)
             t = _target(tx, ty, tz)
+            approach = approach or "any"
+            if not isinstance(approach, str) or approach not in APPROACHES:
+                raise MeraError(f"approach: one of {', '.join(APPROACHES)}")
             with compute.slot():
-                sol = solve_arm_ik(arm, t, approach or "any", sc, count=5, start=start)
+                sol = solve_arm_ik(arm, t, approach, sc, count=SOLUTIONS, start=start)
         except MeraError as err:
             return None, [], None, "", f"no solution: {err}"
         except Exception as err:  # noqa: BLE001  (never crash the server)
@@ -386,8 +402,10 @@ def register(app, context) -> None:
         try:
             arm, start = current(layer1)
             point = click["points"][0]
-            r, z = float(point["x"]), float(point["y"])
-            w = click_to_world(arm, sc, shown or start, r, z)
+            r, z = number_of(point["x"], "click"), number_of(point["y"], "click")
+            shown = start if shown is None else joints_of(shown, "posture shown")
+            w = click_to_world(arm, sc, shown, r, z)
+            point_of(w.tolist(), "click")
         except (KeyError, IndexError, TypeError, ValueError, MeraError):
             raise PreventUpdate from None
         return f"{w[0]:.3f}", f"{w[1]:.3f}", f"{w[2]:.3f}"
@@ -408,11 +426,16 @@ def register(app, context) -> None:
             raise PreventUpdate
         if not solutions or index is None:
             return no_update, True, 0, "", "pick a reachable target first"
+        try:
+            solutions = solutions_of(solutions, SOLUTIONS)
+            index = index_of(index, len(solutions["joints"]))
+            arm, start = current(layer1)
+        except MeraError as err:
+            return None, True, 0, "", f"no motion: {err}"
         if not _plan_lock.acquire(blocking=False):
             return no_update, no_update, no_update, "", "busy: another motion is being planned"
         try:
-            arm, start = current(layer1)
-            goal = np.asarray(solutions["joints"][int(index)], dtype=float)
+            goal = solutions["joints"][index]
             plan = plan_motion(arm, sc, start, goal, time_limit=PLAN_TIME,
                                attempts=PLAN_ATTEMPTS)
             traj = time_parametrize(arm, plan.waypoints)
@@ -431,7 +454,8 @@ def register(app, context) -> None:
 
         tool = arm_fk(arm, traj.joints, sc.pose).tool
         data = {"time": times.tolist(), "joints": traj.joints[idx].tolist(),
-                "tool_path": tool.tolist(), "duration": T, "target": solutions["target"],
+                "tool_path": tool[:: max(1, -(-len(tool) // MAX_PATH))].tolist(),
+                "duration": T, "target": solutions["target"].tolist(),
                 "speed": step / (FRAME_MS / 1000)}
         status = (f"collision-free motion from stowed to solution #{int(index) + 1}: "
                   f"{T:.2f} s, {len(plan.waypoints)} waypoints, {len(plan.checked)} postures "
@@ -463,20 +487,23 @@ def register(app, context) -> None:
     def on_frame(n, index, solutions, plan, disabled, layer1):
         try:
             arm, start = current(layer1)
+            solutions = solutions_of(solutions, SOLUTIONS) if solutions else None
             target = solutions["target"] if solutions else None
             trigger = ctx.triggered_id
             if trigger == "arm-interval" and plan and not disabled:
-                i = min(int(n or 0), len(plan["joints"]) - 1)
+                plan = plan_of(plan, MAX_FRAMES + 1, MAX_PATH)
+                n = 0 if n is None else index_of(n, 2**31, "frame")
+                i = min(n, len(plan["joints"]) - 1)
                 q = plan["joints"][i]
                 done = i >= len(plan["joints"]) - 1
                 note = (f"t = {plan['time'][i]:.2f} s of {plan['duration']:.2f} s"
                         + (f" (played ×{plan['speed']:.1f})" if plan["speed"] > 1.01 else ""))
                 fig = side_view(arm, sc, q, plan["target"], plan["tool_path"], note)
-                return fig, q, ("motion played" if done else "playing: " + note), done
+                return fig, q.tolist(), ("motion played" if done else "playing: " + note), done
             if solutions and index is not None:
-                q = solutions["joints"][int(index)]
+                q = solutions["joints"][index_of(index, len(solutions["joints"]))]
                 fig = side_view(arm, sc, q, target, note=f"IK solution #{int(index) + 1}")
-                return fig, q, "", no_update
+                return fig, q.tolist(), "", no_update
             fig = side_view(arm, sc, start, target, note="stowed")
             return fig, start.tolist(), "", no_update
         except (MeraError, KeyError, IndexError, TypeError, ValueError) as err:

@@ -17,10 +17,10 @@ from typing import Any
 from dash import Input, Output, State, html, no_update
 from dash.exceptions import PreventUpdate
 
-from ..design import design_from_dict
 from ..errors import MeraError
 from ..search import TUBES, tube_section
 from . import compute
+from .guard import design_of, load_of
 from .figures import (empty_figure, margins_figure, mechanism_figure, torque_figure,
                       verdict_words)
 from .form import (CUSTOM_AI, ERROR_IDS, FIELD_BY_ID, FIELDS, TUBE_DIMS, design_from_form,
@@ -50,9 +50,11 @@ def register(app) -> None:
     def on_upload(contents, filename, loaded):
         if not contents:
             raise PreventUpdate
-        name = str(filename or "uploaded file")
+        name = (filename if isinstance(filename, str) and filename else "uploaded file")[:200]
         try:
-            _, _, payload = str(contents).partition(",")
+            if not isinstance(contents, str):
+                raise MeraError(f"{name}: expected the file's contents")
+            _, _, payload = contents.partition(",")
             if len(payload) > MAX_UPLOAD * 4 // 3 + 8:
                 raise MeraError(f"{name}: larger than {MAX_UPLOAD // 1024} kB")
             try:
@@ -63,15 +65,14 @@ def register(app) -> None:
                 data = tomllib.loads(text)
             except tomllib.TOMLDecodeError as err:
                 raise MeraError(f"{name}: not valid TOML: {err}") from None
-            design = design_from_dict(data, source=name)
-            if design.n > compute_max_segments():
-                raise MeraError(f"{name}: scissor.segments: {design.n} is more than the app's "
-                                f"{compute_max_segments()} (use the mera CLI)")
+            design = design_of(data, source=name)
         except MeraError as err:
             return no_update, "", f"not loaded: {err}"
         except Exception as err:  # noqa: BLE001  (never crash the server)
             return no_update, "", _internal(err)
-        nonce = int((loaded or {}).get("nonce", 0)) + 1
+        nonce = loaded.get("nonce") if isinstance(loaded, dict) else 0
+        nonce = (nonce if isinstance(nonce, int) and not isinstance(nonce, bool)
+                 and 0 <= nonce < 2**31 else 0) + 1
         return ({"design": design.to_dict(), "source": name, "nonce": nonce},
                 f"loaded {design.name} from {name}", "")
 
@@ -83,7 +84,7 @@ def register(app) -> None:
     )
     def on_loaded(loaded):
         try:
-            design = design_from_dict(loaded["design"], source=loaded.get("source", "design"))
+            design = design_of(loaded["design"])
         except (MeraError, KeyError, TypeError):
             raise PreventUpdate from None
         values = form_values(design)
@@ -96,6 +97,7 @@ def register(app) -> None:
         Input("in-section_kind", "value"),
     )
     def on_section_kind(kind):
+        kind = kind if isinstance(kind, str) else None
         tube = {"display": "block" if kind != CUSTOM_AI else "none"}
         ai = {"display": "block" if kind == CUSTOM_AI else "none"}
         locked = kind in TUBES
@@ -106,7 +108,7 @@ def register(app) -> None:
         Input("in-section_kind", "value"), prevent_initial_call=True,
     )
     def fill_tube(kind):
-        if kind not in TUBES:
+        if not isinstance(kind, str) or kind not in TUBES:
             raise PreventUpdate
         dims = tube_section(kind)
         return tuple(show(dims[k], FIELD_BY_ID[k].shift) for k in TUBE_DIMS)
@@ -121,10 +123,15 @@ def register(app) -> None:
     )
     def on_form(*args):
         *field_values, kind, loaded = args
+        kind = kind if isinstance(kind, str) else "(not a name)"
         values = dict(zip(FIELD_IDS, field_values)) | {"section_kind": kind}
         errors: dict[str, str] = {}
         try:
-            design, errors = design_from_form(loaded["design"], values)
+            base = design_of(loaded["design"] if isinstance(loaded, dict) else None,
+                             "loaded design")
+            design, errors = design_from_form(base.to_dict(), values)
+        except MeraError as err:
+            design, errors = None, {"name": str(err)}
         except Exception as err:  # noqa: BLE001
             design, errors = None, {"name": _internal(err)}
         messages = [errors.get(fid, "") for fid in ERROR_IDS]
@@ -172,7 +179,7 @@ def register(app) -> None:
         from ..kinematics import tilt_and_length
 
         try:
-            design = design_from_dict(design_data)
+            design = design_of(design_data)
             other = "angles" if mode == "tilt" else "tilt"
             a, b = parse_posture(design, other, q1, q2, tilt, length)
         except (MeraError, TypeError):
@@ -191,7 +198,8 @@ def register(app) -> None:
     def on_extension(design_data, load):
         start = time.perf_counter()
         try:
-            design = design_from_dict(design_data)
+            design = design_of(design_data)
+            load = load_of(load)
             ext = compute.extension(design, load)
             verdict, headline, text, colour = verdict_words(design, ext, load)
             torque = torque_figure(design, ext, load)
@@ -223,7 +231,8 @@ def register(app) -> None:
     )
     def on_posture(design_data, load, mode, q1, q2, tilt, length, model, exaggeration):
         try:
-            design = design_from_dict(design_data)
+            design = design_of(design_data)
+            load = load_of(load)
             try:
                 a, b = parse_posture(design, mode, q1, q2, tilt, length)
             except MeraError as err:
@@ -234,7 +243,7 @@ def register(app) -> None:
                     factor = float(exaggeration)
                     if not (math.isfinite(factor) and 0 < factor <= 1e6):
                         raise ValueError
-                except ValueError:
+                except (TypeError, ValueError):
                     factor, err_ex = None, "exaggeration: a number in (0, 1e6], or empty (auto)"
             result = compute.posture(design, a, b, load, model)
             from .figures import auto_exaggeration
@@ -260,18 +269,12 @@ def register(app) -> None:
         if stale:
             return no_update, "fix the values marked in red first: they are not in the design yet"
         try:
-            design = design_from_dict(design_data)
+            design = design_of(design_data)
         except MeraError as err:
             return no_update, str(err)
         safe = "".join(c if c.isalnum() or c in "-_." else "_" for c in design.name) or "design"
         return {"content": design.to_toml(), "filename": f"{safe}.toml",
                 "type": "application/toml"}, ""
-
-
-def compute_max_segments() -> int:
-    from .form import MAX_SEGMENTS
-
-    return MAX_SEGMENTS
 
 
 def _readout(design, result, q1: float, q2: float) -> Any:

@@ -3,6 +3,16 @@
 The server is werkzeug's threaded WSGI server (the one Flask and Dash run on), started
 without Flask's development banner; :func:`serve` prints the address, serves until Ctrl-C
 and then closes the socket cleanly.
+
+Every request is checked before Dash sees it (:func:`_check_request`):
+
+* its ``Host`` header must name this server: a loopback name (``localhost``, ``127.0.0.1``,
+  ``[::1]``) unless ``--host`` (and ``--allow-host``) say otherwise, so that a page of another
+  site cannot reach the app through DNS rebinding (answer 400);
+* a path with a ``..`` segment, or a file Dash does not serve, is answered 404;
+* a body larger than :data:`MAX_REQUEST` is refused (413).
+
+What a callback accepts is checked by :mod:`mera.app.guard` (docs/limits.md).
 """
 
 from __future__ import annotations
@@ -36,6 +46,8 @@ def create_app(design: str | ScissorDesign = "iros2019", scene: str | None = Non
                suppress_callback_exceptions=False,
                index_string=INDEX)
     app.server.config["MAX_CONTENT_LENGTH"] = MAX_REQUEST
+    app.server.config["MERA_ALLOWED_HOSTS"] = allowed_hosts("127.0.0.1")
+    _check_requests(app.server)
     context = arm_tab.load_context(scene, strict=scene is not None)
     app.layout = page(d, arm_tab.layout(context))
     callbacks.register(app)
@@ -61,6 +73,9 @@ def _warm(compute, design) -> None:
 
 
 def is_loopback(host: str) -> bool:
+    host = host.strip().lower().rstrip(".")
+    if host.startswith("[") and host.endswith("]"):
+        host = host[1:-1]
     if host == "localhost":
         return True
     try:
@@ -69,13 +84,81 @@ def is_loopback(host: str) -> bool:
         return False
 
 
-def make_server(app, host: str = "127.0.0.1", port: int = 8050):
+#: Addresses that listen on every interface.
+WILDCARDS = ("", "0.0.0.0", "::", "[::]")
+
+
+def _own_names() -> set[str]:
+    """This machine's host names and addresses (for a server on every interface)."""
+    import socket
+
+    names = {socket.gethostname(), socket.getfqdn()}
+    for name in list(names):
+        try:
+            names |= {info[4][0] for info in socket.getaddrinfo(name, None)}
+        except (OSError, UnicodeError):
+            pass
+    return {n.lower() for n in names if n}
+
+
+def allowed_hosts(host: str, extra: tuple[str, ...] = ()) -> frozenset[str]:
+    """Host names the server answers besides the loopback ones: the ``--host`` address (for a
+    server on every interface, this machine's names and addresses) and ``extra``."""
+    names = {h.strip().lower().rstrip(".").strip("[]") for h in extra if h.strip()}
+    host = host.strip().lower()
+    if host in WILDCARDS:
+        names |= _own_names()
+    elif not is_loopback(host):
+        names.add(host.strip("[]"))
+    return frozenset(names)
+
+
+def host_name(header: str) -> str:
+    """The host name of a ``Host`` header (no port, no brackets, lower case)."""
+    header = header.strip().lower()
+    if header.startswith("["):
+        return header[1:header.find("]")] if "]" in header else header
+    if header.count(":") == 1:
+        header = header.split(":", 1)[0]
+    return header.rstrip(".")
+
+
+def host_allowed(header: str, allowed: frozenset[str]) -> bool:
+    name = host_name(header)
+    return bool(name) and (is_loopback(name) or name in allowed)
+
+
+def _check_requests(server) -> None:
+    """Attach the request checks of the module notes to the Flask server."""
+    from flask import request
+    from dash.exceptions import DependencyException
+
+    @server.before_request
+    def _check_request():
+        if not host_allowed(request.host or "", server.config["MERA_ALLOWED_HOSTS"]):
+            return ("mera app: this server answers only requests addressed to it (Host "
+                    "header not allowed); see docs/limits.md\n", 400,
+                    {"Content-Type": "text/plain; charset=utf-8"})
+        if ".." in request.path.split("/") or "\\" in request.path:
+            return "not found\n", 404, {"Content-Type": "text/plain; charset=utf-8"}
+        return None
+
+    server.register_error_handler(
+        DependencyException,
+        lambda err: ("not found\n", 404, {"Content-Type": "text/plain; charset=utf-8"}))
+
+
+def make_server(app, host: str = "127.0.0.1", port: int = 8050,
+                allow_hosts: tuple[str, ...] = ()):
     """A threaded WSGI server for the app, bound now (``port`` 0: a free port).
 
     The socket is bound here, so that a port in use is one ``MeraError`` line rather than
-    werkzeug's own messages and exit.
+    werkzeug's own messages and exit. Requests are answered only when their ``Host`` header
+    is a loopback name, ``host`` itself or one of ``allow_hosts``.
     """
     import socket
+
+    app.server.config["MERA_ALLOWED_HOSTS"] = allowed_hosts(host, allow_hosts)
 
     from werkzeug.serving import make_server as _make
 
@@ -103,10 +186,11 @@ def make_server(app, host: str = "127.0.0.1", port: int = 8050):
     return server
 
 
-def serve(app, host: str = "127.0.0.1", port: int = 8050, out: TextIO | None = None) -> None:
+def serve(app, host: str = "127.0.0.1", port: int = 8050, out: TextIO | None = None,
+          allow_hosts: tuple[str, ...] = ()) -> None:
     """Serve until Ctrl-C (then return normally)."""
     out = out or sys.stdout
-    server = make_server(app, host, port)
+    server = make_server(app, host, port, allow_hosts)
     url_host = f"[{host}]" if ":" in host else host
     address = f"http://{url_host}:{server.socket.getsockname()[1]}/"
     if is_loopback(host):
