@@ -141,7 +141,7 @@ def test_analyze_writes_figures_and_summary(capsys, tmp_path):
     assert code == 0, err
     names = {p.name for p in out.iterdir()}
     assert names == {"mechanism.png", "mechanism.svg", "torque_curve.png", "torque_curve.svg",
-                     "summary.json"}
+                     "summary.json", ".mera-output"}  # the marker of mera's output (issue 12)
     assert (out / "mechanism.png").read_bytes()[:8] == PNG_MAGIC
     assert (out / "torque_curve.png").read_bytes()[:8] == PNG_MAGIC
     assert b"<svg" in (out / "mechanism.svg").read_bytes()[:2000]

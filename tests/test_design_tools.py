@@ -436,6 +436,7 @@ def test_report_interrupted_while_writing_keeps_old_report(proto, tmp_path, monk
     out = tmp_path / "out"
     out.mkdir()
     (out / "report.html").write_text("old report")
+    (out / ".mera-output").write_text("")  # an earlier mera report (issue 12: the marker)
     real = mera.plotting.save_figure
     calls = []
 
@@ -449,7 +450,7 @@ def test_report_interrupted_while_writing_keeps_old_report(proto, tmp_path, monk
     with pytest.raises(KeyboardInterrupt):
         build_report(_small(proto), out, sweep_spec=TINY)
     assert len(calls) == 3
-    assert [p.name for p in out.iterdir()] == ["report.html"]
+    assert sorted(p.name for p in out.iterdir()) == [".mera-output", "report.html"]
     assert (out / "report.html").read_text() == "old report"
     assert [p.name for p in tmp_path.iterdir()] == ["out"]
 

@@ -356,8 +356,12 @@ def deform(
 
 
 def _check_figure_path(path: Path | None) -> None:
+    from .output import check_file_target
+
     if path is not None and path.suffix.lower() not in (".png", ".svg", ".pdf"):
         raise MeraError(f"--plot: {path} must end in .png, .svg or .pdf")
+    if path is not None:
+        check_file_target(path)  # before the work, not after it
 
 
 # ---- torque curve ---------------------------------------------------------------------------
@@ -582,6 +586,10 @@ def analyze(
 
     d = resolve_design(design)
     w = _load(load)
+    if out is not None:
+        from .output import check_directory_target
+
+        check_directory_target(out)
     summary = summarize(d, w)
     if out is not None:
         from .analysis import write_figures
@@ -608,8 +616,51 @@ def _is_click_error(err: BaseException) -> bool:
     return hasattr(err, "format_message") and hasattr(err, "exit_code")
 
 
+def _on_signal(signum, frame) -> None:
+    """SIGINT/SIGTERM: raise :class:`~mera.errors.Interrupted` where the program is, so that
+    every ``finally`` (the atomic writers' scratch files) runs; a second signal during that
+    cleanup is ignored."""
+    import signal
+
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, signal.SIG_IGN)
+    from .errors import Interrupted
+
+    raise Interrupted(signum)
+
+
+def _signal_handlers():
+    """Install :func:`_on_signal` for SIGINT and SIGTERM (main thread only); returns the
+    previous handlers, to restore."""
+    import signal
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        return {}
+    return {sig: signal.signal(sig, _on_signal) for sig in (signal.SIGINT, signal.SIGTERM)}
+
+
 def main(argv: list[str] | None = None) -> None:
-    """Entry point: run the app, turning user mistakes into one ``error:`` line, exit 2."""
+    """Entry point: run the app, turning user mistakes into one ``error:`` line, exit 2;
+    SIGINT and SIGTERM into ``error: interrupted`` / ``error: terminated``, exit 130 / 143,
+    after every scratch file is removed."""
+    import signal
+
+    from .errors import Interrupted
+
+    previous = _signal_handlers()
+    try:
+        _main(argv)
+    except Interrupted as err:
+        name = "interrupted" if err.signum == signal.SIGINT else "terminated (SIGTERM)"
+        typer.echo(f"error: {name}", err=True)
+        sys.exit(128 + err.signum)
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+
+
+def _main(argv: list[str] | None) -> None:
     import warnings
 
     try:

@@ -322,6 +322,10 @@ def plan_cmd(scene: Annotated[Path, typer.Option("--scene", help="Scene TOML fil
 
     if animate is not None and animate.suffix.lower() != ".gif":
         raise MeraError(f"--animate: {animate} must end in .gif")
+    if animate is not None:
+        from .output import check_file_target
+
+        check_file_target(animate)
     if not (math.isfinite(time_limit) and time_limit > 0):
         raise MeraError("--time-limit must be positive")
     if lock_check not in LOCK_MODELS:
@@ -386,15 +390,18 @@ def plan_cmd(scene: Annotated[Path, typer.Option("--scene", help="Scene TOML fil
 
 
 @arm_app.command("urdf")
-def urdf_cmd(out: Annotated[Path, typer.Option("--out", help="URDF file to write.")],
+def urdf_cmd(out: Annotated[Path, typer.Option("--out", help="URDF file to write ('-': "
+                                                 "standard output).")],
              arm: ArmOpt = None) -> None:
     """Export a serial equivalent of the arm (table yaw; per layer tilt + extension) as URDF."""
     from .arm.design import resolve_arm
     from .arm.urdf import write_urdf
+    from .output import STDOUT
 
     a = resolve_arm(arm or "mera")
     write_urdf(a, out)
-    typer.echo(f"wrote {out}")
+    if str(out) != STDOUT:
+        typer.echo(f"wrote {out}")
 
 
 @arm_app.command("show")
@@ -408,6 +415,9 @@ def show_cmd(out: Annotated[Path, typer.Option("--out", help="Figure file (.png,
 
     if out.suffix.lower() not in (".png", ".svg", ".pdf"):
         raise MeraError(f"--out: {out} must end in .png, .svg or .pdf")
+    from .output import check_file_target
+
+    check_file_target(out)
     a, sc = _context(arm, scene, vehicle)
     q = parse_joints(joints, a) if joints else np.array([a.stowed_joints[k] for k in JOINT_NAMES])
     target = None if sc.target is None else sc.target.point

@@ -13,7 +13,7 @@ import typer
 from .cli import (ClearanceOpt, DesignOpt, JsonOpt, LoadOpt, _clearance, _load, app)
 from .design import resolve_design
 from .errors import MeraError
-from .output import dumps, table, write_text_atomic
+from .output import STDOUT, check_directory_target, check_file_target, dumps, table, write_text_atomic
 from .units import parse_quantity
 
 
@@ -72,7 +72,7 @@ def sweep(
     points: Annotated[int, typer.Option("--points", help="Postures per extension path.")] = 11,
     reserve: Annotated[float, typer.Option("--reserve", help="Torque reserve fraction.")] = 0.0,
     plot_dir: Annotated[Optional[Path], typer.Option("--plot-dir", help="Write the heat maps here.")] = None,
-    csv: Annotated[Optional[Path], typer.Option("--csv", help="Write the table as CSV.")] = None,
+    csv: Annotated[Optional[Path], typer.Option("--csv", help="Write the table as CSV ('-': to standard output, instead of the table).")] = None,
     scheduler: SchedulerOpt = None,
     json_out: JsonOpt = False,
 ) -> None:
@@ -88,10 +88,12 @@ def sweep(
     )
     if not 2 <= points <= 5000:
         raise MeraError("--points: need 2 to 5000 postures")
-    if plot_dir is not None and plot_dir.exists() and not plot_dir.is_dir():
-        raise MeraError(f"--plot-dir: {plot_dir} exists and is not a directory")
-    if csv is not None and csv.is_dir():
-        raise MeraError(f"--csv: {csv} is a directory")
+    if plot_dir is not None:
+        check_directory_target(plot_dir)  # before the sweep, not after it
+    if csv is not None and str(csv) == STDOUT and json_out:
+        raise MeraError("--csv - and --json both write to standard output: choose one")
+    if csv is not None and str(csv) != STDOUT:
+        check_file_target(csv)
     if any(c < 0 for c in spec.clearance) or any(p < 0 for p in spec.payload):
         raise MeraError("--clearances and --payloads must not be negative")
     if not 0 <= reserve < 1:
@@ -105,6 +107,8 @@ def sweep(
         header = list(rows[0])
         lines = [",".join(header)] + [",".join("" if r[h] is None else str(r[h]) for h in header) for r in rows]
         write_text_atomic(csv, "\n".join(lines) + "\n")
+        if str(csv) == STDOUT:
+            return
     if plot_dir is not None:
         from .output import staged_directory
         from .plotting import save_figure, sweep_figure
@@ -171,12 +175,16 @@ def search(
     angles: Annotated[str, typer.Option("--angles", help="Contracted angles (stoppers), deg.")] = "150,155,160,165,170",
     tubes: Annotated[Optional[str], typer.Option("--tubes", help="Tube names from the catalogue, comma separated.")] = None,
     clearance: ClearanceOpt = None,
-    toml: Annotated[Optional[Path], typer.Option("--toml", help="Write the best design as TOML.")] = None,
+    toml: Annotated[Optional[Path], typer.Option("--toml", help="Write the best design as TOML ('-': to standard output, instead of the summary).")] = None,
     json_out: JsonOpt = False,
 ) -> None:
     """The lightest design in the bounds that reaches, carries the payload and extends."""
     from .search import TUBES, Bounds, Requirements, search as run_search
 
+    if toml is not None and str(toml) == STDOUT and json_out:
+        raise MeraError("--toml - and --json both write to standard output: choose one")
+    if toml is not None and str(toml) != STDOUT:
+        check_file_target(toml)
     d = resolve_design(design)
     names = tuple(TUBES) if tubes is None else tuple(t.strip() for t in tubes.split(","))
     unknown = [t for t in names if t not in TUBES]
@@ -203,6 +211,8 @@ def search(
         if best is None:
             raise MeraError("no design in the bounds satisfies the requirements: nothing to write")
         write_text_atomic(toml, best.to_toml())
+        if str(toml) == STDOUT:
+            return
     data = {"best": None if best is None else best.to_dict(), "best_check": result["best_check"],
             "checked": len(result["tried"]), "candidates": result["candidates"],
             "lighter_failures": [t for t in result["tried"] if not t["feasible"]][-5:]}
@@ -252,6 +262,8 @@ def montecarlo(
         posture = tuple(float(v) for v in check_postures(math.radians(q1), math.radians(q2)))
     if out is not None and out.suffix != ".npz":
         raise MeraError(f"--out: {out} must end in .npz")
+    if out is not None:
+        check_file_target(out)
     result = clearance_monte_carlo(d, draws, lo, hi, _load(load), seed, posture=posture,
                                    progress=_progress_wanted(), scheduler=scheduler)
     if out is not None:
@@ -289,8 +301,7 @@ def report(
 
     d = resolve_design(design)
     w = _load(load)
-    if out.exists() and not out.is_dir():
-        raise MeraError(f"--out: {out} exists and is not a directory")
+    check_directory_target(out)  # before the analysis, not after it
     page = build_report(d, out, w, _clearance(d, clearance), QUICK_SWEEP if quick else FULL_SWEEP,
                         progress=_progress_wanted(), mapper=_mapper(scheduler))
     typer.echo(f"report written: {page}")

@@ -22,3 +22,14 @@ class PostureError(MeraError):
 
 class ReachError(MeraError):
     """A target outside the reachable set or the design's angle limits."""
+
+
+class Interrupted(BaseException):
+    """SIGINT or SIGTERM arrived (raised by the CLI's signal handler, so that every
+    ``finally`` runs and removes its scratch files). A BaseException, like KeyboardInterrupt,
+    so that no ``except Exception`` swallows it; not a KeyboardInterrupt, which typer turns
+    into a silent exit. ``signum`` is the signal's number."""
+
+    def __init__(self, signum: int):
+        super().__init__(signum)
+        self.signum = signum

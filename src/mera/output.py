@@ -7,6 +7,8 @@ import json
 import math
 import os
 import shutil
+import stat
+import sys
 import tempfile
 from contextlib import contextmanager
 from pathlib import Path
@@ -57,12 +59,54 @@ def _fmt(value: Any) -> str:
     return str(value)
 
 
+#: Written into every output directory mera fills (report, analyze, sweep --plot-dir): a
+#: later run may write into a non-empty directory only if it holds this file (or, from
+#: before the marker, the files of an earlier report or analysis).
+MARKER = ".mera-output"
+_EARLIER_OUTPUT = ("report.json", "summary.json", "sweep_verdict.png")
+#: The path that means standard output, for the outputs that are text.
+STDOUT = "-"
+
+
+def _refuse(path: Path, code: int, reason: str) -> OSError:
+    return OSError(code, reason, str(path))
+
+
+def check_file_target(path: str | Path) -> None:
+    """Refuse (OSError naming ``path``) an output file target that exists and is not a
+    regular file: a symbolic link (even to a regular file), a directory, a device node, a
+    FIFO or a socket. Renaming a finished file over any of these would replace it."""
+    path = Path(path)
+    try:
+        st = os.lstat(path)
+    except FileNotFoundError:
+        return
+    except OSError as err:
+        raise _refuse(path, err.errno or errno.EIO, err.strerror or str(err)) from None
+    if stat.S_ISLNK(st.st_mode):
+        raise _refuse(path, errno.EEXIST, "is a symbolic link: mera does not replace links "
+                      "(give the path of the file itself)")
+    if stat.S_ISDIR(st.st_mode):
+        raise _refuse(path, errno.EISDIR, "is a directory")
+    if not stat.S_ISREG(st.st_mode):
+        raise _refuse(path, errno.EEXIST, "exists and is not a regular file (a device, FIFO "
+                      "or socket): mera writes only regular files"
+                      + (f" (use '{STDOUT}' for standard output)" if path.is_char_device()
+                         else ""))
+
+
 @contextmanager
 def atomic_path(path: str | Path) -> Iterator[Path]:
     """Yield a temporary file beside ``path`` to write; when the block succeeds it replaces
     ``path`` (with the permissions a plain ``open()`` would give), otherwise it is removed.
-    No reader ever sees a half-written file."""
+    No reader ever sees a half-written file. An existing ``path`` that is not a regular file
+    (a link, a directory, a device) is refused before anything is written and checked again
+    just before the rename (:func:`check_file_target`)."""
     path = Path(path)
+    if str(path) == STDOUT:
+        raise _refuse(path, errno.EINVAL, "standard output ('-') is accepted only for text "
+                      "output: give a file name")
+    check_file_target(path)
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
         fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}-", suffix=path.suffix, dir=path.parent)
@@ -72,6 +116,7 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
     try:
         yield Path(tmp)
         os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes 0600
+        check_file_target(path)  # nothing appeared there meanwhile
         os.replace(tmp, path)
     except OSError as err:
         Path(tmp).unlink(missing_ok=True)
@@ -83,7 +128,12 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
 
 
 def write_text_atomic(path: str | Path, text: str) -> Path:
-    """Write a text file so that no reader ever sees it half-written."""
+    """Write a text file so that no reader ever sees it half-written; ``-`` writes the text
+    to standard output instead."""
+    if str(path) == STDOUT:
+        sys.stdout.write(text)
+        sys.stdout.flush()
+        return Path(path)
     with atomic_path(path) as tmp:
         tmp.write_text(text, encoding="utf-8")
     return Path(path)
@@ -95,21 +145,50 @@ def _umask() -> int:
     return mask
 
 
+def check_directory_target(out: str | Path) -> None:
+    """Refuse (OSError naming ``out``) an output directory that is a symbolic link or not a
+    directory, or a non-empty directory that holds no earlier mera output (no
+    :data:`MARKER`): ``--out /`` or ``--out ~`` must not scatter files there."""
+    out = Path(out)
+    try:
+        st = os.lstat(out)
+    except FileNotFoundError:
+        return
+    except OSError as err:
+        raise _refuse(out, err.errno or errno.EIO, err.strerror or str(err)) from None
+    if stat.S_ISLNK(st.st_mode):
+        raise _refuse(out, errno.EEXIST, "is a symbolic link: mera does not write through "
+                      "links (give the directory itself)")
+    if not stat.S_ISDIR(st.st_mode):
+        raise _refuse(out, errno.ENOTDIR, "exists and is not a directory")
+    try:
+        entries = set(os.listdir(out))
+    except OSError as err:
+        raise _refuse(out, err.errno or errno.EIO, err.strerror or str(err)) from None
+    if entries and MARKER not in entries and not entries & set(_EARLIER_OUTPUT):
+        raise _refuse(out, errno.EEXIST, "is a non-empty directory that holds no earlier mera "
+                      f"output (no {MARKER} file): give a new or empty directory")
+
+
 @contextmanager
 def staged_directory(out: str | Path) -> Iterator[Path]:
     """Yield a scratch directory; on success its files are moved into ``out``.
 
-    A new ``out`` appears by one rename, complete. Into an existing ``out`` the files are moved
-    only after every target has been checked (no file where a directory goes, or the reverse),
-    so a failed or interrupted run leaves ``out`` as it was: no half-written report.
+    A new ``out`` appears by one rename, complete. Into an existing ``out`` (which must be
+    empty or hold earlier mera output: :func:`check_directory_target`) the files are moved
+    only after every target has been checked (no file where a directory goes, or the
+    reverse, and no link, device or FIFO in the way), so a failed or interrupted run leaves
+    ``out`` as it was: no half-written report. The directory gets a :data:`MARKER` file.
     """
     out = Path(out)
-    if out.exists() and not out.is_dir():
-        raise OSError(errno.ENOTDIR, "exists and is not a directory", str(out))
+    check_directory_target(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     scratch = Path(tempfile.mkdtemp(prefix=f".{out.name}-", dir=out.parent))
     try:
         yield scratch
+        (scratch / MARKER).write_text("written by mera (a later run may replace these "
+                                      "files)\n", encoding="utf-8")
+        check_directory_target(out)
         if not out.exists():
             os.chmod(scratch, 0o777 & ~_umask())  # mkdtemp makes 0700
             os.replace(scratch, out)
@@ -117,9 +196,12 @@ def staged_directory(out: str | Path) -> Iterator[Path]:
         items = sorted(scratch.rglob("*"))
         for item in items:
             target = out / item.relative_to(scratch)
-            if target.exists() and target.is_dir() != item.is_dir():
-                kind = "a directory" if target.is_dir() else "a file"
-                raise OSError(errno.EEXIST, f"is {kind} in the way", str(target))
+            if item.is_dir():
+                if target.is_symlink() or (target.exists() and not target.is_dir()):
+                    raise OSError(errno.EEXIST, "is in the way of a directory (a file or a "
+                                  "link)", str(target))
+            else:
+                check_file_target(target)
         for item in items:
             target = out / item.relative_to(scratch)
             if item.is_dir():

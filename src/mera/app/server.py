@@ -201,9 +201,11 @@ def serve(app, host: str = "127.0.0.1", port: int = 8050, out: TextIO | None = N
     print(f"mera app: {address}", file=out)
     print(f"  {scope}", file=out)
     print("  press Ctrl-C to stop", file=out, flush=True)
+    from ..errors import Interrupted
+
     try:
         server.serve_forever()
-    except KeyboardInterrupt:
+    except (KeyboardInterrupt, Interrupted):  # Ctrl-C (or SIGTERM): stop, status 0
         pass
     finally:
         server.server_close()

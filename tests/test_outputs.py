@@ -1,0 +1,230 @@
+"""Outputs never clobber (issue 12): the atomic writer refuses links, devices, FIFOs and
+directories in the way; ``--out -`` writes text to standard output; report, analyze and sweep
+refuse a non-empty directory holding no earlier mera output; SIGINT and SIGTERM remove the
+scratch and print one ``error:`` line. Every target here lives in ``tmp_path`` (the device
+cases use a mocked stat or a node made in ``tmp_path``; nothing writes to a real device)."""
+
+from __future__ import annotations
+
+import os
+import signal
+import stat
+import subprocess
+import sys
+import textwrap
+import time
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import pytest
+
+from conftest import assert_user_error, run_cli
+from mera import output
+from mera.output import (MARKER, atomic_path, check_directory_target, check_file_target,
+                         staged_directory, write_text_atomic)
+
+
+# ---- the atomic writer -------------------------------------------------------------------------
+def test_a_symlink_target_is_refused_and_left_alone(tmp_path, capsys):
+    pointed = tmp_path / "real.urdf"
+    pointed.write_text("keep")
+    link = tmp_path / "link.urdf"
+    link.symlink_to(pointed)
+    line = assert_user_error(*run_cli(capsys, "arm", "urdf", "--out", str(link)))
+    assert "symbolic link" in line and str(link) in line
+    assert link.is_symlink() and pointed.read_text() == "keep"
+    dangling = tmp_path / "dangling.urdf"
+    dangling.symlink_to(tmp_path / "nowhere")
+    with pytest.raises(OSError, match="symbolic link"):
+        write_text_atomic(dangling, "x")
+    assert dangling.is_symlink() and not (tmp_path / "nowhere").exists()
+    # a link to standard output (the /proc/self/fd/1 case of the issue)
+    fd_link = tmp_path / "stdout.urdf"
+    fd_link.symlink_to("/proc/self/fd/1")
+    line = assert_user_error(*run_cli(capsys, "arm", "urdf", "--out", str(fd_link)))
+    assert "symbolic link" in line and fd_link.is_symlink()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["dangling.urdf", "link.urdf",
+                                                          "real.urdf", "stdout.urdf"]
+
+
+def test_a_fifo_target_is_refused_without_opening_it(tmp_path, capsys):
+    fifo = tmp_path / "pipe.urdf"
+    os.mkfifo(fifo)
+    start = time.perf_counter()
+    line = assert_user_error(*run_cli(capsys, "arm", "urdf", "--out", str(fifo)))
+    assert time.perf_counter() - start < 10  # never blocked opening the FIFO
+    assert "not a regular file" in line
+    assert stat.S_ISFIFO(os.lstat(fifo).st_mode)
+    assert [p.name for p in tmp_path.iterdir()] == ["pipe.urdf"]  # no temporary file left
+
+
+def test_a_device_target_is_refused_mocked_stat(tmp_path, monkeypatch, capsys):
+    """``--out /dev/full`` as root once became a regular file: a character device (here a
+    mocked stat of a path in tmp_path) is refused before anything is written."""
+    dev = tmp_path / "full"
+    real_lstat = os.lstat
+
+    def lstat(path, *a, **k):
+        if Path(path) == dev:
+            return os.stat_result((stat.S_IFCHR | 0o666, 0, 0, 1, 0, 0, 0, 0, 0, 0))
+        return real_lstat(path, *a, **k)
+
+    monkeypatch.setattr(output.os, "lstat", lstat)
+    line = assert_user_error(*run_cli(capsys, "arm", "urdf", "--out", str(dev)))
+    assert "not a regular file" in line and str(dev) in line
+    assert not dev.exists() and list(tmp_path.iterdir()) == []
+
+
+def test_a_real_device_node_in_tmp_path_is_refused(tmp_path, capsys):
+    node = tmp_path / "null"
+    try:
+        os.mknod(node, stat.S_IFCHR | 0o666, os.makedev(1, 3))  # the /dev/null device
+    except (PermissionError, OSError) as err:
+        pytest.skip(f"cannot make a device node here: {err}")
+    line = assert_user_error(*run_cli(capsys, "arm", "urdf", "--out", str(node)))
+    assert "not a regular file" in line and "'-' for standard output" in line
+    assert stat.S_ISCHR(os.lstat(node).st_mode)
+
+
+def test_a_directory_in_the_way_of_a_file_is_refused(tmp_path, capsys):
+    (tmp_path / "x.urdf").mkdir()
+    line = assert_user_error(*run_cli(capsys, "arm", "urdf", "--out", str(tmp_path / "x.urdf")))
+    assert "is a directory" in line
+
+
+def test_a_target_appearing_during_the_write_is_not_replaced(tmp_path):
+    target = tmp_path / "late.txt"
+    with pytest.raises(OSError, match="symbolic link"):
+        with atomic_path(target) as tmp:
+            tmp.write_text("new")
+            target.symlink_to(tmp_path / "elsewhere")
+    assert target.is_symlink() and [p.name for p in tmp_path.iterdir()] == ["late.txt"]
+
+
+def test_a_regular_file_is_still_replaced_atomically(tmp_path):
+    target = tmp_path / "out.txt"
+    target.write_text("old")
+    write_text_atomic(target, "new")
+    assert target.read_text() == "new" and [p.name for p in tmp_path.iterdir()] == ["out.txt"]
+    check_file_target(target)  # no complaint
+
+
+def test_out_dash_writes_the_urdf_to_stdout(tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    code, out, err = run_cli(capsys, "arm", "urdf", "--out", "-")
+    assert code == 0 and err == ""
+    assert ET.fromstring(out).tag == "robot"
+    assert list(tmp_path.iterdir()) == []  # no file named "-"
+    with pytest.raises(OSError, match="only for text"):
+        with atomic_path("-"):
+            pass
+
+
+def test_csv_dash_replaces_the_sweep_table(capsys):
+    code, out, err = run_cli(capsys, "sweep", "-d", "iros2019", "--angles", "170",
+                             "--clearances", "0", "--payloads", "0", "--points", "5",
+                             "--csv", "-")
+    assert code == 0, err
+    lines = out.strip().splitlines()
+    assert lines[0].startswith("max_base_angle_deg,") and len(lines) == 2
+    assert_user_error(*run_cli(capsys, "sweep", "-d", "iros2019", "--csv", "-", "--json"))
+
+
+# ---- output directories --------------------------------------------------------------------------
+def test_report_and_analyze_refuse_a_foreign_non_empty_directory(tmp_path, capsys):
+    foreign = tmp_path / "home"
+    foreign.mkdir()
+    (foreign / "thesis.tex").write_text("mine")
+    for argv in (["analyze", "--out", str(foreign)], ["report", "--quick", "--out", str(foreign)],
+                 ["sweep", "-d", "iros2019", "--plot-dir", str(foreign)]):
+        start = time.perf_counter()
+        line = assert_user_error(*run_cli(capsys, *argv))
+        assert time.perf_counter() - start < 5  # refused before the work, not after it
+        assert "no earlier mera output" in line and str(foreign) in line
+    assert [p.name for p in foreign.iterdir()] == ["thesis.tex"]
+    line = assert_user_error(*run_cli(capsys, "analyze", "--out", "/"))
+    assert "no earlier mera output" in line
+
+
+def test_analyze_writes_into_a_new_or_empty_directory_and_again_over_its_output(tmp_path,
+                                                                                capsys):
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    code, _, err = run_cli(capsys, "analyze", "--out", str(empty))
+    assert code == 0, err
+    names = sorted(p.name for p in empty.iterdir())
+    assert MARKER in names and "summary.json" in names
+    code, _, err = run_cli(capsys, "analyze", "--out", str(empty))  # a second run
+    assert code == 0, err
+    assert sorted(p.name for p in empty.iterdir()) == names
+    assert [p.name for p in tmp_path.iterdir()] == ["empty"]  # no scratch left beside it
+
+
+def test_staged_directory_refuses_links_and_odd_files_in_the_way(tmp_path):
+    real = tmp_path / "real"
+    real.mkdir()
+    link = tmp_path / "link"
+    link.symlink_to(real)
+    with pytest.raises(OSError, match="symbolic link"):
+        check_directory_target(link)
+    earlier = tmp_path / "earlier"
+    with staged_directory(earlier) as scratch:
+        (scratch / "a.txt").write_text("1")
+    victim = tmp_path / "victim"
+    victim.write_text("keep")
+    (earlier / "a.txt").unlink()
+    (earlier / "a.txt").symlink_to(victim)  # a link planted where the next run writes
+    with pytest.raises(OSError, match="symbolic link"):
+        with staged_directory(earlier) as scratch:
+            (scratch / "a.txt").write_text("2")
+    assert victim.read_text() == "keep" and (earlier / "a.txt").is_symlink()
+    fifo = earlier / "b.txt"
+    (earlier / "a.txt").unlink()
+    os.mkfifo(fifo)
+    with pytest.raises(OSError, match="not a regular file"):
+        with staged_directory(earlier) as scratch:
+            (scratch / "b.txt").write_text("2")
+    assert stat.S_ISFIFO(os.lstat(fifo).st_mode)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["earlier", "link", "real", "victim"]
+
+
+# ---- signals ---------------------------------------------------------------------------------------
+#: Runs ``mera analyze --out OUT`` with the figure writer slowed down inside the staged
+#: directory, so that a signal arrives while the scratch directory exists.
+SLOW_ANALYZE = textwrap.dedent("""
+    import sys, time
+    import mera.plotting
+    real = mera.plotting.save_figure
+    def slow(fig, path):
+        real(fig, path)
+        print("scratch written", flush=True)
+        time.sleep(60)
+    mera.plotting.save_figure = slow
+    from mera.cli import main
+    main(["analyze", "--out", sys.argv[1]])
+""")
+
+
+@pytest.mark.parametrize(("sig", "code", "words"), [(signal.SIGTERM, 143, "terminated"),
+                                                    (signal.SIGINT, 130, "interrupted")])
+def test_a_signal_removes_the_scratch_and_prints_one_error_line(tmp_path, sig, code, words):
+    out = tmp_path / "out1"
+    env = dict(os.environ, MPLBACKEND="Agg",
+               PYTHONPATH=os.pathsep.join([str(Path(output.__file__).parents[1]),
+                                           os.environ.get("PYTHONPATH", "")]))
+    proc = subprocess.Popen([sys.executable, "-c", SLOW_ANALYZE, str(out)], env=env,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        assert proc.stdout.readline().strip() == "scratch written"
+        scratch = [p for p in tmp_path.iterdir() if p.name.startswith(".out1-")]
+        assert len(scratch) == 1 and scratch[0].is_dir()
+        proc.send_signal(sig)
+        _, err = proc.communicate(timeout=30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait(10)
+    assert proc.returncode == code, err
+    lines = [line for line in err.splitlines() if line.strip()]
+    assert lines == [f"error: {words}" + (" (SIGTERM)" if sig == signal.SIGTERM else "")], err
+    assert list(tmp_path.iterdir()) == []  # no scratch, no half-written out1
