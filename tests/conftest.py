@@ -21,6 +21,7 @@ def make_design(lengths, *, density=2690.0, youngs=68.6e9, outer=0.021, center=0
                 clearance=0.0, name="test") -> ScissorDesign:
     lengths = [float(v) for v in np.atleast_1d(lengths)]
     return resolve_design("iros2019").with_changes(
+        idealised=True,  # tests use idealised frames (E = 1e30, weightless) beyond the ranges
         name=name,
         scissor={"segments": len(lengths), "half_link_length": lengths},
         material={"density": density, "youngs_modulus": youngs},
@@ -97,7 +98,7 @@ def assert_paper_clearance_obeys_unit_load(design, q1d, q2d, gaps):
 
 def weightless(design):
     """The same frame without any weight: the design for unit-load (virtual) force systems."""
-    return design.with_changes(material={"density": 1e-30},
+    return design.with_changes(idealised=True, material={"density": 1e-30},
                                joints={"mass_outer": 0.0, "mass_center": 0.0, "mass_tip": 0.0})
 
 

@@ -80,14 +80,14 @@ def test_hand_case_one_segment_and_no_friction():
     and by symmetry each motor supplies half. Without a friction coefficient nothing changes."""
     mu, r = 0.1, 0.004
     design = make_design([0.1], density=1e-9, outer=0.0).with_changes(
-        joints={"friction_coefficient": mu, "pin_radius": r})
+        idealised=True, joints={"friction_coefficient": mu, "pin_radius": r})
     q1, q2, W = math.radians(10.0), math.radians(170.0), 10.0
     P = W / (2 * math.sin(math.radians(10.0)))
     tau = friction_torques(design, q1, q2, (0.0, -W), EXTENDING)
     assert tau == pytest.approx([4 * mu * r * P, -4 * mu * r * P], rel=1e-6)
     # contracting costs the same friction with the opposite signs
     assert friction_torques(design, q1, q2, (0.0, -W), CONTRACTING) == pytest.approx(-tau)
-    none = design.with_changes(joints={"friction_coefficient": 0.0})
+    none = design.with_changes(idealised=True, joints={"friction_coefficient": 0.0})
     assert np.all(friction_torques(none, q1, q2, (0.0, -W)) == 0.0)
 
 

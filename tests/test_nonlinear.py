@@ -138,7 +138,7 @@ def test_small_loads_approach_linear_fem():
     """Weight 1e-6 of the prototype's, no joint parts, 1 mN payload: displacements of a few
     micrometres, so the corotational frame must give the linear FEM's tip displacement and
     torques (to 1e-3: the nonlinear model's softer pins are ~4e-4 of it at 170 deg)."""
-    tiny = PROTO.with_changes(material={"density": PROTO.material.density * 1e-6},
+    tiny = PROTO.with_changes(idealised=True, material={"density": PROTO.material.density * 1e-6},
                               joints={"mass_outer": 0.0, "mass_center": 0.0, "mass_tip": 0.0})
     postures = [(10.0, 170.0), (20.0, 160.0), (45.0, 135.0), (20.0, 100.0)]
     load = (0.0, -1e-3)
@@ -162,7 +162,7 @@ def axially_rigid(factor: float):
                        "outer_height": PROTO.section.outer_height}
     data["material"]["density"] = PROTO.material.density / factor * 1e-6
     data["joints"].update(mass_outer=0.0, mass_center=0.0, mass_tip=0.0)
-    return design_from_dict(data, source="axially rigid")
+    return design_from_dict(data, source="axially rigid", idealised=True)
 
 
 @pytest.mark.parametrize("factor", [10.0, 1e4], ids=["EAx10", "EAx1e4"])
@@ -230,7 +230,7 @@ def test_single_segment_lost_motion_by_hand():
 def test_lost_motion_reverses_with_the_load(posture):
     """Weightless prototype, 100x stiffer, W = (+-20, 0): every pin force reverses with W, so
     the lost motion is odd in W; each equals the unit-load value for its own load."""
-    design = weightless(PROTO).with_changes(material={"youngs_modulus": 68.6e11})
+    design = weightless(PROTO).with_changes(idealised=True, material={"youngs_modulus": 68.6e11})
     q1, q2 = np.radians(posture)
     ga = 1e-6
     loads = np.array([[20.0, 0.0], [-20.0, 0.0]])

@@ -60,9 +60,13 @@ def _posture(design: ScissorDesign, q1_deg: float | None, q2_deg: float | None):
 
 
 def _load(load) -> np.ndarray:
+    from .limits import MAX_LOAD
+
     w = np.asarray(load, dtype=float)
     if not np.all(np.isfinite(w)):
         raise MeraError("--load: values must be finite")
+    if np.any(np.abs(w) > MAX_LOAD):
+        raise MeraError(f"--load: each component at most {MAX_LOAD:g} N (docs/limits.md)")
     return w
 
 
@@ -275,10 +279,12 @@ def _deform(d: ScissorDesign, q1: float, q2: float, w, clearance_m, model: Model
 def _clearance(d: ScissorDesign, text: str | None) -> float:
     if text is None:
         return d.joints.clearance
+    from .limits import check_clearance
+
     value = parse_quantity(text, "length", "--clearance")
     if value < 0:
         raise MeraError("--clearance: must not be negative")
-    return value
+    return check_clearance(value, "--clearance")
 
 
 @app.command()
@@ -403,8 +409,10 @@ def torque_curve_cmd(
 
     loads = _repeated_loads(list(ctx.args))
     d = resolve_design(design)
-    if not 2 <= points <= 1_000_000:
-        raise MeraError("--points: need 2 to 1000000 postures")
+    from .limits import MAX_CURVE_POINTS
+
+    if not 2 <= points <= MAX_CURVE_POINTS:
+        raise MeraError(f"--points: need 2 to {MAX_CURVE_POINTS} postures")
     if loads is None:
         loads = np.array([(0.0, 0.0), (0.0, -9.8)])
     _load(loads)
@@ -446,9 +454,15 @@ def _run_extension(design: str, load, clearance: str | None, points: int, model:
     from .singularity import simulate_extension
 
     d = resolve_design(design)
-    if not 2 <= points <= 5000:
-        raise MeraError("--points: need 2 to 5000 postures")
+    _check_extension_points(points)
     return simulate_extension(d, _load(load), _clearance(d, clearance), points, model.value)
+
+
+def _check_extension_points(points: int) -> None:
+    from .limits import MAX_EXTENSION_POINTS
+
+    if not 2 <= points <= MAX_EXTENSION_POINTS:
+        raise MeraError(f"--points: need 2 to {MAX_EXTENSION_POINTS} postures (docs/limits.md)")
 
 
 ClearanceOpt = Annotated[
@@ -516,7 +530,9 @@ def extend(
             st["base_angle_deg"], st["length"], float(st["rigid_motor_torque"][0]),
             float(st["motor_torque"][0]),
             *([float(st["extending_torque"][0])] if with_friction else []),
-            float(np.nanmax(st["opening_angle_deg"])) if st["solved"] else math.nan,
+            # a one-segment scissor has no crossing segment, hence no opening angle
+            float(np.nanmax(st["opening_angle_deg"]))
+            if st["solved"] and np.size(st["opening_angle_deg"]) else math.nan,
             float(st["lost_motion"][1] * 1e3), "yes" if st["solved"] else "NO EQUILIBRIUM",
         ])
     typer.echo(table(rows, ["Δ (deg)", "length (m)", "τ1 rigid", "τ1 deformed",
@@ -660,6 +676,17 @@ def main(argv: list[str] | None = None) -> None:
             signal.signal(sig, handler)
 
 
+def _print_design_warnings() -> None:
+    """Inside ``catch_warnings``: a design that stretches a model prints ``warning: ...``."""
+    import warnings
+
+    from .limits import DesignWarning
+
+    warnings.simplefilter("always", DesignWarning)
+    warnings.showwarning = (lambda message, *args, **kwargs:
+                            typer.echo(f"warning: {message}", err=True))
+
+
 def _main(argv: list[str] | None) -> None:
     import warnings
 
@@ -668,6 +695,7 @@ def _main(argv: list[str] | None) -> None:
         # such postures would only add lines to stderr.
         with warnings.catch_warnings(), np.errstate(all="ignore"):
             warnings.simplefilter("ignore")
+            _print_design_warnings()
             code = app(args=argv, standalone_mode=False, prog_name="mera")
     except MeraError as err:
         typer.echo(f"error: {err}", err=True)

@@ -47,17 +47,23 @@ def _context(arm: str | None, scene_path: Path | None, vehicle=None):
     else:
         scene, a = EMPTY_SCENE, resolve_arm(arm or "mera")
     if vehicle is not None:
-        if not all(math.isfinite(v) for v in vehicle):
-            raise MeraError("--vehicle: values must be finite")
-        scene = scene.model_copy(update={"vehicle": scene.vehicle.model_copy(
-            update={"x": vehicle[0], "y": vehicle[1], "heading_deg": vehicle[2]})})
+        from pydantic import ValidationError
+
+        from .arm.scene import SCENE_EXTENT, VehiclePose
+
+        try:  # validated as a scene file's [vehicle] (model_copy would not check it)
+            pose = VehiclePose(x=vehicle[0], y=vehicle[1], heading_deg=vehicle[2])
+        except ValidationError:
+            raise MeraError(f"--vehicle: X and Y finite within {SCENE_EXTENT:g} m, HEADING "
+                            "within 360 deg") from None
+        scene = scene.model_copy(update={"vehicle": pose})
     check_scene(a, scene)
     return a, scene
 
 
 def parse_joints(text: str, arm) -> np.ndarray:
     """``--joints`` text -> joints (5,), rad (module notes)."""
-    from .kinematics import angles_from_tilt_length
+    from .kinematics import angles_from_tilt_length, check_postures
 
     text = text.strip()
     if text.startswith("{"):
@@ -80,6 +86,10 @@ def parse_joints(text: str, arm) -> np.ndarray:
             data[name.strip()] = value
     values = {}
     for name, value in data.items():
+        is_json = text.startswith("{")
+        if isinstance(value, bool) or (is_json and not isinstance(value, (int, float))):
+            # JSON true is not 1 degree, nor "30" a number: only JSON numbers
+            raise MeraError(f"--joints: {name}: {json.dumps(value)} is not a number")
         try:
             values[name.strip().lower()] = float(value)
         except (TypeError, ValueError):
@@ -114,6 +124,10 @@ def parse_joints(text: str, arm) -> np.ndarray:
             q += [float(a), float(b)]
         else:
             raise MeraError(f"--joints: layer {k} is missing (l{k}q1 and l{k}q2)")
+        try:  # what no model evaluates is refused, as by `mera kinematics`
+            check_postures(q[-2], q[-1])
+        except MeraError as err:
+            raise MeraError(f"--joints: layer {k}: {err} (in the layer's own frame)") from None
     return np.array(q)
 
 
@@ -274,7 +288,7 @@ ApproachOpt = Annotated[Optional[str], typer.Option("--approach", help="down, up
 def ik_cmd(target: TargetOpt = None, approach: ApproachOpt = None, arm: ArmOpt = None,
            scene: SceneOpt = None, vehicle: VehicleOpt = None,
            count: Annotated[int, typer.Option(min=1, help="Solutions to print.")] = 5,
-           samples: Annotated[int, typer.Option(min=4, max=100_000, help="Samples of layer 2's length.")] = 200,
+           samples: Annotated[int, typer.Option(min=4, max=20_000, help="Samples of layer 2's length (at most 20000, docs/limits.md).")] = 200,
            deformation: Annotated[str, typer.Option(help="Singularity margins: rigid, paper or nonlinear.")] = "rigid",
            json_out: JsonOpt = False) -> None:
     """Redundant IK: solutions over the two redundant DOF, ranked."""

@@ -10,8 +10,11 @@ from typing import Annotated, Optional
 
 import typer
 
-from .cli import (ClearanceOpt, DesignOpt, JsonOpt, LoadOpt, _clearance, _load, app)
-from .design import resolve_design
+from .cli import (ClearanceOpt, DesignOpt, JsonOpt, LoadOpt, _check_extension_points,
+                  _clearance, _load, app)
+from .design import GRAVITY, resolve_design
+from .limits import (MAX_DRAWS, MAX_LOAD, MAX_SEARCH_CANDIDATES, MAX_SEGMENTS,
+                     MAX_SWEEP_CELLS, REPORT_SLOW_SEGMENTS, check_clearance)
 from .errors import MeraError
 from .output import STDOUT, check_directory_target, check_file_target, dumps, table, write_text_atomic
 from .units import parse_quantity
@@ -86,8 +89,11 @@ def sweep(
         payload=_number_list(payloads, "--payloads"),
         points=points, reserve=reserve,
     )
-    if not 2 <= points <= 5000:
-        raise MeraError("--points: need 2 to 5000 postures")
+    _check_extension_points(points)
+    cells = len(spec.max_base_angle_deg) * len(spec.clearance) * len(spec.payload)
+    if cells > MAX_SWEEP_CELLS:
+        raise MeraError(f"{cells} sweep cells (angles x clearances x payloads) is more than "
+                        f"{MAX_SWEEP_CELLS}: sweep in parts (docs/limits.md)")
     if plot_dir is not None:
         check_directory_target(plot_dir)  # before the sweep, not after it
     if csv is not None and str(csv) == STDOUT and json_out:
@@ -96,6 +102,10 @@ def sweep(
         check_file_target(csv)
     if any(c < 0 for c in spec.clearance) or any(p < 0 for p in spec.payload):
         raise MeraError("--clearances and --payloads must not be negative")
+    for c in spec.clearance:
+        check_clearance(c, "--clearances")
+    if any(p * GRAVITY > MAX_LOAD for p in spec.payload):
+        raise MeraError(f"--payloads: at most {MAX_LOAD / GRAVITY:.0f} kg (docs/limits.md)")
     if not 0 <= reserve < 1:
         raise MeraError("--reserve: must be a fraction in [0, 1)")
     for a in spec.max_base_angle_deg:
@@ -141,8 +151,7 @@ def solutions(
 
     d = resolve_design(design)
     w = _load(load)
-    if not 2 <= points <= 5000:
-        raise MeraError("--points: need 2 to 5000 postures")
+    _check_extension_points(points)
     if stopper is not None and not (d.limits.min_base_angle_deg < stopper
                                     <= d.limits.max_base_angle_deg):
         raise MeraError(f"--stopper: {stopper:g} is outside ({d.limits.min_base_angle_deg:g}, "
@@ -203,6 +212,14 @@ def search(
         raise MeraError("--reach > 0, --payload >= 0, --reserve in [0, 1), --margin >= 0")
     bounds = Bounds(segments=n_values, half_link_length=l_values, tubes=names,
                     max_base_angle_deg=_number_list(angles, "--angles"))
+    if max(n_values) > MAX_SEGMENTS:
+        raise MeraError(f"--segments: at most {MAX_SEGMENTS} (docs/limits.md)")
+    combos = (len(n_values) * len(l_values) * len(names)
+              * len(bounds.max_base_angle_deg))
+    if combos > MAX_SEARCH_CANDIDATES:
+        raise MeraError(f"{combos} candidate designs (segments x lengths x tubes x angles) is "
+                        f"more than {MAX_SEARCH_CANDIDATES}: narrow the bounds "
+                        "(docs/limits.md)")
     req = Requirements(reach=reach, payload=payload, reserve=reserve, margin_deg=margin,
                        clearance=_clearance(d, clearance))
     result = run_search(d, req, bounds, progress=_progress_wanted())
@@ -251,10 +268,11 @@ def montecarlo(
     d = resolve_design(design)
     if seed < 0:
         raise MeraError("--seed: must not be negative")
-    if not 1 <= draws <= 10_000_000:
-        raise MeraError("--draws: need 1 to 10000000 draws (use the Python API, chunked, for more)")
-    lo = parse_quantity(low, "length", "--low")
-    hi = parse_quantity(high, "length", "--high")
+    if not 1 <= draws <= MAX_DRAWS:
+        raise MeraError(f"--draws: need 1 to {MAX_DRAWS} draws (use the Python API, chunked, "
+                        "for more)")
+    lo = check_clearance(parse_quantity(low, "length", "--low"), "--low")
+    hi = check_clearance(parse_quantity(high, "length", "--high"), "--high")
     if (q1 is None) != (q2 is None):
         raise MeraError("give both --q1 and --q2, or neither (the contracted posture)")
     posture = None
@@ -302,6 +320,9 @@ def report(
     d = resolve_design(design)
     w = _load(load)
     check_directory_target(out)  # before the analysis, not after it
+    if d.n > REPORT_SLOW_SEGMENTS:  # said up front (the progress bars show on a terminal)
+        typer.echo(f"note: {d.n} segments: the report takes minutes, not seconds (--quick "
+                   f"took 53 s at 40 segments; about {d.n * 53 / 40:.0f} s here)", err=True)
     page = build_report(d, out, w, _clearance(d, clearance), QUICK_SWEEP if quick else FULL_SWEEP,
                         progress=_progress_wanted(), mapper=_mapper(scheduler))
     typer.echo(f"report written: {page}")

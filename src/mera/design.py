@@ -236,8 +236,10 @@ class ScissorDesign(_Table):
         return math.pi / 2 - half, math.pi / 2 + half
 
     # ---- construction and serialisation ----------------------------------------------------
-    def with_changes(self, **tables: dict[str, Any]) -> ScissorDesign:
-        """A new design with some keys of some tables replaced, validated again.
+    def with_changes(self, *, idealised: bool = False,
+                     **tables: dict[str, Any]) -> ScissorDesign:
+        """A new design with some keys of some tables replaced, validated again
+        (``idealised``: without the plausible ranges, see :func:`design_from_dict`).
 
         ``design.with_changes(joints={"clearance": 10e-6}, name="tight")``
         """
@@ -247,7 +249,7 @@ class ScissorDesign(_Table):
                 data.setdefault(table, {}).update(values)
             else:
                 data[table] = values
-        return design_from_dict(data, source="changed design")
+        return design_from_dict(data, source="changed design", idealised=idealised)
 
     def to_dict(self) -> dict[str, Any]:
         """A plain dict (TOML-ready: no None values) that :func:`design_from_dict` reads back."""
@@ -276,6 +278,8 @@ def _format_validation_error(err: ValidationError, source: str) -> str:
         if isinstance(part, int):
             loc += f"[{part}]"
         elif part not in ("float", "int", "constrained-float") and not part.startswith("tuple["):
+            if not part or not part.isprintable() or any(c.isspace() for c in part):
+                part = repr(part)  # an odd key of the file, shown so that it stays one line
             loc += f".{part}" if loc else part
     loc = loc or "design"
     msg = first["msg"].removeprefix("Value error, ")
@@ -287,25 +291,55 @@ def _format_validation_error(err: ValidationError, source: str) -> str:
         msg = "must be a table"
     fields = {tuple(str(p) for p in e["loc"][:2]) for e in errors}
     more = f" (and problems in {len(fields) - 1} more keys)" if len(fields) > 1 else ""
-    return f"{source}: {loc}: {msg}{more}"
+    return " ".join(f"{source}: {loc}: {msg}{more}".splitlines())
 
 
-def design_from_dict(data: dict[str, Any], source: str = "design") -> ScissorDesign:
-    """Validate a dict with the TOML layout; raise :class:`DesignError` naming key and problem."""
+def design_from_dict(data: dict[str, Any], source: str = "design", *,
+                     idealised: bool = False) -> ScissorDesign:
+    """Validate a dict with the TOML layout; raise :class:`DesignError` naming key and problem.
+
+    Every value must also lie in its plausible range (:data:`mera.limits.RANGES`,
+    docs/limits.md), and the segment count within :data:`mera.limits.MAX_SEGMENTS`.
+    ``idealised=True`` skips the ranges (not the size cap) for the idealised frames of tests
+    and virtual-work arguments (rigid links of E = 1e30, weightless frames).
+    """
+    from .limits import check_ranges, check_segment_count
+
     if not isinstance(data, dict):
         raise DesignError(f"{source}: expected a table of design keys")
+    check_segment_count(data, source)
     try:
-        return ScissorDesign.model_validate(data)
+        design = ScissorDesign.model_validate(data)
     except ValidationError as err:
         raise DesignError(_format_validation_error(err, source)) from None
+    if not idealised:
+        check_ranges(design.to_dict(), source)
+    return design
+
+
+#: Largest design, arm or scene file read, bytes (a design is a few hundred bytes).
+MAX_TOML = 1024 * 1024
 
 
 def read_toml(path: str | Path, what: str = "design") -> dict[str, Any]:
     """The tables of a TOML file; unreadable or invalid files raise :class:`DesignError`
     naming the file and the reason (``what`` names the kind of file in the message)."""
+    import os
+    import stat
+
     path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8")
+        # opened without blocking (a FIFO would wait for a writer), then checked: a device,
+        # a FIFO or /dev/zero is no TOML file, and no design file is near MAX_TOML bytes
+        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
+        with os.fdopen(fd, "rb") as fh:
+            if not stat.S_ISREG(os.fstat(fh.fileno()).st_mode):
+                raise DesignError(f"cannot read {what} file {path}: not a regular file")
+            raw = fh.read(MAX_TOML + 1)
+        if len(raw) > MAX_TOML:
+            raise DesignError(f"cannot read {what} file {path}: larger than "
+                              f"{MAX_TOML // 1024} kB")
+        text = raw.decode("utf-8")
     except (OSError, UnicodeDecodeError) as err:
         reason = err.strerror if isinstance(err, OSError) and err.strerror else str(err)
         raise DesignError(f"cannot read {what} file {path}: {reason}") from None
@@ -337,8 +371,14 @@ def resolve_named(spec, kind: type, presets: dict, from_dict, load, what: str,
 
 
 def resolve_design(spec: str | Path | ScissorDesign) -> ScissorDesign:
-    """A preset name, a TOML path, or a design object -> a design."""
+    """A preset name, a TOML path, or a design object -> a design. A design read from a name
+    or a file that stretches a model's assumptions warns (:class:`mera.limits.DesignWarning`,
+    printed by the CLI as ``warning: ...``)."""
+    from .limits import warn_design
     from .presets import PRESETS
 
-    return resolve_named(spec, ScissorDesign, PRESETS, design_from_dict, load_design,
-                         "design", "preset")
+    design = resolve_named(spec, ScissorDesign, PRESETS, design_from_dict, load_design,
+                           "design", "preset")
+    if design is not spec:
+        warn_design(design)
+    return design

@@ -31,7 +31,7 @@ def client_for(scheduler: str) -> Iterator:
         return
     try:
         client = Client(scheduler, timeout="10s")
-    except (OSError, TimeoutError) as err:
+    except (OSError, TimeoutError, ValueError, TypeError) as err:  # ValueError: a bad address
         raise MeraError(f"--scheduler: cannot reach a Dask scheduler at {scheduler}: {err}") from None
     with client:
         yield client

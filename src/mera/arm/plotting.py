@@ -197,9 +197,11 @@ def save_animation(arm: ArmDesign, scene: Scene, time, joints, path, target=None
         ax.set_title(_title(arm, scene, f"t = {time[frames[i]]:.2f} s of {time[-1]:.2f} s"), fontsize=9)
         return []
 
-    anim = FuncAnimation(fig, draw, frames=len(frames), blit=False)
     try:
         with atomic_path(path) as tmp:
+            # built only once the temporary file exists: an animation that is never saved
+            # warns from matplotlib when it is garbage-collected (after the CLI's error line)
+            anim = FuncAnimation(fig, draw, frames=len(frames), blit=False)
             anim.save(tmp, writer=PillowWriter(fps=fps))
     finally:
         plt.close(fig)

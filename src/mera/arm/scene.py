@@ -48,8 +48,13 @@ from . import geometry as geo
 from .design import ArmDesign, resolve_arm
 from .kinematics import ArmState, arm_fk, as_pose
 
-_Vec = tuple[float, float, float]
-_Positive = Annotated[float, Field(gt=0, allow_inf_nan=False)]
+#: A scene is at most a few hundred metres across (docs/limits.md): coordinates within
+#: +-SCENE_EXTENT m, angles within one turn either way, finite everywhere.
+SCENE_EXTENT = 1000.0
+_Coord = Annotated[float, Field(ge=-SCENE_EXTENT, le=SCENE_EXTENT, allow_inf_nan=False)]
+_Angle = Annotated[float, Field(ge=-360, le=360, allow_inf_nan=False)]
+_Vec = tuple[_Coord, _Coord, _Coord]
+_Positive = Annotated[float, Field(gt=0, le=SCENE_EXTENT, allow_inf_nan=False)]
 
 
 class _Item(BaseModel):
@@ -92,13 +97,13 @@ class BoxObstacle(_Item):
     name: str = "box"
     center: _Vec
     size: tuple[_Positive, _Positive, _Positive]
-    yaw_deg: float = 0.0
+    yaw_deg: _Angle = 0.0
 
 
 class VehiclePose(_Item):
-    x: float = 0.0
-    y: float = 0.0
-    heading_deg: float = 0.0
+    x: _Coord = 0.0
+    y: _Coord = 0.0
+    heading_deg: _Angle = 0.0
 
     @property
     def array(self) -> np.ndarray:
@@ -107,7 +112,7 @@ class VehiclePose(_Item):
 
 class Target(_Item):
     point: _Vec
-    approach: str | _Vec = "any"
+    approach: str | _Direction = "any"
 
 
 class Scene(_Item):
@@ -115,7 +120,7 @@ class Scene(_Item):
 
     name: str = "scene"
     arm: str = "mera"
-    margin: Annotated[float, Field(ge=0, allow_inf_nan=False)] = 0.0
+    margin: Annotated[float, Field(ge=0, le=1.0, allow_inf_nan=False)] = 0.0  # m
     vehicle: VehiclePose = VehiclePose()
     target: Target | None = None
     planes: tuple[PlaneObstacle, ...] = ()
