@@ -20,7 +20,7 @@ from mera.app.form import MAX_SEGMENTS  # noqa: E402
 from mera.app.server import allowed_hosts, create_app, host_allowed, host_name  # noqa: E402
 from mera.design import resolve_design  # noqa: E402
 
-from test_app_support import callback_body, running_server  # noqa: E402
+from test_app_support import callback_body, dependency_body, running_server  # noqa: E402
 
 TARGET = {"in-tx.value": "1", "in-ty.value": "0", "in-tz.value": "1.5",
           "in-approach.value": "any"}
@@ -219,19 +219,6 @@ def test_a_forged_motion_is_not_played(client):
     assert "cannot draw: motion" in r.get_json()["response"]["play-status"]["children"]
 
 
-def _body(dep: dict, values: dict, changed: str) -> dict:
-    """The renderer's POST for the callback ``dep`` (as test_app_support.callback_body, for
-    this very dependency: several callbacks may share an output)."""
-    spec = dep["output"]
-    parts = spec[2:-2].split("...") if spec.startswith("..") else [spec]
-    outputs = [dict(zip(("id", "property"), p.split(".", 1))) for p in parts]
-    fill = lambda items: [dict(i, value=values[f"{i['id']}.{i['property']}"])  # noqa: E731
-                          for i in items]
-    return {"output": spec, "outputs": outputs if len(outputs) > 1 else outputs[0],
-            "inputs": fill(dep["inputs"]), "state": fill(dep["state"]),
-            "changedPropIds": [changed]}
-
-
 def _initial_values(app) -> dict[str, object]:
     """{"id.prop": value} of every component with an id in the page (None where unset)."""
     values: dict[str, object] = {}
@@ -271,7 +258,7 @@ def test_no_forged_value_makes_any_callback_fail(app, client, no_file_reads):
             for junk in JUNK:
                 values = {f"{i['id']}.{i['property']}": base.get(f"{i['id']}.{i['property']}")
                           for i in items} | {key: junk}
-                body = _body(dep, values, key)
+                body = dependency_body(dep, values, key)
                 r = c.post("/_dash-update-component", json=body)
                 posted += 1
                 assert r.status_code in (200, 204), (key, junk, r.data[:300])

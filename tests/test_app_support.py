@@ -87,6 +87,13 @@ def callback_body(dependencies: list[dict], output_id: str, values: dict) -> dic
     """The JSON Dash's renderer posts to ``/_dash-update-component`` for the callback whose
     outputs include ``output_id`` (``{"id.prop": value}`` for its inputs and state)."""
     dep = next(d for d in dependencies if f"{output_id}." in d["output"])
+    return dependency_body(dep, values)
+
+
+def dependency_body(dep: dict, values: dict, changed: str | None = None) -> dict:
+    """The renderer's POST for the callback ``dep`` of ``/_dash-dependencies`` (several
+    callbacks may share an output); ``changed`` names the input that triggered it (default:
+    all of them)."""
     spec = dep["output"]
     parts = spec[2:-2].split("...") if spec.startswith("..") else [spec]
     outputs = [dict(zip(("id", "property"), p.split(".", 1))) for p in parts]
@@ -94,4 +101,5 @@ def callback_body(dependencies: list[dict], output_id: str, values: dict) -> dic
                           for i in items]
     return {"output": spec, "outputs": outputs if len(outputs) > 1 else outputs[0],
             "inputs": fill(dep["inputs"]), "state": fill(dep["state"]),
-            "changedPropIds": [f"{i['id']}.{i['property']}" for i in dep["inputs"]]}
+            "changedPropIds": [changed] if changed else [f"{i['id']}.{i['property']}"
+                                                          for i in dep["inputs"]]}

@@ -72,20 +72,29 @@ def _refuse(path: Path, code: int, reason: str) -> OSError:
     return OSError(code, reason, str(path))
 
 
+def _unlinked_status(path: Path, what: str) -> os.stat_result | None:
+    """The target's own status (None if there is none), refusing a symbolic link: renaming
+    over it would replace the link, writing through it would write elsewhere."""
+    try:
+        st = os.lstat(path)
+    except FileNotFoundError:
+        return None
+    except OSError as err:
+        raise _refuse(path, err.errno or errno.EIO, err.strerror or str(err)) from None
+    if stat.S_ISLNK(st.st_mode):
+        raise _refuse(path, errno.EEXIST, "is a symbolic link: mera does not write through "
+                      f"or replace links (give the {what} itself)")
+    return st
+
+
 def check_file_target(path: str | Path) -> None:
     """Refuse (OSError naming ``path``) an output file target that exists and is not a
     regular file: a symbolic link (even to a regular file), a directory, a device node, a
     FIFO or a socket. Renaming a finished file over any of these would replace it."""
     path = Path(path)
-    try:
-        st = os.lstat(path)
-    except FileNotFoundError:
+    st = _unlinked_status(path, "file")
+    if st is None:
         return
-    except OSError as err:
-        raise _refuse(path, err.errno or errno.EIO, err.strerror or str(err)) from None
-    if stat.S_ISLNK(st.st_mode):
-        raise _refuse(path, errno.EEXIST, "is a symbolic link: mera does not replace links "
-                      "(give the path of the file itself)")
     if stat.S_ISDIR(st.st_mode):
         raise _refuse(path, errno.EISDIR, "is a directory")
     if not stat.S_ISREG(st.st_mode):
@@ -150,15 +159,9 @@ def check_directory_target(out: str | Path) -> None:
     directory, or a non-empty directory that holds no earlier mera output (no
     :data:`MARKER`): ``--out /`` or ``--out ~`` must not scatter files there."""
     out = Path(out)
-    try:
-        st = os.lstat(out)
-    except FileNotFoundError:
+    st = _unlinked_status(out, "directory")
+    if st is None:
         return
-    except OSError as err:
-        raise _refuse(out, err.errno or errno.EIO, err.strerror or str(err)) from None
-    if stat.S_ISLNK(st.st_mode):
-        raise _refuse(out, errno.EEXIST, "is a symbolic link: mera does not write through "
-                      "links (give the directory itself)")
     if not stat.S_ISDIR(st.st_mode):
         raise _refuse(out, errno.ENOTDIR, "exists and is not a directory")
     try:

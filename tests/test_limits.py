@@ -1,0 +1,45 @@
+"""The plausible ranges and size caps (issue 12): docs/limits.md lists every one, and at the
+top of the Young's modulus range the nonlinear model still gives the right holding torque."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from mera import limits
+from mera.design import resolve_design
+from mera.errors import MeraError
+
+DOC = (Path(__file__).resolve().parent.parent / "docs" / "limits.md").read_text()
+
+
+def test_the_page_lists_every_range_and_cap():
+    for key in limits.RANGES:
+        assert f"| `{key}` | {limits.describe_range(key)}" in DOC, key
+    for cap in (limits.MAX_CURVE_POINTS, limits.MAX_EXTENSION_POINTS, limits.MAX_IK_SAMPLES,
+                limits.MAX_DRAWS, limits.MAX_SWEEP_CELLS, limits.MAX_SEARCH_CANDIDATES):
+        assert str(cap) in DOC, cap
+
+
+def test_the_stiffest_plausible_frame_holds_with_the_rigid_torque():
+    """The issue's wrong answer: at E >= 3e17 the nonlinear frame reported a closed frame with
+    zero motor torque. E = 3e17 is now refused at load; at the top of the range (1.2e12 Pa,
+    diamond) with no clearance the deformed holding torque at the contracted posture is the
+    rigid one (paper section V: 9.2 N m) within 1 %, and above it (a frame deflects)."""
+    from mera.deformation.nonlinear import deform_nonlinear
+    from mera.statics import solve_statics
+
+    proto = resolve_design("iros2019")
+    with pytest.raises(MeraError, match="plausible range"):
+        proto.with_changes(material={"youngs_modulus": 3e17})
+    top = limits.RANGES["material.youngs_modulus"][1]
+    stiff = proto.with_changes(material={"youngs_modulus": top}, joints={"clearance": 0.0})
+    q1, q2 = stiff.contracted_posture
+    rigid = float(solve_statics(stiff, q1, q2, np.zeros(2)).motor_torque[0])
+    assert rigid == pytest.approx(9.2, abs=0.05)
+    r = deform_nonlinear(stiff, q1, q2, np.zeros(2), clearance=0.0)
+    assert bool(r.closed)
+    tau = float(np.asarray(r.motor_torque)[0])
+    assert rigid <= tau <= 1.01 * rigid, (tau, rigid)
