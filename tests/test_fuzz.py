@@ -310,3 +310,15 @@ def test_design_files_that_are_not_files_are_refused(tmp_path, capsys):
     for path in ("/dev/zero", str(fifo), str(tmp_path)):
         code, _, err = run_cli(capsys, "design", "show", path)
         assert code == 2 and err.startswith("error: cannot read design file"), err
+
+
+@pytest.mark.parametrize(("table", "key", "value"), [
+    ("vehicle", "length", 1e300), ("table", "continuous_torque", 1e300),
+    ("mount", "offset", math.inf), ("end_effector", "offset_axial", 1e10),
+    ("payload", "mass", 1e300),
+])
+def test_arm_values_beyond_their_bounds_are_refused(table, key, value):
+    data = copy.deepcopy(MERA)
+    data[table][key] = value
+    with pytest.raises(MeraError, match=f"{table}.{key}"):
+        arm_from_dict(data, source="arm.toml")

@@ -73,9 +73,14 @@ from ..design import (
 from ..errors import DesignError
 from ..presets import IROS2019
 
-_Positive = Annotated[float, Field(gt=0, allow_inf_nan=False)]
-_NonNegative = Annotated[float, Field(ge=0, allow_inf_nan=False)]
-_Finite = Annotated[float, Field(allow_inf_nan=False)]
+#: Plausible bounds of the arm's own values (docs/limits.md): a positive value (a length in
+#: m, a mass in kg, a torque in N m, a speed in rpm, a time in s) is at most ARM_VALUE_MAX in
+#: its unit, an offset within +-ARM_OFFSET_MAX m; 1e300 is nobody's vehicle.
+ARM_VALUE_MAX = 1e5
+ARM_OFFSET_MAX = 1e3
+_Positive = Annotated[float, Field(gt=0, le=ARM_VALUE_MAX, allow_inf_nan=False)]
+_NonNegative = Annotated[float, Field(ge=0, le=ARM_VALUE_MAX, allow_inf_nan=False)]
+_Finite = Annotated[float, Field(ge=-ARM_OFFSET_MAX, le=ARM_OFFSET_MAX, allow_inf_nan=False)]
 
 
 class _Table(BaseModel):
