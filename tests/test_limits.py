@@ -43,3 +43,32 @@ def test_the_stiffest_plausible_frame_holds_with_the_rigid_torque():
     assert bool(r.closed)
     tau = float(np.asarray(r.motor_torque)[0])
     assert rigid <= tau <= 1.01 * rigid, (tau, rigid)
+
+
+def test_report_says_up_front_that_a_large_design_takes_minutes(tmp_path, capsys, monkeypatch):
+    """The issue's 53 s `report --quick` of a 40-segment design: the note comes before the
+    work (the report itself is replaced here: only the order and the words are tested)."""
+    import mera.report
+    from conftest import run_cli
+
+    big = resolve_design("iros2019").with_changes(
+        name="big", scissor={"segments": 40, "half_link_length": 0.05})
+    path = tmp_path / "big.toml"
+    path.write_text(big.to_toml())
+    started = []
+
+    def fake_report(design, out, *args, **kwargs):
+        started.append(capsys.readouterr().err)  # what was printed before the work began
+        return out / "report.html"
+
+    monkeypatch.setattr(mera.report, "build_report", fake_report)
+    code, out, err = run_cli(capsys, "report", "-d", str(path), "--quick", "--out",
+                             str(tmp_path / "r"))
+    assert code == 0, err
+    assert "note: 40 segments: the report takes minutes" in started[0]
+    small = tmp_path / "small.toml"
+    small.write_text(resolve_design("iros2019").to_toml())
+    started.clear()
+    code, _, err = run_cli(capsys, "report", "-d", str(small), "--quick", "--out",
+                           str(tmp_path / "s"))
+    assert code == 0 and "note:" not in started[0]
