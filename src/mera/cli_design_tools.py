@@ -16,7 +16,8 @@ from .design import GRAVITY, resolve_design
 from .limits import (MAX_DRAWS, MAX_LOAD, MAX_SEARCH_CANDIDATES, MAX_SEGMENTS,
                      MAX_SWEEP_CELLS, REPORT_SLOW_SEGMENTS, check_clearance)
 from .errors import MeraError
-from .output import STDOUT, check_directory_target, check_file_target, dumps, table, write_text_atomic
+from .output import dumps, table, write_text_atomic
+from .output import STDOUT, check_directory_target, check_file_target
 from .units import parse_quantity
 
 
