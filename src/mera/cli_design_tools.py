@@ -15,9 +15,9 @@ from .cli import (ClearanceOpt, DesignOpt, JsonOpt, LoadOpt, _check_extension_po
 from .design import GRAVITY, resolve_design
 from .limits import (MAX_DRAWS, MAX_LOAD, MAX_SEARCH_CANDIDATES, MAX_SEGMENTS,
                      MAX_SWEEP_CELLS, REPORT_SLOW_SEGMENTS, check_clearance)
+from .output import STDOUT, check_directory_target, check_file_target
 from .errors import MeraError
 from .output import dumps, table, write_text_atomic
-from .output import STDOUT, check_directory_target, check_file_target
 from .units import parse_quantity
 
 
