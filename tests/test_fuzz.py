@@ -265,6 +265,13 @@ def test_a_plausible_design_beyond_the_models_warns(tmp_path, capsys):
     ["arm", "fk", "--joints", "l1q1=-40 l1q2=100 l2q1=20 l2q2=120"],
     ["arm", "fk", "--joints", "l1q1=40 l1q2=100 l2q1=20 l2q2=360"],
     ["arm", "fk", "--vehicle", "0", "0", "inf", "--joints", "l1q1=40 l1q2=100 l2q1=20 l2q2=120"],
+    # the counts of the bombs, refused at once (docs/limits.md)
+    ["torque-curve", "-d", "iros2019", "--points", "1000000"],
+    ["singularity", "-d", "iros2019", "--points", "5000"],
+    ["montecarlo", "-d", "iros2019", "--draws", "10000000"],
+    ["arm", "ik", "--target", "1", "0", "1", "--samples", "100000"],
+    ["sweep", "-d", "iros2019", "--angles", "20:170:1", "--clearances", "0,5um,10um,15um,20um"],
+    ["search", "-d", "iros2019", "--reach", "2", "--payload", "1", "--segments", "1:200:1"],
 ])
 def test_nonsense_options_get_one_error_line(capsys, argv):
     code, out, err = run_cli(capsys, *argv)

@@ -228,3 +228,20 @@ def test_a_signal_removes_the_scratch_and_prints_one_error_line(tmp_path, sig, c
     lines = [line for line in err.splitlines() if line.strip()]
     assert lines == [f"error: {words}" + (" (SIGTERM)" if sig == signal.SIGTERM else "")], err
     assert list(tmp_path.iterdir()) == []  # no scratch, no half-written out1
+
+
+def test_animate_to_an_unwritable_path_prints_only_the_error_line(tmp_path):
+    """The issue: `arm plan --animate` to an unwritable path exited 2 but also printed two
+    lines of a matplotlib UserWarning (an animation never saved, collected at exit)."""
+    scene = Path(output.__file__).parents[2] / "examples" / "pipe_inspection.toml"
+    if not scene.exists():
+        pytest.skip("examples/ not found")
+    env = dict(os.environ, MPLBACKEND="Agg",
+               PYTHONPATH=os.pathsep.join([str(Path(output.__file__).parents[1]),
+                                           os.environ.get("PYTHONPATH", "")]))
+    r = subprocess.run([sys.executable, "-m", "mera", "arm", "plan", "--scene", str(scene),
+                        "--animate", "/proc/mera-cannot-write-here.gif"],
+                       capture_output=True, text=True, timeout=120, env=env)
+    assert r.returncode == 2, r.stderr
+    assert r.stderr.startswith("error: /proc/mera-cannot-write-here.gif: ")
+    assert r.stderr.count("\n") == 1 and "Warning" not in r.stderr, r.stderr
