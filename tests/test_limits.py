@@ -72,3 +72,13 @@ def test_report_says_up_front_that_a_large_design_takes_minutes(tmp_path, capsys
     code, _, err = run_cli(capsys, "report", "-d", str(small), "--quick", "--out",
                            str(tmp_path / "s"))
     assert code == 0 and "note:" not in started[0]
+
+
+def test_a_change_of_an_idealised_design_stays_idealised():
+    proto = resolve_design("iros2019")
+    with pytest.raises(MeraError, match="material.density"):
+        proto.with_changes(material={"density": 1e-9})  # a plausible design, checked
+    light = proto.with_changes(idealised=True, material={"density": 1e-9})
+    assert light.with_changes(joints={"clearance": 0.0}).material.density == 1e-9
+    with pytest.raises(MeraError, match="material.density"):
+        light.with_changes(idealised=False, joints={"clearance": 0.0})

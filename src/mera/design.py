@@ -236,13 +236,19 @@ class ScissorDesign(_Table):
         return math.pi / 2 - half, math.pi / 2 + half
 
     # ---- construction and serialisation ----------------------------------------------------
-    def with_changes(self, *, idealised: bool = False,
+    def with_changes(self, *, idealised: bool | None = None,
                      **tables: dict[str, Any]) -> ScissorDesign:
         """A new design with some keys of some tables replaced, validated again
-        (``idealised``: without the plausible ranges, see :func:`design_from_dict`).
+        (``idealised``: without the plausible ranges, see :func:`design_from_dict`; by
+        default a change of an idealised design, one already outside the ranges, is
+        idealised too, and a change of a plausible design is checked).
 
         ``design.with_changes(joints={"clearance": 10e-6}, name="tight")``
         """
+        if idealised is None:
+            from .limits import in_ranges
+
+            idealised = not in_ranges(self.to_dict())
         data = self.to_dict()
         for table, values in tables.items():
             if isinstance(values, dict):

@@ -101,6 +101,15 @@ def check_ranges(data: dict[str, Any], source: str) -> None:
                                   f"{describe_range(key)} (docs/limits.md)")
 
 
+def in_ranges(data: dict[str, Any]) -> bool:
+    """True if a validated design's dict passes :func:`check_ranges`."""
+    try:
+        check_ranges(data, "design")
+    except DesignError:
+        return False
+    return True
+
+
 def check_segment_count(data: Any, source: str) -> None:
     """Refuse a segment count beyond :data:`MAX_SEGMENTS` before anything is built from it
     (``segments = 10**30`` must not reach numpy)."""
