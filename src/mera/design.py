@@ -327,16 +327,17 @@ def design_from_dict(data: dict[str, Any], source: str = "design", *,
 MAX_TOML = 1024 * 1024
 
 
-def read_toml(path: str | Path, what: str = "design") -> dict[str, Any]:
-    """The tables of a TOML file; unreadable or invalid files raise :class:`DesignError`
-    naming the file and the reason (``what`` names the kind of file in the message)."""
+def read_text_file(path: str | Path, what: str) -> str:
+    """A UTF-8 text file; an unreadable one raises :class:`DesignError` naming the file and
+    the reason (``what`` names the kind of file in the message). Only a regular file of at
+    most :data:`MAX_TOML` bytes is read: a device, a FIFO or ``/dev/zero`` is refused at once
+    (issue 12)."""
     import os
     import stat
 
     path = Path(path)
     try:
-        # opened without blocking (a FIFO would wait for a writer), then checked: a device,
-        # a FIFO or /dev/zero is no TOML file, and no design file is near MAX_TOML bytes
+        # opened without blocking (a FIFO would wait for a writer), then checked
         fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
         with os.fdopen(fd, "rb") as fh:
             if not stat.S_ISREG(os.fstat(fh.fileno()).st_mode):
@@ -345,10 +346,17 @@ def read_toml(path: str | Path, what: str = "design") -> dict[str, Any]:
         if len(raw) > MAX_TOML:
             raise DesignError(f"cannot read {what} file {path}: larger than "
                               f"{MAX_TOML // 1024} kB")
-        text = raw.decode("utf-8")
+        return raw.decode("utf-8")
     except (OSError, UnicodeDecodeError) as err:
         reason = err.strerror if isinstance(err, OSError) and err.strerror else str(err)
         raise DesignError(f"cannot read {what} file {path}: {reason}") from None
+
+
+def read_toml(path: str | Path, what: str = "design") -> dict[str, Any]:
+    """The tables of a TOML file; unreadable or invalid files raise :class:`DesignError`
+    naming the file and the reason (``what`` names the kind of file in the message)."""
+    path = Path(path)
+    text = read_text_file(path, what)
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as err:
