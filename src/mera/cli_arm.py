@@ -429,11 +429,11 @@ def show_cmd(out: Annotated[Path, typer.Option("--out", help="Figure file (.png,
 
     if out.suffix.lower() not in (".png", ".svg", ".pdf"):
         raise MeraError(f"--out: {out} must end in .png, .svg or .pdf")
-    from .output import check_file_target
-
-    check_file_target(out)
     a, sc = _context(arm, scene, vehicle)
     q = parse_joints(joints, a) if joints else np.array([a.stowed_joints[k] for k in JOINT_NAMES])
+    from .output import check_file_target
+
+    check_file_target(out)  # before the figure is drawn
     target = None if sc.target is None else sc.target.point
     save_figure(arm_figure(a, q, sc, target), out)
     typer.echo(f"wrote {out}")

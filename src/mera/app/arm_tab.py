@@ -487,23 +487,30 @@ def register(app, context) -> None:
     def on_frame(n, index, solutions, plan, disabled, layer1):
         try:
             arm, start = current(layer1)
-            solutions = solutions_of(solutions, SOLUTIONS) if solutions else None
+            # the page's stores, checked before anything is drawn from them (mera.app.guard);
+            # what passes is lists of finite numbers, drawn as they are
+            if solutions:
+                checked = solutions_of(solutions, SOLUTIONS)
+                if index is not None:
+                    index_of(index, len(checked["joints"]))
+            if plan:
+                plan_of(plan, MAX_FRAMES + 1, MAX_PATH)
+            if n is not None:
+                index_of(n, 2**31, "frame")
             target = solutions["target"] if solutions else None
             trigger = ctx.triggered_id
             if trigger == "arm-interval" and plan and not disabled:
-                plan = plan_of(plan, MAX_FRAMES + 1, MAX_PATH)
-                n = 0 if n is None else index_of(n, 2**31, "frame")
-                i = min(n, len(plan["joints"]) - 1)
+                i = min(int(n or 0), len(plan["joints"]) - 1)
                 q = plan["joints"][i]
                 done = i >= len(plan["joints"]) - 1
                 note = (f"t = {plan['time'][i]:.2f} s of {plan['duration']:.2f} s"
                         + (f" (played ×{plan['speed']:.1f})" if plan["speed"] > 1.01 else ""))
                 fig = side_view(arm, sc, q, plan["target"], plan["tool_path"], note)
-                return fig, q.tolist(), ("motion played" if done else "playing: " + note), done
+                return fig, q, ("motion played" if done else "playing: " + note), done
             if solutions and index is not None:
-                q = solutions["joints"][index_of(index, len(solutions["joints"]))]
+                q = solutions["joints"][int(index)]
                 fig = side_view(arm, sc, q, target, note=f"IK solution #{int(index) + 1}")
-                return fig, q.tolist(), "", no_update
+                return fig, q, "", no_update
             fig = side_view(arm, sc, start, target, note="stowed")
             return fig, start.tolist(), "", no_update
         except (MeraError, KeyError, IndexError, TypeError, ValueError) as err:
