@@ -323,30 +323,12 @@ def design_from_dict(data: dict[str, Any], source: str = "design", *,
     return design
 
 
-#: Largest design, arm or scene file read, bytes (a design is a few hundred bytes).
-MAX_TOML = 1024 * 1024
-
-
 def read_text_file(path: str | Path, what: str) -> str:
     """A UTF-8 text file; an unreadable one raises :class:`DesignError` naming the file and
-    the reason (``what`` names the kind of file in the message). Only a regular file of at
-    most :data:`MAX_TOML` bytes is read: a device, a FIFO or ``/dev/zero`` is refused at once
-    (issue 12)."""
-    import os
-    import stat
-
+    the reason (``what`` names the kind of file in the message)."""
     path = Path(path)
     try:
-        # opened without blocking (a FIFO would wait for a writer), then checked
-        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
-        with os.fdopen(fd, "rb") as fh:
-            if not stat.S_ISREG(os.fstat(fh.fileno()).st_mode):
-                raise DesignError(f"cannot read {what} file {path}: not a regular file")
-            raw = fh.read(MAX_TOML + 1)
-        if len(raw) > MAX_TOML:
-            raise DesignError(f"cannot read {what} file {path}: larger than "
-                              f"{MAX_TOML // 1024} kB")
-        return raw.decode("utf-8")
+        return path.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as err:
         reason = err.strerror if isinstance(err, OSError) and err.strerror else str(err)
         raise DesignError(f"cannot read {what} file {path}: {reason}") from None
@@ -365,6 +347,9 @@ def read_toml(path: str | Path, what: str = "design") -> dict[str, Any]:
 
 def load_design(path: str | Path) -> ScissorDesign:
     """Read a design TOML file."""
+    from .limits import check_input_file
+
+    check_input_file(path, "design")
     return design_from_dict(read_toml(path), source=str(path))
 
 

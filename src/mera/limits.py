@@ -152,3 +152,26 @@ def check_clearance(value: float, name: str) -> float:
         raise MeraError(f"{name}: {value:g} m is outside the plausible range "
                         f"{describe_range('joints.clearance')} (docs/limits.md)")
     return value
+
+
+#: Largest design, arm or scene file read, bytes (a design is a few hundred bytes).
+MAX_FILE_BYTES = 1024 * 1024
+
+
+def check_input_file(path, what: str) -> None:
+    """Refuse (DesignError) a design, arm or scene file that is not a regular file of at most
+    :data:`MAX_FILE_BYTES`: ``--design /dev/zero`` or a FIFO would otherwise be read until
+    memory runs out, or wait forever. A missing file is left to the reader's own message."""
+    import os
+    import stat
+
+    try:
+        st = os.stat(path)
+    except OSError:
+        return
+    if not stat.S_ISREG(st.st_mode):
+        kind = "a directory" if stat.S_ISDIR(st.st_mode) else "not a regular file"
+        raise DesignError(f"cannot read {what} file {path}: {kind}")
+    if st.st_size > MAX_FILE_BYTES:
+        raise DesignError(f"cannot read {what} file {path}: larger than "
+                          f"{MAX_FILE_BYTES // 1024} kB")
