@@ -323,22 +323,15 @@ def design_from_dict(data: dict[str, Any], source: str = "design", *,
     return design
 
 
-def read_text_file(path: str | Path, what: str) -> str:
-    """A UTF-8 text file; an unreadable one raises :class:`DesignError` naming the file and
-    the reason (``what`` names the kind of file in the message)."""
-    path = Path(path)
-    try:
-        return path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as err:
-        reason = err.strerror if isinstance(err, OSError) and err.strerror else str(err)
-        raise DesignError(f"cannot read {what} file {path}: {reason}") from None
-
-
 def read_toml(path: str | Path, what: str = "design") -> dict[str, Any]:
     """The tables of a TOML file; unreadable or invalid files raise :class:`DesignError`
     naming the file and the reason (``what`` names the kind of file in the message)."""
     path = Path(path)
-    text = read_text_file(path, what)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as err:
+        reason = err.strerror if isinstance(err, OSError) and err.strerror else str(err)
+        raise DesignError(f"cannot read {what} file {path}: {reason}") from None
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as err:
