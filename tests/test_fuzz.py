@@ -257,6 +257,7 @@ def test_a_plausible_design_beyond_the_models_warns(tmp_path, capsys):
     ["singularity", "-d", "iros2019", "--clearance", "1m"],
     ["sweep", "-d", "iros2019", "--clearances", "1m"],
     ["montecarlo", "-d", "iros2019", "--high", "1m"],
+    ["montecarlo", "-d", "iros2019", "--draws", "50", "--low", "1um", "--high", "0"],
     ["statics", "-d", "iros2019", "--q1", "5", "--q2", "175", "--load", "0", "-1e308"],
     ["sweep", "-d", "iros2019", "--scheduler", "::::", "--angles", "170", "--clearances", "0",
      "--payloads", "0"],

@@ -151,7 +151,7 @@ def check_clearance(value: float, name: str) -> float:
     if not (math.isfinite(value) and low <= value <= high):
         raise MeraError(f"{name}: {value:g} m is outside the plausible range "
                         f"{describe_range('joints.clearance')} (docs/limits.md)")
-    return value
+    return value + 0.0  # -0.0 is 0 (numpy's uniform(0, -0.0) refuses the interval)
 
 
 #: Largest design, arm or scene file read, bytes (a design is a few hundred bytes).
