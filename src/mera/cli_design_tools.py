@@ -10,8 +10,12 @@ from typing import Annotated, Optional
 
 import typer
 
-from .cli import (ClearanceOpt, DesignOpt, JsonOpt, LoadOpt, _clearance, _load, app)
-from .design import resolve_design
+from .cli import (ClearanceOpt, DesignOpt, JsonOpt, LoadOpt, _check_extension_points,
+                  _clearance, _load, app)
+from .design import GRAVITY, resolve_design
+from .limits import (MAX_DRAWS, MAX_LOAD, MAX_SEARCH_CANDIDATES, MAX_SEGMENTS,
+                     MAX_SWEEP_CELLS, REPORT_SLOW_SEGMENTS, check_clearance)
+from .output import STDOUT, check_directory_target, check_file_target
 from .errors import MeraError
 from .output import dumps, table, write_text_atomic
 from .singularity import DEFAULT_POINTS
@@ -73,7 +77,7 @@ def sweep(
     points: Annotated[int, typer.Option("--points", help="Postures per extension path.")] = DEFAULT_POINTS,
     reserve: Annotated[float, typer.Option("--reserve", help="Torque reserve fraction.")] = 0.0,
     plot_dir: Annotated[Optional[Path], typer.Option("--plot-dir", help="Write the heat maps here.")] = None,
-    csv: Annotated[Optional[Path], typer.Option("--csv", help="Write the table as CSV.")] = None,
+    csv: Annotated[Optional[Path], typer.Option("--csv", help="Write the table as CSV ('-': to standard output, instead of the table).")] = None,
     scheduler: SchedulerOpt = None,
     json_out: JsonOpt = False,
 ) -> None:
@@ -87,14 +91,23 @@ def sweep(
         payload=_number_list(payloads, "--payloads"),
         points=points, reserve=reserve,
     )
-    if not 2 <= points <= 5000:
-        raise MeraError("--points: need 2 to 5000 postures")
-    if plot_dir is not None and plot_dir.exists() and not plot_dir.is_dir():
-        raise MeraError(f"--plot-dir: {plot_dir} exists and is not a directory")
-    if csv is not None and csv.is_dir():
-        raise MeraError(f"--csv: {csv} is a directory")
+    _check_extension_points(points)
+    cells = len(spec.max_base_angle_deg) * len(spec.clearance) * len(spec.payload)
+    if cells > MAX_SWEEP_CELLS:
+        raise MeraError(f"{cells} sweep cells (angles x clearances x payloads) is more than "
+                        f"{MAX_SWEEP_CELLS}: sweep in parts (docs/limits.md)")
+    if plot_dir is not None:
+        check_directory_target(plot_dir)  # before the sweep, not after it
+    if csv is not None and str(csv) == STDOUT and json_out:
+        raise MeraError("--csv - and --json both write to standard output: choose one")
+    if csv is not None and str(csv) != STDOUT:
+        check_file_target(csv)
     if any(c < 0 for c in spec.clearance) or any(p < 0 for p in spec.payload):
         raise MeraError("--clearances and --payloads must not be negative")
+    for c in spec.clearance:
+        check_clearance(c, "--clearances")
+    if any(p * GRAVITY > MAX_LOAD for p in spec.payload):
+        raise MeraError(f"--payloads: at most {MAX_LOAD / GRAVITY:.0f} kg (docs/limits.md)")
     if not 0 <= reserve < 1:
         raise MeraError("--reserve: must be a fraction in [0, 1)")
     for a in spec.max_base_angle_deg:
@@ -106,6 +119,8 @@ def sweep(
         header = list(rows[0])
         lines = [",".join(header)] + [",".join("" if r[h] is None else str(r[h]) for h in header) for r in rows]
         write_text_atomic(csv, "\n".join(lines) + "\n")
+        if str(csv) == STDOUT:
+            return
     if plot_dir is not None:
         from .output import staged_directory
         from .plotting import save_figure, sweep_figure
@@ -138,8 +153,7 @@ def solutions(
 
     d = resolve_design(design)
     w = _load(load)
-    if not 2 <= points <= 5000:
-        raise MeraError("--points: need 2 to 5000 postures")
+    _check_extension_points(points)
     if stopper is not None and not (d.limits.min_base_angle_deg < stopper
                                     <= d.limits.max_base_angle_deg):
         raise MeraError(f"--stopper: {stopper:g} is outside ({d.limits.min_base_angle_deg:g}, "
@@ -174,12 +188,16 @@ def search(
     angles: Annotated[str, typer.Option("--angles", help="Contracted angles (stoppers), deg.")] = "150,155,160,165,170",
     tubes: Annotated[Optional[str], typer.Option("--tubes", help="Tube names from the catalogue, comma separated.")] = None,
     clearance: ClearanceOpt = None,
-    toml: Annotated[Optional[Path], typer.Option("--toml", help="Write the best design as TOML.")] = None,
+    toml: Annotated[Optional[Path], typer.Option("--toml", help="Write the best design as TOML ('-': to standard output, instead of the summary).")] = None,
     json_out: JsonOpt = False,
 ) -> None:
     """The lightest design in the bounds that reaches, carries the payload and extends."""
     from .search import TUBES, Bounds, Requirements, search as run_search
 
+    if toml is not None and str(toml) == STDOUT and json_out:
+        raise MeraError("--toml - and --json both write to standard output: choose one")
+    if toml is not None and str(toml) != STDOUT:
+        check_file_target(toml)
     d = resolve_design(design)
     names = tuple(TUBES) if tubes is None else tuple(t.strip() for t in tubes.split(","))
     unknown = [t for t in names if t not in TUBES]
@@ -198,6 +216,14 @@ def search(
         raise MeraError("--reach > 0, --payload >= 0, --reserve in [0, 1), --margin >= 0")
     bounds = Bounds(segments=n_values, half_link_length=l_values, tubes=names,
                     max_base_angle_deg=_number_list(angles, "--angles"))
+    if max(n_values) > MAX_SEGMENTS:
+        raise MeraError(f"--segments: at most {MAX_SEGMENTS} (docs/limits.md)")
+    combos = (len(n_values) * len(l_values) * len(names)
+              * len(bounds.max_base_angle_deg))
+    if combos > MAX_SEARCH_CANDIDATES:
+        raise MeraError(f"{combos} candidate designs (segments x lengths x tubes x angles) is "
+                        f"more than {MAX_SEARCH_CANDIDATES}: narrow the bounds "
+                        "(docs/limits.md)")
     req = Requirements(reach=reach, payload=payload, reserve=reserve, margin_deg=margin,
                        clearance=_clearance(d, clearance))
     result = run_search(d, req, bounds, progress=_progress_wanted())
@@ -206,6 +232,8 @@ def search(
         if best is None:
             raise MeraError("no design in the bounds satisfies the requirements: nothing to write")
         write_text_atomic(toml, best.to_toml())
+        if str(toml) == STDOUT:
+            return
     data = {"best": None if best is None else best.to_dict(), "best_check": result["best_check"],
             "checked": len(result["tried"]), "candidates": result["candidates"],
             "lighter_failures": [t for t in result["tried"] if not t["feasible"]][-5:]}
@@ -244,10 +272,11 @@ def montecarlo(
     d = resolve_design(design)
     if seed < 0:
         raise MeraError("--seed: must not be negative")
-    if not 1 <= draws <= 10_000_000:
-        raise MeraError("--draws: need 1 to 10000000 draws (use the Python API, chunked, for more)")
-    lo = parse_quantity(low, "length", "--low")
-    hi = parse_quantity(high, "length", "--high")
+    if not 1 <= draws <= MAX_DRAWS:
+        raise MeraError(f"--draws: need 1 to {MAX_DRAWS} draws (use the Python API, chunked, "
+                        "for more)")
+    lo = check_clearance(parse_quantity(low, "length", "--low"), "--low")
+    hi = check_clearance(parse_quantity(high, "length", "--high"), "--high")
     if (q1 is None) != (q2 is None):
         raise MeraError("give both --q1 and --q2, or neither (the contracted posture)")
     posture = None
@@ -255,6 +284,8 @@ def montecarlo(
         posture = tuple(float(v) for v in check_postures(math.radians(q1), math.radians(q2)))
     if out is not None and out.suffix != ".npz":
         raise MeraError(f"--out: {out} must end in .npz")
+    if out is not None:
+        check_file_target(out)
     result = clearance_monte_carlo(d, draws, lo, hi, _load(load), seed, posture=posture,
                                    progress=_progress_wanted(), scheduler=scheduler)
     if out is not None:
@@ -292,8 +323,10 @@ def report(
 
     d = resolve_design(design)
     w = _load(load)
-    if out.exists() and not out.is_dir():
-        raise MeraError(f"--out: {out} exists and is not a directory")
+    check_directory_target(out)  # before the analysis, not after it
+    if d.n > REPORT_SLOW_SEGMENTS:  # said up front (the progress bars show on a terminal)
+        typer.echo(f"note: {d.n} segments: the report takes minutes, not seconds (--quick "
+                   f"took 53 s at 40 segments; about {d.n * 53 / 40:.0f} s here)", err=True)
     page = build_report(d, out, w, _clearance(d, clearance), QUICK_SWEEP if quick else FULL_SWEEP,
                         progress=_progress_wanted(), mapper=_mapper(scheduler))
     typer.echo(f"report written: {page}")

@@ -269,18 +269,26 @@ class ScissorDesign(_Table):
         return math.pi / 2 - half, math.pi / 2 + half
 
     # ---- construction and serialisation ----------------------------------------------------
-    def with_changes(self, **tables: dict[str, Any]) -> ScissorDesign:
-        """A new design with some keys of some tables replaced, validated again.
+    def with_changes(self, *, idealised: bool | None = None,
+                     **tables: dict[str, Any]) -> ScissorDesign:
+        """A new design with some keys of some tables replaced, validated again
+        (``idealised``: without the plausible ranges, see :func:`design_from_dict`; by
+        default a change of an idealised design, one already outside the ranges, is
+        idealised too, and a change of a plausible design is checked).
 
         ``design.with_changes(joints={"clearance": 10e-6}, name="tight")``
         """
+        if idealised is None:
+            from .limits import in_ranges
+
+            idealised = not in_ranges(self.to_dict())
         data = self.to_dict()
         for table, values in tables.items():
             if isinstance(values, dict):
                 data.setdefault(table, {}).update(values)
             else:
                 data[table] = values
-        return design_from_dict(data, source="changed design")
+        return design_from_dict(data, source="changed design", idealised=idealised)
 
     def to_dict(self) -> dict[str, Any]:
         """A plain dict (TOML-ready: no None values) that :func:`design_from_dict` reads back."""
@@ -309,6 +317,8 @@ def _format_validation_error(err: ValidationError, source: str) -> str:
         if isinstance(part, int):
             loc += f"[{part}]"
         elif part not in ("float", "int", "constrained-float") and not part.startswith("tuple["):
+            if not part or not part.isprintable() or any(c.isspace() for c in part):
+                part = repr(part)  # an odd key of the file, shown so that it stays one line
             loc += f".{part}" if loc else part
     loc = loc or "design"
     msg = first["msg"].removeprefix("Value error, ")
@@ -320,17 +330,30 @@ def _format_validation_error(err: ValidationError, source: str) -> str:
         msg = "must be a table"
     fields = {tuple(str(p) for p in e["loc"][:2]) for e in errors}
     more = f" (and problems in {len(fields) - 1} more keys)" if len(fields) > 1 else ""
-    return f"{source}: {loc}: {msg}{more}"
+    return " ".join(f"{source}: {loc}: {msg}{more}".splitlines())
 
 
-def design_from_dict(data: dict[str, Any], source: str = "design") -> ScissorDesign:
-    """Validate a dict with the TOML layout; raise :class:`DesignError` naming key and problem."""
+def design_from_dict(data: dict[str, Any], source: str = "design", *,
+                     idealised: bool = False) -> ScissorDesign:
+    """Validate a dict with the TOML layout; raise :class:`DesignError` naming key and problem.
+
+    Every value must also lie in its plausible range (:data:`mera.limits.RANGES`,
+    docs/limits.md), and the segment count within :data:`mera.limits.MAX_SEGMENTS`.
+    ``idealised=True`` skips the ranges (not the size cap) for the idealised frames of tests
+    and virtual-work arguments (rigid links of E = 1e30, weightless frames).
+    """
+    from .limits import check_ranges, check_segment_count
+
     if not isinstance(data, dict):
         raise DesignError(f"{source}: expected a table of design keys")
+    check_segment_count(data, source)
     try:
-        return ScissorDesign.model_validate(data)
+        design = ScissorDesign.model_validate(data)
     except ValidationError as err:
         raise DesignError(_format_validation_error(err, source)) from None
+    if not idealised:
+        check_ranges(design.to_dict(), source)
+    return design
 
 
 def read_text_file(path: str | Path, what: str) -> str:
@@ -357,6 +380,9 @@ def read_toml(path: str | Path, what: str = "design") -> dict[str, Any]:
 
 def load_design(path: str | Path) -> ScissorDesign:
     """Read a design TOML file."""
+    from .limits import check_input_file
+
+    check_input_file(path, "design")
     return design_from_dict(read_toml(path), source=str(path))
 
 
@@ -377,8 +403,14 @@ def resolve_named(spec, kind: type, presets: dict, from_dict, load, what: str,
 
 
 def resolve_design(spec: str | Path | ScissorDesign) -> ScissorDesign:
-    """A preset name, a TOML path, or a design object -> a design."""
+    """A preset name, a TOML path, or a design object -> a design. A design read from a name
+    or a file that stretches a model's assumptions warns (:class:`mera.limits.DesignWarning`,
+    printed by the CLI as ``warning: ...``)."""
+    from .limits import warn_design
     from .presets import PRESETS
 
-    return resolve_named(spec, ScissorDesign, PRESETS, design_from_dict, load_design,
-                         "design", "preset")
+    design = resolve_named(spec, ScissorDesign, PRESETS, design_from_dict, load_design,
+                           "design", "preset")
+    if design is not spec:
+        warn_design(design)
+    return design
