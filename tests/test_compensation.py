@@ -161,8 +161,10 @@ def stiff_arm():
     for key in ("layer1", "layer2"):
         design = resolve_design(data[key]["design"]) if isinstance(data[key]["design"], str) \
             else resolve_design("iros2019").with_changes(**data[key]["design"])
-        data[key]["design"] = design.with_changes(material={"youngs_modulus": 1e20},
-                                                  joints={"clearance": 0.0}).to_dict()
+        # an idealised frame, beyond the plausible ranges (docs/limits.md): passed as a design
+        data[key]["design"] = design.with_changes(idealised=True,
+                                                  material={"youngs_modulus": 1e20},
+                                                  joints={"clearance": 0.0})
     return arm_from_dict(data)
 
 

@@ -612,6 +612,9 @@ def _branch_summary(data: dict) -> str:
     """Peak torque and smallest margin on the stable branch, as every command words them."""
     if data["peak_torque"] is None:
         return "no stable branch from the contracted posture (it locks there: `mera critical`)"
+    if data["min_margin_deg"] is None:  # one segment: no crossing segment, no margin
+        return (f"peak torque {data['peak_torque']:.3f} N·m on the stable branch (no crossing "
+                "segment to take a margin on)")
     return (f"peak torque {data['peak_torque']:.3f} N·m, smallest margin to 180° "
             f"{data['min_margin_deg']:.3f}° on the stable branch")
 
@@ -650,7 +653,7 @@ def singularity(
     if data["allowed_torque"] is not None:
         typer.echo(f"  allowed torque {data['allowed_torque']:.3f} N·m")
     typer.echo(f"  {_branch_summary(data)}")
-    if data["peak_torque"] is not None:
+    if data["peak_torque"] is not None and data["segments"]:
         typer.echo(table(
             [[s["k"], s["margin_contracted_deg"], s["min_margin_deg"]] for s in data["segments"]],
             ["segment", "margin contracted (deg)", "min margin along (deg)"],

@@ -247,9 +247,11 @@ def _refine_extrema(run: ExtensionRun, end: int, peak: float, margin: float):
     if end < 3:
         return peak, margin
     torque = np.abs(run.extending_torque[:end]).max(axis=-1)
-    margins = run.margin[:end].min(axis=-1)
     tilt = 0.5 * (run.q1[0] + run.q2[0])
-    for values, sign in ((torque, 1.0), (margins, -1.0)):
+    wanted = [(torque, 1.0)]
+    if run.margin.shape[-1]:  # a one-segment scissor has no crossing segment, no margin
+        wanted.append((run.margin[:end].min(axis=-1), -1.0))
+    for values, sign in wanted:
         i = int(np.argmax(sign * values))
         if i == 0 or i == end - 1:
             continue
