@@ -318,6 +318,10 @@ def test_design_files_that_are_not_files_are_refused(tmp_path, capsys):
     for path in ("/dev/zero", str(fifo), str(tmp_path)):
         code, _, err = run_cli(capsys, "design", "show", path)
         assert code == 2 and err.startswith("error: cannot read design file"), err
+        # every reader goes through the one check: a measurement file too
+        code, _, err = run_cli(capsys, "calibrate", "-d", "iros2019", "--data", path,
+                               "--fit", "clearance")
+        assert code == 2 and err.startswith("error: cannot read measurement file"), err
 
 
 @pytest.mark.parametrize(("table", "key", "value"), [
