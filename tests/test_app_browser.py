@@ -2,8 +2,9 @@
 
 Skipped with a reason when Chromium or Playwright is missing, unless MERA_REQUIRE_BROWSER=1
 (as in CI), where that fails instead. Only loopback traffic: the server listens on 127.0.0.1
-and the browser runs without any background networking. Saves a screenshot of each tab to
-docs/screenshots/.
+and the browser runs without any background networking. Saves a screenshot of each tab to a
+temporary folder, so a test run changes no tracked file; to refresh the README's screenshots:
+``MERA_SCREENSHOT_DIR=docs/screenshots python -m pytest tests/test_app_browser.py``.
 """
 
 from __future__ import annotations
@@ -11,6 +12,7 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -21,7 +23,7 @@ from test_app_support import get, running_server
 CHROMIUM = Path("/usr/bin/chromium")
 ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
         "--disable-background-networking", "--disable-component-update", "--disable-sync"]
-SHOTS = Path(__file__).resolve().parent.parent / "docs" / "screenshots"
+SHOTS = Path(os.environ.get("MERA_SCREENSHOT_DIR") or tempfile.mkdtemp(prefix="mera-shots-"))
 REQUIRED = os.environ.get("MERA_REQUIRE_BROWSER") == "1"
 WAIT = 20_000  # ms, bound on any one wait in the page
 
