@@ -213,6 +213,9 @@ def standard_solutions(design: ScissorDesign, load=(0.0, 0.0), stopper_deg: floa
                 "tilted extension", f"no tilt extends: fully contracted, the tilt must stay "
                 f"above {low:g}° (0 < q1 < q2 < 180°); shown at {low:g}°", "-", design,
                 tilt=np.radians(low)))
+        elif tilt == 90.0:
+            out.append(Solution("tilted extension", "none needed: the vertical extension "
+                                "extends", "-", design, tilt=np.radians(tilt)))
         else:
             out.append(Solution("tilted extension", f"extend along a {tilt:g}° tilt, then raise",
                                 "the raise is at full length", design, tilt=np.radians(tilt)))
