@@ -117,3 +117,13 @@ def test_report_explains_the_lock(proto, tmp_path):
     assert f"{ga_load * 1e6:.3f} µm" in page
     assert "Fix: a stopper at" in page
     assert "critical_mode.png" in page and (tmp_path / "out" / "critical_mode.png").is_file()
+
+
+def test_the_app_names_the_same_critical_clearance(proto):
+    from mera.app.compute import extension
+    from mera.app.figures import verdict_words
+
+    load = (0.0, -9.8)
+    _, _, text, _ = verdict_words(proto, extension(proto, load), load)
+    located = critical_clearance(proto, *proto.contracted_posture, load)[0].critical
+    assert f"{located * 1e6:.3f} µm" in text

@@ -112,7 +112,15 @@ def extension(design: ScissorDesign, load) -> dict[str, Any]:
         run = simulate_extension(design, load, points=points)
         verdict = judge(run)
         curve = torque_curve(design, [load], points=61)
-        return {"run": run, "verdict": verdict, "curve": curve, "points": points}
+        lock = None
+        if verdict.locked_at_contracted:
+            # how far from the edge: the critical clearance, as `mera critical` locates it
+            # (one continuation, about 0.05 s for the prototype)
+            from ..critical import critical_clearance
+
+            lock = critical_clearance(design, *design.contracted_posture, load)[0]
+        return {"run": run, "verdict": verdict, "curve": curve, "points": points,
+                "critical_clearance": lock}
 
     return _extensions.get(_key(design, load), make)
 

@@ -223,7 +223,18 @@ def verdict_words(design: ScissorDesign, ext: dict, load) -> tuple[str, str, str
         seg = int(past[0]) + 1 if past.size else int(run.result.failed_segment[i])
         text = (f"Segment {seg} is driven to 180° {where}: the motors cannot open it "
                 f"again.")
+    elif v.locked_at_contracted:
+        lock = ext.get("critical_clearance")
+        edge = ""
+        if lock is not None and lock.critical is not None:
+            edge = (f" It would hold up to a clearance of {lock.critical * 1e6:.3f} µm (this "
+                    f"design has {run.clearance * 1e6:g} µm; `mera critical`)")
+            if lock.mode_segment:
+                edge += f"; segment {lock.mode_segment} leads the snap"
+            edge += "."
+        text = (f"No stable equilibrium {where}, the contracted posture: the upper segments "
+                f"snap through and the arm locks.{edge}")
     else:
         text = (f"No stable equilibrium {where}: the upper segments snap through and the arm "
-                f"locks ({peak} where it holds).")
+                f"locks ({peak} on the way there).")
     return v.verdict, f"{mark} {name}", text, colour
