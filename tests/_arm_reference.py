@@ -1,5 +1,5 @@
 """Independent reference routes for the arm tests: geometry and potential energy from the
-closed forms of shared/DESIGN.md, written without mera.arm (uniform links only)."""
+closed forms of docs/conventions.md, written without mera.arm (uniform links only)."""
 
 from __future__ import annotations
 
@@ -15,7 +15,7 @@ def u(a):
 
 
 def scissor_points(n, l, q1, q2, origin):
-    """D_k, E_k (k = 0..n-1), C_k (k = 0..n) of a uniform scissor, DESIGN.md formulas."""
+    """D_k, E_k (k = 0..n-1), C_k (k = 0..n) of a uniform scissor, docs/conventions.md formulas."""
     u1, u2 = u(q1), u(q2)
     D = [origin + (k + 1) * l * u1 + k * l * u2 for k in range(n)]
     E = [origin + k * l * u1 + (k + 1) * l * u2 for k in range(n)]

@@ -2,7 +2,7 @@
 clearances against independent sampling, and the issue's three reproductions.
 
 The reproductions' paths are checked by sampling the tool's body finely along every straight
-segment of the plan with the reference geometry of ``_arm_reference`` (DESIGN.md closed forms),
+segment of the plan with the reference geometry of ``_arm_reference`` (docs/conventions.md closed forms),
 never with ``mera.arm.scene``'s own checker.
 """
 

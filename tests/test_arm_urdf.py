@@ -21,7 +21,7 @@ from mera.arm.urdf import URDF_JOINTS, arm_mass, arm_urdf, link_pins, urdf_joint
 
 yourdfpy = pytest.importorskip("yourdfpy")
 
-G = 9.80665  # standard gravity, as DESIGN.md's 9.8 N per kg to four figures
+G = 9.80665  # standard gravity, as docs/conventions.md's 9.8 N per kg to four figures
 
 
 def _variant():

@@ -1,4 +1,4 @@
-"""The command line: JSON contracts, paper numbers, and the error behaviour of DESIGN.md.
+"""The command line: JSON contracts, paper numbers, and the error behaviour of docs/conventions.md.
 
 Most runs call ``mera.cli.main(argv)`` in-process (fast); a few run the real executable to
 prove the exit status and the single ``error:`` line of a separate process.

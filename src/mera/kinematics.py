@@ -3,7 +3,7 @@
 Every function takes arrays of postures that broadcast together (a single posture is a batch
 of one) and returns arrays with the batch shape in front. Angles are radians, lengths metres.
 
-Frame and names (shared/DESIGN.md): origin at the base shaft O, x horizontal, y up. ``q1`` is
+Frame and names (docs/conventions.md): origin at the base shaft O, x horizontal, y up. ``q1`` is
 the angle of base link 1 (O-D0), ``q2`` of base link 2 (O-E0), ``0 < q1 < q2 < pi``.
 With half-link lengths ``l_1..l_n`` (``l_{n+1} = 0``), the crossing pins are
 ``C_k = (l_1 + ... + l_k)(u1 + u2)`` (``C_0 = O``), the outer hinges

@@ -8,7 +8,7 @@ of the pair, eqs. 5-6, and the moment of each link about its crossing pin, eqs. 
 four force components at its lower hinges, the crossing-pin force follows from one link's
 balance, and the base links give the reaction at O and the motor torques (eq. 15).
 
-Bodies and naming (shared/DESIGN.md): segment k = 1..n has link ``a_k`` (D_{k-1}-C_k-E_k,
+Bodies and naming (docs/conventions.md): segment k = 1..n has link ``a_k`` (D_{k-1}-C_k-E_k,
 parallel to u2) and link ``b_k`` (E_{k-1}-C_k-D_k, parallel to u1); segment n's links are the
 tip links, whose upper portion has length ``l_{n+1} = 0`` (E_n = D_n = C_n).
 

@@ -13,7 +13,7 @@ Frames (see docs/arm.md):
 * arm plane: the vertical plane through the table axis at azimuth ``heading + yaw``; in-plane
   coordinates (r, h) with r radial (horizontal, away from the table axis) and h up, origin at
   the layer-1 base shaft O1 (height ``table.shaft_height`` above the floor). Layer 1's
-  scissor frame is this frame (DESIGN.md's x, y), so layer-1 angles q1, q2 are absolute in the
+  scissor frame is this frame (docs/conventions.md's x, y), so layer-1 angles q1, q2 are absolute in the
   arm plane.
 * layer-2 frame: origin O2, the layer-2 base shaft, mounted on layer 1's axis by the mount
   bracket ``mount.offset`` beyond layer 1's tip pin C_n. The bracket is held on layer 1's axis

@@ -3,7 +3,7 @@
 A scissor layer is a closed chain; a URDF is a tree. The tree below places every link of the
 chain exactly (the E-side pins close the loops and are not joints of the tree). Per layer k,
 in its scissor frame (``lK_frame``: x along the layer's base x-axis, y in the arm plane, z out
-of it; rotations about z counter-clockwise as in DESIGN.md):
+of it; rotations about z counter-clockwise as in docs/conventions.md):
 
 * ``lK_q1`` (actuated, revolute z): base link 1 ``lK_base1`` (O-D0) at angle q1;
 * ``lK_delta`` (actuated, revolute z): link ``lK_a1`` on base link 1 at D0, turned by Delta =

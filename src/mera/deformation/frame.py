@@ -4,7 +4,7 @@ Every link is a chain of beam elements with its own nodes; a pin joins two links
 nodes in translation only. All postures of a design share this topology, so a batch of
 postures is assembled and solved together. Node positions are stored as coefficients
 ``(alpha, beta)`` of ``X = alpha u1 + beta u2``: every point of the ideal scissor is such a
-combination (shared/DESIGN.md), so one matrix product places the nodes of any posture.
+combination (docs/conventions.md), so one matrix product places the nodes of any posture.
 """
 
 from __future__ import annotations

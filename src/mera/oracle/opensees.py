@@ -7,7 +7,7 @@ the function is therefore not thread-safe, and it calls ``wipe()`` before buildi
 Model
 -----
 * 2D frame, ``ndm = 2``, ``ndf = 3`` (u_x, u_y, rotation, CCW positive), scissor frame of
-  shared/DESIGN.md: origin at the base shaft O, x horizontal, y up.
+  docs/conventions.md: origin at the base shaft O, x horizontal, y up.
 * Links (names as in :mod:`mera.statics`): base link 1 ``O-D0``, base link 2 ``O-E0``;
   for k = 1..n link ``a_k`` ``D_{k-1}-C_k-E_k`` and link ``b_k`` ``E_{k-1}-C_k-D_k``
   (the tip links a_n, b_n end at C_n). Each link is a chain of ``elasticBeamColumn`` elements
