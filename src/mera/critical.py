@@ -27,7 +27,7 @@ from typing import Any
 import numpy as np
 
 from .deformation.continuation import Continuation, ParameterPath, PathEvent, mode_segment
-from .deformation.nonlinear import FrameSolver
+from .deformation.nonlinear import FrameSolver, flat_postures
 from .design import ScissorDesign
 from .errors import MeraError
 
@@ -91,18 +91,9 @@ class CriticalValue:
 
 
 def _batch(q1, q2, load):
-    q1, q2, load = np.asarray(q1, float), np.asarray(q2, float), np.asarray(load, float)
-    shape = np.broadcast_shapes(q1.shape, q2.shape, load.shape[:-1])
-    return (np.broadcast_to(q1, shape).reshape(-1), np.broadcast_to(q2, shape).reshape(-1),
-            np.broadcast_to(load, shape + (2,)).reshape(-1, 2))
-
-
-def _check_posture(q1, q2):
-    delta = q2 - q1
-    if not (np.all(np.isfinite(q1)) and np.all(np.isfinite(q2))):
-        raise MeraError("posture angles must be finite numbers")
-    if np.any(delta <= 0) or np.any(delta >= np.pi):
-        raise MeraError("q1 must be smaller than q2, and q2 - q1 below 180 deg")
+    """Flat, checked postures and loads (:func:`mera.deformation.nonlinear.flat_postures`)."""
+    _, q1, q2, load = flat_postures(q1, q2, load)
+    return q1, q2, load
 
 
 def _values(design, solver, path, event: PathEvent, vary, load, clearance, q1, q2, reasons,
@@ -168,7 +159,6 @@ def critical_clearance(design: ScissorDesign, q1, q2, load=(0.0, 0.0), *,
     stable equilibrium even without clearance gets ``critical = 0`` (kind "unstable_start").
     """
     q1, q2, load = _batch(q1, q2, load)
-    _check_posture(q1, q2)
     solver = solver or FrameSolver(design)
     start = solver.solve(q1, q2, load, 0.0, load_steps=1, retry_steps=8)
     path = ParameterPath(solver, "clearance", q1, q2, load, np.zeros(len(q1)))
@@ -186,7 +176,6 @@ def limit_payload(design: ScissorDesign, q1, q2, load, clearance: float | None =
     """The largest multiplier lambda* of the tip load ``load`` (N) at clearance ``clearance``
     (m, default the design's) with a stable equilibrium; self-weight is held at 1."""
     q1, q2, load = _batch(q1, q2, load)
-    _check_posture(q1, q2)
     if np.any(np.all(load == 0, axis=1)):
         raise MeraError("--vary payload needs a non-zero --load to scale")
     ga = design.joints.clearance if clearance is None else float(clearance)

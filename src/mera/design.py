@@ -383,10 +383,7 @@ def read_toml(path: str | Path, what: str = "design") -> dict[str, Any]:
 
 
 def load_design(path: str | Path) -> ScissorDesign:
-    """Read a design TOML file."""
-    from .limits import check_input_file
-
-    check_input_file(path, "design")
+    """Read a design TOML file (a regular file under 1 MB: :func:`read_text_file`)."""
     return design_from_dict(read_toml(path), source=str(path))
 
 

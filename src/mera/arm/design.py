@@ -401,9 +401,6 @@ def arm_from_dict(data: dict[str, Any], source: str = "arm", base: Path | None =
 def load_arm(path: str | Path) -> ArmDesign:
     """Read an arm TOML file (an arm file, or a scene file with an ``[arm]`` table)."""
     path = Path(path)
-    from ..limits import check_input_file
-
-    check_input_file(path, "arm")
     return arm_from_dict(read_toml(path, "arm"), source=str(path), base=path.parent)
 
 

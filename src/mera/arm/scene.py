@@ -180,9 +180,6 @@ def scene_from_dict(data: dict[str, Any], source: str = "scene") -> Scene:
 def load_scene(path: str | Path) -> tuple[Scene, ArmDesign]:
     """Read a scene TOML file and its arm (``arm`` key, relative to the file)."""
     path = Path(path)
-    from ..limits import check_input_file
-
-    check_input_file(path, "scene")
     scene = scene_from_dict(read_toml(path, "scene"), source=str(path))
     spec = scene.arm
     candidate = path.parent / spec

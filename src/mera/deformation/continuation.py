@@ -299,7 +299,6 @@ class Continuation:
 
     def point_data(self, idx, u, p, t_prev, u_ref):
         """At converged points: unit tangent, inertia's lowest value, opening angles, torque."""
-        self._last_u, self._last_p = u, p
         _, K, _, _ = self.path.residual(idx, u, p)
         Rp = self.path.dR_dp(idx, u, p)
         with np.errstate(all="ignore"):
@@ -307,7 +306,7 @@ class Continuation:
         t = _unit_tangent(np.where(np.isfinite(b), b, 0.0), t_prev, u_ref)
         return t, lowest, self.path.opening(idx, u, p), self.path.torque(idx, u, p)
 
-    def _tests(self, t, lowest, opening, torque, idx):
+    def _tests(self, idx, u, p, t, lowest, opening, torque):
         """The event test functions (b, 5), each positive on the safe side: dp/ds, the
         inertia, the margin to 180 deg, the torque margin, and the smallest pin's ring force
         relative to the largest (negative: a pin would pull)."""
@@ -317,12 +316,11 @@ class Continuation:
             tq = np.ones(len(t))
         else:
             tq = self.torque_limit[idx] - np.abs(torque).max(axis=1)
-        return np.stack([t[:, M], lowest, margin, tq, self._pin_force_ratio(idx)], axis=1)
+        return np.stack([t[:, M], lowest, margin, tq, self._pin_force_ratio(idx, u, p)], axis=1)
 
-    def _pin_force_ratio(self, idx):
+    def _pin_force_ratio(self, idx, u, p):
         """min over pins of the ring force k (|d| - Ga), over the largest |force| (b,), at the
-        states last given to :meth:`point_data` (kept there as ``_last_u``, ``_last_p``)."""
-        u, p = self._last_u, self._last_p
+        states ``u`` (b, 3N) and parameters ``p`` (b,) of the rows ``idx``."""
         d = np.linalg.norm(pin_displacement(u, self.solver.frame), axis=-1)
         gap = np.broadcast_to(self.path.gap(idx, p), (len(idx),))[:, None]
         force = d - gap
@@ -352,8 +350,7 @@ class Continuation:
         t = _unit_tangent(b, None, u_ref)
         opening = path.opening(idx_all, u, p)
         torque = path.torque(idx_all, u, p)
-        self._last_u, self._last_p = u, p
-        tests = self._tests(t, lowest, opening, torque, idx_all)
+        tests = self._tests(idx_all, u, p, t, lowest, opening, torque)
         for k in range(B):
             hist_t[k].append(torque[k].copy())
         unstable = ~start_ok | ~(lowest > 0) | (tests[:, 2] <= 0) | (tests[:, 3] <= 0)
@@ -371,7 +368,7 @@ class Continuation:
             if np.any(ok):
                 a = active[ok]
                 tn, low_n, op_n, tq_n = self.point_data(a, un[ok], pn[ok], t[a], u_ref[a])
-                tests_n = self._tests(tn, low_n, op_n, tq_n, a)
+                tests_n = self._tests(a, un[ok], pn[ok], tn, low_n, op_n, tq_n)
                 turn = np.sum(tn * t[a], axis=1)
                 sharp = (turn < MAX_TURN_COS) & (tests_n[:, 0] > 0)  # not a fold: too long
                 crossed = tests_n[:, :4] <= 0
@@ -465,7 +462,7 @@ class Continuation:
             return None
         pl = np.array([self.p_max[k]])
         tl, low, op, tq = self.point_data(rows, ul, pl, t[rows], u_ref[rows])
-        tests = self._tests(tl, low, op, tq, rows)[0]
+        tests = self._tests(rows, ul, pl, tl, low, op, tq)[0]
         if np.any(tests[1:4] <= 0) or tests[4] < 0 or tl[0, M] * t[k, M] < 0:
             return None
         u[k], p[k] = ul[0], self.p_max[k]
@@ -480,7 +477,7 @@ class Continuation:
         if not np.all(np.isfinite(fresh)):
             return False
         tn, low, op, tq = self.point_data(rows, fresh, np.array([p_new]), t[rows], u_ref[rows])
-        tn_tests = self._tests(tn, low, op, tq, rows)[0]
+        tn_tests = self._tests(rows, fresh, np.array([p_new]), tn, low, op, tq)[0]
         if np.any(tn_tests[1:4] <= 0) or tn_tests[4] < 0:
             return False
         u[k], p[k], t[k], tests[k] = fresh[0], p_new, tn[0], tn_tests
@@ -504,7 +501,7 @@ class Continuation:
         best_u, best_p, best_t = u0.copy(), p0.copy(), t0.copy()
         uh, ph, okh, _ = self.correct(keys, u0, p0, t0, s_hi, ref)
         th, lowh, oph, tqh = self.point_data(keys, uh, ph, t0, ref)
-        f_hi = self._tests(th, lowh, oph, tqh, keys)[np.arange(len(keys)), col]
+        f_hi = self._tests(keys, uh, ph, th, lowh, oph, tqh)[np.arange(len(keys)), col]
         side = np.zeros(len(keys), dtype=int)  # Illinois: halve the end kept twice
         last_p = p0.copy()
         done = ~okh | ~np.isfinite(f_hi)
@@ -519,7 +516,8 @@ class Continuation:
                         s_hi[todo] - 0.01 * (s_hi[todo] - s_lo[todo]))
             us, ps, oks, _ = self.correct(keys[todo], u0[todo], p0[todo], t0[todo], s, ref[todo])
             ts, lows, ops, tqs = self.point_data(keys[todo], us, ps, t0[todo], ref[todo])
-            fs = self._tests(ts, lows, ops, tqs, keys[todo])[np.arange(len(todo)), col[todo]]
+            fs = self._tests(keys[todo], us, ps, ts, lows, ops, tqs)[np.arange(len(todo)),
+                                                                  col[todo]]
             for j, i in enumerate(todo):
                 if not oks[j] or not np.isfinite(fs[j]):
                     s_hi[i] = s[j]  # a failed correction: shorten the bracket from above

@@ -316,17 +316,9 @@ class FrameSolver:
         f_pin, K_pin, _, e_pin = clearance_pin(u, self.frame, self.k_pin, gap, need_tangent,
                                                bilateral)
         energy = e_el.sum(axis=-1) + e_pin.sum(axis=-1)
-        batch = u.shape[0]
-        vec = np.concatenate([f_el.reshape(batch, -1), f_pin.reshape(batch, -1)], axis=1)
-        F = (self.frame.assemble_force.T @ vec.T).T
         # the size of the largest member force: residuals are judged against it, since the
         # pin forces near the singular posture are thousands of times the external load
-        self._magnitude = np.abs(vec).max(axis=1)
-        if not need_tangent:
-            return F, None, energy
-        mat = np.concatenate([K_el.reshape(batch, -1), K_pin.reshape(batch, -1)], axis=1)
-        m = len(self.free)
-        K = (self._assemble_free.T @ mat.T).T.reshape(batch, m, m)
+        F, K, self._magnitude = self.assemble(f_el, K_el, f_pin, K_pin)
         return F, K, energy
 
     def external(self, batch_load: np.ndarray) -> np.ndarray:
@@ -680,6 +672,24 @@ class FrameSolver:
                              iterations=iterations)
 
 
+def flat_postures(q1, q2, load):
+    """Postures (rad) and tip loads (N, B + (2,)) broadcast together and flattened:
+    ``(batch shape, q1 (B,), q2 (B,), load (B, 2))``. Any orientation is valid (layer 2 of the
+    arm hangs below its mount, q < 0): only the base angle must lie in (0, pi), else
+    :class:`PostureError`. (User input is checked by the CLI: ``check_postures``.)"""
+    q1, q2 = np.asarray(q1, dtype=float), np.asarray(q2, dtype=float)
+    load = np.asarray(load, dtype=float)
+    batch = np.broadcast_shapes(q1.shape, q2.shape, load.shape[:-1])
+    q1f = np.broadcast_to(q1, batch).reshape(-1)
+    q2f = np.broadcast_to(q2, batch).reshape(-1)
+    loadf = np.broadcast_to(load, batch + (2,)).reshape(-1, 2)
+    delta = q2f - q1f
+    if not (np.all(np.isfinite(q1f)) and np.all(np.isfinite(q2f))
+            and np.all((delta > 0) & (delta < np.pi))):
+        raise PostureError("postures need finite angles with 0 < q2 - q1 < 180 deg")
+    return batch, q1f, q2f, loadf
+
+
 def deform_nonlinear(design: ScissorDesign, q1, q2, load=(0.0, 0.0), clearance=None, *,
                      elements_per_half: int = 1, load_steps: int = 1, gap_steps: int = 2,
                      solver: FrameSolver | None = None) -> DeformationResult:
@@ -690,19 +700,7 @@ def deform_nonlinear(design: ScissorDesign, q1, q2, load=(0.0, 0.0), clearance=N
     False where no stable equilibrium was found or a segment reached 180 deg.
     """
     ga = design.joints.clearance if clearance is None else float(clearance)
-    q1 = np.asarray(q1, dtype=float)
-    q2 = np.asarray(q2, dtype=float)
-    load = np.asarray(load, dtype=float)
-    batch = np.broadcast_shapes(q1.shape, q2.shape, load.shape[:-1])
-    q1f = np.broadcast_to(q1, batch).reshape(-1)
-    q2f = np.broadcast_to(q2, batch).reshape(-1)
-    loadf = np.broadcast_to(load, batch + (2,)).reshape(-1, 2)
-    # Any orientation is valid (layer 2 of the arm hangs below its mount, q < 0): only the
-    # base angle must lie in (0, pi). User input is checked by the CLI (check_postures).
-    delta = q2f - q1f
-    if not (np.all(np.isfinite(q1f)) and np.all(np.isfinite(q2f))
-            and np.all((delta > 0) & (delta < np.pi))):
-        raise PostureError("postures need finite angles with 0 < q2 - q1 < 180 deg")
+    batch, q1f, q2f, loadf = flat_postures(q1, q2, load)
     solver = solver or FrameSolver(design, elements_per_half)
     sol = solver.solve(q1f, q2f, loadf, ga, load_steps=load_steps, gap_steps=gap_steps)
     frame = solver.frame
