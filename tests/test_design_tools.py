@@ -146,6 +146,10 @@ def test_sweep_cli_equals_singularity_cli(proto, capsys, tmp_path):
                           "--clearance", repr(cell["clearance"]),
                           "--load", "0", repr(0.0 - cell["payload_kg"] * G))
         assert single["verdict"] == cell["verdict"], cell
+        if single["peak_torque"] is None:  # locked at the contracted posture: no branch
+            assert cell["peak_torque"] is None and cell["min_margin_deg"] is None
+            assert single["min_margin_deg"] is None
+            continue
         assert cell["peak_torque"] == pytest.approx(single["peak_torque"], rel=1e-9, abs=1e-9)
         assert cell["min_margin_deg"] == pytest.approx(single["min_margin_deg"], rel=1e-9, abs=1e-9)
 
