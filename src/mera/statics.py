@@ -44,18 +44,76 @@ from .kinematics import JointPositions, joint_positions, unit
 
 
 def cross2(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """z-component of the cross product of 2D vectors (last axis), a_x b_y - a_y b_x."""
+    """z-component of the cross product of 2D vectors, ``a_x b_y - a_y b_x``.
+
+    Parameters
+    ----------
+    a, b : array_like, shape (..., 2)
+        Vectors on the last axis (broadcast together).
+
+    Returns
+    -------
+    numpy.ndarray, shape (...)
+        The z-components.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from mera.statics import cross2
+    >>> float(cross2(np.array([1.0, 0.0]), np.array([0.0, 2.0])))
+    2.0
+    """
     return a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
 
 
 def perp(u: np.ndarray) -> np.ndarray:
-    """u rotated by +90 deg (last axis)."""
+    """Vectors rotated by +90 deg: ``(-u_y, u_x)``.
+
+    Parameters
+    ----------
+    u : array_like, shape (..., 2)
+        Vectors on the last axis.
+
+    Returns
+    -------
+    numpy.ndarray, shape (..., 2)
+        The rotated vectors (the link normal ``n`` of a link direction ``u``).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from mera.statics import perp
+    >>> perp(np.array([1.0, 0.0])).tolist()
+    [-0.0, 1.0]
+    """
     return np.stack([-u[..., 1], u[..., 0]], axis=-1)
 
 
 @dataclass(frozen=True)
 class LoadCase:
-    """The point and link weights of a design, N (vertical components; gravity is -y)."""
+    """The point and link weights of a design, N (vertical magnitudes; gravity is -y).
+
+    Attributes
+    ----------
+    outer : float
+        Weight of the joint part at each outer hinge D_k / E_k.
+    center : float
+        Weight at each crossing pin C_k, k < n.
+    tip : float
+        Weight at the tip pin C_n.
+    link : numpy.ndarray, shape (n,)
+        Weight of link a_k (and of b_k), k = 1..n.
+    base : float
+        Weight of each base link.
+
+    Examples
+    --------
+    >>> from mera.design import resolve_design
+    >>> from mera.statics import LoadCase
+    >>> w = LoadCase.of(resolve_design("iros2019"))
+    >>> round(w.outer, 4)  # 21 g x 9.80665 m/s^2
+    0.2059
+    """
 
     outer: float  # weight of the joint part at each D_k / E_k
     center: float  # at each C_k, k < n
@@ -65,6 +123,7 @@ class LoadCase:
 
     @classmethod
     def of(cls, design: ScissorDesign) -> LoadCase:
+        """The weights of ``design`` (its joint masses and link mass per metre, times g)."""
         j = design.joints
         w = design.mass_per_length * GRAVITY
         return cls(
@@ -77,14 +136,47 @@ class LoadCase:
 
 
 def down(weight) -> np.ndarray:
-    """A weight (N, scalar or array) as a force vector (0, -w)."""
+    """A weight as a force vector ``(0, -w)``.
+
+    Parameters
+    ----------
+    weight : array_like, shape (...)
+        Weight, N.
+
+    Returns
+    -------
+    numpy.ndarray, shape (..., 2)
+        The force, N (gravity is -y).
+
+    Examples
+    --------
+    >>> from mera.statics import down
+    >>> down(2.0).tolist()
+    [0.0, -2.0]
+    """
     weight = np.asarray(weight, dtype=float)
     return np.stack([np.zeros_like(weight), -weight], axis=-1)
 
 
 @dataclass(frozen=True)
 class StaticsResult:
-    """Joint forces and motor torques for a batch of postures (batch shape B); see module doc."""
+    """Joint forces and motor torques for a batch of postures (batch shape B).
+
+    The sign conventions are those of the module notes (and docs/conventions.md).
+
+    Attributes
+    ----------
+    positions : mera.kinematics.JointPositions
+        The rigid joint positions, m.
+    motor_torque : numpy.ndarray, shape B + (2,)
+        (tau_1, tau_2), N m, the holding torques of eq. (15).
+    force_D, force_E : numpy.ndarray, shape B + (n, 2)
+        Force of the pin at D_k (E_k) on the forward link, N.
+    force_C : numpy.ndarray, shape B + (n, 2)
+        Force on link b_k from link a_k through C_1 .. C_n, N.
+    reaction_O : numpy.ndarray, shape B + (2, 2)
+        Force of the base shaft on base link 1 and 2, N.
+    """
 
     positions: JointPositions
     motor_torque: np.ndarray  # B + (2,), N m
@@ -94,11 +186,14 @@ class StaticsResult:
     reaction_O: np.ndarray  # B + (2, 2), N
 
     def back_link_force_D(self, design: ScissorDesign) -> np.ndarray:
-        """Force on the back link (b_k, or base link 1) at each D_k, N."""
+        """Force on the back link (b_k, or base link 1) at each D_k, N, shape B + (n, 2).
+
+        The pin's own weight goes to the back link: ``(0, -w_outer) - force_D``.
+        """
         return down(LoadCase.of(design).outer) - self.force_D
 
     def back_link_force_E(self, design: ScissorDesign) -> np.ndarray:
-        """Force on the back link (a_k, or base link 2) at each E_k, N."""
+        """Force on the back link (a_k, or base link 2) at each E_k, N, shape B + (n, 2)."""
         return down(LoadCase.of(design).outer) - self.force_E
 
 
@@ -110,12 +205,12 @@ def segment_lower_forces(
     moment_b: np.ndarray,
     known_sum: np.ndarray,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Lower-hinge forces of one segment, paper eqs. (5)-(10) and (13)-(14).
+    """Lower-hinge forces of one segment, paper eqs. (5)-(10) and (13)-(14) [1]_.
 
     Link a (direction ``u_a``) and link b (``u_b``) cross at pin C, each with its lower hinge
-    at distance ``half_length`` (m) below C along its own direction. With ``moment_a`` /
-    ``moment_b`` the moments about C (N m) of the known forces on each link and ``known_sum``
-    the sum of all known forces on the pair (N), the unknown forces F_a, F_b at the lower
+    at distance ``half_length`` below C along its own direction. With ``moment_a`` /
+    ``moment_b`` the moments about C of the known forces on each link and ``known_sum``
+    the sum of all known forces on the pair, the unknown forces F_a, F_b at the lower
     hinges satisfy
 
     * eqs. (7)-(8), moments about C:  ``u_a x F_a = M_a / l``,  ``u_b x F_b = M_b / l``
@@ -125,7 +220,41 @@ def segment_lower_forces(
     Writing ``F_a = alpha u_a + beta n_a`` and ``F_b = gamma u_b + delta n_b`` (n = u rotated
     +90 deg) gives ``beta``, ``delta`` directly and a 2 x 2 system for the axial parts whose
     determinant is ``u_b x u_a = -sin(Delta)``: the statics is singular at Delta = 180 deg,
-    the posture the paper analyses. Returns ``(F_a, F_b)``, N.
+    the posture the paper analyses.
+
+    Parameters
+    ----------
+    u_a, u_b : array_like, shape (..., 2)
+        Unit directions of links a and b.
+    half_length : float
+        l, m, from each lower hinge to C.
+    moment_a, moment_b : array_like, shape (...)
+        Moments about C of the known forces on link a and on link b, N m.
+    known_sum : array_like, shape (..., 2)
+        Sum S of the known forces on the pair, N.
+
+    Returns
+    -------
+    F_a, F_b : numpy.ndarray, shape (..., 2)
+        Forces on links a and b at their lower hinges, N.
+
+    References
+    ----------
+    .. [1] S. Teshigawara and H. H. Asada, "A Mobile Extendable Robot Arm: Singularity
+       Analysis and Design", IROS 2019.
+
+    Examples
+    --------
+    A weight of 2 N hanging at the crossing of two links at +/- 45 deg is carried half by
+    each hinge (1 N up each, with the horizontal parts cancelling):
+
+    >>> import numpy as np
+    >>> from mera.statics import segment_lower_forces
+    >>> u_a = np.array([-1.0, 1.0]) / np.sqrt(2)
+    >>> u_b = np.array([1.0, 1.0]) / np.sqrt(2)
+    >>> F_a, F_b = segment_lower_forces(u_a, u_b, 0.1, 0.0, 0.0, np.array([0.0, -2.0]))
+    >>> [round(float(v), 4) for v in F_a], [round(float(v), 4) for v in F_b]
+    ([-1.0, 1.0], [1.0, 1.0])
     """
     u_a, u_b, known_sum = np.asarray(u_a), np.asarray(u_b), np.asarray(known_sum)
     (fax, fay), (fbx, fby) = _segment_lower_forces_xy(
@@ -150,20 +279,84 @@ def _segment_lower_forces_xy(uax, uay, ubx, uby, half_length, moment_a, moment_b
 
 
 def base_link_torque(hinge: np.ndarray, hinge_force: np.ndarray, centroid, weight) -> np.ndarray:
-    """Motor torque holding a base link, paper eq. (15), N m.
+    """Motor torque holding a base link, paper eq. (15) [1]_.
 
-    Moment balance of the base link about O: ``tau + r_hinge x F_hinge + r_c x W = 0``,
-    with ``F_hinge`` the force on the base link at its outer hinge (N), ``r`` from O (m).
+    Moment balance of the base link about O: ``tau + r_hinge x F_hinge + r_c x W = 0``.
+
+    Parameters
+    ----------
+    hinge : array_like, shape (..., 2)
+        Outer hinge (D_0 or E_0) from O, m.
+    hinge_force : array_like, shape (..., 2)
+        Force on the base link at its outer hinge, N.
+    centroid : array_like, shape (..., 2)
+        The link's centre of mass from O, m.
+    weight : array_like, shape (..., 2)
+        The link's weight as a force vector, N.
+
+    Returns
+    -------
+    numpy.ndarray, shape (...)
+        tau, N m, counter-clockwise positive.
+
+    References
+    ----------
+    .. [1] S. Teshigawara and H. H. Asada, "A Mobile Extendable Robot Arm: Singularity
+       Analysis and Design", IROS 2019.
+
+    Examples
+    --------
+    A horizontal 0.125 m base link with 1 N down at its hinge needs 0.125 N m
+    counter-clockwise:
+
+    >>> import numpy as np
+    >>> from mera.statics import base_link_torque
+    >>> tau = base_link_torque(np.array([0.125, 0.0]), np.array([0.0, -1.0]),
+    ...                        np.array([0.0625, 0.0]), np.zeros(2))
+    >>> round(float(tau), 4)
+    0.125
     """
     return -(cross2(hinge, hinge_force) + cross2(centroid, weight))
 
 
 def solve_statics(design: ScissorDesign, q1, q2, load=(0.0, 0.0)) -> StaticsResult:
-    """Joint forces and motor torques for a batch of postures and tip loads.
+    """Joint forces and motor torques for a batch of postures and tip loads, eqs. (5)-(15) [1]_.
 
-    ``q1``, ``q2``: rad, any broadcastable shapes; ``load``: tip load W = (Wx, Wy) at C_n, N,
-    shape broadcastable to batch + (2,). Postures are not checked here (use
+    The rigid-body statics of the whole frame, solved segment by segment from the tip links
+    down to the base links (module notes). Postures are not checked here (use
     :func:`mera.kinematics.check_postures` on user input).
+
+    Parameters
+    ----------
+    design : ScissorDesign
+        The design (geometry, link and joint weights).
+    q1, q2 : array_like, shape B
+        Base-link angles, rad, any broadcastable shapes.
+    load : array_like, shape B + (2,), optional
+        Tip load W = (Wx, Wy) at C_n, N (default none). A carried mass m is ``(0, -m g)``.
+
+    Returns
+    -------
+    StaticsResult
+        Joint forces, base reactions and motor torques, batch shape the broadcast of
+        ``q1``, ``q2`` and ``load[..., 0]``.
+
+    References
+    ----------
+    .. [1] S. Teshigawara and H. H. Asada, "A Mobile Extendable Robot Arm: Singularity
+       Analysis and Design", IROS 2019.
+
+    Examples
+    --------
+    The base shaft carries the whole weight of the scissor (vertical equilibrium):
+
+    >>> import numpy as np
+    >>> from mera.design import GRAVITY, resolve_design
+    >>> from mera.statics import solve_statics
+    >>> d = resolve_design("iros2019")
+    >>> st = solve_statics(d, *d.contracted_posture)
+    >>> round(float(st.reaction_O[..., 1].sum()), 4), round(d.total_mass * GRAVITY, 4)
+    (18.4899, 18.4899)
     """
     q1 = np.asarray(q1, dtype=float)
     q2 = np.asarray(q2, dtype=float)
@@ -231,5 +424,38 @@ def solve_statics(design: ScissorDesign, q1, q2, load=(0.0, 0.0)) -> StaticsResu
 
 
 def motor_torques(design: ScissorDesign, q1, q2, load=(0.0, 0.0)) -> np.ndarray:
-    """Motor torques (tau_1, tau_2), N m, batch + (2,): see :func:`solve_statics`."""
+    """Holding torques of the two motors, eq. (15) [1]_ via :func:`solve_statics`.
+
+    Parameters
+    ----------
+    design : ScissorDesign
+        The design.
+    q1, q2 : array_like, shape B
+        Base-link angles, rad.
+    load : array_like, shape B + (2,), optional
+        Tip load W at C_n, N.
+
+    Returns
+    -------
+    numpy.ndarray, shape B + (2,)
+        (tau_1, tau_2), N m, counter-clockwise positive.
+
+    References
+    ----------
+    .. [1] S. Teshigawara and H. H. Asada, "A Mobile Extendable Robot Arm: Singularity
+       Analysis and Design", IROS 2019.
+
+    Examples
+    --------
+    The prototype at its contracted posture: the paper's section V reports 9.2 N m without
+    payload and 19 N m with 1 kg (9.8 N):
+
+    >>> from mera.design import resolve_design
+    >>> from mera.statics import motor_torques
+    >>> d = resolve_design("iros2019")
+    >>> [round(float(t), 2) for t in motor_torques(d, *d.contracted_posture)]
+    [9.21, -9.21]
+    >>> [round(float(t), 2) for t in motor_torques(d, *d.contracted_posture, load=(0.0, -9.8))]
+    [18.97, -18.97]
+    """
     return solve_statics(design, q1, q2, load).motor_torque
