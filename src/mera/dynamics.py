@@ -48,7 +48,14 @@ from .kinematics import forward_kinematics, tip_jacobian
 class InertiaConstants:
     """The design constants of the kinetic and potential energy (module notes).
 
-    ``m11``, ``m22``, ``m12``: kg m^2; ``s1``, ``s2``: kg m (first moments); ``mass``: kg.
+    Attributes
+    ----------
+    m11, m22, m12 : float
+        Entries of ``M(q) = [[m11, m12 cos D], [m12 cos D, m22]]``, kg m^2.
+    s1, s2 : float
+        First moments of the masses along u1 and u2, kg m: ``G = g (s1 cos q1, s2 cos q2)``.
+    mass : float
+        Total moving mass, kg (payload included).
     """
 
     m11: float
@@ -91,9 +98,38 @@ def _bodies(design: ScissorDesign, payload: float):
 
 
 def inertia_constants(design: ScissorDesign, payload: float = 0.0) -> InertiaConstants:
-    """The constants of M and G for a design and a payload (kg at C_n), module notes.
+    """The constants of the mass matrix M and the gravity torques G of a design.
 
     Motor rotors (``[motors] rotor_inertia``, reflected) are added to m11 and m22.
+
+    Parameters
+    ----------
+    design : ScissorDesign
+        The design.
+    payload : float, optional
+        Carried mass at C_n, kg.
+
+    Returns
+    -------
+    InertiaConstants
+        m11, m22, m12 (kg m^2), s1, s2 (kg m), mass (kg).
+
+    References
+    ----------
+    .. [1] S. Teshigawara and H. H. Asada, "A Mobile Extendable Robot Arm: Singularity
+       Analysis and Design", IROS 2019.
+
+    Examples
+    --------
+    The moving mass is the design's total mass plus the payload, and ``G`` is the statics'
+    holding torque of the same masses (eq. 15 [1]_):
+
+    >>> from mera.design import resolve_design
+    >>> from mera.dynamics import inertia_constants
+    >>> d = resolve_design("iros2019")
+    >>> k = inertia_constants(d, payload=1.0)
+    >>> round(float(k.mass), 4), round(d.total_mass + 1.0, 4)
+    (2.8854, 2.8854)
     """
     m11 = m22 = m12 = s1 = s2 = mass = 0.0
     for m, (a0, a1), (b0, b1), spin, axis in _bodies(design, float(payload)):
@@ -125,7 +161,30 @@ def _angles(q) -> tuple[np.ndarray, np.ndarray]:
 
 
 def mass_matrix(k: InertiaConstants, q) -> np.ndarray:
-    """M(q), kg m^2, batch + (2, 2), for joints ``q`` (rad, batch + (2,))."""
+    """Mass matrix ``M(q) = [[m11, m12 cos D], [m12 cos D, m22]]``, D = q2 - q1.
+
+    Parameters
+    ----------
+    k : InertiaConstants
+        The design's constants (:func:`inertia_constants`).
+    q : array_like, shape B + (2,)
+        Joints (q1, q2), rad.
+
+    Returns
+    -------
+    numpy.ndarray, shape B + (2, 2)
+        M, kg m^2 (symmetric).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from mera.design import resolve_design
+    >>> from mera.dynamics import inertia_constants, mass_matrix
+    >>> k = inertia_constants(resolve_design("iros2019"))
+    >>> M = mass_matrix(k, [np.radians(60), np.radians(150)])  # D = 90 deg: diagonal
+    >>> round(float(M[0, 1]), 6) + 0.0, round(float(M[0, 0]), 4) == round(float(k.m11), 4)
+    (0.0, True)
+    """
     q1, q2 = _angles(q)
     off = k.m12 * np.cos(q2 - q1)
     diag1, diag2 = np.full_like(off, k.m11), np.full_like(off, k.m22)
@@ -133,7 +192,32 @@ def mass_matrix(k: InertiaConstants, q) -> np.ndarray:
 
 
 def velocity_terms(k: InertiaConstants, q, qd) -> np.ndarray:
-    """h(q, qd) = C(q, qd) qd, N m, batch + (2,): ``m12 sin(q2 - q1) (-qd2^2, qd1^2)``."""
+    """Velocity terms ``h(q, qd) = C(q, qd) qd = m12 sin(q2 - q1) (-qd2^2, qd1^2)``.
+
+    Parameters
+    ----------
+    k : InertiaConstants
+        The design's constants.
+    q : array_like, shape B + (2,)
+        Joints, rad.
+    qd : array_like, shape B + (2,)
+        Joint rates, rad/s.
+
+    Returns
+    -------
+    numpy.ndarray, shape B + (2,)
+        h, N m.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from mera.design import resolve_design
+    >>> from mera.dynamics import inertia_constants, velocity_terms
+    >>> k = inertia_constants(resolve_design("iros2019"))
+    >>> h = velocity_terms(k, [0.0, np.pi / 2], [1.0, 0.0])  # m12 sin 90 deg (0, 1)
+    >>> float(h[0]) + 0.0, round(float(h[1]), 6) == round(float(k.m12), 6)
+    (0.0, True)
+    """
     q1, q2 = _angles(q)
     w1, w2 = _angles(qd)
     s = k.m12 * np.sin(q2 - q1)
@@ -141,13 +225,79 @@ def velocity_terms(k: InertiaConstants, q, qd) -> np.ndarray:
 
 
 def gravity_torques(k: InertiaConstants, q) -> np.ndarray:
-    """G(q) = dV/dq, N m, batch + (2,): ``g (s1 cos q1, s2 cos q2)``."""
+    """Gravity torques ``G(q) = dV/dq = g (s1 cos q1, s2 cos q2)``.
+
+    They are the statics' holding torques of the same masses (eqs. 5-15 [1]_).
+
+    Parameters
+    ----------
+    k : InertiaConstants
+        The design's constants.
+    q : array_like, shape B + (2,)
+        Joints, rad.
+
+    Returns
+    -------
+    numpy.ndarray, shape B + (2,)
+        G, N m.
+
+    References
+    ----------
+    .. [1] S. Teshigawara and H. H. Asada, "A Mobile Extendable Robot Arm: Singularity
+       Analysis and Design", IROS 2019.
+
+    Examples
+    --------
+    Equal to :func:`mera.statics.motor_torques` without load (9.21 N m at the prototype's
+    contracted posture, the paper's 9.2 N m):
+
+    >>> from mera.design import resolve_design
+    >>> from mera.dynamics import gravity_torques, inertia_constants
+    >>> d = resolve_design("iros2019")
+    >>> [round(float(t), 2) for t in gravity_torques(inertia_constants(d), d.contracted_posture)]
+    [9.21, -9.21]
+    """
     q1, q2 = _angles(q)
     return GRAVITY * np.stack([k.s1 * np.cos(q1), k.s2 * np.cos(q2)], axis=-1)
 
 
 def load_torques(design: ScissorDesign, q, load) -> np.ndarray:
-    """``-J^T W``: the motor torques that hold a tip force W (N, batch + (2,)), N m."""
+    """Motor torques ``-J^T W`` that hold a tip force W (J of eqs. 1-2 [1]_).
+
+    Parameters
+    ----------
+    design : ScissorDesign
+        The design (its total length).
+    q : array_like, shape B + (2,)
+        Joints, rad.
+    load : array_like, shape B + (2,)
+        Tip force W at C_n, N.
+
+    Returns
+    -------
+    numpy.ndarray, shape B + (2,)
+        Torques, N m.
+
+    References
+    ----------
+    .. [1] S. Teshigawara and H. H. Asada, "A Mobile Extendable Robot Arm: Singularity
+       Analysis and Design", IROS 2019.
+
+    Examples
+    --------
+    A 2 N force pushing the tip outwards along the arm's axis at Delta = 60 deg: by virtual
+    work each motor holds ``F (L/2) sin(Delta/2) = 1 N m``, closing the base angle against
+    it (motor 1 clockwise, motor 2 counter-clockwise; :func:`mera.kinematics.coupled_drive_loads`
+    gives the force back):
+
+    >>> import numpy as np
+    >>> from mera.design import resolve_design
+    >>> from mera.dynamics import load_torques
+    >>> d = resolve_design("iros2019")  # L = 2 m
+    >>> tau = load_torques(d, [np.radians(60), np.radians(120)], [0.0, 2.0])
+    >>> [round(float(t), 4) for t in tau]
+    [-1.0, 1.0]
+    """
     q1, q2 = _angles(q)
     jac = tip_jacobian(design.total_length, q1, q2)
     return -np.einsum("...ij,...i->...j", jac, np.asarray(load, dtype=float))
@@ -157,7 +307,37 @@ def load_torques(design: ScissorDesign, q, load) -> np.ndarray:
 class ScissorDynamics:
     """The dynamics of one design carrying one payload and one constant tip force.
 
-    Built once (``ScissorDynamics.of(design, payload, load)``); every method takes batches.
+    Built once (``ScissorDynamics.of(design, payload, load)``); every method takes batches
+    of joints ``q`` (rad), rates ``qd`` (rad/s) and accelerations ``qdd`` (rad/s^2), each
+    of shape B + (2,).
+
+    Attributes
+    ----------
+    design : ScissorDesign
+        The design.
+    constants : InertiaConstants
+        Its constants with the payload.
+    payload : float
+        Mass at C_n, kg (weight and inertia).
+    load : numpy.ndarray, shape (2,)
+        A tip force without inertia, N.
+
+    References
+    ----------
+    .. [1] S. Teshigawara and H. H. Asada, "A Mobile Extendable Robot Arm: Singularity
+       Analysis and Design", IROS 2019.
+
+    Examples
+    --------
+    At rest the motors hold the statics' torques (with 1 kg: the paper's 19 N m [1]_):
+
+    >>> from mera.design import resolve_design
+    >>> from mera.dynamics import ScissorDynamics
+    >>> d = resolve_design("iros2019")
+    >>> dyn = ScissorDynamics.of(d, payload=1.0)
+    >>> tau = dyn.inverse_dynamics(d.contracted_posture, [0.0, 0.0], [0.0, 0.0])
+    >>> [round(float(t), 2) for t in tau]
+    [18.98, -18.98]
     """
 
     design: ScissorDesign
@@ -167,6 +347,8 @@ class ScissorDynamics:
 
     @classmethod
     def of(cls, design: ScissorDesign, payload: float = 0.0, load=(0.0, 0.0)) -> ScissorDynamics:
+        """The dynamics of ``design`` with ``payload`` (kg at C_n) and a tip force ``load``
+        (N, (2,))."""
         w = np.asarray(load, dtype=float).reshape(2)
         return cls(design=design, constants=inertia_constants(design, payload),
                    payload=float(payload), load=w)
@@ -177,6 +359,7 @@ class ScissorDynamics:
         return self.load + np.array([0.0, -self.payload * GRAVITY])
 
     def mass_matrix(self, q) -> np.ndarray:
+        """M(q), kg m^2, B + (2, 2): :func:`mass_matrix` of these constants."""
         return mass_matrix(self.constants, q)
 
     def holding_torques(self, q) -> np.ndarray:
@@ -191,9 +374,26 @@ class ScissorDynamics:
         return friction_torques(self.design, q1, q2, self.static_load, rates=qd)
 
     def inverse_dynamics(self, q, qd, qdd, friction: bool = True) -> np.ndarray:
-        """Motor torques tau (N m, batch + (2,)) for joints, rates and accelerations
-        (rad, rad/s, rad/s^2, each batch + (2,)); ``friction=False`` leaves out the joints'
-        friction (the conservative part only)."""
+        """Motor torques for joints, rates and accelerations.
+
+        ``tau = M(q) qdd + h(q, qd) + G(q) - J(q)^T W + tau_friction`` (module notes).
+
+        Parameters
+        ----------
+        q : array_like, shape B + (2,)
+            Joints, rad.
+        qd : array_like, shape B + (2,)
+            Joint rates, rad/s.
+        qdd : array_like, shape B + (2,)
+            Joint accelerations, rad/s^2.
+        friction : bool, optional
+            False leaves out the joints' friction (the conservative part only).
+
+        Returns
+        -------
+        numpy.ndarray, shape B + (2,)
+            Motor torques tau, N m.
+        """
         k = self.constants
         qdd = np.asarray(qdd, dtype=float)
         tau = (np.einsum("...ij,...j->...i", mass_matrix(k, q), qdd)
@@ -203,7 +403,35 @@ class ScissorDynamics:
         return tau
 
     def forward_dynamics(self, q, qd, tau) -> np.ndarray:
-        """Accelerations qdd (rad/s^2, batch + (2,)) under motor torques tau, no friction."""
+        """Joint accelerations under given motor torques (no friction).
+
+        Parameters
+        ----------
+        q : array_like, shape B + (2,)
+            Joints, rad.
+        qd : array_like, shape B + (2,)
+            Joint rates, rad/s.
+        tau : array_like, shape B + (2,)
+            Motor torques, N m.
+
+        Returns
+        -------
+        numpy.ndarray, shape B + (2,)
+            qdd, rad/s^2.
+
+        Examples
+        --------
+        The motors' holding torques leave the arm at rest:
+
+        >>> from mera.design import resolve_design
+        >>> from mera.dynamics import ScissorDynamics
+        >>> d = resolve_design("iros2019")
+        >>> dyn = ScissorDynamics.of(d)
+        >>> q = d.contracted_posture
+        >>> qdd = dyn.forward_dynamics(q, [0.0, 0.0], dyn.holding_torques(q))
+        >>> [round(float(a), 9) + 0.0 for a in qdd]
+        [0.0, 0.0]
+        """
         rhs = (np.asarray(tau, dtype=float) - velocity_terms(self.constants, q, qd)
                - self.holding_torques(q))
         return np.linalg.solve(mass_matrix(self.constants, q), rhs[..., None])[..., 0]
