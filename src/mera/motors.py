@@ -33,15 +33,62 @@ LIMITS = (
 
 
 def gear(motors: Motors) -> tuple[float, float]:
-    """(gear ratio, efficiency), 1 for each one the design does not give."""
+    """Gear ratio and efficiency of the motors, 1 for each one the design does not give.
+
+    Parameters
+    ----------
+    motors : mera.design.Motors
+        The design's ``[motors]`` table.
+
+    Returns
+    -------
+    ratio : float
+        N, motor turns per output turn (the torque multiplier).
+    efficiency : float
+        eta, 0 < eta <= 1.
+
+    Examples
+    --------
+    >>> from mera.design import Motors
+    >>> from mera.motors import gear
+    >>> gear(Motors(gear_ratio=100.0)), gear(Motors())
+    ((100.0, 1.0), (1.0, 1.0))
+    """
     return (motors.gear_ratio or 1.0), (motors.efficiency or 1.0)
 
 
 def motor_current(motors: Motors, torque, direction) -> np.ndarray | None:
-    """Signed motor current, A (module notes), or None without a torque constant.
+    """Signed motor current for output torques, or None without a torque constant.
 
-    ``direction``: the way each motor turns (its speed, or the way it is about to turn where it
-    is at rest: the motor drives when ``tau direction >= 0``)."""
+    ``i = tau / (k_t N eta)`` while the motor drives (``tau direction >= 0``) and
+    ``i = tau eta / (k_t N)`` while it brakes (module notes).
+
+    Parameters
+    ----------
+    motors : mera.design.Motors
+        The design's ``[motors]`` table.
+    torque : array_like, shape (...)
+        Output torque tau, N m.
+    direction : array_like, shape (...)
+        The way each motor turns: its speed, or the way it is about to turn where it is at
+        rest.
+
+    Returns
+    -------
+    numpy.ndarray or None
+        Current, A, shape of the broadcast inputs; None when ``torque_constant`` is missing.
+
+    Examples
+    --------
+    The prototype's assumed drive (k_t = 0.04 N m/A, 100:1, eta = 0.75) at its rated 22 N m:
+    22 / (0.04 x 100 x 0.75) = 7.33 A driving, 22 x 0.75 / 4 = 4.125 A braking:
+
+    >>> from mera.design import resolve_design
+    >>> from mera.motors import motor_current
+    >>> m = resolve_design("iros2019").motors
+    >>> round(float(motor_current(m, 22.0, 1.0)), 4), round(float(motor_current(m, 22.0, -1.0)), 4)
+    (7.3333, 4.125)
+    """
     if motors.torque_constant is None:
         return None
     ratio, eta = gear(motors)
@@ -52,9 +99,33 @@ def motor_current(motors: Motors, torque, direction) -> np.ndarray | None:
 
 
 def torque_bounds(motors: Motors, direction) -> tuple[np.ndarray, np.ndarray]:
-    """(lower, upper) output torque allowed by ``peak_torque`` and ``current_limit``, N m,
-    for motors turning the way of ``direction`` (its sign, any shape; 0 for a motor at rest,
-    which gets the driving bound both ways). Infinite where no limit is given."""
+    """The output torque range allowed by ``peak_torque`` and ``current_limit``.
+
+    Parameters
+    ----------
+    motors : mera.design.Motors
+        The design's ``[motors]`` table.
+    direction : array_like, shape (...)
+        The way each motor turns (its sign matters; 0 for a motor at rest, which gets the
+        driving bound both ways).
+
+    Returns
+    -------
+    lower, upper : numpy.ndarray, shape (...)
+        Bounds on the output torque, N m; infinite where no limit is given.
+
+    Examples
+    --------
+    Turning forwards, the current limit (7.33 A x 0.04 x 100 x 0.75 = 21.99 N m) bounds the
+    driving torque, the peak torque (44 N m) the braking one only through the current
+    (7.33 x 4 / 0.75 = 39.09 N m):
+
+    >>> from mera.design import resolve_design
+    >>> from mera.motors import torque_bounds
+    >>> lower, upper = torque_bounds(resolve_design("iros2019").motors, 1.0)
+    >>> round(float(lower), 2), round(float(upper), 2)
+    (-39.09, 21.99)
+    """
     d = np.sign(np.asarray(direction, dtype=float))
     upper = np.full(d.shape, np.inf)
     lower = np.full(d.shape, -np.inf)
@@ -71,7 +142,25 @@ def torque_bounds(motors: Motors, direction) -> tuple[np.ndarray, np.ndarray]:
 
 
 def missing_checks(motors: Motors) -> list[str]:
-    """One sentence per check the motor data cannot support."""
+    """One sentence per check the motor data cannot support.
+
+    Parameters
+    ----------
+    motors : mera.design.Motors
+        The design's ``[motors]`` table.
+
+    Returns
+    -------
+    list of str
+        Empty when every check is possible.
+
+    Examples
+    --------
+    >>> from mera.design import Motors
+    >>> from mera.motors import missing_checks
+    >>> missing_checks(Motors(peak_torque=10.0, max_speed=1.0, continuous_torque=5.0))
+    ['no torque_constant: current not checked']
+    """
     out = []
     if motors.peak_torque is None:
         out.append("no peak_torque: instantaneous torque not checked")
@@ -100,8 +189,19 @@ def _integral(values: np.ndarray, time: np.ndarray) -> np.ndarray:
 
 @dataclass(frozen=True)
 class Exceedance:
-    """The first instant a limit is crossed: ``limit`` key, ``motor`` (1 or 2), time s,
-    ``value`` and ``bound`` in the limit's unit."""
+    """The first instant a motor limit is crossed.
+
+    Attributes
+    ----------
+    limit : str
+        The ``[motors]`` key (one of :data:`LIMITS`).
+    motor : int
+        1 or 2.
+    time : float
+        s from the start of the motion.
+    value, bound : float
+        The value reached and the limit, in the limit's unit.
+    """
 
     limit: str
     motor: int
@@ -110,6 +210,7 @@ class Exceedance:
     bound: float
 
     def describe(self) -> str:
+        """One line: the limit, the motor, value and bound with units, and the time."""
         what, unit = next((w, u) for k, w, u in LIMITS if k == self.limit)
         return (f"{self.limit} exceeded: motor {self.motor} {what} {self.value:.4g} {unit} > "
                 f"{self.bound:.4g} {unit} at t = {self.time:.3f} s")
@@ -117,7 +218,15 @@ class Exceedance:
 
 @dataclass(frozen=True)
 class MotorRun:
-    """The two motors along a sampled motion (N samples), SI units, and the checks."""
+    """The two motors along a sampled motion (N samples), SI units, and the checks.
+
+    Built by :func:`check_motors`. Attributes are arrays over the samples: ``time`` (N,) s;
+    ``joints`` (N, 2) rad; ``torque`` (N, 2) N m and ``speed`` (N, 2) rad/s at the output;
+    ``current`` (N, 2) A (None without a torque constant); ``power`` (N, 2) W;
+    ``direction`` (N, 2), the way each motor turns. ``exceedances`` lists the limits crossed in
+    time order, ``not_checked`` the checks the data cannot support, and ``fine`` is the same
+    motion sampled finely for the integrals (or None).
+    """
 
     time: np.ndarray  # (N,), s
     joints: np.ndarray  # (N, 2), rad
@@ -135,14 +244,17 @@ class MotorRun:
 
     @property
     def duration(self) -> float:
+        """Length of the motion, s."""
         return float(self.time[-1] - self.time[0])
 
     @property
     def peak_torque(self) -> np.ndarray:
+        """Largest ``|tau|`` of each motor, N m, shape (2,)."""
         return np.abs(self.torque).max(axis=0)
 
     @property
     def rms_torque(self) -> np.ndarray:
+        """RMS torque of each motor over the motion (trapezoidal), N m, shape (2,)."""
         if self.fine is not None:
             return self.fine.rms_torque
         if self.duration <= 0:
@@ -151,10 +263,12 @@ class MotorRun:
 
     @property
     def peak_speed(self) -> np.ndarray:
+        """Largest ``|omega|`` of each motor, rad/s, shape (2,)."""
         return np.abs(self.speed).max(axis=0)
 
     @property
     def peak_current(self) -> np.ndarray | None:
+        """Largest ``|i|`` of each motor, A, shape (2,), or None without a torque constant."""
         return None if self.current is None else np.abs(self.current).max(axis=0)
 
     @property
@@ -180,6 +294,7 @@ class MotorRun:
 
     @property
     def verdict(self) -> str:
+        """One line: the first limit exceeded, or what was (or could not be) checked."""
         if self.exceedances:
             return self.exceedances[0].describe()
         m = self.motors
@@ -227,12 +342,49 @@ def _first_crossing(key: str, values: np.ndarray, bound: float, time) -> Exceeda
 
 def check_motors(time, joints, torque, speed, motors: Motors, travel=None,
                  fine=None) -> MotorRun:
-    """Currents, power and every check of a sampled motion (arrays (N,), (N, 2) each).
+    """Currents, power and every check of a sampled motion.
 
-    ``travel`` (2,) or (N, 2): the way each motor travels, which decides driving or braking
-    where its speed is zero (at the ends of a rest-to-rest motion); default: the speed alone.
-    ``fine``: optional (time, joints, torque, speed) of the same motion sampled finely: the
-    RMS torque, energy and work are integrated over those, the peaks checked at these.
+    Parameters
+    ----------
+    time : array_like, shape (N,)
+        Sample times, s.
+    joints : array_like, shape (N, 2)
+        Base-link angles, rad.
+    torque : array_like, shape (N, 2)
+        Motor torques at the output, N m.
+    speed : array_like, shape (N, 2)
+        Motor speeds at the output, rad/s.
+    motors : mera.design.Motors
+        The design's ``[motors]`` table.
+    travel : array_like, shape (2,) or (N, 2), optional
+        The way each motor travels, which decides driving or braking where its speed is zero
+        (at the ends of a rest-to-rest motion); default: the speed alone.
+    fine : tuple, optional
+        ``(time, joints, torque, speed)`` of the same motion sampled finely: the RMS torque,
+        energy and work are integrated over those, the peaks checked at these samples.
+
+    Returns
+    -------
+    MotorRun
+        The samples, currents, power and the limits crossed.
+
+    Examples
+    --------
+    Holding 30 N m for 2 s is within the 44 N m peak, but it draws
+    30 / (0.04 x 100 x 0.75) = 10 A, above the 7.33 A limit, and exceeds the 22 N m
+    continuous rating:
+
+    >>> import numpy as np
+    >>> from mera.design import resolve_design
+    >>> from mera.motors import check_motors
+    >>> m = resolve_design("iros2019").motors
+    >>> t = np.linspace(0.0, 2.0, 5)
+    >>> run = check_motors(t, np.zeros((5, 2)), np.full((5, 2), [30.0, -30.0]),
+    ...                    np.zeros((5, 2)), m)
+    >>> run.exceeded
+    ['current_limit', 'continuous_torque']
+    >>> [round(float(i), 4) for i in run.peak_current]
+    [10.0, 10.0]
     """
     if fine is not None:
         fine = check_motors(*fine, motors, travel=travel)
