@@ -55,6 +55,12 @@ class _Table(BaseModel):
 
 
 class ScissorGeometry(_Table):
+    """The ``[scissor]`` table: ``segments`` n and the half-link length(s), m.
+
+    ``half_link_length`` is one length for every segment or a list of n lengths l_1 .. l_n
+    (l_1 is the base-link length).
+    """
+
     segments: Annotated[int, Field(ge=1, strict=True)]
     half_link_length: _Positive | tuple[_Positive, ...]
 
@@ -75,6 +81,14 @@ class ScissorGeometry(_Table):
 
 
 class Section(_Table):
+    """The ``[section]`` table: the links' cross-section, m.
+
+    Either a hollow rectangle (``outer_width``, ``outer_height``, ``inner_width``,
+    ``inner_height``; ``outer_height`` is the depth in the scissor plane) or explicit
+    ``area`` (m^2) and ``second_moment`` (m^4), optionally with the outer dimensions for
+    drawing.
+    """
+
     outer_width: _Positive | None = None
     outer_height: _Positive | None = None
     inner_width: _NonNegative | None = None
@@ -108,14 +122,32 @@ class Section(_Table):
 
     @property
     def cross_section_area(self) -> float:
-        """Cross-section area A, m^2."""
+        """Cross-section area A, m^2.
+
+        Examples
+        --------
+        The prototype's 20 x 20 mm tube with a 16 x 16 mm bore: 400 - 256 = 144 mm^2.
+
+        >>> from mera.design import resolve_design
+        >>> round(resolve_design("iros2019").section.cross_section_area * 1e6, 6)
+        144.0
+        """
         if self.area is not None:
             return self.area
         return self.outer_width * self.outer_height - self.inner_width * self.inner_height
 
     @property
     def in_plane_second_moment(self) -> float:
-        """Second moment of area I about the out-of-plane axis z, m^4."""
+        """Second moment of area I about the out-of-plane axis z, m^4.
+
+        Examples
+        --------
+        ``(20^4 - 16^4) / 12 mm^4 = 7872 mm^4`` for the prototype's tube:
+
+        >>> from mera.design import resolve_design
+        >>> round(resolve_design("iros2019").section.in_plane_second_moment * 1e12, 6)
+        7872.0
+        """
         if self.second_moment is not None:
             return self.second_moment
         return (
@@ -124,11 +156,26 @@ class Section(_Table):
 
 
 class Material(_Table):
+    """The ``[material]`` table: ``density`` (kg/m^3) and ``youngs_modulus`` (Pa)."""
+
     density: _Positive
     youngs_modulus: _Positive
 
 
 class Joints(_Table):
+    """The ``[joints]`` table: joint-part masses (kg), clearance Ga (m) and friction.
+
+    ``mass_outer`` at each outer hinge D_k, E_k, ``mass_center`` at C_1 .. C_{n-1},
+    ``mass_tip`` at C_n; ``clearance`` the radial gap Ga of every pin (the paper's eqs.
+    20-21 [1]_); ``friction_coefficient`` (default 0) and ``pin_radius`` (m) for
+    :mod:`mera.friction`.
+
+    References
+    ----------
+    .. [1] S. Teshigawara and H. H. Asada, "A Mobile Extendable Robot Arm: Singularity
+       Analysis and Design", IROS 2019.
+    """
+
     mass_outer: _NonNegative
     mass_center: _NonNegative
     mass_tip: _NonNegative
@@ -171,11 +218,24 @@ class Motors(_Table):
 
     @property
     def zero_offsets(self) -> np.ndarray:
-        """(q1, q2) encoder zero offsets, rad: true base-link angle = reading + offset."""
+        """Encoder zero offsets (q1, q2), rad: true base-link angle = reading + offset.
+
+        Examples
+        --------
+        >>> from mera.design import Motors
+        >>> [round(float(v), 6) for v in Motors(q1_offset_deg=1.0).zero_offsets]
+        [0.017453, 0.0]
+        """
         return np.radians([self.q1_offset_deg or 0.0, self.q2_offset_deg or 0.0])
 
 
 class Limits(_Table):
+    """The ``[limits]`` table, degrees: base angle Delta and tilt ranges of the postures.
+
+    ``max_base_angle_deg`` (the stopper: the contracted posture), ``min_base_angle_deg``
+    (the extended posture), ``min_tilt_deg`` and ``max_tilt_deg``.
+    """
+
     max_base_angle_deg: Annotated[float, Field(gt=0, lt=180, allow_inf_nan=False)] = 170.0
     min_base_angle_deg: Annotated[float, Field(gt=0, lt=180, allow_inf_nan=False)] = 20.0
     min_tilt_deg: Annotated[float, Field(ge=0, le=180, allow_inf_nan=False)] = 0.0
@@ -191,7 +251,45 @@ class Limits(_Table):
 
 
 class ScissorDesign(_Table):
-    """A complete, validated 2-DOF scissor design (immutable)."""
+    """A complete, validated 2-DOF scissor design (immutable).
+
+    Build one with :func:`resolve_design` (a preset name or a TOML path),
+    :func:`load_design` (a TOML file) or :func:`design_from_dict`; the tables are those of
+    the module notes. Derived quantities (lengths, stiffnesses, masses, the contracted and
+    extended postures) are properties, all SI.
+
+    Attributes
+    ----------
+    name : str
+        The design's name.
+    scissor : ScissorGeometry
+        Segments and half-link lengths.
+    section : Section
+        The links' cross-section.
+    material : Material
+        Density and Young's modulus.
+    joints : Joints
+        Joint masses, clearance and friction.
+    motors : Motors
+        The base-link motors (every key optional).
+    limits : Limits
+        Posture limits, degrees.
+
+    References
+    ----------
+    .. [1] S. Teshigawara and H. H. Asada, "A Mobile Extendable Robot Arm: Singularity
+       Analysis and Design", IROS 2019.
+
+    Examples
+    --------
+    The prototype of the paper's section V: n = 8 segments of 125 mm half-links, so
+    L = 2 n l = 2 m:
+
+    >>> from mera.design import resolve_design
+    >>> d = resolve_design("iros2019")
+    >>> d.n, d.total_length
+    (8, 2.0)
+    """
 
     name: Annotated[str, Field(min_length=1)]
     scissor: ScissorGeometry
@@ -222,7 +320,13 @@ class ScissorDesign(_Table):
 
     @property
     def total_length(self) -> float:
-        """L = 2 sum(l_i), m: the length of one series of links (paper, after eq. 2)."""
+        """L = 2 sum(l_i), m: the length of one series of links (paper [1]_, after eq. 2).
+
+        References
+        ----------
+        .. [1] S. Teshigawara and H. H. Asada, "A Mobile Extendable Robot Arm: Singularity
+           Analysis and Design", IROS 2019.
+        """
         return 2.0 * float(self.half_lengths.sum())
 
     @property
@@ -247,7 +351,17 @@ class ScissorDesign(_Table):
 
     @property
     def total_mass(self) -> float:
-        """Mass of the whole scissor (links and joint parts), kg."""
+        """Mass of the whole scissor (links and joint parts), kg.
+
+        Examples
+        --------
+        The prototype: 2 base links of 0.125 m and 2 x 8 links totalling 2 x 1.875 m of
+        tube at 0.38736 kg/m (2690 kg/m^3 x 144 mm^2), plus 16 joint parts of 21 g:
+
+        >>> from mera.design import resolve_design
+        >>> round(resolve_design("iros2019").total_mass, 4)  # 0.38736 x 4 + 0.336
+        1.8854
+        """
         links = self.mass_per_length * (2 * self.half_lengths[0] + 2 * self.link_lengths.sum())
         joints = (
             2 * self.n * self.joints.mass_outer
@@ -258,7 +372,15 @@ class ScissorDesign(_Table):
 
     @property
     def contracted_posture(self) -> tuple[float, float]:
-        """(q1, q2), rad, of the vertical, fully contracted posture (Delta = max base angle)."""
+        """(q1, q2), rad, of the vertical, fully contracted posture (Delta = max base angle).
+
+        Examples
+        --------
+        >>> import math
+        >>> from mera.design import resolve_design
+        >>> [round(math.degrees(q), 4) for q in resolve_design("iros2019").contracted_posture]
+        [5.0, 175.0]
+        """
         half = math.radians(self.limits.max_base_angle_deg) / 2
         return math.pi / 2 - half, math.pi / 2 + half
 
@@ -271,12 +393,35 @@ class ScissorDesign(_Table):
     # ---- construction and serialisation ----------------------------------------------------
     def with_changes(self, *, idealised: bool | None = None,
                      **tables: dict[str, Any]) -> ScissorDesign:
-        """A new design with some keys of some tables replaced, validated again
-        (``idealised``: without the plausible ranges, see :func:`design_from_dict`; by
-        default a change of an idealised design, one already outside the ranges, is
-        idealised too, and a change of a plausible design is checked).
+        """A new design with some keys of some tables replaced, validated again.
 
-        ``design.with_changes(joints={"clearance": 10e-6}, name="tight")``
+        Parameters
+        ----------
+        idealised : bool, optional
+            Skip the plausible ranges (see :func:`design_from_dict`). By default a change of
+            an idealised design (one already outside the ranges) is idealised too, and a
+            change of a plausible design is checked.
+        **tables : dict or value
+            ``table={key: value, ...}`` replaces those keys of a table; a non-dict value
+            (``name="tight"``) replaces the whole entry.
+
+        Returns
+        -------
+        ScissorDesign
+            The changed design.
+
+        Raises
+        ------
+        mera.errors.DesignError
+            If the changed design is not valid.
+
+        Examples
+        --------
+        >>> from mera.design import resolve_design
+        >>> d = resolve_design("iros2019")
+        >>> tight = d.with_changes(joints={"clearance": 5e-6}, name="tight")
+        >>> tight.name, tight.joints.clearance, d.joints.clearance
+        ('tight', 5e-06, 1e-05)
         """
         if idealised is None:
             from .limits import in_ranges
@@ -291,7 +436,15 @@ class ScissorDesign(_Table):
         return design_from_dict(data, source="changed design", idealised=idealised)
 
     def to_dict(self) -> dict[str, Any]:
-        """A plain dict (TOML-ready: no None values) that :func:`design_from_dict` reads back."""
+        """A plain dict (TOML-ready: no None values) that :func:`design_from_dict` reads back.
+
+        Examples
+        --------
+        >>> from mera.design import design_from_dict, resolve_design
+        >>> d = resolve_design("iros2019")
+        >>> design_from_dict(d.to_dict()) == d
+        True
+        """
         raw = self.model_dump(mode="python", exclude_none=True)
         geometry = raw["scissor"]
         if isinstance(geometry["half_link_length"], tuple):
@@ -301,7 +454,14 @@ class ScissorDesign(_Table):
         return raw
 
     def to_toml(self) -> str:
-        """A complete TOML file for this design."""
+        """A complete TOML file for this design (the layout of the module notes).
+
+        Examples
+        --------
+        >>> from mera.design import resolve_design
+        >>> print(resolve_design("iros2019").to_toml().splitlines()[0])
+        name = "iros2019"
+        """
         import tomli_w
 
         return tomli_w.dumps(self.to_dict())
@@ -335,12 +495,38 @@ def _format_validation_error(err: ValidationError, source: str) -> str:
 
 def design_from_dict(data: dict[str, Any], source: str = "design", *,
                      idealised: bool = False) -> ScissorDesign:
-    """Validate a dict with the TOML layout; raise :class:`DesignError` naming key and problem.
+    """Validate a dict with the TOML layout into a design.
 
     Every value must also lie in its plausible range (:data:`mera.limits.RANGES`,
     docs/limits.md), and the segment count within :data:`mera.limits.MAX_SEGMENTS`.
-    ``idealised=True`` skips the ranges (not the size cap) for the idealised frames of tests
-    and virtual-work arguments (rigid links of E = 1e30, weightless frames).
+
+    Parameters
+    ----------
+    data : dict
+        The tables of the TOML layout (module notes).
+    source : str, optional
+        What to call the data in error messages (a file name, "preset iros2019", ...).
+    idealised : bool, optional
+        Skip the plausible ranges (not the size cap), for the idealised frames of tests and
+        virtual-work arguments (rigid links of E = 1e30, weightless frames).
+
+    Returns
+    -------
+    ScissorDesign
+        The validated design.
+
+    Raises
+    ------
+    mera.errors.DesignError
+        One line naming the key and the problem.
+
+    Examples
+    --------
+    >>> from mera.design import design_from_dict
+    >>> design_from_dict({"name": "x"})
+    Traceback (most recent call last):
+    ...
+    mera.errors.DesignError: design: scissor: required key is missing (and problems in 3 more keys)
     """
     from .limits import check_ranges, check_segment_count
 
@@ -357,9 +543,28 @@ def design_from_dict(data: dict[str, Any], source: str = "design", *,
 
 
 def read_text_file(path: str | Path, what: str) -> str:
-    """A UTF-8 text file; an unreadable one raises :class:`DesignError` naming the file and
-    the reason (``what`` names the kind of file in the message). Only a regular file of at
-    most :data:`mera.limits.MAX_FILE_BYTES` is read (``/dev/zero`` or a FIFO would not end)."""
+    """The text of a UTF-8 file, or one :class:`~mera.errors.DesignError` line saying why not.
+
+    Only a regular file of at most :data:`mera.limits.MAX_FILE_BYTES` is read (``/dev/zero``
+    or a FIFO would not end).
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The file.
+    what : str
+        The kind of file, for the message ("design", "scene", ...).
+
+    Returns
+    -------
+    str
+        The file's text.
+
+    Raises
+    ------
+    mera.errors.DesignError
+        Naming the file and the reason (missing, not a regular file, too large, not UTF-8).
+    """
     from .limits import check_input_file
 
     path = Path(path)
@@ -372,8 +577,25 @@ def read_text_file(path: str | Path, what: str) -> str:
 
 
 def read_toml(path: str | Path, what: str = "design") -> dict[str, Any]:
-    """The tables of a TOML file; unreadable or invalid files raise :class:`DesignError`
-    naming the file and the reason (``what`` names the kind of file in the message)."""
+    """The tables of a TOML file.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The file (read by :func:`read_text_file`).
+    what : str, optional
+        The kind of file, for the message.
+
+    Returns
+    -------
+    dict
+        The parsed tables.
+
+    Raises
+    ------
+    mera.errors.DesignError
+        For an unreadable file or invalid TOML, naming the file and the reason.
+    """
     path = Path(path)
     text = read_text_file(path, what)
     try:
@@ -383,14 +605,73 @@ def read_toml(path: str | Path, what: str = "design") -> dict[str, Any]:
 
 
 def load_design(path: str | Path) -> ScissorDesign:
-    """Read a design TOML file (a regular file under 1 MB: :func:`read_text_file`)."""
+    """Read and validate a design TOML file.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        A regular file under 1 MB (:func:`read_text_file`) with the layout of the module
+        notes.
+
+    Returns
+    -------
+    ScissorDesign
+        The validated design.
+
+    Raises
+    ------
+    mera.errors.DesignError
+        For an unreadable file, invalid TOML or an invalid design.
+
+    Examples
+    --------
+    A design written with :meth:`ScissorDesign.to_toml` reads back equal:
+
+    >>> import pathlib, tempfile
+    >>> from mera.design import load_design, resolve_design
+    >>> d = resolve_design("iros2019")
+    >>> with tempfile.TemporaryDirectory() as folder:
+    ...     path = pathlib.Path(folder) / "proto.toml"
+    ...     _ = path.write_text(d.to_toml(), encoding="utf-8")
+    ...     load_design(path) == d
+    True
+    """
     return design_from_dict(read_toml(path), source=str(path))
 
 
 def resolve_named(spec, kind: type, presets: dict, from_dict, load, what: str,
                   preset_source: str):
-    """A ``kind`` object, a preset name of ``presets`` or a TOML path -> a ``kind`` object:
-    the one rule for designs and arms (``from_dict(data, source=...)``, ``load(path)``)."""
+    """A ``kind`` object from itself, a preset name or a TOML path.
+
+    The one rule for designs and arms.
+
+    Parameters
+    ----------
+    spec : object, str or pathlib.Path
+        A ``kind`` object (returned as is), a key of ``presets`` or a TOML path.
+    kind : type
+        The type wanted.
+    presets : dict
+        Name -> dict of the TOML layout.
+    from_dict : callable
+        ``from_dict(data, source=...)`` builds a ``kind`` from a preset's dict.
+    load : callable
+        ``load(path)`` reads a ``kind`` from a file.
+    what : str
+        What to call it in the error ("design", "arm").
+    preset_source : str
+        Prefix of a preset's source in messages ("preset").
+
+    Returns
+    -------
+    object
+        The ``kind`` object.
+
+    Raises
+    ------
+    mera.errors.DesignError
+        For a name that is neither a preset nor a TOML file.
+    """
     if isinstance(spec, kind):
         return spec
     text = str(spec)
@@ -404,9 +685,41 @@ def resolve_named(spec, kind: type, presets: dict, from_dict, load, what: str,
 
 
 def resolve_design(spec: str | Path | ScissorDesign) -> ScissorDesign:
-    """A preset name, a TOML path, or a design object -> a design. A design read from a name
-    or a file that stretches a model's assumptions warns (:class:`mera.limits.DesignWarning`,
-    printed by the CLI as ``warning: ...``)."""
+    """A design from a preset name, a TOML path, or a design object.
+
+    A design read from a name or a file that stretches a model's assumptions warns
+    (:class:`mera.limits.DesignWarning`, printed by the CLI as ``warning: ...``).
+
+    Parameters
+    ----------
+    spec : str, pathlib.Path or ScissorDesign
+        A preset name (``"iros2019"``, the paper's prototype [1]_), a TOML path, or a design
+        (returned as is).
+
+    Returns
+    -------
+    ScissorDesign
+        The design.
+
+    Raises
+    ------
+    mera.errors.DesignError
+        For an unknown name, an unreadable file or an invalid design.
+
+    References
+    ----------
+    .. [1] S. Teshigawara and H. H. Asada, "A Mobile Extendable Robot Arm: Singularity
+       Analysis and Design", IROS 2019.
+
+    Examples
+    --------
+    >>> from mera.design import resolve_design
+    >>> d = resolve_design("iros2019")
+    >>> d.name, d.n, d.scissor.half_link_length
+    ('iros2019', 8, 0.125)
+    >>> resolve_design(d) is d
+    True
+    """
     from .limits import warn_design
     from .presets import PRESETS
 
