@@ -66,10 +66,33 @@ CLEARANCE_KEYS = ("O", "D", "E", "C")
 
 
 def normal_load(force: np.ndarray, link_direction: np.ndarray) -> np.ndarray:
-    """Load perpendicular to a link, paper eq. (16), N.
+    """Load perpendicular to a link, paper eq. (16) [1]_.
 
-    ``P = F . n`` with ``n = (-sin theta, cos theta)`` the link normal; ``force`` and
-    ``link_direction`` (unit) broadcast over the last axis of length 2.
+    ``P = F . n`` with ``n = (-sin theta, cos theta)`` the link normal.
+
+    Parameters
+    ----------
+    force : array_like, shape (..., 2)
+        Force on the link, N.
+    link_direction : array_like, shape (..., 2)
+        Unit direction ``(cos theta, sin theta)`` of the link (broadcast with ``force``).
+
+    Returns
+    -------
+    numpy.ndarray, shape (...)
+        P, N, positive along n.
+
+    References
+    ----------
+    .. [1] S. Teshigawara and H. H. Asada, "A Mobile Extendable Robot Arm: Singularity
+       Analysis and Design", IROS 2019.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from mera.deformation.paper import normal_load
+    >>> float(normal_load(np.array([0.0, -2.0]), np.array([1.0, 0.0])))  # 2 N down on a flat link
+    -2.0
     """
     force, u = np.asarray(force), np.asarray(link_direction)
     # F_x (-u_y) + F_y u_x, written without a reduction over the axis of length 2 (same bits)
@@ -77,33 +100,138 @@ def normal_load(force: np.ndarray, link_direction: np.ndarray) -> np.ndarray:
 
 
 def overhang_deflection(load, span, overhang, bending_stiffness: float):
-    """Tip deflection of an overhanging beam, paper eq. (17), m.
+    """Tip deflection of an overhanging beam, paper eq. (17) [1]_.
 
-    ``delta = P b^2 (a + b) / (3 E I)``: supports a = ``span`` (m) apart, the load P (N) at the
-    end of the overhang b = ``overhang`` (m); E I in N m^2. Positive along the load.
+    ``delta = P b^2 (a + b) / (3 E I)``: supports a apart, the load P at the end of the
+    overhang b.
+
+    Parameters
+    ----------
+    load : array_like, shape (...)
+        P, N.
+    span : array_like, shape (...)
+        a, m, the distance between the supports (lower hinge and crossing pin).
+    overhang : array_like, shape (...)
+        b, m.
+    bending_stiffness : float
+        E I, N m^2.
+
+    Returns
+    -------
+    numpy.ndarray, shape (...)
+        delta, m, positive along the load.
+
+    References
+    ----------
+    .. [1] S. Teshigawara and H. H. Asada, "A Mobile Extendable Robot Arm: Singularity
+       Analysis and Design", IROS 2019.
+
+    Examples
+    --------
+    With a = b the deflection is twice the cantilever's ``P b^3 / (3 E I)``:
+
+    >>> from mera.deformation.paper import cantilever_deflection, overhang_deflection
+    >>> ei = 540.0  # N m^2, the prototype's tube
+    >>> round(float(overhang_deflection(1.0, 0.125, 0.125, ei) / cantilever_deflection(1.0, 0.125, ei)), 6)
+    2.0
     """
     overhang = np.asarray(overhang, dtype=float)
     return np.asarray(load) * overhang**2 * (np.asarray(span) + overhang) / (3 * bending_stiffness)
 
 
 def cantilever_deflection(load, length, bending_stiffness: float):
-    """Tip deflection of a cantilever (the base link), paper eq. (18), m.
+    """Tip deflection of a cantilever (the base link), paper eq. (18) [1]_.
 
-    ``delta = P l^3 / (3 E I)``; P in N, l in m, E I in N m^2. Positive along the load.
+    ``delta = P l^3 / (3 E I)``.
+
+    Parameters
+    ----------
+    load : array_like, shape (...)
+        P, N, at the free end.
+    length : array_like, shape (...)
+        l, m.
+    bending_stiffness : float
+        E I, N m^2.
+
+    Returns
+    -------
+    numpy.ndarray, shape (...)
+        delta, m, positive along the load.
+
+    References
+    ----------
+    .. [1] S. Teshigawara and H. H. Asada, "A Mobile Extendable Robot Arm: Singularity
+       Analysis and Design", IROS 2019.
+
+    Examples
+    --------
+    >>> from mera.deformation.paper import cantilever_deflection
+    >>> round(float(cantilever_deflection(3.0, 1.0, 1.0)), 6)  # P l^3 / (3 E I) = 1
+    1.0
     """
     return np.asarray(load) * np.asarray(length) ** 3 / (3 * bending_stiffness)
 
 
 def deflection_vector(deflection, link_direction: np.ndarray) -> np.ndarray:
-    """x/y parts of a perpendicular deflection, paper eq. (19), m: ``delta * n``."""
+    """x/y parts of a deflection perpendicular to a link, paper eq. (19) [1]_: ``delta n``.
+
+    Parameters
+    ----------
+    deflection : array_like, shape (...)
+        delta, m, along the link normal n (u rotated +90 deg).
+    link_direction : array_like, shape (..., 2)
+        Unit direction u of the link.
+
+    Returns
+    -------
+    numpy.ndarray, shape (..., 2)
+        The displacement, m.
+
+    References
+    ----------
+    .. [1] S. Teshigawara and H. H. Asada, "A Mobile Extendable Robot Arm: Singularity
+       Analysis and Design", IROS 2019.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from mera.deformation.paper import deflection_vector
+    >>> deflection_vector(0.5, np.array([1.0, 0.0])).tolist()
+    [-0.0, 0.5]
+    """
     return np.asarray(deflection)[..., None] * perp(link_direction)
 
 
 def clearance_shift(force: np.ndarray, clearance) -> np.ndarray:
-    """Clearance displacement along a force direction, paper eqs. (20)-(21), m.
+    """Clearance displacement along a force direction, paper eqs. (20)-(21) [1]_.
 
     ``theta = atan2(Fy, Fx)``, ``G = Ga (cos theta, sin theta)``; zero where |F| < 1e-12 N.
-    ``clearance``: Ga, m, a scalar or one gap per force (broadcast with ``force[..., 0]``).
+
+    Parameters
+    ----------
+    force : array_like, shape (..., 2)
+        The force that pushes the part through the gap, N.
+    clearance : float or array_like, shape (...)
+        Ga, m: one value, or one gap per force (broadcast with ``force[..., 0]``).
+
+    Returns
+    -------
+    numpy.ndarray, shape (..., 2)
+        G, m.
+
+    References
+    ----------
+    .. [1] S. Teshigawara and H. H. Asada, "A Mobile Extendable Robot Arm: Singularity
+       Analysis and Design", IROS 2019.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from mera.deformation.paper import clearance_shift
+    >>> [round(float(v), 12) + 0.0 for v in clearance_shift(np.array([0.0, -3.0]), 10e-6)]
+    [0.0, -1e-05]
+    >>> clearance_shift(np.zeros(2), 10e-6).tolist()  # an unloaded pin does not move
+    [0.0, 0.0]
     """
     force = np.asarray(force)
     fx, fy = force[..., 0], force[..., 1]
@@ -120,12 +248,50 @@ def close_crossing(
     shift_c: np.ndarray,
     forward: np.ndarray,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Crossing pin of a segment whose links pivot about given lower ends (eqs. 22-23 redraw).
+    """Crossing pin of a segment whose links pivot about given lower ends (eqs. 22-23 [1]_).
 
     Finds C_a on link a with ``|C_a - lower_a| = l`` and ``|C_a + shift_c - lower_b| = l``
     (link b's hole is ``shift_c`` from a's pin), the intersection on the ``forward`` side.
-    Returns ``(C_a, closes)``; where the circles do not meet, C_a is the midpoint (the segment
-    at 180 deg) and ``closes`` is False. (:func:`redraw` runs the same steps on components.)
+    (:func:`redraw` runs the same steps on components.)
+
+    Parameters
+    ----------
+    lower_a, lower_b : array_like, shape (..., 2)
+        Lower ends (holes) of links a and b, m.
+    half_length : float
+        l, m, from each lower end to the crossing pin.
+    shift_c : array_like, shape (..., 2)
+        Clearance shift of link b's hole from link a's pin at C, m.
+    forward : array_like, shape (..., 2)
+        A direction towards the tip (picks one of the two intersections).
+
+    Returns
+    -------
+    C_a : numpy.ndarray, shape (..., 2)
+        Link a's crossing pin, m; the midpoint where the circles do not meet (the segment at
+        180 deg).
+    closes : numpy.ndarray of bool, shape (...)
+        False where the circles do not meet.
+
+    References
+    ----------
+    .. [1] S. Teshigawara and H. H. Asada, "A Mobile Extendable Robot Arm: Singularity
+       Analysis and Design", IROS 2019.
+
+    Examples
+    --------
+    Lower ends 0.2 m apart and l = 0.125 m: the pin sits sqrt(0.125^2 - 0.1^2) = 0.075 m
+    towards the tip; 0.3 m apart the segment cannot close:
+
+    >>> import numpy as np
+    >>> from mera.deformation.paper import close_crossing
+    >>> c, ok = close_crossing(np.array([0.1, 0.0]), np.array([-0.1, 0.0]), 0.125,
+    ...                        np.zeros(2), np.array([0.0, 1.0]))
+    >>> [round(float(v), 6) + 0.0 for v in c], bool(ok)
+    ([0.0, 0.075], True)
+    >>> bool(close_crossing(np.array([0.15, 0.0]), np.array([-0.15, 0.0]), 0.125,
+    ...                     np.zeros(2), np.array([0.0, 1.0]))[1])
+    False
     """
     lower_a, lower_b = np.asarray(lower_a), np.asarray(lower_b)
     shift_c, forward = np.asarray(shift_c), np.asarray(forward)
@@ -151,10 +317,35 @@ def _close_crossing_xy(lax, lay, lbx, lby, half_length, scx, scy, fx, fy):
 
 
 def opening_angle(a_lower, a_upper, b_lower, b_upper) -> np.ndarray:
-    """Opening angle of a segment, rad in [0, 2 pi): chord of a minus chord of b.
+    """Opening angle of a segment: direction of the chord of a minus that of b.
 
-    ``a`` is the link D_{k-1}-E_k, ``b`` the link E_{k-1}-D_k. Above pi the segment is past
-    the singular posture.
+    Parameters
+    ----------
+    a_lower, a_upper : array_like, shape (..., 2)
+        Ends of link a_k (D_{k-1} and E_k), m.
+    b_lower, b_upper : array_like, shape (..., 2)
+        Ends of link b_k (E_{k-1} and D_k), m.
+
+    Returns
+    -------
+    numpy.ndarray, shape (...)
+        The angle, rad in [0, 2 pi); pi is the singular posture of the paper [1]_, above it
+        the segment is past it.
+
+    References
+    ----------
+    .. [1] S. Teshigawara and H. H. Asada, "A Mobile Extendable Robot Arm: Singularity
+       Analysis and Design", IROS 2019.
+
+    Examples
+    --------
+    An ideal segment opens at the base angle Delta = q2 - q1 (links parallel to u2 and u1):
+
+    >>> import numpy as np
+    >>> from mera.deformation.paper import opening_angle
+    >>> u1, u2 = np.array([np.cos(0.5), np.sin(0.5)]), np.array([np.cos(2.5), np.sin(2.5)])
+    >>> round(float(opening_angle(np.zeros(2), u2, np.zeros(2), u1)), 6)
+    2.0
     """
     chord_a = np.asarray(a_upper) - np.asarray(a_lower)
     chord_b = np.asarray(b_upper) - np.asarray(b_lower)
@@ -167,11 +358,36 @@ def opening_angle(a_lower, a_upper, b_lower, b_upper) -> np.ndarray:
 def joint_gaps(clearance, batch: tuple[int, ...], n: int):
     """The gaps of every pin as ``(O, D, E, C)``, m.
 
-    A scalar ``clearance`` is returned four times unchanged (every pin the same Ga). A mapping
-    with the keys ``O`` (base links 1, 2 on the shaft, B + (2,)), ``D``, ``E`` (D_0..D_{n-1},
-    E_0..E_{n-1}, B + (n,)) and ``C`` (C_1..C_n, B + (n,)) is broadcast to ``batch`` + (size,).
-    Raises :class:`~mera.errors.MeraError` for a missing or unknown key, a shape that does not
-    broadcast, or a negative or non-finite gap.
+    Parameters
+    ----------
+    clearance : float or mapping
+        One Ga for every pin (returned four times unchanged), or a mapping with the keys
+        ``O`` (base links 1, 2 on the shaft, B + (2,)), ``D``, ``E`` (D_0..D_{n-1},
+        E_0..E_{n-1}, B + (n,)) and ``C`` (C_1..C_n, B + (n,)), m.
+    batch : tuple of int
+        The batch shape B to broadcast to.
+    n : int
+        Number of segments.
+
+    Returns
+    -------
+    tuple
+        ``(O, D, E, C)``: four floats, or arrays of shape B + (2,), B + (n,), B + (n,),
+        B + (n,).
+
+    Raises
+    ------
+    mera.errors.MeraError
+        For a missing or unknown key, a shape that does not broadcast, or a negative or
+        non-finite gap.
+
+    Examples
+    --------
+    >>> from mera.deformation.paper import joint_gaps
+    >>> joint_gaps(10e-6, (), 8)
+    (1e-05, 1e-05, 1e-05, 1e-05)
+    >>> [g.shape for g in joint_gaps({"O": 0.0, "D": 1e-6, "E": 1e-6, "C": 0.0}, (3,), 8)]
+    [(3, 2), (3, 8), (3, 8), (3, 8)]
     """
     if not isinstance(clearance, Mapping):
         return clearance, clearance, clearance, clearance
@@ -208,7 +424,33 @@ def _clearance_batch(clearance) -> tuple[int, ...]:
 
 
 def uniform_clearance(design: ScissorDesign, gap: float) -> dict[str, np.ndarray]:
-    """A per-joint clearance with every pin at ``gap`` (m), for one posture."""
+    """A per-joint clearance with every pin at the same gap, for one posture.
+
+    Parameters
+    ----------
+    design : ScissorDesign
+        The design (its number of segments n).
+    gap : float
+        Ga, m.
+
+    Returns
+    -------
+    dict of str to numpy.ndarray
+        ``{"O": (2,), "D": (n,), "E": (n,), "C": (n,)}`` (:func:`joint_gaps`).
+
+    Examples
+    --------
+    With every gap equal, the per-joint call is the scalar one:
+
+    >>> import numpy as np
+    >>> from mera.design import resolve_design
+    >>> from mera.deformation.paper import deform_paper, uniform_clearance
+    >>> d = resolve_design("iros2019")
+    >>> a = deform_paper(d, *d.contracted_posture, clearance=uniform_clearance(d, 10e-6))
+    >>> b = deform_paper(d, *d.contracted_posture, clearance=10e-6)
+    >>> bool(np.array_equal(a.positions.C, b.positions.C))
+    True
+    """
     n = design.n
     return {"O": np.full(2, float(gap)), "D": np.full(n, float(gap)),
             "E": np.full(n, float(gap)), "C": np.full(n, float(gap))}
@@ -219,11 +461,15 @@ def uniform_clearance(design: ScissorDesign, gap: float) -> dict[str, np.ndarray
 class Redraw:
     """Every link's deformed end points from the base-to-tip redraw (batch shape B), m.
 
+    Built by :func:`redraw`.
+
     Base link i runs from ``base_pivot[..., i]`` (its hole on the shaft) to
     ``base_end[..., i]`` (D_0 for i = 0, E_0 for i = 1). For segment k = 1..n (index k - 1):
     link a_k from ``a_lower`` (its hole at D_{k-1}) through its pin ``a_c`` at C_k to
     ``a_upper`` (E_k, or C_n on the tip link); link b_k from ``b_lower`` (at E_{k-1}) through
-    its hole ``b_c`` to ``b_upper`` (D_k or C_n).
+    its hole ``b_c`` to ``b_upper`` (D_k or C_n). Those arrays are B + (n, 2) (base ones
+    B + (2, 2)); ``closed`` (B,) bool and ``failed_segment`` (B,) int are as in
+    :class:`~mera.deformation.result.DeformationResult`.
     """
 
     base_pivot: np.ndarray
@@ -244,11 +490,44 @@ def _by_joint(a: np.ndarray, count: int) -> np.ndarray:
 
 
 def redraw(design: ScissorDesign, st, clearance, bending: bool = True) -> Redraw:
-    """The redraw of eqs. (19)-(23) from a statics result ``st`` (see the module notes).
+    """The redraw of eqs. (19)-(23) [1]_ from a statics result (see the module notes).
 
-    ``clearance``: Ga, m, one value for every pin, or a per-joint mapping (:func:`joint_gaps`)
-    broadcast to the batch. ``bending=False`` keeps the links straight: the purely kinematic
-    displacement field of the clearances, which the nonlinear model uses as its predictor.
+    Parameters
+    ----------
+    design : ScissorDesign
+        The design.
+    st : mera.statics.StaticsResult
+        Rigid-body statics of a batch of postures (batch shape B).
+    clearance : float or mapping
+        Ga, m, one value for every pin, or a per-joint mapping (:func:`joint_gaps`)
+        broadcast to the batch.
+    bending : bool, optional
+        False keeps the links straight: the purely kinematic displacement field of the
+        clearances, which the nonlinear model uses as its predictor.
+
+    Returns
+    -------
+    Redraw
+        Every link's deformed ends.
+
+    References
+    ----------
+    .. [1] S. Teshigawara and H. H. Asada, "A Mobile Extendable Robot Arm: Singularity
+       Analysis and Design", IROS 2019.
+
+    Examples
+    --------
+    Straight links without clearance redraw the rigid frame:
+
+    >>> import numpy as np
+    >>> from mera.design import resolve_design
+    >>> from mera.deformation.paper import redraw
+    >>> from mera.statics import solve_statics
+    >>> d = resolve_design("iros2019")
+    >>> st = solve_statics(d, *d.contracted_posture)
+    >>> r = redraw(d, st, 0.0, bending=False)
+    >>> bool(np.allclose(r.a_c, st.positions.C[1:], atol=1e-12)), bool(r.closed)
+    (True, True)
     """
     ideal = st.positions
     batch = st.motor_torque.shape[:-1]
@@ -350,13 +629,51 @@ def _deform_chunk(design: ScissorDesign, q1, q2, load, clearance):
 
 def deform_paper(design: ScissorDesign, q1, q2, load=(0.0, 0.0), clearance=None, *,
                  threads: int | None = None):
-    """The paper's deformation model for a batch of postures (see the module notes).
+    """The paper's deformation model for a batch of postures, eqs. (16)-(23) [1]_.
 
-    ``q1``, ``q2`` rad; ``load`` W at C_n, N; ``clearance`` Ga, m (default: the design's), or
-    one gap per pin as a mapping ``{"O": B + (2,), "D": B + (n,), "E": B + (n,), "C": B + (n,)}``
-    broadcast with the postures (:func:`joint_gaps`). ``threads``: how many threads evaluate
-    the chunks of a large batch (default: up to 4, one per core; the numbers do not depend on
-    it). Returns a :class:`~mera.deformation.result.DeformationResult`.
+    Rigid-body joint forces (eqs. 5-15), link bending (eqs. 16-19), pin clearances (eqs.
+    20-21) and the redraw from the base to the tip (eqs. 22-23); see the module notes for
+    the readings of the text.
+
+    Parameters
+    ----------
+    design : ScissorDesign
+        The design.
+    q1, q2 : array_like, shape B
+        Base-link angles, rad.
+    load : array_like, shape B + (2,), optional
+        Tip load W at C_n, N.
+    clearance : float or mapping, optional
+        Ga, m (default: the design's ``[joints] clearance``), or one gap per pin as a
+        mapping ``{"O": B + (2,), "D": B + (n,), "E": B + (n,), "C": B + (n,)}`` broadcast
+        with the postures (:func:`joint_gaps`).
+    threads : int, optional
+        Threads that evaluate the chunks of a large batch (default: up to 4, one per core;
+        the numbers do not depend on it).
+
+    Returns
+    -------
+    mera.deformation.result.DeformationResult
+        Deformed and ideal joints, opening angles, rigid-body torques and closure flags.
+
+    References
+    ----------
+    .. [1] S. Teshigawara and H. H. Asada, "A Mobile Extendable Robot Arm: Singularity
+       Analysis and Design", IROS 2019.
+
+    Examples
+    --------
+    Without clearance a symmetric posture sags straight down (tip x = 0 by symmetry); the
+    rigid-body torques are those of :func:`mera.statics.motor_torques`:
+
+    >>> from mera.design import resolve_design
+    >>> from mera.deformation import deform_paper
+    >>> d = resolve_design("iros2019")
+    >>> r = deform_paper(d, *d.contracted_posture, clearance=0.0)
+    >>> [round(float(v) * 1e3, 3) + 0.0 for v in r.tip_displacement]  # mm
+    [0.0, -5.741]
+    >>> bool(r.closed), [round(float(t), 2) for t in r.motor_torque]
+    (True, [9.21, -9.21])
     """
     if clearance is None:
         ga = design.joints.clearance
@@ -391,8 +708,30 @@ def deform_paper(design: ScissorDesign, q1, q2, load=(0.0, 0.0), clearance=None,
 
 
 def worker_threads(threads: int | None) -> int:
-    """Threads for chunked evaluation: ``threads`` if given (at least 1), else one per core
-    available to this process, at most 4."""
+    """Threads for chunked evaluation.
+
+    Parameters
+    ----------
+    threads : int or None
+        The number wanted (at least 1), or None for one per core available to this process,
+        at most 4.
+
+    Returns
+    -------
+    int
+        The number of threads.
+
+    Raises
+    ------
+    mera.errors.MeraError
+        For ``threads < 1``.
+
+    Examples
+    --------
+    >>> from mera.deformation.paper import worker_threads
+    >>> worker_threads(2), 1 <= worker_threads(None) <= 4
+    (2, True)
+    """
     if threads is not None:
         if int(threads) < 1:
             raise MeraError("threads must be at least 1")
