@@ -24,7 +24,23 @@ class ModelError(MeraError):
 
 
 class Status(IntEnum):
-    """What a model found at a posture (one type for every result)."""
+    """What a model found at a posture (one type for every result).
+
+    ``SOLVED`` (0): a stable equilibrium, every segment below 180 deg; ``PAST_180`` (1): a
+    segment is driven to or past 180 deg, the singular posture of the paper [1]_;
+    ``NO_EQUILIBRIUM`` (2): no stable equilibrium (a fold: the frame snaps through).
+
+    References
+    ----------
+    .. [1] S. Teshigawara and H. H. Asada, "A Mobile Extendable Robot Arm: Singularity
+       Analysis and Design", IROS 2019.
+
+    Examples
+    --------
+    >>> from mera.deformation.models import Status
+    >>> Status(1).name, Status.NO_EQUILIBRIUM.word
+    ('PAST_180', 'no_equilibrium')
+    """
 
     SOLVED = 0  # a stable equilibrium, every segment below 180 deg
     PAST_180 = 1  # a segment is driven to or past 180 deg
@@ -32,12 +48,31 @@ class Status(IntEnum):
 
     @property
     def word(self) -> str:
+        """The word reports use: ``ok``, ``singular`` or ``no_equilibrium``."""
         return ("ok", "singular", "no_equilibrium")[self.value]
 
 
 def status_of(closed, failed_segment) -> np.ndarray:
-    """:class:`Status` codes (int array) from a result's ``closed`` and ``failed_segment``
-    (0: no equilibrium; k > 0: segment k past 180 deg)."""
+    """:class:`Status` codes of a result's postures.
+
+    Parameters
+    ----------
+    closed : array_like of bool, shape B
+        Whether the frame closed.
+    failed_segment : array_like of int, shape B
+        0: no equilibrium; k > 0: segment k past 180 deg (ignored where closed).
+
+    Returns
+    -------
+    numpy.ndarray of int, shape B
+        :class:`Status` values.
+
+    Examples
+    --------
+    >>> from mera.deformation.models import status_of
+    >>> status_of([True, False, False], [-1, 3, 0]).tolist()
+    [0, 1, 2]
+    """
     closed = np.asarray(closed, dtype=bool)
     failed = np.asarray(failed_segment)
     return np.where(closed, Status.SOLVED,
@@ -46,7 +81,21 @@ def status_of(closed, failed_segment) -> np.ndarray:
 
 @dataclass(frozen=True)
 class DeformationModel:
-    """A deformation model: its name, what it is, its solver and what it supports."""
+    """A deformation model: its name, what it is, its solver and what it supports.
+
+    Attributes
+    ----------
+    name : str
+        The registry key.
+    description : str
+        One line for ``--help`` and reports.
+    solve : callable
+        ``solve(design, q1, q2, load, clearance) -> DeformationResult``.
+    deformed_torque : bool
+        Holding torques on the deformed frame (else rigid-body).
+    follows_folds : bool
+        Has equilibria to follow to a limit point (``mera critical``).
+    """
 
     name: str
     description: str
@@ -56,9 +105,42 @@ class DeformationModel:
 
 
 def deform_rigid(design, q1, q2, load=(0.0, 0.0), clearance=None):
-    """The rigid scissor as a deformation result: joints at their ideal positions, every
-    crossing segment open at the base angle Delta, the rigid-body torques (eqs. 1-15). The
-    clearance is ignored (rigid pins)."""
+    """The rigid scissor as a deformation result (eqs. 1-15 [1]_).
+
+    Joints at their ideal positions, every crossing segment open at the base angle Delta,
+    the rigid-body torques.
+
+    Parameters
+    ----------
+    design : ScissorDesign
+        The design.
+    q1, q2 : array_like, shape B
+        Base-link angles, rad.
+    load : array_like, shape B + (2,), optional
+        Tip load at C_n, N.
+    clearance : optional
+        Ignored (rigid pins); accepted for the common solver signature.
+
+    Returns
+    -------
+    mera.deformation.result.DeformationResult
+        With zero displacements.
+
+    References
+    ----------
+    .. [1] S. Teshigawara and H. H. Asada, "A Mobile Extendable Robot Arm: Singularity
+       Analysis and Design", IROS 2019.
+
+    Examples
+    --------
+    >>> import math
+    >>> from mera.design import resolve_design
+    >>> from mera.deformation.models import deform_rigid
+    >>> d = resolve_design("iros2019")
+    >>> r = deform_rigid(d, *d.contracted_posture)
+    >>> r.tip_displacement.tolist(), round(math.degrees(float(r.opening_angle[0])), 4)
+    ([0.0, 0.0], 170.0)
+    """
     from ..statics import solve_statics
     from .result import DeformationResult
 
@@ -101,7 +183,29 @@ ALIASES = {"statics": "rigid", "none": "rigid"}
 
 
 def get_model(name: str) -> DeformationModel:
-    """The model called ``name`` (or an alias); :class:`ModelError` names the known ones."""
+    """The deformation model called ``name`` (or an alias).
+
+    Parameters
+    ----------
+    name : str
+        A key of :data:`MODELS` or of :data:`ALIASES` (``statics``, ``none``: the rigid model).
+
+    Returns
+    -------
+    DeformationModel
+        The model.
+
+    Raises
+    ------
+    ModelError
+        For an unknown name, listing the known ones.
+
+    Examples
+    --------
+    >>> from mera.deformation.models import get_model
+    >>> get_model("statics").name, get_model("nonlinear").follows_folds
+    ('rigid', True)
+    """
     key = ALIASES.get(name, name)
     if key not in MODELS:
         known = ", ".join(list(MODELS) + [f"{a} (= {b})" for a, b in ALIASES.items()])

@@ -21,6 +21,28 @@ class DeformationResult:
     is then the first such segment k (else -1) and the positions from there on are NaN.
     ``motor_torque`` is the holding torque of the model: rigid-body for the paper model, on
     the deformed frame for the nonlinear one; ``rigid_motor_torque`` is always rigid-body.
+
+    Attributes
+    ----------
+    model : str
+        The model's name (``"rigid"``, ``"paper"``, ``"nonlinear"``).
+    ideal, positions : mera.kinematics.JointPositions
+        Rigid and deformed joints, m.
+    opening_angle : numpy.ndarray, shape B + (n - 1,)
+        rad.
+    motor_torque, rigid_motor_torque : numpy.ndarray, shape B + (2,)
+        N m.
+    closed : numpy.ndarray of bool, shape B
+    failed_segment : numpy.ndarray of int, shape B
+
+    Examples
+    --------
+    >>> from mera.design import resolve_design
+    >>> from mera.deformation import deform_paper
+    >>> d = resolve_design("iros2019")
+    >>> r = deform_paper(d, *d.contracted_posture)
+    >>> r.model, r.opening_angle.shape, r.tip_displacement.shape, int(r.failed_segment)
+    ('paper', (7,), (2,), -1)
     """
 
     model: str
@@ -41,8 +63,11 @@ class DeformationResult:
 
     @property
     def margin(self) -> np.ndarray:
-        """Margin of each crossing segment to 180 deg, rad, B + (n - 1,); NaN where the
-        posture has no stable equilibrium (a margin belongs to an equilibrium only)."""
+        """Margin of each crossing segment to 180 deg, rad, B + (n - 1,).
+
+        ``pi - opening_angle``; NaN where the posture has no stable equilibrium (a margin
+        belongs to an equilibrium only).
+        """
         solved = np.isfinite(self.motor_torque).all(axis=-1)
         return np.where(solved[..., None], np.pi - self.opening_angle, np.nan)
 
@@ -70,5 +95,7 @@ class DeformationResult:
         )
 
     def named_displacements(self, index: tuple[int, ...] = ()) -> dict[str, np.ndarray]:
+        """``{joint name: displacement}`` (m, (2,)) of one posture (``index`` into B), in the
+        order of :func:`mera.kinematics.named_joints`."""
         disp = self.displacements()
         return named_joints(disp.D[index], disp.E[index], disp.C[index])
