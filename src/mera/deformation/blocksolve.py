@@ -18,14 +18,39 @@ import numpy as np
 
 
 class BlockTridiagonal:
-    """The block partition of a set of DOFs (each block contiguous in the given order)."""
+    """The block partition of a set of DOFs (each block contiguous in the given order).
+
+    Parameters
+    ----------
+    block_of_dof : array_like of int, shape (M,)
+        Block index of each DOF of the reduced system, nondecreasing.
+    pattern : array_like of bool, shape (M, M), optional
+        The entries that can be nonzero (default: all). Two neighbouring segments couple
+        only through the translations of their hinge pins, so block i couples to just a few
+        DOFs of block i + 1: with the pattern the elimination carries only those columns
+        (4 of 18 for the scissor), not the whole block.
+
+    Raises
+    ------
+    ValueError
+        If the blocks are not contiguous and ordered.
+
+    Examples
+    --------
+    A tridiagonal matrix in three blocks of one DOF: the solve matches a dense one, and the
+    inertia test sees that it is positive definite:
+
+    >>> import numpy as np
+    >>> from mera.deformation.blocksolve import BlockTridiagonal
+    >>> K = np.array([[[2.0, -1.0, 0.0], [-1.0, 2.0, -1.0], [0.0, -1.0, 2.0]]])
+    >>> blocks = BlockTridiagonal(np.array([0, 1, 2]))
+    >>> x, lowest = blocks.solve(K, np.array([[1.0, 0.0, 1.0]]), want_inertia=True)
+    >>> [round(float(v), 6) for v in x[0]], bool(lowest[0] > 0)
+    ([1.0, 1.0, 1.0], True)
+    """
 
     def __init__(self, block_of_dof: np.ndarray, pattern: np.ndarray | None = None):
-        """``block_of_dof``: (M,) block index of each DOF of the reduced system, nondecreasing.
-        ``pattern``: (M, M) bool, the entries that can be nonzero (default: all). Two
-        neighbouring segments couple only through the translations of their hinge pins, so
-        block i couples to just a few DOFs of block i + 1: with the pattern the elimination
-        carries only those columns (4 of 18 for the scissor), not the whole block."""
+        """Partition the DOFs (parameters in the class notes)."""
         block_of_dof = np.asarray(block_of_dof)
         if np.any(np.diff(block_of_dof) < 0):
             raise ValueError("blocks must be contiguous and ordered")
@@ -42,7 +67,18 @@ class BlockTridiagonal:
             self.coupled.append(np.flatnonzero(upper.any(axis=0) | lower.any(axis=1)))
 
     def check_structure(self, K: np.ndarray) -> float:
-        """Largest |entry| outside the three block diagonals (0 for a valid partition)."""
+        """Largest |entry| outside the three block diagonals (0 for a valid partition).
+
+        Parameters
+        ----------
+        K : numpy.ndarray, shape (..., M, M)
+            Matrices to check.
+
+        Returns
+        -------
+        float
+            The largest absolute entry outside the block tridiagonal band.
+        """
         mask = np.ones(K.shape[-2:], dtype=bool)
         for i, si in enumerate(self.slices):
             for j in (i - 1, i, i + 1):
@@ -51,11 +87,29 @@ class BlockTridiagonal:
         return float(np.abs(K[..., mask]).max()) if mask.any() else 0.0
 
     def solve(self, K: np.ndarray, rhs: np.ndarray, want_inertia: bool = False):
-        """Solve ``K x = rhs`` for a batch: K (B, M, M), rhs (B, M).
+        """Solve ``K x = rhs`` for a batch by block Thomas elimination.
 
-        Returns ``x`` (B, M), and with ``want_inertia`` also the smallest eigenvalue of the
-        pivot blocks, each scaled by its largest diagonal entry (B,): negative means K is not
-        positive definite.
+        Parameters
+        ----------
+        K : numpy.ndarray, shape (B, M, M)
+            Block tridiagonal matrices.
+        rhs : numpy.ndarray, shape (B, M)
+            Right-hand sides.
+        want_inertia : bool, optional
+            Also return the inertia test.
+
+        Returns
+        -------
+        x : numpy.ndarray, shape (B, M)
+            The solutions.
+        lowest : numpy.ndarray, shape (B,)
+            Only with ``want_inertia``: the smallest eigenvalue of the pivot blocks, each
+            scaled by its largest diagonal entry; negative means K is not positive definite.
+
+        Raises
+        ------
+        numpy.linalg.LinAlgError
+            If a pivot block is singular.
         """
         s = self.slices
         m = len(s)

@@ -20,7 +20,17 @@ from ..kinematics import unit
 
 @dataclass(frozen=True)
 class Frame:
-    """Nodes, elements, pins and loads of a design's frame (posture independent)."""
+    """Nodes, elements, pins and loads of a design's frame (posture independent).
+
+    Built by :func:`build_frame`. Arrays: ``coeffs`` (N, 2) node positions as (alpha, beta)
+    of ``alpha u1 + beta u2``; ``elements`` (E, 2) node indices; ``pins`` (P, 2) node indices
+    (back, forward), back = -1 for the base shaft, named by ``pin_names``; ``weights`` (N,)
+    vertical self-weight and joint-part load at each node, N (down); ``segment_chords``
+    (n, 4) the end nodes of a_k and b_k; ``node_link`` and ``node_s`` each node's link and its
+    distance from the link's lower end, m. ``assemble_force`` and ``assemble_tangent`` are
+    the 0/1 scatter matrices from element and pin contributions into the global vector and
+    matrix.
+    """
 
     coeffs: np.ndarray  # (N, 2) node positions as (alpha, beta) of alpha u1 + beta u2
     elements: np.ndarray  # (E, 2) node indices
@@ -40,10 +50,12 @@ class Frame:
 
     @property
     def n_nodes(self) -> int:
+        """Number of nodes N."""
         return len(self.coeffs)
 
     @property
     def n_dof(self) -> int:
+        """Number of degrees of freedom, 3N (x, y, rotation per node)."""
         return 3 * self.n_nodes
 
     @property
@@ -52,7 +64,18 @@ class Frame:
         return np.array([3 * self.root_nodes[0] + 2, 3 * self.root_nodes[1] + 2])
 
     def positions(self, q1, q2) -> np.ndarray:
-        """Undeformed node positions for a batch of postures, shape B + (N, 2), m."""
+        """Undeformed node positions for a batch of postures.
+
+        Parameters
+        ----------
+        q1, q2 : array_like, shape B
+            Base-link angles, rad.
+
+        Returns
+        -------
+        numpy.ndarray, shape B + (N, 2)
+            Node positions, m.
+        """
         u1, u2 = unit(q1)[..., None, :], unit(q2)[..., None, :]
         return self.coeffs[:, :1] * u1 + self.coeffs[:, 1:] * u2
 
@@ -84,11 +107,43 @@ def _scatter(dofs: list[np.ndarray], n_dof: int) -> tuple[sparse.csr_matrix, spa
 
 
 def build_frame(design: ScissorDesign, elements_per_half: int = 1) -> Frame:
-    """The beam-and-pin frame of a design; ``elements_per_half`` beams per link portion.
+    """The beam-and-pin frame of a design.
 
     One cubic (Euler-Bernoulli) element per portion is exact for loads at the joints; link
     self-weight is lumped at the element ends (half each, always vertical), whose bending
     error falls with the square of the element length.
+
+    Parameters
+    ----------
+    design : ScissorDesign
+        The design.
+    elements_per_half : int, optional
+        Beam elements per link portion (between two joints), at least 1.
+
+    Returns
+    -------
+    Frame
+        The topology, weights and assembly matrices.
+
+    Raises
+    ------
+    ValueError
+        For ``elements_per_half < 1``.
+
+    Examples
+    --------
+    The prototype's frame has 2 base links and 2n links of two portions (the tip links one),
+    2 + 3n pins (O1, O2, D_k, E_k, C_k), and its node weights add up to the design's
+    weight:
+
+    >>> from mera.design import GRAVITY, resolve_design
+    >>> from mera.deformation.frame import build_frame
+    >>> d = resolve_design("iros2019")
+    >>> f = build_frame(d)
+    >>> len(f.elements), len(f.pins), f.pin_names[:4]
+    (32, 26, ('O1', 'O2', 'D0', 'E0'))
+    >>> round(float(f.weights.sum()), 6) == round(d.total_mass * GRAVITY, 6)
+    True
     """
     if elements_per_half < 1:
         raise ValueError("elements_per_half must be at least 1")
