@@ -65,14 +65,48 @@ def _wrap(angle: np.ndarray) -> np.ndarray:
 def corotational_beam(X: np.ndarray, u: np.ndarray, frame: Frame, need_tangent: bool = True):
     """Internal forces (and tangents) of every beam element, 2D corotational formulation.
 
-    ``X``: B + (N, 2) undeformed nodes, m; ``u``: B + (3N,) nodal displacements and rotations
-    (m, rad). Local strains: axial ``(l - l0)/l0``; end rotations relative to the chord
+    Local strains: axial ``(l - l0)/l0``; end rotations relative to the chord
     ``theta_i - alpha``, ``theta_j - alpha`` (alpha the chord's rigid rotation). Local forces
     ``N = EA (l - l0)/l0``, ``M1, M2 = (2EI/l0)(2 t1 + t2, t1 + 2 t2)``; global force
     ``f = B^T (N, M1, M2)``, tangent ``B^T D B + (N/l) z z^T + ((M1 + M2)/l^2)(r z^T + z r^T)``
     (Crisfield, Non-linear finite element analysis of solids and structures, vol. 1, ch. 7).
-    Returns ``(f, K, energy)``: B + (E, 6), B + (E, 6, 6) (None without the tangent) and the
-    strain energy B + (E,), J.
+
+    Parameters
+    ----------
+    X : numpy.ndarray, shape B + (N, 2)
+        Undeformed nodes, m.
+    u : numpy.ndarray, shape B + (3N,)
+        Nodal displacements and rotations (x, y, theta per node), m and rad.
+    frame : Frame
+        The topology and section stiffnesses.
+    need_tangent : bool, optional
+        Also return the element tangents.
+
+    Returns
+    -------
+    f : numpy.ndarray, shape B + (E, 6)
+        Element end forces and moments, N and N m.
+    K : numpy.ndarray, shape B + (E, 6, 6), or None
+        Element tangents (None without ``need_tangent``).
+    energy : numpy.ndarray, shape B + (E,)
+        Strain energy of each element, J.
+
+    Examples
+    --------
+    A rigid rotation of the whole frame strains nothing:
+
+    >>> import numpy as np
+    >>> from mera.design import resolve_design
+    >>> from mera.deformation.frame import build_frame
+    >>> from mera.deformation.nonlinear import corotational_beam
+    >>> frame = build_frame(resolve_design("iros2019"))
+    >>> X = frame.positions(np.radians(60), np.radians(120))
+    >>> turn = 0.1
+    >>> R = np.array([[np.cos(turn), -np.sin(turn)], [np.sin(turn), np.cos(turn)]])
+    >>> u = np.concatenate([X @ R.T - X, np.full((len(X), 1), turn)], axis=1).reshape(-1)
+    >>> f, K, energy = corotational_beam(X, u, frame)
+    >>> bool(np.abs(f).max() < 1e-6), bool(np.abs(energy).max() < 1e-12)
+    (True, True)
     """
     i, j = frame.elements[:, 0], frame.elements[:, 1]
     d0 = X[..., j, :] - X[..., i, :]
@@ -119,9 +153,38 @@ def corotational_beam(X: np.ndarray, u: np.ndarray, frame: Frame, need_tangent: 
 
 
 def opening_angles(frame: Frame, nodes: np.ndarray) -> np.ndarray:
-    """Opening angle of every segment (tip links included), (B, n), rad in [0, 2 pi), from
-    the chords of its two links in the deformed nodes (B, N, 2); pi or more is at or past
-    the singular posture."""
+    """Opening angle of every segment (tip links included) from its two links' chords.
+
+    Parameters
+    ----------
+    frame : Frame
+        The topology.
+    nodes : numpy.ndarray, shape (B, N, 2)
+        Deformed node positions, m.
+
+    Returns
+    -------
+    numpy.ndarray, shape (B, n)
+        rad in [0, 2 pi); pi or more is at or past the singular posture of the paper [1]_.
+
+    References
+    ----------
+    .. [1] S. Teshigawara and H. H. Asada, "A Mobile Extendable Robot Arm: Singularity
+       Analysis and Design", IROS 2019.
+
+    Examples
+    --------
+    In the undeformed frame every segment opens at the base angle Delta:
+
+    >>> import numpy as np
+    >>> from mera.design import resolve_design
+    >>> from mera.deformation.frame import build_frame
+    >>> from mera.deformation.nonlinear import opening_angles
+    >>> frame = build_frame(resolve_design("iros2019"))
+    >>> X = frame.positions(np.radians([5.0]), np.radians([175.0]))
+    >>> sorted({round(float(a), 6) for a in np.degrees(opening_angles(frame, X)[0])})
+    [170.0]
+    """
     ch = frame.segment_chords
     chord_a = nodes[:, ch[:, 1]] - nodes[:, ch[:, 0]]
     chord_b = nodes[:, ch[:, 3]] - nodes[:, ch[:, 2]]
@@ -133,8 +196,35 @@ def opening_angles(frame: Frame, nodes: np.ndarray) -> np.ndarray:
 
 
 def pin_displacement(u: np.ndarray, frame: Frame) -> np.ndarray:
-    """Relative displacement B + (P, 2), m, of each pin's forward node from its back node
-    (from the shaft for the base links at O)."""
+    """Relative displacement of each pin's forward node from its back node.
+
+    Parameters
+    ----------
+    u : numpy.ndarray, shape B + (3N,)
+        Nodal displacements and rotations.
+    frame : Frame
+        The topology (its ``pins``).
+
+    Returns
+    -------
+    numpy.ndarray, shape B + (P, 2)
+        d, m; for the base links at O, from the (fixed) shaft.
+
+    Examples
+    --------
+    Translating every node moves no pin relative to its partner, only the base links off
+    the shaft:
+
+    >>> import numpy as np
+    >>> from mera.design import resolve_design
+    >>> from mera.deformation.frame import build_frame
+    >>> from mera.deformation.nonlinear import pin_displacement
+    >>> frame = build_frame(resolve_design("iros2019"))
+    >>> u = np.tile([1e-3, 0.0, 0.0], frame.n_nodes)
+    >>> d = pin_displacement(u, frame)
+    >>> d[:2].tolist(), float(np.abs(d[2:]).max())
+    ([[0.001, 0.0], [0.001, 0.0]], 0.0)
+    """
     U = u.reshape(u.shape[:-1] + (-1, 3))
     back, fwd = frame.pins[:, 0], frame.pins[:, 1]
     u_back = np.where((back >= 0)[:, None], U[..., np.maximum(back, 0), :2], 0.0)
@@ -150,6 +240,33 @@ def bearing_pin_compliance(force: np.ndarray, gap: float, stiffness: float):
     pin rolling round its ring. Returns ``(n, H)``, H = C^-1 = ``k n n^T + |f|/(gap + |f|/k)
     (I - n n^T)`` (B + (P, 2, 2), N/m), which equals the tangent of the ring law
     :func:`clearance_pin` wherever ``f`` is the ring law's own force.
+
+    Parameters
+    ----------
+    force : numpy.ndarray, shape B + (P, 2)
+        Pin forces on the forward nodes, N.
+    gap : float
+        Ga, m.
+    stiffness : float
+        k, N/m, the contact stiffness.
+
+    Returns
+    -------
+    n : numpy.ndarray, shape B + (P, 2)
+        Unit force directions.
+    H : numpy.ndarray, shape B + (P, 2, 2)
+        The inverse compliance, N/m.
+
+    Examples
+    --------
+    Radially the contact stiffness k; tangentially ``|f| / (Ga + |f|/k)``, the pendulum of
+    length Ga under |f|:
+
+    >>> import numpy as np
+    >>> from mera.deformation.nonlinear import bearing_pin_compliance
+    >>> n, H = bearing_pin_compliance(np.array([10.0, 0.0]), 1e-5, 1e6)
+    >>> n.tolist(), np.round(H, 3).tolist()
+    ([1.0, 0.0], [[1000000.0, 0.0], [0.0, 500000.0]])
     """
     size = np.linalg.norm(force, axis=-1)
     n = force / np.maximum(size, 1e-300)[..., None]
@@ -179,9 +296,48 @@ def clearance_pin(u: np.ndarray, frame: Frame, stiffness: float, gap: float,
     well posed, and any of its equilibria with every ``|d| >= gap`` is an equilibrium of the
     unilateral law (the two coincide there).
 
-    Returns ``(f, K, d, energy)``: B + (P, 4) forces on (back x, back y, forward x,
-    forward y), B + (P, 4, 4) (None without the tangent), d, B + (P, 2), and the energy
-    B + (P,), J.
+    Parameters
+    ----------
+    u : numpy.ndarray, shape B + (3N,)
+        Nodal displacements and rotations.
+    frame : Frame
+        The topology.
+    stiffness : float
+        k, N/m.
+    gap : float
+        Ga, m (0: the linear pin ``k d``).
+    need_tangent : bool, optional
+        Also return the tangents.
+    bilateral : bool, optional
+        The solver's working law instead of the physical one.
+
+    Returns
+    -------
+    f : numpy.ndarray, shape B + (P, 4)
+        Forces on (back x, back y, forward x, forward y), N.
+    K : numpy.ndarray, shape B + (P, 4, 4), or None
+        Tangents, N/m (None without ``need_tangent``).
+    d : numpy.ndarray, shape B + (P, 2)
+        Relative displacements, m (:func:`pin_displacement`).
+    energy : numpy.ndarray, shape B + (P,)
+        J.
+
+    Examples
+    --------
+    A base link moved 4 um off the shaft: inside a 10 um gap it is free (only the tiny
+    regulariser 1e-9 k d), beyond a 1 um gap it bears ``k (4 - 1) um``:
+
+    >>> import numpy as np
+    >>> from mera.design import resolve_design
+    >>> from mera.deformation.frame import build_frame
+    >>> from mera.deformation.nonlinear import clearance_pin
+    >>> frame = build_frame(resolve_design("iros2019"))
+    >>> u = np.zeros(frame.n_dof)
+    >>> u[3 * frame.root_nodes[0]] = 4e-6
+    >>> free, _, _, _ = clearance_pin(u, frame, 1e6, 10e-6, need_tangent=False)
+    >>> bearing, _, _, _ = clearance_pin(u, frame, 1e6, 1e-6, need_tangent=False)
+    >>> round(float(free[0, 2]), 12), round(float(bearing[0, 2]), 6)
+    (4e-09, 3.0)
     """
     d = pin_displacement(u, frame)
     # the in-gap regulariser only matters where a pin can be free: the unilateral law
@@ -221,9 +377,43 @@ def ring_pin(u: np.ndarray, frame: Frame, stiffness: float, gap: np.ndarray,
     """The bilateral ring law of :func:`clearance_pin` with one clearance per posture.
 
     ``gap``: (B,) m, each row's clearance (0 gives the linear pin ``k d``, the limit of the
-    ring law). Energy ``k/2 (|d| - gap)^2``; returns ``(f, K)`` as :func:`clearance_pin`
-    (forces B + (P, 4), tangents B + (P, 4, 4) or None). Used where a batch follows the
-    clearance itself (:mod:`mera.deformation.continuation`).
+    ring law). Energy ``k/2 (|d| - gap)^2``. Used where a batch follows the clearance
+    itself (:mod:`mera.deformation.continuation`).
+
+    Parameters
+    ----------
+    u : numpy.ndarray, shape (B, 3N)
+        Nodal displacements and rotations.
+    frame : Frame
+        The topology.
+    stiffness : float
+        k, N/m.
+    gap : array_like, shape (B,)
+        Each row's clearance, m.
+    need_tangent : bool, optional
+        Also return the tangents.
+
+    Returns
+    -------
+    f : numpy.ndarray, shape (B, P, 4)
+        Forces as in :func:`clearance_pin`, N.
+    K : numpy.ndarray, shape (B, P, 4, 4), or None
+        Tangents, N/m.
+
+    Examples
+    --------
+    The ring law pulls a pin inside its gap back out to the ring (unlike the physical law):
+
+    >>> import numpy as np
+    >>> from mera.design import resolve_design
+    >>> from mera.deformation.frame import build_frame
+    >>> from mera.deformation.nonlinear import ring_pin
+    >>> frame = build_frame(resolve_design("iros2019"))
+    >>> u = np.zeros((1, frame.n_dof))
+    >>> u[0, 3 * frame.root_nodes[0]] = 4e-6
+    >>> f, _ = ring_pin(u, frame, 1e6, np.array([10e-6]), need_tangent=False)
+    >>> round(float(f[0, 0, 2]), 9)  # k (4 - 10) um
+    -6.0
     """
     d = pin_displacement(u, frame)
     g = np.asarray(gap, dtype=float)[:, None]
@@ -242,7 +432,25 @@ def ring_pin(u: np.ndarray, frame: Frame, stiffness: float, gap: np.ndarray,
 
 @dataclass(frozen=True)
 class FrameSolution:
-    """Equilibrium of a batch of postures (batch flattened to B)."""
+    """Equilibrium of a batch of postures (batch flattened to B).
+
+    Attributes
+    ----------
+    X : numpy.ndarray, shape (B, N, 2)
+        Undeformed nodes, m.
+    u : numpy.ndarray, shape (B, 3N)
+        Displacements and rotations (NaN where not converged).
+    holding_torque : numpy.ndarray, shape (B, 2)
+        Reaction moments at the clamped base rotations, N m.
+    pin_displacement : numpy.ndarray, shape (B, P, 2)
+        Forward relative to back, m.
+    converged : numpy.ndarray of bool, shape (B,)
+        A stable equilibrium was found.
+    load_factor : numpy.ndarray, shape (B,)
+        Load factor reached (1 when converged).
+    iterations : int
+        Newton iterations of the whole batch.
+    """
 
     X: np.ndarray  # (B, N, 2) undeformed nodes
     u: np.ndarray  # (B, 3N) displacements
@@ -264,7 +472,33 @@ def _merged(result: FrameSolution, subset: np.ndarray, again: FrameSolution) -> 
 
 
 class FrameSolver:
-    """Newton solver of the frame for a batch of postures with a common design."""
+    """Newton solver of the frame for a batch of postures with a common design.
+
+    Parameters
+    ----------
+    design : ScissorDesign
+        The design.
+    elements_per_half : int, optional
+        Beam elements per link portion (:func:`~mera.deformation.frame.build_frame`).
+    pin_stiffness : float, optional
+        The pins' contact stiffness as a multiple of ``E A / l_min``.
+    tolerance : float, optional
+        Relative force tolerance of Newton's iterations.
+    max_iterations : int, optional
+        Newton iterations per load or gap step.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from mera.design import resolve_design
+    >>> from mera.deformation.nonlinear import FrameSolver
+    >>> d = resolve_design("iros2019")
+    >>> solver = FrameSolver(d)
+    >>> q1, q2 = (np.array([q]) for q in d.contracted_posture)
+    >>> sol = solver.solve(q1, q2, np.zeros((1, 2)), 10e-6)
+    >>> bool(sol.converged[0]), sol.u.shape
+    (True, (1, 150))
+    """
 
     def __init__(self, design: ScissorDesign, elements_per_half: int = 1,
                  pin_stiffness: float = 1e3, tolerance: float = 1e-8, max_iterations: int = 25):
@@ -288,9 +522,24 @@ class FrameSolver:
 
     # ---- assembly ---------------------------------------------------------------------------
     def assemble(self, f_el, K_el, f_pin, K_pin):
-        """Global internal forces (B, 3N) and the free tangent (B, M, M) (None without the
-        element tangents) from element and pin contributions; also the largest member force
-        (B,), N."""
+        """Global internal forces and free tangent from element and pin contributions.
+
+        Parameters
+        ----------
+        f_el, K_el : numpy.ndarray
+            Element forces (B, E, 6) and tangents (B, E, 6, 6) or None.
+        f_pin, K_pin : numpy.ndarray
+            Pin forces (B, P, 4) and tangents (B, P, 4, 4).
+
+        Returns
+        -------
+        F : numpy.ndarray, shape (B, 3N)
+            Internal forces, N.
+        K : numpy.ndarray, shape (B, M, M), or None
+            Tangent on the free DOFs (None without the element tangents).
+        magnitude : numpy.ndarray, shape (B,)
+            The largest member force, N.
+        """
         batch = f_el.shape[0]
         vec = np.concatenate([f_el.reshape(batch, -1), f_pin.reshape(batch, -1)], axis=1)
         F = (self.frame.assemble_force.T @ vec.T).T
@@ -310,8 +559,30 @@ class FrameSolver:
         return self.assemble(f_el, K_el, f_pin, K_pin)
 
     def internal(self, X, u, gap, need_tangent=True, bilateral=False):
-        """Internal forces (B, 3N), the tangent on the free DOFs (B, M, M), M = 3N - 2 (None
-        without it), and the strain energy (B,), J."""
+        """Internal forces, free tangent and strain energy of the frame.
+
+        Parameters
+        ----------
+        X : numpy.ndarray, shape (B, N, 2)
+            Undeformed nodes, m.
+        u : numpy.ndarray, shape (B, 3N)
+            Displacements and rotations.
+        gap : float
+            Ga, m.
+        need_tangent : bool, optional
+            Also the tangent.
+        bilateral : bool, optional
+            The ring law instead of the physical pin law (:func:`clearance_pin`).
+
+        Returns
+        -------
+        F : numpy.ndarray, shape (B, 3N)
+            Internal forces, N.
+        K : numpy.ndarray, shape (B, M, M), or None
+            Tangent on the free DOFs, M = 3N - 2.
+        energy : numpy.ndarray, shape (B,)
+            Strain energy, J.
+        """
         f_el, K_el, e_el = corotational_beam(X, u, self.frame, need_tangent)
         f_pin, K_pin, _, e_pin = clearance_pin(u, self.frame, self.k_pin, gap, need_tangent,
                                                bilateral)
@@ -322,7 +593,18 @@ class FrameSolver:
         return F, K, energy
 
     def external(self, batch_load: np.ndarray) -> np.ndarray:
-        """Nodal load vector, (B, 3N), N: weights down, the tip load at a_n's C_n node."""
+        """Nodal load vector: weights down, the tip load at a_n's C_n node.
+
+        Parameters
+        ----------
+        batch_load : numpy.ndarray, shape (B, 2)
+            Tip loads, N.
+
+        Returns
+        -------
+        numpy.ndarray, shape (B, 3N)
+            External forces, N.
+        """
         B = batch_load.shape[0]
         F = np.zeros((B, self.frame.n_nodes, 3))
         F[:, :, 1] = -self.frame.weights
@@ -525,7 +807,7 @@ class FrameSolver:
     # ---- the whole solution ---------------------------------------------------------------
     def solve(self, q1, q2, load, clearance: float, load_steps: int = 1, gap_steps: int = 2,
               retry_steps: int = 8, rescue: bool = True) -> FrameSolution:
-        """Equilibria of a flat batch of postures (q1, q2: (B,), load: (B, 2)).
+        """Equilibria of a flat batch of postures.
 
         Without clearance the whole batch takes the displacement path (``load_steps`` load
         increments); with clearance it first takes the bearing-pin Newton
@@ -533,8 +815,31 @@ class FrameSolver:
         with ``retry_steps`` gap increments (``load_steps`` load increments at Ga = 0, then
         the gap opened step by step). Postures that fail in a load ramp are solved again from
         scratch with ``retry_steps`` increments of each, so that only a real fold ends as no
-        equilibrium. (``gap_steps``: the gap increments of the displacement path when the
-        bearing pass is skipped, ``retry_steps <= gap_steps``.)
+        equilibrium.
+
+        Parameters
+        ----------
+        q1, q2 : numpy.ndarray, shape (B,)
+            Base-link angles, rad.
+        load : numpy.ndarray, shape (B, 2)
+            Tip loads, N.
+        clearance : float
+            Ga, m.
+        load_steps : int, optional
+            Load increments of the displacement path.
+        gap_steps : int, optional
+            The gap increments of the displacement path when the bearing pass is skipped
+            (``retry_steps <= gap_steps``).
+        retry_steps : int, optional
+            Increments of the finer solve of failed postures.
+        rescue : bool, optional
+            Follow the clearance for the postures the stepping misses
+            (:func:`~mera.deformation.continuation.equilibria_by_clearance`).
+
+        Returns
+        -------
+        FrameSolution
+            The equilibria (NaN where none was found).
         """
         if clearance > 0 and retry_steps > gap_steps:
             result = self._solve_bearing(q1, q2, load, clearance)
@@ -673,10 +978,37 @@ class FrameSolver:
 
 
 def flat_postures(q1, q2, load):
-    """Postures (rad) and tip loads (N, B + (2,)) broadcast together and flattened:
-    ``(batch shape, q1 (B,), q2 (B,), load (B, 2))``. Any orientation is valid (layer 2 of the
-    arm hangs below its mount, q < 0): only the base angle must lie in (0, pi), else
-    :class:`PostureError`. (User input is checked by the CLI: ``check_postures``.)"""
+    """Postures and tip loads broadcast together and flattened.
+
+    Any orientation is valid (layer 2 of the arm hangs below its mount, q < 0): only the
+    base angle must lie in (0, pi). (User input is checked by the CLI: ``check_postures``.)
+
+    Parameters
+    ----------
+    q1, q2 : array_like, shape B
+        Base-link angles, rad.
+    load : array_like, shape B + (2,)
+        Tip loads, N.
+
+    Returns
+    -------
+    batch : tuple of int
+        The broadcast batch shape B.
+    q1, q2 : numpy.ndarray, shape (prod(B),)
+    load : numpy.ndarray, shape (prod(B), 2)
+
+    Raises
+    ------
+    mera.errors.PostureError
+        For non-finite angles or a base angle outside (0, pi).
+
+    Examples
+    --------
+    >>> from mera.deformation.nonlinear import flat_postures
+    >>> batch, q1, q2, load = flat_postures(0.1, [[1.0, 2.0]], (0.0, -1.0))
+    >>> batch, q1.shape, load.shape
+    ((1, 2), (2,), (2, 2))
+    """
     q1, q2 = np.asarray(q1, dtype=float), np.asarray(q2, dtype=float)
     load = np.asarray(load, dtype=float)
     batch = np.broadcast_shapes(q1.shape, q2.shape, load.shape[:-1])
@@ -695,9 +1027,53 @@ def deform_nonlinear(design: ScissorDesign, q1, q2, load=(0.0, 0.0), clearance=N
                      solver: FrameSolver | None = None) -> DeformationResult:
     """Large-deflection deformation with clearance for a batch of postures (module notes).
 
-    ``q1``, ``q2`` rad (broadcast with ``load`` B + (2,), N); ``clearance`` Ga in m (default
-    the design's). Same result type as :func:`mera.deformation.deform_paper`; ``closed`` is
-    False where no stable equilibrium was found or a segment reached 180 deg.
+    The paper's model (eqs. 16-23 [1]_) linearised; this one solves the frame's equilibrium
+    on its deformed geometry, so it sees the snap-through that eq. (23)'s redraw cannot.
+
+    Parameters
+    ----------
+    design : ScissorDesign
+        The design.
+    q1, q2 : array_like, shape B
+        Base-link angles, rad (broadcast with ``load``).
+    load : array_like, shape B + (2,), optional
+        Tip load at C_n, N.
+    clearance : float, optional
+        Ga, m (default the design's).
+    elements_per_half : int, optional
+        Beam elements per link portion.
+    load_steps, gap_steps : int, optional
+        Increments of the displacement path (:meth:`FrameSolver.solve`).
+    solver : FrameSolver, optional
+        A solver of this design to reuse.
+
+    Returns
+    -------
+    mera.deformation.result.DeformationResult
+        Same type as :func:`mera.deformation.deform_paper`; ``closed`` is False where no
+        stable equilibrium was found or a segment reached 180 deg, and ``motor_torque`` is
+        the holding torque of the deformed frame.
+
+    References
+    ----------
+    .. [1] S. Teshigawara and H. H. Asada, "A Mobile Extendable Robot Arm: Singularity
+       Analysis and Design", IROS 2019.
+
+    Examples
+    --------
+    Without clearance a symmetric posture sags straight down (tip x = 0 by symmetry); with
+    1 kg and the prototype's 10 um clearance the contracted posture has no equilibrium
+    (the frame snaps through):
+
+    >>> from mera.design import resolve_design
+    >>> from mera.deformation.nonlinear import deform_nonlinear
+    >>> d = resolve_design("iros2019")
+    >>> r = deform_nonlinear(d, *d.contracted_posture, clearance=0.0)
+    >>> [round(float(v) * 1e3, 3) + 0.0 for v in r.tip_displacement]  # mm
+    [0.0, -14.68]
+    >>> locked = deform_nonlinear(d, *d.contracted_posture, load=(0.0, -9.8))
+    >>> bool(locked.closed), int(locked.status)
+    (False, 2)
     """
     ga = design.joints.clearance if clearance is None else float(clearance)
     batch, q1f, q2f, loadf = flat_postures(q1, q2, load)
