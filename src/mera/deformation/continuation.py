@@ -80,6 +80,10 @@ class PathEvent:
     there (B, 3N); ``mode``: the critical mode (B, 3N), unit norm, the branch tangent's
     displacement part at a fold, the lowest eigenvector of K at a bifurcation, else zeros.
     ``torque``: holding torques there (B, 2), N m. ``steps``: accepted continuation steps.
+    ``opening``: (B, n) rad, every segment's opening angle there; ``all_pins_bear``: whether
+    every pin still bears there (the ring law is then the physics); ``switches``: pins
+    re-seated on the other side of their clearance; ``history_parameter`` and
+    ``history_torque``: per problem, the accepted parameters and holding torques (k, 2).
     """
 
     kind: np.ndarray  # (B,) object
@@ -101,6 +105,26 @@ class ParameterPath:
     ``kind`` one of :data:`PARAMETERS`; ``q1``, ``q2`` (B,) rad, the posture (for ``angle`` only
     its tilt (q1 + q2)/2 is used); ``load`` (B, 2) N at the tip; ``clearance`` (B,) m (the fixed
     clearance for ``payload`` and ``angle``).
+
+    Parameters
+    ----------
+    solver : FrameSolver
+        The frame solver of the design.
+    kind : str
+        One of :data:`PARAMETERS`.
+    q1, q2 : array_like, shape (B,)
+        Postures, rad.
+    load : array_like, shape (B, 2)
+        Tip loads, N (for ``payload``, the load the multiplier scales).
+    clearance : array_like, shape (B,)
+        Clearances, m (unused for ``clearance``, the parameter itself).
+    friction : bool, optional
+        Add the joints' Coulomb friction while extending to the judged torque.
+
+    Raises
+    ------
+    ValueError
+        For an unknown ``kind``.
     """
 
     def __init__(self, solver: FrameSolver, kind: str, q1, q2, load, clearance,
@@ -125,12 +149,15 @@ class ParameterPath:
 
     # the three ingredients of R at parameter values p (rows idx of the batch)
     def geometry(self, idx, p):
+        """Undeformed nodes (b, N, 2) of the rows ``idx`` at parameter values ``p``."""
         return self.solver.frame.positions(*self.posture(idx, p))
 
     def gap(self, idx, p):
+        """Clearance of the rows ``idx`` at ``p``, m: ``p`` itself for ``clearance``."""
         return p if self.kind == "clearance" else self.clearance[idx]
 
     def external(self, idx, p):
+        """Nodal load vector (b, 3N), N, of the rows ``idx`` at ``p``."""
         if self.kind == "payload":
             return self.solver.external(p[:, None] * self.load[idx])
         return self.solver.external(self.load[idx])
@@ -205,6 +232,7 @@ class ParameterPath:
         return self.q1[idx], self.q2[idx]
 
     def opening(self, idx, u, p):
+        """Opening angles (b, n), rad, of every segment at the states ``u`` and ``p``."""
         X = self.geometry(idx, p)
         nodes = X + u.reshape(len(u), -1, 3)[..., :2]
         return opening_angles(self.solver.frame, nodes)
@@ -221,7 +249,49 @@ def _unit_tangent(b, t_prev, u_ref):
 
 
 class Continuation:
-    """Batched pseudo-arc-length continuation of a :class:`ParameterPath` (module notes)."""
+    """Batched pseudo-arc-length continuation of a :class:`ParameterPath` (module notes).
+
+    Parameters
+    ----------
+    path : ParameterPath
+        The equilibrium problems.
+    p_start : array_like, shape (B,)
+        Start parameter of each problem.
+    u_start : array_like, shape (B, 3N)
+        A stable equilibrium at ``p_start``.
+    p_max : float or array_like, shape (B,)
+        Bound of the parameter: reaching it with nothing found is the event ``bound``.
+    torque_limit : float or array_like, shape (B,), optional
+        N m: the event ``torque`` where the largest holding torque reaches it.
+    first_step, max_step : float, optional
+        Initial and largest arc step, scaled units.
+    max_steps : int, optional
+        Accepted steps per problem.
+    land_on_bound : bool, optional
+        Land exactly on ``p_max`` (the state there is wanted, not only "stable up to it").
+    locate : bool, optional
+        False: report where each event was bracketed, unlocated.
+
+    Examples
+    --------
+    Follow the clearance of the prototype at its contracted posture carrying 1 kg: the
+    branch folds at a clearance below the 10 um of its bearings (the lock that
+    :func:`~mera.deformation.nonlinear.deform_nonlinear` reports as no equilibrium):
+
+    >>> import numpy as np
+    >>> from mera.design import resolve_design
+    >>> from mera.deformation.continuation import Continuation, ParameterPath
+    >>> from mera.deformation.nonlinear import FrameSolver
+    >>> d = resolve_design("iros2019")
+    >>> solver = FrameSolver(d)
+    >>> q1, q2 = (np.array([q]) for q in d.contracted_posture)
+    >>> load = np.array([[0.0, -9.8]])
+    >>> start = solver.solve(q1, q2, load, 0.0)
+    >>> path = ParameterPath(solver, "clearance", q1, q2, load, np.zeros(1))
+    >>> event = Continuation(path, np.zeros(1), start.u, 100e-6).run()
+    >>> str(event.kind[0]), round(float(event.parameter[0]) * 1e6, 2)  # um
+    ('fold', 1.94)
+    """
 
     def __init__(self, path: ParameterPath, p_start, u_start, p_max, torque_limit=None,
                  first_step: float = 0.5, max_step: float = 1e3, max_steps: int = 400,
@@ -242,8 +312,11 @@ class Continuation:
 
     # ---- one corrector from (u0, p0) along t0 by an arc step h (all rows in idx) ---------------
     def correct(self, idx, u0, p0, t0, h, u_ref):
-        """Newton on R = 0 and the hyperplane through the predictor; returns (u, p, ok,
-        iterations) with u (b, 3N), p (b,) physical, ok (b,) bool."""
+        """One corrector: Newton on R = 0 and the hyperplane through the predictor.
+
+        Returns ``(u, p, ok, iterations)``: u (b, 3N), p (b,) in the parameter's units, ok
+        (b,) bool, iterations (b,) int.
+        """
         free = self.solver.free
         scale = self.path.scale
         M = len(free)
@@ -328,6 +401,13 @@ class Continuation:
 
     # ---- the whole run ------------------------------------------------------------------------
     def run(self) -> PathEvent:
+        """Follow every problem's branch to its first event (module notes).
+
+        Returns
+        -------
+        PathEvent
+            Where and why each branch stops.
+        """
         path, solver = self.path, self.solver
         B = len(self.p_start)
         M = len(solver.free)
@@ -568,8 +648,28 @@ def _pin_gap_ratio(path: ParameterPath, idx, u, p) -> np.ndarray:
 
 
 def mode_segment(solver: FrameSolver, path: ParameterPath, idx, u, p, mode) -> np.ndarray:
-    """The segment (1-based, tip links = n) whose opening angle moves most along the critical
-    mode (B,) int: the segment that leads the snap. 0 where there is no mode."""
+    """The segment that leads the snap: the one whose opening angle moves most along the mode.
+
+    Parameters
+    ----------
+    solver : FrameSolver
+        The frame solver.
+    path : ParameterPath
+        The problems.
+    idx : numpy.ndarray of int, shape (B,)
+        Rows of the path.
+    u : numpy.ndarray, shape (B, 3N)
+        States at the critical points.
+    p : numpy.ndarray, shape (B,)
+        Parameters there.
+    mode : numpy.ndarray, shape (B, 3N)
+        Critical modes (:class:`PathEvent`).
+
+    Returns
+    -------
+    numpy.ndarray of int, shape (B,)
+        Segment, 1-based (tip links = n); 0 where there is no mode.
+    """
     eps = 1e-6 / np.maximum(np.abs(mode).max(axis=1), 1e-300)
     a0 = path.opening(idx, u, p)
     a1 = path.opening(idx, u + eps[:, None] * mode, p)
@@ -579,11 +679,43 @@ def mode_segment(solver: FrameSolver, path: ParameterPath, idx, u, p, mode) -> n
 
 
 def equilibria_by_clearance(solver: FrameSolver, q1, q2, load, clearance: float):
-    """The bilateral-law equilibrium at ``clearance`` (m) of each posture (q1, q2 (B,) rad,
-    load (B, 2) N), reached by following the clearance from Ga = 0 on the stable branch.
-    Returns ``(u, ok)``: (B, 3N) displacements and (B,) whether the branch reaches the
-    clearance (False: it folds, bifurcates or reaches 180 deg before, or has no stable start).
-    The rescue of :meth:`FrameSolver.solve` for postures its load and gap stepping misses."""
+    """The bilateral-law equilibrium at a clearance, reached by following it from Ga = 0.
+
+    The rescue of :meth:`FrameSolver.solve` for postures its load and gap stepping misses.
+
+    Parameters
+    ----------
+    solver : FrameSolver
+        The frame solver.
+    q1, q2 : numpy.ndarray, shape (B,)
+        Postures, rad.
+    load : numpy.ndarray, shape (B, 2)
+        Tip loads, N.
+    clearance : float
+        Ga, m.
+
+    Returns
+    -------
+    u : numpy.ndarray, shape (B, 3N)
+        Displacements.
+    ok : numpy.ndarray of bool, shape (B,)
+        Whether the stable branch reaches the clearance (False: it folds, bifurcates or
+        reaches 180 deg before, or has no stable start).
+
+    Examples
+    --------
+    Without payload the prototype's contracted posture holds at its 10 um clearance:
+
+    >>> import numpy as np
+    >>> from mera.design import resolve_design
+    >>> from mera.deformation.continuation import equilibria_by_clearance
+    >>> from mera.deformation.nonlinear import FrameSolver
+    >>> d = resolve_design("iros2019")
+    >>> q1, q2 = (np.array([q]) for q in d.contracted_posture)
+    >>> u, ok = equilibria_by_clearance(FrameSolver(d), q1, q2, np.zeros((1, 2)), 10e-6)
+    >>> bool(ok[0])
+    True
+    """
     B = len(q1)
     start = solver.solve(q1, q2, load, 0.0, load_steps=1, retry_steps=8)
     path = ParameterPath(solver, "clearance", q1, q2, load, np.zeros(B))
