@@ -34,6 +34,8 @@ plugins:
         python:
           paths: [src]
           options:
+            extensions:
+              - docs/hooks/sphinx_roles.py:SphinxRoles
             docstring_style: numpy
             members_order: source
             filters: ["!^_"]

@@ -58,7 +58,9 @@ def check_postures(q1, q2) -> tuple[np.ndarray, np.ndarray]:
 
     Returns
     -------
-    q1, q2 : numpy.ndarray, shape (...)
+    q1 : numpy.ndarray, shape (...)
+        The broadcast angles as float arrays.
+    q2 : numpy.ndarray, shape (...)
         The broadcast angles as float arrays.
 
     Raises
@@ -138,7 +140,9 @@ def inverse_kinematics(total_length: float, x, y) -> tuple[np.ndarray, np.ndarra
 
     Returns
     -------
-    q1, q2 : numpy.ndarray, shape (...)
+    q1 : numpy.ndarray, shape (...)
+        Base-link angles, rad; NaN where the target is not reachable.
+    q2 : numpy.ndarray, shape (...)
         Base-link angles, rad; NaN where the target is not reachable.
     reachable : numpy.ndarray of bool, shape (...)
         False where the target is at the base shaft or at or beyond L. :func:`solve_ik`
@@ -220,8 +224,10 @@ def angles_from_tilt_length(total_length: float, tilt, length) -> tuple[np.ndarr
 
     Returns
     -------
-    q1, q2 : numpy.ndarray, shape (...)
-        Base-link angles, rad: ``phi -/+ acos(rho / L)``.
+    q1 : numpy.ndarray, shape (...)
+        Base-link 1 angle, rad: ``phi - acos(rho / L)``.
+    q2 : numpy.ndarray, shape (...)
+        Base-link 2 angle, rad: ``phi + acos(rho / L)``.
 
     Examples
     --------
@@ -508,8 +514,10 @@ def motor_rates_for(tilt_rate, extension_rate, base_angle, total_length: float):
 
     Returns
     -------
-    w1, w2 : numpy.ndarray
-        Motor rates, rad/s.
+    w1 : numpy.ndarray
+        Rate of motor 1, rad/s.
+    w2 : numpy.ndarray
+        Rate of motor 2, rad/s.
 
     Examples
     --------
@@ -663,7 +671,9 @@ def solve_ik(design: ScissorDesign, x, y) -> tuple[np.ndarray, np.ndarray]:
 
     Returns
     -------
-    q1, q2 : numpy.ndarray, shape (...)
+    q1 : numpy.ndarray, shape (...)
+        Base-link angles, rad.
+    q2 : numpy.ndarray, shape (...)
         Base-link angles, rad.
 
     Raises

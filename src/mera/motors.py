@@ -111,8 +111,10 @@ def torque_bounds(motors: Motors, direction) -> tuple[np.ndarray, np.ndarray]:
 
     Returns
     -------
-    lower, upper : numpy.ndarray, shape (...)
-        Bounds on the output torque, N m; infinite where no limit is given.
+    lower : numpy.ndarray, shape (...)
+        Lowest output torque, N m; -inf where no limit is given.
+    upper : numpy.ndarray, shape (...)
+        Highest output torque, N m; +inf where no limit is given.
 
     Examples
     --------

@@ -235,8 +235,10 @@ def segment_lower_forces(
 
     Returns
     -------
-    F_a, F_b : numpy.ndarray, shape (..., 2)
-        Forces on links a and b at their lower hinges, N.
+    F_a : numpy.ndarray, shape (..., 2)
+        Force on link a at its lower hinge, N.
+    F_b : numpy.ndarray, shape (..., 2)
+        Force on link b at its lower hinge, N.
 
     References
     ----------

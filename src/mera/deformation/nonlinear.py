@@ -994,7 +994,8 @@ def flat_postures(q1, q2, load):
     -------
     batch : tuple of int
         The broadcast batch shape B.
-    q1, q2 : numpy.ndarray, shape (prod(B),)
+    q1 : numpy.ndarray, shape (prod(B),)
+    q2 : numpy.ndarray, shape (prod(B),)
     load : numpy.ndarray, shape (prod(B), 2)
 
     Raises
