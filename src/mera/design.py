@@ -59,6 +59,12 @@ class ScissorGeometry(_Table):
 
     ``half_link_length`` is one length for every segment or a list of n lengths l_1 .. l_n
     (l_1 is the base-link length).
+
+    Examples
+    --------
+    >>> from mera.design import ScissorGeometry
+    >>> ScissorGeometry(segments=2, half_link_length=(0.2, 0.1)).half_link_length
+    (0.2, 0.1)
     """
 
     segments: Annotated[int, Field(ge=1, strict=True)]
@@ -87,6 +93,13 @@ class Section(_Table):
     ``inner_height``; ``outer_height`` is the depth in the scissor plane) or explicit
     ``area`` (m^2) and ``second_moment`` (m^4), optionally with the outer dimensions for
     drawing.
+
+    Examples
+    --------
+    >>> from mera.design import Section
+    >>> tube = Section(outer_width=0.02, outer_height=0.03, inner_width=0.016, inner_height=0.026)
+    >>> round(tube.cross_section_area * 1e6, 6)  # 600 - 416 mm^2
+    184.0
     """
 
     outer_width: _Positive | None = None
@@ -156,7 +169,14 @@ class Section(_Table):
 
 
 class Material(_Table):
-    """The ``[material]`` table: ``density`` (kg/m^3) and ``youngs_modulus`` (Pa)."""
+    """The ``[material]`` table: ``density`` (kg/m^3) and ``youngs_modulus`` (Pa).
+
+    Examples
+    --------
+    >>> from mera.design import Material
+    >>> Material(density=2690.0, youngs_modulus=68.6e9).density
+    2690.0
+    """
 
     density: _Positive
     youngs_modulus: _Positive
@@ -169,6 +189,13 @@ class Joints(_Table):
     ``mass_tip`` at C_n; ``clearance`` the radial gap Ga of every pin (the paper's eqs.
     20-21 [1]_); ``friction_coefficient`` (default 0) and ``pin_radius`` (m) for
     :mod:`mera.friction`.
+
+    Examples
+    --------
+    >>> from mera.design import Joints
+    >>> j = Joints(mass_outer=0.021, mass_center=0.0, mass_tip=0.0, clearance=10e-6)
+    >>> j.friction_coefficient, j.pin_radius  # the defaults: frictionless, 4 mm
+    (0.0, 0.004)
 
     References
     ----------
@@ -191,7 +218,14 @@ class Joints(_Table):
 class Motors(_Table):
     """The two base-link motors (identical), every value at the gearbox's output unless named
     otherwise. All optional: a check whose data is missing is skipped and named
-    (:mod:`mera.motors`)."""
+    (:mod:`mera.motors`).
+
+    Examples
+    --------
+    >>> from mera.design import Motors
+    >>> Motors(continuous_torque=22.0).peak_torque is None
+    True
+    """
 
     continuous_torque: _Positive | None = None  # N m, the RMS torque rating
     peak_torque: _Positive | None = None  # N m, the instantaneous torque rating
@@ -234,6 +268,12 @@ class Limits(_Table):
 
     ``max_base_angle_deg`` (the stopper: the contracted posture), ``min_base_angle_deg``
     (the extended posture), ``min_tilt_deg`` and ``max_tilt_deg``.
+
+    Examples
+    --------
+    >>> from mera.design import Limits
+    >>> Limits().max_base_angle_deg, Limits().min_base_angle_deg
+    (170.0, 20.0)
     """
 
     max_base_angle_deg: Annotated[float, Field(gt=0, lt=180, allow_inf_nan=False)] = 170.0
@@ -564,6 +604,14 @@ def read_text_file(path: str | Path, what: str) -> str:
     ------
     mera.errors.DesignError
         Naming the file and the reason (missing, not a regular file, too large, not UTF-8).
+
+    Examples
+    --------
+    >>> from mera.design import read_text_file
+    >>> read_text_file("/nonexistent/design.toml", "design")
+    Traceback (most recent call last):
+    ...
+    mera.errors.DesignError: cannot read design file /nonexistent/design.toml: No such file or directory
     """
     from .limits import check_input_file
 
@@ -595,6 +643,16 @@ def read_toml(path: str | Path, what: str = "design") -> dict[str, Any]:
     ------
     mera.errors.DesignError
         For an unreadable file or invalid TOML, naming the file and the reason.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> from mera.design import read_toml
+    >>> with tempfile.TemporaryDirectory() as folder:
+    ...     path = pathlib.Path(folder) / "x.toml"
+    ...     _ = path.write_text("[scissor]\\nsegments = 8\\n", encoding="utf-8")
+    ...     read_toml(path)
+    {'scissor': {'segments': 8}}
     """
     path = Path(path)
     text = read_text_file(path, what)
@@ -671,6 +729,14 @@ def resolve_named(spec, kind: type, presets: dict, from_dict, load, what: str,
     ------
     mera.errors.DesignError
         For a name that is neither a preset nor a TOML file.
+
+    Examples
+    --------
+    >>> from mera.design import ScissorDesign, design_from_dict, load_design, resolve_named
+    >>> from mera.presets import PRESETS
+    >>> resolve_named("iros2019", ScissorDesign, PRESETS, design_from_dict, load_design,
+    ...               "design", "preset").n
+    8
     """
     if isinstance(spec, kind):
         return spec

@@ -56,6 +56,16 @@ class InertiaConstants:
         First moments of the masses along u1 and u2, kg m: ``G = g (s1 cos q1, s2 cos q2)``.
     mass : float
         Total moving mass, kg (payload included).
+
+    Examples
+    --------
+    The prototype is symmetric: its two base links see the same inertia:
+
+    >>> from mera.design import resolve_design
+    >>> from mera.dynamics import inertia_constants
+    >>> k = inertia_constants(resolve_design("iros2019"))
+    >>> round(float(k.m11), 6) == round(float(k.m22), 6), round(float(k.s1), 5)
+    (True, 0.94272)
     """
 
     m11: float

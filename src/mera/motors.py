@@ -203,6 +203,12 @@ class Exceedance:
         s from the start of the motion.
     value, bound : float
         The value reached and the limit, in the limit's unit.
+
+    Examples
+    --------
+    >>> from mera.motors import Exceedance
+    >>> print(Exceedance("peak_torque", 1, 0.5, 50.0, 44.0).describe())
+    peak_torque exceeded: motor 1 torque 50 N·m > 44 N·m at t = 0.500 s
     """
 
     limit: str
@@ -228,6 +234,19 @@ class MotorRun:
     ``direction`` (N, 2), the way each motor turns. ``exceedances`` lists the limits crossed in
     time order, ``not_checked`` the checks the data cannot support, and ``fine`` is the same
     motion sampled finely for the integrals (or None).
+
+    Examples
+    --------
+    A constant torque's RMS is that torque:
+
+    >>> import numpy as np
+    >>> from mera.design import Motors
+    >>> from mera.motors import check_motors
+    >>> t = np.linspace(0.0, 1.0, 11)
+    >>> run = check_motors(t, np.zeros((11, 2)), np.full((11, 2), 3.0), np.ones((11, 2)),
+    ...                    Motors())
+    >>> run.duration, [round(float(r), 6) for r in run.rms_torque], round(run.work, 6)
+    (1.0, [3.0, 3.0], 6.0)
     """
 
     time: np.ndarray  # (N,), s

@@ -176,6 +176,17 @@ class StaticsResult:
         Force on link b_k from link a_k through C_1 .. C_n, N.
     reaction_O : numpy.ndarray, shape B + (2, 2)
         Force of the base shaft on base link 1 and 2, N.
+
+    Examples
+    --------
+    One posture under two tip loads is a batch of two:
+
+    >>> from mera.design import resolve_design
+    >>> from mera.statics import solve_statics
+    >>> d = resolve_design("iros2019")
+    >>> st = solve_statics(d, *d.contracted_posture, load=[(0.0, 0.0), (0.0, -9.8)])
+    >>> st.motor_torque.shape, st.force_C.shape, st.reaction_O.shape
+    ((2, 2), (2, 8, 2), (2, 2, 2))
     """
 
     positions: JointPositions

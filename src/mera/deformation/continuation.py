@@ -84,6 +84,10 @@ class PathEvent:
     every pin still bears there (the ring law is then the physics); ``switches``: pins
     re-seated on the other side of their clearance; ``history_parameter`` and
     ``history_torque``: per problem, the accepted parameters and holding torques (k, 2).
+
+    Examples
+    --------
+    See :class:`Continuation`, whose :meth:`~Continuation.run` returns one.
     """
 
     kind: np.ndarray  # (B,) object
@@ -125,6 +129,21 @@ class ParameterPath:
     ------
     ValueError
         For an unknown ``kind``.
+
+    Examples
+    --------
+    For ``angle`` the parameter is the base angle at the posture's tilt:
+
+    >>> import numpy as np
+    >>> from mera.design import resolve_design
+    >>> from mera.deformation.continuation import ParameterPath
+    >>> from mera.deformation.nonlinear import FrameSolver
+    >>> d = resolve_design("iros2019")
+    >>> path = ParameterPath(FrameSolver(d), "angle", [np.radians(5.0)], [np.radians(175.0)],
+    ...                      np.zeros((1, 2)), [10e-6])
+    >>> q1, q2 = path.posture(np.array([0]), np.radians(160.0))
+    >>> round(float(np.degrees(q1[0])), 6), round(float(np.degrees(q2[0])), 6)
+    (10.0, 170.0)
     """
 
     def __init__(self, solver: FrameSolver, kind: str, q1, q2, load, clearance,
@@ -669,6 +688,24 @@ def mode_segment(solver: FrameSolver, path: ParameterPath, idx, u, p, mode) -> n
     -------
     numpy.ndarray of int, shape (B,)
         Segment, 1-based (tip links = n); 0 where there is no mode.
+
+    Examples
+    --------
+    At the 1 kg clearance fold of the prototype the top segment leads (docs/model.md):
+
+    >>> import numpy as np
+    >>> from mera.design import resolve_design
+    >>> from mera.deformation.continuation import Continuation, ParameterPath, mode_segment
+    >>> from mera.deformation.nonlinear import FrameSolver
+    >>> d = resolve_design("iros2019")
+    >>> solver = FrameSolver(d)
+    >>> q1, q2 = (np.array([q]) for q in d.contracted_posture)
+    >>> load = np.array([[0.0, -9.8]])
+    >>> path = ParameterPath(solver, "clearance", q1, q2, load, np.zeros(1))
+    >>> start = solver.solve(q1, q2, load, 0.0)
+    >>> e = Continuation(path, np.zeros(1), start.u, 100e-6).run()
+    >>> int(mode_segment(solver, path, np.array([0]), e.u, e.parameter, e.mode)[0])
+    8
     """
     eps = 1e-6 / np.maximum(np.abs(mode).max(axis=1), 1e-300)
     a0 = path.opening(idx, u, p)

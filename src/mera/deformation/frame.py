@@ -30,6 +30,22 @@ class Frame:
     distance from the link's lower end, m. ``assemble_force`` and ``assemble_tangent`` are
     the 0/1 scatter matrices from element and pin contributions into the global vector and
     matrix.
+
+    Examples
+    --------
+    Node positions are posture-independent coefficients: the tip node of a posture is the
+    tip of :func:`mera.kinematics.forward_kinematics`:
+
+    >>> import numpy as np
+    >>> from mera.design import resolve_design
+    >>> from mera.deformation.frame import build_frame
+    >>> from mera.kinematics import forward_kinematics
+    >>> d = resolve_design("iros2019")
+    >>> f = build_frame(d)
+    >>> X = f.positions(np.radians(60.0), np.radians(120.0))
+    >>> bool(np.allclose(X[f.tip_node], forward_kinematics(d.total_length, np.radians(60.0),
+    ...                                                    np.radians(120.0))))
+    True
     """
 
     coeffs: np.ndarray  # (N, 2) node positions as (alpha, beta) of alpha u1 + beta u2

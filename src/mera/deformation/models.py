@@ -20,7 +20,16 @@ from ..errors import MeraError
 
 
 class ModelError(MeraError):
-    """An unknown deformation model, or one that cannot do what was asked of it."""
+    """An unknown deformation model, or one that cannot do what was asked of it.
+
+    Examples
+    --------
+    >>> from mera.deformation.models import get_model
+    >>> get_model("fem")
+    Traceback (most recent call last):
+    ...
+    mera.deformation.models.ModelError: unknown deformation model 'fem': known are rigid, paper, nonlinear, statics (= rigid), none (= rigid)
+    """
 
 
 class Status(IntEnum):
@@ -95,6 +104,12 @@ class DeformationModel:
         Holding torques on the deformed frame (else rigid-body).
     follows_folds : bool
         Has equilibria to follow to a limit point (``mera critical``).
+
+    Examples
+    --------
+    >>> from mera.deformation.models import MODELS
+    >>> [(m.name, m.deformed_torque) for m in MODELS.values()]
+    [('rigid', False), ('paper', False), ('nonlinear', True)]
     """
 
     name: str

@@ -450,6 +450,10 @@ class FrameSolution:
         Load factor reached (1 when converged).
     iterations : int
         Newton iterations of the whole batch.
+
+    Examples
+    --------
+    See :class:`FrameSolver`, whose :meth:`~FrameSolver.solve` returns one.
     """
 
     X: np.ndarray  # (B, N, 2) undeformed nodes

@@ -470,6 +470,10 @@ class Redraw:
     its hole ``b_c`` to ``b_upper`` (D_k or C_n). Those arrays are B + (n, 2) (base ones
     B + (2, 2)); ``closed`` (B,) bool and ``failed_segment`` (B,) int are as in
     :class:`~mera.deformation.result.DeformationResult`.
+
+    Examples
+    --------
+    See :func:`redraw`, which returns one.
     """
 
     base_pivot: np.ndarray
