@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from mera.design import resolve_design
-from mera.extension import extension_path
+from mera.analysis.extension import extension_path
 
 
 @dataclass(frozen=True)
@@ -265,7 +265,7 @@ def bench_nonlinear(plan: Plan, design, fem: bool) -> list[dict]:
 
 def bench_montecarlo(plan: Plan, design) -> list[dict]:
     from mera.deformation import deform_paper
-    from mera.montecarlo import clearance_draws, clearance_monte_carlo
+    from mera.analysis.montecarlo import clearance_draws, clearance_monte_carlo
 
     q1, q2 = design.contracted_posture
     gaps = clearance_draws(design, 0, plan.loop_n)
@@ -316,10 +316,10 @@ def bench_critical(plan: Plan, design) -> list[dict]:
     import shutil
     import tempfile
 
-    from mera.critical import critical_clearance
+    from mera.analysis.critical import critical_clearance
     from mera.deformation.nonlinear import FrameSolver
-    from mera.report import build_report
-    from mera.sweeps import lock_boundary
+    from mera.present.report import build_report
+    from mera.analysis.sweeps import lock_boundary
 
     q1, q2 = np.radians(5.0), np.radians(175.0)
     W = (0.0, -9.8)
@@ -366,7 +366,7 @@ def bench_critical(plan: Plan, design) -> list[dict]:
 def bench_memory(plan: Plan, design) -> list[dict]:
     """Peak traced memory of batch.evaluate for two batch sizes: outputs and inputs grow with
     N, the working memory (peak minus both) must not."""
-    from mera.batch import evaluate
+    from mera.compute.batch import evaluate
 
     out = []
     for n in plan.memory_n:
@@ -434,7 +434,7 @@ def bench_calibration(plan: Plan, design) -> list[dict]:
 
 def bench_compensation(plan: Plan, design) -> list[dict]:
     """Compensated IK of random targets under random loads, in one batch."""
-    from mera.compensation import compensated_ik
+    from mera.calibration.compensation import compensated_ik
     from mera.kinematics import forward_kinematics
 
     n = 200 if plan is FULL else 40
@@ -459,7 +459,7 @@ def bench_compensation(plan: Plan, design) -> list[dict]:
     ok = r.status == "ok"
     per = t / n
     return [record(
-        f"compensated IK (mera.compensation.compensated_ik), {n} random targets and loads, "
+        f"compensated IK (mera.calibration.compensation.compensated_ik), {n} random targets and loads, "
         "one batch", n, t, f"the same, target by target ({timed} timed, x{n / timed:g})",
         t_loop * n / timed, target="<= 50 ms per target", met=bool(per <= 0.05),
         notes=f"{per * 1e3:.2f} ms per target; {ok.sum()} of {n} solved, largest residual "

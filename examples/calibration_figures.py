@@ -24,11 +24,11 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from mera.calibration import calibrate, load_measurements  # noqa: E402
-from mera.compensation import compensated_ik  # noqa: E402
+from mera.calibration.compensation import compensated_ik  # noqa: E402
 from mera.deformation.nonlinear import FrameSolver, deform_nonlinear  # noqa: E402
 from mera.design import resolve_design  # noqa: E402
 from mera.kinematics import forward_kinematics  # noqa: E402
-from mera.plotting import calibration_figure, save_figure  # noqa: E402
+from mera.present.plotting import calibration_figure, save_figure  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 PAYLOADS = ((0.0, 0.0), (0.0, -9.80665))

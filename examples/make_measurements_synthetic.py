@@ -23,7 +23,7 @@ import numpy as np
 from mera.calibration import apply_parameters, format_measurements
 from mera.calibration.synthetic import random_postures, synthesize
 from mera.design import resolve_design
-from mera.output import write_text_atomic
+from mera.present.output import write_text_atomic
 
 START = "iros2019"
 TRUE = {

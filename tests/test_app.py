@@ -85,7 +85,7 @@ def test_load_and_posture_controls(proto):
 
 
 def test_work_per_request_is_bounded(proto):
-    from mera.singularity import DEFAULT_POINTS
+    from mera.analysis.verdict import DEFAULT_POINTS
 
     assert compute.path_points(proto) == DEFAULT_POINTS  # the CLI's resolution: one answer
     big = proto.with_changes(scissor={"segments": MAX_SEGMENTS})

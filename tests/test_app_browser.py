@@ -132,7 +132,7 @@ def test_invalid_values_and_a_bad_upload_are_shown_beside_their_control(page, se
 
 def test_download_reads_back_as_the_same_design(page, tmp_path):
     from mera.design import resolve_design
-    from mera.search import tube_section
+    from mera.analysis.search import tube_section
 
     good = tmp_path / "start.toml"
     start = resolve_design("iros2019").with_changes(name="uploaded", joints={"clearance": 4e-6})

@@ -58,10 +58,10 @@ def _post(client, output_id, values, raw: str | None = None):
 @pytest.fixture
 def no_file_reads(monkeypatch):
     """Fail the test if anything reads a design, arm or scene file (every TOML read of mera
-    goes through mera.design.read_toml)."""
+    goes through mera.design.schema.read_toml)."""
     import mera.arm.design
     import mera.arm.scene
-    import mera.design
+    import mera.design.schema
 
     calls = []
 
@@ -69,7 +69,7 @@ def no_file_reads(monkeypatch):
         calls.append(str(path))
         raise AssertionError(f"the server read {path}")
 
-    for module in (mera.design, mera.arm.design, mera.arm.scene):
+    for module in (mera.design.schema, mera.arm.design, mera.arm.scene):
         monkeypatch.setattr(module, "read_toml", refuse)
     return calls
 

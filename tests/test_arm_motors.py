@@ -15,7 +15,7 @@ from mera.arm.motors import arm_motor_runs, motor_groups, optimal_trajectory
 from mera.arm.statics import arm_statics
 from mera.arm.trajectory import time_parametrize
 from mera.motors import torque_bounds
-from mera.timing import toppra_available
+from mera.analysis.timing import toppra_available
 
 needs_toppra = pytest.mark.skipif(not toppra_available(), reason="toppra not installed")
 

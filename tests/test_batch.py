@@ -10,11 +10,11 @@ import numpy as np
 import pytest
 
 from conftest import assert_paper_clearance_obeys_unit_load, rigid_linked
-from mera.batch import evaluate, load_npz, save_npz
+from mera.compute.batch import evaluate, load_npz, save_npz
 from mera.deformation import deform_paper
 from mera.deformation.paper import uniform_clearance
 from mera.errors import MeraError
-from mera.montecarlo import clearance_draws, clearance_monte_carlo
+from mera.analysis.montecarlo import clearance_draws, clearance_monte_carlo
 from mera.statics import solve_statics
 
 

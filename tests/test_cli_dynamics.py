@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from conftest import assert_user_error, run_cli
 
-from mera.timing import toppra_available
+from mera.analysis.timing import toppra_available
 
 KEYS = {"duration_s", "peak_torque", "rms_torque", "peak_speed", "peak_current", "energy_j",
         "verdict", "exceeded"}

@@ -14,7 +14,7 @@ import pytest
 
 from conftest import assert_user_error, run_cli
 from mera.calibration import apply_parameters
-from mera.compensation import compensated_ik, require_ok
+from mera.calibration.compensation import compensated_ik, require_ok
 from mera.deformation.nonlinear import FrameSolver, deform_nonlinear
 from mera.design import resolve_design
 from mera.errors import ReachError

@@ -1,4 +1,4 @@
-"""Critical values located by continuation (mera.critical), against independent routes.
+"""Critical values located by continuation (mera.analysis.critical), against independent routes.
 
 * the critical clearance against the displacement path's gap continuation (load stepping at
   Ga = 0, then 128 gap increments with the bilateral law, the unilateral polish and the
@@ -17,7 +17,7 @@ import os
 import numpy as np
 import pytest
 
-from mera.critical import critical_angle, critical_clearance, limit_payload
+from mera.analysis.critical import critical_angle, critical_clearance, limit_payload
 from mera.deformation.nonlinear import FrameSolver, deform_nonlinear
 
 from conftest import assert_user_error, run_cli
@@ -252,8 +252,8 @@ def test_an_unloading_pin_is_not_called_a_bifurcation(proto, solver):
 
 
 def test_a_stopper_for_a_side_load_where_the_continuation_stops_short(proto):
-    from mera.singularity import assess
-    from mera.solutions import largest_stopper
+    from mera.analysis.verdict import assess
+    from mera.analysis.solutions import largest_stopper
 
     W = (-3.0, -9.8)
     assert critical_angle(proto, W, 10e-6)[0].kind == "contact"

@@ -11,7 +11,7 @@ import tomli_w
 
 from mera.design import ScissorDesign, design_from_dict, load_design, resolve_design
 from mera.errors import DesignError
-from mera.presets import IROS2019
+from mera.design.presets import IROS2019
 from conftest import run_cli
 
 

@@ -17,10 +17,11 @@ import numpy as np
 import pytest
 
 from mera.design import resolve_design
-from mera.search import TUBES, Bounds, Requirements, check, search, tube_section
-from mera.singularity import VERDICTS, AssistSpring, judge, simulate_extension, simulate_extensions
-from mera.solutions import evaluate_solutions, size_assist_spring, standard_solutions, stroke
-from mera.sweeps import SweepSpec, run_sweep, sweep_cell
+from mera.analysis.search import TUBES, Bounds, Requirements, check, search, tube_section
+from mera.analysis.solutions import AssistSpring
+from mera.analysis.verdict import VERDICTS, judge, simulate_extension, simulate_extensions
+from mera.analysis.solutions import evaluate_solutions, size_assist_spring, standard_solutions, stroke
+from mera.analysis.sweeps import SweepSpec, run_sweep, sweep_cell
 from test_statics import potential_energy
 from conftest import assert_user_error, run_cli
 
@@ -162,7 +163,7 @@ def _assert_same(a, b):
 
 
 def test_dask_local_equals_serial(proto, serial):
-    from mera.distributed import dask_mapper
+    from mera.compute.distributed import dask_mapper
 
     _assert_same(run_sweep(proto, SPEC, mapper=dask_mapper("local")), serial)
 
@@ -170,7 +171,7 @@ def test_dask_local_equals_serial(proto, serial):
 def test_dask_scheduler_address_equals_serial(proto, serial):
     from distributed import LocalCluster
 
-    from mera.distributed import dask_mapper
+    from mera.compute.distributed import dask_mapper
 
     with LocalCluster(n_workers=2, processes=True, threads_per_worker=1,
                       dashboard_address=None) as cluster:
@@ -391,7 +392,7 @@ def test_search_neighbours_violate_a_constraint(proto, found):
 # ---- 5. the report -------------------------------------------------------------------------------
 @pytest.fixture(scope="module")
 def report(proto, tmp_path_factory):
-    from mera.report import QUICK_SWEEP, build_report
+    from mera.present.report import QUICK_SWEEP, build_report
 
     parent = tmp_path_factory.mktemp("report")
     page = build_report(proto, parent / "out", sweep_spec=QUICK_SWEEP)
@@ -426,10 +427,10 @@ TINY = SweepSpec(max_base_angle_deg=(160.0,), clearance=(0.0,), payload=(0.0,), 
 
 
 def test_report_interrupted_in_a_figure_leaves_nothing(proto, tmp_path, monkeypatch):
-    import mera.plotting
-    from mera.report import build_report
+    import mera.present.plotting
+    from mera.present.report import build_report
 
-    real = mera.plotting.sweep_figure
+    real = mera.present.plotting.sweep_figure
     calls = []
 
     def failing(sweep, quantity):
@@ -438,7 +439,7 @@ def test_report_interrupted_in_a_figure_leaves_nothing(proto, tmp_path, monkeypa
             raise RuntimeError("boom")
         return real(sweep, quantity)
 
-    monkeypatch.setattr(mera.plotting, "sweep_figure", failing)
+    monkeypatch.setattr(mera.present.plotting, "sweep_figure", failing)
     out = tmp_path / "out"
     with pytest.raises(RuntimeError, match="boom"):
         build_report(_small(proto), out, sweep_spec=TINY)
@@ -448,14 +449,14 @@ def test_report_interrupted_in_a_figure_leaves_nothing(proto, tmp_path, monkeypa
 
 
 def test_report_interrupted_while_writing_keeps_old_report(proto, tmp_path, monkeypatch):
-    import mera.plotting
-    from mera.report import build_report
+    import mera.present.plotting
+    from mera.present.report import build_report
 
     out = tmp_path / "out"
     out.mkdir()
     (out / "report.html").write_text("old report")
     (out / ".mera-output").write_text("")  # an earlier mera report (issue 12: the marker)
-    real = mera.plotting.save_figure
+    real = mera.present.plotting.save_figure
     calls = []
 
     def failing(fig, path):
@@ -464,7 +465,7 @@ def test_report_interrupted_while_writing_keeps_old_report(proto, tmp_path, monk
             raise KeyboardInterrupt
         return real(fig, path)
 
-    monkeypatch.setattr(mera.plotting, "save_figure", failing)
+    monkeypatch.setattr(mera.present.plotting, "save_figure", failing)
     with pytest.raises(KeyboardInterrupt):
         build_report(_small(proto), out, sweep_spec=TINY)
     assert len(calls) == 3
@@ -537,8 +538,8 @@ def test_largest_stopper_is_the_edge_of_extending(proto):
     """The search's angle extends and the next angle up (0.5 deg) does not, both judged as
     `mera singularity` does; the prototype without payload needs no stopper; with 2 kg no
     stopper down to 120 deg helps (the motors are too weak), and the solution falls back."""
-    from mera.singularity import judge, simulate_extension
-    from mera.solutions import largest_stopper
+    from mera.analysis.verdict import judge, simulate_extension
+    from mera.analysis.solutions import largest_stopper
 
     ga = 10e-6
     angle = largest_stopper(proto, LOAD, ga, points=POINTS)

@@ -14,7 +14,7 @@ from conftest import designs, loads, make_design, postures
 from mera.design import resolve_design
 from mera.friction import CONTRACTING, EXTENDING, friction_torques
 from mera.kinematics import joint_positions
-from mera.singularity import judge, simulate_extension
+from mera.analysis.verdict import judge, simulate_extension
 from mera.statics import solve_statics
 
 

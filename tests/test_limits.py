@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from mera import limits
+from mera.design import limits
 from mera.design import resolve_design
 from mera.errors import MeraError
 
@@ -48,7 +48,7 @@ def test_the_stiffest_plausible_frame_holds_with_the_rigid_torque():
 def test_report_says_up_front_that_a_large_design_takes_minutes(tmp_path, capsys, monkeypatch):
     """The issue's 53 s `report --quick` of a 40-segment design: the note comes before the
     work (the report itself is replaced here: only the order and the words are tested)."""
-    import mera.report
+    import mera.present.report
     from conftest import run_cli
 
     big = resolve_design("iros2019").with_changes(
@@ -61,7 +61,7 @@ def test_report_says_up_front_that_a_large_design_takes_minutes(tmp_path, capsys
         started.append(capsys.readouterr().err)  # what was printed before the work began
         return out / "report.html"
 
-    monkeypatch.setattr(mera.report, "build_report", fake_report)
+    monkeypatch.setattr(mera.present.report, "build_report", fake_report)
     code, out, err = run_cli(capsys, "report", "-d", str(path), "--quick", "--out",
                              str(tmp_path / "r"))
     assert code == 0, err

@@ -12,7 +12,7 @@ from mera.design import GRAVITY, load_design
 from mera.dynamics import ScissorDynamics
 from mera.errors import DesignError
 from mera.motors import check_motors, motor_current, torque_bounds
-from mera.timing import fixed_duration, motion_endpoints, motor_run
+from mera.analysis.timing import fixed_duration, motion_endpoints, motor_run
 
 FULL = {"continuous_torque": 10.0, "peak_torque": 25.0, "torque_constant": 0.05,
         "gear_ratio": 50, "efficiency": 0.8, "rotor_inertia": 0.01, "max_speed": 3.0,

@@ -8,9 +8,9 @@ import pytest
 from conftest import assert_user_error, make_design, run_cli
 
 from mera.dynamics import ScissorDynamics
-from mera.mjcf import mjcf_text, tree_map
+from mera.present.mjcf import mjcf_text, tree_map
 from mera.motors import torque_bounds
-from mera.timing import fastest_timing, motion_endpoints, toppra_available
+from mera.analysis.timing import fastest_timing, motion_endpoints, toppra_available
 
 mujoco = pytest.importorskip("mujoco", reason="MuJoCo not installed (pip install 'mera-arm[mujoco]')")
 

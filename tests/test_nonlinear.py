@@ -23,9 +23,9 @@ from conftest import make_design, unit_load_clearance_displacement, weightless
 from mera.deformation import deform_paper
 from mera.deformation.nonlinear import deform_nonlinear
 from mera.design import design_from_dict, resolve_design
-from mera.extension import extension_path
+from mera.analysis.extension import extension_path
 from mera.kinematics import unit
-from mera.singularity import judge, simulate_extension
+from mera.analysis.verdict import judge, simulate_extension
 from mera.statics import motor_torques
 
 try:

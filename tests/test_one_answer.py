@@ -14,9 +14,9 @@ import math
 import numpy as np
 import pytest
 
-from mera.critical import critical_angle, critical_clearance
-from mera.singularity import assess
-from mera.sweeps import lock_boundary
+from mera.analysis.critical import critical_angle, critical_clearance
+from mera.analysis.verdict import assess
+from mera.analysis.sweeps import lock_boundary
 
 from conftest import run_cli
 
@@ -73,7 +73,7 @@ def test_numbers_converge_with_points(proto, load, ga):
 
 def test_app_verdict_is_the_cli_verdict(proto):
     from mera.app.compute import extension, path_points
-    from mera.singularity import DEFAULT_POINTS
+    from mera.analysis.verdict import DEFAULT_POINTS
 
     assert path_points(proto) == DEFAULT_POINTS
     app = extension(proto, (0.0, -9.8))["verdict"]
@@ -108,7 +108,7 @@ def test_critical_angle_is_the_largest_that_extends(proto):
 
 
 def test_report_explains_the_lock(proto, tmp_path):
-    from mera.report import QUICK_SWEEP, build_report
+    from mera.present.report import QUICK_SWEEP, build_report
 
     page = build_report(proto, tmp_path / "out", sweep_spec=QUICK_SWEEP).read_text()
     q1, q2 = proto.contracted_posture

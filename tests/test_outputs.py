@@ -19,8 +19,8 @@ from pathlib import Path
 import pytest
 
 from conftest import assert_user_error, run_cli
-from mera import output
-from mera.output import (MARKER, atomic_path, check_directory_target, check_file_target,
+from mera.present import output
+from mera.present.output import (MARKER, atomic_path, check_directory_target, check_file_target,
                          staged_directory, write_text_atomic)
 
 
@@ -193,13 +193,13 @@ def test_staged_directory_refuses_links_and_odd_files_in_the_way(tmp_path):
 #: directory, so that a signal arrives while the scratch directory exists.
 SLOW_ANALYZE = textwrap.dedent("""
     import sys, time
-    import mera.plotting
-    real = mera.plotting.save_figure
+    import mera.present.plotting
+    real = mera.present.plotting.save_figure
     def slow(fig, path):
         real(fig, path)
         print("scratch written", flush=True)
         time.sleep(60)
-    mera.plotting.save_figure = slow
+    mera.present.plotting.save_figure = slow
     from mera.cli import main
     main(["analyze", "--out", sys.argv[1]])
 """)
@@ -210,7 +210,7 @@ SLOW_ANALYZE = textwrap.dedent("""
 def test_a_signal_removes_the_scratch_and_prints_one_error_line(tmp_path, sig, code, words):
     out = tmp_path / "out1"
     env = dict(os.environ, MPLBACKEND="Agg",
-               PYTHONPATH=os.pathsep.join([str(Path(output.__file__).parents[1]),
+               PYTHONPATH=os.pathsep.join([str(Path(output.__file__).parents[2]),
                                            os.environ.get("PYTHONPATH", "")]))
     proc = subprocess.Popen([sys.executable, "-c", SLOW_ANALYZE, str(out)], env=env,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
@@ -233,11 +233,11 @@ def test_a_signal_removes_the_scratch_and_prints_one_error_line(tmp_path, sig, c
 def test_animate_to_an_unwritable_path_prints_only_the_error_line(tmp_path):
     """The issue: `arm plan --animate` to an unwritable path exited 2 but also printed two
     lines of a matplotlib UserWarning (an animation never saved, collected at exit)."""
-    scene = Path(output.__file__).parents[2] / "examples" / "pipe_inspection.toml"
-    if not scene.exists():
-        pytest.skip("examples/ not found")
+    import mera
+
+    scene = Path(__file__).resolve().parents[1] / "examples" / "pipe_inspection.toml"
     env = dict(os.environ, MPLBACKEND="Agg",
-               PYTHONPATH=os.pathsep.join([str(Path(output.__file__).parents[1]),
+               PYTHONPATH=os.pathsep.join([str(Path(mera.__file__).parents[1]),
                                            os.environ.get("PYTHONPATH", "")]))
     r = subprocess.run([sys.executable, "-m", "mera", "arm", "plan", "--scene", str(scene),
                         "--animate", "/proc/mera-cannot-write-here.gif"],

@@ -11,7 +11,7 @@ import pytest
 from mera.dynamics import ScissorDynamics
 from mera.errors import MeraError
 from mera.motors import torque_bounds
-from mera.timing import (LIMIT_SHARE, fastest_timing, fixed_duration, motion_endpoints,
+from mera.analysis.timing import (LIMIT_SHARE, fastest_timing, fixed_duration, motion_endpoints,
                          motor_run, toppra_available)
 
 needs_toppra = pytest.mark.skipif(not toppra_available(),
@@ -104,7 +104,7 @@ def _phase_plane_duration(dyn, start, end, points=20001):
     phase-plane route (Bobrow; Shin & McKay), written here from scratch: x = sd^2 on a fine
     grid of s, the maximum-velocity curve by bisection, a forward pass at the largest path
     acceleration and a backward pass at the smallest, each clamped to that curve, and
-    T = sum of 2 ds / (sd_k + sd_k+1). Shares no code with mera.timing: the path dynamics
+    T = sum of 2 ds / (sd_k + sd_k+1). Shares no code with mera.analysis.timing: the path dynamics
     tau = a(s) sdd + b(s) sd^2 + c(s) come from mera's inverse dynamics alone, and the motor
     bounds are worked out here from the design's motor data."""
     m = dyn.design.motors

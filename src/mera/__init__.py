@@ -23,13 +23,17 @@ _LAZY = {
     "solve_statics": ".statics",
     "deform_paper": ".deformation",
     "deform_nonlinear": ".deformation.nonlinear",
-    "simulate_extension": ".singularity",
-    "assess": ".singularity",
-    "judge": ".singularity",
-    "critical_clearance": ".critical",
-    "limit_payload": ".critical",
-    "critical_angle": ".critical",
+    "simulate_extension": ".analysis.verdict",
+    "assess": ".analysis.verdict",
+    "judge": ".analysis.verdict",
+    "critical_clearance": ".analysis.critical",
+    "limit_payload": ".analysis.critical",
+    "critical_angle": ".analysis.critical",
     "get_model": ".deformation.models",
+    "torque_curve": ".analysis.extension",
+    "motor_torques": ".statics",
+    "forward_kinematics": ".kinematics",
+    "inverse_kinematics": ".kinematics",
 }
 
 __version__ = "0.1.0"

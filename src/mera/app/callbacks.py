@@ -18,7 +18,7 @@ from dash import Input, Output, State, html, no_update
 from dash.exceptions import PreventUpdate
 
 from ..errors import MeraError
-from ..search import TUBES, tube_section
+from ..analysis.search import TUBES, tube_section
 from . import compute
 from .guard import design_of, load_of
 from .figures import (empty_figure, margins_figure, mechanism_figure, torque_figure,
@@ -306,7 +306,7 @@ def _readout(design, result, q1: float, q2: float) -> Any:
 
 def _preview_note(points: int) -> str:
     """Whether the page's verdict is the CLI's (same resolution) or a coarser preview."""
-    from ..singularity import DEFAULT_POINTS
+    from ..analysis.verdict import DEFAULT_POINTS
 
     if points >= DEFAULT_POINTS:
         return " (as `mera singularity`)"

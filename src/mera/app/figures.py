@@ -13,7 +13,7 @@ import plotly.graph_objects as go
 from ..deformation.result import DeformationResult
 from ..design import ScissorDesign
 from ..kinematics import JointPositions, link_polylines
-from ..plotting import describe_load
+from ..present.plotting import describe_load
 
 GREY, BLUE, ORANGE, RED = "#9e9e9e", "#1f77b4", "#ff7f0e", "#d62728"
 _LAYOUT = dict(template="plotly_white", margin=dict(l=60, r=20, t=70, b=100),
@@ -48,7 +48,7 @@ def mechanism_figure(design: ScissorDesign, result: DeformationResult, load,
                      exaggeration: float, compensation=None) -> go.Figure:
     """The mechanism at one posture: undeformed (grey) and deformed (blue, exaggerated).
 
-    With ``compensation`` (a :class:`mera.compensation.CompensatedIK` of this posture's rigid
+    With ``compensation`` (a :class:`mera.calibration.compensation.CompensatedIK` of this posture's rigid
     tip) it also marks the rigid tip (the target), the deformed tip, and where the deformed
     tip of the compensated command lands (true scale: on the target), and the title says by
     how much the rigid command misses."""

@@ -20,7 +20,7 @@ import numpy as np
 
 from ..design import GRAVITY, ScissorDesign, design_from_dict
 from ..errors import MeraError
-from ..search import TUBES, tube_section
+from ..analysis.search import TUBES, tube_section
 
 #: Largest number of segments the page evaluates (bounded work per request).
 MAX_SEGMENTS = 16

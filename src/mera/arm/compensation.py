@@ -33,7 +33,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..compensation import TOLERANCE
+from ..calibration.compensation import TOLERANCE
 from ..design import GRAVITY
 from ..kinematics import unit
 from .design import ArmDesign

@@ -68,7 +68,7 @@ from typing import Annotated, Any
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
-from ..design import (
+from ..design.schema import (
     ScissorDesign,
     _format_validation_error,
     design_from_dict,
@@ -77,7 +77,7 @@ from ..design import (
     resolve_named,
 )
 from ..errors import DesignError
-from ..presets import IROS2019
+from ..design.presets import IROS2019
 
 #: Plausible bounds of the arm's own values (docs/limits.md): a positive value (a length in
 #: m, a mass in kg, a torque in N m, a speed in rpm, a time in s) is at most ARM_VALUE_MAX in
@@ -385,7 +385,7 @@ def arm_from_dict(data: dict[str, Any], source: str = "arm", base: Path | None =
         if isinstance(layer, dict) and isinstance(layer.get("design"), str):
             spec = layer["design"]
             path = Path(spec) if base is None or Path(spec).is_absolute() else base / spec
-            from ..presets import PRESETS
+            from ..design.presets import PRESETS
 
             if spec not in PRESETS:
                 if not path.exists():

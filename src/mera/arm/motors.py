@@ -71,9 +71,9 @@ def dynamics_summary(runs: dict[str, MotorRun]) -> dict:
 
 
 def arm_path_dynamics(arm: ArmDesign, payload: float | None = None):
-    """The arm's dynamics and motor limits in the form :func:`mera.timing.time_optimal`
+    """The arm's dynamics and motor limits in the form :func:`mera.analysis.timing.time_optimal`
     takes."""
-    from ..timing import PathDynamics
+    from ..analysis.timing import PathDynamics
 
     dyn = ArmDynamics.of(arm, payload)
     groups = motor_groups(arm)
@@ -95,7 +95,7 @@ def optimal_trajectory(arm: ArmDesign, waypoints, payload: float | None = None,
     """The fastest motion through the waypoints, stopping at each (as the trapezoids do):
     toppra on every straight segment under the torque, current, speed and acceleration
     limits."""
-    from ..timing import time_optimal
+    from ..analysis.timing import time_optimal
 
     W = np.asarray(waypoints, dtype=float)
     dyn = arm_path_dynamics(arm, payload)

@@ -1,7 +1,7 @@
 """Figures of the arm: a side view in the arm plane and a 3D view, and the motion as a GIF.
 
 Every figure has labelled axes with units and a title naming the arm, the payload and the
-scene. Files are written atomically (mera.plotting.save_figure; the GIF through a temporary
+scene. Files are written atomically (mera.present.plotting.save_figure; the GIF through a temporary
 name in the same folder).
 """
 
@@ -12,8 +12,8 @@ from pathlib import Path
 import numpy as np
 
 from ..kinematics import link_polylines
-from ..output import atomic_path
-from ..plotting import plt  # (importing mera.plotting sets the Agg backend)
+from ..present.output import atomic_path
+from ..present.plotting import plt  # (importing mera.present.plotting sets the Agg backend)
 from .design import ArmDesign
 from .kinematics import ArmState, arm_fk
 from .scene import EMPTY_SCENE, Scene, layer_hull

@@ -52,7 +52,7 @@ from typing import Annotated, Any
 import numpy as np
 from pydantic import AfterValidator, BaseModel, ConfigDict, Field, ValidationError, field_validator
 
-from ..design import _format_validation_error, read_toml
+from ..design.schema import _format_validation_error, read_toml
 from ..errors import DesignError, MeraError
 from . import geometry as geo
 from .design import ArmDesign, resolve_arm

@@ -53,7 +53,7 @@ from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
-from ..output import write_text_atomic
+from ..present.output import write_text_atomic
 from .design import ArmDesign
 
 URDF_JOINTS = ("table_yaw", "l1_q1", "l1_delta", "l2_q1", "l2_delta")

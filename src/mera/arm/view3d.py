@@ -14,7 +14,7 @@ import math
 import numpy as np
 
 from ..kinematics import link_polylines
-from ..output import write_text_atomic
+from ..present.output import write_text_atomic
 from .design import ArmDesign
 from .kinematics import arm_fk
 from .scene import EMPTY_SCENE, Scene, _yaw_rotation, table_body, tool_body, vehicle_body

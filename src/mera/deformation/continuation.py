@@ -49,6 +49,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..design import GRAVITY
 from .nonlinear import TINY_LENGTH, FrameSolver, opening_angles, pin_displacement
 
 PARAMETERS = ("clearance", "payload", "angle")
@@ -118,7 +119,7 @@ class ParameterPath:
             # a step of the order of the frame's own weight, whatever the size of the load
             # (the multiplier's scale would otherwise follow the units of --load)
             size = float(np.abs(self.load).max()) if self.load.size else 0.0
-            weight = solver.design.total_mass * 9.80665
+            weight = solver.design.total_mass * GRAVITY
             self.scale = weight / size if size > 0 else 1.0
         # add the joints' Coulomb friction while extending to the judged torque
         self.friction = friction and solver.design.joints.friction_coefficient > 0

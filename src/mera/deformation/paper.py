@@ -29,7 +29,7 @@ Decisions where the extracted text is ambiguous (also in docs/model.md):
   and their upper ends follow with the overhang deflection of eq. (17). When the two circles
   do not meet, the segment has been driven past 180 deg and the frame does not close
   (``closed = False``).
-* Clearance per joint (an addition for tolerance studies, :mod:`mera.montecarlo`): instead of
+* Clearance per joint (an addition for tolerance studies, :mod:`mera.analysis.montecarlo`): instead of
   one Ga for every pin, ``clearance`` may map each pin family to its own gaps, broadcast against
   the batch: ``"O"`` B + (2,) (base links 1 and 2 on the shaft), ``"D"`` and ``"E"`` B + (n,)
   (D_0..D_{n-1}, E_0..E_{n-1}), ``"C"`` B + (n,) (C_1..C_n). Each pin then takes up its own gap
@@ -44,7 +44,7 @@ results (checked against the straightforward implementation, whatever the chunks
 
 from __future__ import annotations
 
-import os
+
 from collections.abc import Mapping
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
@@ -54,6 +54,7 @@ import numpy as np
 from ..design import ScissorDesign
 from ..errors import MeraError
 from ..kinematics import JointPositions, unit
+from ..compute.threads import worker_threads
 from ..statics import cross2, perp, solve_statics
 from .result import DeformationResult
 
@@ -175,6 +176,22 @@ def joint_gaps(clearance, batch: tuple[int, ...], n: int):
     """
     if not isinstance(clearance, Mapping):
         return clearance, clearance, clearance, clearance
+    out = []
+    for key, gap in checked_joint_clearance(clearance).items():
+        size = 2 if key == "O" else n
+        try:
+            out.append(np.broadcast_to(gap, batch + (size,)))
+        except ValueError:
+            raise MeraError(f"clearance {key}: shape {gap.shape} does not broadcast to the batch "
+                            f"{batch} + ({size},)") from None
+    return tuple(out)
+
+
+def checked_joint_clearance(clearance: Mapping) -> dict[str, np.ndarray]:
+    """A per-joint clearance's gaps as float arrays, in the order of ``CLEARANCE_KEYS``, m.
+
+    Raises :class:`~mera.errors.MeraError` for a missing or unknown key, or a negative or
+    non-finite gap: the one check of :func:`joint_gaps` and of the chunked batches."""
     given = set(clearance)
     if given != set(CLEARANCE_KEYS):
         missing = sorted(set(CLEARANCE_KEYS) - given)
@@ -182,18 +199,13 @@ def joint_gaps(clearance, batch: tuple[int, ...], n: int):
         raise MeraError("per-joint clearance needs the keys O, D, E, C"
                         + (f"; missing {', '.join(missing)}" if missing else "")
                         + (f"; unknown {', '.join(unknown)}" if unknown else ""))
-    out = []
+    out = {}
     for key in CLEARANCE_KEYS:
-        size = 2 if key == "O" else n
         gap = np.asarray(clearance[key], dtype=float)
         if not np.all(np.isfinite(gap)) or np.any(gap < 0):
             raise MeraError(f"clearance {key}: every gap must be a finite value >= 0 m")
-        try:
-            out.append(np.broadcast_to(gap, batch + (size,)))
-        except ValueError:
-            raise MeraError(f"clearance {key}: shape {gap.shape} does not broadcast to the batch "
-                            f"{batch} + ({size},)") from None
-    return tuple(out)
+        out[key] = gap
+    return out
 
 
 def _clearance_batch(clearance) -> tuple[int, ...]:
@@ -388,20 +400,6 @@ def deform_paper(design: ScissorDesign, q1, q2, load=(0.0, 0.0), clearance=None,
         closed=closed,
         failed_segment=failed,
     )
-
-
-def worker_threads(threads: int | None) -> int:
-    """Threads for chunked evaluation: ``threads`` if given (at least 1), else one per core
-    available to this process, at most 4."""
-    if threads is not None:
-        if int(threads) < 1:
-            raise MeraError("threads must be at least 1")
-        return int(threads)
-    try:
-        cores = len(os.sched_getaffinity(0))
-    except AttributeError:  # pragma: no cover - not on Linux
-        cores = os.cpu_count() or 1
-    return max(1, min(4, cores))
 
 
 def _deform_in_chunks(design, q1, q2, load, ga, batch, total, threads):

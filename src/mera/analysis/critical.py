@@ -1,0 +1,242 @@
+"""The lock located exactly: critical clearance, limit payload and largest contracted angle.
+
+Each critical value is the end of the stable branch of the large-deflection frame
+(:mod:`mera.deformation.nonlinear`) followed in one parameter by
+:mod:`mera.deformation.continuation`:
+
+* :func:`critical_clearance`: the largest pin clearance Ga, m, at which a posture keeps a stable
+  equilibrium under its load (followed from Ga = 0);
+* :func:`limit_payload`: the largest multiplier lambda* of a tip load W at a fixed clearance
+  (followed from lambda = 0, self-weight held): the limit load is lambda* W;
+* :func:`critical_angle`: the largest contracted base-link angle from which the design extends
+  under a load and clearance: stable (``stability_limit``) and within the motors' torque less
+  a reserve. Assumption (as for the stopper): a design that extends from an angle extends from
+  any smaller one, and the torque is largest at the contracted end of the vertical extension.
+
+All functions take batches (posture and load arrays broadcast together) and return one
+:class:`CriticalValue` per problem, whose :meth:`CriticalValue.to_dict` is the JSON of
+``mera critical``. A search that reaches its bound is not an error: ``critical`` is None and
+``reason`` says how far it looked.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from ..deformation.continuation import Continuation, ParameterPath, PathEvent, mode_segment
+from ..deformation.nonlinear import FrameSolver, flat_postures
+from ..design import ScissorDesign
+from ..errors import MeraError
+
+CLEARANCE_BOUND = 1e-3  # m: "stable up to Ga = 1 mm" ends the clearance search
+PAYLOAD_BOUND = 1e3  # load multiplier: the payload search ends at 1000 x W
+ANGLE_BOUND_DEG = 179.9  # the angle search ends just short of the ideal singular posture
+UNITS = {"clearance": "m", "payload": "1 (multiplier of --load)", "angle": "deg"}
+
+KIND_WORDS = {
+    "fold": "a fold: the equilibrium turns back (snap-through)",
+    "bifurcation": "a bifurcation: the frame loses stability without the parameter turning back",
+    "singular": "a segment reaches 180 deg",
+    "torque": "a motor reaches its torque limit",
+    "contact": ("a pin unloads and crosses its clearance, and no stable equilibrium is found "
+                "past it"),
+}
+
+
+@dataclass(frozen=True)
+class CriticalValue:
+    """One located critical state (SI units; ``critical`` in deg for ``angle``)."""
+
+    vary: str
+    critical: float | None
+    kind: str  # fold | bifurcation | singular | torque | contact | bound | unstable_start | stalled
+    reason: str | None
+    mode_segment: int | None  # 1-based segment leading the critical mode (n: the tip links)
+    torque: list[float] | None  # N m at the critical state
+    tip_displacement: list[float] | None  # m, deformed minus rigid tip at the critical state
+    opening_angles_deg: list[float] | None
+    all_pins_bear: bool | None
+    load: list[float]  # N, the given --load W
+    clearance: float | None  # m, the fixed clearance (payload, angle)
+    posture_deg: list[float] | None  # q1, q2 (clearance, payload)
+    extra: dict[str, Any] = field(default_factory=dict)
+    # the frame at the critical state, for figures (not in the JSON): deformed nodes (N, 2), m,
+    # the translational part of the critical mode (N, 2) (zeros without a mode), and each
+    # node's link (N,)
+    nodes: np.ndarray | None = field(default=None, repr=False)
+    mode_nodes: np.ndarray | None = field(default=None, repr=False)
+    node_link: np.ndarray | None = field(default=None, repr=False)
+
+    @property
+    def critical_load(self) -> list[float] | None:
+        if self.vary != "payload" or self.critical is None:
+            return None
+        return [self.critical * w for w in self.load]
+
+    def to_dict(self) -> dict[str, Any]:
+        out = {
+            "vary": self.vary, "critical": self.critical, "unit": UNITS[self.vary],
+            "kind": self.kind, "reason": self.reason, "mode_segment": self.mode_segment,
+            "torque": self.torque, "tip_displacement": self.tip_displacement,
+            "opening_angles_deg": self.opening_angles_deg, "all_pins_bear": self.all_pins_bear,
+            "load": self.load, "clearance": self.clearance, "posture_deg": self.posture_deg,
+        }
+        if self.vary == "payload":
+            out["critical_load"] = self.critical_load
+        out.update(self.extra)
+        return out
+
+
+def _batch(q1, q2, load):
+    """Flat, checked postures and loads (:func:`mera.deformation.nonlinear.flat_postures`)."""
+    _, q1, q2, load = flat_postures(q1, q2, load)
+    return q1, q2, load
+
+
+def _values(design, solver, path, event: PathEvent, vary, load, clearance, q1, q2, reasons,
+            scale=1.0) -> list[CriticalValue]:
+    B = len(event.kind)
+    idx = np.arange(B)
+    param = np.nan_to_num(event.parameter)
+    seg = mode_segment(solver, path, idx, event.u, param, event.mode)
+    tip = event.u.reshape(B, -1, 3)[:, solver.frame.tip_node, :2]
+    nodes = path.geometry(idx, param) + event.u.reshape(B, -1, 3)[..., :2]
+    mode_xy = event.mode.reshape(B, -1, 3)[..., :2]
+    out = []
+    for b in range(B):
+        kind = event.kind[b]
+        value = event.parameter[b]
+        has_state = kind in KIND_WORDS or kind == "unstable_start"
+        # nothing extends at all: no angle to give (clearance and payload then give 0)
+        nothing = vary == "angle" and kind == "unstable_start"
+        critical = (None if kind in ("bound", "stalled", "contact") or nothing
+                    else float(value) * scale)
+        out.append(CriticalValue(
+            vary=vary, critical=critical, kind=kind, reason=reasons[b],
+            mode_segment=int(seg[b]) if kind in ("fold", "bifurcation") else None,
+            torque=[float(v) for v in event.torque[b]] if has_state and kind != "unstable_start"
+            else None,
+            tip_displacement=[float(v) for v in tip[b]]
+            if has_state and kind != "unstable_start" else None,
+            opening_angles_deg=[float(v) for v in np.degrees(event.opening[b])]
+            if has_state and kind != "unstable_start" else None,
+            all_pins_bear=bool(event.all_pins_bear[b]) if has_state else None,
+            load=[float(v) for v in load[b]],
+            clearance=None if clearance is None else float(np.ravel(clearance)[b]
+                                                           if np.ndim(clearance) else clearance),
+            posture_deg=None if q1 is None else [float(np.degrees(q1[b])),
+                                                 float(np.degrees(q2[b]))],
+            nodes=nodes[b] if has_state else None, mode_nodes=mode_xy[b] if has_state else None,
+            node_link=solver.frame.node_link,
+        ))
+    return out
+
+
+def _reason(kind: str, what: str, bound_text: str, start_text: str,
+            where: str | None = None) -> str | None:
+    if kind == "contact":
+        return (f"{what}: at {where} a pin unloads; the continuation follows every pin bearing "
+                "and stops there, so the limit past it is not located (the sampled verdict of "
+                "`mera singularity` still applies)")
+    if kind == "bound":
+        return f"stable up to {bound_text}"
+    if kind == "unstable_start":
+        return start_text
+    if kind == "stalled":
+        return f"the continuation in {what} stalled: no answer (a bug or a badly posed case)"
+    return f"{what}: {KIND_WORDS[kind]}"
+
+
+def critical_clearance(design: ScissorDesign, q1, q2, load=(0.0, 0.0), *,
+                       bound: float = CLEARANCE_BOUND,
+                       solver: FrameSolver | None = None) -> list[CriticalValue]:
+    """The largest clearance Ga (m) with a stable equilibrium at each posture under its load.
+
+    ``q1``, ``q2`` rad and ``load`` (N, B + (2,)) broadcast together. A posture that has no
+    stable equilibrium even without clearance gets ``critical = 0`` (kind "unstable_start").
+    """
+    q1, q2, load = _batch(q1, q2, load)
+    solver = solver or FrameSolver(design)
+    start = solver.solve(q1, q2, load, 0.0, load_steps=1, retry_steps=8)
+    path = ParameterPath(solver, "clearance", q1, q2, load, np.zeros(len(q1)))
+    event = Continuation(path, np.zeros(len(q1)), start.u, bound).run()
+    reasons = [_reason(k, "clearance", f"Ga = {bound * 1e3:g} mm",
+                       "no stable equilibrium even without clearance: the critical clearance "
+                       "is 0", f"Ga = {v * 1e6:.4g} um") for k, v in zip(event.kind,
+                                                                          event.parameter)]
+    return _values(design, solver, path, event, "clearance", load, None, q1, q2, reasons)
+
+
+def limit_payload(design: ScissorDesign, q1, q2, load, clearance: float | None = None, *,
+                  bound: float = PAYLOAD_BOUND,
+                  solver: FrameSolver | None = None) -> list[CriticalValue]:
+    """The largest multiplier lambda* of the tip load ``load`` (N) at clearance ``clearance``
+    (m, default the design's) with a stable equilibrium; self-weight is held at 1."""
+    q1, q2, load = _batch(q1, q2, load)
+    if np.any(np.all(load == 0, axis=1)):
+        raise MeraError("--vary payload needs a non-zero --load to scale")
+    ga = design.joints.clearance if clearance is None else float(clearance)
+    solver = solver or FrameSolver(design)
+    start = solver.solve(q1, q2, np.zeros_like(load), ga, load_steps=1, retry_steps=8)
+    path = ParameterPath(solver, "payload", q1, q2, load, np.full(len(q1), ga))
+    event = Continuation(path, np.zeros(len(q1)), start.u, bound).run()
+    reasons = [_reason(k, "payload", f"{bound:g} x the load",
+                       "no stable equilibrium under self-weight alone at this clearance: the "
+                       "limit payload is 0", f"{v:.4g} x the load")
+               for k, v in zip(event.kind, event.parameter)]
+    return _values(design, solver, path, event, "payload", load, ga, q1, q2, reasons)
+
+
+def critical_angle(design: ScissorDesign, load=(0.0, 0.0), clearance: float | None = None, *,
+                   reserve: float = 0.0, tilt: float = np.pi / 2,
+                   bound_deg: float = ANGLE_BOUND_DEG,
+                   solver: FrameSolver | None = None) -> list[CriticalValue]:
+    """The largest contracted base-link angle (deg in ``critical``) from which the design
+    extends along the vertical extension under each ``load`` (N, (B, 2) or a pair) and the
+    clearance: the smaller of ``stability_limit`` (the first fold, bifurcation or 180 deg
+    segment as the angle grows from the extended limit) and the angle at which the holding
+    torque (plus friction while extending) reaches the continuous torque less ``reserve``.
+    ``extra`` carries ``stability_limit`` (deg or None) and ``limited_by``."""
+    load = np.atleast_2d(np.asarray(load, float))
+    if not np.all(np.isfinite(load)):
+        raise MeraError("--load: values must be finite")
+    if not 0 <= reserve < 1:
+        raise MeraError("--reserve: must be in [0, 1)")
+    B = len(load)
+    ga = design.joints.clearance if clearance is None else float(clearance)
+    solver = solver or FrameSolver(design)
+    start_delta = np.radians(design.limits.min_base_angle_deg)
+    limit = design.motors.continuous_torque
+    allowed = np.inf if limit is None else limit * (1 - reserve)
+    # two problems per load: one judged on torque and stability, one on stability alone
+    loads2 = np.concatenate([load, load])
+    tilt2 = np.full(2 * B, tilt)
+    q1s, q2s = tilt2 - start_delta / 2, tilt2 + start_delta / 2
+    start = solver.solve(q1s, q2s, loads2, ga, load_steps=1, retry_steps=8)
+    path = ParameterPath(solver, "angle", q1s, q2s, loads2, np.full(2 * B, ga), friction=True)
+    limits = np.r_[np.full(B, allowed), np.full(B, np.inf)]
+    event = Continuation(path, np.full(2 * B, start_delta), start.u,
+                         np.radians(bound_deg), torque_limit=limits).run()
+    reasons = [_reason(k, "contracted angle", f"{bound_deg:g} deg",
+                       "no stable equilibrium (or torque over the limit) even at the extended "
+                       "limit", f"{np.degrees(v):.4g} deg")
+               for k, v in zip(event.kind, event.parameter)]
+    both = _values(design, solver, path, event, "angle", loads2, ga, None, None, reasons,
+                   scale=np.degrees(1.0))
+    out = []
+    for b in range(B):
+        judged, stable = both[b], both[B + b]
+        if judged.kind == "torque":
+            limited = "torque"
+        elif judged.kind in ("fold", "bifurcation", "singular"):
+            limited = "stability"
+        else:
+            limited = None
+        extra = {"stability_limit": stable.critical, "stability_kind": stable.kind,
+                 "limited_by": limited, "allowed_torque": None if limit is None else allowed,
+                 "stability_mode_segment": stable.mode_segment}
+        out.append(CriticalValue(**{**judged.__dict__, "extra": extra}))
+    return out

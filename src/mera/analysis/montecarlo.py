@@ -1,0 +1,179 @@
+"""Monte Carlo of per-joint clearance with the paper's deformation model.
+
+Every pin of the scissor gets its own radial clearance, drawn uniformly between ``low`` and
+``high`` (the paper's bearing data: 5-10 um), and the paper's model (eqs. 16-23, with each pin
+taking up its own gap along its force: :mod:`mera.deformation.paper`) gives the tip
+displacement and the smallest margin of the opening angles to 180 deg for each draw.
+
+A draw has ``3 n + 2`` gaps, in the order of :func:`clearance_draws`: the two base links on
+the shaft O, D_0..D_{n-1}, E_0..E_{n-1}, C_1..C_n. Draws come in fixed blocks of
+``DRAW_BLOCK``, block b from ``numpy.random.default_rng([seed, b])``, so draw i is the same
+whatever the chunk size, the number of draws and wherever the chunks run (here or on a Dask
+cluster): a draw can be re-evaluated alone, and a run of N draws is the prefix of a longer one.
+
+    >>> from mera import resolve_design
+    >>> from mera.analysis.montecarlo import clearance_monte_carlo
+    >>> mc = clearance_monte_carlo(resolve_design("iros2019"), 1000)
+    >>> mc.tip_displacement.shape, mc.min_margin.shape
+    ((1000, 2), (1000,))
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..compute.batch import chunk_mapper, evaluate_chunk, progress_bar, save_npz
+from ..design import ScissorDesign, design_from_dict
+from ..errors import MeraError
+
+#: Draws per block of the random stream (fixed: it defines which numbers draw i gets).
+DRAW_BLOCK = 65_536
+#: Percentiles reported by :attr:`MonteCarloResult.summary`.
+PERCENTILES = (1, 5, 50, 95, 99)
+_WHAT = ("tip_displacement", "min_margin", "closed")
+
+
+def clearance_draws(design: ScissorDesign, start: int, stop: int, low: float = 5e-6,
+                    high: float = 10e-6, seed: int = 0) -> dict[str, np.ndarray]:
+    """Per-joint gaps of draws ``start .. stop - 1``, m: ``{"O": (m, 2), "D": (m, n),
+    "E": (m, n), "C": (m, n)}`` (m = stop - start), uniform in [low, high)."""
+    if not 0 <= start <= stop:
+        raise MeraError("draws need 0 <= start <= stop")
+    n = design.n
+    width = 3 * n + 2
+    first, last = start // DRAW_BLOCK, (stop - 1) // DRAW_BLOCK if stop > start else -1
+    parts = []
+    for block in range(first, last + 1):
+        rng = np.random.default_rng([int(seed), block])
+        values = rng.uniform(low, high, (DRAW_BLOCK, width))
+        lo = max(start - block * DRAW_BLOCK, 0)
+        hi = min(stop - block * DRAW_BLOCK, DRAW_BLOCK)
+        parts.append(values[lo:hi])
+    gaps = np.concatenate(parts) if parts else np.empty((0, width))
+    return {"O": gaps[:, :2], "D": gaps[:, 2 : 2 + n], "E": gaps[:, 2 + n : 2 + 2 * n],
+            "C": gaps[:, 2 + 2 * n :]}
+
+
+def monte_carlo_chunk(design_data: dict[str, Any], start: int, stop: int, low: float,
+                      high: float, seed: int, q1: float, q2: float, load,
+                      threads: int | None = 1) -> dict[str, np.ndarray]:
+    """Draws ``start .. stop - 1`` evaluated with the paper model (plain data in and out)."""
+    design = design_from_dict(design_data)
+    gaps = clearance_draws(design, start, stop, low, high, seed)
+    m = stop - start
+    return evaluate_chunk(design_data, "paper", _WHAT, np.full(m, q1), np.full(m, q2),
+                          np.broadcast_to(np.asarray(load, dtype=float), (m, 2)), gaps, threads)
+
+
+@dataclass(frozen=True)
+class MonteCarloResult:
+    """One entry per draw (N draws), SI units."""
+
+    design: str
+    q1: float  # rad
+    q2: float  # rad
+    load: np.ndarray  # (2,), N
+    low: float  # m
+    high: float  # m
+    seed: int
+    tip_displacement: np.ndarray = field(repr=False)  # (N, 2), m
+    min_margin: np.ndarray = field(repr=False)  # (N,), rad; NaN where the frame does not close
+    closed: np.ndarray = field(repr=False)  # (N,) bool
+    no_clearance_tip_displacement: np.ndarray = field(repr=False)  # (2,), m, every Ga = 0
+
+    @property
+    def draws(self) -> int:
+        return len(self.closed)
+
+    @property
+    def lost_motion(self) -> np.ndarray:
+        """Tip displacement due to the clearances alone (minus the Ga = 0 one), m, (N, 2)."""
+        return self.tip_displacement - self.no_clearance_tip_displacement
+
+    def summary(self) -> dict[str, Any]:
+        """Percentiles (:data:`PERCENTILES`), mean and std over the draws whose frame closes:
+        tip displacement x, y and magnitude (m), lost motion magnitude (m), smallest margin
+        (rad), and the fraction of draws that close."""
+        ok = self.closed
+        tip = self.tip_displacement[ok]
+        series = {
+            "tip_dx": tip[:, 0],
+            "tip_dy": tip[:, 1],
+            "tip_norm": np.hypot(tip[:, 0], tip[:, 1]),
+            "lost_motion_norm": np.linalg.norm(self.lost_motion[ok], axis=-1),
+            "min_margin": self.min_margin[ok],
+        }
+        out: dict[str, Any] = {"draws": self.draws, "closed_fraction": float(ok.mean()) if
+                               self.draws else float("nan")}
+        for name, values in series.items():
+            stats = {f"p{p}": float(np.percentile(values, p)) if values.size else float("nan")
+                     for p in PERCENTILES}
+            stats["mean"] = float(values.mean()) if values.size else float("nan")
+            stats["std"] = float(values.std()) if values.size else float("nan")
+            out[name] = stats
+        return out
+
+    def save(self, path: str | Path) -> Path:
+        """Every draw's results and the run's parameters as ``.npz``, written atomically."""
+        return save_npz(path, design=np.array(self.design), q1=np.array(self.q1),
+                        q2=np.array(self.q2), load=self.load, low=np.array(self.low),
+                        high=np.array(self.high), seed=np.array(self.seed),
+                        tip_displacement=self.tip_displacement, min_margin=self.min_margin,
+                        closed=self.closed,
+                        no_clearance_tip_displacement=self.no_clearance_tip_displacement)
+
+
+def clearance_monte_carlo(design: ScissorDesign, draws: int, low: float = 5e-6,
+                          high: float = 10e-6, load=(0.0, 0.0), seed: int = 0, *,
+                          posture: tuple[float, float] | None = None, chunk: int = 200_000,
+                          progress: bool = False, scheduler=None,
+                          threads: int | None = None) -> MonteCarloResult:
+    """Tip displacement and smallest opening-angle margin for ``draws`` random per-joint
+    clearances, each gap uniform in [low, high) m, with the paper's model.
+
+    ``posture``: (q1, q2), rad (default: the contracted posture of the design); ``load`` W at
+    C_n, N. ``chunk`` draws are generated and evaluated at a time (bounded memory); ``progress``
+    shows a tqdm bar; ``scheduler`` runs the chunks on Dask (``"local"``, an address or a
+    ``distributed.Client``) with identical numbers; ``threads`` per chunk (default one per
+    core, up to 4). The numbers do not depend on ``chunk``, ``scheduler`` or ``threads``.
+    """
+    from ..deformation import deform_paper
+    from ..kinematics import check_postures
+
+    draws = int(draws)
+    if draws < 1:
+        raise MeraError("a Monte Carlo needs at least one draw")
+    if not (np.isfinite(low) and np.isfinite(high) and 0 <= low <= high):
+        raise MeraError("clearance bounds need 0 <= low <= high (m)")
+    if int(chunk) < 1:
+        raise MeraError("chunk must be at least 1 draw")
+    chunk = int(chunk)
+    q1, q2 = design.contracted_posture if posture is None else posture
+    q1, q2 = (float(v) for v in check_postures(q1, q2))
+    load = np.asarray(load, dtype=float).reshape(2)
+    data = design.to_dict()
+    out = {
+        "tip_displacement": np.empty((draws, 2)),
+        "min_margin": np.empty(draws),
+        "closed": np.empty(draws, dtype=bool),
+    }
+
+    def chunk_args(start: int) -> tuple:
+        return (data, start, min(start + chunk, draws), float(low), float(high), int(seed),
+                q1, q2, load, threads)
+
+    with progress_bar(draws, progress, "monte carlo", unit="draw") as bar:
+        mapper = chunk_mapper(scheduler)
+        for start, result in mapper(monte_carlo_chunk, range(0, draws, chunk), chunk_args):
+            stop = min(start + chunk, draws)
+            for name, value in result.items():
+                out[name][start:stop] = value
+            bar.update(stop - start)
+    reference = deform_paper(design, q1, q2, load, clearance=0.0)
+    return MonteCarloResult(design=design.name, q1=q1, q2=q2, load=load, low=float(low),
+                            high=float(high), seed=int(seed),
+                            no_clearance_tip_displacement=reference.tip_displacement, **out)

@@ -1,0 +1,156 @@
+"""Design summaries: what ``mera analyze`` reports and draws for one design."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..deformation import deform_paper
+from ..design import PAYLOAD_N, ScissorDesign
+from .extension import torque_curve
+from ..kinematics import tilt_and_length
+from ..present.output import staged_directory
+from ..statics import motor_torques
+
+#: Plausible placements of identical joint parts: which joints carry one.
+PLACEMENTS: dict[str, tuple[bool, bool, bool]] = {
+    "outer hinges D_k, E_k": (True, False, False),
+    "crossing pins C_1..C_n-1": (False, True, False),
+    "tip pin C_n": (False, False, True),
+    "outer hinges + crossing pins": (True, True, False),
+    "crossing pins + tip pin": (False, True, True),
+    "every joint": (True, True, True),
+    "none (links only)": (False, False, False),
+}
+
+
+def joint_placement_torques(design: ScissorDesign, mass: float) -> list[dict[str, Any]]:
+    """Motor torque tau_1 at the contracted posture, without payload and with 9.8 N, for each
+    placement of identical joint parts of ``mass`` kg (how the iros2019 preset was chosen)."""
+    q1, q2 = design.contracted_posture
+    loads = np.array([[0.0, 0.0], [0.0, -PAYLOAD_N]])
+    rows = []
+    for name, (outer, center, tip) in PLACEMENTS.items():
+        variant = design.with_changes(
+            joints={
+                "mass_outer": mass * outer,
+                "mass_center": mass * center,
+                "mass_tip": mass * tip,
+            }
+        )
+        tau = motor_torques(variant, q1, q2, loads)
+        rows.append(
+            {"placement": name, "torque_no_payload": float(tau[0, 0]), "torque_1kg": float(tau[1, 0])}
+        )
+    return rows
+
+
+def summarize(design: ScissorDesign, load=(0.0, -PAYLOAD_N)) -> dict[str, Any]:
+    """Reach, stroke, torques against the motor limit, deformation and opening angles at the
+    contracted posture, for self-weight only and for ``load`` (N at the tip)."""
+    L = design.total_length
+    q1, q2 = design.contracted_posture
+    qe1, qe2 = design.extended_posture
+    _, rho_c = tilt_and_length(L, q1, q2)
+    _, rho_e = tilt_and_length(L, qe1, qe2)
+    loads = np.array([[0.0, 0.0], np.asarray(load, dtype=float)])
+    curve = torque_curve(design, loads, points=61)
+    contracted = motor_torques(design, q1, q2, loads)
+    paper = deform_paper(design, q1, q2, loads)
+    limit = design.motors.continuous_torque
+    cases = []
+    for k, w in enumerate(loads):
+        peak = float(curve.peak[k])
+        cases.append(
+            {
+                "load": w,
+                "motor_torque_contracted": contracted[k],
+                "peak_torque_extension": peak,
+                "torque_ratio": None if limit is None else peak / limit,
+                "paper_model": {
+                    "closed": bool(paper.closed[k]),
+                    "tip_displacement": paper.tip_displacement[k],
+                    "opening_angle_deg": np.degrees(paper.opening_angle[k]),
+                    "min_margin_deg": float(180 - np.degrees(np.nanmax(paper.opening_angle[k])))
+                    if paper.opening_angle.shape[-1]
+                    else None,
+                },
+            }
+        )
+    return {
+        "design": design.name,
+        "segments": design.n,
+        "total_length": L,
+        "mass": design.total_mass,
+        "clearance": design.joints.clearance,
+        "motor_limit": limit,
+        "contracted": {"q1_deg": math.degrees(q1), "q2_deg": math.degrees(q2), "length": float(rho_c)},
+        "extended": {"q1_deg": math.degrees(qe1), "q2_deg": math.degrees(qe2), "length": float(rho_e)},
+        "stroke": float(rho_e - rho_c),
+        "extension_ratio": float(rho_e / rho_c),
+        "cases": cases,
+    }
+
+
+def format_summary(s: dict[str, Any]) -> str:
+    """The readable text of ``mera analyze``."""
+    lines = [
+        f"design {s['design']}: n = {s['segments']}, L = {s['total_length']:g} m, "
+        f"mass {s['mass']:.3g} kg, joint clearance {s['clearance'] * 1e6:g} µm",
+        f"reach: {s['contracted']['length']:.3f} m contracted (Δ = "
+        f"{s['contracted']['q2_deg'] - s['contracted']['q1_deg']:g}°) to "
+        f"{s['extended']['length']:.3f} m extended (Δ = "
+        f"{s['extended']['q2_deg'] - s['extended']['q1_deg']:g}°): stroke {s['stroke']:.3f} m, "
+        f"extension ratio {s['extension_ratio']:.2f}",
+    ]
+    limit = s["motor_limit"]
+    for case in s["cases"]:
+        w = case["load"]
+        tau = case["motor_torque_contracted"]
+        lines.append("")
+        lines.append(f"load ({w[0]:g}, {w[1]:g}) N:")
+        used = "" if limit is None else f" of {limit:g} N·m ({100 * abs(tau[0]) / limit:.0f} %)"
+        lines.append(f"  torque to start extending: τ1 = {tau[0]:.3f}, τ2 = {tau[1]:.3f} N·m{used}")
+        lines.append(f"  peak torque along the extension: {case['peak_torque_extension']:.3f} N·m")
+        pm = case["paper_model"]
+        tip = np.asarray(pm["tip_displacement"], dtype=float) * 1e3
+        if pm["closed"]:
+            lines.append(
+                f"  paper deformation model: tip moves ({tip[0]:.3g}, {tip[1]:.3g}) mm; "
+                f"smallest margin to 180°: {pm['min_margin_deg']:.3f}°"
+            )
+        else:
+            lines.append("  paper deformation model: the frame does not close (a segment passes 180°)")
+        angles = ", ".join(f"{a:.2f}" for a in pm["opening_angle_deg"])
+        lines.append(f"  opening angles of segments 1..n-1 (deg): {angles}")
+    if s.get("figures"):
+        lines.append("")
+        lines.append("figures: " + ", ".join(s["figures"]))
+    return "\n".join(lines)
+
+
+def write_figures(design: ScissorDesign, load, out: str | Path,
+                  summary: dict[str, Any] | None = None) -> list[Path]:
+    """Mechanism (undeformed/deformed at the contracted posture) and torque-curve figures,
+    PNG and SVG, and ``summary.json`` (when given), moved into ``out`` only once all are
+    complete."""
+    from ..present.output import dumps
+    from ..present.plotting import mechanism_figure, save_figure, torque_curve_figure
+
+    q1, q2 = design.contracted_posture
+    load = np.asarray(load, dtype=float)
+    curve = torque_curve(design, [(0.0, 0.0), load], points=61)
+    deformed = deform_paper(design, q1, q2, load)
+    names = []
+    with staged_directory(out) as scratch:
+        for suffix in ("png", "svg"):
+            save_figure(mechanism_figure(design, deformed, load), scratch / f"mechanism.{suffix}")
+            save_figure(torque_curve_figure(design, curve), scratch / f"torque_curve.{suffix}")
+            names += [f"mechanism.{suffix}", f"torque_curve.{suffix}"]
+        if summary is not None:
+            summary["figures"] = [str(Path(out) / name) for name in names]
+            (scratch / "summary.json").write_text(dumps(summary) + "\n", encoding="utf-8")
+    return [Path(out) / name for name in names]

@@ -1,0 +1,281 @@
+"""Motions of the scissor and their timing: a fixed duration, or the fastest under the limits.
+
+Motions (straight lines in joint space, so the base links turn at constant ratio):
+
+* ``extend``: from the contracted posture to the extended one, upright (tilt 90 deg), the
+  motion whose torques the paper's Fig. 13 traces; at the tilt nearest upright that
+  ``[limits] min_tilt_deg .. max_tilt_deg`` allows when 90 deg is outside them;
+* ``contract``: the same, backwards;
+* ``tilt``: the extended scissor swung from upright (or the tilt nearest it within the limits)
+  down to a tilt of 45 deg (or the lowest the design's limits allow above that); refused when
+  the limits leave no tilt below that start.
+
+Both ends are inside the limits, and so is the whole straight path: tilt and base angle are
+linear in the joints, and the limits are intervals of them.
+
+Timings, both at rest at either end:
+
+* :func:`fixed_duration`: the minimum-jerk (quintic) profile ``s = 10 r^3 - 15 r^4 + 6 r^5``,
+  ``r = t / T``: smooth accelerations, what a position-controlled servo is usually given;
+* :func:`fastest_timing`: the time-optimal parameterisation under the motors' torque, current
+  and speed limits (and joint accelerations, if given) by toppra's reachability analysis
+  (Pham & Pham, "A new approach to time-optimal path parameterization based on reachability
+  analysis", IEEE T-RO 2018). The torque bounds along the path come from
+  :func:`mera.motors.torque_bounds` (driving or braking, by the sign of each motor's motion);
+  the dynamics are :class:`mera.dynamics.ScissorDynamics`' in toppra's form
+  ``tau = a(s) sdd + b(s) sd^2 + c(s)``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..design import ScissorDesign
+from ..dynamics import ScissorDynamics, velocity_terms
+from ..errors import MeraError
+
+MOTIONS = ("extend", "contract", "tilt")
+
+#: The tilt the ``tilt`` motion swings the extended scissor down to, rad.
+TILT_TARGET = math.radians(45.0)
+
+
+def motion_endpoints(design: ScissorDesign, motion: str) -> tuple[np.ndarray, np.ndarray]:
+    """(start, end) joints (q1, q2), rad, of a named motion (module notes)."""
+    if motion not in MOTIONS:
+        raise MeraError(f"--motion: use {', '.join(MOTIONS)}")
+    lim = design.limits
+    # the tilt nearest upright within [min_tilt_deg, max_tilt_deg]
+    tilt = math.radians(min(max(90.0, lim.min_tilt_deg), lim.max_tilt_deg))
+    lean = tilt - math.pi / 2
+    contracted = np.array(design.contracted_posture) + lean
+    extended = np.array(design.extended_posture) + lean
+    if motion == "extend":
+        return _inside(design, motion, contracted, extended)
+    if motion == "contract":
+        return _inside(design, motion, extended, contracted)
+    half = math.radians(lim.min_base_angle_deg) / 2
+    lowest = max(TILT_TARGET, math.radians(lim.min_tilt_deg), half + math.radians(1))
+    if lowest >= tilt - math.radians(1):
+        raise MeraError(
+            f"--motion tilt: [limits] min_tilt_deg = {lim.min_tilt_deg:g} leaves no tilt to "
+            f"swing down to from {math.degrees(tilt):g} deg (the tilt nearest upright within "
+            f"max_tilt_deg = {lim.max_tilt_deg:g})")
+    return _inside(design, motion, extended, extended + (lowest - tilt))
+
+
+def _inside(design: ScissorDesign, motion: str, start, end):
+    """``(start, end)`` once both are checked inside the limits (and so the straight path)."""
+    from ..kinematics import LIMIT_NAMES, limit_violations
+
+    flags = limit_violations(design, *np.stack([start, end]).T).any(axis=0)
+    if flags.any():
+        names = ", ".join(n for n, f in zip(LIMIT_NAMES, flags) if f)
+        raise MeraError(f"--motion {motion}: the design's [limits] leave no such motion ({names})")
+    return start, end
+
+
+@dataclass(frozen=True)
+class TimedMotion:
+    """Joints, rates and accelerations (N, 2) at times (N,) along a straight joint path."""
+
+    time: np.ndarray
+    joints: np.ndarray
+    rates: np.ndarray
+    accelerations: np.ndarray
+    method: str  # "fixed" or "optimal"
+    #: the same motion sampled finely (toppra's constant-acceleration trajectory at equal time
+    #: steps) where the samples above are toppra's gridpoints: for the integrals (RMS torque,
+    #: energy, work), which the gridpoints' uneven, coarse steps would misjudge
+    fine: TimedMotion | None = None
+
+    @property
+    def duration(self) -> float:
+        return float(self.time[-1] - self.time[0])
+
+
+def _on_line(start, end, s, sd, sdd) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    step = np.asarray(end, dtype=float) - np.asarray(start, dtype=float)
+    return (start + s[:, None] * step, sd[:, None] * step, sdd[:, None] * step)
+
+
+def fixed_duration(start, end, duration: float, samples: int = 401) -> TimedMotion:
+    """The minimum-jerk profile from ``start`` to ``end`` (rad) in ``duration`` s."""
+    if not (math.isfinite(duration) and duration > 0):
+        raise MeraError("--duration: must be a positive number of seconds")
+    t = np.linspace(0.0, duration, samples)
+    r = t / duration
+    s = r**3 * (10 - 15 * r + 6 * r**2)
+    sd = 30 * r**2 * (1 - r) ** 2 / duration
+    sdd = 60 * r * (1 - r) * (1 - 2 * r) / duration**2
+    q, qd, qdd = _on_line(start, end, s, sd, sdd)
+    return TimedMotion(time=t, joints=q, rates=qd, accelerations=qdd, method="fixed")
+
+
+def toppra_available() -> bool:
+    try:
+        import toppra  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+#: Share of each limit the time-optimal motion may use: toppra's forward pass keeps a small
+#: numerical slack of its own, and a motion that rides a limit to round-off is what a verdict
+#: should call "within".
+LIMIT_SHARE = 0.999
+
+#: Equal time steps of the time-optimal motion's integrals (RMS torque, energy, work).
+FINE_SAMPLES = 20001
+
+
+@dataclass(frozen=True)
+class PathDynamics:
+    """What the time-optimal timing needs of a robot's dynamics along a path, on arrays of
+    gridpoints (G, dof): ``mass_matrix(q)`` (G, dof, dof); ``bias(q, qs)`` the velocity terms
+    at path rate ``qs`` (quadratic in it); ``static(q, qs)`` the torques at rest (gravity,
+    loads, and friction signed by the way of travel ``qs``); ``torque_bounds(qs)`` (lower,
+    upper) each (G, dof), infinite where unbounded; ``max_speed`` (dof,) rad/s or None;
+    ``acceleration_limit`` (dof,) rad/s^2 or None."""
+
+    mass_matrix: object
+    bias: object
+    static: object
+    torque_bounds: object
+    max_speed: np.ndarray | None = None
+    acceleration_limit: np.ndarray | None = None
+
+
+def _torque_constraint(dyn: PathDynamics, dof: int, share: float):
+    """toppra's canonical linear constraint ``a u + b x + c = tau``, ``lower <= tau <= upper``
+    at every gridpoint, from mera's dynamics and motor bounds."""
+    from toppra.constraint import DiscretizationType, LinearConstraint
+    from toppra.constraint.linear_constraint import canlinear_colloc_to_interpolate
+
+    class MotorTorque(LinearConstraint):
+        def __init__(self):
+            super().__init__()
+            self.dof = dof
+            # both ends of every constant-acceleration step obey the limits, not the first
+            # alone (collocation), so the motion between gridpoints stays within them to
+            # second order in the step
+            self.discretization_type = DiscretizationType.Interpolation
+
+        def compute_constraint_params(self, path, gridpoints, *args, **kwargs):
+            q, qs, qss = path(gridpoints), path(gridpoints, 1), path(gridpoints, 2)
+            M = dyn.mass_matrix(q)
+            a = np.einsum("nij,nj->ni", M, qs)
+            b = np.einsum("nij,nj->ni", M, qss) + dyn.bias(q, qs)
+            c = dyn.static(q, qs)
+            lower, upper = dyn.torque_bounds(qs)
+            finite = np.isfinite(upper[0]) | np.isfinite(lower[0])  # bounded motors only
+            eye = np.eye(dof)[finite]
+            F = np.broadcast_to(np.concatenate([eye, -eye]), (len(gridpoints),) + (
+                2 * len(eye), dof)).copy()
+            g = np.concatenate([upper[:, finite], -lower[:, finite]], axis=-1) * share
+            return canlinear_colloc_to_interpolate(a, b, c, F, g, None, None, gridpoints)
+
+    return MotorTorque()
+
+
+def time_optimal(dyn: PathDynamics, start, end, gridpoints: int = 300,
+                 samples: int | None = None) -> TimedMotion:
+    """The time-optimal motion from rest to rest along the straight joint path from ``start``
+    to ``end`` (rad, (dof,)) under ``dyn``'s limits, by toppra (module notes).
+
+    Raises :class:`MeraError` when toppra is not installed, when no limit bounds the motion,
+    or when no timing is feasible (the motors cannot hold some posture of the path). The result
+    is sampled at toppra's gridpoints (``samples=None``) or at ``samples`` equal time steps of
+    toppra's own constant-acceleration trajectory.
+    """
+    if not toppra_available():
+        raise MeraError("--timing optimal needs toppra: pip install 'mera-arm[dynamics]'")
+    import toppra
+    from toppra.constraint import JointAccelerationConstraint, JointVelocityConstraint
+
+    start, end = np.asarray(start, dtype=float), np.asarray(end, dtype=float)
+    dof = len(start)
+    path = toppra.SplineInterpolator([0.0, 1.0], np.stack([start, end]))
+    constraints = []
+    if dyn.max_speed is not None:
+        constraints.append(JointVelocityConstraint(np.asarray(dyn.max_speed) * LIMIT_SHARE))
+    if dyn.acceleration_limit is not None:
+        constraints.append(JointAccelerationConstraint(
+            np.asarray(dyn.acceleration_limit, dtype=float) * LIMIT_SHARE))
+    lower, upper = dyn.torque_bounds(np.broadcast_to(end - start, (1, dof)))
+    if np.isfinite(upper).any() or np.isfinite(lower).any():
+        constraints.append(_torque_constraint(dyn, dof, LIMIT_SHARE))
+    if not constraints:
+        raise MeraError("no peak_torque, current_limit with torque_constant, or max_speed in "
+                        "[motors]: nothing bounds the fastest motion")
+    grid = np.linspace(0.0, 1.0, gridpoints + 1)
+    solver = toppra.algorithm.TOPPRA(constraints, path, gridpoints=grid,
+                                     parametrizer="ParametrizeConstAccel")
+    traj = solver.compute_trajectory(0.0, 0.0)
+    if traj is None:
+        raise MeraError("no feasible timing: the motors cannot hold or move the arm along "
+                        "this path within their limits")
+    if samples is not None:  # toppra's own constant-acceleration trajectory, resampled
+        t = np.linspace(0.0, traj.duration, samples)
+        return TimedMotion(time=t, joints=traj(t), rates=traj(t, 1),
+                           accelerations=traj(t, 2), method="optimal")
+    # the states toppra constrained: gridpoint i with the path acceleration u_i of the step
+    # that leaves it (the last gridpoint keeps the last step's)
+    sd = solver.problem_data.sd_vec
+    x, ds = sd**2, np.diff(grid)
+    u = np.diff(x) / (2 * ds)
+    u = np.append(u, u[-1])
+    t = np.concatenate([[0.0], np.cumsum(2 * ds / (sd[:-1] + sd[1:]))])
+    qs, qss = path(grid, 1), path(grid, 2)
+    tf = np.linspace(0.0, traj.duration, FINE_SAMPLES)
+    fine = TimedMotion(time=tf, joints=traj(tf), rates=traj(tf, 1), accelerations=traj(tf, 2),
+                       method="optimal")
+    return TimedMotion(time=t, joints=path(grid), rates=qs * sd[:, None],
+                       accelerations=qs * u[:, None] + qss * x[:, None], method="optimal",
+                       fine=fine)
+
+
+def scissor_path_dynamics(dyn: ScissorDynamics, acceleration_limit=None) -> PathDynamics:
+    """The scissor's dynamics and motor limits in the form :func:`time_optimal` takes."""
+    from ..motors import torque_bounds
+
+    def static(q, qs):
+        c = dyn.holding_torques(q)
+        if dyn.design.joints.friction_coefficient > 0:
+            c = c + dyn.friction_torques(q, qs)  # only the sign of the rates matters
+        return c
+
+    motors = dyn.design.motors
+    return PathDynamics(
+        mass_matrix=dyn.mass_matrix,
+        bias=lambda q, qs: velocity_terms(dyn.constants, q, qs),
+        static=static,
+        torque_bounds=lambda qs: torque_bounds(motors, qs),
+        max_speed=None if motors.max_speed is None else np.full(2, motors.max_speed),
+        acceleration_limit=acceleration_limit)
+
+
+def fastest_timing(dyn: ScissorDynamics, start, end, gridpoints: int = 300,
+                   acceleration_limit=None, samples: int | None = None) -> TimedMotion:
+    """The scissor's time-optimal motion from rest to rest along the straight joint path
+    (:func:`time_optimal`); ``acceleration_limit``: optional joint accelerations, rad/s^2."""
+    return time_optimal(scissor_path_dynamics(dyn, acceleration_limit), start, end,
+                        gridpoints, samples)
+
+
+def motor_run(dyn: ScissorDynamics, motion: TimedMotion):
+    """The motors along a timed motion: mera's inverse dynamics, then the checks."""
+    from ..motors import check_motors
+
+    torque = dyn.inverse_dynamics(motion.joints, motion.rates, motion.accelerations)
+    travel = motion.joints[-1] - motion.joints[0]  # a straight path: one way all along
+    fine = None
+    if motion.fine is not None:  # the integrals from the fine samples, the peaks from these
+        f = motion.fine
+        fine = (f.time, f.joints, dyn.inverse_dynamics(f.joints, f.rates, f.accelerations),
+                f.rates)
+    return check_motors(motion.time, motion.joints, torque, motion.rates, dyn.design.motors,
+                        travel=travel, fine=fine)

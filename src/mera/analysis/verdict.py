@@ -1,0 +1,347 @@
+"""Singularity analysis (paper section V): the extension simulation and the locking verdict.
+
+The extension simulation ramps the base links from the contracted posture towards full
+extension (vertical tilt) and solves every posture of the path with a deformation model
+(the large-deflection model by default), all postures as one batch. The verdict walks the
+path from the contracted end and reports the first thing that stops the arm:
+
+* ``no_equilibrium``: no stable equilibrium exists (a fold of the deformed frame: the upper
+  segments snap through -- the lock the paper observed);
+* ``singular``: a segment's opening angle reaches 180 deg;
+* ``over_torque``: a motor torque (holding, plus the joints' friction while extending when
+  the design has a friction coefficient) exceeds the motor's continuous torque less the
+  reserve;
+* otherwise ``extends``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cached_property
+from typing import Any, Protocol
+
+import numpy as np
+
+from ..deformation import DeformationResult
+from ..deformation.models import get_model
+from ..deformation.nonlinear import FrameSolver
+from ..design import ScissorDesign
+from .extension import extension_path
+from ..kinematics import tilt_and_length
+
+VERDICTS = ("extends", "over_torque", "singular", "no_equilibrium")
+
+# One resolution for every place that shows a verdict (singularity, extend, sweep, solutions,
+# report, app): the same case gives the same numbers everywhere.
+DEFAULT_POINTS = 25
+REFINE_POINTS, REFINE_ROUNDS = 9, 3  # interior extremum refinement (see :func:`judge`)
+
+
+class BaseShaftTorque(Protocol):
+    """Anything on the base shaft that takes part of the motors' load, e.g. the assist spring
+    of :mod:`mera.analysis.solutions`: its torque on base links 1 and 2, N m, batch + (2,)."""
+
+    def torque(self, q1, q2) -> np.ndarray: ...
+
+
+@dataclass(frozen=True)
+class ExtensionRun:
+    """Every posture of the extension path (P postures), SI units."""
+
+    design: ScissorDesign
+    model: str
+    load: np.ndarray  # (2,), N
+    clearance: float  # m
+    q1: np.ndarray  # (P,), rad
+    q2: np.ndarray  # (P,), rad
+    length: np.ndarray  # (P,), m, commanded rho = L cos(Delta/2)
+    result: DeformationResult  # with clearance
+    no_gap: DeformationResult  # the same path with Ga = 0 (for the lost motion)
+    assist: BaseShaftTorque | None = None  # a spring on the base shaft sharing the motors' load
+
+    @property
+    def base_angle(self) -> np.ndarray:
+        return self.q2 - self.q1
+
+    def _motor_share_at(self, result: DeformationResult, q1, q2) -> np.ndarray:
+        """Motor torques to extend (holding less the spring, plus friction) at other
+        postures of the same case (the extremum refinement of :func:`judge`)."""
+        from ..friction import EXTENDING, friction_torques
+
+        holding = result.motor_torque
+        if self.assist is not None:
+            holding = holding - self.assist.torque(q1, q2)
+        return holding + friction_torques(self.design, q1, q2, self.load, EXTENDING)
+
+    def _motor_share(self, holding: np.ndarray) -> np.ndarray:
+        """What the motors supply of a holding torque once the assist spring takes its part."""
+        if self.assist is None:
+            return holding
+        return holding - self.assist.torque(self.q1, self.q2)
+
+    @property
+    def rigid_torque(self) -> np.ndarray:
+        """Motor torques from rigid statics, N m, (P, 2)."""
+        return self._motor_share(self.result.rigid_motor_torque)
+
+    @property
+    def torque(self) -> np.ndarray:
+        """Motor torques holding the deformed frame, N m, (P, 2)."""
+        return self._motor_share(self.result.motor_torque)
+
+    @cached_property
+    def friction_torque(self) -> np.ndarray:
+        """What the joints' Coulomb friction adds to the motor torques while the arm extends,
+        N m, (P, 2) (:mod:`mera.friction`; zero without a friction coefficient)."""
+        from ..friction import EXTENDING, friction_torques
+
+        return friction_torques(self.design, self.q1, self.q2, self.load, EXTENDING)
+
+    @property
+    def extending_torque(self) -> np.ndarray:
+        """Motor torques to move the deformed frame towards extension: holding plus friction,
+        N m, (P, 2). The verdict judges these."""
+        return self.torque + self.friction_torque
+
+    @property
+    def solved(self) -> np.ndarray:
+        """Postures where the model found a stable equilibrium."""
+        return np.isfinite(self.result.motor_torque).all(axis=-1)
+
+    @property
+    def margin(self) -> np.ndarray:
+        """Margin of each crossing segment to 180 deg, rad, (P, n - 1)."""
+        return self.result.margin
+
+    @property
+    def lost_motion(self) -> np.ndarray:
+        """Tip displacement caused by the clearance (with Ga minus without), m, (P, 2)."""
+        return self.result.tip_displacement - self.no_gap.tip_displacement
+
+
+def simulate_extensions(design: ScissorDesign, loads, clearance: float | None = None,
+                        points: int = DEFAULT_POINTS, model: str = "nonlinear",
+                        solver: FrameSolver | None = None,
+                        assist: BaseShaftTorque | None = None,
+                        tilt: float = np.pi / 2) -> list[ExtensionRun]:
+    """The extension path for several tip loads at once (K loads x P postures in one batch),
+    each solved with and without clearance. Returns one :class:`ExtensionRun` per load."""
+    ga = design.joints.clearance if clearance is None else float(clearance)
+    loads = np.atleast_2d(np.asarray(loads, dtype=float))
+    q1, q2 = extension_path(design, points, tilt=tilt, cluster=True)
+    Q1 = np.broadcast_to(q1, (len(loads), points))
+    Q2 = np.broadcast_to(q2, (len(loads), points))
+    W = np.broadcast_to(loads[:, None, :], (len(loads), points, 2))
+    entry = get_model(model)
+    model = entry.name
+    if model == "nonlinear":  # one frame solver for both passes
+        solver = solver or FrameSolver(design)
+        run = lambda g: entry.solve(design, Q1, Q2, W, g, solver=solver)  # noqa: E731
+    else:
+        run = lambda g: entry.solve(design, Q1, Q2, W, g)  # noqa: E731
+    with_gap = run(ga)
+    no_gap = run(0.0) if ga > 0 else with_gap
+    _, length = tilt_and_length(design.total_length, q1, q2)
+    return [
+        ExtensionRun(design=design, model=model, load=loads[k], clearance=ga, q1=q1, q2=q2,
+                     length=length, result=with_gap.select(k), no_gap=no_gap.select(k),
+                     assist=assist)
+        for k in range(len(loads))
+    ]
+
+
+def simulate_extension(design: ScissorDesign, load=(0.0, 0.0), clearance: float | None = None,
+                       points: int = DEFAULT_POINTS, model: str = "nonlinear") -> ExtensionRun:
+    """Solve the extension path (contracted -> extended) with and without clearance."""
+    return simulate_extensions(design, [load], clearance, points, model)[0]
+
+
+@dataclass(frozen=True)
+class Verdict:
+    """The verdict of one extension (module notes), SI units.
+
+    ``peak_torque`` and ``min_margin`` are taken on the stable branch that starts at the
+    contracted posture: the postures before the first failure (and the failing posture itself
+    for ``over_torque``, whose torque is what exceeds); an extremum inside the path is refined
+    between its neighbours, so that the numbers converge with ``points``. A design that locks
+    at its contracted posture has neither (None): its lock is described by the critical values
+    (``critical``, from :func:`explain_lock`), not by torques of postures beyond the lock.
+    """
+
+    verdict: str
+    peak_torque: float | None  # N m, largest |motor torque| (holding + friction) on the branch
+    peak_rigid_torque: float  # N m
+    allowed_torque: float | None  # N m, continuous torque x (1 - reserve)
+    min_margin: float | None  # rad, smallest margin to 180 deg on the branch
+    failure_index: int | None  # index into the path
+    run: ExtensionRun
+    branch_end: int = 0  # postures [0, branch_end) form the stable branch
+    critical: dict[str, Any] | None = None  # explain_lock's values, when asked for
+
+    @property
+    def locked_at_contracted(self) -> bool:
+        return self.failure_index == 0 and self.verdict in ("no_equilibrium", "singular")
+
+    def to_dict(self) -> dict[str, Any]:
+        run = self.run
+        i = self.failure_index
+        margins = run.margin[: self.branch_end]
+        segments = []
+        for k in range(margins.shape[1]):
+            along = margins[:, k]
+            segments.append({
+                "k": k + 1,
+                "margin_contracted_deg": _deg(along[0]) if len(along) else None,
+                "min_margin_deg": _deg(along.min()) if along.size else None,
+            })
+        return {
+            "design": run.design.name,
+            "model": run.model,
+            "load": run.load,
+            "clearance": run.clearance,
+            "points": len(run.q1),
+            "verdict": self.verdict,
+            "locked_at_contracted": self.locked_at_contracted,
+            "peak_torque": self.peak_torque,
+            "peak_rigid_torque": self.peak_rigid_torque,
+            "allowed_torque": self.allowed_torque,
+            "min_margin_deg": _deg(self.min_margin),
+            "failure_posture": None if i is None else {
+                "q1_deg": float(np.degrees(run.q1[i])), "q2_deg": float(np.degrees(run.q2[i]))},
+            "segments": segments,
+            "critical": self.critical,
+        }
+
+
+def _deg(value) -> float | None:
+    return None if value is None or not np.isfinite(value) else float(np.degrees(value))
+
+
+def _failure_codes(run: ExtensionRun, allowed: float | None) -> np.ndarray:
+    """Per posture: 0 fine, 1 over torque, 2 a segment at 180 deg, 3 no equilibrium."""
+    solved = run.solved
+    torque = np.abs(run.extending_torque).max(axis=-1)
+    opening = run.result.opening_angle
+    past_180 = (~run.result.closed & solved) | (np.nan_to_num(opening, nan=0) >= np.pi).any(axis=-1)
+    over = solved & (torque > allowed) if allowed is not None else np.zeros_like(solved)
+    # at one posture no equilibrium outranks a segment at 180 deg, which outranks the torque
+    return np.select([~solved, past_180, over], [3, 2, 1], default=0)
+
+
+def _refine_extrema(run: ExtensionRun, end: int, peak: float, margin: float):
+    """Peak torque and smallest margin with any interior extremum of the branch [0, end)
+    refined: REFINE_ROUNDS rounds of REFINE_POINTS postures between the extremum's
+    neighbours (a bracket that shrinks each round), solved like the path."""
+    if end < 3:
+        return peak, margin
+    torque = np.abs(run.extending_torque[:end]).max(axis=-1)
+    tilt = 0.5 * (run.q1[0] + run.q2[0])
+    wanted = [(torque, 1.0)]
+    if run.margin.shape[-1]:  # a one-segment scissor has no crossing segment, no margin
+        wanted.append((run.margin[:end].min(axis=-1), -1.0))
+    for values, sign in wanted:
+        i = int(np.argmax(sign * values))
+        if i == 0 or i == end - 1:
+            continue
+        lo, hi = run.base_angle[i - 1], run.base_angle[i + 1]
+        for _ in range(REFINE_ROUNDS):
+            delta = np.linspace(lo, hi, REFINE_POINTS)
+            extra = _solve_postures(run, tilt - delta / 2, tilt + delta / 2)
+            ok = np.isfinite(extra.motor_torque).all(axis=-1) & extra.closed
+            if not ok.any():
+                break
+            tq = np.abs(run._motor_share_at(extra, tilt - delta / 2, tilt + delta / 2)).max(-1)
+            mg = extra.margin.min(axis=-1)
+            vals = np.where(ok, tq if sign > 0 else mg, -np.inf if sign > 0 else np.inf)
+            j = int(np.argmax(sign * vals))
+            if sign > 0:
+                peak = max(peak, float(vals[j]))
+            else:
+                margin = min(margin, float(vals[j]))
+            lo, hi = delta[max(j - 1, 0)], delta[min(j + 1, len(delta) - 1)]
+    return peak, margin
+
+
+def _solve_postures(run: ExtensionRun, q1, q2) -> DeformationResult:
+    return get_model(run.model).solve(run.design, q1, q2, run.load, run.clearance)
+
+
+def judge(run: ExtensionRun, reserve: float = 0.0, explain: bool = False) -> Verdict:
+    """The verdict of an extension run (module notes, :class:`Verdict`); ``reserve`` in
+    [0, 1). ``explain``: for a design that does not extend, attach the critical values of
+    :func:`explain_lock` (a few continuations, about a second)."""
+    if not 0 <= reserve < 1:
+        raise ValueError("reserve must be in [0, 1)")
+    limit = run.design.motors.continuous_torque
+    allowed = None if limit is None else limit * (1 - reserve)
+    code = _failure_codes(run, allowed)
+    # the arm meets the path in order: the first failing posture decides
+    failing = np.flatnonzero(code)
+    index = int(failing[0]) if failing.size else None
+    verdict = VERDICTS[code[index]] if index is not None else "extends"
+    if index is None:
+        end = len(code)
+    elif code[index] == 1:
+        end = index + 1  # the torque that exceeds belongs to the branch
+    else:
+        end = index
+    torque = np.abs(run.extending_torque[:end]).max(axis=-1)
+    margins = run.margin[:end]
+    peak = float(torque.max()) if end else None
+    min_margin = float(margins.min()) if margins.size else None
+    if end and run.model != "rigid":
+        peak, min_margin = _refine_extrema(run, end, peak, min_margin)
+    critical = None
+    if explain and verdict != "extends" and run.model == "nonlinear":
+        critical = explain_lock(run.design, run.load, run.clearance, reserve)
+    return Verdict(verdict=verdict, peak_torque=peak,
+                   peak_rigid_torque=float(np.abs(run.rigid_torque).max()),
+                   allowed_torque=allowed, min_margin=min_margin, failure_index=index, run=run,
+                   branch_end=end, critical=critical)
+
+
+def assess(design: ScissorDesign, load=(0.0, 0.0), clearance: float | None = None,
+           points: int = DEFAULT_POINTS, model: str = "nonlinear", reserve: float = 0.0,
+           assist: BaseShaftTorque | None = None, explain: bool = False,
+           tilt: float = np.pi / 2) -> Verdict:
+    """The one verdict engine: the extension simulated and judged (every command and the app
+    call this, with :data:`DEFAULT_POINTS` unless the user asks for another resolution)."""
+    run = simulate_extensions(design, [load], clearance, points, model, assist=assist,
+                              tilt=tilt)[0]
+    return judge(run, reserve, explain)
+
+
+def lock_values(design: ScissorDesign, load, clearance: float | None = None,
+                reserve: float = 0.0) -> dict[str, Any]:
+    """How far a design is from its lock, at its contracted posture (the critical values of
+    :mod:`mera.analysis.critical`, located by continuation): ``clearance_self_weight`` and
+    ``clearance_under_load`` (the critical clearance), ``payload`` (the limit multiplier of
+    ``load`` at ``clearance``; None without a load) and ``angle`` (the largest contracted angle
+    that extends: the stopper that fixes a lock). Values are :class:`mera.analysis.critical.CriticalValue`."""
+    from .critical import critical_angle, critical_clearance, limit_payload
+
+    ga = design.joints.clearance if clearance is None else float(clearance)
+    solver = FrameSolver(design)
+    q1, q2 = design.contracted_posture
+    load = np.asarray(load, dtype=float)
+    ga_sw, ga_load = critical_clearance(design, q1, q2, np.stack([np.zeros(2), load]),
+                                        solver=solver)
+    return {
+        "clearance_self_weight": ga_sw,
+        "clearance_under_load": ga_load,
+        "payload": (limit_payload(design, q1, q2, load, ga, solver=solver)[0]
+                    if np.any(load) else None),
+        "angle": critical_angle(design, load, ga, reserve=reserve, solver=solver)[0],
+    }
+
+
+def explain_lock(design: ScissorDesign, load, clearance: float | None = None,
+                 reserve: float = 0.0, values: dict[str, Any] | None = None) -> dict[str, Any]:
+    """:func:`lock_values` as plain data (SI; angles in deg), with ``mode_segment``, the
+    segment that leads the snap under the load (from the clearance or payload fold)."""
+    values = values or lock_values(design, load, clearance, reserve)
+    out = {k: None if v is None else v.to_dict() for k, v in values.items()}
+    segs = [v["mode_segment"] for v in (out["clearance_under_load"], out["payload"] or {})
+            if v.get("mode_segment")]
+    out["mode_segment"] = segs[0] if segs else None
+    return out

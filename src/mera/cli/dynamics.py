@@ -1,0 +1,163 @@
+"""``mera dynamics``: the motors along a motion of the scissor (torque, speed, current, power,
+energy) against their limits, with a fixed duration or the fastest timing."""
+
+from __future__ import annotations
+
+import math
+from enum import Enum
+from pathlib import Path
+from typing import Annotated, Optional
+
+import numpy as np
+import typer
+
+from .options import Commands, DesignOpt, JsonOpt, LoadOpt, parse_load, PlotOpt
+from .paths import check_output_path, figure_bytes, write_outputs
+from ..design import resolve_design
+from ..errors import MeraError
+from ..present.output import dumps, table
+
+commands = Commands()
+design_commands = Commands()  # `mera design mjcf`
+
+#: The duration of a motion when neither --duration nor --timing optimal is given, s.
+DEFAULT_DURATION = 2.0
+#: The range --duration takes, s: below 10 ms no geared motor follows a minimum-jerk profile
+#: (the accelerations grow as 1/T^2), above 1e6 s the motion is statics.
+DURATION_RANGE = (0.01, 1e6)
+
+
+class Motion(str, Enum):
+    extend = "extend"
+    contract = "contract"
+    tilt = "tilt"
+
+
+class Timing(str, Enum):
+    fixed = "fixed"
+    optimal = "optimal"
+
+
+def _payload(value: float) -> float:
+    if not (math.isfinite(value) and 0 <= value <= 1e4):
+        raise MeraError("--payload: must be a mass from 0 to 10000 kg")
+    return float(value)
+
+
+def dynamics_data(run, design, motion: str, timing: str, payload: float, load) -> dict:
+    """The JSON of ``mera dynamics``: the summary of :class:`mera.motors.MotorRun` and the
+    sampled series."""
+    return {
+        "design": design.name,
+        "motion": motion,
+        "start_deg": np.degrees(run.joints[0]),
+        "end_deg": np.degrees(run.joints[-1]),
+        "timing": timing,
+        "payload_kg": payload,
+        "load": load,
+        **run.to_dict(),
+        "series": {
+            "time_s": run.time,
+            "q1_deg": np.degrees(run.joints[:, 0]),
+            "q2_deg": np.degrees(run.joints[:, 1]),
+            "torque": run.torque,
+            "speed": run.speed,
+            "current": run.current,
+            "power": run.power,
+        },
+    }
+
+
+@commands.command()
+def dynamics(
+    design: DesignOpt,
+    motion: Annotated[Motion, typer.Option("--motion", help="extend, contract or tilt.")] = Motion.extend,
+    duration: Annotated[Optional[float], typer.Option(
+        "--duration", help=f"Duration of the motion, s (default {DEFAULT_DURATION:g}; "
+        f"{DURATION_RANGE[0]:g} to {DURATION_RANGE[1]:g}; minimum-jerk profile).")] = None,
+    timing: Annotated[Timing, typer.Option(
+        "--timing", help="fixed (--duration) or optimal: the fastest motion within the "
+        "torque, current and speed limits (needs toppra).")] = Timing.fixed,
+    load: LoadOpt = (0.0, 0.0),
+    payload: Annotated[float, typer.Option(
+        "--payload", help="Mass carried at the tip pin, kg (weight and inertia; --load is a "
+        "force without inertia).")] = 0.0,
+    plot: PlotOpt = None,
+    json_out: JsonOpt = False,
+) -> None:
+    """Torque, speed, current and power of both motors along a motion, peak and RMS against
+    the ratings, energy, and a verdict naming the first limit exceeded."""
+    from ..dynamics import ScissorDynamics
+    from ..analysis.timing import fastest_timing, fixed_duration, motion_endpoints, motor_run
+
+    d = resolve_design(design)
+    w = parse_load(load)
+    mass = _payload(payload)
+    check_output_path(plot, "--plot", (".png", ".svg", ".pdf"))
+    if timing is Timing.optimal and duration is not None:
+        raise MeraError("give --duration or --timing optimal, not both")
+    low, high = DURATION_RANGE
+    if duration is not None and not (math.isfinite(duration) and low <= duration <= high):
+        raise MeraError(f"--duration: must be from {low:g} to {high:g} s")
+    dyn = ScissorDynamics.of(d, mass, w)
+    start, end = motion_endpoints(d, motion.value)
+    if timing is Timing.optimal:
+        timed = fastest_timing(dyn, start, end)
+    else:
+        timed = fixed_duration(start, end, DEFAULT_DURATION if duration is None else duration)
+    run = motor_run(dyn, timed)
+    data = dynamics_data(run, d, motion.value, timing.value, mass, w)
+    if plot is not None:
+        from ..present.motor_plot import motor_run_figure
+
+        title = (f"{d.name}: {motion.value} in {run.duration:.3g} s ({timing.value} timing), "
+                 f"payload {mass:g} kg, load ({w[0]:g}, {w[1]:g}) N")
+        write_outputs([(plot, figure_bytes(motor_run_figure(run, title), plot))])
+    if json_out:
+        typer.echo(dumps(data))
+        return
+    m = d.motors
+    typer.echo(f"{d.name}: {motion.value} in {run.duration:.4g} s ({timing.value} timing), "
+               f"payload {mass:g} kg, load ({w[0]:g}, {w[1]:g}) N")
+    current = run.peak_current
+    rows = []
+    for i in range(2):
+        rows.append([f"motor {i + 1}", float(run.peak_torque[i]), m.peak_torque,
+                     float(run.rms_torque[i]), m.continuous_torque, float(run.peak_speed[i]),
+                     m.max_speed, None if current is None else float(current[i]),
+                     m.current_limit])
+    typer.echo(table([[c if c is not None else "-" for c in r] for r in rows],
+                     ["", "peak τ (N·m)", "peak_torque", "RMS τ (N·m)", "continuous",
+                      "peak ω (rad/s)", "max_speed", "peak i (A)", "current_limit"]))
+    typer.echo(f"energy {run.energy:.4g} J into the gearboxes (net work {run.work:.4g} J)")
+    tilts = np.degrees([start.sum(), end.sum()]) / 2  # (start tilt, end tilt)
+    if motion is not Motion.tilt and abs(tilts[0] - 90) > 1e-9:
+        typer.echo(f"note: at tilt {tilts[0]:g} deg, the nearest upright that [limits] "
+                   "min_tilt_deg .. max_tilt_deg allow")
+    elif motion is Motion.tilt:
+        typer.echo(f"note: tilt from {tilts[0]:g} to {tilts[1]:g} deg")
+    for note in run.not_checked:
+        typer.echo(f"note: {note}")
+    typer.echo(f"verdict: {run.verdict}")
+    if len(run.exceedances) > 1:
+        typer.echo("also exceeded: " + ", ".join(run.exceeded))
+
+
+# ---- MJCF export --------------------------------------------------------------------------
+
+
+@design_commands.command("mjcf")
+def design_mjcf(
+    out: Annotated[Path, typer.Option("--out", help="MJCF file to write (.xml).")],
+    design: DesignOpt = "iros2019",
+    payload: Annotated[float, typer.Option("--payload", help="Mass at the tip pin, kg.")] = 0.0,
+) -> None:
+    """Export the scissor as a MuJoCo MJCF model: the closed chain with an equality
+    constraint at every crossing pin, every link's mass and inertia, the motors as actuators
+    (docs/dynamics.md)."""
+    from ..present.mjcf import mjcf_text
+
+    check_output_path(out, "--out", (".xml",))
+    d = resolve_design(design)
+    write_outputs([(out, mjcf_text(d, _payload(payload)))])
+    typer.echo(f"wrote {out}")

@@ -1,0 +1,154 @@
+"""What the commands share: the common options, the parsers of their values (each refuses a
+bad value with one line, :class:`~mera.errors.MeraError`) and :class:`Commands`, the explicit
+registration of a module's commands on an app (``mera.cli`` assembles the app from them).
+
+One rule for loads and masses: a load is a force in N, and the default payload of every command
+that has one is the paper's 9.8 N (:data:`mera.design.PAYLOAD_N`); a mass in kg (links, joint
+parts, ``sweep --payloads``) weighs with standard gravity, :data:`mera.design.GRAVITY` =
+9.80665 m/s², so 1 kg weighs 9.80665 N.
+"""
+
+from __future__ import annotations
+
+import math
+from enum import Enum
+from pathlib import Path
+from typing import Annotated, Any, Callable, Optional
+
+import numpy as np
+import typer
+
+from .. import kinematics as kin
+from ..design import ScissorDesign
+from ..design.units import parse_quantity
+from ..errors import MeraError
+
+LOAD_HELP = ("Loads are forces in N (the default payload is the paper's 9.8 N); a mass in kg "
+             "weighs with g = 9.80665 m/s².")
+
+
+class Commands:
+    """The commands of one CLI module, registered on an app only when asked
+    (:meth:`register`), so that importing a module has no side effect on any app."""
+
+    def __init__(self) -> None:
+        self._entries: list[tuple[tuple, dict, Callable[..., Any]]] = []
+
+    def command(self, *args: Any, **kwargs: Any) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
+        """Decorator with the arguments of :meth:`typer.Typer.command`."""
+        def record(func: Callable[..., Any]) -> Callable[..., Any]:
+            self._entries.append((args, kwargs, func))
+            return func
+        return record
+
+    def register(self, app: typer.Typer) -> None:
+        for args, kwargs, func in self._entries:
+            app.command(*args, **kwargs)(func)
+
+
+DesignOpt = Annotated[str, typer.Option("--design", "-d", help="Preset name or TOML file.")]
+JsonOpt = Annotated[bool, typer.Option("--json", help="Print JSON instead of a table.")]
+Q1Opt = Annotated[Optional[float], typer.Option("--q1", help="Base link 1 angle, deg.")]
+Q2Opt = Annotated[Optional[float], typer.Option("--q2", help="Base link 2 angle, deg.")]
+
+
+def _model_names() -> tuple[str, ...]:
+    from ..deformation.models import MODELS
+
+    return tuple(MODELS)
+
+
+LoadOpt = Annotated[
+    tuple[float, float], typer.Option("--load", help="Tip load WX WY at C_n, N.")
+]
+
+
+# the deformation models of the registry (mera.deformation.models): one name set everywhere
+Model = Enum("Model", {name: name for name in _model_names()}, type=str)
+ClearanceOpt = Annotated[
+    Optional[str], typer.Option("--clearance", help="Joint clearance Ga (m, or e.g. 10um); "
+                                "default the design's.")
+]
+ModelOpt = Annotated[Model, typer.Option("--model", help="Deformation model.")]
+PlotOpt = Annotated[Optional[Path], typer.Option("--plot", help="Figure file (.png/.svg/.pdf).")]
+
+
+def status_word(closed: bool, failed_segment: int) -> str:
+    from ..deformation.models import Status, status_of
+
+    return Status(int(status_of(closed, failed_segment))).word
+
+
+def posture(design: ScissorDesign, q1_deg: float | None, q2_deg: float | None):
+    if q1_deg is None or q2_deg is None:
+        raise MeraError("give both --q1 and --q2 (degrees)")
+    q1, q2 = kin.check_postures(math.radians(q1_deg), math.radians(q2_deg))
+    return float(q1), float(q2)
+
+
+def parse_load(load) -> np.ndarray:
+    from ..design.limits import MAX_LOAD
+
+    w = np.asarray(load, dtype=float)
+    if not np.all(np.isfinite(w)):
+        raise MeraError("--load: values must be finite")
+    if np.any(np.abs(w) > MAX_LOAD):
+        raise MeraError(f"--load: each component at most {MAX_LOAD:g} N (docs/limits.md)")
+    return w
+
+
+def limits_note(design: ScissorDesign, q1: float, q2: float) -> list[str]:
+    outside = kin.describe_limit_violations(design, q1, q2)
+    if outside:
+        typer.echo(f"note: posture outside the design's limits: {'; '.join(outside)}", err=True)
+    return outside
+
+
+def point(p) -> list[float]:
+    return [float(p[0]), float(p[1])]
+
+
+def parse_clearance(d: ScissorDesign, text: str | None) -> float:
+    if text is None:
+        return d.joints.clearance
+    from ..design.limits import check_clearance
+
+    value = parse_quantity(text, "length", "--clearance")
+    if value < 0:
+        raise MeraError("--clearance: must not be negative")
+    return check_clearance(value, "--clearance")
+
+
+def check_figure_path(path: Path | None) -> None:
+    from ..present.output import check_file_target
+
+    if path is not None and path.suffix.lower() not in (".png", ".svg", ".pdf"):
+        raise MeraError(f"--plot: {path} must end in .png, .svg or .pdf")
+    if path is not None:
+        check_file_target(path)  # before the work, not after it
+
+
+def repeated_loads(extra: list[str]) -> np.ndarray | None:
+    """Parse ``--load WX WY [--load WX WY ...]`` from a command's extra arguments."""
+    if not extra:
+        return None
+    loads = []
+    i = 0
+    while i < len(extra):
+        if extra[i] != "--load":
+            raise MeraError(f"unexpected argument {extra[i]!r}")
+        if len(extra) - i < 3:
+            raise MeraError("--load needs two values: WX WY (N)")
+        try:
+            loads.append((float(extra[i + 1]), float(extra[i + 2])))
+        except ValueError:
+            raise MeraError(f"--load: {extra[i + 1]!r} {extra[i + 2]!r} are not numbers") from None
+        i += 3
+    return np.array(loads)
+
+
+def check_extension_points(points: int) -> None:
+    from ..design.limits import MAX_EXTENSION_POINTS
+
+    if not 2 <= points <= MAX_EXTENSION_POINTS:
+        raise MeraError(f"--points: need 2 to {MAX_EXTENSION_POINTS} postures (docs/limits.md)")

@@ -1,0 +1,57 @@
+"""Output paths of ``mera calibrate``, ``mera dynamics`` and ``mera design mjcf``: checked before
+any work, written only once every output is produced (the figure rendered in memory first)."""
+
+from __future__ import annotations
+
+import io
+import os
+from pathlib import Path
+
+from ..errors import MeraError
+
+
+def check_output_path(path: Path | None, option: str, suffixes: tuple[str, ...]) -> None:
+    """A user mistake (:class:`MeraError` naming the real problem) unless ``path`` can be
+    written: the right suffix, not a directory, and every existing ancestor a writable
+    directory (missing ones are created when the file is written)."""
+    if path is None:
+        return
+    path = Path(path)
+    if path.suffix.lower() not in suffixes:
+        raise MeraError(f"{option}: {path} must end in {' or '.join(suffixes)}")
+    if path.is_dir():
+        raise MeraError(f"{option}: {path} is a directory")
+    parent = path.parent
+    while not parent.exists():  # the nearest ancestor that exists must be a directory
+        if parent.is_symlink():
+            raise MeraError(f"{option}: {parent} is a broken link")
+        parent = parent.parent
+    if not parent.is_dir():
+        raise MeraError(f"{option}: {parent} is not a directory")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise MeraError(f"{option}: {parent} is not writable")
+
+
+def figure_bytes(fig, path: Path) -> bytes:
+    """The figure rendered in the format of ``path``'s suffix (as :func:`save_figure` would
+    write it), and closed."""
+    import matplotlib.pyplot as plt
+
+    buf = io.BytesIO()
+    try:
+        fig.savefig(buf, dpi=130, bbox_inches="tight", format=Path(path).suffix[1:].lower())
+    finally:
+        plt.close(fig)
+    return buf.getvalue()
+
+
+def write_outputs(outputs: list[tuple[Path, str | bytes]]) -> None:
+    """Write each (path, content) atomically: called once every content is produced."""
+    from ..present.output import atomic_path
+
+    for path, content in outputs:
+        with atomic_path(path) as tmp:
+            if isinstance(content, bytes):
+                tmp.write_bytes(content)
+            else:
+                tmp.write_text(content, encoding="utf-8")

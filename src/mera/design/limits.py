@@ -1,0 +1,177 @@
+"""Plausible ranges of a design's values, size caps, and the warnings of a design that is
+plausible but stretches the models (issue 12; the table is docs/limits.md).
+
+A value outside its range is not a scissor arm anybody builds: a clearance of 1 m, a density
+of 1e300, 10**30 segments. Such a design used to run and answer nonsense ("LOCKS ... no
+posture solved") or crash; :func:`check_ranges` refuses it when it is loaded
+(:func:`mera.design.design_from_dict`) with a message that names the key and the range.
+
+An *idealised* design (rigid links of E = 1e30, weightless virtual frames) is a tool of the
+tests and of virtual-work arguments, not a design: ``design_from_dict(..., idealised=True)``
+skips the ranges (the hard checks, finite and positive values, stay).
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from typing import Any
+
+from ..errors import DesignError
+
+#: Largest number of segments of a design (64 is ample for any real scissor; the statics
+#: and deformation of a 64-segment design finish in well under a second).
+MAX_SEGMENTS = 64
+
+#: "table.key": (low, high, unit): the plausible range of each design value (inclusive).
+RANGES: dict[str, tuple[float, float, str]] = {
+    "scissor.segments": (1, MAX_SEGMENTS, ""),
+    "scissor.half_link_length": (0.005, 5.0, "m"),
+    "section.outer_width": (0.0005, 0.5, "m"),
+    "section.outer_height": (0.0005, 0.5, "m"),
+    "section.inner_width": (0.0, 0.5, "m"),
+    "section.inner_height": (0.0, 0.5, "m"),
+    "section.area": (1e-8, 0.1, "m^2"),
+    "section.second_moment": (1e-16, 0.01, "m^4"),
+    "material.density": (10.0, 25_000.0, "kg/m^3"),
+    "material.youngs_modulus": (1e6, 1.2e12, "Pa"),
+    "joints.mass_outer": (0.0, 10.0, "kg"),
+    "joints.mass_center": (0.0, 10.0, "kg"),
+    "joints.mass_tip": (0.0, 10.0, "kg"),
+    "joints.clearance": (0.0, 1e-3, "m"),
+    "motors.continuous_torque": (1e-3, 1e5, "N m"),
+    "limits.max_base_angle_deg": (2.0, 179.0, "deg"),
+    "limits.min_base_angle_deg": (1.0, 178.0, "deg"),
+}
+#: Counts of the CLI, each a limit that finishes in seconds on the prototype (docs/limits.md,
+#: measured on one core: 1e6 torque-curve points took 25 s, 5000 extension postures 17 s,
+#: 1e5 IK samples 11 s, 1e7 Monte Carlo draws 72 s).
+MAX_CURVE_POINTS = 100_000
+MAX_EXTENSION_POINTS = 1000
+MAX_IK_SAMPLES = 20_000
+MAX_DRAWS = 1_000_000
+MAX_SWEEP_CELLS = 2000
+MAX_SEARCH_CANDIDATES = 20_000  # the default bounds are 7 x 7 x 9 x 5 = 2205
+#: Beyond this many segments `mera report` warns up front that it takes minutes.
+REPORT_SLOW_SEGMENTS = 16
+
+#: Largest tip load component the CLI evaluates, N (about 10 t of payload).
+MAX_LOAD = 1e5
+
+#: Longest design name, characters.
+MAX_NAME = 100
+
+#: A clearance above this fraction of the shortest link leaves the small-clearance regime of
+#: the models (docs/model.md): a warning, not an error.
+CLEARANCE_FRACTION = 0.01
+#: A tube deeper than this fraction of the shortest link is no longer a slender beam.
+DEPTH_FRACTION = 0.2
+
+
+class DesignWarning(UserWarning):
+    """A plausible design that stretches a model's assumptions (the CLI prints
+    ``warning: ...``)."""
+
+
+def describe_range(key: str) -> str:
+    low, high, unit = RANGES[key]
+    return f"[{low:g}, {high:g}]" + (f" {unit}" if unit else "")
+
+
+def _value(data: dict[str, Any], key: str) -> Any:
+    table, _, name = key.partition(".")
+    return (data.get(table) or {}).get(name)
+
+
+def check_ranges(data: dict[str, Any], source: str) -> None:
+    """Refuse (DesignError naming the key and its range) a validated design's dict
+    (``ScissorDesign.to_dict()`` layout) with a value outside :data:`RANGES`."""
+    name = data.get("name", "")
+    if isinstance(name, str) and len(name) > MAX_NAME:
+        raise DesignError(f"{source}: name: at most {MAX_NAME} characters")
+    for key, (low, high, unit) in RANGES.items():
+        value = _value(data, key)
+        if value is None:
+            continue
+        values = value if isinstance(value, (list, tuple)) else [value]
+        for i, v in enumerate(values):
+            if not (math.isfinite(v) and low <= v <= high):
+                where = f"{key}[{i}]" if isinstance(value, (list, tuple)) else key
+                raise DesignError(f"{source}: {where}: {v:g} is outside the plausible range "
+                                  f"{describe_range(key)} (docs/limits.md)")
+
+
+def in_ranges(data: dict[str, Any]) -> bool:
+    """True if a validated design's dict passes :func:`check_ranges`."""
+    try:
+        check_ranges(data, "design")
+    except DesignError:
+        return False
+    return True
+
+
+def check_segment_count(data: Any, source: str) -> None:
+    """Refuse a segment count beyond :data:`MAX_SEGMENTS` before anything is built from it
+    (``segments = 10**30`` must not reach numpy)."""
+    scissor = data.get("scissor") if isinstance(data, dict) else None
+    n = scissor.get("segments") if isinstance(scissor, dict) else None
+    if isinstance(n, int) and not isinstance(n, bool) and n > MAX_SEGMENTS:
+        raise DesignError(f"{source}: scissor.segments: {n} is more than the {MAX_SEGMENTS} "
+                          "segments mera evaluates (docs/limits.md)")
+
+
+def design_warnings(design) -> list[str]:
+    """What in a valid, plausible design stretches the models (empty: nothing)."""
+    out = []
+    shortest = float(design.link_lengths.min())
+    ga = design.joints.clearance
+    if ga > CLEARANCE_FRACTION * shortest:
+        out.append(f"{design.name}: joints.clearance {ga:g} m is more than "
+                   f"{CLEARANCE_FRACTION:.0%} of the shortest link ({shortest:g} m): beyond "
+                   "the small-clearance regime of the models")
+    depth = design.section.outer_height
+    if depth is not None and depth > DEPTH_FRACTION * shortest:
+        out.append(f"{design.name}: section.outer_height {depth:g} m is more than "
+                   f"{DEPTH_FRACTION:.0%} of the shortest link ({shortest:g} m): the links are "
+                   "no longer slender beams")
+    return out
+
+
+def warn_design(design) -> None:
+    for message in design_warnings(design):
+        warnings.warn(message, DesignWarning, stacklevel=3)
+
+
+def check_clearance(value: float, name: str) -> float:
+    """A clearance given on the command line (``--clearance``, ``--clearances``,
+    ``montecarlo --low/--high``): within the design key's range, else a MeraError."""
+    from ..errors import MeraError
+
+    low, high, _ = RANGES["joints.clearance"]
+    if not (math.isfinite(value) and low <= value <= high):
+        raise MeraError(f"{name}: {value:g} m is outside the plausible range "
+                        f"{describe_range('joints.clearance')} (docs/limits.md)")
+    return value + 0.0  # -0.0 is 0 (numpy's uniform(0, -0.0) refuses the interval)
+
+
+#: Largest design, arm or scene file read, bytes (a design is a few hundred bytes).
+MAX_FILE_BYTES = 1024 * 1024
+
+
+def check_input_file(path, what: str) -> None:
+    """Refuse (DesignError) a design, arm or scene file that is not a regular file of at most
+    :data:`MAX_FILE_BYTES`: ``--design /dev/zero`` or a FIFO would otherwise be read until
+    memory runs out, or wait forever. A missing file is left to the reader's own message."""
+    import os
+    import stat
+
+    try:
+        st = os.stat(path)
+    except OSError:
+        return
+    if not stat.S_ISREG(st.st_mode):
+        kind = "a directory" if stat.S_ISDIR(st.st_mode) else "not a regular file"
+        raise DesignError(f"cannot read {what} file {path}: {kind}")
+    if st.st_size > MAX_FILE_BYTES:
+        raise DesignError(f"cannot read {what} file {path}: larger than "
+                          f"{MAX_FILE_BYTES // 1024} kB")

@@ -1,0 +1,420 @@
+"""Immutable description of a 2-DOF scissor mechanism, read from TOML or a preset.
+
+A :class:`ScissorDesign` is validated once when it is built and never changes afterwards
+(the Model/Data split: results live in separate arrays). All values are SI; the only angles
+stored in degrees are the ``[limits]`` keys, whose names say so.
+
+TOML layout (every key below is required unless marked optional)::
+
+    name = "iros2019"
+    [scissor]   segments = 8, half_link_length = 0.125        # or a list of n lengths, m
+    [section]   outer_width, outer_height, inner_width, inner_height   # m, hollow rectangle
+                # or: area (m^2), second_moment (m^4) [, outer_width, outer_height for drawing]
+    [material]  density (kg/m^3), youngs_modulus (Pa)
+    [joints]    mass_outer, mass_center, mass_tip (kg), clearance (m, the paper's Ga),
+                friction_coefficient (optional, default 0), pin_radius (optional, m)
+    [motors]    continuous_torque, peak_torque (N m), torque_constant (N m/A, motor shaft),
+                gear_ratio, efficiency, rotor_inertia (kg m^2, reflected), max_speed (rad/s,
+                output), current_limit (A)          # optional table, every key optional
+                q1_offset_deg, q2_offset_deg (optional, deg: encoder zero offsets, see below)
+    [limits]    max_base_angle_deg = 170, min_base_angle_deg = 20,
+                min_tilt_deg = 0, max_tilt_deg = 180      # optional table, these defaults
+
+``outer_height`` is the tube's depth *in* the scissor plane (it sets the in-plane bending
+stiffness); ``outer_width`` is its width out of the plane.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from pathlib import Path
+from typing import Annotated, Any
+
+import numpy as np
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    ValidationError,
+    field_validator,
+    model_validator,
+)
+
+from ..errors import DesignError
+
+#: Standard gravity, m/s^2: every mass (links, joint parts, a payload given in kg) weighs with it.
+GRAVITY = 9.80665
+#: The paper's payload, N (its 1 kg with g = 9.8 m/s^2), kept as the force the paper uses: the
+#: default tip load of every command and report that has one. A mass in kg weighs with GRAVITY.
+PAYLOAD_N = 9.8
+
+_Positive = Annotated[float, Field(gt=0, allow_inf_nan=False)]
+_NonNegative = Annotated[float, Field(ge=0, allow_inf_nan=False)]
+
+
+class _Table(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True, strict=True)
+
+
+class ScissorGeometry(_Table):
+    segments: Annotated[int, Field(ge=1, strict=True)]
+    half_link_length: _Positive | tuple[_Positive, ...]
+
+    @field_validator("half_link_length", mode="before")
+    @classmethod
+    def _list_to_tuple(cls, value: Any) -> Any:
+        # TOML arrays arrive as lists; strict mode only takes tuples.
+        return tuple(value) if isinstance(value, list) else value
+
+    @model_validator(mode="after")
+    def _lengths_match_segments(self) -> ScissorGeometry:
+        lengths = self.half_link_length
+        if isinstance(lengths, tuple) and len(lengths) != self.segments:
+            raise ValueError(
+                f"half_link_length has {len(lengths)} values but segments = {self.segments}"
+            )
+        return self
+
+
+class Section(_Table):
+    outer_width: _Positive | None = None
+    outer_height: _Positive | None = None
+    inner_width: _NonNegative | None = None
+    inner_height: _NonNegative | None = None
+    area: _Positive | None = None
+    second_moment: _Positive | None = None
+
+    @model_validator(mode="after")
+    def _complete(self) -> Section:
+        explicit = self.area is not None or self.second_moment is not None
+        if explicit:
+            if self.area is None or self.second_moment is None:
+                raise ValueError("give both area and second_moment, or the four tube dimensions")
+            if self.inner_width is not None or self.inner_height is not None:
+                raise ValueError("inner_width/inner_height cannot be combined with area")
+            return self
+        missing = [
+            k
+            for k in ("outer_width", "outer_height", "inner_width", "inner_height")
+            if getattr(self, k) is None
+        ]
+        if missing:
+            raise ValueError(f"missing {', '.join(missing)} (or give area and second_moment)")
+        if self.inner_width >= self.outer_width:
+            raise ValueError("inner_width must be smaller than outer_width (bore larger than tube)")
+        if self.inner_height >= self.outer_height:
+            raise ValueError(
+                "inner_height must be smaller than outer_height (bore larger than tube)"
+            )
+        return self
+
+    @property
+    def cross_section_area(self) -> float:
+        """Cross-section area A, m^2."""
+        if self.area is not None:
+            return self.area
+        return self.outer_width * self.outer_height - self.inner_width * self.inner_height
+
+    @property
+    def in_plane_second_moment(self) -> float:
+        """Second moment of area I about the out-of-plane axis z, m^4."""
+        if self.second_moment is not None:
+            return self.second_moment
+        return (
+            self.outer_width * self.outer_height**3 - self.inner_width * self.inner_height**3
+        ) / 12.0
+
+
+class Material(_Table):
+    density: _Positive
+    youngs_modulus: _Positive
+
+
+class Joints(_Table):
+    mass_outer: _NonNegative
+    mass_center: _NonNegative
+    mass_tip: _NonNegative
+    clearance: _NonNegative
+    # Coulomb friction in every pin and base bearing (mera.friction): moment mu r |F| against
+    # the relative rotation. The paper is silent; 0 (the default) leaves every torque as the
+    # paper's. Ball bearings referred to the bore: mu ~ 0.0015; plain bushings 0.1-0.2.
+    friction_coefficient: Annotated[float, Field(ge=0, le=1, allow_inf_nan=False)] = 0.0
+    # m, the radius the friction acts at (bore radius); a pin wider than 0.1 m is a typo
+    pin_radius: Annotated[float, Field(gt=0, le=0.1, allow_inf_nan=False)] = 0.004
+
+
+class Motors(_Table):
+    """The two base-link motors (identical), every value at the gearbox's output unless named
+    otherwise. All optional: a check whose data is missing is skipped and named
+    (:mod:`mera.motors`)."""
+
+    continuous_torque: _Positive | None = None  # N m, the RMS torque rating
+    peak_torque: _Positive | None = None  # N m, the instantaneous torque rating
+    torque_constant: _Positive | None = None  # N m/A at the motor shaft (before the gear)
+    gear_ratio: Annotated[float, Field(gt=0, le=1e5, allow_inf_nan=False)] | None = None
+    efficiency: Annotated[float, Field(gt=0, le=1, allow_inf_nan=False)] | None = None
+    rotor_inertia: _NonNegative | None = None  # kg m^2, reflected through the gear (N^2 J)
+    max_speed: _Positive | None = None  # rad/s at the output
+    current_limit: _Positive | None = None  # A, the drive's limit
+
+    @model_validator(mode="after")
+    def _peak_above_continuous(self) -> Motors:
+        if (self.peak_torque is not None and self.continuous_torque is not None
+                and self.peak_torque < self.continuous_torque):
+            raise ValueError("peak_torque must not be below continuous_torque")
+        return self
+
+    # Encoder zero offsets, deg, found by `mera calibrate` (mera.calibration): base link i
+    # stands at the motor's reading plus q{i}_offset_deg. Every model takes the base links'
+    # true angles; only the measurement files (readings) and the compensated IK (commands)
+    # are in readings. Unset means 0; more than 30 deg is a typo, not an offset.
+    q1_offset_deg: Annotated[float, Field(ge=-30, le=30, allow_inf_nan=False)] | None = None
+    q2_offset_deg: Annotated[float, Field(ge=-30, le=30, allow_inf_nan=False)] | None = None
+
+    @property
+    def zero_offsets(self) -> np.ndarray:
+        """(q1, q2) encoder zero offsets, rad: true base-link angle = reading + offset."""
+        return np.radians([self.q1_offset_deg or 0.0, self.q2_offset_deg or 0.0])
+
+
+class Limits(_Table):
+    max_base_angle_deg: Annotated[float, Field(gt=0, lt=180, allow_inf_nan=False)] = 170.0
+    min_base_angle_deg: Annotated[float, Field(gt=0, lt=180, allow_inf_nan=False)] = 20.0
+    min_tilt_deg: Annotated[float, Field(ge=0, le=180, allow_inf_nan=False)] = 0.0
+    max_tilt_deg: Annotated[float, Field(ge=0, le=180, allow_inf_nan=False)] = 180.0
+
+    @model_validator(mode="after")
+    def _ordered(self) -> Limits:
+        if self.min_base_angle_deg >= self.max_base_angle_deg:
+            raise ValueError("min_base_angle_deg must be below max_base_angle_deg")
+        if self.min_tilt_deg >= self.max_tilt_deg:
+            raise ValueError("min_tilt_deg must be below max_tilt_deg")
+        return self
+
+
+class ScissorDesign(_Table):
+    """A complete, validated 2-DOF scissor design (immutable)."""
+
+    name: Annotated[str, Field(min_length=1)]
+    scissor: ScissorGeometry
+    section: Section
+    material: Material
+    joints: Joints
+    motors: Motors = Motors()
+    limits: Limits = Limits()
+
+    # ---- derived quantities ----------------------------------------------------------------
+    # Plain properties, not functools.cached_property: a cached numpy array would land in the
+    # instance __dict__, which pydantic's ``==`` compares (``a == b`` then raised ValueError).
+    @property
+    def n(self) -> int:
+        """Number of segments n (base links + n-1 crossing segments + tip links)."""
+        return self.scissor.segments
+
+    @property
+    def half_lengths(self) -> np.ndarray:
+        """Half link lengths l_1 .. l_n, m, shape (n,). l_1 is the base-link length."""
+        lengths = self.scissor.half_link_length
+        if isinstance(lengths, tuple):
+            out = np.asarray(lengths, dtype=float)
+        else:
+            out = np.full(self.n, float(lengths))
+        out.setflags(write=False)
+        return out
+
+    @property
+    def total_length(self) -> float:
+        """L = 2 sum(l_i), m: the length of one series of links (paper, after eq. 2)."""
+        return 2.0 * float(self.half_lengths.sum())
+
+    @property
+    def mass_per_length(self) -> float:
+        """Link mass per metre, kg/m."""
+        return self.material.density * self.section.cross_section_area
+
+    @property
+    def bending_stiffness(self) -> float:
+        """In-plane bending stiffness E I, N m^2."""
+        return self.material.youngs_modulus * self.section.in_plane_second_moment
+
+    @property
+    def axial_stiffness(self) -> float:
+        """Axial stiffness E A, N."""
+        return self.material.youngs_modulus * self.section.cross_section_area
+
+    @property
+    def link_lengths(self) -> np.ndarray:
+        """Lengths of the links a_k / b_k for k = 1..n, m: l_k + l_{k+1} with l_{n+1} = 0."""
+        return self.half_lengths + np.append(self.half_lengths[1:], 0.0)
+
+    @property
+    def total_mass(self) -> float:
+        """Mass of the whole scissor (links and joint parts), kg."""
+        links = self.mass_per_length * (2 * self.half_lengths[0] + 2 * self.link_lengths.sum())
+        joints = (
+            2 * self.n * self.joints.mass_outer
+            + (self.n - 1) * self.joints.mass_center
+            + self.joints.mass_tip
+        )
+        return float(links + joints)
+
+    @property
+    def contracted_posture(self) -> tuple[float, float]:
+        """(q1, q2), rad, of the vertical, fully contracted posture (Delta = max base angle)."""
+        half = math.radians(self.limits.max_base_angle_deg) / 2
+        return math.pi / 2 - half, math.pi / 2 + half
+
+    @property
+    def extended_posture(self) -> tuple[float, float]:
+        """(q1, q2), rad, of the vertical, fully extended posture (Delta = min base angle)."""
+        half = math.radians(self.limits.min_base_angle_deg) / 2
+        return math.pi / 2 - half, math.pi / 2 + half
+
+    # ---- construction and serialisation ----------------------------------------------------
+    def with_changes(self, *, idealised: bool | None = None,
+                     **tables: dict[str, Any]) -> ScissorDesign:
+        """A new design with some keys of some tables replaced, validated again
+        (``idealised``: without the plausible ranges, see :func:`design_from_dict`; by
+        default a change of an idealised design, one already outside the ranges, is
+        idealised too, and a change of a plausible design is checked).
+
+        ``design.with_changes(joints={"clearance": 10e-6}, name="tight")``
+        """
+        if idealised is None:
+            from .limits import in_ranges
+
+            idealised = not in_ranges(self.to_dict())
+        data = self.to_dict()
+        for table, values in tables.items():
+            if isinstance(values, dict):
+                data.setdefault(table, {}).update(values)
+            else:
+                data[table] = values
+        return design_from_dict(data, source="changed design", idealised=idealised)
+
+    def to_dict(self) -> dict[str, Any]:
+        """A plain dict (TOML-ready: no None values) that :func:`design_from_dict` reads back."""
+        raw = self.model_dump(mode="python", exclude_none=True)
+        geometry = raw["scissor"]
+        if isinstance(geometry["half_link_length"], tuple):
+            geometry["half_link_length"] = list(geometry["half_link_length"])
+        if not raw["motors"]:
+            del raw["motors"]
+        return raw
+
+    def to_toml(self) -> str:
+        """A complete TOML file for this design."""
+        import tomli_w
+
+        return tomli_w.dumps(self.to_dict())
+
+
+def _format_validation_error(err: ValidationError, source: str) -> str:
+    errors = err.errors()
+    # A union (one length or a list of lengths) reports one error per branch: the branch
+    # that got furthest into the value has the longest location and is the useful one.
+    first = max(errors, key=lambda e: len(e["loc"]))
+    loc = ""
+    for part in first["loc"]:
+        if isinstance(part, int):
+            loc += f"[{part}]"
+        elif part not in ("float", "int", "constrained-float") and not part.startswith("tuple["):
+            if not part or not part.isprintable() or any(c.isspace() for c in part):
+                part = repr(part)  # an odd key of the file, shown so that it stays one line
+            loc += f".{part}" if loc else part
+    loc = loc or "design"
+    msg = first["msg"].removeprefix("Value error, ")
+    if first["type"] == "extra_forbidden":
+        msg = "unknown key"
+    elif first["type"] == "missing":
+        msg = "required key is missing"
+    elif first["type"] == "model_type":
+        msg = "must be a table"
+    fields = {tuple(str(p) for p in e["loc"][:2]) for e in errors}
+    more = f" (and problems in {len(fields) - 1} more keys)" if len(fields) > 1 else ""
+    return " ".join(f"{source}: {loc}: {msg}{more}".splitlines())
+
+
+def design_from_dict(data: dict[str, Any], source: str = "design", *,
+                     idealised: bool = False) -> ScissorDesign:
+    """Validate a dict with the TOML layout; raise :class:`DesignError` naming key and problem.
+
+    Every value must also lie in its plausible range (:data:`mera.design.limits.RANGES`,
+    docs/limits.md), and the segment count within :data:`mera.design.limits.MAX_SEGMENTS`.
+    ``idealised=True`` skips the ranges (not the size cap) for the idealised frames of tests
+    and virtual-work arguments (rigid links of E = 1e30, weightless frames).
+    """
+    from .limits import check_ranges, check_segment_count
+
+    if not isinstance(data, dict):
+        raise DesignError(f"{source}: expected a table of design keys")
+    check_segment_count(data, source)
+    try:
+        design = ScissorDesign.model_validate(data)
+    except ValidationError as err:
+        raise DesignError(_format_validation_error(err, source)) from None
+    if not idealised:
+        check_ranges(design.to_dict(), source)
+    return design
+
+
+def read_text_file(path: str | Path, what: str) -> str:
+    """A UTF-8 text file; an unreadable one raises :class:`DesignError` naming the file and
+    the reason (``what`` names the kind of file in the message). Only a regular file of at
+    most :data:`mera.design.limits.MAX_FILE_BYTES` is read (``/dev/zero`` or a FIFO would not end)."""
+    from .limits import check_input_file
+
+    path = Path(path)
+    check_input_file(path, what)
+    try:
+        return path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as err:
+        reason = err.strerror if isinstance(err, OSError) and err.strerror else str(err)
+        raise DesignError(f"cannot read {what} file {path}: {reason}") from None
+
+
+def read_toml(path: str | Path, what: str = "design") -> dict[str, Any]:
+    """The tables of a TOML file; unreadable or invalid files raise :class:`DesignError`
+    naming the file and the reason (``what`` names the kind of file in the message)."""
+    path = Path(path)
+    text = read_text_file(path, what)
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as err:
+        raise DesignError(f"{path}: not valid TOML: {err}") from None
+
+
+def load_design(path: str | Path) -> ScissorDesign:
+    """Read a design TOML file (a regular file under 1 MB: :func:`read_text_file`)."""
+    return design_from_dict(read_toml(path), source=str(path))
+
+
+def resolve_named(spec, kind: type, presets: dict, from_dict, load, what: str,
+                  preset_source: str):
+    """A ``kind`` object, a preset name of ``presets`` or a TOML path -> a ``kind`` object:
+    the one rule for designs and arms (``from_dict(data, source=...)``, ``load(path)``)."""
+    if isinstance(spec, kind):
+        return spec
+    text = str(spec)
+    if text in presets:
+        return from_dict(presets[text], source=f"{preset_source} {text}")
+    path = Path(text)
+    if path.suffix == ".toml" or path.exists():
+        return load(path)
+    raise DesignError(f"unknown {what} {text!r}: not a preset ({', '.join(sorted(presets))}) "
+                      "nor a TOML file")
+
+
+def resolve_design(spec: str | Path | ScissorDesign) -> ScissorDesign:
+    """A preset name, a TOML path, or a design object -> a design. A design read from a name
+    or a file that stretches a model's assumptions warns (:class:`mera.design.limits.DesignWarning`,
+    printed by the CLI as ``warning: ...``)."""
+    from .limits import warn_design
+    from .presets import PRESETS
+
+    design = resolve_named(spec, ScissorDesign, PRESETS, design_from_dict, load_design,
+                           "design", "preset")
+    if design is not spec:
+        warn_design(design)
+    return design

@@ -1,0 +1,326 @@
+"""Figures: the mechanism (undeformed and deformed) and the torque curve.
+
+Every figure has labelled axes with units and a title naming the design and the load. Files are
+written atomically (to a temporary name, then renamed), in the format of their suffix.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")  # no screen: figures go to files
+
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from ..deformation.result import DeformationResult  # noqa: E402
+from ..design import GRAVITY, ScissorDesign  # noqa: E402
+from ..analysis.extension import TorqueCurve  # noqa: E402
+from ..kinematics import JointPositions, link_polylines  # noqa: E402
+
+
+def describe_load(load) -> str:
+    """A tip load in words, forces to 4 significant digits; a downward load that is the weight of
+    a round mass (``mera app`` takes the payload in kg) names the mass too."""
+    wx, wy = (float(v) for v in load)
+    if wx == 0 and wy == 0:
+        return "self-weight only"
+    if wx == 0 and wy < 0:
+        mass = -wy / GRAVITY
+        if abs(mass - round(mass, 3)) < 1e-9 * max(1.0, mass):
+            return f"payload {round(mass, 3):g} kg ({-wy:.4g} N)"
+        return f"payload {-wy:.4g} N"
+    return f"tip load ({wx:.4g}, {wy:.4g}) N"
+
+
+def save_figure(fig, path: str | Path) -> Path:
+    """Write a figure atomically (format from the suffix): never a half-written file."""
+    from .output import atomic_path
+
+    try:
+        with atomic_path(path) as tmp:
+            fig.savefig(tmp, dpi=130, bbox_inches="tight", format=Path(path).suffix[1:] or "png")
+    finally:
+        plt.close(fig)
+    return Path(path)
+
+
+def mechanism_figure(
+    design: ScissorDesign,
+    result: DeformationResult,
+    load=(0.0, 0.0),
+    index=(),
+    exaggeration: float | None = None,
+):
+    """The mechanism at one posture, undeformed (grey) and deformed (blue, exaggerated)."""
+    ideal = result.ideal
+    disp = result.displacements()
+    if exaggeration is None:
+        biggest = np.nanmax(np.abs(disp.C[index])) if np.any(np.isfinite(disp.C[index])) else 0
+        exaggeration = 1.0 if biggest <= 0 else float(max(1.0, 0.05 * design.total_length / biggest))
+        exaggeration = float(10 ** np.floor(np.log10(exaggeration))) if exaggeration > 1 else 1.0
+    shown = JointPositions(
+        D=ideal.D + exaggeration * disp.D,
+        E=ideal.E + exaggeration * disp.E,
+        C=ideal.C + exaggeration * disp.C,
+    )
+    fig, ax = plt.subplots(figsize=(6, 7))
+    for line in link_polylines(ideal, index):
+        ax.plot(line[:, 0], line[:, 1], color="0.7", lw=2.5, solid_capstyle="round")
+    for i, line in enumerate(link_polylines(shown, index)):
+        ax.plot(line[:, 0], line[:, 1], color="tab:blue", lw=1.4, marker="o", ms=2.5,
+                label="deformed" if i == 0 else None)
+    ax.plot([], [], color="0.7", lw=2.5, label="undeformed")
+    ax.plot(0, 0, marker="s", color="k", ms=7, label="base shaft O")
+    q1 = float(np.arctan2(ideal.D[index][0, 1], ideal.D[index][0, 0]))
+    q2 = float(np.arctan2(ideal.E[index][0, 1], ideal.E[index][0, 0]))
+    tip = result.tip_displacement[index] * 1e3
+    status = ""
+    if not bool(np.asarray(result.closed)[index]):
+        failed = int(np.asarray(result.failed_segment)[index])
+        status = ("\nno stable equilibrium: the frame snaps through" if failed == 0
+                  else f"\nthe frame does not close: segment {failed} passes 180°")
+    ax.set_title(
+        f"{design.name}: q1 = {np.degrees(q1):.1f}°, q2 = {np.degrees(q2):.1f}°, "
+        f"{describe_load(load)}\n{result.model} model, displacements ×{exaggeration:g}; "
+        f"tip Δ = ({tip[0]:.3g}, {tip[1]:.3g}) mm{status}",
+        fontsize=9,
+    )
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.grid(alpha=0.3)
+    ax.legend(loc="best", fontsize=8)
+    return fig
+
+
+def torque_curve_figure(design: ScissorDesign, curve: TorqueCurve):
+    """Both motor torques against the base-link angle, motor limit drawn (paper Fig. 13)."""
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    delta = np.degrees(curve.base_angle)
+    for k, load in enumerate(curve.loads):
+        label = describe_load(load)
+        (line,) = ax.plot(delta, curve.torque[k, :, 0], lw=1.8, label=f"τ1, {label}")
+        ax.plot(delta, curve.torque[k, :, 1], lw=1.2, ls="--", color=line.get_color(),
+                label=f"τ2, {label}")
+    limit = design.motors.continuous_torque
+    if limit is not None:
+        for sign in (1, -1):
+            ax.axhline(sign * limit, color="tab:red", lw=1, ls=":",
+                       label="motor continuous torque" if sign == 1 else None)
+    ax.invert_xaxis()  # contracted on the left, as the arm extends
+    ax.set_xlabel("base-link angle Δ = q2 − q1 (deg)  — contracted → extended")
+    ax.set_ylabel("holding torque (N·m)")
+    loads = ", ".join(describe_load(w) for w in curve.loads)
+    ax.set_title(f"{design.name}: motor torque along the vertical extension ({loads})", fontsize=9)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, ncols=2)
+    return fig
+
+
+def extension_figure(run):
+    """Opening angles, holding torques and lost motion along the extension (section V)."""
+    design = run.design
+    delta = np.degrees(run.base_angle)
+    fig, axes = plt.subplots(3, 1, figsize=(7, 9), sharex=True)
+    ax = axes[0]
+    excess = np.degrees(run.result.opening_angle - run.base_angle[:, None])
+    for k in range(excess.shape[1]):
+        ax.plot(delta, excess[:, k], lw=1.2, marker=".", label=f"segment {k + 1}")
+    ax.set_ylabel("opening beyond ideal Δ (deg)")
+    margin = np.degrees(np.nanmin(run.margin[run.solved])) if run.solved.any() else np.nan
+    ax.set_title(f"smallest margin to 180° along the path: {margin:.2f}°", fontsize=9)
+    ax.legend(fontsize=7, ncols=4)
+    ax = axes[1]
+    ax.plot(delta, run.rigid_torque[:, 0], color="0.5", lw=1.5, label="τ1 rigid (paper statics)")
+    ax.plot(delta, run.torque[:, 0], color="tab:blue", lw=1.5, label=f"τ1 deformed ({run.model})")
+    limit = design.motors.continuous_torque
+    if limit is not None:
+        ax.axhline(limit, color="tab:red", ls=":", lw=1, label="motor continuous torque")
+    unsolved = ~run.solved
+    if unsolved.any():
+        for x in delta[unsolved]:
+            ax.axvline(x, color="tab:red", alpha=0.15, lw=4)
+        ax.plot([], [], color="tab:red", alpha=0.3, lw=4, label="no equilibrium")
+    ax.set_ylabel("holding torque (N·m)")
+    ax.legend(fontsize=7)
+    ax = axes[2]
+    ax.plot(delta, run.lost_motion[:, 1] * 1e3, color="tab:purple", lw=1.5,
+            label="lost motion from clearance, vertical")
+    ax.plot(delta, run.result.tip_displacement[:, 1] * 1e3, color="tab:green", lw=1.2,
+            label="total tip displacement, vertical")
+    ax.set_ylabel("tip displacement (mm)")
+    ax.set_xlabel("base-link angle Δ = q2 − q1 (deg)  — contracted → extended")
+    ax.legend(fontsize=7)
+    ax.invert_xaxis()
+    for a in axes:
+        a.grid(alpha=0.3)
+    fig.suptitle(
+        f"{design.name}: extension, {describe_load(run.load)}, clearance {run.clearance * 1e6:g} µm",
+        fontsize=10,
+    )
+    fig.tight_layout()
+    return fig
+
+
+def margins_figure(verdict_data: dict, design: ScissorDesign):
+    """Per-segment margin to 180°: at the contracted posture and the smallest along the path."""
+    segs = verdict_data["segments"]
+    k = np.array([s["k"] for s in segs])
+    at_c = np.array([np.nan if s["margin_contracted_deg"] is None else s["margin_contracted_deg"]
+                     for s in segs])
+    along = np.array([np.nan if s["min_margin_deg"] is None else s["min_margin_deg"] for s in segs])
+    fig, ax = plt.subplots(figsize=(7, 3.8))
+    ax.bar(k - 0.2, at_c, width=0.4, label="at the contracted posture")
+    ax.bar(k + 0.2, along, width=0.4, label="smallest along the extension")
+    ax.axhline(0, color="tab:red", lw=1)
+    ax.set_xlabel("crossing segment k (1 = base)")
+    ax.set_ylabel("margin to 180° (deg)")
+    ax.set_xticks(k)
+    load = verdict_data["load"]
+    ax.set_title(f"{design.name}: segment margins, {describe_load(load)}, clearance "
+                 f"{verdict_data['clearance'] * 1e6:g} µm ({verdict_data['model']} model)", fontsize=9)
+    ax.grid(alpha=0.3, axis="y")
+    ax.legend(fontsize=8)
+    return fig
+
+
+def sweep_figure(sweep, quantity: str):
+    """Heat maps over contracted angle × clearance, one panel per payload.
+
+    ``quantity``: ``verdict``, ``peak_torque`` or ``min_margin_deg``.
+    """
+    from matplotlib.colors import BoundaryNorm, ListedColormap
+
+    from ..analysis.verdict import VERDICTS
+
+    s = sweep.spec
+    angles = np.asarray(s.max_base_angle_deg)
+    gaps = np.asarray(s.clearance) * 1e6
+    K = len(s.payload)
+    fig, axes = plt.subplots(1, K, figsize=(3.6 * K + 1, 3.6), squeeze=False, sharey=True)
+    data = getattr(sweep, quantity)
+    if quantity == "verdict":
+        cmap = ListedColormap(["#4caf50", "#ff9800", "#9c27b0", "#e53935"])
+        norm = BoundaryNorm(np.arange(len(VERDICTS) + 1) - 0.5, cmap.N)
+        label = "verdict"
+    else:
+        cmap = "viridis" if quantity == "peak_torque" else "magma"
+        finite = data[np.isfinite(data)]
+        norm = plt.Normalize(finite.min(), finite.max()) if finite.size else None
+        label = "peak holding torque (N·m)" if quantity == "peak_torque" else "smallest margin to 180° (deg)"
+    image = None
+    for k in range(K):
+        ax = axes[0, k]
+        image = ax.imshow(data[:, :, k], origin="lower", aspect="auto", cmap=cmap, norm=norm)
+        ax.set_xticks(range(len(gaps)), [f"{g:g}" for g in gaps])
+        ax.set_yticks(range(len(angles)), [f"{a:g}" for a in angles])
+        ax.set_xlabel("joint clearance Ga (µm)")
+        ax.set_title(f"payload {s.payload[k]:g} kg", fontsize=9)
+        for a in range(len(angles)):
+            for c in range(len(gaps)):
+                v = data[a, c, k]
+                locked = VERDICTS[int(sweep.verdict[a, c, k])] in ("no_equilibrium", "singular")
+                text = VERDICTS[int(v)].replace("_", "\n") if quantity == "verdict" else (
+                    "locked" if locked else "-" if not np.isfinite(v) else f"{v:.1f}")
+                ax.text(c, a, text, ha="center", va="center", fontsize=6,
+                        color="#b71c1c" if locked and quantity != "verdict" else "white")
+        _draw_lock_boundary(ax, sweep, k, gaps)
+    axes[0, 0].set_ylabel("contracted base-link angle (deg)")
+    if quantity == "verdict":
+        cbar = fig.colorbar(image, ax=axes.ravel().tolist(), ticks=range(len(VERDICTS)))
+        cbar.ax.set_yticklabels(VERDICTS, fontsize=7)
+    else:
+        cbar = fig.colorbar(image, ax=axes.ravel().tolist())
+        cbar.set_label(label, fontsize=8)
+    fig.suptitle(f"{sweep.design}: {label} over contracted angle × clearance × payload "
+                 f"({s.model} model)", fontsize=10)
+    return fig
+
+
+def _draw_lock_boundary(ax, sweep, k: int, gaps_um: np.ndarray) -> None:
+    """The critical clearance against the contracted angle (payload k) over a sweep map whose
+    columns are the clearances: cells right of the line lock (the boundary is located by
+    continuation, not read off the cells)."""
+    ga = getattr(sweep, "critical_clearance", None)
+    if ga is None or len(gaps_um) < 2 or np.any(np.diff(gaps_um) <= 0):
+        return
+    um = ga[:, k] * 1e6
+    # clearance (um) -> the map's column coordinate, linear between the swept clearances
+    x = np.interp(um, gaps_um, np.arange(len(gaps_um)), left=-0.5, right=len(gaps_um) - 0.5)
+    y = np.arange(len(um))
+    ax.plot(x, y, color="#00e5ff", lw=1.6, marker="o", ms=3,
+            label="lock boundary (critical Ga)")
+    if k == 0:
+        ax.legend(fontsize=6, loc="lower left")
+
+
+def critical_mode_figure(design: ScissorDesign, value, title: str | None = None):
+    """The frame at a located critical state (a :class:`mera.analysis.critical.CriticalValue`), grey,
+    with its critical mode added (red, its largest node motion scaled to a fifth of the frame's
+    height there): the shape in which the frame snaps, and the segment that leads it."""
+    nodes, mode, link = value.nodes, value.mode_nodes, value.node_link
+    extent = np.ptp(nodes, axis=0)
+    fig, ax = plt.subplots(figsize=(6.5, max(3.0, min(8.0, 6.5 * extent[1] / max(extent[0], 1e-9)
+                                                       + 1.5))))
+    size = float(np.abs(mode).max()) if mode is not None else 0.0
+    scale = 0.2 * extent[1] / size if size > 0 else 0.0
+    for k in np.unique(link):
+        on = np.flatnonzero(link == k)  # a link's nodes are stored in order along it
+        ax.plot(nodes[on, 0], nodes[on, 1], color="0.6", lw=2.2, solid_capstyle="round",
+                label="at the critical state" if k == 0 else None)
+        moved = nodes[on] + scale * mode[on]
+        if scale > 0:
+            ax.plot(moved[:, 0], moved[:, 1], color="tab:red", lw=1.2,
+                    label="+ critical mode (scaled)" if k == 0 else None)
+    ax.plot(0, 0, marker="s", color="k", ms=7, label="base shaft O")
+    seg = value.mode_segment
+    ax.set_title(title or (f"critical {value.vary}: {value.kind}"
+                           + (f", led by segment {seg}" if seg else "")), fontsize=10)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, loc="lower right")
+    return fig
+
+
+def calibration_figure(result):
+    """Residuals of a calibration (:class:`mera.calibration.CalibrationResult`): the miss of
+    every measured point before and after the fit by row (left, log scale), and the fitted
+    residuals' x and y against the base angle with the +-2 sigma band (right)."""
+    data = result.data
+    before = np.linalg.norm(result.residuals_before, axis=-1) * 1e3
+    after = np.linalg.norm(result.residuals_after, axis=-1) * 1e3
+    rows = np.arange(1, len(data) + 1)
+    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 4.2))
+    for k, name in enumerate(data.points):
+        ax1.plot(rows, before[:, k], "o", mfc="none", color=f"C{k}",
+                 label=f"{name}, starting design")
+        ax1.plot(rows, after[:, k], "o", color=f"C{k}", label=f"{name}, calibrated")
+    ax1.set_yscale("log")
+    ax1.set_xlabel("measurement row")
+    ax1.set_ylabel("|model − measured| (mm)")
+    ax1.set_title(f"RMS {result.rms_before * 1e3:.3g} → {result.rms_after * 1e3:.3g} mm")
+    ax1.legend(fontsize=7)
+    delta = np.degrees(data.q2 - data.q1)
+    for k, name in enumerate(data.points):
+        for axis, marker in ((0, "o"), (1, "s")):
+            ax2.plot(delta, result.residuals_after[:, k, axis] * 1e3, marker, ms=4,
+                     color=f"C{k}", alpha=0.8 if axis else 0.5,
+                     label=f"{name} {'xy'[axis]}")
+    sigma = result.sigma_estimated if result.sigma is None else float(np.median(result.sigma))
+    ax2.axhspan(-2e3 * sigma, 2e3 * sigma, color="0.9", zorder=0,
+                label=f"±2σ ({'estimated' if result.sigma is None else 'sigma_m'})")
+    ax2.axhline(0, color="0.5", lw=0.8)
+    ax2.set_xlabel("base angle Δ = q2 − q1 (deg, readings)")
+    ax2.set_ylabel("calibrated residual (mm)")
+    ax2.set_title("residuals after the fit")
+    ax2.legend(fontsize=7)
+    fitted = ", ".join(p.name for p in result.parameters)
+    fig.suptitle(f"{result.initial_design.name}: calibration of {fitted} "
+                 f"({result.model} model, {len(data)} rows)")
+    fig.tight_layout()
+    return fig
