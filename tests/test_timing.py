@@ -239,5 +239,5 @@ def test_no_limit_at_all_is_an_error(proto):
 
 def test_without_toppra_the_optimal_timing_says_what_to_install(proto, monkeypatch):
     monkeypatch.setitem(sys.modules, "toppra", None)  # import toppra now raises ImportError
-    with pytest.raises(MeraError, match="needs toppra"):
+    with pytest.raises(MeraError, match=r"optional 'dynamics' .*pip install 'mera-arm\[dynamics\]'"):
         fastest_timing(ScissorDynamics.of(proto), *motion_endpoints(proto, "extend"))

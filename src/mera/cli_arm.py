@@ -385,7 +385,9 @@ def plan_cmd(scene: Annotated[Path, typer.Option("--scene", help="Scene TOML fil
     from .arm.planning import LOCK_MODELS, check_endpoint, plan_motion
     from .arm.statics import arm_statics
     from .arm.trajectory import layer_rates, time_parametrize
+    from .extras import require
 
+    require("ompl", "plan", "mera arm plan")
     if animate is not None and animate.suffix.lower() != ".gif":
         raise MeraError(f"--animate: {animate} must end in .gif")
     if animate is not None:
@@ -577,7 +579,10 @@ def park_cmd(scene: Annotated[Path, typer.Option("--scene", help="Scene TOML fil
     from .arm.parking import RANKS, find_parking
     from .arm.planning import LOCK_MODELS
     from .arm.trajectory import time_parametrize
+    from .extras import require
 
+    if plan:
+        require("ompl", "plan", "mera arm park (--no-plan skips the motion)")
     if rank not in RANKS:
         raise MeraError(f"--rank: use {', '.join(RANKS)}")
     if lock_check not in LOCK_MODELS:

@@ -19,10 +19,10 @@ from .errors import MeraError
 def client_for(scheduler: str) -> Iterator:
     """A ``distributed.Client``: ``'local'`` starts a two-process local cluster for the block,
     anything else is a scheduler address to connect to."""
-    try:
-        from dask.distributed import Client, LocalCluster
-    except ImportError:  # pragma: no cover - dask is a declared dependency
-        raise MeraError("--scheduler needs dask[distributed]: pip install 'mera-arm[dask]'") from None
+    from .extras import require
+
+    distributed = require("dask.distributed", "dask", "--scheduler")
+    Client, LocalCluster = distributed.Client, distributed.LocalCluster
     if scheduler == "local":
         # threads would share the GIL-bound Python parts of the solver: use processes
         with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,

@@ -116,11 +116,9 @@ def fixed_duration(start, end, duration: float, samples: int = 401) -> TimedMoti
 
 
 def toppra_available() -> bool:
-    try:
-        import toppra  # noqa: F401
-    except ImportError:
-        return False
-    return True
+    from .extras import available
+
+    return available("toppra")
 
 
 #: Share of each limit the time-optimal motion may use: toppra's forward pass keeps a small
@@ -191,9 +189,9 @@ def time_optimal(dyn: PathDynamics, start, end, gridpoints: int = 300,
     is sampled at toppra's gridpoints (``samples=None``) or at ``samples`` equal time steps of
     toppra's own constant-acceleration trajectory.
     """
-    if not toppra_available():
-        raise MeraError("--timing optimal needs toppra: pip install 'mera-arm[dynamics]'")
-    import toppra
+    from .extras import require
+
+    toppra = require("toppra", "dynamics", "--timing optimal")
     from toppra.constraint import JointAccelerationConstraint, JointVelocityConstraint
 
     start, end = np.asarray(start, dtype=float), np.asarray(end, dtype=float)

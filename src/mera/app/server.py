@@ -32,8 +32,10 @@ MAX_REQUEST = 1024 * 1024
 
 def create_app(design: str | ScissorDesign = "iros2019", scene: str | None = None):
     """The Dash app for a design (preset name, TOML path or object) and an arm scene."""
-    from dash import Dash
+    from ..extras import require
 
+    require("plotly", "app", "mera app")
+    Dash = require("dash", "app", "mera app").Dash
     from . import arm_tab, callbacks
     from .form import MAX_SEGMENTS
     from .layout import INDEX, page

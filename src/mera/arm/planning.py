@@ -171,6 +171,9 @@ def _seed(seed: int) -> None:
 
 
 def _ompl_plan(arm, scene, start, goal, resolution, time_limit, seed):
+    from ..extras import require
+
+    require("ompl", "plan", "motion planning (RRT-Connect)")
     from ompl import base as ob
     from ompl import geometric as og
 

@@ -165,7 +165,9 @@ def arm_view3d(arm: ArmDesign, joints, scene: Scene | None = None, target=None, 
 
 def write_view3d_html(fig: dict, path) -> None:
     """The figure as a self-contained interactive HTML page (plotly.js inline), atomically."""
-    import plotly.io as pio
+    from ..extras import require
+
+    pio = require("plotly.io", "app", "an interactive .html view")
 
     write_text_atomic(path, pio.to_html(fig, include_plotlyjs=True, full_html=True,
                                         validate=True))
