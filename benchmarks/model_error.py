@@ -7,13 +7,18 @@ corotational), iros2019 preset, Ga = 0: the measured model error quoted in docs/
 from __future__ import annotations
 
 import math
+import sys
+from pathlib import Path
 
 import numpy as np
 
 from mera.deformation import deform_paper
 from mera.deformation.nonlinear import deform_nonlinear
 from mera.design import resolve_design
-from mera.oracle.opensees import build_and_solve
+
+# the FEM oracle is a test helper, not part of the package
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+from _opensees_oracle import build_and_solve  # noqa: E402
 
 
 def main() -> None:

@@ -29,6 +29,9 @@ import numpy as np
 from mera.design import resolve_design
 from mera.extension import extension_path
 
+# the FEM oracle (tests/_opensees_oracle.py) is a test helper, not part of the package
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+
 
 @dataclass(frozen=True)
 class Plan:
@@ -156,7 +159,7 @@ def bench_statics(plan: Plan, design, fem: bool) -> list[dict]:
         met=_met(plan, t <= 0.5, t_loop * scale / t >= 100),
         notes="1 kg tip load; random postures, base angle 20-170 deg" + _at(plan))]
     if fem:
-        from mera.oracle.opensees import build_and_solve
+        from _opensees_oracle import build_and_solve
 
         def fem_linear():
             for i in range(plan.fem_linear_n):
@@ -169,7 +172,7 @@ def bench_statics(plan: Plan, design, fem: bool) -> list[dict]:
             f"OpenSeesPy linear solution, one posture per call ({plan.fem_linear_n} postures "
             f"timed, scaled x{scale:g})", t_fem * scale,
             target=">= 1000x the FEM engine per posture", met=bool(t_fem * scale / t >= 1000),
-            notes="mera.oracle.opensees.build_and_solve, 4 elements per link portion"))
+            notes="tests/_opensees_oracle.build_and_solve, 4 elements per link portion"))
     return out
 
 
@@ -214,7 +217,7 @@ def bench_nonlinear(plan: Plan, design, fem: bool) -> list[dict]:
         """OpenSees corotational, posture by posture; with clearance the seated-pin model
         (a fixed point of 3-4 frame solves per posture). Postures it cannot solve (past a
         fold) count with the time they took."""
-        from mera.oracle.opensees import build_and_solve, solve_with_clearance
+        from _opensees_oracle import build_and_solve, solve_with_clearance
 
         failed = 0
         for i in picks:

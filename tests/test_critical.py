@@ -172,7 +172,7 @@ def test_limit_payload_at_zero_clearance_matches_opensees(proto, solver):
     together in 40 load-control steps: a stable equilibrium exists below the limit payload,
     none above it (load control cannot pass a fold). Agreement within 1 %."""
     _opensees()
-    from mera.oracle.opensees import build_and_solve
+    from _opensees_oracle import build_and_solve
 
     lam = limit_payload(proto, R(5), R(175), KG, 0.0, solver=solver)[0].critical
 
@@ -195,11 +195,11 @@ def test_a_stiffer_frame_folds_where_opensees_loses_its_seats():
     gap stepping fails from about 200 um on, even with 1024 steps, and the corrector's residual
     stalls at round-off on the way (the path once ended as "stalled"). The independent route is
     OpenSees' corotational frame with every pin seated at Ga along its force (the fixed point
-    of mera.oracle.opensees.solve_with_clearance): it settles at 0.99 Ga* and its seat
+    of tests/_opensees_oracle.solve_with_clearance): it settles at 0.99 Ga* and its seat
     directions swing away (the snap) at 1.01 Ga*."""
     _opensees()
     from conftest import make_design
-    from mera.oracle.opensees import solve_with_clearance
+    from _opensees_oracle import solve_with_clearance
 
     stiff = make_design([0.125] * 8, youngs=1e13, outer=0.021)
     c = critical_clearance(stiff, R(20), R(160), KG)[0]

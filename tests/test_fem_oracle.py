@@ -23,7 +23,7 @@ except Exception as err:  # ImportError, or OSError when libblas3/liblapack3 are
     pytest.skip(reason, allow_module_level=True)
 
 from mera.design import resolve_design
-from mera.oracle.opensees import build_and_solve
+from _opensees_oracle import build_and_solve
 from mera.statics import solve_statics
 
 pytestmark = pytest.mark.fem

@@ -43,7 +43,7 @@ PROTO = resolve_design("iros2019")
 
 
 def build_and_solve(*args, **kwargs):
-    from mera.oracle.opensees import build_and_solve as solve
+    from _opensees_oracle import build_and_solve as solve
 
     return solve(*args, **kwargs)
 
@@ -109,11 +109,11 @@ CLEARANCE_CASES = [((5.0, 175.0), (0.0, 0.0), 10e-6), ((20.0, 160.0), (0.0, -9.8
 def test_clearance_matches_corotational_fem_with_seated_pins(posture, load, ga):
     """With clearance in every pin and base bearing, against OpenSees' corotational frame
     whose pins are seated at Ga along their own force directions, found by a fixed point from
-    the rigid statics (:func:`mera.oracle.opensees.solve_with_clearance`, nothing of mera's
+    the rigid statics (``_opensees_oracle.solve_with_clearance``, nothing of mera's
     solver). The lost motion (the tip with Ga minus without, each model against itself) and
     the holding torques agree to 0.1%; the contracted posture included, where the clearance
     moves the tip by 21 mm."""
-    from mera.oracle.opensees import solve_with_clearance
+    from _opensees_oracle import solve_with_clearance
 
     q1, q2 = np.radians(posture)
     fem, _ = solve_with_clearance(PROTO, q1, q2, load, ga, self_weight="nodal",

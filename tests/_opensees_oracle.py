@@ -1,5 +1,8 @@
 """An independent FEM oracle for the scissor frame, built on OpenSeesPy (validation step 4).
 
+A test oracle, not part of the wheel: the tests import it as ``_opensees_oracle`` (pytest puts
+tests/ on the path) and benchmarks/ add tests/ to ``sys.path`` themselves.
+
 The oracle rebuilds the frame from the design alone -- no statics code is shared with
 :mod:`mera.statics` -- and solves ONE posture per call (OpenSees holds a single global model;
 the function is therefore not thread-safe, and it calls ``wipe()`` before building).
@@ -74,8 +77,8 @@ from typing import Literal
 
 import numpy as np
 
-from ..design import GRAVITY, ScissorDesign
-from ..kinematics import joint_positions
+from mera.design import GRAVITY, ScissorDesign
+from mera.kinematics import joint_positions
 
 
 @dataclass(frozen=True)
@@ -366,7 +369,7 @@ def solve_with_clearance(design: ScissorDesign, q1: float, q2: float, load=(0.0,
     ``pin_stiffness_factor=1e3``, ``tolerance=1e-10``).
     Raises ``RuntimeError`` if the directions do not settle in ``max_rounds`` solves.
     """
-    from ..statics import solve_statics
+    from mera.statics import solve_statics
 
     ga = design.joints.clearance if clearance is None else float(clearance)
     # under the large seat loads k Ga the displacement increments stall at 1e-13..1e-11 m:
