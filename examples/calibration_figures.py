@@ -9,7 +9,7 @@
    (`mera kinematics --ik X Y --compensate`): its residual on the model, solved again from
    scratch at the commanded angles;
 3. calibration_residuals.png: the residual plot of `mera calibrate` on
-   examples/measurements_synthetic.csv.
+   src/mera/examples/measurements_synthetic.csv.
 """
 
 from __future__ import annotations
@@ -122,7 +122,7 @@ def main() -> None:
               f"{np.nanmax(residual) * 1e3:.2g} mm; "
               f"{(status == 'ok').sum()} ok, {(status == 'locks').sum()} lock, "
               f"{(status == 'outside_limits').sum()} outside the limits")
-    data = load_measurements(ROOT / "examples" / "measurements_synthetic.csv", design)
+    data = load_measurements(ROOT / "src" / "mera" / "examples" / "measurements_synthetic.csv", design)
     result = calibrate(design, data, ["clearance", "youngs_modulus", "mass_outer", "q1_offset",
                                       "q2_offset"])
     save_figure(calibration_figure(result), args.out / "calibration_residuals.png")

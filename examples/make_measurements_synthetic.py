@@ -1,7 +1,8 @@
-"""Make examples/measurements_synthetic.csv: SYNTHETIC measurements of the prototype, made by
-mera's own nonlinear model with known parameters and noise (not a real arm).
+"""Make src/mera/examples/measurements_synthetic.csv (package data): SYNTHETIC measurements
+of the prototype, made by mera's own nonlinear model with known parameters and noise (not a
+real arm).
 
-    python examples/make_measurements_synthetic.py [--out examples/measurements_synthetic.csv]
+    python examples/make_measurements_synthetic.py [--out FILE (default: that CSV)]
 
 The true design is the built-in `iros2019` with the parameters of TRUE below changed; 30
 postures with the base angle uniform in 40-150 deg and the tilt in 60-120 deg, each with a
@@ -9,7 +10,7 @@ payload of 0, 0.5 or 1 kg; the tip C_8 and the joint D3 measured with Gaussian n
 sigma = 0.1 mm on every coordinate. Calibrating `iros2019` against it must recover TRUE within
 the reported 95 % intervals (tests/test_calibration.py checks it):
 
-    mera calibrate --design iros2019 --data examples/measurements_synthetic.csv \
+    mera calibrate --design iros2019 --data src/mera/examples/measurements_synthetic.csv \
         --fit clearance,youngs_modulus,mass_outer,q1_offset,q2_offset
 """
 
@@ -61,7 +62,8 @@ def make() -> str:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path,
-                        default=Path(__file__).with_name("measurements_synthetic.csv"))
+                        default=Path(__file__).resolve().parents[1] / "src" / "mera" / "examples"
+                        / "measurements_synthetic.csv")
     args = parser.parse_args()
     write_text_atomic(args.out, make())
     print(f"wrote {args.out}")

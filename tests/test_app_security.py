@@ -77,7 +77,7 @@ def no_file_reads(monkeypatch):
 # ---- 1. no client value names a server path --------------------------------------------------
 @pytest.mark.parametrize("path", ["/etc/shadow", "/etc/passwd", "/dev/zero",
                                   "/nonexistent/never.toml", "iros2019", "mera",
-                                  "examples/pipe_inspection.toml"])
+                                  "src/mera/examples/pipe_inspection.toml"])
 def test_arm_layer1_store_never_names_a_file(client, no_file_reads, path):
     start = time.perf_counter()
     out = _post(client, "arm-solutions", TARGET | {"arm-layer1.data": path})

@@ -5,7 +5,6 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -13,8 +12,9 @@ import pytest
 from _arm_reference import tool_and_approach
 from conftest import run_cli
 from mera.arm.design import resolve_arm
+from mera.examples import example_path
 
-EXAMPLE = str(Path(__file__).resolve().parents[1] / "examples" / "pipe_inspection.toml")
+EXAMPLE = str(example_path("pipe_inspection.toml"))
 
 
 run = run_cli  # (exit status, stdout, stderr) of an in-process mera run

@@ -75,7 +75,7 @@ def test_optimal_trajectory_keeps_every_limit_and_rides_one(arm):
 
 
 def _plan(capsys, *extra):
-    code, out, err = run_cli(capsys, "arm", "plan", "--scene", "examples/pipe_inspection.toml",
+    code, out, err = run_cli(capsys, "arm", "plan", "--scene", "src/mera/examples/pipe_inspection.toml",
                              "--json", *extra)
     assert code == 0, err
     return json.loads(out)
@@ -97,5 +97,5 @@ def test_plan_with_dynamics_and_optimal_timing(capsys):
 
 
 def test_plan_rejects_an_unknown_timing(capsys):
-    assert_user_error(*run_cli(capsys, "arm", "plan", "--scene", "examples/pipe_inspection.toml",
+    assert_user_error(*run_cli(capsys, "arm", "plan", "--scene", "src/mera/examples/pipe_inspection.toml",
                                "--timing", "fast"))

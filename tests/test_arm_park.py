@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import json
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -20,8 +19,9 @@ from mera.arm.planning import lock_margins
 from mera.arm.scene import clearances, load_scene, scene_from_dict
 from mera.arm.statics import arm_statics
 from mera.errors import DesignError, MeraError, ReachError
+from mera.examples import example_path
 
-EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "pipe_inspection.toml"
+EXAMPLE = example_path("pipe_inspection.toml")
 FAR = (-3.0, 0.0, 0.0)  # the vehicle 4.2 m from the target: out of the arm's reach
 
 

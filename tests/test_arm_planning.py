@@ -3,7 +3,6 @@ the trajectory within the motor limits; the shipped pipe-inspection scenario."""
 
 from __future__ import annotations
 
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -15,8 +14,9 @@ from mera.arm.planning import plan_motion, validity
 from mera.arm.scene import arm_bodies, clearances, load_scene, scene_from_dict
 from mera.arm.statics import arm_statics
 from mera.arm.trajectory import time_parametrize
+from mera.examples import example_path
 
-EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "pipe_inspection.toml"
+EXAMPLE = example_path("pipe_inspection.toml")
 
 
 @pytest.fixture(scope="module")

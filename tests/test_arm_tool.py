@@ -13,7 +13,6 @@ import math
 import os
 import subprocess
 import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -26,8 +25,9 @@ from mera.arm.kinematics import JOINT_NAMES, joint_bounds, within_limits
 from mera.arm.planning import validity
 from mera.arm.scene import clearances, load_scene, scene_from_dict
 from mera.errors import DesignError, MeraError
+from mera.examples import example_path
 
-EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "pipe_inspection.toml"
+EXAMPLE = example_path("pipe_inspection.toml")
 ARM = resolve_arm("mera")
 
 

@@ -3,7 +3,6 @@ puts it, the scene, the tool's body; the HTML page and the figure files."""
 
 from __future__ import annotations
 
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -12,8 +11,9 @@ from _arm_reference import planar, world
 from conftest import run_cli
 from mera.arm.scene import load_scene
 from mera.arm.view3d import arm_view3d
+from mera.examples import example_path
 
-EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "pipe_inspection.toml"
+EXAMPLE = example_path("pipe_inspection.toml")
 JOINTS = "yaw=30 l1q1=23.1789612 l1q2=80.9248069 l2q1=7.74711093 l2q2=158.149121"
 
 

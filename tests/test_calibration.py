@@ -20,9 +20,10 @@ from mera.calibration import (apply_parameters, calibrate, format_measurements,
 from mera.calibration.synthetic import random_postures, synthesize
 from mera.design import load_design, resolve_design
 from mera.errors import MeraError
+from mera.examples import example_path
 
 ROOT = Path(__file__).resolve().parents[1]
-EXAMPLE = ROOT / "examples" / "measurements_synthetic.csv"
+EXAMPLE = example_path("measurements_synthetic.csv")
 SCRIPT = ROOT / "examples" / "make_measurements_synthetic.py"
 PROTO = resolve_design("iros2019")
 SIGMA = 1e-4

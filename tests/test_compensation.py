@@ -282,7 +282,7 @@ def test_arm_compensated_ik_checked_by_separate_layer_models():
 
 
 def test_cli_arm_ik_and_plan_compensate(capsys):
-    code, out, err = run_cli(capsys, "arm", "ik", "--scene", "examples/pipe_inspection.toml",
+    code, out, err = run_cli(capsys, "arm", "ik", "--scene", "src/mera/examples/pipe_inspection.toml",
                              "--compensate", "--count", "2", "--json")
     assert code == 0, err
     data = json.loads(out)
@@ -290,7 +290,7 @@ def test_cli_arm_ik_and_plan_compensate(capsys):
     for s in data["solutions"]:
         assert s["residual_m"] < PROMISE and s["rigid_tool_error_m"] > 5e-3
         assert s["joints"] != s["rigid_joints"]
-    code, out, err = run_cli(capsys, "arm", "plan", "--scene", "examples/pipe_inspection.toml",
+    code, out, err = run_cli(capsys, "arm", "plan", "--scene", "src/mera/examples/pipe_inspection.toml",
                              "--compensate", "--json")
     assert code == 0, err
     plan = json.loads(out)

@@ -233,9 +233,9 @@ def test_a_signal_removes_the_scratch_and_prints_one_error_line(tmp_path, sig, c
 def test_animate_to_an_unwritable_path_prints_only_the_error_line(tmp_path):
     """The issue: `arm plan --animate` to an unwritable path exited 2 but also printed two
     lines of a matplotlib UserWarning (an animation never saved, collected at exit)."""
-    scene = Path(output.__file__).parents[2] / "examples" / "pipe_inspection.toml"
-    if not scene.exists():
-        pytest.skip("examples/ not found")
+    from mera.examples import example_path
+
+    scene = example_path("pipe_inspection.toml")
     env = dict(os.environ, MPLBACKEND="Agg",
                PYTHONPATH=os.pathsep.join([str(Path(output.__file__).parents[1]),
                                            os.environ.get("PYTHONPATH", "")]))

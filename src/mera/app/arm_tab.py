@@ -43,27 +43,29 @@ LAYER_COLORS = ("#1f77b4", "#ff7f0e")
 _plan_lock = threading.Lock()
 
 
-def default_scene_path() -> Path | None:
-    """examples/pipe_inspection.toml of the source tree, if there is one."""
-    here = Path(__file__).resolve()
-    for parent in here.parents:
-        candidate = parent / "examples" / "pipe_inspection.toml"
-        if candidate.exists():
-            return candidate
-    return None
+def default_scene():
+    """The pipe-inspection scene shipped in :mod:`mera.examples` (package data, so it is there
+    after a plain wheel install)."""
+    from ..examples import PIPE_SCENE, example
+
+    return example(PIPE_SCENE)
 
 
 def load_context(scene: str | None, strict: bool = False):
     """(scene, arm, source text) for ``--scene`` (default: the pipe-inspection example), or
     (None, None, reason) when it cannot be loaded and ``strict`` is False."""
-    from ..arm.design import resolve_arm
-    from ..arm.scene import EMPTY_SCENE, load_scene
+    from importlib.resources import as_file
 
-    path = Path(scene) if scene else default_scene_path()
+    from ..arm.scene import load_scene
+
     try:
-        if path is None:
-            return EMPTY_SCENE, resolve_arm("mera"), "empty scene (examples/ not found)"
-        sc, arm = load_scene(path)
+        if scene:
+            path = Path(scene)
+            sc, arm = load_scene(path)
+        else:
+            with as_file(default_scene()) as packaged:
+                sc, arm = load_scene(packaged)
+            return sc, arm, f"mera's example {packaged.name}"
     except MeraError as err:
         if strict:
             raise MeraError(f"--scene: {err}") from None
