@@ -234,8 +234,9 @@ def test_animate_to_an_unwritable_path_prints_only_the_error_line(tmp_path):
     """The issue: `arm plan --animate` to an unwritable path exited 2 but also printed two
     lines of a matplotlib UserWarning (an animation never saved, collected at exit)."""
     import mera
+    from mera.examples import example_path
 
-    scene = Path(__file__).resolve().parents[1] / "examples" / "pipe_inspection.toml"
+    scene = example_path("pipe_inspection.toml")
     env = dict(os.environ, MPLBACKEND="Agg",
                PYTHONPATH=os.pathsep.join([str(Path(mera.__file__).parents[1]),
                                            os.environ.get("PYTHONPATH", "")]))

@@ -25,10 +25,10 @@ def client_for(scheduler: Any) -> Iterator:
         yield scheduler
         return
     scheduler = str(scheduler)
-    try:
-        from dask.distributed import Client, LocalCluster
-    except ImportError:
-        raise MeraError("--scheduler needs dask[distributed]: pip install 'mera-arm[dask]'") from None
+    from ..extras import require
+
+    distributed = require("dask.distributed", "dask", "--scheduler")
+    Client, LocalCluster = distributed.Client, distributed.LocalCluster
     if scheduler == "local":
         # threads would share the GIL-bound Python parts of the solver: use processes
         with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
