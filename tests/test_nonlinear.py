@@ -380,3 +380,53 @@ def test_bearing_pass_solves_a_posture_that_needs_a_fine_continuation():
     closed, torque, _ = _continuation(design, q1, q2, load, ga, 64, 128)
     assert bool(fast.closed) and bool(closed[0])
     assert rel(fast.motor_torque, torque[0]) < 1e-7
+
+
+# ---- 8. one solver shared by threads -----------------------------------------------------------
+
+def _shared_solver_jobs():
+    """Eight different solves (batch sizes 3 to 10, loads, clearances 0 to 50 um), among them
+    contracted loaded postures that go down the retry and the continuation rescue (a solve
+    nested in the solve)."""
+    jobs = []
+    for k, (load, ga) in enumerate([((0.0, 0.0), 0.0), ((0.0, -9.8), 10e-6),
+                                    ((3.0, -19.6), 50e-6), ((0.0, -40.0), 20e-6),
+                                    ((-5.0, 0.0), 5e-6), ((0.0, -9.8), 0.0),
+                                    ((0.0, -30.0), 50e-6), ((2.0, -2.0), 1e-6)]):
+        q1, q2 = extension_path(PROTO, 3 + k, tilt=np.radians(70.0 + 5 * k), cluster=True)
+        jobs.append((q1, q2, np.tile(load, (len(q1), 1)), ga))
+    return jobs
+
+
+def _same_solution(a, b) -> bool:
+    return a.iterations == b.iterations and all(
+        np.array_equal(getattr(a, name), getattr(b, name), equal_nan=True)
+        for name in ("X", "u", "holding_torque", "pin_displacement", "converged", "load_factor"))
+
+
+def test_shared_solver_is_reentrant_across_threads():
+    """One FrameSolver solving eight different batches from four threads at once gives every
+    batch bit for bit what a solver of its own gives it alone: no call sees another's state.
+    (The switch interval is cut to 1 us so that the threads interleave inside the Newton
+    iterations.) The solver refuses new attributes, so no method can keep scratch state."""
+    import sys
+    from concurrent.futures import ThreadPoolExecutor
+
+    from mera.deformation.nonlinear import FrameSolver
+
+    jobs = _shared_solver_jobs()
+    alone = [FrameSolver(PROTO).solve(*job) for job in jobs]
+    # the jobs cover every path of solve(): a lock the rescue cannot lift, and the retries
+    assert any(not s.converged.all() for s in alone) and any(s.converged.all() for s in alone)
+    shared = FrameSolver(PROTO)
+    interval = sys.getswitchinterval()
+    sys.setswitchinterval(1e-6)
+    try:
+        with ThreadPoolExecutor(max_workers=4) as pool:
+            together = list(pool.map(lambda job: shared.solve(*job), jobs * 2))
+    finally:
+        sys.setswitchinterval(interval)
+    for k, solution in enumerate(together):
+        assert _same_solution(solution, alone[k % len(jobs)]), f"job {k % len(jobs)}"
+    with pytest.raises(AttributeError):
+        shared.scratch = 0.0

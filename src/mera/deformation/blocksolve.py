@@ -30,16 +30,20 @@ class BlockTridiagonal:
         if np.any(np.diff(block_of_dof) < 0):
             raise ValueError("blocks must be contiguous and ordered")
         edges = np.flatnonzero(np.diff(block_of_dof)) + 1
-        self.slices = [slice(a, b) for a, b in zip(np.r_[0, edges], np.r_[edges, len(block_of_dof)])]
+        self.slices = tuple(slice(a, b) for a, b in
+                            zip(np.r_[0, edges], np.r_[edges, len(block_of_dof)]))
         # coupled[i]: the DOFs of block i + 1 (local indices) that couple to block i
-        self.coupled = []
+        coupled = []
         for si, sj in zip(self.slices[:-1], self.slices[1:]):
             size = sj.stop - sj.start
             if pattern is None:
-                self.coupled.append(np.arange(size))
+                coupled.append(np.arange(size))
                 continue
             upper, lower = pattern[si, sj], pattern[sj, si]
-            self.coupled.append(np.flatnonzero(upper.any(axis=0) | lower.any(axis=1)))
+            coupled.append(np.flatnonzero(upper.any(axis=0) | lower.any(axis=1)))
+        for c in coupled:  # set-up data, shared by every (threaded) solve: read-only
+            c.flags.writeable = False
+        self.coupled = tuple(coupled)
 
     def check_structure(self, K: np.ndarray) -> float:
         """Largest |entry| outside the three block diagonals (0 for a valid partition)."""

@@ -9,7 +9,9 @@ combination (docs/conventions.md), so one matrix product places the nodes of any
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field
+from types import MappingProxyType
 
 import numpy as np
 from scipy import sparse
@@ -29,7 +31,7 @@ class Frame:
     weights: np.ndarray  # (N,) vertical self-weight and joint-part load at each node, N (down)
     tip_node: int  # node of link a_n at C_n (payload)
     root_nodes: tuple[int, int]  # base links' nodes at O (rotation held by the motors)
-    joint_nodes: dict[str, int]  # reported joint -> node (back link at D/E, a_k at C)
+    joint_nodes: Mapping[str, int]  # reported joint -> node (back link at D/E, a_k at C)
     segment_chords: np.ndarray  # (n, 4): a_k lower, a_k upper, b_k lower, b_k upper nodes
     node_link: np.ndarray  # (N,) link of each node: 0 base 1, 1 base 2, 2k a_k+1, 2k+1 b_k+1
     node_s: np.ndarray  # (N,) distance of each node from its link's lower end, m
@@ -55,6 +57,12 @@ class Frame:
         """Undeformed node positions for a batch of postures, shape B + (N, 2), m."""
         u1, u2 = unit(q1)[..., None, :], unit(q2)[..., None, :]
         return self.coeffs[:, :1] * u1 + self.coeffs[:, 1:] * u2
+
+
+def _read_only(a: np.ndarray) -> np.ndarray:
+    """``a`` made read-only: a frame is shared by every solve of its design (and by threads)."""
+    a.flags.writeable = False
+    return a
 
 
 def _scatter(dofs: list[np.ndarray], n_dof: int) -> tuple[sparse.csr_matrix, sparse.csr_matrix]:
@@ -171,17 +179,17 @@ def build_frame(design: ScissorDesign, elements_per_half: int = 1) -> Frame:
                          3 * fwd, 3 * fwd + 1], axis=1)
     force, tangent = _scatter([el_dofs, pin_dofs], n_dof)
     return Frame(
-        coeffs=coeffs_arr,
-        elements=elements_arr,
-        pins=pins_arr,
+        coeffs=_read_only(coeffs_arr),
+        elements=_read_only(elements_arr),
+        pins=_read_only(pins_arr),
         pin_names=tuple(names),
-        weights=np.array(weights),
+        weights=_read_only(np.array(weights)),
         tip_node=a_nodes[-1][1],
         root_nodes=(base1[0], base2[0]),
-        joint_nodes=joint_nodes,
-        segment_chords=np.array(chords),
-        node_link=np.array(node_link),
-        node_s=np.array(node_s),
+        joint_nodes=MappingProxyType(joint_nodes),
+        segment_chords=_read_only(np.array(chords)),
+        node_link=_read_only(np.array(node_link)),
+        node_s=_read_only(np.array(node_s)),
         axial_stiffness=design.axial_stiffness,
         bending_stiffness=design.bending_stiffness,
         assemble_force=force,

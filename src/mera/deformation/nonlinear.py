@@ -264,7 +264,14 @@ def _merged(result: FrameSolution, subset: np.ndarray, again: FrameSolution) -> 
 
 
 class FrameSolver:
-    """Newton solver of the frame for a batch of postures with a common design."""
+    """Newton solver of the frame for a batch of postures with a common design.
+
+    The solver holds only set-up data (the design, its frame, the pin stiffness, the
+    tolerances, the reduced assembly and block partition), fixed at construction: every method
+    takes the state it works on as arguments and returns what it produces. So one solver can
+    be shared by threads or called from inside its own rescue (the continuation) without the
+    calls mixing their states; assigning an attribute after construction raises.
+    """
 
     def __init__(self, design: ScissorDesign, elements_per_half: int = 1,
                  pin_stiffness: float = 1e3, tolerance: float = 1e-8, max_iterations: int = 25):
@@ -285,6 +292,14 @@ class FrameSolver:
         m = len(self.free)
         pattern = (np.asarray(abs(self._assemble_free).sum(axis=0)).ravel() > 0).reshape(m, m)
         self.blocks = BlockTridiagonal(np.repeat(segment_of_node, 3)[self.free], pattern)
+        self.free.flags.writeable = False
+        self._frozen = True
+
+    def __setattr__(self, name, value):
+        # the guard of re-entrancy: no method may keep scratch state on a shared solver
+        if getattr(self, "_frozen", False):
+            raise AttributeError(f"FrameSolver holds set-up data only; cannot set {name!r}")
+        object.__setattr__(self, name, value)
 
     # ---- assembly ---------------------------------------------------------------------------
     def assemble(self, f_el, K_el, f_pin, K_pin):
@@ -311,15 +326,15 @@ class FrameSolver:
 
     def internal(self, X, u, gap, need_tangent=True, bilateral=False):
         """Internal forces (B, 3N), the tangent on the free DOFs (B, M, M), M = 3N - 2 (None
-        without it), and the strain energy (B,), J."""
+        without it), the strain energy (B,), J, and the largest member force (B,), N:
+        ``(F, K, energy, magnitude)``. Residuals are judged against the magnitude, since the
+        pin forces near the singular posture are thousands of times the external load."""
         f_el, K_el, e_el = corotational_beam(X, u, self.frame, need_tangent)
         f_pin, K_pin, _, e_pin = clearance_pin(u, self.frame, self.k_pin, gap, need_tangent,
                                                bilateral)
         energy = e_el.sum(axis=-1) + e_pin.sum(axis=-1)
-        # the size of the largest member force: residuals are judged against it, since the
-        # pin forces near the singular posture are thousands of times the external load
-        F, K, self._magnitude = self.assemble(f_el, K_el, f_pin, K_pin)
-        return F, K, energy
+        F, K, magnitude = self.assemble(f_el, K_el, f_pin, K_pin)
+        return F, K, energy, magnitude
 
     def external(self, batch_load: np.ndarray) -> np.ndarray:
         """Nodal load vector, (B, 3N), N: weights down, the tip load at a_n's C_n node."""
@@ -378,10 +393,10 @@ class FrameSolver:
 
         def iteration(todo):
             Fa = F_ext[todo]
-            F_int, K, energy0 = self.internal(X[todo], u[todo], gap, bilateral=bilateral)
+            F_int, K, energy0, magnitude = self.internal(X[todo], u[todo], gap,
+                                                         bilateral=bilateral)
             residual = (F_int - Fa)[:, free]
             norm = np.abs(residual).max(axis=1)
-            magnitude = self._magnitude
             done = norm < self._tolerance(Fa, magnitude)
             keep = ~done
             converged = todo[done]
@@ -404,7 +419,7 @@ class FrameSolver:
             for _ls in range(8):
                 trial = base_u.copy()
                 trial[:, free] += alpha[:, None] * step
-                F_trial, _, energy = self.internal(X[todo], trial, gap, False, bilateral)
+                F_trial, _, energy, _ = self.internal(X[todo], trial, gap, False, bilateral)
                 potential = energy - np.sum(Fa * trial, axis=1)
                 tolerance = 1e-12 * np.abs(potential0) + 1e-14
                 armijo = potential <= potential0 + 1e-4 * alpha * np.minimum(slope, 0) + tolerance
@@ -441,7 +456,7 @@ class FrameSolver:
         its gap along its force, the kinematic field of the paper's eqs. (20)-(23), here in the
         deformed configuration.
         """
-        _, K, _ = self.internal(X, u, gap_old, bilateral=True)
+        _, K, _, _ = self.internal(X, u, gap_old, bilateral=True)
         _, _, d, _ = clearance_pin(u, self.frame, self.k_pin, gap_old, need_tangent=False)
         normal = d / np.maximum(np.linalg.norm(d, axis=-1, keepdims=True), 1e-300)
         B = len(u)
@@ -654,14 +669,14 @@ class FrameSolver:
         # stability: the converged equilibrium must be a minimum of the potential energy
         if np.any(alive):
             idx = np.flatnonzero(alive)
-            _, K, _ = self.internal(X[idx], u[idx], clearance)
+            _, K, _, _ = self.internal(X[idx], u[idx], clearance)
             free = self.free
             with np.errstate(all="ignore"):
                 _, lowest = self._solve(K, np.zeros((len(idx), len(free))),
                                         want_inertia=True)
             unstable = ~(lowest > -1e-12)
             alive[idx[unstable]] = False
-        F_int, _, _ = self.internal(X, u, clearance, need_tangent=False)
+        F_int, _, _, _ = self.internal(X, u, clearance, need_tangent=False)
         roots = self.frame.fixed_dofs
         torque = F_int[:, roots] - F_full[:, roots]
         d = pin_displacement(u, self.frame)
