@@ -49,7 +49,17 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .nonlinear import TINY_LENGTH, FrameSolver, opening_angles, pin_displacement
+from ..design import GRAVITY
+from .nonlinear import (
+    FLOOR_FACTOR,
+    LOAD_STEPS,
+    RETRY_STEPS,
+    SUFFICIENT_DECREASE,
+    TINY_LENGTH,
+    FrameSolver,
+    opening_angles,
+    pin_displacement,
+)
 
 PARAMETERS = ("clearance", "payload", "angle")
 # natural scale of each parameter (p_ref): 1 um of clearance, the load itself, 1 deg
@@ -58,15 +68,37 @@ PARAMETER_SCALE = {"clearance": 1e-6, "payload": 1.0, "angle": np.radians(1.0)}
 # 0.005 um, 0.1 % and 0.01 deg)
 PARAMETER_TOLERANCE = {"clearance": 1e-9, "payload": 2e-4, "angle": np.radians(0.002)}
 
+# The step control, in scaled arc length (dimensionless; the state is scaled, module notes):
+FIRST_STEP = 0.5  # the first step of every problem
+MAX_STEP = 1e3  # the longest step
+MAX_STEPS = 400  # passes of the stepping loop (count); a problem still open after: stalled
+MIN_STEP = 1e-7  # below it a problem stops (``stalled``)
 MAX_CORRECTOR_ITERATIONS = 10
 GROWTH_ITERATIONS = 4  # a corrector that converges in this many iterations lets h grow
-STEP_GROWTH, STEP_SHRINK = 1.6, 0.4
+STEP_GROWTH, STEP_SHRINK = 1.6, 0.4  # factors on h after an easy step / a failed or sharp one
 MAX_TURN_COS = np.cos(np.radians(25.0))  # a step whose tangent turns more is retaken shorter
-MIN_STEP = 1e-7  # scaled arc length: below it a problem stops (``stalled``)
-LOCATE_ITERATIONS = 30
-CONTACT_RATIO = 1e-2  # a pin below this share of the largest pin force is all but unloaded
-FLOOR_FACTOR = 1e3  # a corrector residual this close to the tolerance may be round-off
+# The corrector: the hyperplane constraint passes below HYPERPLANE_TOLERANCE times
+# max(1, h) (scaled arc length); the force residual as FrameSolver's Newton (its tolerance,
+# and FLOOR_FACTOR / SUFFICIENT_DECREASE for a residual stalled at round-off).
+HYPERPLANE_TOLERANCE = 1e-8
+MIN_TANGENT_SIZE = 1e-12  # floor of |du/dp~| (m or rad per p_ref): the scale u_ref of the state
 FD_STEP = 1e-6  # relative finite-difference step of dR/dp (in units of p_ref)
+# Events:
+CONTACT_RATIO = 1e-2  # a pin below this share of the largest pin force is all but unloaded
+# a fold outranks another test crossing at the same point: its estimated crossing is moved
+# this share of the arc step earlier (dimensionless)
+FOLD_PRECEDENCE = 1e-9
+# Locating an event (Illinois secant on the arc between two points):
+LOCATE_ITERATIONS = 30
+SECANT_SAFEGUARD = 0.01  # a trial keeps this share of the bracket from either end
+ILLINOIS_FACTOR = 0.5  # the end kept twice in a row has its test value scaled by this
+MIN_BRACKET = 1e-12  # scaled arc length: a bracket this narrow is located
+MIN_MULTIPLIER = 1e-12  # floor of |lambda| in the payload's relative tolerance (dimensionless)
+# A pin bears at the reported state when |d| >= (1 - BEARS_SLACK) Ga (dimensionless: the ring
+# law holds |d| at Ga up to the contact compliance |f|/k)
+BEARS_SLACK = 1e-6
+MODE_PROBE = 1e-6  # m (or rad): the largest DOF change of the probe along a critical mode
+LANDED_RTOL = 1e-12  # relative: a landed parameter equal to the bound to round-off reached it
 
 
 @dataclass(frozen=True)
@@ -118,7 +150,7 @@ class ParameterPath:
             # a step of the order of the frame's own weight, whatever the size of the load
             # (the multiplier's scale would otherwise follow the units of --load)
             size = float(np.abs(self.load).max()) if self.load.size else 0.0
-            weight = solver.design.total_mass * 9.80665
+            weight = solver.design.total_mass * GRAVITY
             self.scale = weight / size if size > 0 else 1.0
         # add the joints' Coulomb friction while extending to the judged torque
         self.friction = friction and solver.design.joints.friction_coefficient > 0
@@ -194,7 +226,8 @@ class ParameterPath:
         for g in np.unique(gap):  # one clearance per solve
             rows = np.flatnonzero(gap == g)
             sol = self.solver.solve(np.atleast_1d(q1)[rows], np.atleast_1d(q2)[rows], load[rows],
-                                    float(g), load_steps=1, retry_steps=8, rescue=False)
+                                    float(g), load_steps=LOAD_STEPS, retry_steps=RETRY_STEPS,
+                                    rescue=False)
             out[rows] = sol.u
         return out
 
@@ -224,7 +257,8 @@ class Continuation:
     """Batched pseudo-arc-length continuation of a :class:`ParameterPath` (module notes)."""
 
     def __init__(self, path: ParameterPath, p_start, u_start, p_max, torque_limit=None,
-                 first_step: float = 0.5, max_step: float = 1e3, max_steps: int = 400,
+                 first_step: float = FIRST_STEP, max_step: float = MAX_STEP,
+                 max_steps: int = MAX_STEPS,
                  land_on_bound: bool = False, locate: bool = True):
         self.path = path
         self.solver = path.solver
@@ -269,9 +303,9 @@ class Continuation:
             tol = self.solver._tolerance(F_ext, magnitude)
             # converged; or stalled at round-off (a residual within FLOOR_FACTOR of the
             # tolerance that no longer halves: as FrameSolver._newton accepts it)
-            at_floor = (norm < FLOOR_FACTOR * tol) & (norm > 0.5 * previous[todo])
+            at_floor = (norm < FLOOR_FACTOR * tol) & (norm > SUFFICIENT_DECREASE * previous[todo])
             done = (((norm < tol) | at_floor)
-                    & (np.abs(g) < 1e-8 * np.maximum(1.0, np.abs(h[todo]))))
+                    & (np.abs(g) < HYPERPLANE_TOLERANCE * np.maximum(1.0, np.abs(h[todo]))))
             previous[todo] = norm
             ok[todo[done]] = True
             iterations[todo[done]] = it
@@ -346,7 +380,7 @@ class Continuation:
         with np.errstate(all="ignore"):
             b, lowest = solver._solve(K, -Rp, want_inertia=True)
         b = np.where(np.isfinite(b), b, 0.0)
-        u_ref = np.maximum(np.linalg.norm(b, axis=1), 1e-12)
+        u_ref = np.maximum(np.linalg.norm(b, axis=1), MIN_TANGENT_SIZE)
         t = _unit_tangent(b, None, u_ref)
         opening = path.opening(idx_all, u, p)
         torque = path.torque(idx_all, u, p)
@@ -396,7 +430,7 @@ class Continuation:
                         cols = np.flatnonzero(crossed[j])
                         f0, f1 = tests[k, cols], tests_n[j, cols]
                         where = np.where(f0 > f1, f0 / np.where(f0 > f1, f0 - f1, 1.0), 0.0)
-                        where = np.where(cols == 0, where - 1e-9, where)
+                        where = np.where(cols == 0, where - FOLD_PRECEDENCE, where)
                         col = int(cols[np.argmin(where)])
                         event_at[k] = (u[k].copy(), p[k], t[k].copy(), tests[k].copy(),
                                        float(hh_ok[j]), col)
@@ -512,8 +546,8 @@ class Continuation:
             denom = f_lo[todo] - f_hi[todo]
             s = np.where(denom != 0, s_lo[todo] + f_lo[todo] * (s_hi[todo] - s_lo[todo]) / denom,
                          0.5 * (s_lo[todo] + s_hi[todo]))
-            s = np.clip(s, s_lo[todo] + 0.01 * (s_hi[todo] - s_lo[todo]),
-                        s_hi[todo] - 0.01 * (s_hi[todo] - s_lo[todo]))
+            s = np.clip(s, s_lo[todo] + SECANT_SAFEGUARD * (s_hi[todo] - s_lo[todo]),
+                        s_hi[todo] - SECANT_SAFEGUARD * (s_hi[todo] - s_lo[todo]))
             us, ps, oks, _ = self.correct(keys[todo], u0[todo], p0[todo], t0[todo], s, ref[todo])
             ts, lows, ops, tqs = self.point_data(keys[todo], us, ps, t0[todo], ref[todo])
             fs = self._tests(keys[todo], us, ps, ts, lows, ops, tqs)[np.arange(len(todo)),
@@ -526,19 +560,19 @@ class Continuation:
                     s_lo[i], f_lo[i] = s[j], fs[j]
                     best_u[i], best_p[i], best_t[i] = us[j], ps[j], ts[j]
                     if side[i] == 1:
-                        f_hi[i] *= 0.5
+                        f_hi[i] *= ILLINOIS_FACTOR
                     side[i] = 1
                 else:
                     s_hi[i], f_hi[i] = s[j], fs[j]
                     if side[i] == -1:
-                        f_lo[i] *= 0.5
+                        f_lo[i] *= ILLINOIS_FACTOR
                     side[i] = -1
                 moved = abs(ps[j] - last_p[i]) / self.path.scale
                 last_p[i] = ps[j]
                 # the payload's tolerance is relative (0.02 % of the multiplier)
-                tolerance = (PARAMETER_TOLERANCE["payload"] * max(abs(ps[j]), 1e-12)
+                tolerance = (PARAMETER_TOLERANCE["payload"] * max(abs(ps[j]), MIN_MULTIPLIER)
                              / self.path.scale if self.path.kind == "payload" else self.tol_p)
-                if moved < tolerance or (s_hi[i] - s_lo[i]) < 1e-12:
+                if moved < tolerance or (s_hi[i] - s_lo[i]) < MIN_BRACKET:
                     done[i] = True
                     if col[i] == 0:  # at a fold either side has the same parameter
                         best_u[i], best_p[i], best_t[i] = us[j], ps[j], ts[j]
@@ -564,13 +598,13 @@ def _pin_gap_ratio(path: ParameterPath, idx, u, p) -> np.ndarray:
     """Whether every pin bears at the state: |d| >= Ga (within round-off) (B,) bool."""
     d = np.linalg.norm(pin_displacement(u, path.solver.frame), axis=-1)
     gap = np.broadcast_to(path.gap(idx, p), (len(idx),))
-    return np.all(d >= gap[:, None] * (1 - 1e-6), axis=1) | (gap <= 0)
+    return np.all(d >= gap[:, None] * (1 - BEARS_SLACK), axis=1) | (gap <= 0)
 
 
 def mode_segment(solver: FrameSolver, path: ParameterPath, idx, u, p, mode) -> np.ndarray:
     """The segment (1-based, tip links = n) whose opening angle moves most along the critical
     mode (B,) int: the segment that leads the snap. 0 where there is no mode."""
-    eps = 1e-6 / np.maximum(np.abs(mode).max(axis=1), 1e-300)
+    eps = MODE_PROBE / np.maximum(np.abs(mode).max(axis=1), TINY_LENGTH)
     a0 = path.opening(idx, u, p)
     a1 = path.opening(idx, u + eps[:, None] * mode, p)
     change = np.abs(np.angle(np.exp(1j * (a1 - a0))))
@@ -585,9 +619,10 @@ def equilibria_by_clearance(solver: FrameSolver, q1, q2, load, clearance: float)
     clearance (False: it folds, bifurcates or reaches 180 deg before, or has no stable start).
     The rescue of :meth:`FrameSolver.solve` for postures its load and gap stepping misses."""
     B = len(q1)
-    start = solver.solve(q1, q2, load, 0.0, load_steps=1, retry_steps=8)
+    start = solver.solve(q1, q2, load, 0.0, load_steps=LOAD_STEPS, retry_steps=RETRY_STEPS)
     path = ParameterPath(solver, "clearance", q1, q2, load, np.zeros(B))
     event = Continuation(path, np.zeros(B), start.u, clearance, land_on_bound=True,
                          locate=False).run()
-    ok = (event.kind == "bound") & np.isclose(event.parameter, clearance, rtol=1e-12, atol=0)
+    ok = (event.kind == "bound") & np.isclose(event.parameter, clearance,
+                                                  rtol=LANDED_RTOL, atol=0)
     return event.u, ok

@@ -9,9 +9,9 @@ the clearance too). Loads keep their direction (gravity, tip load).
 Pin law: the relative displacement ``d`` of the forward link's hole from the back link's pin
 is free up to ``|d| = Ga``, then bears with a stiff penalty: energy
 ``k/2 (|d| - Ga)_+^2`` with ``k = pin_stiffness * E A / l_min``. A pin that ends up unloaded
-inside its gap gets a vanishing ``k_free = 1e-9 k`` to keep the system regular (it costs
-``k_free Ga``, under 1 mN at the prototype's scale); it is used only in the final pass with
-the physical law, and only for postures where some pin does not bear.
+inside its gap gets a vanishing ``k_free = 1e-9 k`` (``FREE_PIN_RATIO``) to keep the system
+regular (it costs ``k_free Ga``, under 1 mN at the prototype's scale); it is used only in the
+final pass with the physical law, and only for postures where some pin does not bear.
 
 Solution path, per posture (all postures of a batch iterate together):
 
@@ -54,8 +54,52 @@ from .blocksolve import BlockTridiagonal
 from .frame import Frame, build_frame
 from .result import DeformationResult
 
-_FREE_RATIO = 1e-9
-TINY_LENGTH = 1e-300  # m: guards the unit vector of a pin displacement that is exactly zero
+# ---- the solver's numerical constants (module notes); none of them is a physical property --
+# Floors under a norm before dividing by it: they guard the unit vector of a vector that is
+# exactly zero (it then comes out zero, not NaN) and are far below any real value.
+TINY_LENGTH = 1e-300  # m: a pin displacement (or a ring force written as a length)
+TINY_FORCE = 1e-300  # N: a pin force
+# The pin law: the stiffness of a pin unloaded inside its gap, as a share of the contact
+# stiffness k (dimensionless): it only keeps the tangent regular (module notes).
+FREE_PIN_RATIO = 1e-9
+# The contact stiffness of a bearing pin, k = PIN_STIFFNESS_RATIO * E A / l_min (times the
+# axial stiffness of the shortest element; dimensionless): stiff beside the links, not so stiff
+# that the tangent loses its digits.
+PIN_STIFFNESS_RATIO = 1e3
+# Newton's convergence: a residual below RESIDUAL_TOLERANCE (dimensionless) of the largest
+# member force or load, itself never below MIN_LOAD_SCALE (N, for a frame that carries almost
+# nothing), passes; and never asks for less than the round-off of the axial forces,
+# AXIAL_ROUND_OFF * E A (dimensionless times N).
+RESIDUAL_TOLERANCE = 1e-8
+MIN_LOAD_SCALE = 1e-3  # N
+AXIAL_ROUND_OFF = 64 * np.finfo(float).eps
+MAX_NEWTON_ITERATIONS = 25
+# A residual within FLOOR_FACTOR of the tolerance (dimensionless) that no step lowers (or that
+# no longer falls to SUFFICIENT_DECREASE of the last one, dimensionless) is at round-off: it
+# counts as converged. Also the continuation's corrector's test.
+FLOOR_FACTOR = 1e3
+SUFFICIENT_DECREASE = 0.5
+# The backtracking line search on the total potential energy: at most MAX_BACKTRACKS halvings
+# (BACKTRACK_FACTOR, dimensionless) of the Newton step, Armijo's sufficient-decrease constant
+# ARMIJO_SLOPE (dimensionless), and the round-off allowed in the energy comparison,
+# ENERGY_RELATIVE (dimensionless) of the potential plus ENERGY_ABSOLUTE (J).
+MAX_BACKTRACKS = 8
+BACKTRACK_FACTOR = 0.5
+ARMIJO_SLOPE = 1e-4
+ENERGY_RELATIVE = 1e-12
+ENERGY_ABSOLUTE = 1e-14  # J
+# A pin counts as bearing when |d| >= (1 - BEARING_SLACK) Ga (dimensionless: the round-off of
+# an equilibrium found with the ring law, which holds |d| at Ga up to |f|/k).
+BEARING_SLACK = 1e-9
+# Stability: the lowest eigenvalue of the tangent's pivot blocks, each scaled by its largest
+# diagonal entry (dimensionless), must exceed -STABILITY_ROUND_OFF (a tangent that is positive
+# semi-definite to round-off is stable).
+STABILITY_ROUND_OFF = 1e-12
+# The solution schedule (counts): load increments and gap increments of the displacement
+# path, and the finer increments of a posture solved again after a failed ramp.
+LOAD_STEPS = 1
+GAP_STEPS = 2
+RETRY_STEPS = 8
 
 
 def _wrap(angle: np.ndarray) -> np.ndarray:
@@ -152,7 +196,7 @@ def bearing_pin_compliance(force: np.ndarray, gap: float, stiffness: float):
     :func:`clearance_pin` wherever ``f`` is the ring law's own force.
     """
     size = np.linalg.norm(force, axis=-1)
-    n = force / np.maximum(size, 1e-300)[..., None]
+    n = force / np.maximum(size, TINY_FORCE)[..., None]
     nn = n[..., :, None] * n[..., None, :]
     tangential = size / (gap + size / stiffness)
     H = stiffness * nn + tangential[..., None, None] * (np.eye(2) - nn)
@@ -185,9 +229,9 @@ def clearance_pin(u: np.ndarray, frame: Frame, stiffness: float, gap: float,
     """
     d = pin_displacement(u, frame)
     # the in-gap regulariser only matters where a pin can be free: the unilateral law
-    k_free = _FREE_RATIO * stiffness if (gap > 0 and not bilateral) else 0.0
+    k_free = FREE_PIN_RATIO * stiffness if (gap > 0 and not bilateral) else 0.0
     rho = np.linalg.norm(d, axis=-1)
-    safe = np.maximum(rho, 1e-300)
+    safe = np.maximum(rho, TINY_LENGTH)
     if gap <= 0:
         stretch = rho
         ratio = np.ones(d.shape[:-1])
@@ -274,7 +318,9 @@ class FrameSolver:
     """
 
     def __init__(self, design: ScissorDesign, elements_per_half: int = 1,
-                 pin_stiffness: float = 1e3, tolerance: float = 1e-8, max_iterations: int = 25):
+                 pin_stiffness: float = PIN_STIFFNESS_RATIO,
+                 tolerance: float = RESIDUAL_TOLERANCE,
+                 max_iterations: int = MAX_NEWTON_ITERATIONS):
         self.design = design
         self.frame = build_frame(design, elements_per_half)
         l_min = float(np.min(design.half_lengths)) / elements_per_half
@@ -383,8 +429,8 @@ class FrameSolver:
         load, never below the round-off of the axial forces E A (l - l0)/l0 (about E A eps
         whatever the load). Residuals are judged against the member forces since near the
         singular posture the pin forces are thousands of times the external load."""
-        load_scale = np.maximum(np.abs(F_ext[:, self.free]).max(axis=1), 1e-3)
-        floor = 64 * np.finfo(float).eps * self.frame.axial_stiffness
+        load_scale = np.maximum(np.abs(F_ext[:, self.free]).max(axis=1), MIN_LOAD_SCALE)
+        floor = AXIAL_ROUND_OFF * self.frame.axial_stiffness
         return np.maximum(relative * self.tolerance * np.maximum(magnitude, load_scale), floor)
 
     def _newton(self, X, u, F_ext, gap, active, bilateral=False):
@@ -416,23 +462,25 @@ class FrameSolver:
             slope = np.sum(residual * step, axis=1)  # d(potential)/d(alpha) at alpha = 0
             alpha = np.ones(len(todo))
             accepted = np.zeros(len(todo), dtype=bool)
-            for _ls in range(8):
+            for _ls in range(MAX_BACKTRACKS):
                 trial = base_u.copy()
                 trial[:, free] += alpha[:, None] * step
                 F_trial, _, energy, _ = self.internal(X[todo], trial, gap, False, bilateral)
                 potential = energy - np.sum(Fa * trial, axis=1)
-                tolerance = 1e-12 * np.abs(potential0) + 1e-14
-                armijo = potential <= potential0 + 1e-4 * alpha * np.minimum(slope, 0) + tolerance
-                halved = np.abs((F_trial - Fa)[:, free]).max(axis=1) < 0.5 * norm
+                tolerance = ENERGY_RELATIVE * np.abs(potential0) + ENERGY_ABSOLUTE
+                armijo = (potential
+                          <= potential0 + ARMIJO_SLOPE * alpha * np.minimum(slope, 0) + tolerance)
+                halved = (np.abs((F_trial - Fa)[:, free]).max(axis=1)
+                          < SUFFICIENT_DECREASE * norm)
                 ok = (armijo | halved) & ~accepted
                 u[todo[ok]] = trial[ok]
                 accepted |= ok
                 if accepted.all():
                     break
-                alpha = np.where(accepted, alpha, 0.5 * alpha)
+                alpha = np.where(accepted, alpha, BACKTRACK_FACTOR * alpha)
             stuck = ~accepted
             # no step lowers a residual already near round-off: that is convergence
-            at_floor = stuck & (norm < self._tolerance(Fa, magnitude, 1e3))
+            at_floor = stuck & (norm < self._tolerance(Fa, magnitude, FLOOR_FACTOR))
             stuck &= ~at_floor
             if np.any(stuck):
                 # No step length lowers the energy: the tangent is far from the non-smooth
@@ -458,7 +506,7 @@ class FrameSolver:
         """
         _, K, _, _ = self.internal(X, u, gap_old, bilateral=True)
         _, _, d, _ = clearance_pin(u, self.frame, self.k_pin, gap_old, need_tangent=False)
-        normal = d / np.maximum(np.linalg.norm(d, axis=-1, keepdims=True), 1e-300)
+        normal = d / np.maximum(np.linalg.norm(d, axis=-1, keepdims=True), TINY_LENGTH)
         B = len(u)
         n_el = 6 * len(self.frame.elements)
         pin_vec = self.k_pin * (gap_new - gap_old) * np.concatenate([-normal, normal], axis=-1)
@@ -538,8 +586,9 @@ class FrameSolver:
         return self._iterate(active, iteration)
 
     # ---- the whole solution ---------------------------------------------------------------
-    def solve(self, q1, q2, load, clearance: float, load_steps: int = 1, gap_steps: int = 2,
-              retry_steps: int = 8, rescue: bool = True) -> FrameSolution:
+    def solve(self, q1, q2, load, clearance: float, load_steps: int = LOAD_STEPS,
+              gap_steps: int = GAP_STEPS, retry_steps: int = RETRY_STEPS,
+              rescue: bool = True) -> FrameSolution:
         """Equilibria of a flat batch of postures (q1, q2: (B,), load: (B, 2)).
 
         Without clearance the whole batch takes the displacement path (``load_steps`` load
@@ -660,7 +709,8 @@ class FrameSolver:
             # back to the physical (unilateral) law: where every pin bears this is already
             # converged; a pin that would need to pull is released and the rest re-balance
             d = pin_displacement(u, self.frame)
-            bearing = (np.linalg.norm(d, axis=-1) >= clearance * (1 - 1e-9)).all(axis=-1)
+            bearing = (np.linalg.norm(d, axis=-1)
+                       >= clearance * (1 - BEARING_SLACK)).all(axis=-1)
             polish = alive & ~bearing
             if np.any(polish):
                 ok, it = self._newton(X, u, F_full, clearance, polish)
@@ -674,7 +724,7 @@ class FrameSolver:
             with np.errstate(all="ignore"):
                 _, lowest = self._solve(K, np.zeros((len(idx), len(free))),
                                         want_inertia=True)
-            unstable = ~(lowest > -1e-12)
+            unstable = ~(lowest > -STABILITY_ROUND_OFF)
             alive[idx[unstable]] = False
         F_int, _, _, _ = self.internal(X, u, clearance, need_tangent=False)
         roots = self.frame.fixed_dofs
@@ -706,7 +756,8 @@ def flat_postures(q1, q2, load):
 
 
 def deform_nonlinear(design: ScissorDesign, q1, q2, load=(0.0, 0.0), clearance=None, *,
-                     elements_per_half: int = 1, load_steps: int = 1, gap_steps: int = 2,
+                     elements_per_half: int = 1, load_steps: int = LOAD_STEPS,
+                     gap_steps: int = GAP_STEPS,
                      solver: FrameSolver | None = None) -> DeformationResult:
     """Large-deflection deformation with clearance for a batch of postures (module notes).
 

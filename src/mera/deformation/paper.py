@@ -64,6 +64,13 @@ _CHUNK = 8192
 #: The pin families of a per-joint clearance, in the order :func:`joint_gaps` returns them.
 CLEARANCE_KEYS = ("O", "D", "E", "C")
 
+#: N: a pin whose statics force is below this carries none, and takes no clearance shift
+#: (its direction would be round-off).
+UNLOADED_FORCE = 1e-12
+#: m: floor under the distance between the two circle centres of :func:`close_crossing`
+#: before dividing by it (a zero distance gives a zero direction, not NaN).
+TINY_LENGTH = 1e-300
+
 
 def normal_load(force: np.ndarray, link_direction: np.ndarray) -> np.ndarray:
     """Load perpendicular to a link, paper eq. (16), N.
@@ -102,12 +109,13 @@ def deflection_vector(deflection, link_direction: np.ndarray) -> np.ndarray:
 def clearance_shift(force: np.ndarray, clearance) -> np.ndarray:
     """Clearance displacement along a force direction, paper eqs. (20)-(21), m.
 
-    ``theta = atan2(Fy, Fx)``, ``G = Ga (cos theta, sin theta)``; zero where |F| < 1e-12 N.
+    ``theta = atan2(Fy, Fx)``, ``G = Ga (cos theta, sin theta)``; zero where |F| is below
+    ``UNLOADED_FORCE`` (1e-12 N).
     ``clearance``: Ga, m, a scalar or one gap per force (broadcast with ``force[..., 0]``).
     """
     force = np.asarray(force)
     fx, fy = force[..., 0], force[..., 1]
-    loaded = np.sqrt(fx * fx + fy * fy) > 1e-12
+    loaded = np.sqrt(fx * fx + fy * fy) > UNLOADED_FORCE
     theta = np.arctan2(fy, fx)
     gap = clearance if np.ndim(clearance) == 0 else np.asarray(clearance, dtype=float)[..., None]
     return np.where(loaded[..., None], gap * unit(theta), 0.0)
@@ -141,7 +149,7 @@ def _close_crossing_xy(lax, lay, lbx, lby, half_length, scx, scy, fx, fy):
     chx, chy = cbx - lax, cby - lay
     half = 0.5 * np.sqrt(chx * chx + chy * chy)
     closes = half < half_length
-    span = np.maximum(2 * half, 1e-300)
+    span = np.maximum(2 * half, TINY_LENGTH)
     ax, ay = chx / span, chy / span
     flip = (ax * fy - ay * fx) < 0  # the side (-ay, ax) points away from the tip
     sx = np.where(flip, ay, -ay)
