@@ -17,7 +17,7 @@ path from the contracted end and reports the first thing that stops the arm:
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import cached_property
+from functools import cached_property, partial
 from typing import Any
 
 import numpy as np
@@ -148,9 +148,9 @@ def simulate_extensions(design: ScissorDesign, loads, clearance: float | None = 
     model = entry.name
     if model == "nonlinear":  # one frame solver for both passes
         solver = solver or FrameSolver(design)
-        run = lambda g: entry.solve(design, Q1, Q2, W, g, solver=solver)  # noqa: E731
+        run = partial(entry.solve, design, Q1, Q2, W, solver=solver)  # run(clearance)
     else:
-        run = lambda g: entry.solve(design, Q1, Q2, W, g)  # noqa: E731
+        run = partial(entry.solve, design, Q1, Q2, W)
     with_gap = run(ga)
     no_gap = run(0.0) if ga > 0 else with_gap
     _, length = tilt_and_length(design.total_length, q1, q2)

@@ -289,7 +289,10 @@ def _readout(design, result, q1: float, q2: float) -> Any:
     rigid = np.asarray(result.rigid_motor_torque)
     margins = np.degrees(np.pi - np.asarray(result.opening_angle))
     outside = describe_limit_violations(design, q1, q2)
-    fmt = lambda v: "–" if not np.isfinite(v) else f"{v:.3f}"  # noqa: E731
+
+    def fmt(v):
+        return "–" if not np.isfinite(v) else f"{v:.3f}"
+
     rows = [html.Tr([html.Th("segment k")] + [html.Td(str(k + 1)) for k in range(len(margins))]),
             html.Tr([html.Th("margin to 180° (deg)")] + [html.Td(fmt(m)) for m in margins])]
     return html.Div([

@@ -158,7 +158,10 @@ def margins_figure(design: ScissorDesign, ext: dict, load, posture_margin=None):
     data = ext["verdict"].to_dict()
     segs = data["segments"]
     k = [s["k"] for s in segs]
-    nan = lambda v: float("nan") if v is None else v  # noqa: E731
+
+    def nan(v):
+        return float("nan") if v is None else v
+
     fig = go.Figure()
     fig.add_bar(x=k, y=[nan(s["margin_contracted_deg"]) for s in segs],
                 name="at the contracted posture", marker_color=BLUE)

@@ -137,8 +137,10 @@ def designer_tab(design: ScissorDesign) -> html.Div:
         ]),
         text_field("exaggeration", "", "exaggeration (empty: auto)", "×"),
     ])
-    graph = lambda gid, h: dcc.Graph(id=gid, style={"height": f"{h}px"},  # noqa: E731
-                                     config={"displaylogo": False})
+
+    def graph(gid, h):
+        return dcc.Graph(id=gid, style={"height": f"{h}px"}, config={"displaylogo": False})
+
     views = html.Div(className="views", children=[
         html.Div(id="design-stale", className="stale"),
         html.Div(id="verdict", className="verdict", style={"background": "#78909c"},

@@ -150,7 +150,10 @@ def ik_candidates(arm: ArmDesign, target, approach, pose=None, samples: int = 20
     yaws = [yaw + s for s in (-2 * math.pi, 0.0, 2 * math.pi)]
     keep = [(y >= tmin - 1e-12) & (y <= tmax + 1e-12) for y in yaws]
     yaw = np.concatenate([y[k] for y, k in zip(yaws, keep)])
-    sel = lambda v: np.concatenate([v[k] for k in keep])  # noqa: E731
+
+    def sel(v):  # v's candidates for each yaw kept, in the order of ``yaw``
+        return np.concatenate([v[k] for k in keep])
+
     return _closed_form(arm, yaw, sel(phi1), sel(rho1), sel(alpha), sel(rho2))
 
 

@@ -305,7 +305,10 @@ def tool_outline(arm: ArmDesign, st: ArmState, index=()) -> np.ndarray:
         r = tool.body_radius
         end = a + max(length - r, 0.0) * u
         th = np.linspace(-np.pi / 2, np.pi / 2, 13)
-        cap = lambda c, s: c + r * (np.cos(th)[:, None] * s * u + np.sin(th)[:, None] * s * v)  # noqa: E731
+
+        def cap(c, s):  # the half circle of radius r about c, on the side s u (s = +-1)
+            return c + r * (np.cos(th)[:, None] * s * u + np.sin(th)[:, None] * s * v)
+
         return np.vstack([cap(end, 1.0), cap(a, -1.0), cap(end, 1.0)[:1]])
     half = 0.5 * (tool.size[0] if tool.shape == "box" else 2 * tool.body_radius)
     return np.array([a - half * v, b - half * v, b + half * v, a + half * v, a - half * v])

@@ -151,7 +151,10 @@ def arm_view3d(arm: ArmDesign, joints, scene: Scene | None = None, target=None, 
     title = (f"arm {arm.name} in scene {scene.name}, {load}<br><sup>3D view: yaw {qd[0]:.1f}°, "
              f"layer 1 q = ({qd[1]:.1f}°, {qd[2]:.1f}°), layer 2 q = ({qd[3]:.1f}°, {qd[4]:.1f}°)"
              f"{'; ' + note if note else ''}</sup>")
-    axis = lambda label, r: {"title": {"text": label}, "range": r}  # noqa: E731
+
+    def axis(label, r):
+        return {"title": {"text": label}, "range": r}
+
     layout = {"template": "plotly_white", "title": {"text": title, "font": {"size": 13}},
               "margin": {"l": 0, "r": 0, "t": 60, "b": 0}, "uirevision": "arm3d",
               "legend": {"font": {"size": 11}},

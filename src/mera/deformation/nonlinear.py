@@ -786,7 +786,10 @@ def deform_nonlinear(design: ScissorDesign, q1, q2, load=(0.0, 0.0), clearance=N
     failed = np.where(~converged, 0, first_past)
     closed = converged & (first_past < 0)
     rigid = solve_statics(design, q1f, q2f, loadf)
-    shape = lambda a: a.reshape(batch + a.shape[1:])  # noqa: E731
+
+    def shape(a):  # the flat batch back to the caller's batch shape
+        return a.reshape(batch + a.shape[1:])
+
     return DeformationResult(
         model="nonlinear",
         ideal=JointPositions(D=shape(rigid.positions.D), E=shape(rigid.positions.E),

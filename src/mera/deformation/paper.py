@@ -419,7 +419,10 @@ def _deform_in_chunks(design, q1, q2, load, ga, batch, total, threads):
     writes its own rows of the outputs.
     """
     n = design.n
-    flat = lambda a, tail=(): np.broadcast_to(a, batch + tail).reshape((total,) + tail)  # noqa: E731
+
+    def flat(a, tail=()):  # broadcast to the batch (+ tail) and flattened to (total,) + tail
+        return np.broadcast_to(a, batch + tail).reshape((total,) + tail)
+
     q1f, q2f, loadf = flat(q1), flat(q2), flat(load, (2,))
     gaps = ga if not isinstance(ga, Mapping) else {k: flat(v, v.shape[-1:]) for k, v in ga.items()}
     shapes = {"iD": (n, 2), "iE": (n, 2), "iC": (n + 1, 2), "D": (n, 2), "E": (n, 2),
@@ -447,7 +450,10 @@ def _deform_in_chunks(design, q1, q2, load, ga, batch, total, threads):
         with ThreadPoolExecutor(max_workers=threads) as pool:
             for _ in pool.map(run, starts):  # re-raises the first error
                 pass
-    shape = lambda a: a.reshape(batch + a.shape[1:])  # noqa: E731
+
+    def shape(a):  # the flat batch back to the caller's batch shape
+        return a.reshape(batch + a.shape[1:])
+
     ideal = JointPositions(D=shape(out["iD"]), E=shape(out["iE"]), C=shape(out["iC"]))
     return (ideal, shape(out["torque"]), shape(out["D"]), shape(out["E"]), shape(out["C"]),
             shape(out["opening"]), shape(closed), shape(failed))

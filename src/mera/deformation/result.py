@@ -48,7 +48,10 @@ class DeformationResult:
 
     def select(self, index) -> DeformationResult:
         """The result for part of the batch (``index`` into the leading batch axes)."""
-        pick = lambda p: JointPositions(D=p.D[index], E=p.E[index], C=p.C[index])  # noqa: E731
+
+        def pick(p: JointPositions) -> JointPositions:
+            return JointPositions(D=p.D[index], E=p.E[index], C=p.C[index])
+
         return DeformationResult(
             model=self.model, ideal=pick(self.ideal), positions=pick(self.positions),
             opening_angle=self.opening_angle[index], motor_torque=self.motor_torque[index],
