@@ -430,3 +430,41 @@ def test_shared_solver_is_reentrant_across_threads():
         assert _same_solution(solution, alone[k % len(jobs)]), f"job {k % len(jobs)}"
     with pytest.raises(AttributeError):
         shared.scratch = 0.0
+
+
+def test_shared_solver_critical_values_across_threads():
+    """The continuation (mera.critical) on one shared FrameSolver, four threads at once, gives
+    the critical clearance and the limit payload of every posture exactly as one call at a
+    time does: a path and its continuation keep their states in their own run."""
+    import sys
+    from concurrent.futures import ThreadPoolExecutor
+
+    from mera.critical import critical_clearance, limit_payload
+    from mera.deformation.nonlinear import FrameSolver
+
+    q1, q2 = np.radians([60.0, 45.0, 80.0]), np.radians([120.0, 140.0, 100.0])
+    tasks = [(critical_clearance, (q1, q2, (0.0, -9.8)), {}),
+             (limit_payload, (q1, q2, (0.0, -9.8)), {"clearance": 10e-6})]
+
+    def run(task, solver):
+        values = task[0](PROTO, *task[1], solver=solver, **task[2])
+        none_nan = [np.nan if v.critical is None else v.critical for v in values]
+        torques = [[np.nan, np.nan] if v.torque is None else v.torque for v in values]
+        return [v.kind for v in values], np.array(none_nan), np.array(torques)
+
+    alone = [run(task, FrameSolver(PROTO)) for task in tasks]
+    kinds = {kind for values in alone for kind in values[0]}
+    assert "fold" in kinds and len(kinds) > 1  # located limits and other outcomes
+    shared = FrameSolver(PROTO)
+    interval = sys.getswitchinterval()
+    sys.setswitchinterval(1e-6)
+    try:
+        with ThreadPoolExecutor(max_workers=4) as pool:
+            together = list(pool.map(lambda task: run(task, shared), tasks * 2))
+    finally:
+        sys.setswitchinterval(interval)
+    for k, (kind, critical, torque) in enumerate(together):
+        expected = alone[k % len(tasks)]
+        assert kind == expected[0], f"task {k % len(tasks)}"
+        assert np.array_equal(critical, expected[1], equal_nan=True), f"task {k % len(tasks)}"
+        assert np.array_equal(torque, expected[2], equal_nan=True), f"task {k % len(tasks)}"

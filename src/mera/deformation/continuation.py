@@ -94,8 +94,8 @@ SECANT_SAFEGUARD = 0.01  # a trial keeps this share of the bracket from either e
 ILLINOIS_FACTOR = 0.5  # the end kept twice in a row has its test value scaled by this
 MIN_BRACKET = 1e-12  # scaled arc length: a bracket this narrow is located
 MIN_MULTIPLIER = 1e-12  # floor of |lambda| in the payload's relative tolerance (dimensionless)
-# A pin bears at the reported state when |d| >= (1 - BEARS_SLACK) Ga (dimensionless: the ring
-# law holds |d| at Ga up to the contact compliance |f|/k)
+# A pin bears at the reported state when |d| >= (1 - BEARS_SLACK) Ga (dimensionless): a pin
+# at its ring to the accuracy of a located state (round-off) still counts as bearing
 BEARS_SLACK = 1e-6
 MODE_PROBE = 1e-6  # m (or rad): the largest DOF change of the probe along a critical mode
 LANDED_RTOL = 1e-12  # relative: a landed parameter equal to the bound to round-off reached it

@@ -62,9 +62,9 @@ TINY_FORCE = 1e-300  # N: a pin force
 # The pin law: the stiffness of a pin unloaded inside its gap, as a share of the contact
 # stiffness k (dimensionless): it only keeps the tangent regular (module notes).
 FREE_PIN_RATIO = 1e-9
-# The contact stiffness of a bearing pin, k = PIN_STIFFNESS_RATIO * E A / l_min (times the
-# axial stiffness of the shortest element; dimensionless): stiff beside the links, not so stiff
-# that the tangent loses its digits.
+# The contact stiffness of a bearing pin, k = PIN_STIFFNESS_RATIO * E A / l_min: dimensionless,
+# a multiple of the axial stiffness E A / l_min (N/m) of the shortest element, so that the
+# penalty is stiff beside the links themselves.
 PIN_STIFFNESS_RATIO = 1e3
 # Newton's convergence: a residual below RESIDUAL_TOLERANCE (dimensionless) of the largest
 # member force or load, itself never below MIN_LOAD_SCALE (N, for a frame that carries almost
@@ -88,8 +88,8 @@ BACKTRACK_FACTOR = 0.5
 ARMIJO_SLOPE = 1e-4
 ENERGY_RELATIVE = 1e-12
 ENERGY_ABSOLUTE = 1e-14  # J
-# A pin counts as bearing when |d| >= (1 - BEARING_SLACK) Ga (dimensionless: the round-off of
-# an equilibrium found with the ring law, which holds |d| at Ga up to |f|/k).
+# A pin counts as bearing when |d| >= (1 - BEARING_SLACK) Ga (dimensionless): a bearing pin of
+# a ring-law equilibrium sits at |d| = Ga + |f|/k, so the slack only absorbs round-off.
 BEARING_SLACK = 1e-9
 # Stability: the lowest eigenvalue of the tangent's pivot blocks, each scaled by its largest
 # diagonal entry (dimensionless), must exceed -STABILITY_ROUND_OFF (a tangent that is positive
