@@ -380,3 +380,91 @@ def test_bearing_pass_solves_a_posture_that_needs_a_fine_continuation():
     closed, torque, _ = _continuation(design, q1, q2, load, ga, 64, 128)
     assert bool(fast.closed) and bool(closed[0])
     assert rel(fast.motor_torque, torque[0]) < 1e-7
+
+
+# ---- 8. one solver shared by threads -----------------------------------------------------------
+
+def _shared_solver_jobs():
+    """Eight different solves (batch sizes 3 to 10, loads, clearances 0 to 50 um), among them
+    contracted loaded postures that go down the retry and the continuation rescue (a solve
+    nested in the solve)."""
+    jobs = []
+    for k, (load, ga) in enumerate([((0.0, 0.0), 0.0), ((0.0, -9.8), 10e-6),
+                                    ((3.0, -19.6), 50e-6), ((0.0, -40.0), 20e-6),
+                                    ((-5.0, 0.0), 5e-6), ((0.0, -9.8), 0.0),
+                                    ((0.0, -30.0), 50e-6), ((2.0, -2.0), 1e-6)]):
+        q1, q2 = extension_path(PROTO, 3 + k, tilt=np.radians(70.0 + 5 * k), cluster=True)
+        jobs.append((q1, q2, np.tile(load, (len(q1), 1)), ga))
+    return jobs
+
+
+def _same_solution(a, b) -> bool:
+    return a.iterations == b.iterations and all(
+        np.array_equal(getattr(a, name), getattr(b, name), equal_nan=True)
+        for name in ("X", "u", "holding_torque", "pin_displacement", "converged", "load_factor"))
+
+
+def test_shared_solver_is_reentrant_across_threads():
+    """One FrameSolver solving eight different batches from four threads at once gives every
+    batch bit for bit what a solver of its own gives it alone: no call sees another's state.
+    (The switch interval is cut to 1 us so that the threads interleave inside the Newton
+    iterations.) The solver refuses new attributes, so no method can keep scratch state."""
+    import sys
+    from concurrent.futures import ThreadPoolExecutor
+
+    from mera.deformation.nonlinear import FrameSolver
+
+    jobs = _shared_solver_jobs()
+    alone = [FrameSolver(PROTO).solve(*job) for job in jobs]
+    # the jobs cover every path of solve(): a lock the rescue cannot lift, and the retries
+    assert any(not s.converged.all() for s in alone) and any(s.converged.all() for s in alone)
+    shared = FrameSolver(PROTO)
+    interval = sys.getswitchinterval()
+    sys.setswitchinterval(1e-6)
+    try:
+        with ThreadPoolExecutor(max_workers=4) as pool:
+            together = list(pool.map(lambda job: shared.solve(*job), jobs * 2))
+    finally:
+        sys.setswitchinterval(interval)
+    for k, solution in enumerate(together):
+        assert _same_solution(solution, alone[k % len(jobs)]), f"job {k % len(jobs)}"
+    with pytest.raises(AttributeError):
+        shared.scratch = 0.0
+
+
+def test_shared_solver_critical_values_across_threads():
+    """The continuation (mera.critical) on one shared FrameSolver, four threads at once, gives
+    the critical clearance and the limit payload of every posture exactly as one call at a
+    time does: a path and its continuation keep their states in their own run."""
+    import sys
+    from concurrent.futures import ThreadPoolExecutor
+
+    from mera.critical import critical_clearance, limit_payload
+    from mera.deformation.nonlinear import FrameSolver
+
+    q1, q2 = np.radians([60.0, 45.0, 80.0]), np.radians([120.0, 140.0, 100.0])
+    tasks = [(critical_clearance, (q1, q2, (0.0, -9.8)), {}),
+             (limit_payload, (q1, q2, (0.0, -9.8)), {"clearance": 10e-6})]
+
+    def run(task, solver):
+        values = task[0](PROTO, *task[1], solver=solver, **task[2])
+        none_nan = [np.nan if v.critical is None else v.critical for v in values]
+        torques = [[np.nan, np.nan] if v.torque is None else v.torque for v in values]
+        return [v.kind for v in values], np.array(none_nan), np.array(torques)
+
+    alone = [run(task, FrameSolver(PROTO)) for task in tasks]
+    kinds = {kind for values in alone for kind in values[0]}
+    assert "fold" in kinds and len(kinds) > 1  # located limits and other outcomes
+    shared = FrameSolver(PROTO)
+    interval = sys.getswitchinterval()
+    sys.setswitchinterval(1e-6)
+    try:
+        with ThreadPoolExecutor(max_workers=4) as pool:
+            together = list(pool.map(lambda task: run(task, shared), tasks * 2))
+    finally:
+        sys.setswitchinterval(interval)
+    for k, (kind, critical, torque) in enumerate(together):
+        expected = alone[k % len(tasks)]
+        assert kind == expected[0], f"task {k % len(tasks)}"
+        assert np.array_equal(critical, expected[1], equal_nan=True), f"task {k % len(tasks)}"
+        assert np.array_equal(torque, expected[2], equal_nan=True), f"task {k % len(tasks)}"

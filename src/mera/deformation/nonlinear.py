@@ -9,9 +9,9 @@ the clearance too). Loads keep their direction (gravity, tip load).
 Pin law: the relative displacement ``d`` of the forward link's hole from the back link's pin
 is free up to ``|d| = Ga``, then bears with a stiff penalty: energy
 ``k/2 (|d| - Ga)_+^2`` with ``k = pin_stiffness * E A / l_min``. A pin that ends up unloaded
-inside its gap gets a vanishing ``k_free = 1e-9 k`` to keep the system regular (it costs
-``k_free Ga``, under 1 mN at the prototype's scale); it is used only in the final pass with
-the physical law, and only for postures where some pin does not bear.
+inside its gap gets a vanishing ``k_free = 1e-9 k`` (``FREE_PIN_RATIO``) to keep the system
+regular (it costs ``k_free Ga``, under 1 mN at the prototype's scale); it is used only in the
+final pass with the physical law, and only for postures where some pin does not bear.
 
 Solution path, per posture (all postures of a batch iterate together):
 
@@ -54,8 +54,52 @@ from .blocksolve import BlockTridiagonal
 from .frame import Frame, build_frame
 from .result import DeformationResult
 
-_FREE_RATIO = 1e-9
-TINY_LENGTH = 1e-300  # m: guards the unit vector of a pin displacement that is exactly zero
+# ---- the solver's numerical constants (module notes); none of them is a physical property --
+# Floors under a norm before dividing by it: they guard the unit vector of a vector that is
+# exactly zero (it then comes out zero, not NaN) and are far below any real value.
+TINY_LENGTH = 1e-300  # m: a pin displacement (or a ring force written as a length)
+TINY_FORCE = 1e-300  # N: a pin force
+# The pin law: the stiffness of a pin unloaded inside its gap, as a share of the contact
+# stiffness k (dimensionless): it only keeps the tangent regular (module notes).
+FREE_PIN_RATIO = 1e-9
+# The contact stiffness of a bearing pin, k = PIN_STIFFNESS_RATIO * E A / l_min: dimensionless,
+# a multiple of the axial stiffness E A / l_min (N/m) of the shortest element, so that the
+# penalty is stiff beside the links themselves.
+PIN_STIFFNESS_RATIO = 1e3
+# Newton's convergence: a residual below RESIDUAL_TOLERANCE (dimensionless) of the largest
+# member force or load, itself never below MIN_LOAD_SCALE (N, for a frame that carries almost
+# nothing), passes; and never asks for less than the round-off of the axial forces,
+# AXIAL_ROUND_OFF * E A (dimensionless times N).
+RESIDUAL_TOLERANCE = 1e-8
+MIN_LOAD_SCALE = 1e-3  # N
+AXIAL_ROUND_OFF = 64 * np.finfo(float).eps
+MAX_NEWTON_ITERATIONS = 25
+# A residual within FLOOR_FACTOR of the tolerance (dimensionless) that no step lowers (or that
+# no longer falls to SUFFICIENT_DECREASE of the last one, dimensionless) is at round-off: it
+# counts as converged. Also the continuation's corrector's test.
+FLOOR_FACTOR = 1e3
+SUFFICIENT_DECREASE = 0.5
+# The backtracking line search on the total potential energy: at most MAX_BACKTRACKS halvings
+# (BACKTRACK_FACTOR, dimensionless) of the Newton step, Armijo's sufficient-decrease constant
+# ARMIJO_SLOPE (dimensionless), and the round-off allowed in the energy comparison,
+# ENERGY_RELATIVE (dimensionless) of the potential plus ENERGY_ABSOLUTE (J).
+MAX_BACKTRACKS = 8
+BACKTRACK_FACTOR = 0.5
+ARMIJO_SLOPE = 1e-4
+ENERGY_RELATIVE = 1e-12
+ENERGY_ABSOLUTE = 1e-14  # J
+# A pin counts as bearing when |d| >= (1 - BEARING_SLACK) Ga (dimensionless): a bearing pin of
+# a ring-law equilibrium sits at |d| = Ga + |f|/k, so the slack only absorbs round-off.
+BEARING_SLACK = 1e-9
+# Stability: the lowest eigenvalue of the tangent's pivot blocks, each scaled by its largest
+# diagonal entry (dimensionless), must exceed -STABILITY_ROUND_OFF (a tangent that is positive
+# semi-definite to round-off is stable).
+STABILITY_ROUND_OFF = 1e-12
+# The solution schedule (counts): load increments and gap increments of the displacement
+# path, and the finer increments of a posture solved again after a failed ramp.
+LOAD_STEPS = 1
+GAP_STEPS = 2
+RETRY_STEPS = 8
 
 
 def _wrap(angle: np.ndarray) -> np.ndarray:
@@ -152,7 +196,7 @@ def bearing_pin_compliance(force: np.ndarray, gap: float, stiffness: float):
     :func:`clearance_pin` wherever ``f`` is the ring law's own force.
     """
     size = np.linalg.norm(force, axis=-1)
-    n = force / np.maximum(size, 1e-300)[..., None]
+    n = force / np.maximum(size, TINY_FORCE)[..., None]
     nn = n[..., :, None] * n[..., None, :]
     tangential = size / (gap + size / stiffness)
     H = stiffness * nn + tangential[..., None, None] * (np.eye(2) - nn)
@@ -185,9 +229,9 @@ def clearance_pin(u: np.ndarray, frame: Frame, stiffness: float, gap: float,
     """
     d = pin_displacement(u, frame)
     # the in-gap regulariser only matters where a pin can be free: the unilateral law
-    k_free = _FREE_RATIO * stiffness if (gap > 0 and not bilateral) else 0.0
+    k_free = FREE_PIN_RATIO * stiffness if (gap > 0 and not bilateral) else 0.0
     rho = np.linalg.norm(d, axis=-1)
-    safe = np.maximum(rho, 1e-300)
+    safe = np.maximum(rho, TINY_LENGTH)
     if gap <= 0:
         stretch = rho
         ratio = np.ones(d.shape[:-1])
@@ -264,10 +308,19 @@ def _merged(result: FrameSolution, subset: np.ndarray, again: FrameSolution) -> 
 
 
 class FrameSolver:
-    """Newton solver of the frame for a batch of postures with a common design."""
+    """Newton solver of the frame for a batch of postures with a common design.
+
+    The solver holds only set-up data (the design, its frame, the pin stiffness, the
+    tolerances, the reduced assembly and block partition), fixed at construction: every method
+    takes the state it works on as arguments and returns what it produces. So one solver can
+    be shared by threads or called from inside its own rescue (the continuation) without the
+    calls mixing their states; assigning an attribute after construction raises.
+    """
 
     def __init__(self, design: ScissorDesign, elements_per_half: int = 1,
-                 pin_stiffness: float = 1e3, tolerance: float = 1e-8, max_iterations: int = 25):
+                 pin_stiffness: float = PIN_STIFFNESS_RATIO,
+                 tolerance: float = RESIDUAL_TOLERANCE,
+                 max_iterations: int = MAX_NEWTON_ITERATIONS):
         self.design = design
         self.frame = build_frame(design, elements_per_half)
         l_min = float(np.min(design.half_lengths)) / elements_per_half
@@ -285,6 +338,14 @@ class FrameSolver:
         m = len(self.free)
         pattern = (np.asarray(abs(self._assemble_free).sum(axis=0)).ravel() > 0).reshape(m, m)
         self.blocks = BlockTridiagonal(np.repeat(segment_of_node, 3)[self.free], pattern)
+        self.free.flags.writeable = False
+        self._frozen = True
+
+    def __setattr__(self, name, value):
+        # the guard of re-entrancy: no method may keep scratch state on a shared solver
+        if getattr(self, "_frozen", False):
+            raise AttributeError(f"FrameSolver holds set-up data only; cannot set {name!r}")
+        object.__setattr__(self, name, value)
 
     # ---- assembly ---------------------------------------------------------------------------
     def assemble(self, f_el, K_el, f_pin, K_pin):
@@ -311,15 +372,15 @@ class FrameSolver:
 
     def internal(self, X, u, gap, need_tangent=True, bilateral=False):
         """Internal forces (B, 3N), the tangent on the free DOFs (B, M, M), M = 3N - 2 (None
-        without it), and the strain energy (B,), J."""
+        without it), the strain energy (B,), J, and the largest member force (B,), N:
+        ``(F, K, energy, magnitude)``. Residuals are judged against the magnitude, since the
+        pin forces near the singular posture are thousands of times the external load."""
         f_el, K_el, e_el = corotational_beam(X, u, self.frame, need_tangent)
         f_pin, K_pin, _, e_pin = clearance_pin(u, self.frame, self.k_pin, gap, need_tangent,
                                                bilateral)
         energy = e_el.sum(axis=-1) + e_pin.sum(axis=-1)
-        # the size of the largest member force: residuals are judged against it, since the
-        # pin forces near the singular posture are thousands of times the external load
-        F, K, self._magnitude = self.assemble(f_el, K_el, f_pin, K_pin)
-        return F, K, energy
+        F, K, magnitude = self.assemble(f_el, K_el, f_pin, K_pin)
+        return F, K, energy, magnitude
 
     def external(self, batch_load: np.ndarray) -> np.ndarray:
         """Nodal load vector, (B, 3N), N: weights down, the tip load at a_n's C_n node."""
@@ -368,8 +429,8 @@ class FrameSolver:
         load, never below the round-off of the axial forces E A (l - l0)/l0 (about E A eps
         whatever the load). Residuals are judged against the member forces since near the
         singular posture the pin forces are thousands of times the external load."""
-        load_scale = np.maximum(np.abs(F_ext[:, self.free]).max(axis=1), 1e-3)
-        floor = 64 * np.finfo(float).eps * self.frame.axial_stiffness
+        load_scale = np.maximum(np.abs(F_ext[:, self.free]).max(axis=1), MIN_LOAD_SCALE)
+        floor = AXIAL_ROUND_OFF * self.frame.axial_stiffness
         return np.maximum(relative * self.tolerance * np.maximum(magnitude, load_scale), floor)
 
     def _newton(self, X, u, F_ext, gap, active, bilateral=False):
@@ -378,10 +439,10 @@ class FrameSolver:
 
         def iteration(todo):
             Fa = F_ext[todo]
-            F_int, K, energy0 = self.internal(X[todo], u[todo], gap, bilateral=bilateral)
+            F_int, K, energy0, magnitude = self.internal(X[todo], u[todo], gap,
+                                                         bilateral=bilateral)
             residual = (F_int - Fa)[:, free]
             norm = np.abs(residual).max(axis=1)
-            magnitude = self._magnitude
             done = norm < self._tolerance(Fa, magnitude)
             keep = ~done
             converged = todo[done]
@@ -401,23 +462,25 @@ class FrameSolver:
             slope = np.sum(residual * step, axis=1)  # d(potential)/d(alpha) at alpha = 0
             alpha = np.ones(len(todo))
             accepted = np.zeros(len(todo), dtype=bool)
-            for _ls in range(8):
+            for _ls in range(MAX_BACKTRACKS):
                 trial = base_u.copy()
                 trial[:, free] += alpha[:, None] * step
-                F_trial, _, energy = self.internal(X[todo], trial, gap, False, bilateral)
+                F_trial, _, energy, _ = self.internal(X[todo], trial, gap, False, bilateral)
                 potential = energy - np.sum(Fa * trial, axis=1)
-                tolerance = 1e-12 * np.abs(potential0) + 1e-14
-                armijo = potential <= potential0 + 1e-4 * alpha * np.minimum(slope, 0) + tolerance
-                halved = np.abs((F_trial - Fa)[:, free]).max(axis=1) < 0.5 * norm
+                tolerance = ENERGY_RELATIVE * np.abs(potential0) + ENERGY_ABSOLUTE
+                armijo = (potential
+                          <= potential0 + ARMIJO_SLOPE * alpha * np.minimum(slope, 0) + tolerance)
+                halved = (np.abs((F_trial - Fa)[:, free]).max(axis=1)
+                          < SUFFICIENT_DECREASE * norm)
                 ok = (armijo | halved) & ~accepted
                 u[todo[ok]] = trial[ok]
                 accepted |= ok
                 if accepted.all():
                     break
-                alpha = np.where(accepted, alpha, 0.5 * alpha)
+                alpha = np.where(accepted, alpha, BACKTRACK_FACTOR * alpha)
             stuck = ~accepted
             # no step lowers a residual already near round-off: that is convergence
-            at_floor = stuck & (norm < self._tolerance(Fa, magnitude, 1e3))
+            at_floor = stuck & (norm < self._tolerance(Fa, magnitude, FLOOR_FACTOR))
             stuck &= ~at_floor
             if np.any(stuck):
                 # No step length lowers the energy: the tangent is far from the non-smooth
@@ -441,9 +504,9 @@ class FrameSolver:
         its gap along its force, the kinematic field of the paper's eqs. (20)-(23), here in the
         deformed configuration.
         """
-        _, K, _ = self.internal(X, u, gap_old, bilateral=True)
+        _, K, _, _ = self.internal(X, u, gap_old, bilateral=True)
         _, _, d, _ = clearance_pin(u, self.frame, self.k_pin, gap_old, need_tangent=False)
-        normal = d / np.maximum(np.linalg.norm(d, axis=-1, keepdims=True), 1e-300)
+        normal = d / np.maximum(np.linalg.norm(d, axis=-1, keepdims=True), TINY_LENGTH)
         B = len(u)
         n_el = 6 * len(self.frame.elements)
         pin_vec = self.k_pin * (gap_new - gap_old) * np.concatenate([-normal, normal], axis=-1)
@@ -523,8 +586,9 @@ class FrameSolver:
         return self._iterate(active, iteration)
 
     # ---- the whole solution ---------------------------------------------------------------
-    def solve(self, q1, q2, load, clearance: float, load_steps: int = 1, gap_steps: int = 2,
-              retry_steps: int = 8, rescue: bool = True) -> FrameSolution:
+    def solve(self, q1, q2, load, clearance: float, load_steps: int = LOAD_STEPS,
+              gap_steps: int = GAP_STEPS, retry_steps: int = RETRY_STEPS,
+              rescue: bool = True) -> FrameSolution:
         """Equilibria of a flat batch of postures (q1, q2: (B,), load: (B, 2)).
 
         Without clearance the whole batch takes the displacement path (``load_steps`` load
@@ -645,7 +709,8 @@ class FrameSolver:
             # back to the physical (unilateral) law: where every pin bears this is already
             # converged; a pin that would need to pull is released and the rest re-balance
             d = pin_displacement(u, self.frame)
-            bearing = (np.linalg.norm(d, axis=-1) >= clearance * (1 - 1e-9)).all(axis=-1)
+            bearing = (np.linalg.norm(d, axis=-1)
+                       >= clearance * (1 - BEARING_SLACK)).all(axis=-1)
             polish = alive & ~bearing
             if np.any(polish):
                 ok, it = self._newton(X, u, F_full, clearance, polish)
@@ -654,14 +719,14 @@ class FrameSolver:
         # stability: the converged equilibrium must be a minimum of the potential energy
         if np.any(alive):
             idx = np.flatnonzero(alive)
-            _, K, _ = self.internal(X[idx], u[idx], clearance)
+            _, K, _, _ = self.internal(X[idx], u[idx], clearance)
             free = self.free
             with np.errstate(all="ignore"):
                 _, lowest = self._solve(K, np.zeros((len(idx), len(free))),
                                         want_inertia=True)
-            unstable = ~(lowest > -1e-12)
+            unstable = ~(lowest > -STABILITY_ROUND_OFF)
             alive[idx[unstable]] = False
-        F_int, _, _ = self.internal(X, u, clearance, need_tangent=False)
+        F_int, _, _, _ = self.internal(X, u, clearance, need_tangent=False)
         roots = self.frame.fixed_dofs
         torque = F_int[:, roots] - F_full[:, roots]
         d = pin_displacement(u, self.frame)
@@ -691,7 +756,8 @@ def flat_postures(q1, q2, load):
 
 
 def deform_nonlinear(design: ScissorDesign, q1, q2, load=(0.0, 0.0), clearance=None, *,
-                     elements_per_half: int = 1, load_steps: int = 1, gap_steps: int = 2,
+                     elements_per_half: int = 1, load_steps: int = LOAD_STEPS,
+                     gap_steps: int = GAP_STEPS,
                      solver: FrameSolver | None = None) -> DeformationResult:
     """Large-deflection deformation with clearance for a batch of postures (module notes).
 
@@ -720,7 +786,10 @@ def deform_nonlinear(design: ScissorDesign, q1, q2, load=(0.0, 0.0), clearance=N
     failed = np.where(~converged, 0, first_past)
     closed = converged & (first_past < 0)
     rigid = solve_statics(design, q1f, q2f, loadf)
-    shape = lambda a: a.reshape(batch + a.shape[1:])  # noqa: E731
+
+    def shape(a):  # the flat batch back to the caller's batch shape
+        return a.reshape(batch + a.shape[1:])
+
     return DeformationResult(
         model="nonlinear",
         ideal=JointPositions(D=shape(rigid.positions.D), E=shape(rigid.positions.E),
