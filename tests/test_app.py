@@ -14,8 +14,8 @@ import pytest
 
 pytest.importorskip("dash")
 
-from mera.app import compute  # noqa: E402
-from mera.app.form import (CUSTOM_AI, CUSTOM_TUBE, MAX_SEGMENTS, design_from_form,  # noqa: E402
+from mera.app.designer import compute  # noqa: E402
+from mera.app.designer.form import (CUSTOM_AI, CUSTOM_TUBE, MAX_SEGMENTS, design_from_form,  # noqa: E402
                            form_values, parse_load, parse_posture)
 from mera.app.server import create_app, is_loopback  # noqa: E402
 from mera.design import design_from_dict, resolve_design  # noqa: E402
@@ -204,7 +204,7 @@ def test_a_burst_of_requests_is_answered_and_the_server_keeps_answering(proto):
 def test_arm_with_the_designers_layer_1():
     """The arm tab's layer-1 switch: the design dict replaces the scissor, the rest of the arm
     stays; a design the arm cannot use is a MeraError naming the problem."""
-    from mera.app.arm_tab import arm_with_layer1, stowed
+    from mera.app.arm.context import arm_with_layer1, stowed
     from mera.arm.design import resolve_arm
     from mera.errors import MeraError
 

@@ -16,7 +16,7 @@ import pytest
 pytest.importorskip("dash")
 
 from mera.app import guard  # noqa: E402
-from mera.app.form import MAX_SEGMENTS  # noqa: E402
+from mera.app.designer.form import MAX_SEGMENTS  # noqa: E402
 from mera.app.server import allowed_hosts, create_app, host_allowed, host_name  # noqa: E402
 from mera.design import resolve_design  # noqa: E402
 

@@ -136,8 +136,8 @@ def test_cli_refusals(capsys, argv, words):
 
 
 def test_app_shows_the_rigid_deformed_and_compensated_tip():
-    from mera.app import compute
-    from mera.app.figures import mechanism_figure
+    from mera.app.designer import compute
+    from mera.app.designer.figures import mechanism_figure
 
     q1, q2 = math.radians(10), math.radians(168)
     load = (0.0, -4.9)

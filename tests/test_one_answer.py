@@ -72,7 +72,7 @@ def test_numbers_converge_with_points(proto, load, ga):
 
 
 def test_app_verdict_is_the_cli_verdict(proto):
-    from mera.app.compute import extension, path_points
+    from mera.app.designer.compute import extension, path_points
     from mera.analysis.verdict import DEFAULT_POINTS
 
     assert path_points(proto) == DEFAULT_POINTS
@@ -120,8 +120,8 @@ def test_report_explains_the_lock(proto, tmp_path):
 
 
 def test_the_app_names_the_same_critical_clearance(proto):
-    from mera.app.compute import extension
-    from mera.app.figures import verdict_words
+    from mera.app.designer.compute import extension
+    from mera.app.designer.figures import verdict_words
 
     load = (0.0, -9.8)
     _, _, text, _ = verdict_words(proto, extension(proto, load), load)

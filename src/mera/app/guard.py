@@ -4,14 +4,14 @@ A Dash page keeps its state in the browser (``dcc.Store``) and posts it back wit
 callback; anyone can post anything to ``/_dash-update-component``. So no callback trusts a
 value it did not just parse itself: every design, load, posture, IK solution and planned
 motion that arrives is checked here, with the same limits as the form
-(:mod:`mera.app.form`) and the CLI, before any work is done on it. Each check raises
+(:mod:`mera.app.designer.form`) and the CLI, before any work is done on it. Each check raises
 :class:`~mera.errors.MeraError` with a message for the page.
 
 The rules (docs/limits.md, "mera app"):
 
 * a design is a table of design keys (never a string: no client value names a server path
   or a preset), validated by :func:`mera.design.design_from_dict` with its ranges, and at
-  most :data:`~mera.app.form.MAX_SEGMENTS` segments;
+  most :data:`~mera.app.designer.form.MAX_SEGMENTS` segments;
 * a load is two finite numbers, at most the form's payload (:data:`MAX_PAYLOAD` kg) of
   weight;
 * joints are five finite angles; a list of them is bounded in length;
@@ -29,7 +29,7 @@ import numpy as np
 from ..design import GRAVITY, ScissorDesign, design_from_dict
 from ..errors import MeraError
 
-#: The form's payload bound, kg (:func:`mera.app.form.parse_load`).
+#: The form's payload bound, kg (:func:`mera.app.designer.form.parse_load`).
 MAX_PAYLOAD = 100.0
 #: Largest tip load the page evaluates, N (the payload bound's weight).
 MAX_LOAD = MAX_PAYLOAD * GRAVITY
@@ -43,7 +43,7 @@ def _real(value: Any) -> bool:
 
 def design_of(data: Any, source: str = "design") -> ScissorDesign:
     """A design from a page value: a table of design keys, within the app's size bound."""
-    from .form import MAX_SEGMENTS
+    from .designer.form import MAX_SEGMENTS
 
     if not isinstance(data, dict):
         raise MeraError(f"{source}: expected a table of design keys (a path or a preset name "

@@ -36,9 +36,12 @@ def create_app(design: str | ScissorDesign = "iros2019", scene: str | None = Non
 
     require("plotly", "app", "mera app")
     Dash = require("dash", "app", "mera app").Dash
-    from . import arm_tab, callbacks
-    from .form import MAX_SEGMENTS
-    from .layout import INDEX, page
+    from .arm import callbacks as arm_callbacks
+    from .arm import context as arm_context
+    from .arm import layout as arm_layout
+    from .designer import callbacks
+    from .designer.form import MAX_SEGMENTS
+    from .page import INDEX, page
 
     d = resolve_design(design)
     if d.n > MAX_SEGMENTS:
@@ -50,12 +53,12 @@ def create_app(design: str | ScissorDesign = "iros2019", scene: str | None = Non
     app.server.config["MAX_CONTENT_LENGTH"] = MAX_REQUEST
     app.server.config["MERA_ALLOWED_HOSTS"] = allowed_hosts("127.0.0.1")
     _check_requests(app.server)
-    context = arm_tab.load_context(scene, strict=scene is not None)
-    app.layout = page(d, arm_tab.layout(context))
+    context = arm_context.load_context(scene, strict=scene is not None)
+    app.layout = page(d, arm_layout.layout(context))
     callbacks.register(app)
-    arm_tab.register(app, context)
+    arm_callbacks.register(app, context)
     # Warm the cache (and the imports) for the first page while the browser loads it.
-    from . import compute
+    from .designer import compute
 
     threading.Thread(target=_warm, args=(compute, d), daemon=True).start()
     return app
@@ -64,7 +67,7 @@ def create_app(design: str | ScissorDesign = "iros2019", scene: str | None = Non
 def _warm(compute, design) -> None:
     """Solve the first page's extension and build its figures once (plotly's first figure
     costs a few tenths of a second)."""
-    from . import figures
+    from .designer import figures
 
     try:
         ext = compute.extension(design, (0.0, 0.0))

@@ -10,10 +10,10 @@ import math
 import numpy as np
 import plotly.graph_objects as go
 
-from ..deformation.result import DeformationResult
-from ..design import ScissorDesign
-from ..kinematics import JointPositions, link_polylines
-from ..present.plotting import describe_load
+from ...deformation.result import DeformationResult
+from ...design import ScissorDesign
+from ...kinematics import JointPositions, link_polylines
+from ...present.plotting import describe_load
 
 GREY, BLUE, ORANGE, RED = "#9e9e9e", "#1f77b4", "#ff7f0e", "#d62728"
 _LAYOUT = dict(template="plotly_white", margin=dict(l=60, r=20, t=70, b=100),

@@ -5,7 +5,7 @@ Nothing here is physics: every number comes from mera's own functions
 :func:`~mera.analysis.extension.torque_curve`, :func:`~mera.deformation.deform_paper`,
 :func:`~mera.deformation.nonlinear.deform_nonlinear`). What is added is the bound:
 
-* a design has at most :data:`~mera.app.form.MAX_SEGMENTS` segments (checked in the form);
+* a design has at most :data:`~mera.app.designer.form.MAX_SEGMENTS` segments (checked in the form);
 * the extension path has :func:`path_points` postures (11 for the prototype), fewer for
   larger designs, so that one verdict costs about the same whatever the design;
 * at most :data:`WORKERS` evaluations run at once; a request that cannot start one within
@@ -23,14 +23,14 @@ from typing import Any, Callable
 
 import numpy as np
 
-from ..design import ScissorDesign
-from ..errors import MeraError
+from ...design import ScissorDesign
+from ...errors import MeraError
 
 #: Evaluations running at once (the others wait, up to WAIT seconds).
 WORKERS = 2
 WAIT = 15.0
 #: Postures along the extension for the prototype's 8 segments (the CLI's default is 25).
-from ..analysis.verdict import DEFAULT_POINTS as POINTS  # the CLI's resolution: one answer
+from ...analysis.verdict import DEFAULT_POINTS as POINTS  # the CLI's resolution: one answer
 
 _slots = threading.BoundedSemaphore(WORKERS)
 
@@ -102,8 +102,8 @@ def _key(design: ScissorDesign, *rest) -> tuple:
 def extension(design: ScissorDesign, load) -> dict[str, Any]:
     """The verdict along the vertical extension (nonlinear model, the design's clearance),
     the deformed and rigid torques along it, and a fine rigid torque curve."""
-    from ..analysis.extension import torque_curve
-    from ..analysis.verdict import judge, simulate_extension
+    from ...analysis.extension import torque_curve
+    from ...analysis.verdict import judge, simulate_extension
 
     load = np.asarray(load, dtype=float)
 
@@ -116,7 +116,7 @@ def extension(design: ScissorDesign, load) -> dict[str, Any]:
         if verdict.locked_at_contracted:
             # how far from the edge: the critical clearance, as `mera critical` locates it
             # (one continuation, about 0.05 s for the prototype)
-            from ..analysis.critical import critical_clearance
+            from ...analysis.critical import critical_clearance
 
             lock = critical_clearance(design, *design.contracted_posture, load)[0]
         return {"run": run, "verdict": verdict, "curve": curve, "points": points,
@@ -131,14 +131,14 @@ def posture(design: ScissorDesign, q1: float, q2: float, load, model: str):
     A posture of the extension path (the contracted one, shown first) is taken from the
     extension run (the same model, load and clearance), which is solved once for both views.
     """
-    from ..deformation import deform_paper
-    from ..deformation.nonlinear import deform_nonlinear
+    from ...deformation import deform_paper
+    from ...deformation.nonlinear import deform_nonlinear
 
     load = np.asarray(load, dtype=float)
     if model not in ("nonlinear", "paper"):
         raise MeraError(f"model: {model!r} is not nonlinear or paper")
     if model == "nonlinear":
-        from ..analysis.extension import extension_path
+        from ...analysis.extension import extension_path
 
         p1, p2 = extension_path(design, path_points(design), cluster=True)
         on_path = np.flatnonzero((np.abs(p1 - q1) < 1e-9) & (np.abs(p2 - q2) < 1e-9))
@@ -152,8 +152,8 @@ def posture(design: ScissorDesign, q1: float, q2: float, load, model: str):
 def compensation(design: ScissorDesign, q1: float, q2: float, load):
     """The compensated IK (:func:`mera.calibration.compensation.compensated_ik`) of this posture's rigid
     tip: the commands whose deformed tip (nonlinear model) lands where eqs. 1-2 put it."""
-    from ..calibration.compensation import compensated_ik
-    from ..kinematics import forward_kinematics
+    from ...calibration.compensation import compensated_ik
+    from ...kinematics import forward_kinematics
 
     load = np.asarray(load, dtype=float)
     target = forward_kinematics(design.total_length, q1, q2)

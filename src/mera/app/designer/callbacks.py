@@ -17,10 +17,10 @@ from typing import Any
 from dash import Input, Output, State, html, no_update
 from dash.exceptions import PreventUpdate
 
-from ..errors import MeraError
-from ..analysis.search import TUBES, tube_section
+from ...errors import MeraError
+from ...analysis.search import TUBES, tube_section
 from . import compute
-from .guard import design_of, load_of
+from ..guard import design_of, load_of
 from .figures import (empty_figure, margins_figure, mechanism_figure, torque_figure,
                       verdict_words)
 from .form import (CUSTOM_AI, ERROR_IDS, FIELD_BY_ID, FIELDS, TUBE_DIMS, design_from_form,
@@ -38,7 +38,7 @@ def _internal(err: BaseException) -> str:
 
 
 def register(app) -> None:
-    """Attach the designer callbacks to a Dash app built with :func:`mera.app.layout.page`."""
+    """Attach the designer callbacks to a Dash app built with :func:`mera.app.page.page`."""
 
     # ---- upload: a design file fills the form ----------------------------------------------
     @app.callback(
@@ -176,7 +176,7 @@ def register(app) -> None:
         prevent_initial_call=True,
     )
     def carry_posture(mode, q1, q2, tilt, length, design_data):
-        from ..kinematics import tilt_and_length
+        from ...kinematics import tilt_and_length
 
         try:
             design = design_of(design_data)
@@ -282,7 +282,7 @@ def register(app) -> None:
 def _readout(design, result, q1: float, q2: float) -> Any:
     import numpy as np
 
-    from ..kinematics import describe_limit_violations, tilt_and_length
+    from ...kinematics import describe_limit_violations, tilt_and_length
 
     phi, rho = tilt_and_length(design.total_length, q1, q2)
     tau = np.asarray(result.motor_torque)
@@ -309,7 +309,7 @@ def _readout(design, result, q1: float, q2: float) -> Any:
 
 def _preview_note(points: int) -> str:
     """Whether the page's verdict is the CLI's (same resolution) or a coarser preview."""
-    from ..analysis.verdict import DEFAULT_POINTS
+    from ...analysis.verdict import DEFAULT_POINTS
 
     if points >= DEFAULT_POINTS:
         return " (as `mera singularity`)"

@@ -18,9 +18,9 @@ from typing import Any
 
 import numpy as np
 
-from ..design import GRAVITY, ScissorDesign, design_from_dict
-from ..errors import MeraError
-from ..analysis.search import TUBES, tube_section
+from ...design import GRAVITY, ScissorDesign, design_from_dict
+from ...errors import MeraError
+from ...analysis.search import TUBES, tube_section
 
 #: Largest number of segments the page evaluates (bounded work per request).
 MAX_SEGMENTS = 16
@@ -237,7 +237,7 @@ def parse_load(payload_kg: Any, direction_deg: Any) -> np.ndarray:
 def parse_posture(design: ScissorDesign, mode: str, q1: Any, q2: Any, tilt: Any,
                   length: Any) -> tuple[float, float]:
     """(q1, q2), rad, from the posture controls (deg, or tilt deg and length m)."""
-    from ..kinematics import angles_from_tilt_length, check_postures
+    from ...kinematics import angles_from_tilt_length, check_postures
 
     try:
         if mode == "tilt":
