@@ -27,7 +27,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from mera.design import resolve_design
-from mera.extension import extension_path
+from mera.analysis.extension import extension_path
+
+# the FEM oracle (tests/_opensees_oracle.py) is a test helper, not part of the package
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 
 
 @dataclass(frozen=True)
@@ -156,7 +159,7 @@ def bench_statics(plan: Plan, design, fem: bool) -> list[dict]:
         met=_met(plan, t <= 0.5, t_loop * scale / t >= 100),
         notes="1 kg tip load; random postures, base angle 20-170 deg" + _at(plan))]
     if fem:
-        from mera.oracle.opensees import build_and_solve
+        from _opensees_oracle import build_and_solve
 
         def fem_linear():
             for i in range(plan.fem_linear_n):
@@ -169,7 +172,7 @@ def bench_statics(plan: Plan, design, fem: bool) -> list[dict]:
             f"OpenSeesPy linear solution, one posture per call ({plan.fem_linear_n} postures "
             f"timed, scaled x{scale:g})", t_fem * scale,
             target=">= 1000x the FEM engine per posture", met=bool(t_fem * scale / t >= 1000),
-            notes="mera.oracle.opensees.build_and_solve, 4 elements per link portion"))
+            notes="tests/_opensees_oracle.build_and_solve, 4 elements per link portion"))
     return out
 
 
@@ -214,7 +217,7 @@ def bench_nonlinear(plan: Plan, design, fem: bool) -> list[dict]:
         """OpenSees corotational, posture by posture; with clearance the seated-pin model
         (a fixed point of 3-4 frame solves per posture). Postures it cannot solve (past a
         fold) count with the time they took."""
-        from mera.oracle.opensees import build_and_solve, solve_with_clearance
+        from _opensees_oracle import build_and_solve, solve_with_clearance
 
         failed = 0
         for i in picks:
@@ -265,7 +268,7 @@ def bench_nonlinear(plan: Plan, design, fem: bool) -> list[dict]:
 
 def bench_montecarlo(plan: Plan, design) -> list[dict]:
     from mera.deformation import deform_paper
-    from mera.montecarlo import clearance_draws, clearance_monte_carlo
+    from mera.analysis.montecarlo import clearance_draws, clearance_monte_carlo
 
     q1, q2 = design.contracted_posture
     gaps = clearance_draws(design, 0, plan.loop_n)
@@ -316,10 +319,10 @@ def bench_critical(plan: Plan, design) -> list[dict]:
     import shutil
     import tempfile
 
-    from mera.critical import critical_clearance
+    from mera.analysis.critical import critical_clearance
     from mera.deformation.nonlinear import FrameSolver
-    from mera.report import build_report
-    from mera.sweeps import lock_boundary
+    from mera.present.report import build_report
+    from mera.analysis.sweeps import lock_boundary
 
     q1, q2 = np.radians(5.0), np.radians(175.0)
     W = (0.0, -9.8)
@@ -366,7 +369,7 @@ def bench_critical(plan: Plan, design) -> list[dict]:
 def bench_memory(plan: Plan, design) -> list[dict]:
     """Peak traced memory of batch.evaluate for two batch sizes: outputs and inputs grow with
     N, the working memory (peak minus both) must not."""
-    from mera.batch import evaluate
+    from mera.compute.batch import evaluate
 
     out = []
     for n in plan.memory_n:
@@ -434,7 +437,7 @@ def bench_calibration(plan: Plan, design) -> list[dict]:
 
 def bench_compensation(plan: Plan, design) -> list[dict]:
     """Compensated IK of random targets under random loads, in one batch."""
-    from mera.compensation import compensated_ik
+    from mera.calibration.compensation import compensated_ik
     from mera.kinematics import forward_kinematics
 
     n = 200 if plan is FULL else 40
@@ -459,7 +462,7 @@ def bench_compensation(plan: Plan, design) -> list[dict]:
     ok = r.status == "ok"
     per = t / n
     return [record(
-        f"compensated IK (mera.compensation.compensated_ik), {n} random targets and loads, "
+        f"compensated IK (mera.calibration.compensation.compensated_ik), {n} random targets and loads, "
         "one batch", n, t, f"the same, target by target ({timed} timed, x{n / timed:g})",
         t_loop * n / timed, target="<= 50 ms per target", met=bool(per <= 0.05),
         notes=f"{per * 1e3:.2f} ms per target; {ok.sum()} of {n} solved, largest residual "

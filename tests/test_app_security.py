@@ -16,7 +16,7 @@ import pytest
 pytest.importorskip("dash")
 
 from mera.app import guard  # noqa: E402
-from mera.app.form import MAX_SEGMENTS  # noqa: E402
+from mera.app.designer.form import MAX_SEGMENTS  # noqa: E402
 from mera.app.server import allowed_hosts, create_app, host_allowed, host_name  # noqa: E402
 from mera.design import resolve_design  # noqa: E402
 
@@ -58,10 +58,10 @@ def _post(client, output_id, values, raw: str | None = None):
 @pytest.fixture
 def no_file_reads(monkeypatch):
     """Fail the test if anything reads a design, arm or scene file (every TOML read of mera
-    goes through mera.design.read_toml)."""
+    goes through mera.design.schema.read_toml)."""
     import mera.arm.design
     import mera.arm.scene
-    import mera.design
+    import mera.design.schema
 
     calls = []
 
@@ -69,7 +69,7 @@ def no_file_reads(monkeypatch):
         calls.append(str(path))
         raise AssertionError(f"the server read {path}")
 
-    for module in (mera.design, mera.arm.design, mera.arm.scene):
+    for module in (mera.design.schema, mera.arm.design, mera.arm.scene):
         monkeypatch.setattr(module, "read_toml", refuse)
     return calls
 
@@ -77,7 +77,7 @@ def no_file_reads(monkeypatch):
 # ---- 1. no client value names a server path --------------------------------------------------
 @pytest.mark.parametrize("path", ["/etc/shadow", "/etc/passwd", "/dev/zero",
                                   "/nonexistent/never.toml", "iros2019", "mera",
-                                  "examples/pipe_inspection.toml"])
+                                  "src/mera/examples/pipe_inspection.toml"])
 def test_arm_layer1_store_never_names_a_file(client, no_file_reads, path):
     start = time.perf_counter()
     out = _post(client, "arm-solutions", TARGET | {"arm-layer1.data": path})

@@ -14,7 +14,7 @@ import pytest
 
 from conftest import assert_user_error, run_cli
 from mera.calibration import apply_parameters
-from mera.compensation import compensated_ik, require_ok
+from mera.calibration.compensation import compensated_ik, require_ok
 from mera.deformation.nonlinear import FrameSolver, deform_nonlinear
 from mera.design import resolve_design
 from mera.errors import ReachError
@@ -136,8 +136,8 @@ def test_cli_refusals(capsys, argv, words):
 
 
 def test_app_shows_the_rigid_deformed_and_compensated_tip():
-    from mera.app import compute
-    from mera.app.figures import mechanism_figure
+    from mera.app.designer import compute
+    from mera.app.designer.figures import mechanism_figure
 
     q1, q2 = math.radians(10), math.radians(168)
     load = (0.0, -4.9)
@@ -282,7 +282,7 @@ def test_arm_compensated_ik_checked_by_separate_layer_models():
 
 
 def test_cli_arm_ik_and_plan_compensate(capsys):
-    code, out, err = run_cli(capsys, "arm", "ik", "--scene", "examples/pipe_inspection.toml",
+    code, out, err = run_cli(capsys, "arm", "ik", "--scene", "src/mera/examples/pipe_inspection.toml",
                              "--compensate", "--count", "2", "--json")
     assert code == 0, err
     data = json.loads(out)
@@ -290,7 +290,7 @@ def test_cli_arm_ik_and_plan_compensate(capsys):
     for s in data["solutions"]:
         assert s["residual_m"] < PROMISE and s["rigid_tool_error_m"] > 5e-3
         assert s["joints"] != s["rigid_joints"]
-    code, out, err = run_cli(capsys, "arm", "plan", "--scene", "examples/pipe_inspection.toml",
+    code, out, err = run_cli(capsys, "arm", "plan", "--scene", "src/mera/examples/pipe_inspection.toml",
                              "--compensate", "--json")
     assert code == 0, err
     plan = json.loads(out)

@@ -14,7 +14,7 @@ import math
 import numpy as np
 
 from ..kinematics import link_polylines
-from ..output import write_text_atomic
+from ..present.output import write_text_atomic
 from .design import ArmDesign
 from .kinematics import arm_fk
 from .scene import EMPTY_SCENE, Scene, _yaw_rotation, table_body, tool_body, vehicle_body
@@ -151,7 +151,10 @@ def arm_view3d(arm: ArmDesign, joints, scene: Scene | None = None, target=None, 
     title = (f"arm {arm.name} in scene {scene.name}, {load}<br><sup>3D view: yaw {qd[0]:.1f}°, "
              f"layer 1 q = ({qd[1]:.1f}°, {qd[2]:.1f}°), layer 2 q = ({qd[3]:.1f}°, {qd[4]:.1f}°)"
              f"{'; ' + note if note else ''}</sup>")
-    axis = lambda label, r: {"title": {"text": label}, "range": r}  # noqa: E731
+
+    def axis(label, r):
+        return {"title": {"text": label}, "range": r}
+
     layout = {"template": "plotly_white", "title": {"text": title, "font": {"size": 13}},
               "margin": {"l": 0, "r": 0, "t": 60, "b": 0}, "uirevision": "arm3d",
               "legend": {"font": {"size": 11}},
@@ -165,7 +168,9 @@ def arm_view3d(arm: ArmDesign, joints, scene: Scene | None = None, target=None, 
 
 def write_view3d_html(fig: dict, path) -> None:
     """The figure as a self-contained interactive HTML page (plotly.js inline), atomically."""
-    import plotly.io as pio
+    from ..extras import require
+
+    pio = require("plotly.io", "app", "an interactive .html view")
 
     write_text_atomic(path, pio.to_html(fig, include_plotlyjs=True, full_html=True,
                                         validate=True))

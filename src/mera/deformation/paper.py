@@ -29,7 +29,7 @@ Decisions where the extracted text is ambiguous (also in docs/model.md):
   and their upper ends follow with the overhang deflection of eq. (17). When the two circles
   do not meet, the segment has been driven past 180 deg and the frame does not close
   (``closed = False``).
-* Clearance per joint (an addition for tolerance studies, :mod:`mera.montecarlo`): instead of
+* Clearance per joint (an addition for tolerance studies, :mod:`mera.analysis.montecarlo`): instead of
   one Ga for every pin, ``clearance`` may map each pin family to its own gaps, broadcast against
   the batch: ``"O"`` B + (2,) (base links 1 and 2 on the shaft), ``"D"`` and ``"E"`` B + (n,)
   (D_0..D_{n-1}, E_0..E_{n-1}), ``"C"`` B + (n,) (C_1..C_n). Each pin then takes up its own gap
@@ -44,7 +44,7 @@ results (checked against the straightforward implementation, whatever the chunks
 
 from __future__ import annotations
 
-import os
+
 from collections.abc import Mapping
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
@@ -54,6 +54,7 @@ import numpy as np
 from ..design import ScissorDesign
 from ..errors import MeraError
 from ..kinematics import JointPositions, unit
+from ..compute.threads import worker_threads
 from ..statics import cross2, perp, solve_statics
 from .result import DeformationResult
 
@@ -63,6 +64,13 @@ _CHUNK = 8192
 
 #: The pin families of a per-joint clearance, in the order :func:`joint_gaps` returns them.
 CLEARANCE_KEYS = ("O", "D", "E", "C")
+
+#: N: a pin whose statics force is below this carries none, and takes no clearance shift
+#: (its direction would be round-off).
+UNLOADED_FORCE = 1e-12
+#: m: floor under the distance between the two circle centres of :func:`close_crossing`
+#: before dividing by it (a zero distance gives a zero direction, not NaN).
+TINY_LENGTH = 1e-300
 
 
 def normal_load(force: np.ndarray, link_direction: np.ndarray) -> np.ndarray:
@@ -205,7 +213,8 @@ def deflection_vector(deflection, link_direction: np.ndarray) -> np.ndarray:
 def clearance_shift(force: np.ndarray, clearance) -> np.ndarray:
     """Clearance displacement along a force direction, paper eqs. (20)-(21) [1]_.
 
-    ``theta = atan2(Fy, Fx)``, ``G = Ga (cos theta, sin theta)``; zero where |F| < 1e-12 N.
+    ``theta = atan2(Fy, Fx)``, ``G = Ga (cos theta, sin theta)``; zero where |F| is below
+    ``UNLOADED_FORCE`` (1e-12 N).
 
     Parameters
     ----------
@@ -235,7 +244,7 @@ def clearance_shift(force: np.ndarray, clearance) -> np.ndarray:
     """
     force = np.asarray(force)
     fx, fy = force[..., 0], force[..., 1]
-    loaded = np.sqrt(fx * fx + fy * fy) > 1e-12
+    loaded = np.sqrt(fx * fx + fy * fy) > UNLOADED_FORCE
     theta = np.arctan2(fy, fx)
     gap = clearance if np.ndim(clearance) == 0 else np.asarray(clearance, dtype=float)[..., None]
     return np.where(loaded[..., None], gap * unit(theta), 0.0)
@@ -307,7 +316,7 @@ def _close_crossing_xy(lax, lay, lbx, lby, half_length, scx, scy, fx, fy):
     chx, chy = cbx - lax, cby - lay
     half = 0.5 * np.sqrt(chx * chx + chy * chy)
     closes = half < half_length
-    span = np.maximum(2 * half, 1e-300)
+    span = np.maximum(2 * half, TINY_LENGTH)
     ax, ay = chx / span, chy / span
     flip = (ax * fy - ay * fx) < 0  # the side (-ay, ax) points away from the tip
     sx = np.where(flip, ay, -ay)
@@ -391,6 +400,22 @@ def joint_gaps(clearance, batch: tuple[int, ...], n: int):
     """
     if not isinstance(clearance, Mapping):
         return clearance, clearance, clearance, clearance
+    out = []
+    for key, gap in checked_joint_clearance(clearance).items():
+        size = 2 if key == "O" else n
+        try:
+            out.append(np.broadcast_to(gap, batch + (size,)))
+        except ValueError:
+            raise MeraError(f"clearance {key}: shape {gap.shape} does not broadcast to the batch "
+                            f"{batch} + ({size},)") from None
+    return tuple(out)
+
+
+def checked_joint_clearance(clearance: Mapping) -> dict[str, np.ndarray]:
+    """A per-joint clearance's gaps as float arrays, in the order of ``CLEARANCE_KEYS``, m.
+
+    Raises :class:`~mera.errors.MeraError` for a missing or unknown key, or a negative or
+    non-finite gap: the one check of :func:`joint_gaps` and of the chunked batches."""
     given = set(clearance)
     if given != set(CLEARANCE_KEYS):
         missing = sorted(set(CLEARANCE_KEYS) - given)
@@ -398,18 +423,13 @@ def joint_gaps(clearance, batch: tuple[int, ...], n: int):
         raise MeraError("per-joint clearance needs the keys O, D, E, C"
                         + (f"; missing {', '.join(missing)}" if missing else "")
                         + (f"; unknown {', '.join(unknown)}" if unknown else ""))
-    out = []
+    out = {}
     for key in CLEARANCE_KEYS:
-        size = 2 if key == "O" else n
         gap = np.asarray(clearance[key], dtype=float)
         if not np.all(np.isfinite(gap)) or np.any(gap < 0):
             raise MeraError(f"clearance {key}: every gap must be a finite value >= 0 m")
-        try:
-            out.append(np.broadcast_to(gap, batch + (size,)))
-        except ValueError:
-            raise MeraError(f"clearance {key}: shape {gap.shape} does not broadcast to the batch "
-                            f"{batch} + ({size},)") from None
-    return tuple(out)
+        out[key] = gap
+    return out
 
 
 def _clearance_batch(clearance) -> tuple[int, ...]:
@@ -711,42 +731,6 @@ def deform_paper(design: ScissorDesign, q1, q2, load=(0.0, 0.0), clearance=None,
     )
 
 
-def worker_threads(threads: int | None) -> int:
-    """Threads for chunked evaluation.
-
-    Parameters
-    ----------
-    threads : int or None
-        The number wanted (at least 1), or None for one per core available to this process,
-        at most 4.
-
-    Returns
-    -------
-    int
-        The number of threads.
-
-    Raises
-    ------
-    mera.errors.MeraError
-        For ``threads < 1``.
-
-    Examples
-    --------
-    >>> from mera.deformation.paper import worker_threads
-    >>> worker_threads(2), 1 <= worker_threads(None) <= 4
-    (2, True)
-    """
-    if threads is not None:
-        if int(threads) < 1:
-            raise MeraError("threads must be at least 1")
-        return int(threads)
-    try:
-        cores = len(os.sched_getaffinity(0))
-    except AttributeError:  # pragma: no cover - not on Linux
-        cores = os.cpu_count() or 1
-    return max(1, min(4, cores))
-
-
 def _deform_in_chunks(design, q1, q2, load, ga, batch, total, threads):
     """:func:`_deform_chunk` over a flattened batch, ``_CHUNK`` postures at a time.
 
@@ -754,7 +738,10 @@ def _deform_in_chunks(design, q1, q2, load, ga, batch, total, threads):
     writes its own rows of the outputs.
     """
     n = design.n
-    flat = lambda a, tail=(): np.broadcast_to(a, batch + tail).reshape((total,) + tail)  # noqa: E731
+
+    def flat(a, tail=()):  # broadcast to the batch (+ tail) and flattened to (total,) + tail
+        return np.broadcast_to(a, batch + tail).reshape((total,) + tail)
+
     q1f, q2f, loadf = flat(q1), flat(q2), flat(load, (2,))
     gaps = ga if not isinstance(ga, Mapping) else {k: flat(v, v.shape[-1:]) for k, v in ga.items()}
     shapes = {"iD": (n, 2), "iE": (n, 2), "iC": (n + 1, 2), "D": (n, 2), "E": (n, 2),
@@ -782,7 +769,10 @@ def _deform_in_chunks(design, q1, q2, load, ga, batch, total, threads):
         with ThreadPoolExecutor(max_workers=threads) as pool:
             for _ in pool.map(run, starts):  # re-raises the first error
                 pass
-    shape = lambda a: a.reshape(batch + a.shape[1:])  # noqa: E731
+
+    def shape(a):  # the flat batch back to the caller's batch shape
+        return a.reshape(batch + a.shape[1:])
+
     ideal = JointPositions(D=shape(out["iD"]), E=shape(out["iE"]), C=shape(out["iC"]))
     return (ideal, shape(out["torque"]), shape(out["D"]), shape(out["E"]), shape(out["C"]),
             shape(out["opening"]), shape(closed), shape(failed))
