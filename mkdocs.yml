@@ -62,7 +62,9 @@ nav:
   - Dynamics: dynamics.md
   - Limits: limits.md
   - Benchmarks: benchmarks.md
+  - Contributing: contributing.md
   - API reference:
+      - Overview: api/index.md
       - Design: api/design.md
       - Kinematics and statics: api/physics.md
       - Deformation: api/deformation.md
