@@ -9,8 +9,30 @@ from ..errors import MeraError
 
 
 def worker_threads(threads: int | None) -> int:
-    """Threads for chunked evaluation: ``threads`` if given (at least 1), else one per core
-    available to this process, at most 4."""
+    """Threads for chunked evaluation.
+
+    Parameters
+    ----------
+    threads : int or None
+        The number wanted (at least 1), or None for one per core available to this process,
+        at most 4.
+
+    Returns
+    -------
+    int
+        The number of threads.
+
+    Raises
+    ------
+    mera.errors.MeraError
+        For ``threads < 1``.
+
+    Examples
+    --------
+    >>> from mera.compute.threads import worker_threads
+    >>> worker_threads(2), 1 <= worker_threads(None) <= 4
+    (2, True)
+    """
     if threads is not None:
         if int(threads) < 1:
             raise MeraError("threads must be at least 1")
