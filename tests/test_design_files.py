@@ -6,10 +6,11 @@ import copy
 import json
 import math
 
+import pydantic
 import pytest
 import tomli_w
 
-from mera.design import ScissorDesign, design_from_dict, load_design, resolve_design
+from mera.design import design_from_dict, load_design, resolve_design
 from mera.errors import DesignError
 from mera.presets import IROS2019
 from conftest import run_cli
@@ -250,11 +251,14 @@ def test_empty_file_names_a_missing_key(tmp_path):
 
 def test_design_objects_are_immutable():
     d = resolve_design("iros2019")
-    with pytest.raises(Exception):
+    with pytest.raises(pydantic.ValidationError, match=r"(?s)name.*Instance is frozen"):
         d.name = "other"  # type: ignore[misc]
-    with pytest.raises(ValueError):
+    with pytest.raises(ValueError, match="read-only"):  # numpy's refusal of a frozen array
         d.half_lengths[0] = 1.0
-    assert isinstance(resolve_design(d), ScissorDesign)
+    # both refusals left the preset as its dict says, and a design resolves to itself
+    assert d.name == "iros2019"
+    assert d.half_lengths.tolist() == [IROS2019["scissor"]["half_link_length"]] * 8
+    assert resolve_design(d) is d
 
 
 def _write(path, text: str):
