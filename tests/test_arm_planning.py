@@ -96,11 +96,48 @@ def test_trajectory_respects_motor_limits(pipe):
         i = int(np.argmin(np.abs(tr.time - t)))
         np.testing.assert_allclose(tr.joints[i], w, atol=1e-12)
         assert np.abs(tr.rates[i]).max() < 1e-9
-    # at least one motor saturates in every segment (time-optimal for a synchronised stop-go)
-    for k in range(2):
-        sel = (tr.time > tr.waypoint_times[k]) & (tr.time < tr.waypoint_times[k + 1])
-        ratio = np.maximum(np.abs(tr.rates[sel]) / speeds, 0).max()
-        assert ratio > 0.5
+    # time-optimal for a synchronised stop-go: the pipe's moves are short (triangles); a long
+    # swing of the table alone also cruises at the table's speed limit (a trapezoid)
+    _assert_time_optimal(tr, waypoints)
+    swing = np.array([start, start + [3.0, 0, 0, 0, 0]])
+    _assert_time_optimal(time_parametrize(arm, swing, sample_dt=0.005), swing, cruises=True)
+
+
+def _assert_time_optimal(tr, waypoints, cruises=False):
+    """Each segment lasts the least time of the phase-plane limit curve, and the motor that
+    limits reaches its acceleration limit (and its speed limit when the profile cruises)."""
+    speeds, accels = tr.speed_limit, tr.accel_limit
+    dt = np.diff(tr.time)
+    v = np.diff(tr.joints, axis=0) / dt[:, None]
+    a = np.diff(tr.rates, axis=0) / dt[:, None]
+    for k in range(len(waypoints) - 1):
+        d = np.abs(waypoints[k + 1] - waypoints[k])
+        T = tr.waypoint_times[k + 1] - tr.waypoint_times[k]
+        assert T == pytest.approx(_least_stop_go_time(d, speeds, accels), rel=1e-6)
+        sel = (tr.time > tr.waypoint_times[k]) & (tr.time <= tr.waypoint_times[k + 1])
+        inside = sel[1:] & sel[:-1]  # finite differences between two samples of the segment
+        assert (np.abs(a[inside]) / accels).max() == pytest.approx(1.0, rel=1e-6)
+        assert (np.abs(v[inside]) / speeds).max() <= 1 + 1e-9
+        if cruises:
+            assert (np.abs(v[inside]) / speeds).max() == pytest.approx(1.0, rel=1e-6)
+
+
+def _least_stop_go_time(d, speeds, accels) -> float:
+    """Least time to run s = 0..1 at rest at both ends along q = p + s (q - p), |q - p| = d,
+    with every joint within |ds/dt d| <= speed and |d2s/dt2 d| <= accel: the integral of
+    ds / (ds/dt) under the phase-plane limit curve min(V, sqrt(2 A s), sqrt(2 A (1 - s)))
+    (Bobrow's construction), by quadrature, not the trapezoid's closed form."""
+    from scipy.integrate import quad
+
+    moving = d > 0
+    V, A = (speeds[moving] / d[moving]).min(), (accels[moving] / d[moving]).min()
+
+    def slowness(s):  # dt/ds on the limit curve
+        return 1.0 / min(V, np.sqrt(2 * A * s), np.sqrt(2 * A * (1 - s)))
+
+    half, _ = quad(slowness, 0.0, 0.5, points=[min(V * V / (2 * A), 0.5)],
+                   epsabs=0.0, epsrel=1e-10, limit=200)
+    return 2 * half  # the limit curve is symmetric about s = 1/2
 
 
 # ---- the lock check ---------------------------------------------------------------------------
