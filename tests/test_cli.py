@@ -146,8 +146,55 @@ def test_analyze_writes_figures_and_summary(capsys, tmp_path):
     assert (out / "torque_curve.png").read_bytes()[:8] == PNG_MAGIC
     assert b"<svg" in (out / "mechanism.svg").read_bytes()[:2000]
     summary = json.loads((out / "summary.json").read_text(encoding="utf-8"))
-    assert isinstance(summary, dict) and summary
+    _assert_summary_of_the_prototype(summary)
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]  # scratch removed
+
+
+def _assert_summary_of_the_prototype(summary):
+    """analyze's summary of the prototype against routes of its own: the preset's numbers
+    (8 segments of 2 x 0.125 m aluminium 20 x 20 x 2 mm tube, 16 outer joints of 21 g), the
+    tip at L cos(Delta/2) for Delta = 170 and 20 deg, the torques by virtual work on the
+    gravity potential (test_statics) and the paper's 9.2 and 19.0 N m."""
+    import numpy as np
+
+    from mera.design import resolve_design
+    from test_statics import potential_energy
+
+    assert summary["design"] == "iros2019" and summary["segments"] == 8
+    assert summary["total_length"] == pytest.approx(2 * 8 * 0.125)
+    assert summary["motor_limit"] == 22.0 and summary["clearance"] == pytest.approx(10e-6)
+    link_metres = 2 * 0.125 + 2 * (7 * 0.25 + 0.125)  # 2 base half-links, 2 links a segment
+    tube = 0.020**2 - 0.016**2
+    assert summary["mass"] == pytest.approx(2690 * tube * link_metres + 16 * 0.021, rel=1e-12)
+    contracted, extended = 2 * math.cos(math.radians(85)), 2 * math.cos(math.radians(10))
+    assert summary["contracted"] == pytest.approx({"q1_deg": 5, "q2_deg": 175,
+                                                   "length": contracted})
+    assert summary["extended"] == pytest.approx({"q1_deg": 80, "q2_deg": 100,
+                                                 "length": extended})
+    assert summary["stroke"] == pytest.approx(extended - contracted)
+    assert summary["extension_ratio"] == pytest.approx(extended / contracted)
+
+    design = resolve_design("iros2019")
+    delta = np.radians(np.linspace(170, 20, 301))  # the extension, densely, at vertical tilt
+    q1, q2 = np.pi / 2 - delta / 2, np.pi / 2 + delta / 2
+    h = 1e-30
+    dpe_dq1 = np.imag(potential_energy(design, q1 + 1j * h, q2)) / h
+    dtip_y_dq1 = 0.5 * 2.0 * np.cos(q1)  # the tip is L/2 (u(q1) + u(q2))
+    assert [c["load"] for c in summary["cases"]] == [[0.0, 0.0], [0.0, -9.8]]
+    for case, paper in zip(summary["cases"], (9.2, 19.0)):
+        weight = -case["load"][1]
+        tau1 = dpe_dq1 + weight * dtip_y_dq1  # tau = dPE/dq1 - W . dtip/dq1
+        assert case["motor_torque_contracted"] == pytest.approx([tau1[0], -tau1[0]], rel=1e-9)
+        assert tau1[0] == pytest.approx(paper, rel=0.01)  # paper, section V
+        assert case["peak_torque_extension"] == pytest.approx(np.abs(tau1).max(), rel=1e-9)
+        assert case["torque_ratio"] == pytest.approx(np.abs(tau1).max() / 22.0, rel=1e-9)
+        model = case["paper_model"]
+        assert model["closed"] is True
+        # the loaded frame opens every crossing segment beyond its ideal 170 deg, short of 180
+        opening = model["opening_angle_deg"]
+        assert len(opening) == 7 and all(170 < a < 180 for a in opening)
+        assert model["min_margin_deg"] == pytest.approx(180 - max(opening))
+        assert model["tip_displacement"][1] < 0  # it sags under its weight
 
 
 def test_analyze_into_a_file_is_a_user_error(capsys, tmp_path):
