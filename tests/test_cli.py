@@ -156,9 +156,9 @@ def _assert_summary_of_the_prototype(summary):
     tip at L cos(Delta/2) for Delta = 170 and 20 deg, the torques by virtual work on the
     gravity potential (test_statics) and the paper's 9.2 and 19.0 N m."""
     import numpy as np
+    from test_statics import potential_energy
 
     from mera.design import resolve_design
-    from test_statics import potential_energy
 
     assert summary["design"] == "iros2019" and summary["segments"] == 8
     assert summary["total_length"] == pytest.approx(2 * 8 * 0.125)
