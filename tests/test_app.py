@@ -6,7 +6,6 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
-import time
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
@@ -19,6 +18,7 @@ from mera.app.form import (CUSTOM_AI, CUSTOM_TUBE, MAX_SEGMENTS, design_from_for
                            form_values, parse_load, parse_posture)
 from mera.app.server import create_app, is_loopback  # noqa: E402
 from mera.design import design_from_dict, resolve_design  # noqa: E402
+from mera.errors import MeraError, PostureError  # noqa: E402
 
 from test_app_support import callback_body, get, post_json, running_server  # noqa: E402
 
@@ -71,33 +71,53 @@ def test_form_errors_name_the_key_beside_its_control(proto, change, control, wor
 def test_load_and_posture_controls(proto):
     np.testing.assert_array_equal(parse_load("1", "-90"), [0.0, -9.80665])
     np.testing.assert_allclose(parse_load("2", "0"), [2 * 9.80665, 0.0])
-    for bad in (("x", "-90"), ("-1", "-90"), ("1", "nan")):
-        with pytest.raises(Exception, match="load"):
+    for bad, why in ((("x", "-90"), "must be numbers"), (("-1", "-90"), "between 0 and 100 kg"),
+                     (("1", "nan"), "finite")):
+        with pytest.raises(MeraError, match=f"^load: .*{why}"):
             parse_load(*bad)
     q1, q2 = parse_posture(proto, "angles", "5", "175", None, None)
     assert np.isclose(np.degrees(q2 - q1), 170)
     t1, t2 = parse_posture(proto, "tilt", None, None, "90", str(2 * np.cos(np.radians(85))))
     assert np.allclose([t1, t2], [q1, q2])
-    with pytest.raises(Exception, match="q1 must be smaller"):
+    with pytest.raises(PostureError, match="q1 must be smaller"):
         parse_posture(proto, "angles", "175", "5", None, None)
-    with pytest.raises(Exception, match="length"):
-        parse_posture(proto, "tilt", None, None, "90", "3")
+    with pytest.raises(MeraError, match="length must be between 0 and L = 2 m"):
+        parse_posture(proto, "tilt", None, None, "90", "3")  # a number, too long for L = 2 m
+    with pytest.raises(MeraError, match="must be numbers"):
+        parse_posture(proto, "tilt", None, None, "90", "long")
 
 
-def test_work_per_request_is_bounded(proto):
+def test_work_per_request_is_bounded(proto, monkeypatch):
+    """What one request solves, counted (its time belongs to benchmarks/run.py): the path once
+    with and once without the clearance, at the CLI's resolution, and the contracted posture's
+    view taken from that run rather than solved again."""
+    from mera.deformation import nonlinear
     from mera.singularity import DEFAULT_POINTS
 
     assert compute.path_points(proto) == DEFAULT_POINTS  # the CLI's resolution: one answer
     big = proto.with_changes(scissor={"segments": MAX_SEGMENTS})
     assert compute.path_points(big) * big.n <= compute.POINTS * 8
-    start = time.perf_counter()
+    solved, solve = [], nonlinear.deform_nonlinear
+
+    def counted(design, q1, q2, *args, **kwargs):
+        solved.append(np.broadcast(np.asarray(q1), np.asarray(q2)).size)
+        return solve(design, q1, q2, *args, **kwargs)
+
+    monkeypatch.setattr(nonlinear, "deform_nonlinear", counted)
+    monkeypatch.setattr(compute, "_extensions", compute._Cache(32))  # not an earlier test's
     ext = compute.extension(proto, (0.0, -9.80665))
     assert ext["verdict"].verdict == "no_equilibrium"  # the paper's lock, as `mera singularity`
-    assert time.perf_counter() - start < 5.0
-    # the contracted posture is taken from the same run (one solve for both views)
+    # a lock at the contracted posture leaves no branch whose extremum would be refined
+    assert solved == [DEFAULT_POINTS, DEFAULT_POINTS]
+
+    def solved_again(*args, **kwargs):
+        raise AssertionError("the contracted posture was solved a second time")
+
+    monkeypatch.setattr(nonlinear, "deform_nonlinear", solved_again)
     q1, q2 = proto.contracted_posture
     r = compute.posture(proto, q1, q2, (0.0, -9.80665), "nonlinear")
     assert not bool(r.closed)
+    np.testing.assert_array_equal(r.failed_segment, ext["run"].result.failed_segment[0])
 
 
 def test_loopback_detection():
@@ -185,19 +205,22 @@ def test_a_burst_of_requests_is_answered_and_the_server_keeps_answering(proto):
             status, out = post_json(server.url + "_dash-update-component", body)
             return status, out["response"]["verdict"]["data-verdict"]
 
-        start = time.perf_counter()
         with ThreadPoolExecutor(max_workers=10) as pool:
             results = list(pool.map(one, range(50)))  # bounded: 50 requests, 10 at a time
-        took = time.perf_counter() - start
         assert all(status == 200 for status, _ in results), results
-        verdicts = {v for _, v in results}
-        assert verdicts <= {"page", "extends", "over_torque", "singular", "no_equilibrium",
-                            "error"}
-        assert "extends" in verdicts
-        assert took < 45, took
-        t = time.perf_counter()
-        assert get(server.url, timeout=10)[0] == 200
-        assert time.perf_counter() - t < 5
+        # under the burst each answer is the one a lone evaluation gives for its load, or
+        # "error" from a server too busy to evaluate (compute.Busy), never another verdict
+        alone = {w: compute.extension(proto, (0.0, w))["verdict"].verdict for _, w in loads}
+        assert {"extends", "no_equilibrium"} <= set(alone.values())  # both kinds of answer
+        answers: dict[float, set[str]] = {w: set() for _, w in loads}
+        for i, (_, verdict) in enumerate(results):
+            if i % 10 == 9:
+                assert verdict == "page"
+            else:
+                answers[loads[i % 5][1]].add(verdict)
+        for w, got in answers.items():
+            assert alone[w] in got and got <= {alone[w], "error"}, (w, got)
+        assert get(server.url, timeout=10)[0] == 200  # still answering after the burst
         assert server.proc.poll() is None
 
 

@@ -242,13 +242,15 @@ def parse_posture(design: ScissorDesign, mode: str, q1: Any, q2: Any, tilt: Any,
     try:
         if mode == "tilt":
             t, rho = float(tilt), float(length)
-            if not 0 < rho < design.total_length:
-                raise MeraError(f"posture: length must be between 0 and L = "
-                                f"{design.total_length:g} m")
-            a, b = angles_from_tilt_length(design.total_length, math.radians(t), rho)
         else:
             a, b = math.radians(float(q1)), math.radians(float(q2))
     except (TypeError, ValueError):
         raise MeraError("posture: the angles (deg) and length (m) must be numbers") from None
+    if mode == "tilt":
+        # outside the try: a MeraError is a ValueError, which would be renamed "not a number"
+        if not 0 < rho < design.total_length:
+            raise MeraError(f"posture: length must be between 0 and L = "
+                            f"{design.total_length:g} m")
+        a, b = angles_from_tilt_length(design.total_length, math.radians(t), rho)
     check_postures(a, b)
     return float(a), float(b)
