@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import math
+import os
 
 import numpy as np
 import pytest
 
+from _beam_reference import cantilever_tip_compliance, overhang_tip_compliance
 from conftest import assert_paper_clearance_obeys_unit_load, make_design, rigid_linked, weightless
 from mera.deformation import deform_paper
 from mera.deformation.paper import (
@@ -42,9 +44,12 @@ def test_bending_field_obeys_maxwell_betti(q1d, q2d, lengths):
     W = np.array([-2.0, -9.8])
     real = solve_statics(design, q1, q2, W)
     moved = deform_paper(design, q1, q2, W, clearance=0.0)
-    l = np.append(design.half_lengths, 0.0)
-    ei = design.bending_stiffness
-    compliance = np.array([l[0] ** 3] + [l[k + 1] ** 2 * (l[k] + l[k + 1]) for k in range(design.n - 1)]) / (3 * ei)
+    l, ei = design.half_lengths, design.bending_stiffness
+    # the base links as cantilevers, link k's overhang l_(k+1) beyond its span l_k, each
+    # solved as a beam (not eqs. 17-18's closed forms)
+    compliance = np.array([cantilever_tip_compliance(l[0], ei)]
+                          + [overhang_tip_compliance(l[k], l[k + 1], ei)
+                             for k in range(design.n - 1)])
     n1, n2 = unit(q1 + np.pi / 2), unit(q2 + np.pi / 2)
     for e in (np.array([1.0, 0.0]), np.array([0.0, 1.0])):
         probe = solve_statics(weightless(design), q1, q2, e)
@@ -57,13 +62,62 @@ def test_bending_field_obeys_maxwell_betti(q1d, q2d, lengths):
         assert moved.tip_displacement @ e == pytest.approx(total, rel=1e-4, abs=1e-16)
 
 
+@pytest.mark.parametrize("span, overhang", [(0.2, 0.1), (0.125, 0.125), (0.1, 0.15),
+                                             (0.15, 0.02)])
+def test_bending_formulas_equal_a_beam_solution(span, overhang):
+    """Eq. (17) (overhanging beam, load at the free end) and eq. (18) (cantilever) against an
+    Euler-Bernoulli beam solved by finite elements (tests/_beam_reference.py)."""
+    for load, ei in ((10.0, 500.0), (-3.0, 2.0)):
+        assert overhang_deflection(load, span, overhang, ei) == pytest.approx(
+            load * overhang_tip_compliance(span, overhang, ei), rel=1e-10)
+        assert cantilever_deflection(load, overhang, ei) == pytest.approx(
+            load * cantilever_tip_compliance(overhang, ei), rel=1e-10)
+    # with no overhang the end is on the support and does not move (tip links)
+    assert overhang_deflection(10.0, span, 0.0, 500.0) == 0.0
+
+
+def test_beam_reference_against_textbook():
+    """The reference beam itself: the textbook cantilever P L^3 / (3 E I), and the overhang
+    whose span shrinks to nothing (the close supports clamp it: a cantilever of the overhang)."""
+    assert cantilever_tip_compliance(0.5, 2.0) == pytest.approx(0.5**3 / (3 * 2.0), rel=1e-12)
+    assert overhang_tip_compliance(1e-5, 0.3, 2.0) == pytest.approx(0.3**3 / (3 * 2.0),
+                                                                    rel=1e-3)
+
+
+@pytest.mark.fem
+def test_beam_reference_against_opensees():
+    """The reference's overhanging beam against OpenSees' elastic beam elements."""
+    try:
+        import openseespy.opensees as ops
+    except Exception as err:  # ImportError, or OSError when libblas3/liblapack3 are missing
+        if os.environ.get("MERA_REQUIRE_FEM") == "1":
+            pytest.fail(f"MERA_REQUIRE_FEM=1 but openseespy is not importable: {err}")
+        pytest.skip(f"openseespy is not importable ({type(err).__name__}: {err})")
+    span, overhang, ei = 0.125, 0.1, 68.6e9 * 2.5e-9
+    ops.wipe()
+    ops.model("basic", "-ndm", 2, "-ndf", 3)
+    xs = np.concatenate([np.linspace(0, span, 5), span + np.linspace(0, overhang, 5)[1:]])
+    for i, x in enumerate(xs):
+        ops.node(i + 1, float(x), 0.0)
+    ops.fix(1, 1, 1, 0)
+    ops.fix(5, 0, 1, 0)  # the second support: a roller
+    ops.geomTransf("Linear", 1)
+    for i in range(len(xs) - 1):
+        ops.element("elasticBeamColumn", i + 1, i + 1, i + 2, 1.0, 68.6e9, 2.5e-9, 1)
+    ops.timeSeries("Constant", 1)
+    ops.pattern("Plain", 1, 1)
+    ops.load(len(xs), 0.0, 1.0, 0.0)
+    for step in (("system", "BandGeneral"), ("numberer", "Plain"), ("constraints", "Plain"),
+                 ("integrator", "LoadControl", 1.0), ("algorithm", "Linear"),
+                 ("analysis", "Static")):
+        getattr(ops, step[0])(*step[1:])
+    assert ops.analyze(1) == 0
+    fem = ops.nodeDisp(len(xs), 2)
+    ops.wipe()
+    assert overhang_tip_compliance(span, overhang, ei) == pytest.approx(fem, rel=1e-9)
+
+
 def test_equation_functions_closed_forms():
-    # eq. (17): overhanging beam, span a, overhang b, P at the free end: P b^2 (a + b) / 3EI
-    assert overhang_deflection(10.0, 0.2, 0.1, 500.0) == pytest.approx(10 * 0.01 * 0.3 / 1500)
-    # with no overhang the end does not move (tip links)
-    assert overhang_deflection(10.0, 0.2, 0.0, 500.0) == 0.0
-    # eq. (18): cantilever P l^3 / 3EI
-    assert cantilever_deflection(3.0, 0.5, 2.0) == pytest.approx(3 * 0.125 / 6)
     # eq. (16): a force along the link has no normal part; a normal one is taken whole
     u = unit(0.3)
     assert normal_load(5 * u, u) == pytest.approx(0.0, abs=1e-14)
