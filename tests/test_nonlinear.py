@@ -26,7 +26,7 @@ from mera.design import design_from_dict, resolve_design
 from mera.extension import extension_path
 from mera.kinematics import unit
 from mera.singularity import judge, simulate_extension
-from mera.statics import motor_torques
+from mera.statics import motor_torques, solve_statics
 
 try:
     import openseespy.opensees  # noqa: F401
@@ -285,16 +285,53 @@ def test_verdict_no_equilibrium_at_the_contracted_posture():
     assert fp["q1_deg"] == pytest.approx(5.0) and fp["q2_deg"] == pytest.approx(175.0)
 
 
+def dense_rigid_peak(design, load, samples: int = 4001) -> tuple[float, float]:
+    """Largest |motor torque| of rigid statics (solve_statics itself) over ``samples``
+    postures of the vertical extension, and the base angle (deg) where it is."""
+    delta = np.radians(np.linspace(design.limits.max_base_angle_deg,
+                                   design.limits.min_base_angle_deg, samples))
+    q1, q2 = np.pi / 2 - delta / 2, np.pi / 2 + delta / 2
+    load = np.broadcast_to(np.asarray(load, dtype=float), (samples, 2))
+    torque = np.abs(solve_statics(design, q1, q2, load).motor_torque).max(axis=-1)
+    i = int(np.argmax(torque))
+    return float(torque[i]), float(np.degrees(delta[i]))
+
+
 def test_verdict_extends_summarises_its_simulation():
     v = judge(simulate_extension(PROTO, (0.0, 0.0), 0.0, points=7))
     assert v.verdict == "extends" and v.failure_index is None
-    q1, q2 = extension_path(PROTO, 7)
-    alone = deform_nonlinear(PROTO, q1, q2, (0.0, 0.0), 0.0)
-    assert alone.closed.all()
-    assert v.peak_torque == pytest.approx(np.abs(alone.motor_torque).max(), rel=1e-9)
-    assert v.peak_rigid_torque == pytest.approx(np.abs(motor_torques(PROTO, q1, q2)).max(),
-                                                rel=1e-12)
-    assert v.peak_torque < PROTO.motors.continuous_torque
+    # the self-weight's torque is largest contracted, where the 7-point path starts
+    peak, at = dense_rigid_peak(PROTO, (0.0, 0.0))
+    assert at == pytest.approx(170.0)
+    assert v.peak_rigid_torque == pytest.approx(peak, rel=1e-12)
+    # the deformed frame holds more (its sag moves the masses out), still within the motors
+    assert peak < v.peak_torque < PROTO.motors.continuous_torque
+
+
+@pytest.mark.parametrize("model", ["paper", "nonlinear"])
+@pytest.mark.parametrize("load", [(6.0, -1.0), (10.0, 0.0)])
+def test_verdict_peak_inside_the_path_is_the_dense_maximum(model, load):
+    """A side load puts the torque peak inside the path, between the 7 postures: the verdict's
+    peak is the maximum of rigid statics sampled at 4001 postures (a frame 1000 times stiffer
+    than aluminium, so that the deformation does not move it), not the best of the 7."""
+    design = make_design([0.125] * 8, youngs=68.6e9 * 1e3)
+    peak, at = dense_rigid_peak(design, load)
+    assert 30.0 < at < 160.0  # inside the path
+    v = judge(simulate_extension(design, load, 0.0, points=7, model=model))
+    assert v.verdict == "extends"
+    assert v.peak_torque == pytest.approx(peak, rel=2e-6)
+    assert np.abs(v.run.extending_torque).max() < peak * (1 - 1e-3)  # the 7 alone fall short
+
+
+@pytest.mark.fem
+@requires_fem
+def test_fem_agrees_with_the_verdicts_peak_on_the_deformed_frame():
+    """The deformed prototype's peak (self-weight, Ga = 0) is its contracted holding torque,
+    which the corotational FEM gives within 1 %."""
+    v = judge(simulate_extension(PROTO, (0.0, 0.0), 0.0, points=7))
+    ref = build_and_solve(PROTO, *PROTO.contracted_posture, (0.0, 0.0), corotational=True,
+                          steps=20, self_weight="nodal")
+    assert v.peak_torque == pytest.approx(np.abs(ref.motor_torque).max(), rel=0.01)
 
 
 def test_verdict_over_torque_with_payload_and_no_clearance():
