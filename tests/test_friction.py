@@ -99,12 +99,18 @@ def test_the_verdict_counts_friction_while_extending():
     proto = resolve_design("iros2019")
     run = simulate_extension(proto, (0.0, -9.8), 0.0, 9)
     base = judge(run).peak_torque
+    from mera.deformation.nonlinear import deform_nonlinear
+
+    q1, q2 = proto.contracted_posture
     for mu, at_most in ((0.0015, 0.01), (0.15, 1.0)):
         d = proto.with_changes(joints={"friction_coefficient": mu})
-        r = simulate_extension(d, (0.0, -9.8), 0.0, 9)
-        v = judge(r)
-        expected = np.abs(r.torque + friction_torques(d, r.q1, r.q2, (0.0, -9.8))).max()
-        assert v.peak_torque == pytest.approx(expected, rel=1e-12)
+        v = judge(simulate_extension(d, (0.0, -9.8), 0.0, 9))
+        assert v.verdict == "over_torque" and v.failure_index == 0  # decided where it starts
+        # the contracted posture solved on its own, and its friction (checked above by the
+        # power the joints dissipate): not the verdict's own arrays
+        held = deform_nonlinear(d, q1, q2, (0.0, -9.8), 0.0).motor_torque
+        expected = np.abs(held + friction_torques(d, q1, q2, (0.0, -9.8))).max()
+        assert v.peak_torque == pytest.approx(expected, rel=1e-9)
         assert 0 < v.peak_torque / base - 1 < at_most
 
 
