@@ -29,10 +29,19 @@ def test_every_motor_key_round_trips_through_toml(proto, tmp_path):
 
 
 def test_the_prototype_preset_has_every_motor_value(proto):
+    from mera.motors import missing_checks
+
     m = proto.motors
     assert m.continuous_torque == 22.0  # the paper's value
-    for key in FULL:
-        assert getattr(m, key) is not None, key
+    assert missing_checks(m) == []  # every motor check has its data
+    # the assumed gearmotor is consistent with itself: the drive's current limit is the
+    # current of the continuous torque when motoring (through 100:1 at 75 %), 20 rpm at the
+    # output, a 5e-6 kg m^2 rotor reflected through the gear as J N^2
+    _, upper = torque_bounds(m, 1.0)
+    assert upper == pytest.approx(22.0, rel=1e-3)
+    assert m.max_speed == pytest.approx(20 * 2 * math.pi / 60, rel=1e-5)
+    assert m.rotor_inertia == pytest.approx(5e-6 * 100.0**2)
+    assert m.peak_torque == 2 * m.continuous_torque
 
 
 @pytest.mark.parametrize("key, value", [("efficiency", 1.5), ("efficiency", 0.0),
