@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 import subprocess
 import sys
 
@@ -61,11 +62,28 @@ def test_kinematics_ik_round_trips(capsys):
     assert ik["tip"] == pytest.approx([x, y], abs=1e-12)
 
 
+def _numbers(text: str) -> list[float]:
+    return [float(v) for v in re.findall(r"-?\d+(?:\.\d+)?(?:e-?\d+)?", text)]
+
+
 def test_human_readable_output(capsys):
+    """The tables carry the numbers (to the 4 significant digits they show at least): the tip
+    C8 at L cos(85 deg) above O, the paper's 9.2 N m, the shaft at O carrying the whole
+    weight (8 x 4 links' worth of 20 x 20 x 2 mm tube at 0.5 m a segment, 16 joints of 21 g)."""
     code, out, err = run(capsys, "kinematics", *PROTO, *CONTRACTED)
-    assert code == 0 and "iros2019" in out and "C8" in out
+    assert code == 0 and "iros2019" in out
+    (c8,) = [line for line in out.splitlines() if line.startswith("C8 ")]
+    assert _numbers(c8.split(maxsplit=1)[1]) == pytest.approx([0.0, 2 * math.cos(math.radians(85))],
+                                                               rel=1e-4, abs=1e-12)
     code, out, err = run(capsys, "statics", *PROTO, *CONTRACTED)
-    assert code == 0 and "motor torque" in out
+    assert code == 0
+    (torque,) = [line for line in out.splitlines() if line.startswith("motor torque")]
+    tau1, tau2 = (float(v) for v in re.findall(r"τ[12] = (-?[\d.]+)", torque))
+    assert tau1 == pytest.approx(9.2, rel=0.01) and tau2 == pytest.approx(-tau1, rel=1e-4)
+    (shaft,) = [line for line in out.splitlines() if line.startswith("O ")]
+    weight = 9.80665 * (2690 * (0.020**2 - 0.016**2) * 4.0 + 16 * 0.021)
+    assert _numbers(shaft.split(maxsplit=1)[1])[2:4] == pytest.approx([0.0, weight], rel=1e-4,
+                                                                      abs=1e-9)
 
 
 # ---- statics --------------------------------------------------------------------------------
