@@ -69,14 +69,14 @@ def _numbers(text: str) -> list[float]:
 def test_human_readable_output(capsys):
     """The tables carry the numbers (to the 4 significant digits they show at least): the tip
     C8 at L cos(85 deg) above O, the paper's 9.2 N m, the shaft at O carrying the whole
-    weight (8 x 4 links' worth of 20 x 20 x 2 mm tube at 0.5 m a segment, 16 joints of 21 g)."""
+    weight (4 m of 20 x 20 x 2 mm aluminium tube in the links, 16 joints of 21 g)."""
     code, out, err = run(capsys, "kinematics", *PROTO, *CONTRACTED)
-    assert code == 0 and "iros2019" in out
+    assert code == 0 and err == "" and "iros2019" in out
     (c8,) = [line for line in out.splitlines() if line.startswith("C8 ")]
     assert _numbers(c8.split(maxsplit=1)[1]) == pytest.approx([0.0, 2 * math.cos(math.radians(85))],
                                                                rel=1e-4, abs=1e-12)
     code, out, err = run(capsys, "statics", *PROTO, *CONTRACTED)
-    assert code == 0
+    assert code == 0 and err == ""
     (torque,) = [line for line in out.splitlines() if line.startswith("motor torque")]
     tau1, tau2 = (float(v) for v in re.findall(r"τ[12] = (-?[\d.]+)", torque))
     assert tau1 == pytest.approx(9.2, rel=0.01) and tau2 == pytest.approx(-tau1, rel=1e-4)
