@@ -20,6 +20,7 @@ from mera.design import resolve_design
 from mera.search import TUBES, Bounds, Requirements, check, search, tube_section
 from mera.singularity import VERDICTS, AssistSpring, judge, simulate_extension, simulate_extensions
 from mera.solutions import evaluate_solutions, size_assist_spring, standard_solutions, stroke
+from mera.statics import solve_statics
 from mera.sweeps import SweepSpec, run_sweep, sweep_cell
 from test_statics import potential_energy
 from conftest import assert_user_error, run_cli
@@ -280,8 +281,14 @@ def test_assist_spring_subtracts_exactly_its_torque(proto, solved):
     ga = proto.joints.clearance
     bare = simulate_extensions(proto, [LOAD], ga, POINTS)[0]
     helped = simulate_extensions(proto, [LOAD], ga, POINTS, assist=spring)[0]
-    stretch = spring.stiffness * (bare.q2 - bare.q1 - spring.free_angle)
-    mine = np.stack([stretch, -stretch], axis=-1)
+    # the spring's torques as minus the gradient of its energy k/2 (Delta - Delta_free)^2,
+    # by complex step (not its torque formula)
+    def energy(q1, q2):
+        return 0.5 * spring.stiffness * (q2 - q1 - spring.free_angle) ** 2
+
+    h = 1e-30
+    mine = -np.stack([np.imag(energy(bare.q1 + 1j * h, bare.q2)) / h,
+                      np.imag(energy(bare.q1, bare.q2 + 1j * h)) / h], axis=-1)
     np.testing.assert_allclose(helped.torque, bare.result.motor_torque - mine, rtol=0, atol=1e-12)
     np.testing.assert_allclose(helped.rigid_torque, bare.result.rigid_motor_torque - mine,
                                rtol=0, atol=1e-12)
@@ -294,8 +301,10 @@ def test_assist_spring_subtracts_exactly_its_torque(proto, solved):
     np.testing.assert_array_equal(helped.solved, bare.solved)
     assert not bare.solved[0]
     assert by["baseline"]["peak_torque"] is None and by["assist spring"]["peak_torque"] is None
+    # the rigid peak with the spring: rigid statics less the spring's torque over the path
+    rigid = solve_statics(proto, bare.q1, bare.q2, np.broadcast_to(LOAD, (len(bare.q1), 2)))
     assert by["assist spring"]["peak_rigid_torque"] == pytest.approx(
-        float(np.abs(bare.result.rigid_motor_torque - mine).max()), rel=1e-12)
+        float(np.abs(rigid.motor_torque - mine).max()), rel=1e-12)
     assert by["assist spring"]["spring_stiffness"] == pytest.approx(spring.stiffness)
 
 
