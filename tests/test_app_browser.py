@@ -100,9 +100,10 @@ def test_a_change_updates_the_views_and_the_verdict(page):
     # a posture: only the mechanism view moves
     latency3 = _change(page, "#in-q1", "30", "#posture-readout")
     assert "q1 = 30.0°" in _title(page, "fig-mechanism")
+    # reported, not asserted: on a shared machine a wall-clock bound only flakes (the
+    # latency's numbers belong to benchmarks/run.py)
     print(f"\nupdate latency (incl. 0.2 s debounce): payload {latency:.2f} s, "
           f"torque {latency2:.2f} s, posture {latency3:.2f} s")
-    assert max(latency, latency2, latency3) < 3.0  # about 1 s here; slack for a loaded CI
 
 
 def test_invalid_values_and_a_bad_upload_are_shown_beside_their_control(page, server):

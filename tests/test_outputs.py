@@ -50,9 +50,18 @@ def test_a_symlink_target_is_refused_and_left_alone(tmp_path, capsys):
 def test_a_fifo_target_is_refused_without_opening_it(tmp_path, capsys):
     fifo = tmp_path / "pipe.urdf"
     os.mkfifo(fifo)
-    start = time.perf_counter()
-    line = assert_user_error(*run_cli(capsys, "arm", "urdf", "--out", str(fifo)))
-    assert time.perf_counter() - start < 10  # never blocked opening the FIFO
+    # a FIFO without a reader blocks whoever opens it for writing: the alarm turns a block
+    # into a failure instead of a hung suite (a guard, not a timing claim)
+    def blocked(signum, frame):
+        raise AssertionError("mera opened the FIFO and blocked")
+
+    previous = signal.signal(signal.SIGALRM, blocked)
+    signal.alarm(60)
+    try:
+        line = assert_user_error(*run_cli(capsys, "arm", "urdf", "--out", str(fifo)))
+    finally:
+        signal.alarm(0)
+        signal.signal(signal.SIGALRM, previous)
     assert "not a regular file" in line
     assert stat.S_ISFIFO(os.lstat(fifo).st_mode)
     assert [p.name for p in tmp_path.iterdir()] == ["pipe.urdf"]  # no temporary file left
@@ -131,15 +140,25 @@ def test_csv_dash_replaces_the_sweep_table(capsys):
 
 
 # ---- output directories --------------------------------------------------------------------------
-def test_report_and_analyze_refuse_a_foreign_non_empty_directory(tmp_path, capsys):
+def test_report_and_analyze_refuse_a_foreign_non_empty_directory(tmp_path, capsys,
+                                                                 monkeypatch):
+    import mera.analysis
+    import mera.report
+    import mera.sweeps
+
+    def the_work(*args, **kwargs):
+        raise AssertionError("the work started before the directory was checked")
+
+    # refused before the work, not after it: the work itself would fail the test
+    monkeypatch.setattr(mera.analysis, "summarize", the_work)
+    monkeypatch.setattr(mera.report, "build_report", the_work)
+    monkeypatch.setattr(mera.sweeps, "run_sweep", the_work)
     foreign = tmp_path / "home"
     foreign.mkdir()
     (foreign / "thesis.tex").write_text("mine")
     for argv in (["analyze", "--out", str(foreign)], ["report", "--quick", "--out", str(foreign)],
                  ["sweep", "-d", "iros2019", "--plot-dir", str(foreign)]):
-        start = time.perf_counter()
         line = assert_user_error(*run_cli(capsys, *argv))
-        assert time.perf_counter() - start < 5  # refused before the work, not after it
         assert "no earlier mera output" in line and str(foreign) in line
     assert [p.name for p in foreign.iterdir()] == ["thesis.tex"]
     line = assert_user_error(*run_cli(capsys, "analyze", "--out", "/"))
