@@ -9,7 +9,6 @@ import copy
 import http.client
 import json
 import math
-import time
 
 import pytest
 
@@ -79,9 +78,7 @@ def no_file_reads(monkeypatch):
                                   "/nonexistent/never.toml", "iros2019", "mera",
                                   "examples/pipe_inspection.toml"])
 def test_arm_layer1_store_never_names_a_file(client, no_file_reads, path):
-    start = time.perf_counter()
     out = _post(client, "arm-solutions", TARGET | {"arm-layer1.data": path})
-    assert time.perf_counter() - start < 2.0
     message = out["response"]["err-target"]["children"]
     # the same answer whether the file exists or not: nothing about the server's files
     assert message == ("no solution: layer 1: expected a table of design keys (a path or a "
@@ -130,14 +127,25 @@ def _big(proto, n=200):
     return d
 
 
+@pytest.fixture
+def no_design_work(monkeypatch):
+    """Fail the test if a forged size gets as far as building the design or evaluating it
+    (the refusal comes first: "at once" shown by what runs, not by a clock)."""
+    from mera.app import compute
+
+    def refuse(*args, **kwargs):
+        raise AssertionError("work on a design the guard should have refused")
+
+    monkeypatch.setattr(guard, "design_from_dict", refuse)
+    for name in ("extension", "posture"):
+        monkeypatch.setattr(compute, name, refuse)
+
+
 @pytest.mark.parametrize("n", [MAX_SEGMENTS + 1, 60, 200, 300, 10**30])
-def test_a_forged_large_design_is_refused_at_once(client, proto, n):
-    start = time.perf_counter()
+def test_a_forged_large_design_is_refused_at_once(client, proto, n, no_design_work):
     out = _post(client, "fig-torque", {"design.data": _big(proto, n), "load.data": [0, 0]})
-    took = time.perf_counter() - start
     assert out["response"]["verdict"]["data-verdict"] == "error"
     assert f"at most {MAX_SEGMENTS}" in json.dumps(out["response"]["verdict"]["children"])
-    assert took < 1.0, took
     for output, values in (
         ("fig-mechanism", {"design.data": _big(proto, n), "load.data": [0, 0],
                            "in-posture_mode.value": "angles", "in-q1.value": "5",
@@ -147,10 +155,8 @@ def test_a_forged_large_design_is_refused_at_once(client, proto, n):
         ("arm-solutions", TARGET | {"arm-layer1.data": _big(proto, n)}),
         ("arm-layer1", {"in-arm-layer1.value": ["designer"], "design.data": _big(proto, n)}),
     ):
-        start = time.perf_counter()
         text = json.dumps(_post(client, output, values))
         assert f"at most {MAX_SEGMENTS}" in text, text[:300]
-        assert time.perf_counter() - start < 1.0
 
 
 def test_a_forged_loaded_design_does_not_fill_the_form(client, proto):
