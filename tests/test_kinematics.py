@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 from conftest import designs, postures
 from mera import kinematics as kin
 from mera.errors import PostureError, ReachError
-from mera.statics import cross2
+from mera.vectors import cross2
 
 
 @settings(max_examples=150, deadline=None)

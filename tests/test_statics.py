@@ -11,7 +11,8 @@ from hypothesis import given, settings
 from conftest import designs, loads, make_design, postures
 from mera.design import GRAVITY
 from mera.kinematics import unit
-from mera.statics import cross2, solve_statics
+from mera.statics import solve_statics
+from mera.vectors import cross2
 
 
 def potential_energy(design, q1, q2):

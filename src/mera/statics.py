@@ -41,16 +41,7 @@ import numpy as np
 
 from .design import GRAVITY, ScissorDesign
 from .kinematics import JointPositions, joint_positions, unit
-
-
-def cross2(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """z-component of the cross product of 2D vectors (last axis), a_x b_y - a_y b_x."""
-    return a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
-
-
-def perp(u: np.ndarray) -> np.ndarray:
-    """u rotated by +90 deg (last axis)."""
-    return np.stack([-u[..., 1], u[..., 0]], axis=-1)
+from .vectors import cross2
 
 
 @dataclass(frozen=True)

@@ -27,7 +27,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..design import GRAVITY, ScissorDesign
-from ..statics import cross2, solve_statics
+from ..statics import solve_statics
+from ..vectors import cross2
 from .design import ArmDesign
 from .kinematics import planar_fk
 

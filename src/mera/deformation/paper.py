@@ -54,7 +54,8 @@ import numpy as np
 from ..design import ScissorDesign
 from ..errors import MeraError
 from ..kinematics import JointPositions, unit
-from ..statics import cross2, perp, solve_statics
+from ..statics import solve_statics
+from ..vectors import cross2, perp
 from .result import DeformationResult
 
 #: Postures per internal chunk of :func:`deform_paper`: small enough for the temporaries to stay
