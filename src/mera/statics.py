@@ -35,12 +35,14 @@ Assumptions where the extracted text is silent (also in docs/model.md):
 
 from __future__ import annotations
 
+import math
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
 
 from .design import GRAVITY, ScissorDesign
-from .kinematics import JointPositions, joint_positions, unit
+from .kinematics import JointPositions, unit
 from .vectors import cross2
 
 
@@ -118,26 +120,59 @@ def segment_lower_forces(
     determinant is ``u_b x u_a = -sin(Delta)``: the statics is singular at Delta = 180 deg,
     the posture the paper analyses. Returns ``(F_a, F_b)``, N.
     """
-    u_a, u_b, known_sum = np.asarray(u_a), np.asarray(u_b), np.asarray(known_sum)
-    (fax, fay), (fbx, fby) = _segment_lower_forces_xy(
-        u_a[..., 0], u_a[..., 1], u_b[..., 0], u_b[..., 1], half_length,
-        np.asarray(moment_a), np.asarray(moment_b), known_sum[..., 0], known_sum[..., 1])
-    return np.stack([fax, fay], axis=-1), np.stack([fbx, fby], axis=-1)
+    u_a, u_b = np.asarray(u_a, dtype=float), np.asarray(u_b, dtype=float)
+    moment = np.stack(np.broadcast_arrays(np.asarray(moment_a, dtype=float),
+                                          np.asarray(moment_b, dtype=float)))
+    known = np.moveaxis(np.asarray(known_sum, dtype=float), -1, 0)
+    axes = _SegmentAxes.of(u_a[..., 0], u_a[..., 1], u_b[..., 0], u_b[..., 1])
+    forces = _segment_solve(axes, half_length, moment, known)  # (2, 2) + batch
+    return np.moveaxis(forces[0], 0, -1), np.moveaxis(forces[1], 0, -1)
 
 
-def _segment_lower_forces_xy(uax, uay, ubx, uby, half_length, moment_a, moment_b, sx, sy):
-    """:func:`segment_lower_forces` on x / y components (one array over the batch each; the
-    (..., 2) slices of (..., n, 2) arrays make numpy loop over pairs): same operations, same
-    order, same bits. Returns ``((F_a x, F_a y), (F_b x, F_b y))``."""
-    nax, nay, nbx, nby = -uay, uax, -uby, ubx  # n = u rotated +90 deg
-    beta = moment_a / half_length
-    delta = moment_b / half_length
-    rx = (-sx - beta * nax) - delta * nbx
-    ry = (-sy - beta * nay) - delta * nby
-    alpha = (rx * uby - ry * ubx) / (uax * uby - uay * ubx)  # cross2(u_a, u_b) = -sin(Delta)
-    gamma = (rx * uay - ry * uax) / (ubx * uay - uby * uax)
-    return ((alpha * uax + beta * nax, alpha * uay + beta * nay),
-            (gamma * ubx + delta * nbx, gamma * uby + delta * nby))
+@dataclass(frozen=True)
+class _SegmentAxes:
+    """The link directions of a segment and what :func:`_segment_solve` derives from them
+    alone (the same for every segment of a posture, so computed once per batch), stacked for
+    component-wise arithmetic: shape (2, 2) + batch, [link a / b][x / y] unless noted."""
+
+    u: np.ndarray  # [[u_a x, u_a y], [u_b x, u_b y]]
+    u_swapped: np.ndarray  # [[u_a y, u_a x], [u_b y, u_b x]]
+    normal: np.ndarray  # n = u rotated +90 deg: [[-u_a y, u_a x], [-u_b y, u_b x]]
+    crossing: np.ndarray  # [[u_b y, u_b x], [u_a y, u_a x]]
+    det: np.ndarray  # (2,) + batch: [cross2(u_a, u_b), cross2(u_b, u_a)] = [-sin, sin](Delta)
+
+    @classmethod
+    def of(cls, uax, uay, ubx, uby) -> _SegmentAxes:
+        uax, uay, ubx, uby = np.broadcast_arrays(uax, uay, ubx, uby)
+        return cls(u=_pairs(uax, uay, ubx, uby), u_swapped=_pairs(uay, uax, uby, ubx),
+                   normal=_pairs(-uay, uax, -uby, ubx), crossing=_pairs(uby, ubx, uay, uax),
+                   det=np.stack([uax * uby - uay * ubx, ubx * uay - uby * uax]))
+
+
+def _pairs(a, b, c, d) -> np.ndarray:
+    """[[a, b], [c, d]] stacked on two leading axes (one copy of each)."""
+    a = np.asarray(a)
+    out = np.empty((2, 2) + a.shape)
+    out[0, 0], out[0, 1], out[1, 0], out[1, 1] = a, b, c, d
+    return out
+
+
+def _segment_solve(axes: _SegmentAxes, half_length, moment, known, out=None) -> np.ndarray:
+    """Eqs. (5)-(10) and (13)-(14) for both links of a segment at once, see
+    :func:`segment_lower_forces`: ``moment`` (2,) + batch [M_a, M_b], N m; ``known``
+    (2,) + batch [S_x, S_y], N. Returns the forces [[F_a x, F_a y], [F_b x, F_b y]], N,
+    (2, 2) + batch, written into ``out`` if given.
+
+    Each element sees the operations of the component formulas, in their order:
+    ``beta = M_a / l``, ``delta = M_b / l``; ``r = (-S - beta n_a) - delta n_b``;
+    ``alpha = cross2(r, u_b) / cross2(u_a, u_b)``, ``gamma = cross2(r, u_a) / cross2(u_b, u_a)``;
+    ``F_a = alpha u_a + beta n_a``, ``F_b = gamma u_b + delta n_b``."""
+    beta_delta = moment / half_length
+    normal_parts = beta_delta[:, None] * axes.normal  # [beta n_a, delta n_b]
+    r = (-known - normal_parts[0]) - normal_parts[1]
+    products = r[None] * axes.crossing  # [[r_x u_b y, r_y u_b x], [r_x u_a y, r_y u_a x]]
+    alpha_gamma = (products[:, 0] - products[:, 1]) / axes.det
+    return np.add(alpha_gamma[:, None] * axes.u, normal_parts, out=out)
 
 
 def base_link_torque(hinge: np.ndarray, hinge_force: np.ndarray, centroid, weight) -> np.ndarray:
@@ -149,76 +184,196 @@ def base_link_torque(hinge: np.ndarray, hinge_force: np.ndarray, centroid, weigh
     return -(cross2(hinge, hinge_force) + cross2(centroid, weight))
 
 
+#: Postures per chunk of :func:`solve_statics`: small enough that every temporary of the
+#: recursion stays in cache (and under malloc's mmap threshold, so no page faults), leaving
+#: the outputs' own memory traffic as the cost. The numbers do not depend on it: every
+#: operation is elementwise per posture.
+_CHUNK = 4096
+
+#: Per-posture output arrays of :func:`solve_statics`: name -> trailing shape for n segments.
+_OUTPUTS = {
+    "D": lambda n: (n, 2), "E": lambda n: (n, 2), "C": lambda n: (n + 1, 2),
+    "motor_torque": lambda n: (2,), "force_D": lambda n: (n, 2), "force_E": lambda n: (n, 2),
+    "force_C": lambda n: (n, 2), "reaction_O": lambda n: (2, 2),
+}
+
+
 def solve_statics(design: ScissorDesign, q1, q2, load=(0.0, 0.0)) -> StaticsResult:
     """Joint forces and motor torques for a batch of postures and tip loads.
 
     ``q1``, ``q2``: rad, any broadcastable shapes; ``load``: tip load W = (Wx, Wy) at C_n, N,
     shape broadcastable to batch + (2,). Postures are not checked here (use
     :func:`mera.kinematics.check_postures` on user input).
+
+    The batch is solved ``_CHUNK`` postures at a time into preallocated outputs (the working
+    memory is a few chunks, whatever the batch), on one thread per core (up to 4) when there
+    is more than one chunk: numpy releases the GIL in its loops, and each chunk writes its own
+    rows. The numbers are the same bits whatever the chunking and the threads.
     """
     q1 = np.asarray(q1, dtype=float)
     q2 = np.asarray(q2, dtype=float)
     load = np.asarray(load, dtype=float)
     batch = np.broadcast_shapes(q1.shape, q2.shape, load.shape[:-1])
-    q1, q2 = np.broadcast_to(q1, batch), np.broadcast_to(q2, batch)
-    load = np.broadcast_to(load, batch + (2,))
-
+    total = math.prod(batch)
     n = design.n
-    lengths = np.append(design.half_lengths, 0.0)  # l_1..l_n, l_{n+1} = 0
-    weights = LoadCase.of(design)
-    pos = joint_positions(design, q1, q2)
-    u1, u2 = unit(q1), unit(q2)
-    w_outer = down(weights.outer)
-    # The recursion on x / y components, one array over the batch each: the same operations
-    # in the same order as on (..., 2) vectors, so the same bits, 1.4x faster.
-    u1x, u1y, u2x, u2y = u1[..., 0], u1[..., 1], u2[..., 0], u2[..., 1]
+    out = {name: np.empty((total,) + shape(n)) for name, shape in _OUTPUTS.items()}
+    sources = [_chunk_source(q1, batch, ()), _chunk_source(q2, batch, ()),
+               _chunk_source(load, batch, (2,))]
+    constants = _Constants.of(design)
+
+    def run(start: int) -> None:
+        stop = min(start + _CHUNK, total)
+        _solve_chunk(constants, *(part(start, stop) for part in sources),
+                     {name: value[start:stop] for name, value in out.items()})
+
+    starts = range(0, total, _CHUNK)
+    if len(starts) <= 1:
+        for start in starts:
+            run(start)
+    else:
+        # worker_threads lives with the paper model for now; imported here, not at the top,
+        # because mera.deformation imports this module.
+        from .deformation.paper import worker_threads
+
+        with ThreadPoolExecutor(max_workers=min(worker_threads(None), len(starts))) as pool:
+            for _ in pool.map(run, starts):  # re-raises the first error
+                pass
+    shaped = {name: value.reshape(batch + value.shape[1:]) for name, value in out.items()}
+    return StaticsResult(
+        positions=JointPositions(D=shaped["D"], E=shaped["E"], C=shaped["C"]),
+        motor_torque=shaped["motor_torque"],
+        force_D=shaped["force_D"],
+        force_E=shaped["force_E"],
+        force_C=shaped["force_C"],
+        reaction_O=shaped["reaction_O"],
+    )
+
+
+def _chunk_source(value: np.ndarray, batch: tuple[int, ...], tail: tuple[int, ...]):
+    """``part(start, stop)``: postures start:stop of ``value`` broadcast to batch + tail, as
+    (stop - start,) + tail. A value shared by the whole batch (a scalar angle, one load) is
+    returned as it is, to broadcast inside the chunk, and is never copied per posture."""
+    if value.size == math.prod(tail):
+        shared = value.reshape(tail)
+        return lambda start, stop: shared
+    full = np.broadcast_to(value, batch + tail)
+    if not full.flags.c_contiguous:  # partly broadcast: one contiguous copy, then views
+        full = np.ascontiguousarray(full)
+    flat = full.reshape((-1,) + tail)
+    return lambda start, stop: flat[start:stop]
+
+
+@dataclass(frozen=True)
+class _Constants:
+    """What :func:`_solve_chunk` needs of a design, computed once per call."""
+
+    n: int
+    half_lengths: np.ndarray  # l_1..l_n, m
+    cumulative: np.ndarray  # l_1 + ... + l_k, k = 0..n, m
+    lengths: np.ndarray  # l_1..l_n, l_{n+1} = 0, m
+    weights: LoadCase
+
+    @classmethod
+    def of(cls, design: ScissorDesign) -> _Constants:
+        half = design.half_lengths
+        return cls(n=design.n, half_lengths=half,
+                   cumulative=np.concatenate([[0.0], np.cumsum(half)]),
+                   lengths=np.append(half, 0.0), weights=LoadCase.of(design))
+
+
+class _Products:
+    """``scaled(s, v)`` = ``s * v`` for a scalar ``s`` and a per-posture array ``v``, computed
+    once per distinct (s, v): segments of equal length share it (the same bits)."""
+
+    def __init__(self) -> None:
+        self._cache: dict = {}
+
+    def __call__(self, scalar, values: np.ndarray) -> np.ndarray:
+        return self.key((float(scalar), id(values)), lambda: scalar * values)
+
+    def key(self, key, make):
+        if key not in self._cache:
+            self._cache[key] = make()
+        return self._cache[key]
+
+
+def _solve_chunk(c: _Constants, q1, q2, load, out: dict[str, np.ndarray]) -> None:
+    """Statics of one chunk of m postures into ``out`` (the chunk's rows of every output).
+
+    ``q1``, ``q2``: (m,) or one shared value; ``load``: (m, 2) or (2,). Every element sees
+    the operations of :func:`mera.kinematics.joint_positions` and of the recursion written on
+    (..., 2) vectors (eqs. 5-15), in their order, so the bits are the same; only the layout
+    differs. Every quantity is held component-major, rows of m contiguous values with the
+    components (link, x / y) on leading axes: one numpy call then covers both links and both
+    components with a long inner loop (on the outputs' trailing (n, 2) axes numpy's inner loop
+    would run over 2 values). Each output is written once, at the end, by a transposing copy.
+    """
+    n, lengths, weights = c.n, c.lengths, c.weights
+    m = out["force_D"].shape[0]
+    q1, q2 = np.broadcast_to(q1, (m,)), np.broadcast_to(q2, (m,))
+    # unit(q), component by component (the same bits as its stacked columns)
+    u1 = np.stack([np.cos(q1), np.sin(q1)])  # (2, m)
+    u2 = np.stack([np.cos(q2), np.sin(q2)])
+    # joint_positions: C_k = cum_k (u1 + u2), D_k = C_k + l_{k+1} u1, E_k = C_k + l_{k+1} u2
+    rows_C = c.cumulative[:, None, None] * (u1 + u2)  # (n + 1, 2, m)
+    rows_D = rows_C[:-1] + c.half_lengths[:, None, None] * u1  # (n, 2, m)
+    rows_E = rows_C[:-1] + c.half_lengths[:, None, None] * u2
+    # The recursion, tip to base. Forces are [link a / b][x / y] stacks, (2, 2, m): the
+    # lower-hinge forces of segment k are [force_D, force_E][k - 1] (a_k's at D_{k-1},
+    # b_k's at E_{k-1}). What depends on the posture alone is computed once (the axes, the
+    # products by a length that several segments share): no bit changes.
+    axes = _SegmentAxes.of(u2[0], u2[1], u1[0], u1[1])  # link a_k along u2, b_k along u1
+    scaled = _Products()
     wo = -weights.outer  # a joint part's weight (0, wo), N
-    zero = np.zeros(batch)
-    comps = [[None] * n for _ in range(6)]  # D x, D y, E x, E y, C x, C y per segment
-    on_a_x = on_a_y = on_b_x = on_b_y = zero
+    joint_weight = np.array([0.0, wo])[:, None]
+    rows_F = np.empty((2, n, 2, m))  # [force_D, force_E] rows
+    rows_fC = np.empty((n, 2, m))
     for k in range(n, 0, -1):  # loop over segments (tip to base), never over postures
         lower, upper = lengths[k - 1], lengths[k]
         wl = -weights.link[k - 1]  # the link's weight (0, wl), N
         centroid_offset = 0.5 * (upper - lower)  # link centroid relative to C_k, along u
+        # the link weight's moment about C_k, cross2(offset u, (0, wl)), for [a_k, b_k]
+        weight_moment = scaled.key(("weight", float(centroid_offset), float(wl)), lambda: (
+            scaled(centroid_offset, axes.u)[:, 0] * wl
+            - scaled(centroid_offset, axes.u)[:, 1] * 0.0))
         if k < n:
-            on_a_x, on_a_y = 0.0 - comps[2][k], wo - comps[3][k]  # a_k is the back link at E_k
-            on_b_x, on_b_y = 0.0 - comps[0][k], wo - comps[1][k]
-            pin_x, pin_y = 0.0 + zero, -weights.center + zero
-        else:
-            pin_x, pin_y = 0.0 + load[..., 0], -weights.tip + load[..., 1]
-        # cross2(a, b) = a_x b_y - a_y b_x
-        moment_a = (((upper * u2x) * on_a_y - (upper * u2y) * on_a_x)
-                    + ((centroid_offset * u2x) * wl - (centroid_offset * u2y) * 0.0))
-        moment_b = (((upper * u1x) * on_b_y - (upper * u1y) * on_b_x)
-                    + ((centroid_offset * u1x) * wl - (centroid_offset * u1y) * 0.0))
-        known_x = ((on_a_x + on_b_x) + 2 * 0.0) + pin_x
-        known_y = ((on_a_y + on_b_y) + 2 * wl) + pin_y
-        (fa_x, fa_y), (fb_x, fb_y) = _segment_lower_forces_xy(
-            u2x, u2y, u1x, u1y, lower, moment_a, moment_b, known_x, known_y)
-        comps[0][k - 1], comps[1][k - 1] = fa_x, fa_y
-        comps[2][k - 1], comps[3][k - 1] = fb_x, fb_y
-        comps[4][k - 1] = -((fb_x + on_b_x) + 0.0)
-        comps[5][k - 1] = -((fb_y + on_b_y) + wl)
-    force_D, force_E, force_C = (
-        np.stack([np.stack(comps[2 * j], axis=-1), np.stack(comps[2 * j + 1], axis=-1)], axis=-1)
-        for j in range(3)
-    )
+            # the forces from segment k + 1's lower hinges: a_k is the back link at E_k, b_k
+            # at D_k, and each carries the joint part there: [(0, wo) - F_E, (0, wo) - F_D]
+            on = np.empty((2, 2, m))
+            np.subtract(joint_weight, rows_F[1, k], out=on[0])
+            np.subtract(joint_weight, rows_F[0, k], out=on[1])
+            pin = np.array([0.0, -weights.center + 0.0])[:, None]  # the pin C_k's weight
+        else:  # the tip links: nothing above; the tip pin's weight and the payload at C_n
+            on = np.zeros((2, 2, m))
+            pin = np.stack([0.0 + load[..., 0], -weights.tip + load[..., 1]])
+            pin = pin if pin.ndim == 2 else pin[:, None]
+        # moments about C_k: cross2(upper u, on) + the weight's, for [a_k, b_k]; products
+        # of swapped factors (a * b and b * a are the same bits) keep every stride positive,
+        # which numpy's loops need to run fast
+        products = scaled(upper, axes.u_swapped) * on  # [[u_y on_x, u_x on_y]] per link
+        moment = (products[:, 1] - products[:, 0]) + weight_moment
+        # everything known on the pair: ((on_a + on_b) + 2 (0, wl)) + the pin's load
+        known = ((on[0] + on[1]) + np.array([0.0, 2 * wl])[:, None]) + pin
+        forces = _segment_solve(axes, lower, moment, known, out=rows_F[:, k - 1])
+        # the crossing pin's force on b_k, from b_k's balance: -((F_b + on_b) + (0, wl))
+        np.negative((forces[1] + on[1]) + np.array([0.0, wl])[:, None], out=rows_fC[k - 1])
 
-    w_base = down(weights.base)
-    on_base1 = w_outer - force_D[..., 0, :]
-    on_base2 = w_outer - force_E[..., 0, :]
-    half = 0.5 * design.half_lengths[0]
-    tau1 = base_link_torque(pos.D[..., 0, :], on_base1, half * u1, w_base)
-    tau2 = base_link_torque(pos.E[..., 0, :], on_base2, half * u2, w_base)
-    reaction = np.stack([-(on_base1 + w_base), -(on_base2 + w_base)], axis=-2)
-    return StaticsResult(
-        positions=pos,
-        motor_torque=np.stack([tau1, tau2], axis=-1),
-        force_D=force_D,
-        force_E=force_E,
-        force_C=force_C,
-        reaction_O=reaction,
-    )
+    # the base links, eq. (15) (base_link_torque) and the reaction at O, for [base 1, base 2]:
+    # the force on each at its hinge D_0 / E_0 is (0, wo) - F_D[0] / F_E[0]
+    on = joint_weight - rows_F[:, 0]
+    hinges_swapped = _pairs(rows_D[0, 1], rows_D[0, 0], rows_E[0, 1], rows_E[0, 0])
+    products = hinges_swapped * on  # [[hinge_y on_x, hinge_x on_y]] per base link
+    base_u = np.stack([u1, u2])
+    wb = -weights.base  # a base link's weight (0, wb), N
+    half = 0.5 * c.half_lengths[0]
+    weight_moment = scaled(half, base_u)[:, 0] * wb - scaled(half, base_u)[:, 1] * 0.0
+    rows_torque = -((products[:, 1] - products[:, 0]) + weight_moment)  # (2, m)
+    rows_reaction = -(on + np.array([0.0, wb])[:, None])  # (2, 2, m)
+
+    for name, rows in (("C", rows_C), ("D", rows_D), ("E", rows_E), ("force_D", rows_F[0]),
+                       ("force_E", rows_F[1]), ("force_C", rows_fC),
+                       ("motor_torque", rows_torque), ("reaction_O", rows_reaction)):
+        np.copyto(out[name].reshape(m, -1), rows.reshape(-1, m).T)
 
 
 def motor_torques(design: ScissorDesign, q1, q2, load=(0.0, 0.0)) -> np.ndarray:
