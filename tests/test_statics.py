@@ -10,8 +10,8 @@ from hypothesis import given, settings
 
 from conftest import designs, loads, make_design, postures
 from mera.design import GRAVITY
-from mera.kinematics import unit
-from mera.statics import solve_statics
+from mera.kinematics import JointPositions, unit
+from mera.statics import StaticsResult, segment_lower_forces, solve_statics
 from mera.vectors import cross2
 
 
@@ -48,11 +48,8 @@ def tip(design, q1, q2):
     return 0.5 * design.total_length * (unit(q1) + unit(q2))
 
 
-@settings(max_examples=150, deadline=None)
-@given(design=designs(), posture=postures(min_gap=0.1), load=loads)
-def test_torques_equal_virtual_work(design, posture, load):
-    """tau = dPE/dq - W^T dp_tip/dq (complex-step derivatives), 1e-9 relative."""
-    q1, q2 = posture
+def virtual_work_torques(design, q1, q2, load):
+    """tau = dPE/dq - W^T dp_tip/dq (complex-step derivatives) for one posture, N m."""
     h = 1e-30
     W = np.asarray(load)
     expected = []
@@ -61,6 +58,16 @@ def test_torques_equal_virtual_work(design, posture, load):
         dpe = np.imag(potential_energy(design, a, b)) / h
         dtip = np.imag(tip(design, a, b)) / h
         expected.append(dpe - W @ dtip)
+    return np.array(expected)
+
+
+@settings(max_examples=150, deadline=None)
+@given(design=designs(), posture=postures(min_gap=0.1), load=loads)
+def test_torques_equal_virtual_work(design, posture, load):
+    """tau = dPE/dq - W^T dp_tip/dq (complex-step derivatives), 1e-9 relative."""
+    q1, q2 = posture
+    W = np.asarray(load)
+    expected = virtual_work_torques(design, q1, q2, W)
     tau = solve_statics(design, q1, q2, W).motor_torque
     scale = max(1.0, float(np.max(np.abs(expected))))
     np.testing.assert_allclose(tau, expected, rtol=1e-9, atol=1e-9 * scale)
@@ -150,3 +157,79 @@ def test_singular_amplification_near_180(proto):
 def test_symmetric_posture_gives_opposite_torques(proto):
     st = solve_statics(make_design([0.1, 0.2, 0.15]), math.radians(30), math.radians(150))
     assert st.motor_torque[0] == pytest.approx(-st.motor_torque[1], rel=1e-12)
+
+
+FIELDS = ("motor_torque", "force_D", "force_E", "force_C", "reaction_O")
+
+
+def _arrays(st):
+    return [getattr(st, f) for f in FIELDS] + [st.positions.D, st.positions.E, st.positions.C]
+
+
+def test_chunks_give_the_single_chunk_answer(monkeypatch):
+    """52 postures in chunks of 7 (seven full chunks and a remainder of 3, on the worker
+    threads) give the bits of one chunk, and each posture, read across the chunk
+    boundaries, is the one that virtual work and every link's equilibrium give."""
+    design = make_design([0.1, 0.2, 0.15, 0.12], outer=0.03, center=0.02, tip=0.05)
+    rng = np.random.default_rng(14)
+    q1 = rng.uniform(0.05, 1.4, 52)
+    q2 = q1 + rng.uniform(0.2, 1.6, 52)
+    W = rng.normal(0, 5, (52, 2))
+    monkeypatch.setattr("mera.statics._CHUNK", 1000)
+    whole = solve_statics(design, q1, q2, W)
+    monkeypatch.setattr("mera.statics._CHUNK", 7)
+    chunked = solve_statics(design, q1, q2, W)
+    for a, b in zip(_arrays(whole), _arrays(chunked)):
+        assert a.shape == b.shape
+        np.testing.assert_array_equal(a, b)
+    for i in (6, 7, 48, 49, 51):  # either side of a boundary, and the remainder
+        one = solve_statics(design, q1[i], q2[i], W[i])
+        expected = virtual_work_torques(design, q1[i], q2[i], W[i])
+        np.testing.assert_allclose(chunked.motor_torque[i], expected, rtol=1e-9, atol=1e-9)
+        st_i = StaticsResult(
+            positions=JointPositions(*(getattr(chunked.positions, f)[i] for f in "DEC")),
+            **{f: getattr(chunked, f)[i] for f in FIELDS})
+        scale = max(1.0, np.abs(one.force_C).max(), np.abs(one.force_D).max())
+        assert link_equilibrium_residuals(design, st_i, W[i]).max() < 1e-10 * scale
+
+
+def test_broadcast_inputs_across_chunks(monkeypatch):
+    """Angles and loads that broadcast (a column of q1, a row of q2 and of loads, one shared
+    load, a scalar angle) give, chunk by chunk, the answer of the explicit batch."""
+    design = make_design([0.1, 0.2, 0.15], outer=0.03, center=0.02, tip=0.05)
+    q1 = np.radians([10.0, 25.0, 40.0])[:, None]  # (3, 1)
+    q2 = np.radians([100.0, 120.0, 150.0, 170.0])  # (4,)
+    W = np.array([[0.0, -9.8], [3.0, -1.0], [-2.0, 4.0], [0.0, 0.0]])  # (4, 2)
+    monkeypatch.setattr("mera.statics._CHUNK", 5)  # 12 postures: chunks of 5, 5, 2
+    cases = [((q1, q2, W), (3, 4)), ((q1, q2, (1.0, -9.8)), (3, 4)),
+             ((0.3, q2, W), (4,)), ((q1[:, 0], 2.9, (0.0, -9.8)), (3,))]
+    for (a, b, w), batch in cases:
+        st = solve_statics(design, a, b, w)
+        assert st.motor_torque.shape == batch + (2,)
+        assert st.force_C.shape == batch + (3, 2) and st.positions.C.shape == batch + (4, 2)
+        assert st.reaction_O.shape == batch + (2, 2)
+        full = [np.ascontiguousarray(np.broadcast_to(v, batch + tail)).reshape((-1,) + tail)
+                for v, tail in ((np.asarray(a, float), ()), (np.asarray(b, float), ()),
+                                (np.asarray(w, float), (2,)))]
+        monkeypatch.setattr("mera.statics._CHUNK", 1000)
+        explicit = solve_statics(design, *full)
+        monkeypatch.setattr("mera.statics._CHUNK", 5)
+        for x, y in zip(_arrays(st), _arrays(explicit)):
+            np.testing.assert_array_equal(x.reshape(y.shape), y)
+        torque = st.motor_torque.reshape(-1, 2)
+        for i in (0, len(torque) - 1):
+            expected = virtual_work_torques(design, full[0][i], full[1][i], full[2][i])
+            np.testing.assert_allclose(torque[i], expected, rtol=1e-9, atol=1e-9)
+
+
+def test_segment_lower_forces_solve_their_equations():
+    """eqs. (7)-(8): u x F = M / l for each link; eqs. (5)-(6): F_a + F_b = -S."""
+    rng = np.random.default_rng(7)
+    angle_a, angle_b = rng.uniform(0.2, 1.2, 20), rng.uniform(1.8, 2.9, 20)
+    u_a, u_b = unit(angle_a), unit(angle_b)
+    m_a, m_b, S = rng.normal(0, 3, 20), rng.normal(0, 3, 20), rng.normal(0, 10, (20, 2))
+    F_a, F_b = segment_lower_forces(u_a, u_b, 0.125, m_a, m_b, S)
+    assert F_a.shape == F_b.shape == (20, 2)
+    np.testing.assert_allclose(cross2(u_a, F_a), m_a / 0.125, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(cross2(u_b, F_b), m_b / 0.125, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(F_a + F_b, -S, rtol=1e-12, atol=1e-11)

@@ -42,7 +42,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .design import GRAVITY, ScissorDesign
-from .kinematics import JointPositions, unit
+from .kinematics import JointPositions
 from .vectors import cross2
 
 
@@ -283,17 +283,16 @@ class _Constants:
 
 class _Products:
     """``scaled(s, v)`` = ``s * v`` for a scalar ``s`` and a per-posture array ``v``, computed
-    once per distinct (s, v): segments of equal length share it (the same bits)."""
+    once per distinct (s, v) while ``v`` lives: segments of equal length share it (the same
+    bits)."""
 
     def __init__(self) -> None:
         self._cache: dict = {}
 
     def __call__(self, scalar, values: np.ndarray) -> np.ndarray:
-        return self.key((float(scalar), id(values)), lambda: scalar * values)
-
-    def key(self, key, make):
+        key = (float(scalar), math.copysign(1.0, scalar), id(values))  # 0.0 and -0.0 apart
         if key not in self._cache:
-            self._cache[key] = make()
+            self._cache[key] = scalar * values
         return self._cache[key]
 
 
@@ -323,7 +322,7 @@ def _solve_chunk(c: _Constants, q1, q2, load, out: dict[str, np.ndarray]) -> Non
     # b_k's at E_{k-1}). What depends on the posture alone is computed once (the axes, the
     # products by a length that several segments share): no bit changes.
     axes = _SegmentAxes.of(u2[0], u2[1], u1[0], u1[1])  # link a_k along u2, b_k along u1
-    scaled = _Products()
+    scaled, weight_moments = _Products(), {}
     wo = -weights.outer  # a joint part's weight (0, wo), N
     joint_weight = np.array([0.0, wo])[:, None]
     rows_F = np.empty((2, n, 2, m))  # [force_D, force_E] rows
@@ -333,9 +332,11 @@ def _solve_chunk(c: _Constants, q1, q2, load, out: dict[str, np.ndarray]) -> Non
         wl = -weights.link[k - 1]  # the link's weight (0, wl), N
         centroid_offset = 0.5 * (upper - lower)  # link centroid relative to C_k, along u
         # the link weight's moment about C_k, cross2(offset u, (0, wl)), for [a_k, b_k]
-        weight_moment = scaled.key(("weight", float(centroid_offset), float(wl)), lambda: (
-            scaled(centroid_offset, axes.u)[:, 0] * wl
-            - scaled(centroid_offset, axes.u)[:, 1] * 0.0))
+        key = (float(centroid_offset), math.copysign(1.0, centroid_offset), float(wl))
+        if key not in weight_moments:
+            offset_u = scaled(centroid_offset, axes.u)
+            weight_moments[key] = offset_u[:, 0] * wl - offset_u[:, 1] * 0.0
+        weight_moment = weight_moments[key]
         if k < n:
             # the forces from segment k + 1's lower hinges: a_k is the back link at E_k, b_k
             # at D_k, and each carries the joint part there: [(0, wo) - F_E, (0, wo) - F_D]
