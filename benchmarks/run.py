@@ -40,12 +40,14 @@ class Plan:
     base_repeats: int  # repeats of the baselines
     memory_n: tuple[int, int]  # postures of the two memory runs
     memory_chunk: int
+    statics_n: tuple[int, int]  # postures of the two solve_statics throughput rows
 
 
 FULL = Plan(n=100_000, loop_n=2000, fem_linear_n=50, fem_corot_n=100, repeats=7,
-            base_repeats=3, memory_n=(1_000_000, 10_000_000), memory_chunk=200_000)
+            base_repeats=3, memory_n=(1_000_000, 10_000_000), memory_chunk=200_000,
+            statics_n=(100_000, 1_000_000))
 QUICK = Plan(n=10_000, loop_n=200, fem_linear_n=5, fem_corot_n=5, repeats=3, base_repeats=1,
-             memory_n=(100_000, 400_000), memory_chunk=50_000)
+             memory_n=(100_000, 400_000), memory_chunk=50_000, statics_n=(10_000, 100_000))
 
 
 # ---- machine and timing ----------------------------------------------------------------------
@@ -170,6 +172,44 @@ def bench_statics(plan: Plan, design, fem: bool) -> list[dict]:
             f"timed, scaled x{scale:g})", t_fem * scale,
             target=">= 1000x the FEM engine per posture", met=bool(t_fem * scale / t >= 1000),
             notes="mera.oracle.opensees.build_and_solve, 4 elements per link portion"))
+    return out
+
+
+def bench_statics_scale(plan: Plan, design) -> list[dict]:
+    """solve_statics alone at two sizes (issue 14: >= 1e6 postures/s at 1e5 and at 1e6
+    postures, the 1e6 rate at least half the 1e5 rate in the same run). The issue measures the
+    best of 3 calls in one process, so these rows do too (the median is in the notes); the
+    sizes alternate, so both see the same machine."""
+    from mera.statics import solve_statics
+
+    load = np.array([0.0, -9.8])
+    sizes = plan.statics_n
+    inputs = {n: postures(n, seed=2) for n in sizes}
+    solve_statics(design, *(q[:1000] for q in inputs[sizes[0]]), load)  # warm-up
+    times: dict[int, list[float]] = {n: [] for n in sizes}
+    for _ in range(3):
+        for n in sizes:
+            t = time.perf_counter()
+            result = solve_statics(design, *inputs[n], load)
+            times[n].append(time.perf_counter() - t)
+            del result  # the 1e6 outputs are 0.8 GB: free them before the next call
+    rates = {n: n / min(times[n]) for n in sizes}
+    full = sizes == FULL.statics_n
+    small, large = sizes
+    out = []
+    for n in sizes:
+        ok = rates[n] >= 1e6 and (n == small or rates[large] >= 0.5 * rates[small])
+        notes = (f"{rates[n]:.3g} postures/s (best of 3; median {n / np.median(times[n]):.3g}/s); "
+                 "1 kg tip load; random postures, base angle 20-170 deg")
+        if n == large:
+            notes += f"; {rates[large] / rates[small]:.2f}x the {small:.0e} rate"
+        if not full:
+            notes += "; targets (for 1e5 and 1e6) not judged at this n"
+        out.append(record(
+            f"solve_statics throughput, {n:.0e} postures", n, min(times[n]), None, None,
+            target=">= 1e6 postures/s" + (f", and >= half the {small:.0e} rate"
+                                          if n == large else ""),
+            met=bool(ok) if full else None, notes=notes))
     return out
 
 
@@ -473,7 +513,8 @@ def main(argv=None) -> int:
     parser.add_argument("--quick", action="store_true", help="smaller n, fewer repeats")
     parser.add_argument("--json", action="store_true", help="print a JSON list of records")
     parser.add_argument("--only", nargs="+", metavar="NAME",
-                        choices=["statics", "paper", "nonlinear", "montecarlo", "dynamics",
+                        choices=["statics", "statics-scale", "paper", "nonlinear",
+                                 "montecarlo", "dynamics",
                                  "critical", "memory", "calibration", "compensation"],
                         help="run only these benchmarks")
     parser.add_argument("--no-fem", action="store_true", help="skip the OpenSeesPy baselines")
@@ -482,10 +523,11 @@ def main(argv=None) -> int:
     design = resolve_design("iros2019")
     fem = not args.no_fem and _fem_available()
     info = machine()
-    chosen = args.only or ["statics", "paper", "nonlinear", "montecarlo", "dynamics", "critical",
-                           "memory", "calibration", "compensation"]
+    chosen = args.only or ["statics", "statics-scale", "paper", "nonlinear", "montecarlo",
+                           "dynamics", "critical", "memory", "calibration", "compensation"]
     runners = {
         "statics": lambda: bench_statics(plan, design, fem),
+        "statics-scale": lambda: bench_statics_scale(plan, design),
         "paper": lambda: bench_paper(plan, design),
         "nonlinear": lambda: bench_nonlinear(plan, design, fem),
         "montecarlo": lambda: bench_montecarlo(plan, design),

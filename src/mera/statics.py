@@ -120,13 +120,15 @@ def segment_lower_forces(
     determinant is ``u_b x u_a = -sin(Delta)``: the statics is singular at Delta = 180 deg,
     the posture the paper analyses. Returns ``(F_a, F_b)``, N.
     """
-    u_a, u_b = np.asarray(u_a, dtype=float), np.asarray(u_b, dtype=float)
-    moment = np.stack(np.broadcast_arrays(np.asarray(moment_a, dtype=float),
-                                          np.asarray(moment_b, dtype=float)))
-    known = np.moveaxis(np.asarray(known_sum, dtype=float), -1, 0)
+    u_a, u_b, known_sum = (np.asarray(v, dtype=float) for v in (u_a, u_b, known_sum))
+    moment_a, moment_b = np.asarray(moment_a, dtype=float), np.asarray(moment_b, dtype=float)
+    batch = np.broadcast_shapes(u_a.shape[:-1], u_b.shape[:-1], moment_a.shape,
+                                moment_b.shape, known_sum.shape[:-1])
+    u_a, u_b, known_sum = (np.broadcast_to(v, batch + (2,)) for v in (u_a, u_b, known_sum))
+    moment = np.stack([np.broadcast_to(moment_a, batch), np.broadcast_to(moment_b, batch)])
     axes = _SegmentAxes.of(u_a[..., 0], u_a[..., 1], u_b[..., 0], u_b[..., 1])
-    forces = _segment_solve(axes, half_length, moment, known)  # (2, 2) + batch
-    return np.moveaxis(forces[0], 0, -1), np.moveaxis(forces[1], 0, -1)
+    forces = _segment_solve(axes, half_length, moment, np.moveaxis(known_sum, -1, 0))
+    return np.moveaxis(forces[0], 0, -1), np.moveaxis(forces[1], 0, -1)  # (2, 2) + batch
 
 
 @dataclass(frozen=True)
@@ -184,18 +186,16 @@ def base_link_torque(hinge: np.ndarray, hinge_force: np.ndarray, centroid, weigh
     return -(cross2(hinge, hinge_force) + cross2(centroid, weight))
 
 
-#: Postures per chunk of :func:`solve_statics`: small enough that every temporary of the
-#: recursion stays in cache (and under malloc's mmap threshold, so no page faults), leaving
-#: the outputs' own memory traffic as the cost. The numbers do not depend on it: every
-#: operation is elementwise per posture.
-_CHUNK = 4096
+#: Postures per chunk of :func:`solve_statics`: small enough that the temporaries of the
+#: recursion stay in cache, large enough that numpy's per-call cost is small beside its
+#: loops. The numbers do not depend on it: every operation is elementwise per posture.
+_CHUNK = 8192
 
-#: Per-posture output arrays of :func:`solve_statics`: name -> trailing shape for n segments.
-_OUTPUTS = {
-    "D": lambda n: (n, 2), "E": lambda n: (n, 2), "C": lambda n: (n + 1, 2),
-    "motor_torque": lambda n: (2,), "force_D": lambda n: (n, 2), "force_E": lambda n: (n, 2),
-    "force_C": lambda n: (n, 2), "reaction_O": lambda n: (2, 2),
-}
+
+def _output_shapes(n: int) -> dict[str, tuple[int, ...]]:
+    """Trailing shape of each per-posture output of :func:`solve_statics`, n segments."""
+    return {"D": (n, 2), "E": (n, 2), "C": (n + 1, 2), "motor_torque": (2,),
+            "force_D": (n, 2), "force_E": (n, 2), "force_C": (n, 2), "reaction_O": (2, 2)}
 
 
 def solve_statics(design: ScissorDesign, q1, q2, load=(0.0, 0.0)) -> StaticsResult:
@@ -208,7 +208,9 @@ def solve_statics(design: ScissorDesign, q1, q2, load=(0.0, 0.0)) -> StaticsResu
     The batch is solved ``_CHUNK`` postures at a time into preallocated outputs (the working
     memory is a few chunks, whatever the batch), on one thread per core (up to 4) when there
     is more than one chunk: numpy releases the GIL in its loops, and each chunk writes its own
-    rows. The numbers are the same bits whatever the chunking and the threads.
+    rows. The numbers are the same bits whatever the chunking and the threads. (A caller that
+    already works in blocks of at most ``_CHUNK`` postures, as :mod:`mera.batch` and
+    :func:`mera.deformation.deform_paper` do, gets one chunk and no threads of its own.)
     """
     q1 = np.asarray(q1, dtype=float)
     q2 = np.asarray(q2, dtype=float)
@@ -216,7 +218,7 @@ def solve_statics(design: ScissorDesign, q1, q2, load=(0.0, 0.0)) -> StaticsResu
     batch = np.broadcast_shapes(q1.shape, q2.shape, load.shape[:-1])
     total = math.prod(batch)
     n = design.n
-    out = {name: np.empty((total,) + shape(n)) for name, shape in _OUTPUTS.items()}
+    out = {name: np.empty((total,) + shape) for name, shape in _output_shapes(n).items()}
     sources = [_chunk_source(q1, batch, ()), _chunk_source(q2, batch, ()),
                _chunk_source(load, batch, (2,))]
     constants = _Constants.of(design)
@@ -252,15 +254,17 @@ def solve_statics(design: ScissorDesign, q1, q2, load=(0.0, 0.0)) -> StaticsResu
 def _chunk_source(value: np.ndarray, batch: tuple[int, ...], tail: tuple[int, ...]):
     """``part(start, stop)``: postures start:stop of ``value`` broadcast to batch + tail, as
     (stop - start,) + tail. A value shared by the whole batch (a scalar angle, one load) is
-    returned as it is, to broadcast inside the chunk, and is never copied per posture."""
+    returned as it is, to broadcast inside the chunk; a partly broadcast one is copied chunk
+    by chunk, so that no input is ever copied whole."""
     if value.size == math.prod(tail):
         shared = value.reshape(tail)
         return lambda start, stop: shared
     full = np.broadcast_to(value, batch + tail)
-    if not full.flags.c_contiguous:  # partly broadcast: one contiguous copy, then views
-        full = np.ascontiguousarray(full)
-    flat = full.reshape((-1,) + tail)
-    return lambda start, stop: flat[start:stop]
+    if full.flags.c_contiguous:
+        flat = full.reshape((-1,) + tail)
+        return lambda start, stop: flat[start:stop]
+    width = math.prod(tail)
+    return lambda start, stop: full.flat[start * width : stop * width].reshape((-1,) + tail)
 
 
 @dataclass(frozen=True)
