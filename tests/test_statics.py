@@ -10,7 +10,7 @@ from hypothesis import given, settings
 
 from conftest import designs, loads, make_design, postures
 from mera.design import GRAVITY
-from mera.kinematics import JointPositions, unit
+from mera.kinematics import JointPositions, joint_positions, unit
 from mera.statics import StaticsResult, segment_lower_forces, solve_statics
 from mera.vectors import cross2
 
@@ -182,6 +182,9 @@ def test_chunks_give_the_single_chunk_answer(monkeypatch):
     for a, b in zip(_arrays(whole), _arrays(chunked)):
         assert a.shape == b.shape
         np.testing.assert_array_equal(a, b)
+    ideal = joint_positions(design, q1, q2)  # the positions are those of the kinematics
+    for f in "DEC":
+        np.testing.assert_array_equal(getattr(chunked.positions, f), getattr(ideal, f))
     for i in (6, 7, 48, 49, 51):  # either side of a boundary, and the remainder
         one = solve_statics(design, q1[i], q2[i], W[i])
         expected = virtual_work_torques(design, q1[i], q2[i], W[i])
