@@ -46,7 +46,45 @@ class BaseShaftTorque(Protocol):
 
 @dataclass(frozen=True)
 class ExtensionRun:
-    """Every posture of the extension path (P postures), SI units."""
+    """Every posture of one extension path (P postures) under one load, SI units.
+
+    One case of :func:`simulate_extensions`: the path solved with the deformation model at
+    the case's clearance and again at Ga = 0 (for the lost motion).
+
+    Attributes
+    ----------
+    design : ScissorDesign
+        The scissor.
+    model : str
+        Name of the deformation model (:func:`mera.deformation.models.get_model`).
+    load : ndarray, shape (2,)
+        Tip load W at C_n, N.
+    clearance : float
+        Joint clearance Ga, m.
+    q1, q2 : ndarray, shape (P,)
+        Base-link angles of the path, rad, contracted first.
+    length : ndarray, shape (P,)
+        Commanded length ρ = L cos(Δ/2), m (paper eqs. 1–4).
+    result : DeformationResult
+        The path solved with clearance.
+    no_gap : DeformationResult
+        The same path solved with Ga = 0.
+    assist : AssistSpring or None
+        A spring on the base shaft that shares the motors' load.
+
+    Examples
+    --------
+    The paper's model at the contracted posture: the motors hold 9.2 N·m (Fig. 13), and the
+    10 µm clearance adds about 17 mm of sag to the tip:
+
+    >>> from mera import resolve_design
+    >>> from mera.singularity import simulate_extension
+    >>> run = simulate_extension(resolve_design("iros2019"), points=5, model="paper")
+    >>> print(run.torque[0].round(2), f"{run.lost_motion[0, 1] * 1e3:.1f} mm")
+    [ 9.21 -9.21] -17.1 mm
+    >>> run.margin.shape  # 7 crossing segments
+    (5, 7)
+    """
 
     design: ScissorDesign
     model: str
@@ -61,6 +99,7 @@ class ExtensionRun:
 
     @property
     def base_angle(self) -> np.ndarray:
+        """Base-link angle Δ = q2 − q1 of each posture, rad, shape (P,)."""
         return self.q2 - self.q1
 
     def _motor_share_at(self, result: DeformationResult, q1, q2) -> np.ndarray:
@@ -105,7 +144,7 @@ class ExtensionRun:
 
     @property
     def solved(self) -> np.ndarray:
-        """Postures where the model found a stable equilibrium."""
+        """Postures where the model found a stable equilibrium, bool, shape (P,)."""
         return np.isfinite(self.result.motor_torque).all(axis=-1)
 
     @property
@@ -124,8 +163,52 @@ def simulate_extensions(design: ScissorDesign, loads, clearance: float | None = 
                         solver: FrameSolver | None = None,
                         assist: BaseShaftTorque | None = None,
                         tilt: float = np.pi / 2) -> list[ExtensionRun]:
-    """The extension path for several tip loads at once (K loads x P postures in one batch),
-    each solved with and without clearance. Returns one :class:`ExtensionRun` per load."""
+    """Solve the extension path for several tip loads at once.
+
+    The postures of :func:`mera.extension.extension_path` (clustered at the contracted end)
+    for all K loads x P postures are solved as one batch by the deformation model, once with
+    the clearance and once without it (for the lost motion): the extension simulation of the
+    paper's section V.
+
+    Parameters
+    ----------
+    design : ScissorDesign
+        The scissor.
+    loads : array_like, shape (2,) or (K, 2)
+        Tip loads W = (Wx, Wy) at C_n, N.
+    clearance : float, optional
+        Joint clearance Ga, m; default the design's ``joints.clearance``.
+    points : int, default 25
+        Postures along the path, at least 2.
+    model : str, default "nonlinear"
+        A deformation model of the registry (:func:`mera.deformation.models.get_model`):
+        "nonlinear" (large deflection with clearance), "paper" (eqs. 16–23) or "rigid".
+    solver : FrameSolver, optional
+        A frame solver of ``design`` to reuse (nonlinear model only).
+    assist : AssistSpring, optional
+        A spring on the base shaft that shares the motors' load.
+    tilt : float, default π/2
+        Tilt of the path, rad.
+
+    Returns
+    -------
+    list of ExtensionRun
+        One run per load, in the order of ``loads``.
+
+    References
+    ----------
+    .. [1] S. Teshigawara and H. H. Asada, "A Mobile Extendable Robot Arm: Singularity
+       Analysis and Design", IEEE/RSJ IROS 2019, pp. 5131–5136, section V.
+
+    Examples
+    --------
+    >>> from mera import resolve_design
+    >>> from mera.singularity import simulate_extensions
+    >>> runs = simulate_extensions(resolve_design("iros2019"), [(0.0, 0.0), (0.0, -9.8)],
+    ...                            points=5, model="paper")
+    >>> print([round(float(run.torque[0, 0]), 2) for run in runs])  # Fig. 13: 9.2, 19 N·m
+    [9.21, 18.97]
+    """
     ga = design.joints.clearance if clearance is None else float(clearance)
     loads = np.atleast_2d(np.asarray(loads, dtype=float))
     q1, q2 = extension_path(design, points, tilt=tilt, cluster=True)
@@ -152,7 +235,44 @@ def simulate_extensions(design: ScissorDesign, loads, clearance: float | None = 
 
 def simulate_extension(design: ScissorDesign, load=(0.0, 0.0), clearance: float | None = None,
                        points: int = DEFAULT_POINTS, model: str = "nonlinear") -> ExtensionRun:
-    """Solve the extension path (contracted -> extended) with and without clearance."""
+    """Solve the extension path (contracted to extended) under one load, with and without
+    clearance.
+
+    The one-load case of :func:`simulate_extensions`.
+
+    Parameters
+    ----------
+    design : ScissorDesign
+        The scissor.
+    load : array_like, shape (2,), default (0, 0)
+        Tip load W at C_n, N.
+    clearance : float, optional
+        Joint clearance Ga, m; default the design's.
+    points : int, default DEFAULT_POINTS
+        Postures along the path.
+    model : str, default "nonlinear"
+        A deformation model of the registry.
+
+    Returns
+    -------
+    ExtensionRun
+
+    References
+    ----------
+    .. [1] S. Teshigawara and H. H. Asada, "A Mobile Extendable Robot Arm: Singularity
+       Analysis and Design", IEEE/RSJ IROS 2019, pp. 5131–5136, section V.
+
+    Examples
+    --------
+    With self-weight only and the prototype's 10 µm clearance, the large-deflection model finds
+    an equilibrium at every posture of the path:
+
+    >>> from mera import resolve_design
+    >>> from mera.singularity import simulate_extension
+    >>> run = simulate_extension(resolve_design("iros2019"), points=5)
+    >>> bool(run.solved.all())
+    True
+    """
     return simulate_extensions(design, [load], clearance, points, model)[0]
 
 
@@ -166,6 +286,43 @@ class Verdict:
     between its neighbours, so that the numbers converge with ``points``. A design that locks
     at its contracted posture has neither (None): its lock is described by the critical values
     (``critical``, from :func:`explain_lock`), not by torques of postures beyond the lock.
+
+    Attributes
+    ----------
+    verdict : str
+        One of :data:`VERDICTS`: "extends", "over_torque", "singular" or "no_equilibrium".
+    peak_torque : float or None
+        Largest |motor torque| (holding plus friction while extending) on the branch, N·m.
+    peak_rigid_torque : float
+        Largest |motor torque| of the rigid statics over the whole path, N·m.
+    allowed_torque : float or None
+        The motors' continuous torque times (1 − reserve), N·m; None without a limit.
+    min_margin : float or None
+        Smallest margin of a crossing segment to 180° on the branch, rad.
+    failure_index : int or None
+        Index into the path of the first failing posture; None if the arm extends.
+    run : ExtensionRun
+        The simulated extension.
+    branch_end : int
+        Postures ``[0, branch_end)`` form the stable branch.
+    critical : dict or None
+        :func:`explain_lock`'s values, when asked for.
+
+    References
+    ----------
+    .. [1] S. Teshigawara and H. H. Asada, "A Mobile Extendable Robot Arm: Singularity
+       Analysis and Design", IEEE/RSJ IROS 2019, pp. 5131–5136, section V.
+
+    Examples
+    --------
+    >>> from mera import resolve_design
+    >>> from mera.singularity import assess
+    >>> v = assess(resolve_design("iros2019"), (0.0, -9.8), points=5)
+    >>> v.verdict, v.locked_at_contracted, v.peak_torque
+    ('no_equilibrium', True, None)
+    >>> posture = v.to_dict()["failure_posture"]
+    >>> print(round(posture["q1_deg"], 6), round(posture["q2_deg"], 6))
+    5.0 175.0
     """
 
     verdict: str
@@ -180,9 +337,11 @@ class Verdict:
 
     @property
     def locked_at_contracted(self) -> bool:
+        """Whether the arm locks (no equilibrium, or a segment at 180°) before it moves."""
         return self.failure_index == 0 and self.verdict in ("no_equilibrium", "singular")
 
     def to_dict(self) -> dict[str, Any]:
+        """The verdict as plain data (SI; angles in deg): the JSON of ``mera singularity``."""
         run = self.run
         i = self.failure_index
         margins = run.margin[: self.branch_end]
@@ -214,6 +373,7 @@ class Verdict:
 
 
 def _deg(value) -> float | None:
+    """An angle in rad as a float in deg; None for None or a non-finite value."""
     return None if value is None or not np.isfinite(value) else float(np.degrees(value))
 
 
@@ -263,13 +423,56 @@ def _refine_extrema(run: ExtensionRun, end: int, peak: float, margin: float):
 
 
 def _solve_postures(run: ExtensionRun, q1, q2) -> DeformationResult:
+    """Other postures solved like ``run``'s path (same design, model, load and clearance)."""
     return get_model(run.model).solve(run.design, q1, q2, run.load, run.clearance)
 
 
 def judge(run: ExtensionRun, reserve: float = 0.0, explain: bool = False) -> Verdict:
-    """The verdict of an extension run (module notes, :class:`Verdict`); ``reserve`` in
-    [0, 1). ``explain``: for a design that does not extend, attach the critical values of
-    :func:`explain_lock` (a few continuations, about a second)."""
+    """The verdict of an extension run: the first thing that stops the arm along its path.
+
+    The path is walked from the contracted end; the first posture with no equilibrium, a
+    segment at 180°, or a motor torque over the allowed torque decides (module notes,
+    :class:`Verdict`).
+
+    Parameters
+    ----------
+    run : ExtensionRun
+        A simulated extension (:func:`simulate_extensions`).
+    reserve : float, default 0
+        Fraction of the motors' continuous torque kept free, in [0, 1).
+    explain : bool, default False
+        For a design that does not extend (nonlinear model), attach the critical values of
+        :func:`explain_lock` (a few continuations, about a second).
+
+    Returns
+    -------
+    Verdict
+
+    Raises
+    ------
+    ValueError
+        If ``reserve`` is outside [0, 1).
+
+    References
+    ----------
+    .. [1] S. Teshigawara and H. H. Asada, "A Mobile Extendable Robot Arm: Singularity
+       Analysis and Design", IEEE/RSJ IROS 2019, pp. 5131–5136, section V.
+
+    Examples
+    --------
+    With the paper's model, 1 kg needs 19 N·m fully contracted (Fig. 13): within the motors'
+    22 N·m, but over the 17.6 N·m left with a 20 % reserve:
+
+    >>> from mera import resolve_design
+    >>> from mera.singularity import judge, simulate_extension
+    >>> run = simulate_extension(resolve_design("iros2019"), (0.0, -9.8), points=5,
+    ...                          model="paper")
+    >>> judge(run).verdict
+    'extends'
+    >>> v = judge(run, reserve=0.2)
+    >>> print(v.verdict, v.failure_index, round(v.allowed_torque, 2), round(v.peak_torque, 2))
+    over_torque 0 17.6 18.97
+    """
     if not 0 <= reserve < 1:
         raise ValueError("reserve must be in [0, 1)")
     limit = run.design.motors.continuous_torque
@@ -304,8 +507,54 @@ def assess(design: ScissorDesign, load=(0.0, 0.0), clearance: float | None = Non
            points: int = DEFAULT_POINTS, model: str = "nonlinear", reserve: float = 0.0,
            assist: BaseShaftTorque | None = None, explain: bool = False,
            tilt: float = np.pi / 2) -> Verdict:
-    """The one verdict engine: the extension simulated and judged (every command and the app
-    call this, with :data:`DEFAULT_POINTS` unless the user asks for another resolution)."""
+    """The one verdict engine: the extension simulated and judged.
+
+    :func:`simulate_extensions` then :func:`judge`. Every command and the app call this, with
+    :data:`DEFAULT_POINTS` unless the user asks for another resolution.
+
+    Parameters
+    ----------
+    design : ScissorDesign
+        The scissor.
+    load : array_like, shape (2,), default (0, 0)
+        Tip load W at C_n, N.
+    clearance : float, optional
+        Joint clearance Ga, m; default the design's.
+    points : int, default DEFAULT_POINTS
+        Postures along the path.
+    model : str, default "nonlinear"
+        A deformation model of the registry.
+    reserve : float, default 0
+        Fraction of the continuous torque kept free, in [0, 1).
+    assist : AssistSpring, optional
+        A spring on the base shaft that shares the motors' load.
+    explain : bool, default False
+        Attach the critical values of a design that does not extend.
+    tilt : float, default π/2
+        Tilt of the extension path, rad.
+
+    Returns
+    -------
+    Verdict
+
+    References
+    ----------
+    .. [1] S. Teshigawara and H. H. Asada, "A Mobile Extendable Robot Arm: Singularity
+       Analysis and Design", IEEE/RSJ IROS 2019, pp. 5131–5136, section V.
+
+    Examples
+    --------
+    Under self-weight the prototype's critical clearance is 19.5 µm (located by continuation,
+    :func:`mera.critical.critical_clearance`); the sampled verdict agrees on either side:
+
+    >>> from mera import resolve_design
+    >>> from mera.singularity import assess
+    >>> design = resolve_design("iros2019")
+    >>> assess(design, clearance=15e-6, points=5).verdict
+    'extends'
+    >>> assess(design, clearance=25e-6, points=5).verdict
+    'no_equilibrium'
+    """
     run = simulate_extensions(design, [load], clearance, points, model, assist=assist,
                               tilt=tilt)[0]
     return judge(run, reserve, explain)
@@ -313,11 +562,51 @@ def assess(design: ScissorDesign, load=(0.0, 0.0), clearance: float | None = Non
 
 def lock_values(design: ScissorDesign, load, clearance: float | None = None,
                 reserve: float = 0.0) -> dict[str, Any]:
-    """How far a design is from its lock, at its contracted posture (the critical values of
-    :mod:`mera.analysis.critical`, located by continuation): ``clearance_self_weight`` and
-    ``clearance_under_load`` (the critical clearance), ``payload`` (the limit multiplier of
-    ``load`` at ``clearance``; None without a load) and ``angle`` (the largest contracted angle
-    that extends: the stopper that fixes a lock). Values are :class:`mera.analysis.critical.CriticalValue`."""
+    """How far a design is from its lock, at its contracted posture.
+
+    The critical values of :mod:`mera.analysis.critical`, located by continuation of the
+    large-deflection frame.
+
+    Parameters
+    ----------
+    design : ScissorDesign
+        The scissor.
+    load : array_like, shape (2,)
+        Tip load W at C_n, N.
+    clearance : float, optional
+        Joint clearance Ga, m, at which the payload and angle are located; default the
+        design's.
+    reserve : float, default 0
+        Fraction of the continuous torque kept free, in [0, 1) (for the angle).
+
+    Returns
+    -------
+    dict of str to CriticalValue or None
+        ``clearance_self_weight`` and ``clearance_under_load`` (the critical clearance, m),
+        ``payload`` (the limit multiplier of ``load`` at ``clearance``; None without a load)
+        and ``angle`` (the largest contracted angle that extends, deg: the stopper that fixes
+        a lock).
+
+    References
+    ----------
+    .. [1] S. Teshigawara and H. H. Asada, "A Mobile Extendable Robot Arm: Singularity
+       Analysis and Design", IEEE/RSJ IROS 2019, pp. 5131–5136, section V.
+
+    Examples
+    --------
+    The prototype's 10 µm lies between its critical clearances with and without 1 kg, so it
+    extends under self-weight and locks under the payload (as :func:`assess` finds):
+
+    >>> from mera import resolve_design
+    >>> from mera.singularity import lock_values
+    >>> values = lock_values(resolve_design("iros2019"), (0.0, -9.8))
+    >>> print(f"{values['clearance_self_weight'].critical * 1e6:.1f} um, "
+    ...       f"{values['clearance_under_load'].critical * 1e6:.2f} um")
+    19.5 um, 1.94 um
+    >>> print(f"{values['payload'].critical:.2f} x the load, "
+    ...       f"stopper at {values['angle'].critical:.2f} deg")
+    0.50 x the load, stopper at 167.36 deg
+    """
     from .critical import critical_angle, critical_clearance, limit_payload
 
     ga = design.joints.clearance if clearance is None else float(clearance)
@@ -337,8 +626,39 @@ def lock_values(design: ScissorDesign, load, clearance: float | None = None,
 
 def explain_lock(design: ScissorDesign, load, clearance: float | None = None,
                  reserve: float = 0.0, values: dict[str, Any] | None = None) -> dict[str, Any]:
-    """:func:`lock_values` as plain data (SI; angles in deg), with ``mode_segment``, the
-    segment that leads the snap under the load (from the clearance or payload fold)."""
+    """:func:`lock_values` as plain data (SI; angles in deg), with the segment that leads.
+
+    Parameters
+    ----------
+    design : ScissorDesign
+        The scissor.
+    load : array_like, shape (2,)
+        Tip load W at C_n, N.
+    clearance : float, optional
+        Joint clearance Ga, m; default the design's.
+    reserve : float, default 0
+        Fraction of the continuous torque kept free, in [0, 1).
+    values : dict, optional
+        :func:`lock_values`' result, if already computed.
+
+    Returns
+    -------
+    dict
+        Each value's :meth:`mera.critical.CriticalValue.to_dict` (None where absent), and
+        ``mode_segment``: the 1-based segment that leads the snap under the load (from the
+        clearance or payload fold; n for the tip links), or None.
+
+    Examples
+    --------
+    Under 1 kg the prototype's fold is led by its tip links (segment n = 8), as the paper saw
+    the upper segments lock (its Fig. 5):
+
+    >>> from mera import resolve_design
+    >>> from mera.singularity import explain_lock
+    >>> out = explain_lock(resolve_design("iros2019"), (0.0, -9.8))
+    >>> out["mode_segment"], out["clearance_under_load"]["kind"]
+    (8, 'fold')
+    """
     values = values or lock_values(design, load, clearance, reserve)
     out = {k: None if v is None else v.to_dict() for k, v in values.items()}
     segs = [v["mode_segment"] for v in (out["clearance_under_load"], out["payload"] or {})
