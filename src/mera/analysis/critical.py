@@ -48,7 +48,53 @@ KIND_WORDS = {
 
 @dataclass(frozen=True)
 class CriticalValue:
-    """One located critical state (SI units; ``critical`` in deg for ``angle``)."""
+    """One located critical state (SI units; ``critical`` in deg for ``angle``).
+
+    Attributes
+    ----------
+    vary : str
+        The parameter followed: "clearance", "payload" or "angle".
+    critical : float or None
+        The critical value: clearance Ga, m; load multiplier λ*, 1; or contracted base-link
+        angle, deg. None where the search reached its bound, stalled, or stopped at a pin that
+        unloads ("contact").
+    kind : str
+        What ends the stable branch: fold, bifurcation, singular, torque, contact; or bound,
+        unstable_start, stalled (:data:`KIND_WORDS`).
+    reason : str or None
+        The same in words.
+    mode_segment : int or None
+        The 1-based segment that leads the critical mode (n: the tip links), at a fold or
+        bifurcation.
+    torque : list of float or None
+        Motor torques (τ1, τ2) at the critical state, N·m.
+    tip_displacement : list of float or None
+        Deformed minus rigid tip at the critical state, m.
+    opening_angles_deg : list of float or None
+        Opening angle of each crossing segment at the critical state, deg.
+    all_pins_bear : bool or None
+        Whether every pin still bears on its clearance at the critical state.
+    load : list of float
+        The given tip load W, N.
+    clearance : float or None
+        The fixed clearance, m (payload and angle searches).
+    posture_deg : list of float or None
+        (q1, q2), deg (clearance and payload searches).
+    extra : dict
+        Search-specific values (:func:`critical_angle`'s ``stability_limit`` ...).
+    nodes, mode_nodes, node_link : ndarray or None
+        The frame at the critical state for figures, not in the JSON: deformed nodes (N, 2),
+        m; the translational part of the critical mode (N, 2); each node's link (N,).
+
+    Examples
+    --------
+    >>> from mera import resolve_design
+    >>> from mera.critical import limit_payload
+    >>> design = resolve_design("iros2019")
+    >>> value = limit_payload(design, *design.contracted_posture, (0.0, -9.8))[0]
+    >>> value.vary, value.kind, value.to_dict()["unit"]
+    ('payload', 'fold', '1 (multiplier of --load)')
+    """
 
     vary: str
     critical: float | None
@@ -72,11 +118,13 @@ class CriticalValue:
 
     @property
     def critical_load(self) -> list[float] | None:
+        """The limit load λ* W, N, for a payload search (None otherwise or without λ*)."""
         if self.vary != "payload" or self.critical is None:
             return None
         return [self.critical * w for w in self.load]
 
     def to_dict(self) -> dict[str, Any]:
+        """The value as plain data: the JSON of ``mera critical`` (no frame arrays)."""
         out = {
             "vary": self.vary, "critical": self.critical, "unit": UNITS[self.vary],
             "kind": self.kind, "reason": self.reason, "mode_segment": self.mode_segment,
@@ -98,6 +146,7 @@ def _batch(q1, q2, load):
 
 def _values(design, solver, path, event: PathEvent, vary, load, clearance, q1, q2, reasons,
             scale=1.0) -> list[CriticalValue]:
+    """One :class:`CriticalValue` per problem of a finished continuation ``event``."""
     B = len(event.kind)
     idx = np.arange(B)
     param = np.nan_to_num(event.parameter)
@@ -137,6 +186,7 @@ def _values(design, solver, path, event: PathEvent, vary, load, clearance, q1, q
 
 def _reason(kind: str, what: str, bound_text: str, start_text: str,
             where: str | None = None) -> str | None:
+    """The words for how a search in ``what`` ended (``kind``)."""
     if kind == "contact":
         return (f"{what}: at {where} a pin unloads; the continuation follows every pin bearing "
                 "and stops there, so the limit past it is not located (the sampled verdict of "
@@ -153,10 +203,50 @@ def _reason(kind: str, what: str, bound_text: str, start_text: str,
 def critical_clearance(design: ScissorDesign, q1, q2, load=(0.0, 0.0), *,
                        bound: float = CLEARANCE_BOUND,
                        solver: FrameSolver | None = None) -> list[CriticalValue]:
-    """The largest clearance Ga (m) with a stable equilibrium at each posture under its load.
+    """The largest clearance Ga with a stable equilibrium at each posture under its load.
 
-    ``q1``, ``q2`` rad and ``load`` (N, B + (2,)) broadcast together. A posture that has no
-    stable equilibrium even without clearance gets ``critical = 0`` (kind "unstable_start").
+    The stable branch of the large-deflection frame is followed from Ga = 0 until it folds,
+    bifurcates, reaches 180° or reaches ``bound``.
+
+    Parameters
+    ----------
+    design : ScissorDesign
+        The scissor.
+    q1, q2 : array_like, shape (...)
+        Base-link angles, rad.
+    load : array_like, shape (..., 2), default (0, 0)
+        Tip load W at C_n, N; broadcast with the postures to a batch of B problems.
+    bound : float, default CLEARANCE_BOUND
+        Largest clearance searched, m.
+    solver : FrameSolver, optional
+        A frame solver of ``design`` to reuse.
+
+    Returns
+    -------
+    list of CriticalValue
+        One per problem, in flattened batch order; ``critical`` in m. A posture that has no
+        stable equilibrium even without clearance gets ``critical = 0`` (kind
+        "unstable_start"); one stable up to ``bound`` gets None (kind "bound").
+
+    References
+    ----------
+    .. [1] S. Teshigawara and H. H. Asada, "A Mobile Extendable Robot Arm: Singularity
+       Analysis and Design", IEEE/RSJ IROS 2019, pp. 5131–5136, sections IV-C and V (the
+       clearance Ga of eqs. 20–23 and the lock it causes).
+
+    Examples
+    --------
+    The prototype, fully contracted, without and with 1 kg as one batch. Its 10 µm clearance
+    lies between the two, so it extends under self-weight and locks under the payload, as the
+    sampled verdict :func:`mera.singularity.assess` also finds:
+
+    >>> from mera import resolve_design
+    >>> from mera.critical import critical_clearance
+    >>> design = resolve_design("iros2019")
+    >>> values = critical_clearance(design, *design.contracted_posture,
+    ...                             [(0.0, 0.0), (0.0, -9.8)])
+    >>> [(f"{v.critical * 1e6:.2f} um", v.kind, v.mode_segment) for v in values]
+    [('19.50 um', 'fold', 8), ('1.94 um', 'fold', 8)]
     """
     q1, q2, load = _batch(q1, q2, load)
     solver = solver or FrameSolver(design)
@@ -173,8 +263,57 @@ def critical_clearance(design: ScissorDesign, q1, q2, load=(0.0, 0.0), *,
 def limit_payload(design: ScissorDesign, q1, q2, load, clearance: float | None = None, *,
                   bound: float = PAYLOAD_BOUND,
                   solver: FrameSolver | None = None) -> list[CriticalValue]:
-    """The largest multiplier lambda* of the tip load ``load`` (N) at clearance ``clearance``
-    (m, default the design's) with a stable equilibrium; self-weight is held at 1."""
+    """The largest multiplier λ* of a tip load with a stable equilibrium at each posture.
+
+    The stable branch is followed from λ = 0 (self-weight alone, held at 1) at a fixed
+    clearance; the limit load is λ* W.
+
+    Parameters
+    ----------
+    design : ScissorDesign
+        The scissor.
+    q1, q2 : array_like, shape (...)
+        Base-link angles, rad.
+    load : array_like, shape (..., 2)
+        Tip load W at C_n to scale, N; non-zero.
+    clearance : float, optional
+        Joint clearance Ga, m; default the design's.
+    bound : float, default PAYLOAD_BOUND
+        Largest multiplier searched.
+    solver : FrameSolver, optional
+        A frame solver of ``design`` to reuse.
+
+    Returns
+    -------
+    list of CriticalValue
+        One per problem; ``critical`` is λ* (``critical_load`` is λ* W, N).
+
+    Raises
+    ------
+    MeraError
+        If a load is zero (nothing to scale).
+
+    References
+    ----------
+    .. [1] S. Teshigawara and H. H. Asada, "A Mobile Extendable Robot Arm: Singularity
+       Analysis and Design", IEEE/RSJ IROS 2019, pp. 5131–5136, sections IV-C and V (the
+       clearance Ga of eqs. 20–23 and the lock it causes).
+
+    Examples
+    --------
+    At the prototype's 10 µm, about half of 1 kg already locks it. At the critical clearance
+    under 1 kg (1.936 µm, :func:`critical_clearance`) the limit is the full 1 kg: the two
+    continuations, in different parameters, meet at the same state.
+
+    >>> from mera import resolve_design
+    >>> from mera.critical import limit_payload
+    >>> design = resolve_design("iros2019")
+    >>> q1, q2 = design.contracted_posture
+    >>> print(f"{limit_payload(design, q1, q2, (0.0, -9.8))[0].critical:.2f}")
+    0.50
+    >>> print(f"{limit_payload(design, q1, q2, (0.0, -9.8), 1.93569e-6)[0].critical:.4f}")
+    1.0000
+    """
     q1, q2, load = _batch(q1, q2, load)
     if np.any(np.all(load == 0, axis=1)):
         raise MeraError("--vary payload needs a non-zero --load to scale")
@@ -194,12 +333,60 @@ def critical_angle(design: ScissorDesign, load=(0.0, 0.0), clearance: float | No
                    reserve: float = 0.0, tilt: float = np.pi / 2,
                    bound_deg: float = ANGLE_BOUND_DEG,
                    solver: FrameSolver | None = None) -> list[CriticalValue]:
-    """The largest contracted base-link angle (deg in ``critical``) from which the design
-    extends along the vertical extension under each ``load`` (N, (B, 2) or a pair) and the
-    clearance: the smaller of ``stability_limit`` (the first fold, bifurcation or 180 deg
-    segment as the angle grows from the extended limit) and the angle at which the holding
-    torque (plus friction while extending) reaches the continuous torque less ``reserve``.
-    ``extra`` carries ``stability_limit`` (deg or None) and ``limited_by``."""
+    """The largest contracted base-link angle from which the design extends, per load.
+
+    Along the vertical extension: the smaller of ``stability_limit`` (the first fold,
+    bifurcation or 180° segment as the angle grows from the extended limit) and the angle at
+    which the holding torque (plus friction while extending) reaches the continuous torque
+    less ``reserve``. Assumes (module notes) that a design that extends from an angle extends
+    from any smaller one.
+
+    Parameters
+    ----------
+    design : ScissorDesign
+        The scissor.
+    load : array_like, shape (2,) or (B, 2), default (0, 0)
+        Tip loads W at C_n, N.
+    clearance : float, optional
+        Joint clearance Ga, m; default the design's.
+    reserve : float, default 0
+        Fraction of the continuous torque kept free, in [0, 1).
+    tilt : float, default π/2
+        Tilt of the extension, rad.
+    bound_deg : float, default ANGLE_BOUND_DEG
+        Largest angle searched, deg.
+    solver : FrameSolver, optional
+        A frame solver of ``design`` to reuse.
+
+    Returns
+    -------
+    list of CriticalValue
+        One per load; ``critical`` in deg. ``extra`` carries ``stability_limit`` (deg or
+        None), ``stability_kind``, ``limited_by`` ("torque", "stability" or None),
+        ``allowed_torque`` (N·m) and ``stability_mode_segment``.
+
+    Raises
+    ------
+    MeraError
+        If a load is not finite or ``reserve`` is outside [0, 1).
+
+    References
+    ----------
+    .. [1] S. Teshigawara and H. H. Asada, "A Mobile Extendable Robot Arm: Singularity
+       Analysis and Design", IEEE/RSJ IROS 2019, pp. 5131–5136, sections IV-C and V (the
+       clearance Ga of eqs. 20–23 and the lock it causes).
+
+    Examples
+    --------
+    Under self-weight the prototype is stable up to 171.6°, above its 170° limit: it extends
+    from fully contracted, as :func:`mera.singularity.assess` finds.
+
+    >>> from mera import resolve_design
+    >>> from mera.critical import critical_angle
+    >>> value = critical_angle(resolve_design("iros2019"))[0]
+    >>> print(f"{value.critical:.2f} deg", value.kind, value.extra["limited_by"])
+    171.57 deg fold stability
+    """
     load = np.atleast_2d(np.asarray(load, float))
     if not np.all(np.isfinite(load)):
         raise MeraError("--load: values must be finite")
