@@ -22,25 +22,88 @@ from ..statics import motor_torques
 
 @dataclass(frozen=True)
 class AssistSpring:
-    """A torsion spring on the base shaft between the two base links.
+    """A torsion spring on the base shaft between the two base links (a design solution).
 
-    Potential ``PE = k/2 (Delta - Delta_free)^2`` with ``Delta = q2 - q1``: it pushes the base
-    links together (the arm extends) while ``Delta > Delta_free``. ``stiffness`` k in N m/rad,
-    ``free_angle`` in rad.
+    Its potential is ``PE = k/2 (Δ − Δ_free)²`` with Δ = q2 − q1: it pushes the base links
+    together (the arm extends) while Δ > Δ_free, and so takes a share of the motors' gravity
+    torque.
+
+    Parameters
+    ----------
+    stiffness : float
+        Torsional stiffness k, N·m/rad.
+    free_angle : float
+        Base-link angle Δ_free at which the spring is relaxed, rad.
+
+    See Also
+    --------
+    size_assist_spring : a spring sized to cancel the contracted torque.
+
+    Examples
+    --------
+    At the contracted posture (Δ = 170°) a spring relaxed at 20° is stretched by 150° = 2.618
+    rad, so with k = 2 N·m/rad it gives ±5.236 N·m:
+
+    >>> import numpy as np
+    >>> from mera.solutions import AssistSpring
+    >>> spring = AssistSpring(stiffness=2.0, free_angle=np.radians(20.0))
+    >>> print(spring.torque(np.radians(5.0), np.radians(175.0)).round(3))
+    [ 5.236 -5.236]
     """
 
     stiffness: float
     free_angle: float
 
     def torque(self, q1, q2) -> np.ndarray:
-        """Torque the spring applies to base links 1 and 2, N m, shape batch + (2,):
-        ``-dPE/dq1 = +k (Delta - Delta_free)`` and ``-dPE/dq2 = -k (Delta - Delta_free)``."""
+        """Torques the spring applies to base links 1 and 2.
+
+        Parameters
+        ----------
+        q1, q2 : array_like, shape (...)
+            Base-link angles, rad, broadcast together.
+
+        Returns
+        -------
+        ndarray, shape (..., 2)
+            ``−∂PE/∂q1 = +k (Δ − Δ_free)`` and ``−∂PE/∂q2 = −k (Δ − Δ_free)``, N·m,
+            counter-clockwise positive.
+        """
         stretch = self.stiffness * (np.asarray(q2) - np.asarray(q1) - self.free_angle)
         return np.stack([stretch, -stretch], axis=-1)
 
 
 @dataclass(frozen=True)
 class Solution:
+    """One design change that may fix the lock, with what it changes and what it costs.
+
+    Attributes
+    ----------
+    name : str
+        Short name ("baseline", "stopper", ...).
+    change : str
+        What is changed, in words.
+    cost : str
+        What it costs, in words.
+    design : ScissorDesign
+        The modified design.
+    assist : AssistSpring or None
+        A spring on the base shaft (the assist-spring solution).
+    tilt : float
+        Tilt of the extension path, rad (π/2: vertical).
+
+    Examples
+    --------
+    >>> from mera import resolve_design
+    >>> from mera.solutions import standard_solutions
+    >>> solutions = standard_solutions(resolve_design("iros2019"), stopper_deg=160.0,
+    ...                                tilted=False)
+    >>> [sol.name for sol in solutions]  # doctest: +NORMALIZE_WHITESPACE
+    ['baseline', 'stopper', 'stiffer section', 'preloaded bearings', 'assist spring',
+     'tapered segments']
+    >>> solutions[1].design.limits.max_base_angle_deg
+    160.0
+    """
+
     name: str
     change: str  # what is changed, in words
     cost: str  # what it costs, in words
@@ -50,7 +113,28 @@ class Solution:
 
 
 def stroke(design: ScissorDesign) -> tuple[float, float, float]:
-    """(contracted length, extended length, stroke), m, along the vertical extension."""
+    """Contracted length, extended length and stroke of the vertical extension.
+
+    Parameters
+    ----------
+    design : ScissorDesign
+        The scissor; its angle limits give the two ends.
+
+    Returns
+    -------
+    contracted, extended, stroke : float
+        ρ = L cos(Δ/2) at the contracted and at the extended posture (paper eqs. 1–4), and
+        their difference, m.
+
+    Examples
+    --------
+    L = 2 m: L cos 85° fully contracted (Δ = 170°), L cos 10° fully extended (Δ = 20°):
+
+    >>> from mera import resolve_design
+    >>> from mera.solutions import stroke
+    >>> print([round(v, 4) for v in stroke(resolve_design("iros2019"))])
+    [0.1743, 1.9696, 1.7953]
+    """
     L = design.total_length
     _, rho_c = tilt_and_length(L, *design.contracted_posture)
     _, rho_e = tilt_and_length(L, *design.extended_posture)
@@ -58,8 +142,33 @@ def stroke(design: ScissorDesign) -> tuple[float, float, float]:
 
 
 def size_assist_spring(design: ScissorDesign, load=(0.0, 0.0)) -> AssistSpring:
-    """A spring that cancels the rigid-body gravity torque at the contracted posture and is
-    relaxed at full extension: ``k = tau_1(contracted) / (Delta_max - Delta_min)``."""
+    """An assist spring that cancels the rigid gravity torque at the contracted posture.
+
+    It is relaxed at full extension: ``k = τ1(contracted) / (Δ_max − Δ_min)``.
+
+    Parameters
+    ----------
+    design : ScissorDesign
+        The scissor.
+    load : array_like, shape (2,), default (0, 0)
+        Tip load W at C_n, N, included in the torque it cancels.
+
+    Returns
+    -------
+    AssistSpring
+        Stiffness in N·m/rad, free angle Δ_min in rad.
+
+    Examples
+    --------
+    The prototype's 9.2 N·m (paper Fig. 13) over 170° − 20° = 150° = 2.618 rad:
+
+    >>> import numpy as np
+    >>> from mera import resolve_design
+    >>> from mera.solutions import size_assist_spring
+    >>> spring = size_assist_spring(resolve_design("iros2019"))
+    >>> print(f"{spring.stiffness:.3f} N·m/rad, free at {np.degrees(spring.free_angle):.0f} deg")
+    3.518 N·m/rad, free at 20 deg
+    """
     q1, q2 = design.contracted_posture
     tau1 = float(motor_torques(design, q1, q2, load)[0])
     delta_max = q2 - q1
@@ -71,7 +180,38 @@ def size_assist_spring(design: ScissorDesign, load=(0.0, 0.0)) -> AssistSpring:
 def extends(design: ScissorDesign, load=(0.0, 0.0), clearance: float | None = None,
             points: int = DEFAULT_POINTS, reserve: float = 0.0, tilt: float = np.pi / 2) -> bool:
     """Whether the design extends from its contracted limit (the verdict of ``mera
-    singularity``)."""
+    singularity``).
+
+    Parameters
+    ----------
+    design : ScissorDesign
+        The scissor.
+    load : array_like, shape (2,), default (0, 0)
+        Tip load W at C_n, N.
+    clearance : float, optional
+        Joint clearance Ga, m; default the design's.
+    points : int, default DEFAULT_POINTS
+        Postures along the path.
+    reserve : float, default 0
+        Fraction of the continuous torque kept free, in [0, 1).
+    tilt : float, default π/2
+        Tilt of the extension path, rad.
+
+    Returns
+    -------
+    bool
+        True when :func:`mera.singularity.assess` says "extends".
+
+    Examples
+    --------
+    The prototype extends under self-weight but locks under 1 kg:
+
+    >>> from mera import resolve_design
+    >>> from mera.solutions import extends
+    >>> design = resolve_design("iros2019")
+    >>> extends(design, points=5), extends(design, (0.0, -9.8), points=5)
+    (True, False)
+    """
     return assess(design, load, clearance, points, reserve=reserve, tilt=tilt).verdict == "extends"
 
 
@@ -88,8 +228,47 @@ def largest_stopper(design: ScissorDesign, load=(0.0, 0.0), clearance: float | N
     does not confirm that the design extends from it.
 
     Assumes that a design that extends from some contracted angle also extends from any
-    smaller one: contracting further only raises the link forces (which grow like tan(Delta/2))
+    smaller one: contracting further only raises the link forces (which grow like tan(Δ/2))
     and shrinks the margin.
+
+    Parameters
+    ----------
+    design : ScissorDesign
+        The scissor.
+    load : array_like, shape (2,), default (0, 0)
+        Tip load W at C_n, N.
+    clearance : float, optional
+        Joint clearance Ga, m; default the design's.
+    points : int, default DEFAULT_POINTS
+        Postures of the verdict that confirms the stopper.
+    reserve : float, default 0
+        Fraction of the continuous torque kept free, in [0, 1).
+    lowest_deg : float, default 120
+        Lowest stopper angle worth having, deg.
+
+    Returns
+    -------
+    float or None
+        The stopper angle, deg.
+
+    References
+    ----------
+    .. [1] S. Teshigawara and H. H. Asada, "A Mobile Extendable Robot Arm: Singularity
+       Analysis and Design", IEEE/RSJ IROS 2019, pp. 5131–5136, section V.
+
+    Examples
+    --------
+    Under 1 kg the prototype extends from 167.36° (where its motors reach 22 N·m); the sampled
+    verdict agrees either side of it:
+
+    >>> from mera import resolve_design
+    >>> from mera.solutions import extends, largest_stopper
+    >>> design = resolve_design("iros2019")
+    >>> largest_stopper(design, (0.0, -9.8), points=5)
+    167.36
+    >>> [extends(design.with_changes(limits={"max_base_angle_deg": a}), (0.0, -9.8), points=5)
+    ...  for a in (167.0, 168.0)]
+    [True, False]
     """
     from .critical import critical_angle
 
@@ -141,7 +320,41 @@ def largest_tilt(design: ScissorDesign, load=(0.0, 0.0), clearance: float | None
     whole stroke (the arm then raises its tilt extended). The critical clearance at the
     contracted posture of every tilt is found in one batch; the steepest tilt whose critical
     clearance exceeds the case's is then confirmed by the verdict engine (and the next lower
-    ones tried if the torque fails). None when no tilt down to ``step_deg`` extends."""
+    ones tried if the torque fails). None when no tilt down to ``step_deg`` extends.
+
+    Parameters
+    ----------
+    design : ScissorDesign
+        The scissor.
+    load : array_like, shape (2,), default (0, 0)
+        Tip load W at C_n, N.
+    clearance : float, optional
+        Joint clearance Ga, m; default the design's.
+    points : int, default DEFAULT_POINTS
+        Postures of the confirming verdict.
+    reserve : float, default 0
+        Fraction of the continuous torque kept free, in [0, 1).
+    step_deg : float, default 5
+        Grid of the tilts tried, deg, from 90 down (and :func:`lowest_tilt_deg`).
+
+    Returns
+    -------
+    float or None
+        The tilt, deg.
+
+    Examples
+    --------
+    Under self-weight the vertical extension already extends. Under 1 kg the prototype's
+    contracted posture leaves only tilts above 85.5°, and none of them extends:
+
+    >>> from mera import resolve_design
+    >>> from mera.solutions import largest_tilt
+    >>> design = resolve_design("iros2019")
+    >>> largest_tilt(design, points=5)
+    90.0
+    >>> print(largest_tilt(design, (0.0, -9.8), points=5))
+    None
+    """
     from .critical import critical_clearance
 
     ga = design.joints.clearance if clearance is None else float(clearance)
@@ -162,7 +375,27 @@ def largest_tilt(design: ScissorDesign, load=(0.0, 0.0), clearance: float | None
 def lowest_tilt_deg(design: ScissorDesign) -> float:
     """The lowest tilt, deg (on a 0.5 deg grid), at which the contracted posture keeps
     0 < q1 < q2 < 180 deg (the frame's convention; a tilt below it puts base link 1 under
-    the horizontal)."""
+    the horizontal).
+
+    Parameters
+    ----------
+    design : ScissorDesign
+        The scissor; its contracted limit sets the half-angle Δ/2 the tilt must exceed.
+
+    Returns
+    -------
+    float
+        The tilt, deg.
+
+    Examples
+    --------
+    Fully contracted at Δ = 170°, q1 = φ − 85° is positive only above φ = 85°:
+
+    >>> from mera import resolve_design
+    >>> from mera.solutions import lowest_tilt_deg
+    >>> lowest_tilt_deg(resolve_design("iros2019"))
+    85.5
+    """
     q1c, q2c = design.contracted_posture
     return float(math.floor(np.degrees(0.5 * (q2c - q1c)) * 2 + 1) / 2)
 
@@ -187,7 +420,55 @@ def standard_solutions(design: ScissorDesign, load=(0.0, 0.0), stopper_deg: floa
     (``preloaded_clearance``); (d) an assist spring sized by :func:`size_assist_spring`; (e)
     non-uniform segments whose half-links taper by ``taper`` from base to tip at the same total
     length; (f) with ``tilted``, the extension along the steepest tilted path that extends
-    (:func:`largest_tilt`), the design unchanged: the arm extends tilted, then raises."""
+    (:func:`largest_tilt`), the design unchanged: the arm extends tilted, then raises.
+
+    Parameters
+    ----------
+    design : ScissorDesign
+        The baseline.
+    load : array_like, shape (2,), default (0, 0)
+        Tip load W at C_n, N, that the stopper, spring and tilt are sized for.
+    stopper_deg : float, optional
+        Stopper angle, deg; default :func:`largest_stopper`.
+    stiffer_section : dict, optional
+        Section of the stiffer solution, m (``outer_width``, ``outer_height``,
+        ``inner_width``, ``inner_height``).
+    preloaded_clearance : float, default 1e-6
+        Clearance of the preloaded bearings, m.
+    taper : float, default 0.2
+        Fractional taper of the half-links from base to tip.
+    clearance : float, optional
+        Joint clearance Ga, m, at which the stopper and tilt are located; default the
+        design's.
+    points : int, default DEFAULT_POINTS
+        Postures of the verdicts.
+    reserve : float, default 0
+        Fraction of the continuous torque kept free, in [0, 1).
+    tilted : bool, default True
+        Add the tilted-extension solution.
+
+    Returns
+    -------
+    list of Solution
+        The baseline first.
+
+    References
+    ----------
+    .. [1] S. Teshigawara and H. H. Asada, "A Mobile Extendable Robot Arm: Singularity
+       Analysis and Design", IEEE/RSJ IROS 2019, pp. 5131–5136, section V.
+
+    Examples
+    --------
+    The tapered half-links keep the total length L = 2 Σ l_i = 2 m:
+
+    >>> from mera import resolve_design
+    >>> from mera.solutions import standard_solutions
+    >>> solutions = standard_solutions(resolve_design("iros2019"), stopper_deg=160.0,
+    ...                                tilted=False)
+    >>> tapered = solutions[-1].design
+    >>> print(tapered.half_lengths.round(4), round(tapered.total_length, 9))
+    [0.1375 0.1339 0.1304 0.1268 0.1232 0.1196 0.1161 0.1125] 2.0
+    """
     if stopper_deg is None:
         best = largest_stopper(design, load, clearance, points, reserve)
         if best is None:  # shown at the lowest angle tried: no stopper down to it helps
@@ -247,7 +528,49 @@ def evaluate_solutions(solutions: list[Solution], load=(0.0, 0.0), clearance: fl
     """One row per solution, all under the same load and clearance (default: the baseline's;
     a solution that changes the clearance keeps its own), judged by the verdict engine
     (:func:`mera.analysis.verdict.assess`), with each one's critical clearance (under ``load``)
-    and limit payload multiplier (at its clearance) at its contracted posture."""
+    and limit payload multiplier (at its clearance) at its contracted posture.
+
+    Parameters
+    ----------
+    solutions : list of Solution
+        The baseline first (:func:`standard_solutions`).
+    load : array_like, shape (2,), default (0, 0)
+        Tip load W at C_n, N.
+    clearance : float, optional
+        Joint clearance Ga, m; default the baseline's.
+    points : int, default DEFAULT_POINTS
+        Postures of the verdicts.
+    reserve : float, default 0
+        Fraction of the continuous torque kept free, in [0, 1).
+
+    Returns
+    -------
+    list of dict
+        One row per solution: verdict, peak torques (N·m), smallest margin (deg), lengths and
+        stroke (m), extension ratio, mass and added mass (kg), clearance (m), spring stiffness
+        (N·m/rad), tilt (deg), critical clearance (m) and limit payload multiplier.
+
+    References
+    ----------
+    .. [1] S. Teshigawara and H. H. Asada, "A Mobile Extendable Robot Arm: Singularity
+       Analysis and Design", IEEE/RSJ IROS 2019, pp. 5131–5136, section V.
+
+    Examples
+    --------
+    Under 1 kg the prototype locks (:func:`extends`); a stopper at 167.36° lets it extend, at
+    the cost of 46 mm of stroke (L cos 83.68° − L cos 85°). Its critical clearance under the
+    load, located by continuation, is then above the 10 µm it has, which agrees with the
+    sampled verdict:
+
+    >>> from mera import resolve_design
+    >>> from mera.solutions import evaluate_solutions, standard_solutions
+    >>> solutions = standard_solutions(resolve_design("iros2019"), (0.0, -9.8),
+    ...                                stopper_deg=167.36, tilted=False)
+    >>> row = evaluate_solutions([solutions[1]], (0.0, -9.8), points=5)[0]
+    >>> print(row["name"], row["verdict"], round(row["stroke"], 4),
+    ...       f"{row['critical_clearance'] * 1e6:.1f} um")
+    stopper extends 1.7495 20.2 um
+    """
     from .critical import critical_clearance, limit_payload
 
     base = solutions[0].design
