@@ -35,6 +35,31 @@ TUBES: dict[str, tuple[float, float]] = {
 
 
 def tube_section(name: str) -> dict[str, float]:
+    """The section of a catalogue tube, as the design's ``[section]`` table takes it.
+
+    Parameters
+    ----------
+    name : str
+        A key of :data:`TUBES`, e.g. "20x20x2" (outer side x side x wall, mm).
+
+    Returns
+    -------
+    dict of str to float
+        ``outer_width``, ``outer_height``, ``inner_width``, ``inner_height``, m.
+
+    Raises
+    ------
+    KeyError
+        If ``name`` is not in the catalogue.
+
+    Examples
+    --------
+    The paper's prototype tube (section V): 20 mm outside, 16 mm inside:
+
+    >>> from mera.search import tube_section
+    >>> tube_section("20x20x2")
+    {'outer_width': 0.02, 'outer_height': 0.02, 'inner_width': 0.016, 'inner_height': 0.016}
+    """
     side, wall = TUBES[name]
     inner = side - 2 * wall
     return {"outer_width": side, "outer_height": side, "inner_width": inner, "inner_height": inner}
@@ -42,6 +67,28 @@ def tube_section(name: str) -> dict[str, float]:
 
 @dataclass(frozen=True)
 class Requirements:
+    """What a searched design must do.
+
+    Attributes
+    ----------
+    reach : float
+        Smallest extended length, m.
+    payload : float
+        Payload at the tip, kg (a force of ``payload`` x :data:`mera.design.GRAVITY`, N).
+    reserve : float, default 0.2
+        Fraction of the motors' continuous torque kept free.
+    margin_deg : float, default 5
+        Smallest margin to 180° along the extension, deg.
+    clearance : float or None
+        Joint clearance Ga, m; default the base design's.
+
+    Examples
+    --------
+    >>> from mera.search import Requirements
+    >>> Requirements(reach=1.9, payload=0.5)
+    Requirements(reach=1.9, payload=0.5, reserve=0.2, margin_deg=5.0, clearance=None)
+    """
+
     reach: float  # m, extended length at least this
     payload: float  # kg at the tip
     reserve: float = 0.2  # fraction of the motor's continuous torque kept free
@@ -51,6 +98,29 @@ class Requirements:
 
 @dataclass(frozen=True)
 class Bounds:
+    """The grid of the search: every combination is a candidate.
+
+    Attributes
+    ----------
+    segments : tuple of int
+        Segment counts n.
+    half_link_length : tuple of float
+        Uniform half-link lengths l, m.
+    tubes : tuple of str
+        Keys of :data:`TUBES`.
+    max_base_angle_deg : tuple of float
+        Contracted base-link angles (stoppers), deg: the design variable that moves the lock.
+
+    Examples
+    --------
+    The default grid: 7 segment counts, 7 lengths, the 9 catalogue tubes and 5 stoppers:
+
+    >>> from mera.search import Bounds
+    >>> b = Bounds()
+    >>> len(b.segments) * len(b.half_link_length) * len(b.tubes) * len(b.max_base_angle_deg)
+    2205
+    """
+
     segments: tuple[int, ...] = (6, 7, 8, 9, 10, 11, 12)
     half_link_length: tuple[float, ...] = (0.10, 0.11, 0.12, 0.125, 0.13, 0.14, 0.15)
     tubes: tuple[str, ...] = tuple(TUBES)
@@ -59,7 +129,36 @@ class Bounds:
 
 
 def candidates(base: ScissorDesign, bounds: Bounds) -> list[ScissorDesign]:
-    """Every design of the bounds, lightest first."""
+    """Every design of the bounds, lightest first.
+
+    Parameters
+    ----------
+    base : ScissorDesign
+        Gives the material, joint parts, motors and the other limits.
+    bounds : Bounds
+        The grid.
+
+    Returns
+    -------
+    list of ScissorDesign
+        Sorted by mass; at equal mass the largest contracted angle (longest stroke) first.
+
+    Examples
+    --------
+    The prototype's geometry has 4 m of tube (2 L) of 144 mm² at 2690 kg/m³ and 16 hinges
+    of 21 g (paper section V): 1.549 + 0.336 kg:
+
+    >>> from mera import resolve_design
+    >>> from mera.search import Bounds, candidates
+    >>> bounds = Bounds(segments=(8,), half_link_length=(0.125,),
+    ...                 tubes=("20x20x2", "25x25x2"), max_base_angle_deg=(160.0, 170.0))
+    >>> for d in candidates(resolve_design("iros2019"), bounds):
+    ...     print(d.name, f"{d.total_mass:.4f} kg")
+    iros2019-n8-l125mm-20x20x2-170deg 1.8854 kg
+    iros2019-n8-l125mm-20x20x2-160deg 1.8854 kg
+    iros2019-n8-l125mm-25x25x2-170deg 2.3158 kg
+    iros2019-n8-l125mm-25x25x2-160deg 2.3158 kg
+    """
     out = []
     for n, l, tube, angle in itertools.product(bounds.segments, bounds.half_link_length,
                                                bounds.tubes, bounds.max_base_angle_deg):
@@ -74,7 +173,36 @@ def candidates(base: ScissorDesign, bounds: Bounds) -> list[ScissorDesign]:
 
 
 def check(design: ScissorDesign, req: Requirements, points: int = 9) -> dict[str, Any]:
-    """Every constraint of ``req`` for one design: reach first (cheap), then the verdict."""
+    """Every constraint of ``req`` for one design: reach first (cheap), then the verdict.
+
+    Parameters
+    ----------
+    design : ScissorDesign
+        The candidate.
+    req : Requirements
+        What it must do.
+    points : int, default 9
+        Postures of the extension path (:func:`mera.singularity.simulate_extensions`, the
+        nonlinear model).
+
+    Returns
+    -------
+    dict
+        ``design``, ``mass`` (kg), ``reach`` (m), ``reach_ok``, then (when it reaches)
+        ``verdict``, ``peak_torque`` and ``allowed_torque`` (N·m), ``min_margin_deg``;
+        ``feasible`` and ``failed`` (the first failed check or None).
+
+    Examples
+    --------
+    The prototype reaches 1.97 m but locks under 1 kg:
+
+    >>> from mera import resolve_design
+    >>> from mera.search import Requirements, check
+    >>> result = check(resolve_design("iros2019"), Requirements(reach=1.9, payload=1.0),
+    ...                points=5)
+    >>> result["reach_ok"], result["feasible"], result["failed"]
+    (True, False, 'no_equilibrium')
+    """
     _, extended, _ = stroke(design)
     result = {"design": design.name, "mass": design.total_mass, "reach": extended,
               "reach_ok": extended >= req.reach}
@@ -102,6 +230,45 @@ def search(base: ScissorDesign, req: Requirements, bounds: Bounds = Bounds(),
 
     Candidates are screened on a ``points``-posture extension path; a candidate that passes is
     confirmed on a ``confirm_points`` path before it is accepted.
+
+    Parameters
+    ----------
+    base : ScissorDesign
+        Gives the material, joint parts, motors and the other limits.
+    req : Requirements
+        What the design must do.
+    bounds : Bounds, optional
+        The grid; default :class:`Bounds`' own.
+    points : int, default 9
+        Postures of the screening verdict.
+    confirm_points : int, default 25
+        Postures of the confirming verdict.
+    progress : bool, default False
+        Show a tqdm bar.
+
+    Returns
+    -------
+    dict
+        ``best`` (ScissorDesign or None), ``best_check`` (its :func:`check`), ``tried`` (every
+        checked candidate, lightest first) and ``candidates`` (their number).
+
+    Examples
+    --------
+    0.5 kg is just over the prototype's limit payload at 170° (0.499 kg, located by
+    continuation, :func:`mera.critical.limit_payload`), so the lightest design that carries it
+    is the same arm with a stopper at 160°:
+
+    >>> from mera import resolve_design
+    >>> from mera.search import Bounds, Requirements, search
+    >>> bounds = Bounds(segments=(8,), half_link_length=(0.125,),
+    ...                 tubes=("20x20x2", "25x25x2"), max_base_angle_deg=(160.0, 170.0))
+    >>> found = search(resolve_design("iros2019"), Requirements(reach=1.9, payload=0.5),
+    ...                bounds, points=5, confirm_points=9)
+    >>> found["best"].name
+    'iros2019-n8-l125mm-20x20x2-160deg'
+    >>> [(t["design"], t["failed"]) for t in found["tried"]]  # doctest: +NORMALIZE_WHITESPACE
+    [('iros2019-n8-l125mm-20x20x2-170deg', 'no_equilibrium'),
+     ('iros2019-n8-l125mm-20x20x2-160deg', None)]
     """
     from tqdm import tqdm
 
