@@ -20,7 +20,30 @@ from .verdict import DEFAULT_POINTS, VERDICTS, judge, simulate_extensions
 
 @dataclass(frozen=True)
 class SweepSpec:
-    """What a sweep covers (SI except the angles, which are named in degrees)."""
+    """What a sweep covers (SI except the angles, which are named in degrees).
+
+    Attributes
+    ----------
+    max_base_angle_deg : tuple of float
+        Contracted base-link angles (A of them), deg.
+    clearance : tuple of float
+        Joint clearances Ga (C of them), m.
+    payload : tuple of float
+        Payloads (K of them), kg: tip forces (0, −m g) with g = :data:`mera.design.GRAVITY`.
+    points : int, default DEFAULT_POINTS
+        Postures of each extension path.
+    model : str, default "nonlinear"
+        A deformation model of the registry.
+    reserve : float, default 0
+        Fraction of the continuous torque kept free, in [0, 1).
+
+    Examples
+    --------
+    >>> from mera.sweeps import SweepSpec
+    >>> SweepSpec(max_base_angle_deg=(160.0, 170.0), clearance=(0.0, 1e-5),
+    ...           payload=(0.0, 1.0)).cells()
+    [(0, 0), (0, 1), (1, 0), (1, 1)]
+    """
 
     max_base_angle_deg: tuple[float, ...]
     clearance: tuple[float, ...]  # m
@@ -30,13 +53,53 @@ class SweepSpec:
     reserve: float = 0.0
 
     def cells(self) -> list[tuple[int, int]]:
+        """Index pairs (angle, clearance) of every cell, angle-major."""
         return [(a, c) for a in range(len(self.max_base_angle_deg)) for c in range(len(self.clearance))]
 
 
 def sweep_cell(design_data: dict[str, Any], angle_deg: float, clearance: float,
                payloads: tuple[float, ...], points: int, model: str, reserve: float):
-    """Verdict code, peak holding torque (N m) and smallest margin (deg) for each payload (kg)
-    of one (contracted angle, clearance) cell. Takes and returns plain data (picklable)."""
+    """The verdict of each payload of one (contracted angle, clearance) cell.
+
+    Takes and returns plain data (picklable), so that a cell can run anywhere.
+
+    Parameters
+    ----------
+    design_data : dict
+        The design as :meth:`ScissorDesign.to_dict` gives it.
+    angle_deg : float
+        Contracted base-link angle of the cell, deg.
+    clearance : float
+        Joint clearance Ga, m.
+    payloads : tuple of float
+        Payloads, kg.
+    points : int
+        Postures of the extension path.
+    model : str
+        A deformation model of the registry.
+    reserve : float
+        Fraction of the continuous torque kept free, in [0, 1).
+
+    Returns
+    -------
+    codes : ndarray of int, shape (K,)
+        Indices into :data:`mera.singularity.VERDICTS`.
+    peaks : ndarray, shape (K,)
+        Peak motor torque (holding plus friction) on the stable branch, N·m; NaN without one.
+    margins : ndarray, shape (K,)
+        Smallest margin to 180° on the branch, deg; NaN without one.
+
+    Examples
+    --------
+    The prototype's cell (170°, 10 µm) extends under self-weight and locks under 1 kg:
+
+    >>> from mera import resolve_design
+    >>> from mera.sweeps import sweep_cell
+    >>> codes, peaks, margins = sweep_cell(resolve_design("iros2019").to_dict(), 170.0, 1e-5,
+    ...                                    (0.0, 1.0), 5, "nonlinear", 0.0)
+    >>> print(codes, peaks.round(2), margins.round(2))
+    [0 3] [10.55   nan] [6.78  nan]
+    """
     base = design_from_dict(design_data)
     design = base.with_changes(limits={"max_base_angle_deg": float(angle_deg)})
     loads = np.array([[0.0, -m * GRAVITY] for m in payloads])
@@ -52,7 +115,36 @@ def sweep_cell(design_data: dict[str, Any], angle_deg: float, clearance: float,
 
 @dataclass(frozen=True)
 class SweepResult:
-    """Maps over (angle, clearance, payload): shape (A, C, K) each."""
+    """The maps of a sweep over (angle, clearance, payload), shape (A, C, K) each.
+
+    Attributes
+    ----------
+    design : str
+        Name of the design.
+    spec : SweepSpec
+        What was swept.
+    verdict : ndarray of int, shape (A, C, K)
+        Indices into :data:`mera.singularity.VERDICTS`.
+    peak_torque : ndarray, shape (A, C, K)
+        Peak motor torque, N·m (NaN where no posture had an equilibrium).
+    min_margin_deg : ndarray, shape (A, C, K)
+        Smallest margin to 180°, deg (NaN where the cell locks).
+    critical_clearance : ndarray, shape (A, K), or None
+        The lock boundary: the critical clearance at each contracted angle and payload, m
+        (:func:`lock_boundary`); inf where stable up to its bound; None if not computed.
+
+    Examples
+    --------
+    >>> from mera import resolve_design
+    >>> from mera.sweeps import SweepSpec, run_sweep
+    >>> spec = SweepSpec((170.0,), (1e-5,), (0.0,), points=5, model="paper")
+    >>> result = run_sweep(resolve_design("iros2019"), spec)
+    >>> result.verdict_names().tolist()
+    [[['extends']]]
+    >>> row = result.rows()[0]
+    >>> print(row["verdict"], round(float(row["peak_torque"]), 2))  # Fig. 13's 9.2 N·m
+    extends 9.21
+    """
 
     design: str
     spec: SweepSpec
@@ -65,6 +157,7 @@ class SweepResult:
     critical_clearance: np.ndarray | None = None
 
     def verdict_names(self) -> np.ndarray:
+        """The verdicts as names, object array of shape (A, C, K)."""
         return np.array(VERDICTS, dtype=object)[self.verdict]
 
     def rows(self) -> list[dict[str, Any]]:
@@ -89,9 +182,36 @@ Mapper = Callable[[Callable, Iterable[tuple]], Iterable]
 
 
 def lock_boundary(design: ScissorDesign, angles_deg, payloads_kg) -> np.ndarray:
-    """The critical clearance (m) at each contracted base-link angle (deg) and payload (kg),
-    (A, K): the lock boundary of the sweep maps, all A x K continuations as one batch
-    (:func:`mera.analysis.critical.critical_clearance`); inf where stable up to its bound."""
+    """The lock boundary: the critical clearance at each contracted angle and payload.
+
+    All A x K continuations run as one batch (:func:`mera.analysis.critical.critical_clearance`) at the
+    vertical contracted postures.
+
+    Parameters
+    ----------
+    design : ScissorDesign
+        The scissor.
+    angles_deg : array_like, shape (A,)
+        Contracted base-link angles, deg.
+    payloads_kg : array_like, shape (K,)
+        Payloads, kg.
+
+    Returns
+    -------
+    ndarray, shape (A, K)
+        Critical clearance, m; inf where stable up to the search's bound.
+
+    Examples
+    --------
+    A smaller contracted angle or a lighter payload tolerates more clearance:
+
+    >>> from mera import resolve_design
+    >>> from mera.analysis.sweeps import lock_boundary
+    >>> ga = lock_boundary(resolve_design("iros2019"), [165.0, 170.0], [0.0, 1.0])
+    >>> print((ga * 1e6).round(2))
+    [[56.19 38.8 ]
+     [19.5   1.93]]
+    """
     from .critical import critical_clearance
 
     delta = np.radians(np.asarray(angles_deg, dtype=float))[:, None]
@@ -106,7 +226,46 @@ def lock_boundary(design: ScissorDesign, angles_deg, payloads_kg) -> np.ndarray:
 def run_sweep(design: ScissorDesign, spec: SweepSpec, *, progress: bool = False,
               mapper: Mapper | None = None, boundary: bool = True) -> SweepResult:
     """Evaluate every cell of ``spec``; ``mapper(fn, argument_tuples)`` yields the cells' results
-    in order (default: here, one after another, with a progress bar if ``progress``)."""
+    in order (default: here, one after another, with a progress bar if ``progress``).
+
+    Parameters
+    ----------
+    design : ScissorDesign
+        The scissor; each cell replaces its contracted angle.
+    spec : SweepSpec
+        What to sweep.
+    progress : bool, default False
+        Show a tqdm bar (local mapper).
+    mapper : callable, optional
+        ``mapper(fn, argument_tuples)``, yielding ``fn(*args)`` in order (e.g. a Dask mapper of
+        :mod:`mera.distributed`).
+    boundary : bool, default True
+        Also locate the lock boundary (:func:`lock_boundary`; nonlinear model only).
+
+    Returns
+    -------
+    SweepResult
+
+    Raises
+    ------
+    ValueError
+        If a contracted angle is not between the design's extended limit and 180°.
+
+    Examples
+    --------
+    A cell locks exactly where its clearance exceeds the lock boundary located by
+    continuation (1.93 µm at 170° under 1 kg, 19.5 µm and more elsewhere):
+
+    >>> import numpy as np
+    >>> from mera import resolve_design
+    >>> from mera.sweeps import SweepSpec, run_sweep
+    >>> spec = SweepSpec((160.0, 170.0), (1e-5,), (0.0, 1.0), points=5)
+    >>> result = run_sweep(resolve_design("iros2019"), spec)
+    >>> result.verdict_names()[:, 0].tolist()
+    [['extends', 'extends'], ['extends', 'no_equilibrium']]
+    >>> (result.critical_clearance < 1e-5).tolist()
+    [[False, False], [False, True]]
+    """
     for angle in spec.max_base_angle_deg:
         if not design.limits.min_base_angle_deg < angle < 180:
             raise ValueError(
@@ -135,6 +294,7 @@ def run_sweep(design: ScissorDesign, spec: SweepSpec, *, progress: bool = False,
 
 
 def _local_mapper(progress: bool) -> Mapper:
+    """A mapper that runs the cells here, one after another (optionally with a tqdm bar)."""
     def mapper(fn, args):
         from tqdm import tqdm
 
