@@ -39,8 +39,51 @@ _WHAT = ("tip_displacement", "min_margin", "closed")
 
 def clearance_draws(design: ScissorDesign, start: int, stop: int, low: float = 5e-6,
                     high: float = 10e-6, seed: int = 0) -> dict[str, np.ndarray]:
-    """Per-joint gaps of draws ``start .. stop - 1``, m: ``{"O": (m, 2), "D": (m, n),
-    "E": (m, n), "C": (m, n)}`` (m = stop - start), uniform in [low, high)."""
+    """Per-joint gaps of draws ``start .. stop - 1``, uniform in [low, high).
+
+    Draw i comes from block ``i // DRAW_BLOCK`` of the stream seeded ``[seed, block]``
+    (module notes), so it is the same whichever range it is drawn in.
+
+    Parameters
+    ----------
+    design : ScissorDesign
+        The scissor; its segment count n sets the number of joints.
+    start, stop : int
+        Range of draws, ``0 <= start <= stop``.
+    low, high : float, default 5e-6, 10e-6
+        Bounds of each gap, m (the paper's bearing data).
+    seed : int, default 0
+        Seed of the random stream.
+
+    Returns
+    -------
+    dict of str to ndarray
+        Gaps, m: ``"O"`` (m, 2) for the two base links on the shaft, ``"D"`` (m, n),
+        ``"E"`` (m, n) and ``"C"`` (m, n), with m = stop − start.
+
+    Raises
+    ------
+    MeraError
+        If not ``0 <= start <= stop``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from mera import resolve_design
+    >>> from mera.montecarlo import clearance_draws
+    >>> design = resolve_design("iros2019")
+    >>> gaps = clearance_draws(design, 0, 3)
+    >>> {name: g.shape for name, g in gaps.items()}
+    {'O': (3, 2), 'D': (3, 8), 'E': (3, 8), 'C': (3, 8)}
+    >>> all(bool(((g >= 5e-6) & (g < 10e-6)).all()) for g in gaps.values())
+    True
+
+    Draw 1 drawn alone is draw 1 of the longer run:
+
+    >>> alone = clearance_draws(design, 1, 2)
+    >>> all(np.array_equal(alone[name], gaps[name][1:2]) for name in gaps)
+    True
+    """
     if not 0 <= start <= stop:
         raise MeraError("draws need 0 <= start <= stop")
     n = design.n
@@ -61,7 +104,44 @@ def clearance_draws(design: ScissorDesign, start: int, stop: int, low: float = 5
 def monte_carlo_chunk(design_data: dict[str, Any], start: int, stop: int, low: float,
                       high: float, seed: int, q1: float, q2: float, load,
                       threads: int | None = 1) -> dict[str, np.ndarray]:
-    """Draws ``start .. stop - 1`` evaluated with the paper model (plain data in and out)."""
+    """Draws ``start .. stop - 1`` evaluated with the paper model (plain data in and out).
+
+    Parameters
+    ----------
+    design_data : dict
+        The design as :meth:`ScissorDesign.to_dict` gives it.
+    start, stop : int
+        Range of draws.
+    low, high : float
+        Bounds of each gap, m.
+    seed : int
+        Seed of the random stream.
+    q1, q2 : float
+        The posture, rad.
+    load : array_like, shape (2,)
+        Tip load W at C_n, N.
+    threads : int or None, default 1
+        Threads for the chunk (None: one per core, up to 4).
+
+    Returns
+    -------
+    dict of str to ndarray
+        ``tip_displacement`` (m, 2), m; ``min_margin`` (m,), rad; ``closed`` (m,) bool.
+
+    Examples
+    --------
+    Every draw's tip sag lies between those of all gaps at 5 µm (13.96 mm) and all at
+    10 µm (22.82 mm):
+
+    >>> from mera import resolve_design
+    >>> from mera.montecarlo import monte_carlo_chunk
+    >>> design = resolve_design("iros2019")
+    >>> out = monte_carlo_chunk(design.to_dict(), 0, 4, 5e-6, 10e-6, 0,
+    ...                         *design.contracted_posture, (0.0, 0.0))
+    >>> dy = out["tip_displacement"][:, 1]
+    >>> bool(out["closed"].all()), bool(((dy < -13.96e-3) & (dy > -22.82e-3)).all())
+    (True, True)
+    """
     design = design_from_dict(design_data)
     gaps = clearance_draws(design, start, stop, low, high, seed)
     m = stop - start
@@ -71,7 +151,38 @@ def monte_carlo_chunk(design_data: dict[str, Any], start: int, stop: int, low: f
 
 @dataclass(frozen=True)
 class MonteCarloResult:
-    """One entry per draw (N draws), SI units."""
+    """The results of a clearance Monte Carlo, one entry per draw (N draws), SI units.
+
+    Attributes
+    ----------
+    design : str
+        Name of the design.
+    q1, q2 : float
+        The posture, rad.
+    load : ndarray, shape (2,)
+        Tip load W at C_n, N.
+    low, high : float
+        Bounds of each gap, m.
+    seed : int
+        Seed of the random stream.
+    tip_displacement : ndarray, shape (N, 2)
+        Deformed minus rigid tip, m.
+    min_margin : ndarray, shape (N,)
+        Smallest margin of the opening angles to 180°, rad; NaN where the frame does not close.
+    closed : ndarray of bool, shape (N,)
+        Whether the frame closes.
+    no_clearance_tip_displacement : ndarray, shape (2,)
+        Tip displacement with every Ga = 0, m.
+
+    Examples
+    --------
+    >>> from mera import resolve_design
+    >>> from mera.montecarlo import clearance_monte_carlo
+    >>> mc = clearance_monte_carlo(resolve_design("iros2019"), 200)
+    >>> mc.draws, sorted(mc.summary())  # doctest: +NORMALIZE_WHITESPACE
+    (200, ['closed_fraction', 'draws', 'lost_motion_norm', 'min_margin', 'tip_dx', 'tip_dy',
+           'tip_norm'])
+    """
 
     design: str
     q1: float  # rad
@@ -87,6 +198,7 @@ class MonteCarloResult:
 
     @property
     def draws(self) -> int:
+        """Number of draws N."""
         return len(self.closed)
 
     @property
@@ -118,7 +230,18 @@ class MonteCarloResult:
         return out
 
     def save(self, path: str | Path) -> Path:
-        """Every draw's results and the run's parameters as ``.npz``, written atomically."""
+        """Every draw's results and the run's parameters as ``.npz``, written atomically.
+
+        Parameters
+        ----------
+        path : str or Path
+            The file to write.
+
+        Returns
+        -------
+        Path
+            The file written.
+        """
         return save_npz(path, design=np.array(self.design), q1=np.array(self.q1),
                         q2=np.array(self.q2), load=self.load, low=np.array(self.low),
                         high=np.array(self.high), seed=np.array(self.seed),
@@ -140,6 +263,62 @@ def clearance_monte_carlo(design: ScissorDesign, draws: int, low: float = 5e-6,
     shows a tqdm bar; ``scheduler`` runs the chunks on Dask (``"local"``, an address or a
     ``distributed.Client``) with identical numbers; ``threads`` per chunk (default one per
     core, up to 4). The numbers do not depend on ``chunk``, ``scheduler`` or ``threads``.
+
+    Parameters
+    ----------
+    design : ScissorDesign
+        The scissor.
+    draws : int
+        Number of draws, at least 1.
+    low, high : float, default 5e-6, 10e-6
+        Bounds of each gap, m (the paper's bearing data).
+    load : array_like, shape (2,), default (0, 0)
+        Tip load W at C_n, N.
+    seed : int, default 0
+        Seed of the random stream.
+    posture : tuple of float, optional
+        (q1, q2), rad; default the contracted posture.
+    chunk : int, default 200000
+        Draws generated and evaluated at a time.
+    progress : bool, default False
+        Show a tqdm bar.
+    scheduler : str or distributed.Client, optional
+        Run the chunks on Dask.
+    threads : int, optional
+        Threads per chunk.
+
+    Returns
+    -------
+    MonteCarloResult
+
+    Raises
+    ------
+    MeraError
+        For fewer than one draw, bounds outside 0 <= low <= high, a chunk below 1, or a
+        posture out of range.
+
+    References
+    ----------
+    .. [1] S. Teshigawara and H. H. Asada, "A Mobile Extendable Robot Arm: Singularity
+       Analysis and Design", IEEE/RSJ IROS 2019, pp. 5131–5136, section IV-C (eqs. 16–23;
+       the bearings' 5–10 µm radial clearance).
+
+    Examples
+    --------
+    The prototype, fully contracted under self-weight: the median sag lies between those of
+    all gaps at 5 µm (13.96 mm) and all at 10 µm (22.82 mm), and the chunk size does not
+    change a number:
+
+    >>> import numpy as np
+    >>> from mera import resolve_design
+    >>> from mera.montecarlo import clearance_monte_carlo
+    >>> design = resolve_design("iros2019")
+    >>> mc = clearance_monte_carlo(design, 500)
+    >>> print(f"{mc.summary()['tip_dy']['p50'] * 1e3:.1f} mm")
+    -18.3 mm
+    >>> small = clearance_monte_carlo(design, 500, chunk=64)
+    >>> bool(np.array_equal(mc.tip_displacement, small.tip_displacement))
+    True
     """
     from ..deformation import deform_paper
     from ..kinematics import check_postures
