@@ -44,7 +44,41 @@ TILT_TARGET = math.radians(45.0)
 
 
 def motion_endpoints(design: ScissorDesign, motion: str) -> tuple[np.ndarray, np.ndarray]:
-    """(start, end) joints (q1, q2), rad, of a named motion (module notes)."""
+    """The start and end joints of a named motion (module notes).
+
+    Parameters
+    ----------
+    design : ScissorDesign
+        The scissor; its angle and tilt limits place the motion.
+    motion : str
+        One of :data:`MOTIONS`: "extend", "contract" or "tilt".
+
+    Returns
+    -------
+    start, end : ndarray, shape (2,)
+        Joints (q1, q2), rad.
+
+    Raises
+    ------
+    MeraError
+        For an unknown motion, or when the design's limits leave no such motion.
+
+    Examples
+    --------
+    The prototype extends from the paper's fully contracted q1 = 5°, q2 = 175° (section V) to
+    Δ = 20°; the tilt motion swings the extended arm down to 45°:
+
+    >>> import numpy as np
+    >>> from mera import resolve_design
+    >>> from mera.timing import motion_endpoints
+    >>> design = resolve_design("iros2019")
+    >>> print(np.degrees(motion_endpoints(design, "extend")).round(6))
+    [[  5. 175.]
+     [ 80. 100.]]
+    >>> print(np.degrees(motion_endpoints(design, "tilt")).round(6))
+    [[ 80. 100.]
+     [ 35.  55.]]
+    """
     if motion not in MOTIONS:
         raise MeraError(f"--motion: use {', '.join(MOTIONS)}")
     lim = design.limits
@@ -80,7 +114,27 @@ def _inside(design: ScissorDesign, motion: str, start, end):
 
 @dataclass(frozen=True)
 class TimedMotion:
-    """Joints, rates and accelerations (N, 2) at times (N,) along a straight joint path."""
+    """Joints, rates and accelerations at sampled times along a straight joint path.
+
+    Attributes
+    ----------
+    time : ndarray, shape (N,)
+        Times, s, from 0.
+    joints, rates, accelerations : ndarray, shape (N, dof)
+        Joint angles (rad), rates (rad/s) and accelerations (rad/s²).
+    method : str
+        "fixed" (:func:`fixed_duration`) or "optimal" (:func:`time_optimal`).
+    fine : TimedMotion or None
+        The same motion at equal fine time steps, where the samples above are toppra's
+        gridpoints (for the integrals: RMS torque, energy, work).
+
+    Examples
+    --------
+    >>> from mera.timing import fixed_duration
+    >>> motion = fixed_duration([0.0, 1.0], [1.0, 0.0], 2.0, samples=5)
+    >>> motion.duration, motion.joints.shape
+    (2.0, (5, 2))
+    """
 
     time: np.ndarray
     joints: np.ndarray
@@ -94,16 +148,52 @@ class TimedMotion:
 
     @property
     def duration(self) -> float:
+        """Length of the motion, s."""
         return float(self.time[-1] - self.time[0])
 
 
 def _on_line(start, end, s, sd, sdd) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Joints, rates and accelerations of the path parameter s(t) on the line start→end."""
     step = np.asarray(end, dtype=float) - np.asarray(start, dtype=float)
     return (start + s[:, None] * step, sd[:, None] * step, sdd[:, None] * step)
 
 
 def fixed_duration(start, end, duration: float, samples: int = 401) -> TimedMotion:
-    """The minimum-jerk profile from ``start`` to ``end`` (rad) in ``duration`` s."""
+    """The minimum-jerk motion from ``start`` to ``end``, at rest at both ends.
+
+    The path parameter is ``s = 10 r³ − 15 r⁴ + 6 r⁵`` with ``r = t / T`` (module notes).
+
+    Parameters
+    ----------
+    start, end : array_like, shape (dof,)
+        Joints, rad.
+    duration : float
+        T, s, positive.
+    samples : int, default 401
+        Equal time steps, both ends included.
+
+    Returns
+    -------
+    TimedMotion
+        ``method = "fixed"``.
+
+    Raises
+    ------
+    MeraError
+        If ``duration`` is not a positive finite number.
+
+    Examples
+    --------
+    The prototype's extension (each base link turns 75°) in 2 s: at rest at both ends, and
+    at mid-motion the profile's peak rate 15/8 · 75° / 2 s = 1.227 rad/s:
+
+    >>> import numpy as np
+    >>> from mera.timing import fixed_duration
+    >>> motion = fixed_duration(np.radians([5.0, 175.0]), np.radians([80.0, 100.0]), 2.0,
+    ...                         samples=5)
+    >>> print(motion.time, motion.rates[:, 0].round(4))
+    [0.  0.5 1.  1.5 2. ] [0.     0.6903 1.2272 0.6903 0.    ]
+    """
     if not (math.isfinite(duration) and duration > 0):
         raise MeraError("--duration: must be a positive number of seconds")
     t = np.linspace(0.0, duration, samples)
@@ -116,6 +206,18 @@ def fixed_duration(start, end, duration: float, samples: int = 401) -> TimedMoti
 
 
 def toppra_available() -> bool:
+    """Whether toppra, which :func:`time_optimal` needs, can be imported.
+
+    Returns
+    -------
+    bool
+
+    Examples
+    --------
+    >>> from mera.timing import toppra_available
+    >>> toppra_available()  # installed with mera's test dependencies
+    True
+    """
     from ..extras import available
 
     return available("toppra")
@@ -137,7 +239,39 @@ class PathDynamics:
     at path rate ``qs`` (quadratic in it); ``static(q, qs)`` the torques at rest (gravity,
     loads, and friction signed by the way of travel ``qs``); ``torque_bounds(qs)`` (lower,
     upper) each (G, dof), infinite where unbounded; ``max_speed`` (dof,) rad/s or None;
-    ``acceleration_limit`` (dof,) rad/s^2 or None."""
+    ``acceleration_limit`` (dof,) rad/s^2 or None.
+
+    Attributes
+    ----------
+    mass_matrix : callable
+        ``mass_matrix(q)``, q (G, dof) rad → (G, dof, dof), kg·m².
+    bias : callable
+        ``bias(q, qs)`` → (G, dof), N·m: the velocity terms at path rate ``qs``.
+    static : callable
+        ``static(q, qs)`` → (G, dof), N·m: the torques at rest, friction signed by ``qs``.
+    torque_bounds : callable
+        ``torque_bounds(qs)`` → (lower, upper), each (G, dof), N·m.
+    max_speed : ndarray, shape (dof,), or None
+        Joint speed limits, rad/s.
+    acceleration_limit : ndarray, shape (dof,), or None
+        Joint acceleration limits, rad/s².
+
+    Examples
+    --------
+    A free unit inertia with only an acceleration limit a = 1 rad/s² (see
+    :func:`time_optimal`):
+
+    >>> import numpy as np
+    >>> from mera.timing import PathDynamics
+    >>> free = PathDynamics(
+    ...     mass_matrix=lambda q: np.ones((len(q), 1, 1)),
+    ...     bias=lambda q, qs: np.zeros_like(q), static=lambda q, qs: np.zeros_like(q),
+    ...     torque_bounds=lambda qs: (np.full((len(qs), 1), -np.inf),
+    ...                               np.full((len(qs), 1), np.inf)),
+    ...     acceleration_limit=np.array([1.0]))
+    >>> free.max_speed is None
+    True
+    """
 
     mass_matrix: object
     bias: object
@@ -188,6 +322,49 @@ def time_optimal(dyn: PathDynamics, start, end, gridpoints: int = 300,
     or when no timing is feasible (the motors cannot hold some posture of the path). The result
     is sampled at toppra's gridpoints (``samples=None``) or at ``samples`` equal time steps of
     toppra's own constant-acceleration trajectory.
+
+    Parameters
+    ----------
+    dyn : PathDynamics
+        The robot's dynamics and limits.
+    start, end : array_like, shape (dof,)
+        Joints, rad.
+    gridpoints : int, default 300
+        Steps of toppra's grid along the path.
+    samples : int, optional
+        Resample toppra's trajectory at this many equal time steps.
+
+    Returns
+    -------
+    TimedMotion
+        ``method = "optimal"``; at gridpoints, with ``fine`` at :data:`FINE_SAMPLES` steps.
+
+    Raises
+    ------
+    MeraError
+        If toppra is missing, nothing bounds the motion, or no timing is feasible.
+
+    References
+    ----------
+    .. [1] H. Pham and Q.-C. Pham, "A new approach to time-optimal path parameterization based
+       on reachability analysis", IEEE Transactions on Robotics 34(3), 2018.
+
+    Examples
+    --------
+    A unit inertia moved 1 rad under an acceleration limit of 1 rad/s² (of which
+    :data:`LIMIT_SHARE` is used): bang-bang, 2 √(d / a) = 2 s:
+
+    >>> import numpy as np
+    >>> from mera.timing import PathDynamics, time_optimal
+    >>> free = PathDynamics(
+    ...     mass_matrix=lambda q: np.ones((len(q), 1, 1)),
+    ...     bias=lambda q, qs: np.zeros_like(q), static=lambda q, qs: np.zeros_like(q),
+    ...     torque_bounds=lambda qs: (np.full((len(qs), 1), -np.inf),
+    ...                               np.full((len(qs), 1), np.inf)),
+    ...     acceleration_limit=np.array([1.0]))
+    >>> motion = time_optimal(free, [0.0], [1.0], gridpoints=100)
+    >>> print(f"{motion.duration:.4f} s vs {2 / np.sqrt(0.999):.4f} s")
+    2.0010 s vs 2.0010 s
     """
     from ..extras import require
 
@@ -237,7 +414,34 @@ def time_optimal(dyn: PathDynamics, start, end, gridpoints: int = 300,
 
 
 def scissor_path_dynamics(dyn: ScissorDynamics, acceleration_limit=None) -> PathDynamics:
-    """The scissor's dynamics and motor limits in the form :func:`time_optimal` takes."""
+    """The scissor's dynamics and motor limits in the form :func:`time_optimal` takes.
+
+    Parameters
+    ----------
+    dyn : ScissorDynamics
+        The scissor's dynamics (:meth:`mera.dynamics.ScissorDynamics.of`).
+    acceleration_limit : array_like, shape (2,), optional
+        Joint acceleration limits, rad/s².
+
+    Returns
+    -------
+    PathDynamics
+        With the motors' torque bounds (:func:`mera.motors.torque_bounds`) and speed limit.
+
+    Examples
+    --------
+    At rest, fully contracted, the static torques are the holding torques of the paper's
+    Fig. 13 (9.2 N·m without payload):
+
+    >>> import numpy as np
+    >>> from mera import resolve_design
+    >>> from mera.dynamics import ScissorDynamics
+    >>> from mera.analysis.timing import scissor_path_dynamics
+    >>> path = scissor_path_dynamics(ScissorDynamics.of(resolve_design("iros2019")))
+    >>> q = np.radians([[5.0, 175.0]])
+    >>> print(path.static(q, np.array([[1.0, -1.0]])).round(2), path.max_speed)
+    [[ 9.21 -9.21]] [2.0944 2.0944]
+    """
     from ..motors import torque_bounds
 
     def static(q, qs):
@@ -259,13 +463,79 @@ def scissor_path_dynamics(dyn: ScissorDynamics, acceleration_limit=None) -> Path
 def fastest_timing(dyn: ScissorDynamics, start, end, gridpoints: int = 300,
                    acceleration_limit=None, samples: int | None = None) -> TimedMotion:
     """The scissor's time-optimal motion from rest to rest along the straight joint path
-    (:func:`time_optimal`); ``acceleration_limit``: optional joint accelerations, rad/s^2."""
+    (:func:`time_optimal`); ``acceleration_limit``: optional joint accelerations, rad/s^2.
+
+    Parameters
+    ----------
+    dyn : ScissorDynamics
+        The scissor's dynamics.
+    start, end : array_like, shape (2,)
+        Joints, rad.
+    gridpoints : int, default 300
+        Steps of toppra's grid.
+    acceleration_limit : array_like, shape (2,), optional
+        Joint acceleration limits, rad/s².
+    samples : int, optional
+        Resample at this many equal time steps.
+
+    Returns
+    -------
+    TimedMotion
+
+    Raises
+    ------
+    MeraError
+        As :func:`time_optimal`.
+
+    Examples
+    --------
+    The prototype's extension cannot be faster than 75° at the motors' 2.0944 rad/s
+    (0.625 s); the optimal motion reaches that speed limit (times :data:`LIMIT_SHARE`):
+
+    >>> import numpy as np
+    >>> from mera import resolve_design
+    >>> from mera.dynamics import ScissorDynamics
+    >>> from mera.timing import fastest_timing, motion_endpoints
+    >>> design = resolve_design("iros2019")
+    >>> motion = fastest_timing(ScissorDynamics.of(design), *motion_endpoints(design, "extend"),
+    ...                         gridpoints=50)
+    >>> print(f"{motion.duration:.2f} s", np.abs(motion.rates).max(axis=0).round(4))
+    0.74 s [2.0923 2.0923]
+    """
     return time_optimal(scissor_path_dynamics(dyn, acceleration_limit), start, end,
                         gridpoints, samples)
 
 
 def motor_run(dyn: ScissorDynamics, motion: TimedMotion):
-    """The motors along a timed motion: mera's inverse dynamics, then the checks."""
+    """The motors along a timed motion: mera's inverse dynamics, then the checks.
+
+    Parameters
+    ----------
+    dyn : ScissorDynamics
+        The scissor's dynamics.
+    motion : TimedMotion
+        The timed motion.
+
+    Returns
+    -------
+    MotorRun
+        Torques, speeds, currents and every limit check (:func:`mera.motors.check_motors`).
+
+    Examples
+    --------
+    A 2 s extension of the prototype starts at rest, with the holding torque of the paper's
+    Fig. 13, and stays within every motor limit:
+
+    >>> import numpy as np
+    >>> from mera import resolve_design
+    >>> from mera.dynamics import ScissorDynamics
+    >>> from mera.analysis.timing import fixed_duration, motion_endpoints, motor_run
+    >>> design = resolve_design("iros2019")
+    >>> motion = fixed_duration(*motion_endpoints(design, "extend"), 2.0, samples=51)
+    >>> run = motor_run(ScissorDynamics.of(design), motion)
+    >>> print(run.torque[0].round(2), run.exceedances)
+    [ 9.21 -9.21] ()
+    """
     from ..motors import check_motors
 
     torque = dyn.inverse_dynamics(motion.joints, motion.rates, motion.accelerations)
