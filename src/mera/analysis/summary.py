@@ -28,8 +28,42 @@ PLACEMENTS: dict[str, tuple[bool, bool, bool]] = {
 
 
 def joint_placement_torques(design: ScissorDesign, mass: float) -> list[dict[str, Any]]:
-    """Motor torque tau_1 at the contracted posture, without payload and with 9.8 N, for each
-    placement of identical joint parts of ``mass`` kg (how the iros2019 preset was chosen)."""
+    """Motor torque τ1 at the contracted posture for each placement of the joint parts.
+
+    Without payload and with 9.8 N, for identical joint parts of ``mass`` kg on the joints of
+    each entry of :data:`PLACEMENTS` (rigid statics, paper eqs. 5–15): how the iros2019
+    preset's placement was chosen.
+
+    Parameters
+    ----------
+    design : ScissorDesign
+        The scissor; its joint masses are replaced.
+    mass : float
+        Mass of one joint part, kg.
+
+    Returns
+    -------
+    list of dict
+        One row per placement: ``placement``, ``torque_no_payload`` and ``torque_1kg``, N·m.
+
+    References
+    ----------
+    .. [1] S. Teshigawara and H. H. Asada, "A Mobile Extendable Robot Arm: Singularity
+       Analysis and Design", IEEE/RSJ IROS 2019, pp. 5131–5136, section V and Fig. 13.
+
+    Examples
+    --------
+    With the paper's 21 g joint parts, parts on the outer hinges reproduce its 9.2 and 19 N·m
+    (section V):
+
+    >>> from mera import resolve_design
+    >>> from mera.analysis import joint_placement_torques
+    >>> for row in joint_placement_torques(resolve_design("iros2019"), 0.021)[:3]:
+    ...     print(f"{row['placement']}: {row['torque_no_payload']:.2f}, {row['torque_1kg']:.2f}")
+    outer hinges D_k, E_k: 9.21, 18.97
+    crossing pins C_1..C_n-1: 8.29, 18.05
+    tip pin C_n: 7.77, 17.54
+    """
     q1, q2 = design.contracted_posture
     loads = np.array([[0.0, 0.0], [0.0, -PAYLOAD_N]])
     rows = []
@@ -49,8 +83,46 @@ def joint_placement_torques(design: ScissorDesign, mass: float) -> list[dict[str
 
 
 def summarize(design: ScissorDesign, load=(0.0, -PAYLOAD_N)) -> dict[str, Any]:
-    """Reach, stroke, torques against the motor limit, deformation and opening angles at the
-    contracted posture, for self-weight only and for ``load`` (N at the tip)."""
+    """Reach, stroke, torques against the motor limit, deformation and opening angles.
+
+    At the contracted posture, for self-weight only and for ``load``: rigid statics (paper
+    eqs. 5–15), the torque curve of Fig. 13 (61 postures) and the paper's deformation model
+    (eqs. 16–23). This is what ``mera analyze`` reports; it does not judge the lock (see
+    :func:`mera.singularity.assess`).
+
+    Parameters
+    ----------
+    design : ScissorDesign
+        The scissor.
+    load : array_like, shape (2,), default (0, −PAYLOAD_N)
+        Tip load W at C_n, N (default 9.8 N, the paper's 1 kg: :data:`mera.design.PAYLOAD_N`).
+
+    Returns
+    -------
+    dict
+        ``design``, ``segments``, ``total_length`` (m), ``mass`` (kg), ``clearance`` (m),
+        ``motor_limit`` (N·m), ``contracted`` and ``extended`` (q1, q2 in deg, length in m),
+        ``stroke`` (m), ``extension_ratio``, and ``cases``: one dict per load with the
+        contracted and peak torques (N·m), their ratio to the limit and the paper model's
+        results.
+
+    References
+    ----------
+    .. [1] S. Teshigawara and H. H. Asada, "A Mobile Extendable Robot Arm: Singularity
+       Analysis and Design", IEEE/RSJ IROS 2019, pp. 5131–5136, section V and Fig. 13.
+
+    Examples
+    --------
+    1 kg takes 19 N·m of the motors' 22 N·m (86 %), fully contracted:
+
+    >>> from mera import resolve_design
+    >>> from mera.analysis import summarize
+    >>> s = summarize(resolve_design("iros2019"))
+    >>> print(round(s["stroke"], 4), round(s["extension_ratio"], 2))
+    1.7953 11.3
+    >>> print([round(case["torque_ratio"], 3) for case in s["cases"]])
+    [0.419, 0.862]
+    """
     L = design.total_length
     q1, q2 = design.contracted_posture
     qe1, qe2 = design.extended_posture
@@ -96,7 +168,29 @@ def summarize(design: ScissorDesign, load=(0.0, -PAYLOAD_N)) -> dict[str, Any]:
 
 
 def format_summary(s: dict[str, Any]) -> str:
-    """The readable text of ``mera analyze``."""
+    """The readable text of ``mera analyze``.
+
+    Parameters
+    ----------
+    s : dict
+        A :func:`summarize` result (with ``figures`` when :func:`write_figures` added them).
+
+    Returns
+    -------
+    str
+        Lines of text; angles in deg, lengths in m, torques in N·m, tip motion in mm.
+
+    Examples
+    --------
+    >>> from mera import resolve_design
+    >>> from mera.analysis import format_summary, summarize
+    >>> lines = format_summary(summarize(resolve_design("iros2019"))).splitlines()
+    >>> print(lines[0])
+    design iros2019: n = 8, L = 2 m, mass 1.89 kg, joint clearance 10 µm
+    >>> print("\n".join(lines[3:5]))
+    load (0, 0) N:
+      torque to start extending: τ1 = 9.210, τ2 = -9.210 N·m of 22 N·m (42 %)
+    """
     lines = [
         f"design {s['design']}: n = {s['segments']}, L = {s['total_length']:g} m, "
         f"mass {s['mass']:.3g} kg, joint clearance {s['clearance'] * 1e6:g} µm",
@@ -136,7 +230,34 @@ def write_figures(design: ScissorDesign, load, out: str | Path,
                   summary: dict[str, Any] | None = None) -> list[Path]:
     """Mechanism (undeformed/deformed at the contracted posture) and torque-curve figures,
     PNG and SVG, and ``summary.json`` (when given), moved into ``out`` only once all are
-    complete."""
+    complete.
+
+    Parameters
+    ----------
+    design : ScissorDesign
+        The scissor.
+    load : array_like, shape (2,)
+        Tip load W at C_n, N, of the deformed mechanism and the second torque curve.
+    out : str or Path
+        Folder to write.
+    summary : dict, optional
+        A :func:`summarize` result to write as ``summary.json``; its ``figures`` entry is set.
+
+    Returns
+    -------
+    list of Path
+        The figures written.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from mera import resolve_design
+    >>> from mera.analysis import write_figures
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     print([p.name for p in write_figures(resolve_design("iros2019"), (0.0, -9.8),
+    ...                                          tmp + "/report")])
+    ['mechanism.png', 'torque_curve.png', 'mechanism.svg', 'torque_curve.svg']
+    """
     from ..present.output import dumps
     from ..present.plotting import mechanism_figure, save_figure, torque_curve_figure
 
