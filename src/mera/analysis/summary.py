@@ -187,7 +187,8 @@ def format_summary(s: dict[str, Any]) -> str:
     >>> lines = format_summary(summarize(resolve_design("iros2019"))).splitlines()
     >>> print(lines[0])
     design iros2019: n = 8, L = 2 m, mass 1.89 kg, joint clearance 10 µm
-    >>> print("\n".join(lines[3:5]))
+    >>> for line in lines[3:5]:
+    ...     print(line)
     load (0, 0) N:
       torque to start extending: τ1 = 9.210, τ2 = -9.210 N·m of 22 N·m (42 %)
     """
