@@ -45,7 +45,42 @@ class CompensatedIK:
     (motor readings), ``base_q1``, ``base_q2`` the base-link angles they stand for, and
     ``rigid_q1``, ``rigid_q2`` the rigid IK's commands. ``deformed_tip`` (B, 2) m: the
     model's tip at the compensated command; ``rigid_tip``: at the rigid one. ``residual``,
-    ``rigid_error`` (B,) m: their distances to the target."""
+    ``rigid_error`` (B,) m: their distances to the target.
+
+    Attributes
+    ----------
+    target : ndarray, shape (B, 2)
+        Tip targets, m.
+    q1, q2 : ndarray, shape (B,)
+        Compensated motor commands (base-link angles less the zero offsets), rad.
+    base_q1, base_q2 : ndarray, shape (B,)
+        The base-link angles they stand for, rad.
+    rigid_q1, rigid_q2 : ndarray, shape (B,)
+        The rigid IK's commands (paper eqs. 3–4), rad.
+    deformed_tip, rigid_tip : ndarray, shape (B, 2)
+        The nonlinear model's tip at the compensated and at the rigid command, m.
+    residual, rigid_error : ndarray, shape (B,)
+        Their distances to the target, m.
+    status : ndarray of str, shape (B,)
+        "ok", "outside_limits", "locks" or "not_converged" (module notes).
+    violations : tuple of tuple of str
+        The limits each compensated posture leaves.
+    iterations : int
+        Broyden iterations taken.
+    tolerance : float
+        Tip tolerance, m.
+
+    Examples
+    --------
+    A target 1.98 m above the shaft needs ρ = L cos(Δ/2) = 1.98 m, Δ ≈ 16°: below the
+    prototype's extended limit of 20°:
+
+    >>> from mera import resolve_design
+    >>> from mera.compensation import compensated_ik
+    >>> result = compensated_ik(resolve_design("iros2019"), [(0.0, 1.98)])
+    >>> result.status.tolist(), result.violations
+    (['outside_limits'], (('base angle below min_base_angle_deg',),))
+    """
 
     target: np.ndarray
     q1: np.ndarray
@@ -64,7 +99,18 @@ class CompensatedIK:
     tolerance: float
 
     def explain(self, index: int) -> str:
-        """Why target ``index`` has no compensated command (for an error message)."""
+        """Why target ``index`` has no compensated command (for an error message).
+
+        Parameters
+        ----------
+        index : int
+            Index of the target.
+
+        Returns
+        -------
+        str
+            The reason, or "ok".
+        """
         status = self.status[index]
         where = f"q1 = {np.degrees(self.q1[index]):.4g} deg, q2 = {np.degrees(self.q2[index]):.4g} deg"
         if status == "outside_limits":
@@ -80,6 +126,7 @@ class CompensatedIK:
 
 
 def _tips(design, q1, q2, load, clearance, solver):
+    """The nonlinear model's tip at each posture, m, (B, 2); NaN where the frame locks."""
     from ..deformation.nonlinear import deform_nonlinear
 
     r = deform_nonlinear(design, q1, q2, load, clearance=clearance, solver=solver)
@@ -94,6 +141,62 @@ def compensated_ik(design: ScissorDesign, target, load=(0.0, 0.0), clearance: fl
     ``target``: (B, 2) or (2,) m; ``load``: the tip load, broadcast against the targets, N;
     ``clearance``: Ga, m (default the design's). Raises :class:`ReachError` for a target the
     rigid IK cannot reach (outside 0 < r < L); every other failure is a status.
+
+    Parameters
+    ----------
+    design : ScissorDesign
+        The scissor; its motor zero offsets turn base-link angles into commands.
+    target : array_like, shape (2,) or (B, 2)
+        Tip targets, m.
+    load : array_like, shape (2,) or (B, 2), default (0, 0)
+        Tip load W at C_n, N.
+    clearance : float, optional
+        Joint clearance Ga, m; default the design's.
+    tolerance : float, default TOLERANCE
+        Tip tolerance, m.
+    max_iterations : int, default 40
+        Broyden iterations at most.
+    solver : FrameSolver, optional
+        A frame solver of ``design`` to reuse.
+
+    Returns
+    -------
+    CompensatedIK
+
+    Raises
+    ------
+    ReachError
+        For a target outside the rigid IK's reach.
+
+    References
+    ----------
+    .. [1] S. Teshigawara and H. H. Asada, "A Mobile Extendable Robot Arm: Singularity
+       Analysis and Design", IEEE/RSJ IROS 2019, pp. 5131–5136, eqs. 1–4 (the rigid
+       kinematics this corrects).
+
+    Examples
+    --------
+    The rigid IK misses by 3.8 and 5.3 mm; the compensated commands put the deformed tip on
+    the targets, as a fresh solve of the nonlinear model at them confirms:
+
+    >>> import numpy as np
+    >>> from mera import resolve_design
+    >>> from mera.compensation import compensated_ik
+    >>> from mera.deformation.nonlinear import deform_nonlinear
+    >>> design = resolve_design("iros2019")
+    >>> result = compensated_ik(design, [(0.0, 1.5), (0.3, 1.2)])
+    >>> result.status.tolist(), (result.rigid_error * 1e3).round(1).tolist()
+    (['ok', 'ok'], [3.8, 5.3])
+    >>> tip = deform_nonlinear(design, result.base_q1, result.base_q2, (0.0, 0.0)).positions.tip
+    >>> bool(np.abs(tip - result.target).max() < 1e-6)
+    True
+
+    Fully contracted the rigid tip is L cos 85° = 0.174 m up; the sag lets the arm hold a
+    target at 0.15 m inside its 170° limit:
+
+    >>> low = compensated_ik(design, [(0.0, 0.15)])
+    >>> low.status.tolist(), round(float(np.degrees(low.base_q2 - low.base_q1)[0]), 1)
+    (['ok'], 169.5)
     """
     from ..deformation.nonlinear import FrameSolver
 
@@ -185,7 +288,29 @@ def compensated_ik(design: ScissorDesign, target, load=(0.0, 0.0), clearance: fl
 
 
 def require_ok(result: CompensatedIK) -> None:
-    """Raise :class:`ReachError` for the first target without a compensated command."""
+    """Raise :class:`ReachError` for the first target without a compensated command.
+
+    Parameters
+    ----------
+    result : CompensatedIK
+        A compensated IK.
+
+    Raises
+    ------
+    ReachError
+        Naming the first target whose status is not "ok", and why.
+
+    Examples
+    --------
+    >>> from mera import resolve_design
+    >>> from mera.compensation import compensated_ik, require_ok
+    >>> design = resolve_design("iros2019")
+    >>> require_ok(compensated_ik(design, [(0.0, 1.5)]))  # nothing raised
+    >>> require_ok(compensated_ik(design, [(0.0, 1.98)]))  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    mera.errors.ReachError: the compensated posture leaves the design's limits (...): ...
+    """
     bad = np.flatnonzero(result.status != "ok")
     if len(bad):
         i = int(bad[0])
