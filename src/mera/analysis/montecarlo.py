@@ -207,7 +207,9 @@ class MonteCarloResult:
         return self.tip_displacement - self.no_clearance_tip_displacement
 
     def summary(self) -> dict[str, Any]:
-        """Percentiles (:data:`PERCENTILES`), mean and std over the draws whose frame closes:
+        """Statistics over the draws whose frame closes.
+
+        Percentiles (:data:`PERCENTILES`), mean and std over the draws whose frame closes:
         tip displacement x, y and magnitude (m), lost motion magnitude (m), smallest margin
         (rad), and the fraction of draws that close."""
         ok = self.closed
@@ -255,7 +257,9 @@ def clearance_monte_carlo(design: ScissorDesign, draws: int, low: float = 5e-6,
                           posture: tuple[float, float] | None = None, chunk: int = 200_000,
                           progress: bool = False, scheduler=None,
                           threads: int | None = None) -> MonteCarloResult:
-    """Tip displacement and smallest opening-angle margin for ``draws`` random per-joint
+    """Monte Carlo of per-joint clearances with the paper's deformation model.
+
+    Tip displacement and smallest opening-angle margin for ``draws`` random per-joint
     clearances, each gap uniform in [low, high) m, with the paper's model.
 
     ``posture``: (q1, q2), rad (default: the contracted posture of the design); ``load`` W at

@@ -179,8 +179,7 @@ def size_assist_spring(design: ScissorDesign, load=(0.0, 0.0)) -> AssistSpring:
 
 def extends(design: ScissorDesign, load=(0.0, 0.0), clearance: float | None = None,
             points: int = DEFAULT_POINTS, reserve: float = 0.0, tilt: float = np.pi / 2) -> bool:
-    """Whether the design extends from its contracted limit (the verdict of ``mera
-    singularity``).
+    """Whether the design extends from its contracted limit (``mera singularity``'s verdict).
 
     Parameters
     ----------
@@ -221,7 +220,9 @@ STOPPER_RESOLUTION_DEG = 0.01  # the located critical angle is rounded down to t
 def largest_stopper(design: ScissorDesign, load=(0.0, 0.0), clearance: float | None = None,
                     points: int = DEFAULT_POINTS, reserve: float = 0.0,
                     lowest_deg: float = 120.0) -> float | None:
-    """The largest contracted base angle (a stopper), deg, from which the design extends under
+    """The largest stopper angle from which the design extends, deg, or None.
+
+    The largest contracted base angle (a stopper), deg, from which the design extends under
     ``load`` and ``clearance``: the critical angle located by continuation
     (:func:`mera.analysis.critical.critical_angle`), rounded down to 0.01 deg, never above the design's
     own limit; None when it lies below ``lowest_deg`` (no useful stopper) or the verdict engine
@@ -315,7 +316,9 @@ def _bisect_stopper(design, load, clearance, points, reserve, floor: float) -> f
 def largest_tilt(design: ScissorDesign, load=(0.0, 0.0), clearance: float | None = None,
                  points: int = DEFAULT_POINTS, reserve: float = 0.0,
                  step_deg: float = 5.0) -> float | None:
-    """The steepest tilt (deg, at most 90, on a ``step_deg`` grid) along which the design
+    """The steepest tilt along which the design extends from fully contracted, deg, or None.
+
+    The steepest tilt (deg, at most 90, on a ``step_deg`` grid) along which the design
     extends from its full contracted angle: the extension along a tilted path that keeps the
     whole stroke (the arm then raises its tilt extended). The critical clearance at the
     contracted posture of every tilt is found in one batch; the steepest tilt whose critical
@@ -373,7 +376,9 @@ def largest_tilt(design: ScissorDesign, load=(0.0, 0.0), clearance: float | None
 
 
 def lowest_tilt_deg(design: ScissorDesign) -> float:
-    """The lowest tilt, deg (on a 0.5 deg grid), at which the contracted posture keeps
+    """The lowest tilt at which the contracted posture stays in the frame's range, deg.
+
+    The lowest tilt, deg (on a 0.5 deg grid), at which the contracted posture keeps
     0 < q1 < q2 < 180 deg (the frame's convention; a tilt below it puts base link 1 under
     the horizontal).
 
@@ -413,7 +418,9 @@ def standard_solutions(design: ScissorDesign, load=(0.0, 0.0), stopper_deg: floa
                        taper: float = 0.2, clearance: float | None = None,
                        points: int = DEFAULT_POINTS, reserve: float = 0.0,
                        tilted: bool = True) -> list[Solution]:
-    """The baseline and six fixes: (a) a stopper at ``stopper_deg``, by default the largest
+    """The baseline and the standard fixes of the lock, each a :class:`Solution`.
+
+    The baseline and six fixes: (a) a stopper at ``stopper_deg``, by default the largest
     angle that extends under ``load``, ``clearance``, ``points`` and ``reserve``
     (:func:`largest_stopper`; the lowest angle it tries, 120 deg, if none extends); (b) a stiffer,
     larger section (default 25 x 25 mm tube, 2 mm wall); (c) preloaded bearings
@@ -525,7 +532,9 @@ def standard_solutions(design: ScissorDesign, load=(0.0, 0.0), stopper_deg: floa
 def evaluate_solutions(solutions: list[Solution], load=(0.0, 0.0), clearance: float | None = None,
                        points: int = DEFAULT_POINTS, reserve: float = 0.0
                        ) -> list[dict[str, Any]]:
-    """One row per solution, all under the same load and clearance (default: the baseline's;
+    """Judge every solution under one load and clearance: one row per solution.
+
+    One row per solution, all under the same load and clearance (default: the baseline's;
     a solution that changes the clearance keeps its own), judged by the verdict engine
     (:func:`mera.analysis.verdict.assess`), with each one's critical clearance (under ``load``)
     and limit payload multiplier (at its clearance) at its contracted posture.

@@ -229,7 +229,9 @@ def format_summary(s: dict[str, Any]) -> str:
 
 def write_figures(design: ScissorDesign, load, out: str | Path,
                   summary: dict[str, Any] | None = None) -> list[Path]:
-    """Mechanism (undeformed/deformed at the contracted posture) and torque-curve figures,
+    """Write the figures of ``mera analyze`` into a folder, all or nothing.
+
+    Mechanism (undeformed/deformed at the contracted posture) and torque-curve figures,
     PNG and SVG, and ``summary.json`` (when given), moved into ``out`` only once all are
     complete.
 

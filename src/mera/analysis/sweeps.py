@@ -225,7 +225,9 @@ def lock_boundary(design: ScissorDesign, angles_deg, payloads_kg) -> np.ndarray:
 
 def run_sweep(design: ScissorDesign, spec: SweepSpec, *, progress: bool = False,
               mapper: Mapper | None = None, boundary: bool = True) -> SweepResult:
-    """Evaluate every cell of ``spec``; ``mapper(fn, argument_tuples)`` yields the cells' results
+    """Evaluate every cell of a sweep, and its lock boundary.
+
+    Evaluate every cell of ``spec``; ``mapper(fn, argument_tuples)`` yields the cells' results
     in order (default: here, one after another, with a progress bar if ``progress``).
 
     Parameters

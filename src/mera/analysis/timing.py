@@ -234,7 +234,9 @@ FINE_SAMPLES = 20001
 
 @dataclass(frozen=True)
 class PathDynamics:
-    """What the time-optimal timing needs of a robot's dynamics along a path, on arrays of
+    """A robot's dynamics and limits along a path, as the time-optimal timing needs them.
+
+    What the time-optimal timing needs of a robot's dynamics along a path, on arrays of
     gridpoints (G, dof): ``mass_matrix(q)`` (G, dof, dof); ``bias(q, qs)`` the velocity terms
     at path rate ``qs`` (quadratic in it); ``static(q, qs)`` the torques at rest (gravity,
     loads, and friction signed by the way of travel ``qs``); ``torque_bounds(qs)`` (lower,
@@ -315,7 +317,9 @@ def _torque_constraint(dyn: PathDynamics, dof: int, share: float):
 
 def time_optimal(dyn: PathDynamics, start, end, gridpoints: int = 300,
                  samples: int | None = None) -> TimedMotion:
-    """The time-optimal motion from rest to rest along the straight joint path from ``start``
+    """The time-optimal rest-to-rest motion along a straight joint path, by toppra.
+
+    The time-optimal motion from rest to rest along the straight joint path from ``start``
     to ``end`` (rad, (dof,)) under ``dyn``'s limits, by toppra (module notes).
 
     Raises :class:`MeraError` when toppra is not installed, when no limit bounds the motion,
@@ -462,7 +466,9 @@ def scissor_path_dynamics(dyn: ScissorDynamics, acceleration_limit=None) -> Path
 
 def fastest_timing(dyn: ScissorDynamics, start, end, gridpoints: int = 300,
                    acceleration_limit=None, samples: int | None = None) -> TimedMotion:
-    """The scissor's time-optimal motion from rest to rest along the straight joint path
+    """The scissor's fastest rest-to-rest motion under its motors' limits.
+
+    The scissor's time-optimal motion from rest to rest along the straight joint path
     (:func:`time_optimal`); ``acceleration_limit``: optional joint accelerations, rad/s^2.
 
     Parameters

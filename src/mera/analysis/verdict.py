@@ -130,7 +130,9 @@ class ExtensionRun:
 
     @cached_property
     def friction_torque(self) -> np.ndarray:
-        """What the joints' Coulomb friction adds to the motor torques while the arm extends,
+        """Friction's share of the motor torques while the arm extends, N·m, (P, 2).
+
+        What the joints' Coulomb friction adds to the motor torques while the arm extends,
         N m, (P, 2) (:mod:`mera.friction`; zero without a friction coefficient)."""
         from ..friction import EXTENDING, friction_torques
 
@@ -138,7 +140,9 @@ class ExtensionRun:
 
     @property
     def extending_torque(self) -> np.ndarray:
-        """Motor torques to move the deformed frame towards extension: holding plus friction,
+        """Motor torques to extend: holding plus friction, N·m, (P, 2).
+
+        Motor torques to move the deformed frame towards extension: holding plus friction,
         N m, (P, 2). The verdict judges these."""
         return self.torque + self.friction_torque
 
@@ -235,8 +239,7 @@ def simulate_extensions(design: ScissorDesign, loads, clearance: float | None = 
 
 def simulate_extension(design: ScissorDesign, load=(0.0, 0.0), clearance: float | None = None,
                        points: int = DEFAULT_POINTS, model: str = "nonlinear") -> ExtensionRun:
-    """Solve the extension path (contracted to extended) under one load, with and without
-    clearance.
+    """Solve the extension path under one load, with and without clearance.
 
     The one-load case of :func:`simulate_extensions`.
 

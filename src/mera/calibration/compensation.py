@@ -41,7 +41,9 @@ _START_TRIES = 8
 
 @dataclass(frozen=True)
 class CompensatedIK:
-    """Compensated IK of a batch of B targets. Angles in rad: ``q1``, ``q2`` the commands
+    """Compensated IK of a batch of B targets.
+
+    Angles in rad: ``q1``, ``q2`` the commands
     (motor readings), ``base_q1``, ``base_q2`` the base-link angles they stand for, and
     ``rigid_q1``, ``rigid_q2`` the rigid IK's commands. ``deformed_tip`` (B, 2) m: the
     model's tip at the compensated command; ``rigid_tip``: at the rigid one. ``residual``,
