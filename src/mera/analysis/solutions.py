@@ -606,7 +606,8 @@ def evaluate_solutions(solutions: list[Solution], load=(0.0, 0.0), clearance: fl
             "contracted_length": rho_c, "extended_length": rho_e, "stroke": travel,
             "extension_ratio": rho_e / rho_c,
             "mass": sol.design.total_mass,
-            "added_mass": round(sol.design.total_mass - base_mass, 12),
+            # + 0.0: a mass equal to the baseline's to round-off reads 0, never -0
+            "added_mass": round(sol.design.total_mass - base_mass, 12) + 0.0,
             "clearance": ga,
             "spring_stiffness": None if sol.assist is None else sol.assist.stiffness,
             "tilt_deg": float(np.degrees(sol.tilt)),
