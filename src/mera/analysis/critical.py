@@ -89,7 +89,7 @@ class CriticalValue:
     Examples
     --------
     >>> from mera import resolve_design
-    >>> from mera.critical import limit_payload
+    >>> from mera.analysis.critical import limit_payload
     >>> design = resolve_design("iros2019")
     >>> value = limit_payload(design, *design.contracted_posture, (0.0, -9.8))[0]
     >>> value.vary, value.kind, value.to_dict()["unit"]
@@ -238,10 +238,10 @@ def critical_clearance(design: ScissorDesign, q1, q2, load=(0.0, 0.0), *,
     --------
     The prototype, fully contracted, without and with 1 kg as one batch. Its 10 µm clearance
     lies between the two, so it extends under self-weight and locks under the payload, as the
-    sampled verdict :func:`mera.singularity.assess` also finds:
+    sampled verdict :func:`mera.analysis.verdict.assess` also finds:
 
     >>> from mera import resolve_design
-    >>> from mera.critical import critical_clearance
+    >>> from mera.analysis.critical import critical_clearance
     >>> design = resolve_design("iros2019")
     >>> values = critical_clearance(design, *design.contracted_posture,
     ...                             [(0.0, 0.0), (0.0, -9.8)])
@@ -306,7 +306,7 @@ def limit_payload(design: ScissorDesign, q1, q2, load, clearance: float | None =
     continuations, in different parameters, meet at the same state.
 
     >>> from mera import resolve_design
-    >>> from mera.critical import limit_payload
+    >>> from mera.analysis.critical import limit_payload
     >>> design = resolve_design("iros2019")
     >>> q1, q2 = design.contracted_posture
     >>> print(f"{limit_payload(design, q1, q2, (0.0, -9.8))[0].critical:.2f}")
@@ -379,10 +379,10 @@ def critical_angle(design: ScissorDesign, load=(0.0, 0.0), clearance: float | No
     Examples
     --------
     Under self-weight the prototype is stable up to 171.6°, above its 170° limit: it extends
-    from fully contracted, as :func:`mera.singularity.assess` finds.
+    from fully contracted, as :func:`mera.analysis.verdict.assess` finds.
 
     >>> from mera import resolve_design
-    >>> from mera.critical import critical_angle
+    >>> from mera.analysis.critical import critical_angle
     >>> value = critical_angle(resolve_design("iros2019"))[0]
     >>> print(f"{value.critical:.2f} deg", value.kind, value.extra["limited_by"])
     171.57 deg fold stability

@@ -54,7 +54,7 @@ def extension_path(design: ScissorDesign, points: int = 101, tilt: float = np.pi
 
     >>> import numpy as np
     >>> from mera import resolve_design
-    >>> from mera.extension import extension_path
+    >>> from mera.analysis.extension import extension_path
     >>> q1, q2 = extension_path(resolve_design("iros2019"), points=5)
     >>> print(np.round(np.degrees(q1), 2), np.round(np.degrees(q2), 2))
     [ 5.   23.75 42.5  61.25 80.  ] [175.   156.25 137.5  118.75 100.  ]
@@ -90,7 +90,7 @@ class TorqueCurve:
     --------
     >>> import numpy as np
     >>> from mera import resolve_design
-    >>> from mera.extension import torque_curve
+    >>> from mera.analysis.extension import torque_curve
     >>> curve = torque_curve(resolve_design("iros2019"), points=3)
     >>> print(np.degrees(curve.base_angle).round(1))
     [170.  95.  20.]
@@ -151,7 +151,7 @@ def torque_curve(design: ScissorDesign, loads=((0.0, 0.0),), points: int = 101) 
     (the paper's Fig. 13 and section V); both are the largest torque along the path:
 
     >>> from mera import resolve_design
-    >>> from mera.extension import torque_curve
+    >>> from mera.analysis.extension import torque_curve
     >>> curve = torque_curve(resolve_design("iros2019"), [(0.0, 0.0), (0.0, -9.8)], points=5)
     >>> curve.torque.shape
     (2, 5, 2)

@@ -70,7 +70,7 @@ def clearance_draws(design: ScissorDesign, start: int, stop: int, low: float = 5
     --------
     >>> import numpy as np
     >>> from mera import resolve_design
-    >>> from mera.montecarlo import clearance_draws
+    >>> from mera.analysis.montecarlo import clearance_draws
     >>> design = resolve_design("iros2019")
     >>> gaps = clearance_draws(design, 0, 3)
     >>> {name: g.shape for name, g in gaps.items()}
@@ -134,7 +134,7 @@ def monte_carlo_chunk(design_data: dict[str, Any], start: int, stop: int, low: f
     10 µm (22.82 mm):
 
     >>> from mera import resolve_design
-    >>> from mera.montecarlo import monte_carlo_chunk
+    >>> from mera.analysis.montecarlo import monte_carlo_chunk
     >>> design = resolve_design("iros2019")
     >>> out = monte_carlo_chunk(design.to_dict(), 0, 4, 5e-6, 10e-6, 0,
     ...                         *design.contracted_posture, (0.0, 0.0))
@@ -177,7 +177,7 @@ class MonteCarloResult:
     Examples
     --------
     >>> from mera import resolve_design
-    >>> from mera.montecarlo import clearance_monte_carlo
+    >>> from mera.analysis.montecarlo import clearance_monte_carlo
     >>> mc = clearance_monte_carlo(resolve_design("iros2019"), 200)
     >>> mc.draws, sorted(mc.summary())  # doctest: +NORMALIZE_WHITESPACE
     (200, ['closed_fraction', 'draws', 'lost_motion_norm', 'min_margin', 'tip_dx', 'tip_dy',
@@ -315,7 +315,7 @@ def clearance_monte_carlo(design: ScissorDesign, draws: int, low: float = 5e-6,
 
     >>> import numpy as np
     >>> from mera import resolve_design
-    >>> from mera.montecarlo import clearance_monte_carlo
+    >>> from mera.analysis.montecarlo import clearance_monte_carlo
     >>> design = resolve_design("iros2019")
     >>> mc = clearance_monte_carlo(design, 500)
     >>> print(f"{mc.summary()['tip_dy']['p50'] * 1e3:.1f} mm")

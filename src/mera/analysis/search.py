@@ -56,7 +56,7 @@ def tube_section(name: str) -> dict[str, float]:
     --------
     The paper's prototype tube (section V): 20 mm outside, 16 mm inside:
 
-    >>> from mera.search import tube_section
+    >>> from mera.analysis.search import tube_section
     >>> tube_section("20x20x2")
     {'outer_width': 0.02, 'outer_height': 0.02, 'inner_width': 0.016, 'inner_height': 0.016}
     """
@@ -84,7 +84,7 @@ class Requirements:
 
     Examples
     --------
-    >>> from mera.search import Requirements
+    >>> from mera.analysis.search import Requirements
     >>> Requirements(reach=1.9, payload=0.5)
     Requirements(reach=1.9, payload=0.5, reserve=0.2, margin_deg=5.0, clearance=None)
     """
@@ -115,7 +115,7 @@ class Bounds:
     --------
     The default grid: 7 segment counts, 7 lengths, the 9 catalogue tubes and 5 stoppers:
 
-    >>> from mera.search import Bounds
+    >>> from mera.analysis.search import Bounds
     >>> b = Bounds()
     >>> len(b.segments) * len(b.half_link_length) * len(b.tubes) * len(b.max_base_angle_deg)
     2205
@@ -149,7 +149,7 @@ def candidates(base: ScissorDesign, bounds: Bounds) -> list[ScissorDesign]:
     of 21 g (paper section V): 1.549 + 0.336 kg:
 
     >>> from mera import resolve_design
-    >>> from mera.search import Bounds, candidates
+    >>> from mera.analysis.search import Bounds, candidates
     >>> bounds = Bounds(segments=(8,), half_link_length=(0.125,),
     ...                 tubes=("20x20x2", "25x25x2"), max_base_angle_deg=(160.0, 170.0))
     >>> for d in candidates(resolve_design("iros2019"), bounds):
@@ -182,7 +182,7 @@ def check(design: ScissorDesign, req: Requirements, points: int = 9) -> dict[str
     req : Requirements
         What it must do.
     points : int, default 9
-        Postures of the extension path (:func:`mera.singularity.simulate_extensions`, the
+        Postures of the extension path (:func:`mera.analysis.verdict.simulate_extensions`, the
         nonlinear model).
 
     Returns
@@ -197,7 +197,7 @@ def check(design: ScissorDesign, req: Requirements, points: int = 9) -> dict[str
     The prototype reaches 1.97 m but locks under 1 kg:
 
     >>> from mera import resolve_design
-    >>> from mera.search import Requirements, check
+    >>> from mera.analysis.search import Requirements, check
     >>> result = check(resolve_design("iros2019"), Requirements(reach=1.9, payload=1.0),
     ...                points=5)
     >>> result["reach_ok"], result["feasible"], result["failed"]
@@ -255,11 +255,11 @@ def search(base: ScissorDesign, req: Requirements, bounds: Bounds = Bounds(),
     Examples
     --------
     0.5 kg is just over the prototype's limit payload at 170° (0.499 kg, located by
-    continuation, :func:`mera.critical.limit_payload`), so the lightest design that carries it
+    continuation, :func:`mera.analysis.critical.limit_payload`), so the lightest design that carries it
     is the same arm with a stopper at 160°:
 
     >>> from mera import resolve_design
-    >>> from mera.search import Bounds, Requirements, search
+    >>> from mera.analysis.search import Bounds, Requirements, search
     >>> bounds = Bounds(segments=(8,), half_link_length=(0.125,),
     ...                 tubes=("20x20x2", "25x25x2"), max_base_angle_deg=(160.0, 170.0))
     >>> found = search(resolve_design("iros2019"), Requirements(reach=1.9, payload=0.5),

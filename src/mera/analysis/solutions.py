@@ -45,7 +45,7 @@ class AssistSpring:
     rad, so with k = 2 N·m/rad it gives ±5.236 N·m:
 
     >>> import numpy as np
-    >>> from mera.solutions import AssistSpring
+    >>> from mera.analysis.solutions import AssistSpring
     >>> spring = AssistSpring(stiffness=2.0, free_angle=np.radians(20.0))
     >>> print(spring.torque(np.radians(5.0), np.radians(175.0)).round(3))
     [ 5.236 -5.236]
@@ -94,7 +94,7 @@ class Solution:
     Examples
     --------
     >>> from mera import resolve_design
-    >>> from mera.solutions import standard_solutions
+    >>> from mera.analysis.solutions import standard_solutions
     >>> solutions = standard_solutions(resolve_design("iros2019"), stopper_deg=160.0,
     ...                                tilted=False)
     >>> [sol.name for sol in solutions]  # doctest: +NORMALIZE_WHITESPACE
@@ -131,7 +131,7 @@ def stroke(design: ScissorDesign) -> tuple[float, float, float]:
     L = 2 m: L cos 85° fully contracted (Δ = 170°), L cos 10° fully extended (Δ = 20°):
 
     >>> from mera import resolve_design
-    >>> from mera.solutions import stroke
+    >>> from mera.analysis.solutions import stroke
     >>> print([round(v, 4) for v in stroke(resolve_design("iros2019"))])
     [0.1743, 1.9696, 1.7953]
     """
@@ -164,7 +164,7 @@ def size_assist_spring(design: ScissorDesign, load=(0.0, 0.0)) -> AssistSpring:
 
     >>> import numpy as np
     >>> from mera import resolve_design
-    >>> from mera.solutions import size_assist_spring
+    >>> from mera.analysis.solutions import size_assist_spring
     >>> spring = size_assist_spring(resolve_design("iros2019"))
     >>> print(f"{spring.stiffness:.3f} N·m/rad, free at {np.degrees(spring.free_angle):.0f} deg")
     3.518 N·m/rad, free at 20 deg
@@ -199,14 +199,14 @@ def extends(design: ScissorDesign, load=(0.0, 0.0), clearance: float | None = No
     Returns
     -------
     bool
-        True when :func:`mera.singularity.assess` says "extends".
+        True when :func:`mera.analysis.verdict.assess` says "extends".
 
     Examples
     --------
     The prototype extends under self-weight but locks under 1 kg:
 
     >>> from mera import resolve_design
-    >>> from mera.solutions import extends
+    >>> from mera.analysis.solutions import extends
     >>> design = resolve_design("iros2019")
     >>> extends(design, points=5), extends(design, (0.0, -9.8), points=5)
     (True, False)
@@ -263,7 +263,7 @@ def largest_stopper(design: ScissorDesign, load=(0.0, 0.0), clearance: float | N
     verdict agrees either side of it:
 
     >>> from mera import resolve_design
-    >>> from mera.solutions import extends, largest_stopper
+    >>> from mera.analysis.solutions import extends, largest_stopper
     >>> design = resolve_design("iros2019")
     >>> largest_stopper(design, (0.0, -9.8), points=5)
     167.36
@@ -351,7 +351,7 @@ def largest_tilt(design: ScissorDesign, load=(0.0, 0.0), clearance: float | None
     contracted posture leaves only tilts above 85.5°, and none of them extends:
 
     >>> from mera import resolve_design
-    >>> from mera.solutions import largest_tilt
+    >>> from mera.analysis.solutions import largest_tilt
     >>> design = resolve_design("iros2019")
     >>> largest_tilt(design, points=5)
     90.0
@@ -397,7 +397,7 @@ def lowest_tilt_deg(design: ScissorDesign) -> float:
     Fully contracted at Δ = 170°, q1 = φ − 85° is positive only above φ = 85°:
 
     >>> from mera import resolve_design
-    >>> from mera.solutions import lowest_tilt_deg
+    >>> from mera.analysis.solutions import lowest_tilt_deg
     >>> lowest_tilt_deg(resolve_design("iros2019"))
     85.5
     """
@@ -469,7 +469,7 @@ def standard_solutions(design: ScissorDesign, load=(0.0, 0.0), stopper_deg: floa
     The tapered half-links keep the total length L = 2 Σ l_i = 2 m:
 
     >>> from mera import resolve_design
-    >>> from mera.solutions import standard_solutions
+    >>> from mera.analysis.solutions import standard_solutions
     >>> solutions = standard_solutions(resolve_design("iros2019"), stopper_deg=160.0,
     ...                                tilted=False)
     >>> tapered = solutions[-1].design
@@ -572,7 +572,7 @@ def evaluate_solutions(solutions: list[Solution], load=(0.0, 0.0), clearance: fl
     sampled verdict:
 
     >>> from mera import resolve_design
-    >>> from mera.solutions import evaluate_solutions, standard_solutions
+    >>> from mera.analysis.solutions import evaluate_solutions, standard_solutions
     >>> solutions = standard_solutions(resolve_design("iros2019"), (0.0, -9.8),
     ...                                stopper_deg=167.36, tilted=False)
     >>> row = evaluate_solutions([solutions[1]], (0.0, -9.8), points=5)[0]

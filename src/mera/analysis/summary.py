@@ -57,7 +57,7 @@ def joint_placement_torques(design: ScissorDesign, mass: float) -> list[dict[str
     (section V):
 
     >>> from mera import resolve_design
-    >>> from mera.analysis import joint_placement_torques
+    >>> from mera.analysis.summary import joint_placement_torques
     >>> for row in joint_placement_torques(resolve_design("iros2019"), 0.021)[:3]:
     ...     print(f"{row['placement']}: {row['torque_no_payload']:.2f}, {row['torque_1kg']:.2f}")
     outer hinges D_k, E_k: 9.21, 18.97
@@ -88,7 +88,7 @@ def summarize(design: ScissorDesign, load=(0.0, -PAYLOAD_N)) -> dict[str, Any]:
     At the contracted posture, for self-weight only and for ``load``: rigid statics (paper
     eqs. 5–15), the torque curve of Fig. 13 (61 postures) and the paper's deformation model
     (eqs. 16–23). This is what ``mera analyze`` reports; it does not judge the lock (see
-    :func:`mera.singularity.assess`).
+    :func:`mera.analysis.verdict.assess`).
 
     Parameters
     ----------
@@ -116,7 +116,7 @@ def summarize(design: ScissorDesign, load=(0.0, -PAYLOAD_N)) -> dict[str, Any]:
     1 kg takes 19 N·m of the motors' 22 N·m (86 %), fully contracted:
 
     >>> from mera import resolve_design
-    >>> from mera.analysis import summarize
+    >>> from mera.analysis.summary import summarize
     >>> s = summarize(resolve_design("iros2019"))
     >>> print(round(s["stroke"], 4), round(s["extension_ratio"], 2))
     1.7953 11.3
@@ -183,7 +183,7 @@ def format_summary(s: dict[str, Any]) -> str:
     Examples
     --------
     >>> from mera import resolve_design
-    >>> from mera.analysis import format_summary, summarize
+    >>> from mera.analysis.summary import format_summary, summarize
     >>> lines = format_summary(summarize(resolve_design("iros2019"))).splitlines()
     >>> print(lines[0])
     design iros2019: n = 8, L = 2 m, mass 1.89 kg, joint clearance 10 µm
@@ -255,7 +255,7 @@ def write_figures(design: ScissorDesign, load, out: str | Path,
     --------
     >>> import tempfile
     >>> from mera import resolve_design
-    >>> from mera.analysis import write_figures
+    >>> from mera.analysis.summary import write_figures
     >>> with tempfile.TemporaryDirectory() as tmp:
     ...     print([p.name for p in write_figures(resolve_design("iros2019"), (0.0, -9.8),
     ...                                          tmp + "/report")])

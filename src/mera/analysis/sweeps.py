@@ -39,7 +39,7 @@ class SweepSpec:
 
     Examples
     --------
-    >>> from mera.sweeps import SweepSpec
+    >>> from mera.analysis.sweeps import SweepSpec
     >>> SweepSpec(max_base_angle_deg=(160.0, 170.0), clearance=(0.0, 1e-5),
     ...           payload=(0.0, 1.0)).cells()
     [(0, 0), (0, 1), (1, 0), (1, 1)]
@@ -83,7 +83,7 @@ def sweep_cell(design_data: dict[str, Any], angle_deg: float, clearance: float,
     Returns
     -------
     codes : ndarray of int, shape (K,)
-        Indices into :data:`mera.singularity.VERDICTS`.
+        Indices into :data:`mera.analysis.verdict.VERDICTS`.
     peaks : ndarray, shape (K,)
         Peak motor torque (holding plus friction) on the stable branch, N·m; NaN without one.
     margins : ndarray, shape (K,)
@@ -94,7 +94,7 @@ def sweep_cell(design_data: dict[str, Any], angle_deg: float, clearance: float,
     The prototype's cell (170°, 10 µm) extends under self-weight and locks under 1 kg:
 
     >>> from mera import resolve_design
-    >>> from mera.sweeps import sweep_cell
+    >>> from mera.analysis.sweeps import sweep_cell
     >>> codes, peaks, margins = sweep_cell(resolve_design("iros2019").to_dict(), 170.0, 1e-5,
     ...                                    (0.0, 1.0), 5, "nonlinear", 0.0)
     >>> print(codes, peaks.round(2), margins.round(2))
@@ -124,7 +124,7 @@ class SweepResult:
     spec : SweepSpec
         What was swept.
     verdict : ndarray of int, shape (A, C, K)
-        Indices into :data:`mera.singularity.VERDICTS`.
+        Indices into :data:`mera.analysis.verdict.VERDICTS`.
     peak_torque : ndarray, shape (A, C, K)
         Peak motor torque, N·m (NaN where no posture had an equilibrium).
     min_margin_deg : ndarray, shape (A, C, K)
@@ -136,7 +136,7 @@ class SweepResult:
     Examples
     --------
     >>> from mera import resolve_design
-    >>> from mera.sweeps import SweepSpec, run_sweep
+    >>> from mera.analysis.sweeps import SweepSpec, run_sweep
     >>> spec = SweepSpec((170.0,), (1e-5,), (0.0,), points=5, model="paper")
     >>> result = run_sweep(resolve_design("iros2019"), spec)
     >>> result.verdict_names().tolist()
@@ -240,7 +240,7 @@ def run_sweep(design: ScissorDesign, spec: SweepSpec, *, progress: bool = False,
         Show a tqdm bar (local mapper).
     mapper : callable, optional
         ``mapper(fn, argument_tuples)``, yielding ``fn(*args)`` in order (e.g. a Dask mapper of
-        :mod:`mera.distributed`).
+        :mod:`mera.compute.distributed`).
     boundary : bool, default True
         Also locate the lock boundary (:func:`lock_boundary`; nonlinear model only).
 
@@ -260,7 +260,7 @@ def run_sweep(design: ScissorDesign, spec: SweepSpec, *, progress: bool = False,
 
     >>> import numpy as np
     >>> from mera import resolve_design
-    >>> from mera.sweeps import SweepSpec, run_sweep
+    >>> from mera.analysis.sweeps import SweepSpec, run_sweep
     >>> spec = SweepSpec((160.0, 170.0), (1e-5,), (0.0, 1.0), points=5)
     >>> result = run_sweep(resolve_design("iros2019"), spec)
     >>> result.verdict_names()[:, 0].tolist()

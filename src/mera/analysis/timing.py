@@ -70,7 +70,7 @@ def motion_endpoints(design: ScissorDesign, motion: str) -> tuple[np.ndarray, np
 
     >>> import numpy as np
     >>> from mera import resolve_design
-    >>> from mera.timing import motion_endpoints
+    >>> from mera.analysis.timing import motion_endpoints
     >>> design = resolve_design("iros2019")
     >>> print(np.degrees(motion_endpoints(design, "extend")).round(6))
     [[  5. 175.]
@@ -130,7 +130,7 @@ class TimedMotion:
 
     Examples
     --------
-    >>> from mera.timing import fixed_duration
+    >>> from mera.analysis.timing import fixed_duration
     >>> motion = fixed_duration([0.0, 1.0], [1.0, 0.0], 2.0, samples=5)
     >>> motion.duration, motion.joints.shape
     (2.0, (5, 2))
@@ -188,7 +188,7 @@ def fixed_duration(start, end, duration: float, samples: int = 401) -> TimedMoti
     at mid-motion the profile's peak rate 15/8 · 75° / 2 s = 1.227 rad/s:
 
     >>> import numpy as np
-    >>> from mera.timing import fixed_duration
+    >>> from mera.analysis.timing import fixed_duration
     >>> motion = fixed_duration(np.radians([5.0, 175.0]), np.radians([80.0, 100.0]), 2.0,
     ...                         samples=5)
     >>> print(motion.time, motion.rates[:, 0].round(4))
@@ -214,7 +214,7 @@ def toppra_available() -> bool:
 
     Examples
     --------
-    >>> from mera.timing import toppra_available
+    >>> from mera.analysis.timing import toppra_available
     >>> toppra_available()  # installed with mera's test dependencies
     True
     """
@@ -264,7 +264,7 @@ class PathDynamics:
     :func:`time_optimal`):
 
     >>> import numpy as np
-    >>> from mera.timing import PathDynamics
+    >>> from mera.analysis.timing import PathDynamics
     >>> free = PathDynamics(
     ...     mass_matrix=lambda q: np.ones((len(q), 1, 1)),
     ...     bias=lambda q, qs: np.zeros_like(q), static=lambda q, qs: np.zeros_like(q),
@@ -359,7 +359,7 @@ def time_optimal(dyn: PathDynamics, start, end, gridpoints: int = 300,
     :data:`LIMIT_SHARE` is used): bang-bang, 2 √(d / a) = 2 s:
 
     >>> import numpy as np
-    >>> from mera.timing import PathDynamics, time_optimal
+    >>> from mera.analysis.timing import PathDynamics, time_optimal
     >>> free = PathDynamics(
     ...     mass_matrix=lambda q: np.ones((len(q), 1, 1)),
     ...     bias=lambda q, qs: np.zeros_like(q), static=lambda q, qs: np.zeros_like(q),
@@ -501,7 +501,7 @@ def fastest_timing(dyn: ScissorDynamics, start, end, gridpoints: int = 300,
     >>> import numpy as np
     >>> from mera import resolve_design
     >>> from mera.dynamics import ScissorDynamics
-    >>> from mera.timing import fastest_timing, motion_endpoints
+    >>> from mera.analysis.timing import fastest_timing, motion_endpoints
     >>> design = resolve_design("iros2019")
     >>> motion = fastest_timing(ScissorDynamics.of(design), *motion_endpoints(design, "extend"),
     ...                         gridpoints=50)

@@ -38,10 +38,32 @@ REFINE_POINTS, REFINE_ROUNDS = 9, 3  # interior extremum refinement (see :func:`
 
 
 class BaseShaftTorque(Protocol):
-    """Anything on the base shaft that takes part of the motors' load, e.g. the assist spring
-    of :mod:`mera.analysis.solutions`: its torque on base links 1 and 2, N m, batch + (2,)."""
+    """Anything on the base shaft that takes a share of the motors' load.
 
-    def torque(self, q1, q2) -> np.ndarray: ...
+    Anything on the base shaft that takes part of the motors' load, e.g. the assist spring
+    of :mod:`mera.analysis.solutions`: its torque on base links 1 and 2, N m, batch + (2,).
+
+    Examples
+    --------
+    The assist spring is one; what it gives, the motors need not (:attr:`ExtensionRun.torque`
+    is the holding torque less the spring's):
+
+    >>> import numpy as np
+    >>> from mera import resolve_design
+    >>> from mera.analysis.solutions import AssistSpring
+    >>> from mera.analysis.verdict import simulate_extensions
+    >>> spring = AssistSpring(stiffness=2.0, free_angle=np.radians(20.0))
+    >>> design = resolve_design("iros2019")
+    >>> plain, = simulate_extensions(design, (0.0, 0.0), points=3, model="rigid")
+    >>> helped, = simulate_extensions(design, (0.0, 0.0), points=3, model="rigid",
+    ...                               assist=spring)
+    >>> print((plain.torque - helped.torque)[0].round(3))  # k (170° − 20°) = 2 x 2.618
+    [ 5.236 -5.236]
+    """
+
+    def torque(self, q1, q2) -> np.ndarray:
+        """Torques on base links 1 and 2, N·m, shape batch + (2,), for angles q1, q2 in rad."""
+        ...
 
 
 @dataclass(frozen=True)
@@ -78,7 +100,7 @@ class ExtensionRun:
     10 µm clearance adds about 17 mm of sag to the tip:
 
     >>> from mera import resolve_design
-    >>> from mera.singularity import simulate_extension
+    >>> from mera.analysis.verdict import simulate_extension
     >>> run = simulate_extension(resolve_design("iros2019"), points=5, model="paper")
     >>> print(run.torque[0].round(2), f"{run.lost_motion[0, 1] * 1e3:.1f} mm")
     [ 9.21 -9.21] -17.1 mm
@@ -169,7 +191,7 @@ def simulate_extensions(design: ScissorDesign, loads, clearance: float | None = 
                         tilt: float = np.pi / 2) -> list[ExtensionRun]:
     """Solve the extension path for several tip loads at once.
 
-    The postures of :func:`mera.extension.extension_path` (clustered at the contracted end)
+    The postures of :func:`mera.analysis.extension.extension_path` (clustered at the contracted end)
     for all K loads x P postures are solved as one batch by the deformation model, once with
     the clearance and once without it (for the lost motion): the extension simulation of the
     paper's section V.
@@ -207,7 +229,7 @@ def simulate_extensions(design: ScissorDesign, loads, clearance: float | None = 
     Examples
     --------
     >>> from mera import resolve_design
-    >>> from mera.singularity import simulate_extensions
+    >>> from mera.analysis.verdict import simulate_extensions
     >>> runs = simulate_extensions(resolve_design("iros2019"), [(0.0, 0.0), (0.0, -9.8)],
     ...                            points=5, model="paper")
     >>> print([round(float(run.torque[0, 0]), 2) for run in runs])  # Fig. 13: 9.2, 19 N·m
@@ -271,7 +293,7 @@ def simulate_extension(design: ScissorDesign, load=(0.0, 0.0), clearance: float 
     an equilibrium at every posture of the path:
 
     >>> from mera import resolve_design
-    >>> from mera.singularity import simulate_extension
+    >>> from mera.analysis.verdict import simulate_extension
     >>> run = simulate_extension(resolve_design("iros2019"), points=5)
     >>> bool(run.solved.all())
     True
@@ -319,7 +341,7 @@ class Verdict:
     Examples
     --------
     >>> from mera import resolve_design
-    >>> from mera.singularity import assess
+    >>> from mera.analysis.verdict import assess
     >>> v = assess(resolve_design("iros2019"), (0.0, -9.8), points=5)
     >>> v.verdict, v.locked_at_contracted, v.peak_torque
     ('no_equilibrium', True, None)
@@ -467,7 +489,7 @@ def judge(run: ExtensionRun, reserve: float = 0.0, explain: bool = False) -> Ver
     22 N·m, but over the 17.6 N·m left with a 20 % reserve:
 
     >>> from mera import resolve_design
-    >>> from mera.singularity import judge, simulate_extension
+    >>> from mera.analysis.verdict import judge, simulate_extension
     >>> run = simulate_extension(resolve_design("iros2019"), (0.0, -9.8), points=5,
     ...                          model="paper")
     >>> judge(run).verdict
@@ -548,10 +570,10 @@ def assess(design: ScissorDesign, load=(0.0, 0.0), clearance: float | None = Non
     Examples
     --------
     Under self-weight the prototype's critical clearance is 19.5 µm (located by continuation,
-    :func:`mera.critical.critical_clearance`); the sampled verdict agrees on either side:
+    :func:`mera.analysis.critical.critical_clearance`); the sampled verdict agrees on either side:
 
     >>> from mera import resolve_design
-    >>> from mera.singularity import assess
+    >>> from mera.analysis.verdict import assess
     >>> design = resolve_design("iros2019")
     >>> assess(design, clearance=15e-6, points=5).verdict
     'extends'
@@ -601,7 +623,7 @@ def lock_values(design: ScissorDesign, load, clearance: float | None = None,
     extends under self-weight and locks under the payload (as :func:`assess` finds):
 
     >>> from mera import resolve_design
-    >>> from mera.singularity import lock_values
+    >>> from mera.analysis.verdict import lock_values
     >>> values = lock_values(resolve_design("iros2019"), (0.0, -9.8))
     >>> print(f"{values['clearance_self_weight'].critical * 1e6:.1f} um, "
     ...       f"{values['clearance_under_load'].critical * 1e6:.2f} um")
@@ -647,7 +669,7 @@ def explain_lock(design: ScissorDesign, load, clearance: float | None = None,
     Returns
     -------
     dict
-        Each value's :meth:`mera.critical.CriticalValue.to_dict` (None where absent), and
+        Each value's :meth:`mera.analysis.critical.CriticalValue.to_dict` (None where absent), and
         ``mode_segment``: the 1-based segment that leads the snap under the load (from the
         clearance or payload fold; n for the tip links), or None.
 
@@ -657,7 +679,7 @@ def explain_lock(design: ScissorDesign, load, clearance: float | None = None,
     the upper segments lock (its Fig. 5):
 
     >>> from mera import resolve_design
-    >>> from mera.singularity import explain_lock
+    >>> from mera.analysis.verdict import explain_lock
     >>> out = explain_lock(resolve_design("iros2019"), (0.0, -9.8))
     >>> out["mode_segment"], out["clearance_under_load"]["kind"]
     (8, 'fold')

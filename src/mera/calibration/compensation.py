@@ -78,7 +78,7 @@ class CompensatedIK:
     prototype's extended limit of 20°:
 
     >>> from mera import resolve_design
-    >>> from mera.compensation import compensated_ik
+    >>> from mera.calibration.compensation import compensated_ik
     >>> result = compensated_ik(resolve_design("iros2019"), [(0.0, 1.98)])
     >>> result.status.tolist(), result.violations
     (['outside_limits'], (('base angle below min_base_angle_deg',),))
@@ -183,7 +183,7 @@ def compensated_ik(design: ScissorDesign, target, load=(0.0, 0.0), clearance: fl
 
     >>> import numpy as np
     >>> from mera import resolve_design
-    >>> from mera.compensation import compensated_ik
+    >>> from mera.calibration.compensation import compensated_ik
     >>> from mera.deformation.nonlinear import deform_nonlinear
     >>> design = resolve_design("iros2019")
     >>> result = compensated_ik(design, [(0.0, 1.5), (0.3, 1.2)])
@@ -305,7 +305,7 @@ def require_ok(result: CompensatedIK) -> None:
     Examples
     --------
     >>> from mera import resolve_design
-    >>> from mera.compensation import compensated_ik, require_ok
+    >>> from mera.calibration.compensation import compensated_ik, require_ok
     >>> design = resolve_design("iros2019")
     >>> require_ok(compensated_ik(design, [(0.0, 1.5)]))  # nothing raised
     >>> require_ok(compensated_ik(design, [(0.0, 1.98)]))  # doctest: +ELLIPSIS
