@@ -85,6 +85,8 @@ def test_the_extras_block_list_covers_every_extra_of_pyproject():
     core = {req.split(">")[0].split("[")[0] for req in project["dependencies"]}
     assert core == {"numpy", "scipy", "matplotlib", "typer", "pydantic", "tomli-w", "tqdm"}
     for extra, reqs in project["optional-dependencies"].items():
+        if extra == "docs":  # the site's build tools (mkdocs.yml): mera never imports them
+            continue
         for req in reqs:
             dist = req.split(">")[0].split("[")[0]
             if dist in ("mera-arm", "pytest", "hypothesis"):

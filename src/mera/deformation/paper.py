@@ -55,7 +55,8 @@ from ..design import ScissorDesign
 from ..errors import MeraError
 from ..kinematics import JointPositions, unit
 from ..compute.threads import worker_threads
-from ..statics import cross2, perp, solve_statics
+from ..statics import solve_statics
+from ..vectors import cross2, perp
 from .result import DeformationResult
 
 #: Postures per internal chunk of :func:`deform_paper`: small enough for the temporaries to stay
