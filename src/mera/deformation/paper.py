@@ -415,8 +415,33 @@ def joint_gaps(clearance, batch: tuple[int, ...], n: int):
 def checked_joint_clearance(clearance: Mapping) -> dict[str, np.ndarray]:
     """A per-joint clearance's gaps as float arrays, in the order of ``CLEARANCE_KEYS``, m.
 
-    Raises :class:`~mera.errors.MeraError` for a missing or unknown key, or a negative or
-    non-finite gap: the one check of :func:`joint_gaps` and of the chunked batches."""
+    The one check of :func:`joint_gaps` and of the chunked batches.
+
+    Parameters
+    ----------
+    clearance : mapping
+        ``{"O": ..., "D": ..., "E": ..., "C": ...}``, gaps in m (any shapes).
+
+    Returns
+    -------
+    dict of str to numpy.ndarray
+        The same gaps as float arrays, keys in the order O, D, E, C.
+
+    Raises
+    ------
+    mera.errors.MeraError
+        For a missing or unknown key, or a negative or non-finite gap.
+
+    Examples
+    --------
+    >>> from mera.deformation.paper import checked_joint_clearance
+    >>> list(checked_joint_clearance({"C": 0.0, "E": 1e-6, "D": 1e-6, "O": 0.0}))
+    ['O', 'D', 'E', 'C']
+    >>> checked_joint_clearance({"O": -1e-6, "D": 0.0, "E": 0.0, "C": 0.0})
+    Traceback (most recent call last):
+    ...
+    mera.errors.MeraError: clearance O: every gap must be a finite value >= 0 m
+    """
     given = set(clearance)
     if given != set(CLEARANCE_KEYS):
         missing = sorted(set(CLEARANCE_KEYS) - given)
