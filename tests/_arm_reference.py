@@ -14,12 +14,12 @@ def u(a):
     return np.array([math.cos(a), math.sin(a)])
 
 
-def scissor_points(n, l, q1, q2, origin):
+def scissor_points(n, half_length, q1, q2, origin):
     """D_k, E_k (k = 0..n-1), C_k (k = 0..n) of a uniform scissor, docs/conventions.md formulas."""
     u1, u2 = u(q1), u(q2)
-    D = [origin + (k + 1) * l * u1 + k * l * u2 for k in range(n)]
-    E = [origin + k * l * u1 + (k + 1) * l * u2 for k in range(n)]
-    C = [origin + k * l * (u1 + u2) for k in range(n + 1)]
+    D = [origin + (k + 1) * half_length * u1 + k * half_length * u2 for k in range(n)]
+    E = [origin + k * half_length * u1 + (k + 1) * half_length * u2 for k in range(n)]
+    C = [origin + k * half_length * (u1 + u2) for k in range(n + 1)]
     return D, E, C
 
 

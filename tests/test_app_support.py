@@ -97,8 +97,9 @@ def dependency_body(dep: dict, values: dict, changed: str | None = None) -> dict
     spec = dep["output"]
     parts = spec[2:-2].split("...") if spec.startswith("..") else [spec]
     outputs = [dict(zip(("id", "property"), p.split(".", 1))) for p in parts]
-    fill = lambda items: [dict(i, value=values[f"{i['id']}.{i['property']}"])  # noqa: E731
-                          for i in items]
+    def fill(items):
+        return [dict(i, value=values[f"{i['id']}.{i['property']}"]) for i in items]
+
     return {"output": spec, "outputs": outputs if len(outputs) > 1 else outputs[0],
             "inputs": fill(dep["inputs"]), "state": fill(dep["state"]),
             "changedPropIds": [changed] if changed else [f"{i['id']}.{i['property']}"

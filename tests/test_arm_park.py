@@ -49,7 +49,9 @@ def _check_poses(arm, scene, target, found, start, approach=None):
         assert arm_statics(arm, q).min_torque_margin >= 0.05
         assert lock_margins(arm, q).min() >= math.radians(2.0)
     # ranked by the drive from the start: table axes' distance + half length x heading change
-    axis = lambda p: np.array(p[:2])  # noqa: E731 (the mera preset's table axis is the vehicle origin)
+    def axis(pose):  # the mera preset's table axis is the vehicle origin
+        return np.array(pose[:2])
+
     drive = [float(np.linalg.norm(axis(p) - axis(start))) + 0.5 * arm.vehicle.length
              * abs((p[2] - start[2] + math.pi) % (2 * math.pi) - math.pi) for p in found.poses]
     assert np.allclose(drive, found.drive, atol=1e-9)

@@ -50,12 +50,16 @@ def test_payload_changes_torques_by_its_virtual_work():
     extra = 0.5
     dtau = arm_statics(arm, q, payload=arm.payload.mass + extra).motor_torque - arm_statics(arm, q).motor_torque
     h = 1e-6
+
+    def added_energy(qi):  # the extra payload's potential at the joints qi
+        return potential_energy(arm, qi, arm.payload.mass + extra) - potential_energy(arm, qi)
+
     for i in range(len(q)):
         for j in range(1, 5):
             dq = np.zeros(5)
             dq[j] = h
-            d = lambda s: potential_energy(arm, q[i] + s * dq, arm.payload.mass + extra) - potential_energy(arm, q[i] + s * dq)  # noqa: E731
-            assert dtau[i, j] == pytest.approx((d(1) - d(-1)) / (2 * h), abs=1e-6)
+            slope = (added_energy(q[i] + dq) - added_energy(q[i] - dq)) / (2 * h)
+            assert dtau[i, j] == pytest.approx(slope, abs=1e-6)
 
 
 def test_margins_and_singularity():

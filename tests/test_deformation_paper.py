@@ -44,11 +44,11 @@ def test_bending_field_obeys_maxwell_betti(q1d, q2d, lengths):
     W = np.array([-2.0, -9.8])
     real = solve_statics(design, q1, q2, W)
     moved = deform_paper(design, q1, q2, W, clearance=0.0)
-    l, ei = design.half_lengths, design.bending_stiffness
+    half_lengths, ei = design.half_lengths, design.bending_stiffness
     # the base links as cantilevers, link k's overhang l_(k+1) beyond its span l_k, each
     # solved as a beam (not eqs. 17-18's closed forms)
-    compliance = np.array([cantilever_tip_compliance(l[0], ei)]
-                          + [overhang_tip_compliance(l[k], l[k + 1], ei)
+    compliance = np.array([cantilever_tip_compliance(half_lengths[0], ei)]
+                          + [overhang_tip_compliance(half_lengths[k], half_lengths[k + 1], ei)
                              for k in range(design.n - 1)])
     n1, n2 = unit(q1 + np.pi / 2), unit(q2 + np.pi / 2)
     for e in (np.array([1.0, 0.0]), np.array([0.0, 1.0])):
@@ -133,22 +133,22 @@ def test_single_segment_lost_motion_by_hand():
     solved here by a generic root finder instead of the model's two-circle formula."""
     from scipy.optimize import fsolve
 
-    l, ga = 0.2, 1e-4
-    design = make_design([l], youngs=1e30, outer=0.0, density=1e-30)
+    half_length, ga = 0.2, 1e-4
+    design = make_design([half_length], youngs=1e30, outer=0.0, density=1e-30)
     delta = math.radians(120)
     q1, q2 = math.pi / 2 - delta / 2, math.pi / 2 + delta / 2
     u1, u2 = unit(q1), unit(q2)
     r = deform_paper(design, q1, q2, (0.0, -10.0), clearance=ga)
     # The tip link D0-C1 (along u2) is in compression: it pushes base link 1 along -u2, so
     # base link 1 slides by Ga along -u2 on the shaft and the tip link's hole another Ga.
-    lower_a = l * u1 - 2 * ga * u2
-    lower_b = l * u2 - 2 * ga * u1
+    lower_a = half_length * u1 - 2 * ga * u2
+    lower_b = half_length * u2 - 2 * ga * u1
     # b_1 (along u1) is a two-force member in compression: a_1 pushes it at C1 along -u1,
     # so b_1's hole sits Ga along +u1 from a_1's pin.
     gap = ga * u1
-    c_guess = l * (u1 + u2)
-    c_a = fsolve(lambda c: [np.linalg.norm(c - lower_a) - l,
-                            np.linalg.norm(c + gap - lower_b) - l], c_guess, xtol=1e-14)
+    c_guess = half_length * (u1 + u2)
+    c_a = fsolve(lambda c: [np.linalg.norm(c - lower_a) - half_length,
+                            np.linalg.norm(c + gap - lower_b) - half_length], c_guess, xtol=1e-14)
     np.testing.assert_allclose(r.positions.C[-1], c_a, atol=1e-12)
     assert r.tip_displacement[1] < -2 * ga  # the lost motion is amplified by the geometry
 

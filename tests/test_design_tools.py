@@ -63,9 +63,9 @@ def my_mass(design) -> float:
     area = s.outer_width * s.outer_height - s.inner_width * s.inner_height
     n = design.scissor.segments
     raw = design.scissor.half_link_length
-    l = list(raw) if isinstance(raw, tuple) else [raw] * n
-    l_next = l[1:] + [0.0]  # l_{n+1} = 0
-    link_length = 2 * l[0] + sum(2 * (l[k] + l_next[k]) for k in range(n))  # base + a_k, b_k
+    half_lengths = list(raw) if isinstance(raw, tuple) else [raw] * n
+    l_next = half_lengths[1:] + [0.0]  # l_{n+1} = 0
+    link_length = 2 * half_lengths[0] + sum(2 * (half_lengths[k] + l_next[k]) for k in range(n))  # base + a_k, b_k
     j = design.joints
     parts = 2 * n * j.mass_outer + (n - 1) * j.mass_center + 1 * j.mass_tip
     return area * link_length * design.material.density + parts
@@ -245,16 +245,18 @@ def test_solution_verdicts_equal_single_runs(proto, solved):
 
 
 def test_assist_spring_torque_is_minus_gradient_of_its_energy():
+    def energy(k, free, a, b):  # a torsion spring on the included angle q2 - q1
+        return 0.5 * k * (b - a - free) ** 2
+
     rng = np.random.default_rng(3)
     for _ in range(5):
         k, free = rng.uniform(0.5, 20), rng.uniform(0.2, 1.0)
         spring = AssistSpring(stiffness=k, free_angle=free)
         q1 = rng.uniform(0.01, 0.5, size=4)
         q2 = rng.uniform(2.0, 3.1, size=4)
-        pe = lambda a, b: 0.5 * k * (b - a - free) ** 2  # noqa: E731
         h = 1e-6
-        d1 = (pe(q1 + h, q2) - pe(q1 - h, q2)) / (2 * h)
-        d2 = (pe(q1, q2 + h) - pe(q1, q2 - h)) / (2 * h)
+        d1 = (energy(k, free, q1 + h, q2) - energy(k, free, q1 - h, q2)) / (2 * h)
+        d2 = (energy(k, free, q1, q2 + h) - energy(k, free, q1, q2 - h)) / (2 * h)
         torque = spring.torque(q1, q2)
         assert torque.shape == (4, 2)
         np.testing.assert_allclose(torque[:, 0], -d1, rtol=1e-7, atol=1e-8)
@@ -321,8 +323,8 @@ def found(proto):
     return search(proto, REQ, BOUNDS)
 
 
-def _variant(proto, n, l, tube, angle):
-    return proto.with_changes(scissor={"segments": n, "half_link_length": l},
+def _variant(proto, n, half_length, tube, angle):
+    return proto.with_changes(scissor={"segments": n, "half_link_length": half_length},
                               section=tube_section(tube), limits={"max_base_angle_deg": angle})
 
 
@@ -346,9 +348,9 @@ def test_search_lighter_candidates_all_fail(proto, found):
     best_mass = my_mass(best)
     load = (0.0, -REQ.payload * G)
     lighter = []
-    for n, l, tube, angle in itertools.product(BOUNDS.segments, BOUNDS.half_link_length,
+    for n, half_length, tube, angle in itertools.product(BOUNDS.segments, BOUNDS.half_link_length,
                                                TUBE_NAMES, BOUNDS.max_base_angle_deg):
-        d = _variant(proto, n, l, tube, angle)
+        d = _variant(proto, n, half_length, tube, angle)
         if my_mass(d) < best_mass - 1e-9:
             lighter.append(d)
     assert lighter
@@ -365,13 +367,13 @@ def test_search_lighter_candidates_all_fail(proto, found):
 
 def test_search_neighbours_violate_a_constraint(proto, found):
     best = found["best"]
-    n, l = best.scissor.segments, best.scissor.half_link_length
+    n, half_length = best.scissor.segments, best.scissor.half_link_length
     angle = best.limits.max_base_angle_deg
     tube = next(t for t in TUBE_NAMES if tube_section(t) == best.section.model_dump(exclude_none=True))
     density = best.material.density
     checked = 0
     # the next shorter half-length, same n, tube and stopper: too short
-    shorter = [v for v in BOUNDS.half_link_length if v < l]
+    shorter = [v for v in BOUNDS.half_link_length if v < half_length]
     if shorter:
         d = _variant(proto, n, max(shorter), tube, angle)
         assert my_mass(d) < my_mass(best)
@@ -384,13 +386,13 @@ def test_search_neighbours_violate_a_constraint(proto, found):
                      if my_tube_mass_per_length(t, density) < my_tube_mass_per_length(tube, density)]
     if lighter_tubes:
         t = max(lighter_tubes, key=lambda t: my_tube_mass_per_length(t, density))
-        d = _variant(proto, n, l, t, angle)
+        d = _variant(proto, n, half_length, t, angle)
         assert not check(d, REQ)["feasible"]
         checked += 1
     # a larger contracted angle (longer stroke) at the same mass was tried first and fails
     larger = [a for a in BOUNDS.max_base_angle_deg if a > angle]
     if larger:
-        d = _variant(proto, n, l, tube, min(larger))
+        d = _variant(proto, n, half_length, tube, min(larger))
         assert my_mass(d) == pytest.approx(my_mass(best), rel=1e-12)
         v = judge(simulate_extension(d, (0.0, -REQ.payload * G), None, points=9), REQ.reserve)
         assert v.verdict != "extends" or math.degrees(v.min_margin) < REQ.margin_deg

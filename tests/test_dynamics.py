@@ -165,15 +165,15 @@ def test_energy_balance_along_a_simulated_motion(proto):
 def test_one_segment_point_mass_closed_form():
     """n = 1 with weightless links and a tip mass m at C_1 = l (u1 + u2):
     T = 1/2 m l^2 (qd1^2 + qd2^2 + 2 cos(q2 - q1) qd1 qd2), V = m g l (sin q1 + sin q2)."""
-    m, l, rotor = 0.7, 0.3, 0.01
-    design = make_design([l], density=1e-9, outer=0.0, center=0.0, tip=m).with_changes(
+    m, half_length, rotor = 0.7, 0.3, 0.01
+    design = make_design([half_length], density=1e-9, outer=0.0, center=0.0, tip=m).with_changes(
         motors={"rotor_inertia": rotor})
     dyn = ScissorDynamics.of(design)
     q, qd, qdd = np.array([0.4, 2.1]), np.array([1.3, -0.7]), np.array([-2.0, 4.0])
     c, s = math.cos(q[1] - q[0]), math.sin(q[1] - q[0])
-    M = m * l**2 * np.array([[1.0, c], [c, 1.0]]) + rotor * np.eye(2)
-    h = m * l**2 * s * np.array([-qd[1] ** 2, qd[0] ** 2])
-    G = m * GRAVITY * l * np.cos(q)
+    M = m * half_length**2 * np.array([[1.0, c], [c, 1.0]]) + rotor * np.eye(2)
+    h = m * half_length**2 * s * np.array([-qd[1] ** 2, qd[0] ** 2])
+    G = m * GRAVITY * half_length * np.cos(q)
     np.testing.assert_allclose(dyn.mass_matrix(q), M, rtol=1e-8)
     np.testing.assert_allclose(dyn.inverse_dynamics(q, qd, qdd), M @ qdd + h + G, rtol=1e-8)
 
@@ -182,12 +182,12 @@ def test_base_link_alone_is_a_bar_about_its_end():
     """One segment without joint parts: base link 1 is a uniform bar turning about O
     (m l^2 / 3 plus its section's rotary inertia); the rest of the frame adds to it."""
     design = make_design([0.2], outer=0.0)
-    mu, l = design.mass_per_length, 0.2
-    bar = mu * l * l**2 / 3 + design.material.density * design.section.in_plane_second_moment * l
+    mu, half_length = design.mass_per_length, 0.2
+    bar = mu * half_length * half_length**2 / 3 + design.material.density * design.section.in_plane_second_moment * half_length
     # base link 1, and tip link b_1 (E_0 -> C_1, parallel to u1: alpha from 0 to l, beta = l),
     # and tip link a_1 (D_0 -> C_1, parallel to u2: alpha = l)
-    tip_b = mu * l * l**2 / 3 + design.material.density * design.section.in_plane_second_moment * l
-    tip_a = mu * l * l**2
+    tip_b = mu * half_length * half_length**2 / 3 + design.material.density * design.section.in_plane_second_moment * half_length
+    tip_a = mu * half_length * half_length**2
     M = ScissorDynamics.of(design).mass_matrix(np.array([0.5, 2.0]))
     rotor = design.motors.rotor_inertia  # the prototype's, reflected
     assert M[0, 0] == pytest.approx(bar + tip_b + tip_a + rotor, rel=1e-12)

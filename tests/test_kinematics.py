@@ -71,11 +71,11 @@ def test_uniform_node_formulas(proto):
     q1, q2 = math.radians(20), math.radians(130)
     u1, u2 = kin.unit(q1), kin.unit(q2)
     pos = kin.joint_positions(proto, q1, q2)
-    l = 0.125
+    half_length = 0.125
     for k in range(proto.n):
-        np.testing.assert_allclose(pos.D[k], (k + 1) * l * u1 + k * l * u2, atol=1e-15)
-        np.testing.assert_allclose(pos.E[k], k * l * u1 + (k + 1) * l * u2, atol=1e-15)
-        np.testing.assert_allclose(pos.C[k], k * l * (u1 + u2), atol=1e-15)
+        np.testing.assert_allclose(pos.D[k], (k + 1) * half_length * u1 + k * half_length * u2, atol=1e-15)
+        np.testing.assert_allclose(pos.E[k], k * half_length * u1 + (k + 1) * half_length * u2, atol=1e-15)
+        np.testing.assert_allclose(pos.C[k], k * half_length * (u1 + u2), atol=1e-15)
 
 
 def test_tilt_length_and_inverse(proto):

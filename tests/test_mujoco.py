@@ -79,7 +79,7 @@ def test_mujoco_extends_in_the_optimal_time_under_the_motor_limits(proto, payloa
     best = fastest_timing(dyn, start, end, samples=4001)
     feed = dyn.inverse_dynamics(best.joints, best.rates, best.accelerations)
     model, data = _model(proto, payload)
-    G, q_ref = tree_map(proto), np.array(proto.contracted_posture)
+    q_ref = np.array(proto.contracted_posture)
     base = [model.joint(f"base{i}_hinge").qposadr[0] for i in (1, 2)]
     lower, upper = torque_bounds(proto.motors, end - start)
     # the export limits both ways to the driving torque (it cannot know the way of travel);

@@ -204,19 +204,19 @@ def test_single_segment_lost_motion_by_hand():
     (it slides -Ga u2), a_1's hole sits another -Ga u2 from D0 (E0 likewise along u1), and at
     C1 a_1 pushes b_1 along -u1, so b_1's hole sits +Ga u1 from a_1's pin. The rigid closure of
     the two tip links is then solved by a generic root finder."""
-    l = 0.2
-    design = make_design([l], youngs=STIFF, outer=0.0, density=1e-30)
+    half_length = 0.2
+    design = make_design([half_length], youngs=STIFF, outer=0.0, density=1e-30)
     delta = math.radians(120)
     q1, q2 = math.pi / 2 - delta / 2, math.pi / 2 + delta / 2
     u1, u2 = unit(q1), unit(q2)
     load = (0.0, -10.0)
 
     def by_hand(ga):
-        lower_a, lower_b, gap = l * u1 - 2 * ga * u2, l * u2 - 2 * ga * u1, ga * u1
-        tip = fsolve(lambda c: [np.linalg.norm(c - lower_a) - l,
-                                np.linalg.norm(c + gap - lower_b) - l],
-                     l * (u1 + u2), xtol=1e-15)
-        return tip - l * (u1 + u2)
+        lower_a, lower_b, gap = half_length * u1 - 2 * ga * u2, half_length * u2 - 2 * ga * u1, ga * u1
+        tip = fsolve(lambda c: [np.linalg.norm(c - lower_a) - half_length,
+                                np.linalg.norm(c + gap - lower_b) - half_length],
+                     half_length * (u1 + u2), xtol=1e-15)
+        return tip - half_length * (u1 + u2)
 
     ga = 1e-6
     one, two = lost_motion(design, q1, q2, load, ga), lost_motion(design, q1, q2, load, 2 * ga)

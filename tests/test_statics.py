@@ -21,23 +21,25 @@ def potential_energy(design, q1, q2):
     Each link is a uniform bar between its end joints; joint parts are point masses.
     """
     u1, u2 = unit(q1), unit(q2)
-    l = design.half_lengths
-    c = np.concatenate([[0.0], np.cumsum(l)])
-    y = lambda a, b: a * u1[..., 1] + b * u2[..., 1]  # noqa: E731  height of a u1 + b u2
+    half_lengths = design.half_lengths
+    c = np.concatenate([[0.0], np.cumsum(half_lengths)])
+    def y(a, b):  # height of a u1 + b u2
+        return a * u1[..., 1] + b * u2[..., 1]
+
     mu, j = design.mass_per_length, design.joints
-    pe = mu * l[0] * (y(l[0] / 2, 0) + y(0, l[0] / 2))  # base links, centroids at mid-length
+    pe = mu * half_lengths[0] * (y(half_lengths[0] / 2, 0) + y(0, half_lengths[0] / 2))  # base links, centroids at mid-length
     n = design.n
     for k in range(1, n + 1):
-        upper = l[k] if k < n else 0.0
-        length = l[k - 1] + upper
+        upper = half_lengths[k] if k < n else 0.0
+        length = half_lengths[k - 1] + upper
         # a_k from D_{k-1} = c_{k-1} u1 + ... : D_{k-1} = (c_{k-1}+l_k) u1 + c_{k-1} u2
-        d_lo = (c[k - 1] + l[k - 1], c[k - 1])
+        d_lo = (c[k - 1] + half_lengths[k - 1], c[k - 1])
         e_hi = (c[k], c[k] + upper)
-        e_lo = (c[k - 1], c[k - 1] + l[k - 1])
+        e_lo = (c[k - 1], c[k - 1] + half_lengths[k - 1])
         d_hi = (c[k] + upper, c[k])
         pe += mu * length * 0.5 * (y(*d_lo) + y(*e_hi) + y(*e_lo) + y(*d_hi))
     for k in range(n):
-        pe += j.mass_outer * (y(c[k] + l[k], c[k]) + y(c[k], c[k] + l[k]))
+        pe += j.mass_outer * (y(c[k] + half_lengths[k], c[k]) + y(c[k], c[k] + half_lengths[k]))
     for k in range(1, n):
         pe += j.mass_center * y(c[k], c[k])
     pe += j.mass_tip * y(c[n], c[n])
@@ -85,11 +87,11 @@ def link_equilibrium_residuals(design, st, load):
         moment = sum(cross2(p, f) for p, f in forces)
         residuals.append(np.abs(np.append(total, moment)).max())
 
-    O = pos.C[0]
+    origin = pos.C[0]
     for i, (hinge, F) in enumerate(((pos.D[0], st.force_D[0]), (pos.E[0], st.force_E[0]))):
         weight = np.array([0, -mu_g * design.half_lengths[0]])
-        centroid = 0.5 * (O + hinge)
-        forces = [(O, st.reaction_O[i]), (hinge, w_outer - F), (centroid, weight)]
+        centroid = 0.5 * (origin + hinge)
+        forces = [(origin, st.reaction_O[i]), (hinge, w_outer - F), (centroid, weight)]
         total = sum(f for _, f in forces)
         moment = sum(cross2(p, f) for p, f in forces) + st.motor_torque[i]
         residuals.append(np.abs(np.append(total, moment)).max())

@@ -61,11 +61,12 @@ class Bounds:
 def candidates(base: ScissorDesign, bounds: Bounds) -> list[ScissorDesign]:
     """Every design of the bounds, lightest first."""
     out = []
-    for n, l, tube, angle in itertools.product(bounds.segments, bounds.half_link_length,
-                                               bounds.tubes, bounds.max_base_angle_deg):
+    grid = itertools.product(bounds.segments, bounds.half_link_length, bounds.tubes,
+                             bounds.max_base_angle_deg)
+    for n, half_length, tube, angle in grid:
         out.append(base.with_changes(
-            name=f"{base.name}-n{n}-l{l * 1e3:g}mm-{tube}-{angle:g}deg",
-            scissor={"segments": n, "half_link_length": l},
+            name=f"{base.name}-n{n}-l{half_length * 1e3:g}mm-{tube}-{angle:g}deg",
+            scissor={"segments": n, "half_link_length": half_length},
             section=tube_section(tube),
             limits={"max_base_angle_deg": angle},
         ))

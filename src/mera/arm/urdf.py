@@ -93,11 +93,12 @@ def _material(name: str, rgba: str) -> str:
     return f'<material name="{name}"><color rgba="{rgba}"/></material>'
 
 
-def _inertial(mass: float, com=(0.0, 0.0, 0.0), inertia=np.zeros((3, 3))) -> str:
-    I = np.asarray(inertia, dtype=float)
+def _inertial(mass: float, com=(0.0, 0.0, 0.0), inertia=None) -> str:
+    """``inertia`` is the (3, 3) tensor about the COM (kg m^2); None is a point mass."""
+    J = np.zeros((3, 3)) if inertia is None else np.asarray(inertia, dtype=float)
     return (f"<inertial>{_origin(com)}<mass value=\"{_f(mass)}\"/>"
-            f'<inertia ixx="{_f(I[0, 0])}" ixy="{_f(I[0, 1])}" ixz="{_f(I[0, 2])}" '
-            f'iyy="{_f(I[1, 1])}" iyz="{_f(I[1, 2])}" izz="{_f(I[2, 2])}"/></inertial>')
+            f'<inertia ixx="{_f(J[0, 0])}" ixy="{_f(J[0, 1])}" ixz="{_f(J[0, 2])}" '
+            f'iyy="{_f(J[1, 1])}" iyz="{_f(J[1, 2])}" izz="{_f(J[2, 2])}"/></inertial>')
 
 
 def _link(name: str, *parts: str) -> str:
@@ -161,7 +162,7 @@ def _layer(arm: ArmDesign, k: int, parent: str, rgba: str) -> tuple[list[str], s
     layer = arm.layers[k - 1]
     d = layer.scissor
     lim = d.limits
-    n, l = d.n, d.half_lengths
+    n, half_lengths = d.n, d.half_lengths
     j = d.joints
     h, w = d.section.outer_height, d.section.outer_width
     dmin, dmax = math.radians(lim.min_base_angle_deg), math.radians(lim.max_base_angle_deg)
@@ -183,13 +184,13 @@ def _layer(arm: ArmDesign, k: int, parent: str, rgba: str) -> tuple[list[str], s
     delta = f"{p}delta"
     half_o, half_c, half_t = 0.5 * j.mass_outer, 0.5 * j.mass_center, 0.5 * j.mass_tip
     # base links: base 1 (O-D0) carries half of D0's part, base 2 half of E0's
-    lines.append(link(f"{p}base1", 0.0, l[0], -1, [(l[0], half_o)]))
+    lines.append(link(f"{p}base1", 0.0, half_lengths[0], -1, [(half_lengths[0], half_o)]))
     lines.append(_joint(f"{p}q1", "revolute", parent, f"{p}base1", _origin(), (0, 0, 1),
                         (0.0, math.pi - dmin, 2 * tau, speed)))
-    prev, prev_x = f"{p}base1", l[0]  # the u1 link before a_k and where D_{k-1} is on it
+    prev, prev_x = f"{p}base1", half_lengths[0]  # the u1 link before a_k and where D_{k-1} is on it
     for i in range(1, n + 1):
         tip = i == n
-        lk, lk1 = l[i - 1], (l[i] if not tip else 0.0)
+        lk, lk1 = half_lengths[i - 1], (half_lengths[i] if not tip else 0.0)
         mid = half_t if tip else half_c
         # a_k: D_{k-1} (half) at 0, C_k (half) at l_k, E_k (half) at l_k + l_{k+1}
         pins_a = [(0.0, half_o), (lk, mid)] + ([] if tip else [(lk + lk1, half_o)])
@@ -209,7 +210,7 @@ def _layer(arm: ArmDesign, k: int, parent: str, rgba: str) -> tuple[list[str], s
     # base link 2 on base link 1 at O, turned by Delta. Pinocchio reads a link's children in
     # the order of their joints' names and needs a mimicked joint first: "lK_o_pin" sorts
     # after "lK_delta"
-    lines.append(link(f"{p}base2", 0.0, l[0], +1, [(l[0], half_o)]))
+    lines.append(link(f"{p}base2", 0.0, half_lengths[0], +1, [(half_lengths[0], half_o)]))
     lines.append(_joint(f"{p}o_pin", "revolute", f"{p}base1", f"{p}base2", _origin(),
                         (0, 0, 1), (-math.pi, math.pi, 0, 0), (delta, 1.0)))
     return lines, prev, delta
@@ -299,13 +300,13 @@ def link_pins(arm: ArmDesign) -> dict[str, tuple[float, float]]:
     base links O..D0 / O..E0; a_k D_{k-1}..E_k (C_n for the tip link); b_k E_{k-1}..D_k."""
     out = {}
     for k, layer in enumerate(arm.layers, start=1):
-        l = layer.scissor.half_lengths
-        n = len(l)
-        out[f"l{k}_base1"] = out[f"l{k}_base2"] = (0.0, float(l[0]))
+        half_lengths = layer.scissor.half_lengths
+        n = len(half_lengths)
+        out[f"l{k}_base1"] = out[f"l{k}_base2"] = (0.0, float(half_lengths[0]))
         for i in range(1, n + 1):
-            nxt = float(l[i]) if i < n else 0.0
-            out[f"l{k}_a{i}"] = (0.0, float(l[i - 1]) + nxt)
-            out[f"l{k}_b{i}"] = (-float(l[i - 1]), nxt)
+            nxt = float(half_lengths[i]) if i < n else 0.0
+            out[f"l{k}_a{i}"] = (0.0, float(half_lengths[i - 1]) + nxt)
+            out[f"l{k}_b{i}"] = (-float(half_lengths[i - 1]), nxt)
     return out
 
 

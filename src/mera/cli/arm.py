@@ -411,7 +411,7 @@ def plan_cmd(scene: Annotated[Path, typer.Option("--scene", help="Scene TOML fil
     if compensate:
         goals, _, goal_joints = _compensated_solutions(a, sol, goals)
     plan, errors = None, []
-    for i, q_goal in enumerate(goal_joints):  # the best-ranked one the planner can reach
+    for q_goal in goal_joints:  # the best-ranked one the planner can reach
         try:
             plan = plan_motion(a, sc, start, q_goal, time_limit=time_limit, seed=seed,
                                lock_model=lock_check)

@@ -364,7 +364,6 @@ class Continuation:
     def run(self) -> PathEvent:
         path, solver = self.path, self.solver
         B = len(self.p_start)
-        M = len(solver.free)
         idx_all = np.arange(B)
         u = self.u_start.copy()
         p = self.p_start.copy()

@@ -101,7 +101,7 @@ def build_frame(design: ScissorDesign, elements_per_half: int = 1) -> Frame:
     if elements_per_half < 1:
         raise ValueError("elements_per_half must be at least 1")
     n, m = design.n, elements_per_half
-    l = np.append(design.half_lengths, 0.0)
+    portion = np.append(design.half_lengths, 0.0)
     c = np.concatenate([[0.0], np.cumsum(design.half_lengths)])
     w = design.mass_per_length * GRAVITY
     coeffs: list[np.ndarray] = []
@@ -141,12 +141,12 @@ def build_frame(design: ScissorDesign, elements_per_half: int = 1) -> Frame:
         return ends
 
     e1, e2 = np.array([1.0, 0.0]), np.array([0.0, 1.0])
-    base1 = link((0.0, 0.0), e1, [l[0]])
-    base2 = link((0.0, 0.0), e2, [l[0]])
+    base1 = link((0.0, 0.0), e1, [portion[0]])
+    base2 = link((0.0, 0.0), e2, [portion[0]])
     a_nodes, b_nodes = [], []
     for k in range(1, n + 1):
-        a_nodes.append(link((c[k - 1] + l[k - 1], c[k - 1]), e2, [l[k - 1], l[k]]))
-        b_nodes.append(link((c[k - 1], c[k - 1] + l[k - 1]), e1, [l[k - 1], l[k]]))
+        a_nodes.append(link((c[k - 1] + portion[k - 1], c[k - 1]), e2, [portion[k - 1], portion[k]]))
+        b_nodes.append(link((c[k - 1], c[k - 1] + portion[k - 1]), e1, [portion[k - 1], portion[k]]))
 
     j = design.joints
     pins, names = [(-1, base1[0]), (-1, base2[0])], ["O1", "O2"]

@@ -89,7 +89,7 @@ def check_ranges(data: dict[str, Any], source: str) -> None:
     name = data.get("name", "")
     if isinstance(name, str) and len(name) > MAX_NAME:
         raise DesignError(f"{source}: name: at most {MAX_NAME} characters")
-    for key, (low, high, unit) in RANGES.items():
+    for key, (low, high, _unit) in RANGES.items():
         value = _value(data, key)
         if value is None:
             continue

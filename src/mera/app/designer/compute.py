@@ -23,14 +23,13 @@ from typing import Any, Callable
 
 import numpy as np
 
+from ...analysis.verdict import DEFAULT_POINTS as POINTS  # postures at 8 segments, as the CLI
 from ...design import ScissorDesign
 from ...errors import MeraError
 
 #: Evaluations running at once (the others wait, up to WAIT seconds).
 WORKERS = 2
 WAIT = 15.0
-#: Postures along the extension for the prototype's 8 segments (the CLI's default is 25).
-from ...analysis.verdict import DEFAULT_POINTS as POINTS  # the CLI's resolution: one answer
 
 _slots = threading.BoundedSemaphore(WORKERS)
 
