@@ -23,7 +23,8 @@ from _opensees_oracle import build_and_solve  # noqa: E402
 
 def main() -> None:
     d = resolve_design("iros2019")
-    print("| q1, q2 (deg) | load (N) | paper dy (mm) | FEM linear dy (mm) | nonlinear dy (mm) | FEM corot. dy (mm) | τ1 rigid | τ1 nonlinear | τ1 FEM corot. |")
+    print("| q1, q2 (deg) | load (N) | paper dy (mm) | FEM linear dy (mm) | nonlinear dy (mm) "
+          "| FEM corot. dy (mm) | τ1 rigid | τ1 nonlinear | τ1 FEM corot. |")
     print("|---|---|---|---|---|---|---|---|---|")
     for q1d, q2d in [(5, 175), (10, 170), (20, 160), (45, 135), (75, 105)]:
         for W in [(0.0, 0.0), (0.0, -9.8)]:

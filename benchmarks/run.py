@@ -471,7 +471,7 @@ def bench_calibration(plan: Plan, design) -> list[dict]:
         notes=f"{evaluations} batched model evaluations (fit, central-difference Jacobian for "
               "the intervals, misfit tests); every value inside its 95 % interval: "
               + str(all(p.low <= v <= p.high for p, v in zip(
-                  runs[-1].parameters, [13e-6, 65e9, 0.06, -0.04])))),
+                  runs[-1].parameters, [13e-6, 65e9, 0.06, -0.04], strict=True)))),
     ]
 
 
@@ -502,8 +502,8 @@ def bench_compensation(plan: Plan, design) -> list[dict]:
     ok = r.status == "ok"
     per = t / n
     return [record(
-        f"compensated IK (mera.calibration.compensation.compensated_ik), {n} random targets and loads, "
-        "one batch", n, t, f"the same, target by target ({timed} timed, x{n / timed:g})",
+        "compensated IK (mera.calibration.compensation.compensated_ik), "
+        f"{n} random targets and loads, one batch", n, t, f"the same, target by target ({timed} timed, x{n / timed:g})",
         t_loop * n / timed, target="<= 50 ms per target", met=bool(per <= 0.05),
         notes=f"{per * 1e3:.2f} ms per target; {ok.sum()} of {n} solved, largest residual "
               f"{np.nanmax(r.residual[ok]) * 1e3:.2g} mm; median rigid-IK miss "

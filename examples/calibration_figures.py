@@ -66,7 +66,7 @@ def maps(design):
 
 def figure(design, dd, tt, out, which: str):
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.3), sharey=True)
-    for ax, (load, rigid, residual, status) in zip(axes, out):
+    for ax, (load, rigid, residual, status) in zip(axes, out, strict=True):
         value = rigid if which == "rigid" else residual
         mm = value * 1e3
         if which == "rigid":

@@ -188,7 +188,7 @@ def build_and_solve(
     for name, joints in _links(n):
         link = _Link(name, joints, {})
         previous = None
-        for a, b in zip(joints[:-1], joints[1:]):
+        for a, b in zip(joints[:-1], joints[1:], strict=True):
             pa, pb = xy[a], xy[b]
             for s in range(elements_per_half + 1):
                 if s == 0 and previous is not None:

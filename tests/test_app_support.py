@@ -96,7 +96,7 @@ def dependency_body(dep: dict, values: dict, changed: str | None = None) -> dict
     all of them)."""
     spec = dep["output"]
     parts = spec[2:-2].split("...") if spec.startswith("..") else [spec]
-    outputs = [dict(zip(("id", "property"), p.split(".", 1))) for p in parts]
+    outputs = [dict(zip(("id", "property"), p.split(".", 1), strict=True)) for p in parts]
     def fill(items):
         return [dict(i, value=values[f"{i['id']}.{i['property']}"]) for i in items]
 

@@ -28,13 +28,13 @@ def _bodies(arm, q):
         world, plane = st.world(k), (st.layer1 if k == 1 else st.layer2)
         mu = layer.mass_per_length
         spin = layer.material.density * layer.section.in_plane_second_moment
-        for line3, line2 in zip(link_polylines(world), link_polylines(plane)):
-            for p0, p1, r0, r1 in zip(line3[:-1], line3[1:], line2[:-1], line2[1:]):
+        for line3, line2 in zip(link_polylines(world), link_polylines(plane), strict=True):
+            for p0, p1, r0, r1 in zip(line3[:-1], line3[1:], line2[:-1], line2[1:], strict=True):
                 length = float(np.linalg.norm(p1 - p0))
                 if length == 0.0:
                     continue
                 angle = math.atan2(r1[1] - r0[1], r1[0] - r0[0])
-                for s, w in zip(GAUSS_S, GAUSS_W):
+                for s, w in zip(GAUSS_S, GAUSS_W, strict=True):
                     out.append((mu * length * 0.5 * w, p0 + 0.5 * (1 + s) * (p1 - p0), angle,
                                 spin * length * 0.5 * w))
         j = layer.joints

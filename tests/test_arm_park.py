@@ -39,7 +39,7 @@ def _corners(arm, pose):
 
 
 def _check_poses(arm, scene, target, found, start, approach=None):
-    for pose, q in zip(found.poses, found.joints):
+    for pose, q in zip(found.poses, found.joints, strict=True):
         tool, app = tool_and_approach(arm, q, pose)
         assert np.linalg.norm(tool - target) < 1e-6  # the candidate reaches the target
         if approach is not None:
@@ -76,7 +76,7 @@ def test_any_approach_and_rank_by_score(pipe):
     target = np.asarray(scene.target.point)
     found = find_parking(arm, scene, target, "any", FAR, rank="score")
     assert np.all(np.diff(found.score) <= 1e-12)
-    for pose, q in zip(found.poses, found.joints):
+    for pose, q in zip(found.poses, found.joints, strict=True):
         tool, _ = tool_and_approach(arm, q, pose)
         assert np.linalg.norm(tool - target) < 1e-6
         assert clearances(arm, scene, q, pose).collision_free
@@ -106,7 +106,7 @@ def test_forbidden_floor_area_is_avoided(pipe):
         assert not _inside_convex(corners, np.asarray(area, float)).any()
         # and no edge crossing: sample the footprint's boundary finely
         t = np.linspace(0, 1, 50)[:, None]
-        edge = np.concatenate([a + t * (b - a) for a, b in zip(corners, np.roll(corners, -1, 0))])
+        edge = np.concatenate([a + t * (b - a) for a, b in zip(corners, np.roll(corners, -1, 0), strict=True)])
         assert not _inside_convex(area, edge).any()
 
 

@@ -92,7 +92,7 @@ def test_trajectory_respects_motor_limits(pipe):
     a = np.diff(tr.rates, axis=0) / dt[:, None]
     assert np.all(np.abs(a) <= accels * (1 + 1e-6))
     # passes through the waypoints at rest, ends at the goal
-    for w, t in zip(waypoints, tr.waypoint_times):
+    for w, t in zip(waypoints, tr.waypoint_times, strict=True):
         i = int(np.argmin(np.abs(tr.time - t)))
         np.testing.assert_allclose(tr.joints[i], w, atol=1e-12)
         assert np.abs(tr.rates[i]).max() < 1e-9

@@ -2,8 +2,8 @@
 clearances against independent sampling, and the issue's three reproductions.
 
 The reproductions' paths are checked by sampling the tool's body finely along every straight
-segment of the plan with the reference geometry of ``_arm_reference`` (docs/conventions.md closed forms),
-never with ``mera.arm.scene``'s own checker.
+segment of the plan with the reference geometry of ``_arm_reference`` (docs/conventions.md
+closed forms), never with ``mera.arm.scene``'s own checker.
 """
 
 from __future__ import annotations
@@ -72,7 +72,7 @@ def test_malformed_tool_in_an_arm_file_exits_2(capsys, tmp_path):
     assert len(lines) == 1 and lines[0].startswith("error:") and "tool" in lines[0]
 
 
-# ---- an independent tool body ---------------------------------------------------------------------
+# ---- an independent tool body ----------------------------------------------------------------
 def tool_surface(arm, q, pose=(0.0, 0.0, 0.0), n=24):
     """Points on (capsule: the axis of) the tool body, from the reference geometry, and the
     radius to subtract from their distances (0 for points on a box or cylinder surface)."""
@@ -154,7 +154,7 @@ def test_tool_sticking_into_a_pipe_is_a_collision():
     c = clearances(arm, scene, q)
     assert "tool/pipe" in c.colliding()
     assert not validity(arm, scene, q[None])[0]
-    others = [v for name, v in zip(c.pairs, c.values) if name.endswith("/pipe") and name != "tool/pipe"]
+    others = [v for name, v in zip(c.pairs, c.values, strict=True) if name.endswith("/pipe") and name != "tool/pipe"]
     assert min(others) > 0  # before, nothing saw it
 
 
@@ -180,7 +180,7 @@ def _check_path_independently(arm, scene, waypoints, per_segment=600):
     each obstacle (m). Between two of the planner's checked postures no point moves more than
     its check resolution, so the body may come up to half of it closer than the margin."""
     worst = {}
-    for a, b in zip(waypoints[:-1], waypoints[1:]):
+    for a, b in zip(waypoints[:-1], waypoints[1:], strict=True):
         for t in np.linspace(0.0, 1.0, per_segment):
             for name, v in independent_tool_clearance(arm, scene, a + t * (b - a)).items():
                 worst[name] = min(worst.get(name, np.inf), v)

@@ -72,7 +72,7 @@ def _mera_pins(arm, q):
 
 
 def _cfg(arm, q):
-    return dict(zip(URDF_JOINTS, urdf_joint_values(arm, q)))
+    return dict(zip(URDF_JOINTS, urdf_joint_values(arm, q), strict=True))
 
 
 def test_every_scissor_link_is_a_link_with_box_geometry_and_inertia(loaded):
@@ -124,7 +124,7 @@ def test_masses_add_up(loaded):
 
 
 def _potential(arm, robot, values):
-    cfg = dict(zip(URDF_JOINTS, values))
+    cfg = dict(zip(URDF_JOINTS, values, strict=True))
     robot.update_cfg(cfg)
     pe = 0.0
     for link in robot.robot.links:
@@ -160,7 +160,7 @@ def test_comments_state_the_coupled_limits():
     assert f"{lo:.12g} <= delta <= {hi:.12g} rad" in text
 
 
-# ---- optional cross-checks ---------------------------------------------------------------------------
+# ---- optional cross-checks ------------------------------------------------------------------
 def test_pinocchio_places_every_link_and_weighs_the_arm(loaded):
     pin = pytest.importorskip("pinocchio")
     arm, _, path = loaded
@@ -182,12 +182,12 @@ def test_pinocchio_places_every_link_and_weighs_the_arm(loaded):
         want, _ = _mera_pins(arm, q)
         for name, (x0, x1) in pins.items():
             M = data.oMf[model.getFrameId(name)]
-            for x, w in zip((x0, x1), want[name]):
+            for x, w in zip((x0, x1), want[name], strict=True):
                 np.testing.assert_allclose(M.rotation @ [x, 0, 0] + M.translation, w, atol=1e-9)
         # gravity on the actuated joints: the closed chain's motor torques (mimics projected)
         g = pin.computeGeneralizedGravity(model, data, qv)
         tau = arm_statics(arm, q).motor_torque
-        want_g = dict(zip(URDF_JOINTS, [tau[0], tau[1] + tau[2], tau[2], tau[3] + tau[4], tau[4]]))
+        want_g = dict(zip(URDF_JOINTS, [tau[0], tau[1] + tau[2], tau[2], tau[3] + tau[4], tau[4]], strict=True))
         for name, value in want_g.items():
             assert g[model.joints[model.getJointId(name)].idx_v] == pytest.approx(value, abs=1e-9)
 

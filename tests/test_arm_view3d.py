@@ -20,7 +20,7 @@ JOINTS = "yaw=30 l1q1=23.1789612 l1q2=80.9248069 l2q1=7.74711093 l2q2=158.149121
 def _segments(trace):
     """The polylines of a lines trace (None-separated), each (P, 3)."""
     out, cur = [], []
-    for x, y, z in zip(trace["x"], trace["y"], trace["z"]):
+    for x, y, z in zip(trace["x"], trace["y"], trace["z"], strict=True):
         if x is None:
             out.append(np.array(cur))
             cur = []

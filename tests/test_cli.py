@@ -199,7 +199,7 @@ def _assert_summary_of_the_prototype(summary):
     dpe_dq1 = np.imag(potential_energy(design, q1 + 1j * h, q2)) / h
     dtip_y_dq1 = 0.5 * 2.0 * np.cos(q1)  # the tip is L/2 (u(q1) + u(q2))
     assert [c["load"] for c in summary["cases"]] == [[0.0, 0.0], [0.0, -9.8]]
-    for case, paper in zip(summary["cases"], (9.2, 19.0)):
+    for case, paper in zip(summary["cases"], (9.2, 19.0), strict=True):
         weight = -case["load"][1]
         tau1 = dpe_dq1 + weight * dtip_y_dq1  # tau = dPE/dq1 - W . dtip/dq1
         assert case["motor_torque_contracted"] == pytest.approx([tau1[0], -tau1[0]], rel=1e-9)

@@ -122,7 +122,7 @@ def test_a_design_that_forbids_upright_runs_inside_its_limits_or_is_refused(caps
              (data["end_deg"][0] + data["end_deg"][1]) / 2]
     assert tilts == pytest.approx([80.0, 80.0])
     q1, q2 = data["series"]["q1_deg"], data["series"]["q2_deg"]
-    assert max((a + b) / 2 for a, b in zip(q1, q2)) <= 80.0 + 1e-9
+    assert max((a + b) / 2 for a, b in zip(q1, q2, strict=True)) <= 80.0 + 1e-9
     code, out, _ = run_cli(capsys, "dynamics", "-d", str(path), "--motion", "extend")
     assert code == 0 and "at tilt 80 deg" in out
     path.write_text(resolve_design("iros2019").with_changes(

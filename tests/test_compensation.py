@@ -48,7 +48,7 @@ def test_round_trip_random_targets_and_loads():
     target, load = random_targets(PROTO, 40, rng)
     r = compensated_ik(PROTO, target, load)
     ok = r.status == "ok"
-    assert ok.mean() >= 0.9, dict(zip(*np.unique(r.status, return_counts=True)))
+    assert ok.mean() >= 0.9, dict(zip(*np.unique(r.status, return_counts=True), strict=True))
     tip = deformed_tip(PROTO, r.q1[ok], r.q2[ok], load[ok])
     miss = np.linalg.norm(tip - target[ok], axis=1)
     assert miss.max() < PROMISE

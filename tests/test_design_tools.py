@@ -196,7 +196,7 @@ def test_solution_rows_stroke_and_mass(proto, solved):
     sols, rows = solved
     assert [r["name"] for r in rows] == SOLUTION_NAMES == [s.name for s in sols]
     base_mass = my_mass(proto)
-    for sol, row in zip(sols, rows):
+    for sol, row in zip(sols, rows, strict=True):
         d = sol.design
         rc, re_ = my_rho(d, d.limits.max_base_angle_deg), my_rho(d, d.limits.min_base_angle_deg)
         assert row["contracted_length"] == pytest.approx(rc, rel=1e-12)
@@ -206,7 +206,7 @@ def test_solution_rows_stroke_and_mass(proto, solved):
         assert stroke(d) == pytest.approx((rc, re_, re_ - rc), rel=1e-12)
         assert row["mass"] == pytest.approx(my_mass(d), rel=1e-12)
         assert row["added_mass"] == pytest.approx(my_mass(d) - base_mass, abs=1e-9)
-    by = dict(zip(SOLUTION_NAMES, zip(sols, rows)))
+    by = dict(zip(SOLUTION_NAMES, zip(sols, rows, strict=True), strict=True))
     # the stopper's angle: contracted length L cos(angle / 2), L = 2.0 m
     angle = by["stopper"][0].design.limits.max_base_angle_deg
     assert angle < proto.limits.max_base_angle_deg
@@ -228,7 +228,7 @@ def test_solution_rows_stroke_and_mass(proto, solved):
 
 def test_solution_verdicts_equal_single_runs(proto, solved):
     sols, rows = solved
-    for sol, row in zip(sols, rows):
+    for sol, row in zip(sols, rows, strict=True):
         if sol.assist is not None:
             continue
         ga = 1e-6 if sol.name == "preloaded bearings" else proto.joints.clearance
@@ -298,7 +298,7 @@ def test_assist_spring_subtracts_exactly_its_torque(proto, solved):
     assert np.all(np.isfinite(bare.result.rigid_motor_torque))
     # rigid motor torque 1 at the contracted posture is cancelled by the spring
     assert helped.rigid_torque[0, 0] == pytest.approx(0.0, abs=1e-9)
-    by = dict(zip(SOLUTION_NAMES, rows))
+    by = dict(zip(SOLUTION_NAMES, rows, strict=True))
     # the spring loads the clamped base links only: the frame, and so its lock, is unchanged.
     # Both lock at the contracted posture, so neither has a branch to take a peak on.
     np.testing.assert_array_equal(helped.solved, bare.solved)
@@ -501,7 +501,7 @@ def test_sweep_cli_csv(capsys, tmp_path):
     with path.open() as fh:
         rows = list(csv.DictReader(fh))
     assert len(rows) == len(data["cells"]) == 2
-    for row, cell in zip(rows, data["cells"]):
+    for row, cell in zip(rows, data["cells"], strict=True):
         assert set(row) == set(cell)
         assert row["verdict"] == cell["verdict"]
         assert float(row["clearance"]) == cell["clearance"]

@@ -32,12 +32,12 @@ def _sampled_bodies(design, q, payload):
     spin = design.material.density * design.section.in_plane_second_moment
     out = []
     for line in link_polylines(pos):
-        for p0, p1 in zip(line[:-1], line[1:]):
+        for p0, p1 in zip(line[:-1], line[1:], strict=True):
             length = float(np.hypot(*(p1 - p0)))
             if length == 0.0:
                 continue
             angle = math.atan2(p1[1] - p0[1], p1[0] - p0[0])
-            for s, w in zip(GAUSS_S, GAUSS_W):
+            for s, w in zip(GAUSS_S, GAUSS_W, strict=True):
                 point = p0 + 0.5 * (1 + s) * (p1 - p0)
                 out.append((mu * length * 0.5 * w, point, angle, spin * length * 0.5 * w))
     j = design.joints

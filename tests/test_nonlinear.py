@@ -1,9 +1,9 @@
 """The large-deflection model (:mod:`mera.deformation.nonlinear`) against independent routes.
 
-Every expected value comes from somewhere else than the solver under test: the OpenSeesPy FEM
-engine (linear and corotational, and with its pins seated in their clearance), the paper model's closed-form bending (eqs. 17-18), the
-unit-load theorem on rigid-body statics, a hand closure of a one-segment frame, or the
-solver's own single-posture runs (batch independence).
+Every expected value comes from somewhere else than the solver under test: the OpenSeesPy FEM engine
+(linear and corotational, and with its pins seated in their clearance), the paper model's
+closed-form bending (eqs. 17-18), the unit-load theorem on rigid-body statics, a hand closure of a
+one-segment frame, or the solver's own single-posture runs (batch independence).
 
 The FEM tests are marked ``fem`` and skipped when openseespy cannot be imported, unless
 ``MERA_REQUIRE_FEM=1`` (then the module fails to import). The other tests always run.
@@ -470,8 +470,8 @@ def test_shared_solver_is_reentrant_across_threads():
 
 
 def test_shared_solver_critical_values_across_threads():
-    """The continuation (mera.analysis.critical) on one shared FrameSolver, four threads at once, gives
-    the critical clearance and the limit payload of every posture exactly as one call at a
+    """The continuation (mera.analysis.critical) on one shared FrameSolver, four threads at once,
+    gives the critical clearance and the limit payload of every posture exactly as one call at a
     time does: a path and its continuation keep their states in their own run."""
     import sys
     from concurrent.futures import ThreadPoolExecutor

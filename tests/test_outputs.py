@@ -206,7 +206,7 @@ def test_staged_directory_refuses_links_and_odd_files_in_the_way(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["earlier", "link", "real", "victim"]
 
 
-# ---- signals ---------------------------------------------------------------------------------------
+# ---- signals --------------------------------------------------------------------------------
 #: Runs ``mera analyze --out OUT`` with the figure writer slowed down inside the staged
 #: directory, so that a signal arrives while the scratch directory exists.
 SLOW_ANALYZE = textwrap.dedent("""

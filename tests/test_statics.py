@@ -181,7 +181,7 @@ def test_chunks_give_the_single_chunk_answer(monkeypatch):
     whole = solve_statics(design, q1, q2, W)
     monkeypatch.setattr("mera.statics._CHUNK", 7)
     chunked = solve_statics(design, q1, q2, W)
-    for a, b in zip(_arrays(whole), _arrays(chunked)):
+    for a, b in zip(_arrays(whole), _arrays(chunked), strict=True):
         assert a.shape == b.shape
         np.testing.assert_array_equal(a, b)
     ideal = joint_positions(design, q1, q2)  # the positions are those of the kinematics
@@ -219,7 +219,7 @@ def test_broadcast_inputs_across_chunks(monkeypatch):
         monkeypatch.setattr("mera.statics._CHUNK", 1000)
         explicit = solve_statics(design, *full)
         monkeypatch.setattr("mera.statics._CHUNK", 5)
-        for x, y in zip(_arrays(st), _arrays(explicit)):
+        for x, y in zip(_arrays(st), _arrays(explicit), strict=True):
             np.testing.assert_array_equal(x.reshape(y.shape), y)
         torque = st.motor_torque.reshape(-1, 2)
         for i in (0, len(torque) - 1):

@@ -233,7 +233,7 @@ LIMIT_NAMES = (
 def describe_limit_violations(design: ScissorDesign, q1: float, q2: float) -> list[str]:
     """Human-readable list of the limits one posture violates (empty when inside)."""
     flags = limit_violations(design, q1, q2)
-    return [name for name, bad in zip(LIMIT_NAMES, np.atleast_1d(flags).ravel()) if bad]
+    return [name for name, bad in zip(LIMIT_NAMES, np.atleast_1d(flags).ravel(), strict=True) if bad]
 
 
 def solve_ik(design: ScissorDesign, x, y) -> tuple[np.ndarray, np.ndarray]:
@@ -249,6 +249,6 @@ def solve_ik(design: ScissorDesign, x, y) -> tuple[np.ndarray, np.ndarray]:
         raise ReachError("target needs a base link outside 0..180 deg (below the base shaft)")
     flags = limit_violations(design, q1, q2)
     if np.any(flags):
-        names = [n for n, bad in zip(LIMIT_NAMES, np.any(flags.reshape(-1, 4), axis=0)) if bad]
+        names = [n for n, bad in zip(LIMIT_NAMES, np.any(flags.reshape(-1, 4), axis=0), strict=True) if bad]
         raise ReachError("target is outside the design's limits: " + "; ".join(names))
     return q1, q2

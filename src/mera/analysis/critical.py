@@ -166,7 +166,7 @@ def critical_clearance(design: ScissorDesign, q1, q2, load=(0.0, 0.0), *,
     reasons = [_reason(k, "clearance", f"Ga = {bound * 1e3:g} mm",
                        "no stable equilibrium even without clearance: the critical clearance "
                        "is 0", f"Ga = {v * 1e6:.4g} um") for k, v in zip(event.kind,
-                                                                          event.parameter)]
+                                                                          event.parameter, strict=True)]
     return _values(design, solver, path, event, "clearance", load, None, q1, q2, reasons)
 
 
@@ -186,7 +186,7 @@ def limit_payload(design: ScissorDesign, q1, q2, load, clearance: float | None =
     reasons = [_reason(k, "payload", f"{bound:g} x the load",
                        "no stable equilibrium under self-weight alone at this clearance: the "
                        "limit payload is 0", f"{v:.4g} x the load")
-               for k, v in zip(event.kind, event.parameter)]
+               for k, v in zip(event.kind, event.parameter, strict=True)]
     return _values(design, solver, path, event, "payload", load, ga, q1, q2, reasons)
 
 
@@ -223,7 +223,7 @@ def critical_angle(design: ScissorDesign, load=(0.0, 0.0), clearance: float | No
     reasons = [_reason(k, "contracted angle", f"{bound_deg:g} deg",
                        "no stable equilibrium (or torque over the limit) even at the extended "
                        "limit", f"{np.degrees(v):.4g} deg")
-               for k, v in zip(event.kind, event.parameter)]
+               for k, v in zip(event.kind, event.parameter, strict=True)]
     both = _values(design, solver, path, event, "angle", loads2, ga, None, None, reasons,
                    scale=np.degrees(1.0))
     out = []

@@ -83,9 +83,9 @@ def largest_stopper(design: ScissorDesign, load=(0.0, 0.0), clearance: float | N
                     lowest_deg: float = 120.0) -> float | None:
     """The largest contracted base angle (a stopper), deg, from which the design extends under
     ``load`` and ``clearance``: the critical angle located by continuation
-    (:func:`mera.analysis.critical.critical_angle`), rounded down to 0.01 deg, never above the design's
-    own limit; None when it lies below ``lowest_deg`` (no useful stopper) or the verdict engine
-    does not confirm that the design extends from it.
+    (:func:`mera.analysis.critical.critical_angle`), rounded down to 0.01 deg, never above the
+    design's own limit; None when it lies below ``lowest_deg`` (no useful stopper) or the verdict
+    engine does not confirm that the design extends from it.
 
     Assumes that a design that extends from some contracted angle also extends from any
     smaller one: contracting further only raises the link forces (which grow like tan(Delta/2))
@@ -153,7 +153,7 @@ def largest_tilt(design: ScissorDesign, load=(0.0, 0.0), clearance: float | None
     phi = np.radians(tilts)
     values = critical_clearance(design, phi - half, phi + half, np.asarray(load, float))
     stable = [v.kind == "bound" or (v.critical is not None and v.critical > ga) for v in values]
-    for tilt, ok in zip(tilts, stable):
+    for tilt, ok in zip(tilts, stable, strict=True):
         if ok and extends(design, load, ga, points, reserve, np.radians(tilt)):
             return float(tilt)
     return None

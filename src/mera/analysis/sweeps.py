@@ -60,8 +60,8 @@ class SweepResult:
     peak_torque: np.ndarray  # N m (NaN where no posture had an equilibrium)
     min_margin_deg: np.ndarray  # deg (NaN where the cell locks: no margin without a branch)
     # (A, K) m: the lock boundary, the critical clearance at each contracted angle and payload
-    # (located by continuation, mera.analysis.critical); inf where stable up to its bound; None if not
-    # computed
+    # (located by continuation, mera.analysis.critical); inf where stable up to its bound; None if
+    # not computed
     critical_clearance: np.ndarray | None = None
 
     def verdict_names(self) -> np.ndarray:
@@ -126,7 +126,7 @@ def run_sweep(design: ScissorDesign, spec: SweepSpec, *, progress: bool = False,
     verdict = np.zeros(shape, dtype=int)
     peak = np.full(shape, np.nan)
     margin = np.full(shape, np.nan)
-    for (a, c), (codes, peaks, margins) in zip(cells, mapper(sweep_cell, args)):
+    for (a, c), (codes, peaks, margins) in zip(cells, mapper(sweep_cell, args), strict=True):
         verdict[a, c], peak[a, c], margin[a, c] = codes, peaks, margins
     critical = (lock_boundary(design, spec.max_base_angle_deg, spec.payload)
                 if boundary and spec.model == "nonlinear" else None)

@@ -73,7 +73,7 @@ def _inside(design: ScissorDesign, motion: str, start, end):
 
     flags = limit_violations(design, *np.stack([start, end]).T).any(axis=0)
     if flags.any():
-        names = ", ".join(n for n, f in zip(LIMIT_NAMES, flags) if f)
+        names = ", ".join(n for n, f in zip(LIMIT_NAMES, flags, strict=True) if f)
         raise MeraError(f"--motion {motion}: the design's [limits] leave no such motion ({names})")
     return start, end
 

@@ -317,7 +317,8 @@ def lock_values(design: ScissorDesign, load, clearance: float | None = None,
     :mod:`mera.analysis.critical`, located by continuation): ``clearance_self_weight`` and
     ``clearance_under_load`` (the critical clearance), ``payload`` (the limit multiplier of
     ``load`` at ``clearance``; None without a load) and ``angle`` (the largest contracted angle
-    that extends: the stopper that fixes a lock). Values are :class:`mera.analysis.critical.CriticalValue`."""
+    that extends: the stopper that fixes a lock). Values are
+    :class:`mera.analysis.critical.CriticalValue`."""
     from .critical import critical_angle, critical_clearance, limit_payload
 
     ga = design.joints.clearance if clearance is None else float(clearance)

@@ -49,7 +49,7 @@ def _tip_turn(result, ideal_dirs) -> np.ndarray:
     pos = result.positions
     n = pos.D.shape[-2]
     turns = []
-    for back, rigid in zip((pos.D[:, n - 1], pos.E[:, n - 1]), ideal_dirs):
+    for back, rigid in zip((pos.D[:, n - 1], pos.E[:, n - 1]), ideal_dirs, strict=True):
         chord = pos.C[:, n] - back
         ang = np.arctan2(chord[:, 1], chord[:, 0]) - rigid
         turns.append((ang + np.pi) % (2 * np.pi) - np.pi)
@@ -205,7 +205,7 @@ def compensate_joints(arm: ArmDesign, rigid_joints, payload: float | None = None
         done |= alive & converged(g)
     joints = _unknowns_to_joints(base, x)
     flags = limit_violations(arm, joints)
-    violations = tuple(tuple(n for n, bad in zip(LIMIT_NAMES, row) if bad) for row in flags)
+    violations = tuple(tuple(n for n, bad in zip(LIMIT_NAMES, row, strict=True) if bad) for row in flags)
     status = np.where(done, "ok", np.where(alive, "not_converged", "locks")).astype(object)
     status[done & flags.any(axis=1)] = "outside_limits"
     residual = np.where(alive | done, np.linalg.norm(g[:, :2], axis=1), np.nan)

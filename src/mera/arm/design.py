@@ -13,8 +13,8 @@ Frames (see docs/arm.md):
 * arm plane: the vertical plane through the table axis at azimuth ``heading + yaw``; in-plane
   coordinates (r, h) with r radial (horizontal, away from the table axis) and h up, origin at
   the layer-1 base shaft O1 (height ``table.shaft_height`` above the floor). Layer 1's
-  scissor frame is this frame (docs/conventions.md's x, y), so layer-1 angles q1, q2 are absolute in the
-  arm plane.
+  scissor frame is this frame (docs/conventions.md's x, y), so layer-1 angles q1, q2 are absolute
+  in the arm plane.
 * layer-2 frame: origin O2, the layer-2 base shaft, mounted on layer 1's axis by the mount
   bracket ``mount.offset`` beyond layer 1's tip pin C_n. The bracket is held on layer 1's axis
   (see below), and layer 2's own scissor frame is fixed to it: its tilt of 90 deg (mid-range)
@@ -295,7 +295,7 @@ class ArmDesign(_Table):
         """The stowed posture: yaw 0, both layers fully contracted at their stowed tilts, rad."""
         out = {"yaw": 0.0}
         for i, (layer, tilt) in enumerate(
-            zip(self.layers, (self.stowed.l1_tilt_deg, self.stowed.l2_tilt_deg)), start=1
+            zip(self.layers, (self.stowed.l1_tilt_deg, self.stowed.l2_tilt_deg), strict=True), start=1
         ):
             half = math.radians(layer.scissor.limits.max_base_angle_deg) / 2
             out[f"l{i}q1"] = math.radians(tilt) - half
@@ -348,11 +348,11 @@ LAYER1_MERA: dict[str, Any] = {
     "limits": {**IROS2019["limits"], "max_base_angle_deg": 165.0},
 }
 
-#: The ``mera`` preset: the IROS 2019 prototype (with a stopper) as layer 1 on a small vehicle (documented
-#: choices where the paper is silent: vehicle 0.6 x 0.5 x 0.4 m, table 0.2 m radius, layer-1
-#: shaft 0.5 m above the floor, 22 N m / 20 rpm layer-1 motors, a 0.4 kg bracket carrying
-#: layer 2's motors on a 200 mm boom beyond layer 1's tip, an end effector (camera) of 0.1 kg 50 mm beyond
-#: layer 2's tip and a 0.2 kg payload).
+#: The ``mera`` preset: the IROS 2019 prototype (with a stopper) as layer 1 on a small vehicle
+#: (documented choices where the paper is silent: vehicle 0.6 x 0.5 x 0.4 m, table 0.2 m radius,
+#: layer-1 shaft 0.5 m above the floor, 22 N m / 20 rpm layer-1 motors, a 0.4 kg bracket carrying
+#: layer 2's motors on a 200 mm boom beyond layer 1's tip, an end effector (camera) of 0.1 kg
+#: 50 mm beyond layer 2's tip and a 0.2 kg payload).
 MERA: dict[str, Any] = {
     "name": "mera",
     "vehicle": {"length": 0.6, "width": 0.5, "height": 0.4},

@@ -45,8 +45,8 @@ def _normalize(v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def box_polytope(center, size, rotation) -> Polytope:
-    """An oriented box: ``center`` B + (3,), ``size`` (3,) full edge lengths, ``rotation`` B + (3, 3)
-    whose columns are the box axes in the world."""
+    """An oriented box: ``center`` B + (3,), ``size`` (3,) full edge lengths, ``rotation``
+    B + (3, 3) whose columns are the box axes in the world."""
     center = np.asarray(center, dtype=float)
     R = np.asarray(rotation, dtype=float)
     half = 0.5 * np.asarray(size, dtype=float)

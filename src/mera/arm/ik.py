@@ -18,9 +18,10 @@ approach angle alpha), all samples as one batch:
 A target inside an obstacle (or the vehicle, or the table), or nearer an obstacle than the
 scene's margin, is refused first: the tool's body ends at the tool point (mera.arm.scene).
 The samples are filtered (reach, each layer's limits, the table's yaw range, the motor torques,
-collisions, the tool's body among them) and ranked by a score that adds, each clipped to [0, 1]: clearance / 0.1 m, torque
-margin (1 - |tau|/limit of the worst motor), singularity margin / 30 deg (the smaller layer's
-180 deg - opening angle), minus the joint travel from the stowed (or given) posture / 180 deg.
+collisions, the tool's body among them) and ranked by a score that adds, each clipped to [0, 1]:
+clearance / 0.1 m, torque margin (1 - |tau|/limit of the worst motor), singularity margin / 30 deg
+(the smaller layer's 180 deg - opening angle), minus the joint travel from the stowed (or given)
+posture / 180 deg.
 """
 
 from __future__ import annotations
@@ -41,7 +42,8 @@ APPROACHES = ("down", "up", "horizontal", "any")
 
 
 def parse_approach(spec) -> str | np.ndarray:
-    """``down``, ``up``, ``horizontal``, ``any``, a vector "x,y,z" or a sequence -> name or unit vector."""
+    """``down``, ``up``, ``horizontal``, ``any``, a vector "x,y,z" or a sequence -> name or unit
+    vector."""
     if isinstance(spec, str):
         text = spec.strip().lower()
         if text in APPROACHES:
@@ -142,14 +144,14 @@ def ik_candidates(arm: ArmDesign, target, approach, pose=None, samples: int = 20
         rows.append((np.full(A.shape, yaw), phi1, rho1, A, R2))
     if not rows:
         return np.empty((0, 5)), np.empty(0, bool)
-    yaw, phi1, rho1, alpha, rho2 = (np.concatenate(c) for c in zip(*rows))
+    yaw, phi1, rho1, alpha, rho2 = (np.concatenate(c) for c in zip(*rows, strict=True))
     if not yaw_limits:
         return _closed_form(arm, yaw, phi1, rho1, alpha, rho2)
     # a yaw range wider than 360 deg allows a second turn: try yaw - 2 pi and yaw + 2 pi too
     tmin, tmax = math.radians(arm.table.yaw_min_deg), math.radians(arm.table.yaw_max_deg)
     yaws = [yaw + s for s in (-2 * math.pi, 0.0, 2 * math.pi)]
     keep = [(y >= tmin - 1e-12) & (y <= tmax + 1e-12) for y in yaws]
-    yaw = np.concatenate([y[k] for y, k in zip(yaws, keep)])
+    yaw = np.concatenate([y[k] for y, k in zip(yaws, keep, strict=True)])
 
     def sel(v):  # v's candidates for each yaw kept, in the order of ``yaw``
         return np.concatenate([v[k] for k in keep])

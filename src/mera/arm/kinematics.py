@@ -231,7 +231,7 @@ def within_limits(arm: ArmDesign, joints) -> np.ndarray:
 
 def describe_violations(arm: ArmDesign, joints) -> list[str]:
     flags = np.asarray(limit_violations(arm, joints)).reshape(-1, len(LIMIT_NAMES)).any(axis=0)
-    return [n for n, bad in zip(LIMIT_NAMES, flags) if bad]
+    return [n for n, bad in zip(LIMIT_NAMES, flags, strict=True) if bad]
 
 
 def joint_bounds(arm: ArmDesign) -> tuple[np.ndarray, np.ndarray]:

@@ -102,7 +102,7 @@ def optimal_trajectory(arm: ArmDesign, waypoints, payload: float | None = None,
     times, qs, rates, accels, seg_T = [np.zeros(1)], [W[:1]], [np.zeros((1, 5))], \
         [np.zeros((1, 5))], []
     t0 = 0.0
-    for p, q in zip(W[:-1], W[1:]):
+    for p, q in zip(W[:-1], W[1:], strict=True):
         if np.abs(q - p).max() < 1e-15:
             seg_T.append(0.0)
             continue

@@ -90,7 +90,7 @@ def floor_admissible(arm: ArmDesign, scene: Scene, poses) -> tuple[np.ndarray, l
     batch = poses.shape[:-1]
     why = np.full(batch, "", dtype=object)
     for label, body in (("vehicle", vehicle_body(arm, poses)), ("table", table_body(arm, poses))):
-        for name, v in zip(scene.obstacle_names, _obstacle_clearance(body, scene)):
+        for name, v in zip(scene.obstacle_names, _obstacle_clearance(body, scene), strict=True):
             why[(np.broadcast_to(v, batch) < -1e-9) & (why == "")] = f"the {label} cuts {name!r}"
     foot = vehicle_footprint(arm, poses)
     for area in scene.forbidden:
@@ -219,7 +219,7 @@ def find_parking(arm: ArmDesign, scene: Scene, target, approach="any", start_pos
     stages["arm free"] = int(len(np.unique(owner[free])))
     if not free.any():
         i = int(np.argmax((cl.values - cl.required)[:, own].min(-1)))
-        bad = [p for p, ok in zip(np.array(cl.pairs)[own], cl.ok[i, own]) if not ok]
+        bad = [p for p, ok in zip(np.array(cl.pairs)[own], cl.ok[i, own], strict=True) if not ok]
         raise ReachError("no parking pose: from every place within reach the arm collides "
                          f"(least bad: {', '.join(bad)})")
     arm_score = np.clip(cl.values[:, own & cl.ranked].min(-1) / 0.1, 0, 1) + np.concatenate(pre)
@@ -251,7 +251,7 @@ def find_parking(arm: ArmDesign, scene: Scene, target, approach="any", start_pos
                          f"({common}, and so on)")
 
     # stage 4: the vehicle against the arm, every kept candidate at every admissible pose
-    rows = [(k, idx, yaw) for k, ((idx, yaw), ok) in enumerate(zip(pick, floor_ok)) if ok]
+    rows = [(k, idx, yaw) for k, ((idx, yaw), ok) in enumerate(zip(pick, floor_ok, strict=True)) if ok]
     pose_of = np.concatenate([np.full(len(idx), k) for k, idx, _ in rows])
     cidx = np.concatenate([idx for _, idx, _ in rows])
     q = joints[cidx].copy()

@@ -77,7 +77,7 @@ def densify(arm: ArmDesign, waypoints, resolution: float) -> np.ndarray:
     of the arm moves more than ``resolution`` (m) between two of them. (M, 5)."""
     W = np.asarray(waypoints, dtype=float)
     pieces = [W[:1]]
-    for a, b in zip(W[:-1], W[1:]):
+    for a, b in zip(W[:-1], W[1:], strict=True):
         n = max(1, int(math.ceil(float(motion_bound(arm, b - a)) / resolution)))
         t = np.arange(1, n + 1)[:, None] / n
         pieces.append(a + t * (b - a))

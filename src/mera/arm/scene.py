@@ -332,7 +332,7 @@ def arm_bodies(arm: ArmDesign, joints, pose=None) -> ArmBodies:
     bodies: dict[str, geo.Polytope] = {}
     hulls, radii = {}, {}
     for k, (layer, (a, b), origin) in enumerate(
-        zip(arm.layers, ((q[..., 1], q[..., 2]), (pl.Q1, pl.Q2)), (0.0 * pl.O2, pl.O2)), start=1
+        zip(arm.layers, ((q[..., 1], q[..., 2]), (pl.Q1, pl.Q2)), (0.0 * pl.O2, pl.O2), strict=True), start=1
     ):
         hull = layer_hull(layer.scissor, a, b, origin)
         r = 0.5 * layer.link_depth
@@ -381,7 +381,7 @@ class Clearances:
 
     def colliding(self, index=()) -> list[str]:
         bad = np.asarray(~self.ok)[index]
-        return [p for p, b in zip(self.pairs, np.atleast_1d(bad)) if b]
+        return [p for p, b in zip(self.pairs, np.atleast_1d(bad), strict=True) if b]
 
 
 def _obstacle_clearance(body: geo.Polytope, scene: Scene) -> list[np.ndarray]:
@@ -408,11 +408,11 @@ def clearances(arm: ArmDesign, scene: Scene, joints, pose=None, include_static: 
     tol = -1e-9
     if include_static:
         for label, body in (("vehicle", vehicle), ("table", table)):
-            for name, v in zip(names, _obstacle_clearance(body, scene)):
+            for name, v in zip(names, _obstacle_clearance(body, scene), strict=True):
                 values.append(np.broadcast_to(v, batch)); pairs.append(f"{label}/{name}"); required.append(tol)
     for label in ("layer1", "bracket", "layer2", "tool"):
         body = ab.bodies[label]
-        for name, v in zip(names, _obstacle_clearance(body, scene)):
+        for name, v in zip(names, _obstacle_clearance(body, scene), strict=True):
             values.append(v); pairs.append(f"{label}/{name}"); required.append(scene.margin)
     for label, other, body in (("layer1", "vehicle", vehicle), ("layer2", "vehicle", vehicle),
                                ("bracket", "vehicle", vehicle), ("tool", "vehicle", vehicle),
@@ -436,7 +436,7 @@ def point_clearances(arm: ArmDesign, scene: Scene, point, pose=None) -> list[tup
     pose = scene.pose if pose is None else pose  # (the obstacles need none)
     p = np.asarray(point, dtype=float)
     dot = geo.segment_polytope(p, p, 0.0)
-    out = [(name, float(v)) for name, v in zip(scene.obstacle_names, _obstacle_clearance(dot, scene))]
+    out = [(name, float(v)) for name, v in zip(scene.obstacle_names, _obstacle_clearance(dot, scene), strict=True)]
     for label, body in (("vehicle", vehicle_body(arm, pose)), ("table", table_body(arm, pose))):
         out.append((label, float(geo.sat_clearance(dot, body))))
     return out
@@ -445,7 +445,7 @@ def point_clearances(arm: ArmDesign, scene: Scene, point, pose=None) -> list[tup
 def check_scene(arm: ArmDesign, scene: Scene) -> None:
     """Refuse a scene whose vehicle or table already cuts an obstacle (raise MeraError)."""
     for label, body in (("vehicle", vehicle_body(arm, scene.pose)), ("table", table_body(arm, scene.pose))):
-        for name, v in zip(scene.obstacle_names, _obstacle_clearance(body, scene)):
+        for name, v in zip(scene.obstacle_names, _obstacle_clearance(body, scene), strict=True):
             if float(v) < -1e-9:
                 raise MeraError(f"scene {scene.name}: the {label} at the given pose cuts "
                                 f"obstacle {name!r} (by {-float(v):.3g} m)")

@@ -87,7 +87,7 @@ def time_parametrize(arm: ArmDesign, waypoints, sample_dt: float = 0.02) -> Traj
     times, qs, rates, accels, seg_T = [np.zeros(1)], [W[:1]], [np.zeros((1, 5))], \
         [np.zeros((1, 5))], []
     t0 = 0.0
-    for p, q in zip(W[:-1], W[1:]):
+    for p, q in zip(W[:-1], W[1:], strict=True):
         d = np.abs(q - p)
         if d.max() < 1e-15:
             seg_T.append(0.0)

@@ -10,10 +10,10 @@ of it; rotations about z counter-clockwise as in docs/conventions.md):
   q2 - q1 (it is parallel to u2);
 * base link 2 ``lK_base2`` (O-E0) on base link 1 at O (joint ``lK_o_pin``), turned by +Delta
   (``<mimic joint="lK_delta" multiplier="1"/>``);
-* for k = 1..n: link ``lK_a{k}`` (D_{k-1}-C_k-E_k, parallel to u2) on the previous u1 link
-  (base link 1 or ``lK_b{k-1}``) at D_{k-1}, turned by +Delta (a mimic, but for a_1), and link ``lK_b{k}`` (E_{k-1}-C_k-D_k, parallel to u1) on ``lK_a{k}``
-  at C_k, turned by -Delta (multiplier -1). ``lK_a{n}``, ``lK_b{n}`` are the tip links, both
-  ending at C_n;
+* for k = 1..n: link ``lK_a{k}`` (D_{k-1}-C_k-E_k, parallel to u2) on the previous u1 link (base
+  link 1 or ``lK_b{k-1}``) at D_{k-1}, turned by +Delta (a mimic, but for a_1), and link ``lK_b{k}``
+  (E_{k-1}-C_k-D_k, parallel to u1) on ``lK_a{k}`` at C_k, turned by -Delta (multiplier -1).
+  ``lK_a{n}``, ``lK_b{n}`` are the tip links, both ending at C_n;
 * the carrier of the tip differential (mera.arm.design): on ``lK_b{n}`` at C_n, turned by
   Delta/2 (multiplier 0.5), so its x-axis is the layer's axis (tilt (q1 + q2)/2).
 
@@ -106,7 +106,8 @@ def _link(name: str, *parts: str) -> str:
 
 
 def _joint(name, kind, parent, child, origin, axis=None, limit=None, mimic=None) -> str:
-    s = f'  <joint name="{name}" type="{kind}"><parent link="{parent}"/><child link="{child}"/>{origin}'
+    s = (f'  <joint name="{name}" type="{kind}">'
+         f'<parent link="{parent}"/><child link="{child}"/>{origin}')
     if axis is not None:
         s += f'<axis xyz="{axis[0]:g} {axis[1]:g} {axis[2]:g}"/>'
     if limit is not None:
@@ -121,7 +122,7 @@ def _ball_inertia(mass: float, radius: float) -> np.ndarray:
     return np.eye(3) * 0.4 * mass * radius**2
 
 
-# ---- one scissor link ------------------------------------------------------------------------------
+# ---- one scissor link -----------------------------------------------------------------------
 def _tube_inertia(design, length: float) -> np.ndarray:
     """Inertia (kg m^2, about its centre; x along the link, y in the plane, z out of it) of a
     link's tube: a hollow box of the section whose mass is ``mass_per_length * length``."""

@@ -171,7 +171,7 @@ def compensated_ik(design: ScissorDesign, target, load=(0.0, 0.0), clearance: fl
     residual = np.where(locked & ~done, np.nan, residual)
     tip = np.where((locked & ~done)[:, None], np.nan, tip)
     flags = limit_violations(design, q[:, 0], q[:, 1])
-    violations = tuple(tuple(n for n, bad in zip(LIMIT_NAMES, row) if bad) for row in flags)
+    violations = tuple(tuple(n for n, bad in zip(LIMIT_NAMES, row, strict=True) if bad) for row in flags)
     status = np.where(done, "ok", np.where(last_bad | locked, "locks", "not_converged"))
     status = np.where(done & flags.any(axis=1), "outside_limits", status).astype(object)
     return CompensatedIK(

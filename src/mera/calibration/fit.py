@@ -15,10 +15,10 @@ interval is clipped to the parameter's bounds. ``bootstrap`` resamples the rows 
 Checks (the ``warnings`` of the result):
 
 * identifiability: a pair whose correlation is 0.95 or more cannot be separated by these
-  measurements; the fit then tries three extra measurements on the model (the same postures
-  under another load, postures over the design's whole range, joint positions) and names
-  the (at most two) that bring the correlation lowest, below 0.95. A parameter that does not move any measured
-  point, and a direction of the parameters that the Jacobian does not see, are reported too.
+  measurements; the fit then tries three extra measurements on the model (the same postures under
+  another load, postures over the design's whole range, joint positions) and names the (at most two)
+  that bring the correlation lowest, below 0.95. A parameter that does not move any measured point,
+  and a direction of the parameters that the Jacobian does not see, are reported too.
 * model misfit: with a known sigma, a chi-square test of the residuals (p < 0.001); with or
   without it, a test for residuals that follow the posture and load: an F test of a small
   regression of the residuals on the base angle, the tilt and the load beyond what the
@@ -100,7 +100,7 @@ class _Problem:
         return self.start + self.scale * np.asarray(x)
 
     def design_at(self, x) -> ScissorDesign:
-        return apply_parameters(self.design, dict(zip(self.names, self.values(x))))
+        return apply_parameters(self.design, dict(zip(self.names, self.values(x), strict=True)))
 
     def miss(self, x, data: Measurements | None = None):
         """Model minus measured, (R, P, 2) m (NaN where the model has no equilibrium)."""

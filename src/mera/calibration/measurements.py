@@ -194,7 +194,7 @@ def check_angles(data: Measurements, design: ScissorDesign | None) -> None:
     bad = np.flatnonzero(flags.any(axis=-1))
     if len(bad):
         r = int(bad[0])
-        names = [n for n, f in zip(LIMIT_NAMES, flags[r]) if f]
+        names = [n for n, f in zip(LIMIT_NAMES, flags[r], strict=True) if f]
         delta = math.degrees(data.q2[r] - data.q1[r])
         tilt = math.degrees(0.5 * (data.q1[r] + data.q2[r]))
         raise MeraError(f"{data.where(r)}, columns q1_deg, q2_deg: the posture (base angle "

@@ -135,7 +135,7 @@ def parse_joints(text: str, arm) -> np.ndarray:
 def joints_dict(q) -> dict[str, float]:
     from ..arm.kinematics import JOINT_NAMES
 
-    return {n: float(math.degrees(v)) for n, v in zip(JOINT_NAMES, q)}
+    return {n: float(math.degrees(v)) for n, v in zip(JOINT_NAMES, q, strict=True)}
 
 
 def joints_text(q) -> str:
@@ -188,7 +188,7 @@ def fk_data(arm, scene, q) -> dict:
         **layers,
         "bracket": {"layer1_tip": _v(st.frame.to_world(pl.tip1)),
                     "layer2_base": _v(st.frame.to_world(pl.O2))},
-        "urdf_joints": dict(zip(URDF_JOINTS, _v(urdf_joint_values(arm, q)))),
+        "urdf_joints": dict(zip(URDF_JOINTS, _v(urdf_joint_values(arm, q)), strict=True)),
     }
 
 
@@ -232,7 +232,7 @@ def statics_cmd(joints: JointsOpt, arm: ArmOpt = None,
         "arm": a.name, "joints": joints_dict(q), "deformation": deformation,
         "payload_kg": a.payload.mass if payload is None else payload,
         "motors": {n: {"torque": float(t), "limit": float(lim), "margin": float(m)}
-                   for n, t, lim, m in zip(MOTOR_NAMES, st.motor_torque, st.torque_limit, st.torque_margin)},
+                   for n, t, lim, m in zip(MOTOR_NAMES, st.motor_torque, st.torque_limit, st.torque_margin, strict=True)},
         "mount_force": _v(st.mount_force), "mount_moment": float(st.mount_moment),
         "tool_force": _v(st.tool_force), "tool_moment": float(st.tool_moment),
         "singularity_margin_deg": _v(np.degrees(st.singularity_margin)),
@@ -354,9 +354,11 @@ def ik_cmd(target: TargetOpt = None, approach: ApproachOpt = None, arm: ArmOpt =
             typer.echo(f"   rigid {s['rigid_joints_text']}: its deformed tool misses by "
                        f"{s['rigid_tool_error_m'] * 1e3:.3g} mm; compensated residual "
                        f"{s['residual_m'] * 1e3:.2g} mm")
-        typer.echo(f"   clearance {s['clearance_m']:.3g} m, torque margin {100 * s['torque_margin']:.1f} %, "
+        approach_text = ", ".join(f"{v:.3g}" for v in s["approach"])
+        typer.echo(f"   clearance {s['clearance_m']:.3g} m, "
+                   f"torque margin {100 * s['torque_margin']:.1f} %, "
                    f"singularity margin {min(s['singularity_margin_deg']):.3g}°, travel "
-                   f"{s['joint_travel_deg']:.1f}°, approach ({', '.join(f'{v:.3g}' for v in s['approach'])})")
+                   f"{s['joint_travel_deg']:.1f}°, approach ({approach_text})")
 
 
 @commands.command("plan")
@@ -410,11 +412,12 @@ def plan_cmd(scene: Annotated[Path, typer.Option("--scene", help="Scene TOML fil
     goal_joints = list(sol.joints)
     if compensate:
         goals, _, goal_joints = _compensated_solutions(a, sol, goals)
-    plan, errors = None, []
-    for q_goal in goal_joints:  # the best-ranked one the planner can reach
+    plan, goal, errors = None, None, []
+    for i, q_goal in enumerate(goal_joints):  # the best-ranked one the planner can reach
         try:
             plan = plan_motion(a, sc, start, q_goal, time_limit=time_limit, seed=seed,
                                lock_model=lock_check)
+            goal = goals[i]
             break
         except MeraError as err:
             errors.append(str(err))
@@ -432,12 +435,12 @@ def plan_cmd(scene: Annotated[Path, typer.Option("--scene", help="Scene TOML fil
     data = {
         "arm": a.name, "scene": sc.name, "target": _v(t),
         "approach_spec": app if isinstance(app, str) else _v(app),
-        "goal": goals[i],
+        "goal": goal,
         "compensated": compensate,
         "collision_free": plan.collision_free,
         "duration_s": traj.duration,
         "waypoints": [{"joints": joints_dict(w), "time_s": float(tw)}
-                      for w, tw in zip(plan.waypoints, traj.waypoint_times)],
+                      for w, tw in zip(plan.waypoints, traj.waypoint_times, strict=True)],
         "planner": plan.planner,
         "checked_postures": int(len(plan.checked)),
         "check_resolution_m": plan.check_resolution,
@@ -610,7 +613,7 @@ def park_cmd(scene: Annotated[Path, typer.Option("--scene", help="Scene TOML fil
               "joints": joints_dict(q), "joints_text": joints_text(q)}
              for p, dr, s, c, tm, lm, q in zip(found.poses, found.drive, found.score,
                                                 found.clearance, found.torque_margin,
-                                                found.lock_margin, found.joints)]
+                                                found.lock_margin, found.joints, strict=True)]
     data = {"arm": a.name, "scene": sc.name, "target": _v(t),
             "approach_spec": app if isinstance(app, str) else _v(app),
             "from": pose_dict(sc.pose), "rank": rank, "search_time_s": search_s,
@@ -629,7 +632,7 @@ def park_cmd(scene: Annotated[Path, typer.Option("--scene", help="Scene TOML fil
             data["best"] = {"rank": k + 1, "pose": pose_dict(p), "goal": _solution_dict(sol, i),
                             "plan": {"planner": mp.planner, "duration_s": traj.duration,
                                      "waypoints": [{"joints": joints_dict(w), "time_s": float(tw)}
-                                                   for w, tw in zip(mp.waypoints, traj.waypoint_times)],
+                                                   for w, tw in zip(mp.waypoints, traj.waypoint_times, strict=True)],
                                      "checked_postures": int(len(mp.checked)),
                                      "check_resolution_m": mp.check_resolution}}
             break

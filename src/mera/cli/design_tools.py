@@ -245,7 +245,8 @@ def search(
         typer.echo(f"no feasible design among {result['candidates']} candidates")
         return
     c = result["best_check"]
-    typer.echo(f"lightest feasible design: {best.name}, {best.total_mass:.3f} kg, reach {c['reach']:.3f} m, "
+    typer.echo(f"lightest feasible design: {best.name}, {best.total_mass:.3f} kg, "
+               f"reach {c['reach']:.3f} m, "
                f"peak torque {c['peak_torque']:.2f} of {c['allowed_torque']:.2f} N·m allowed, "
                f"margin {c['min_margin_deg']:.2f}°")
     typer.echo(f"({len(result['tried']) - 1} lighter candidates checked and rejected)")

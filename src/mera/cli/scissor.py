@@ -183,7 +183,8 @@ def statics(
         typer.echo(dumps(data))
         return
     typer.echo(
-        f"{d.name}: q1 = {data['q1_deg']:.4f}°, q2 = {data['q2_deg']:.4f}°, load = ({w[0]:g}, {w[1]:g}) N"
+        f"{d.name}: q1 = {data['q1_deg']:.4f}°, q2 = {data['q2_deg']:.4f}°, "
+        f"load = ({w[0]:g}, {w[1]:g}) N"
     )
     lim = "" if limit is None else f"   (motor limit {limit:g} N·m, {100 * data['torque_ratio']:.1f} % used)"
     typer.echo(f"motor torque: τ1 = {tau[0]:.6g} N·m, τ2 = {tau[1]:.6g} N·m{lim}")
@@ -475,7 +476,8 @@ def singularity(
 
 
 def format_lock(critical: dict) -> str:
-    """The critical values of a design that does not extend (:func:`mera.analysis.verdict.explain_lock`)."""
+    """The critical values of a design that does not extend
+    (:func:`mera.analysis.verdict.explain_lock`)."""
     def value(entry, fmt):
         return entry["reason"] if entry["critical"] is None else fmt(entry["critical"])
 

@@ -287,7 +287,7 @@ def _dask_map(scheduler):
 
         starts = list(starts)
         with client_for(scheduler) as client:
-            yield from zip(starts, map_ordered(client, fn, (make_args(s) for s in starts)))
+            yield from zip(starts, map_ordered(client, fn, (make_args(s) for s in starts)), strict=True)
 
     return mapper
 

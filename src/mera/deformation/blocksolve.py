@@ -31,10 +31,10 @@ class BlockTridiagonal:
             raise ValueError("blocks must be contiguous and ordered")
         edges = np.flatnonzero(np.diff(block_of_dof)) + 1
         self.slices = tuple(slice(a, b) for a, b in
-                            zip(np.r_[0, edges], np.r_[edges, len(block_of_dof)]))
+                            zip(np.r_[0, edges], np.r_[edges, len(block_of_dof)], strict=True))
         # coupled[i]: the DOFs of block i + 1 (local indices) that couple to block i
         coupled = []
-        for si, sj in zip(self.slices[:-1], self.slices[1:]):
+        for si, sj in zip(self.slices[:-1], self.slices[1:], strict=True):
             size = sj.stop - sj.start
             if pattern is None:
                 coupled.append(np.arange(size))

@@ -29,8 +29,8 @@ Decisions where the extracted text is ambiguous (also in docs/model.md):
   and their upper ends follow with the overhang deflection of eq. (17). When the two circles
   do not meet, the segment has been driven past 180 deg and the frame does not close
   (``closed = False``).
-* Clearance per joint (an addition for tolerance studies, :mod:`mera.analysis.montecarlo`): instead of
-  one Ga for every pin, ``clearance`` may map each pin family to its own gaps, broadcast against
+* Clearance per joint (an addition for tolerance studies, :mod:`mera.analysis.montecarlo`): instead
+  of one Ga for every pin, ``clearance`` may map each pin family to its own gaps, broadcast against
   the batch: ``"O"`` B + (2,) (base links 1 and 2 on the shaft), ``"D"`` and ``"E"`` B + (n,)
   (D_0..D_{n-1}, E_0..E_{n-1}), ``"C"`` B + (n,) (C_1..C_n). Each pin then takes up its own gap
   along its force; with every gap equal the result is bit-identical to the scalar call.
@@ -391,7 +391,7 @@ def deform_paper(design: ScissorDesign, q1, q2, load=(0.0, 0.0), clearance=None,
     batch = np.broadcast_shapes(q1.shape, q2.shape, load.shape[:-1], _clearance_batch(ga))
     total = int(np.prod(batch, dtype=int))
     if isinstance(ga, Mapping):
-        ga = dict(zip(CLEARANCE_KEYS, joint_gaps(ga, batch, design.n)))
+        ga = dict(zip(CLEARANCE_KEYS, joint_gaps(ga, batch, design.n), strict=True))
         q1, q2 = np.broadcast_to(q1, batch), np.broadcast_to(q2, batch)  # gaps may add axes
     if total <= _CHUNK:
         st, D, E, C, opening, closed, failed = _deform_chunk(design, q1, q2, load, ga)

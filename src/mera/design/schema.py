@@ -362,7 +362,8 @@ def design_from_dict(data: dict[str, Any], source: str = "design", *,
 def read_text_file(path: str | Path, what: str) -> str:
     """A UTF-8 text file; an unreadable one raises :class:`DesignError` naming the file and
     the reason (``what`` names the kind of file in the message). Only a regular file of at
-    most :data:`mera.design.limits.MAX_FILE_BYTES` is read (``/dev/zero`` or a FIFO would not end)."""
+    most :data:`mera.design.limits.MAX_FILE_BYTES` is read (``/dev/zero`` or a FIFO would not
+    end)."""
     from .limits import check_input_file
 
     path = Path(path)

@@ -15,7 +15,7 @@ def motor_run_figure(run: MotorRun, title: str):
               ("power at the output (W)", run.power, None, None)]
     fig, axes = plt.subplots(len(panels), 1, figsize=(7.5, 9.0), sharex=True)
     t = run.time
-    for ax, (label, values, bound, name) in zip(axes, panels):
+    for ax, (label, values, bound, name) in zip(axes, panels, strict=True):
         if values is None:
             ax.text(0.5, 0.5, "no torque_constant: current not computed", ha="center",
                     va="center", transform=ax.transAxes)

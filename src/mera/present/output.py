@@ -43,7 +43,7 @@ def table(rows: list[list[Any]], header: list[str] | None = None) -> str:
     """A plain left-aligned text table."""
     cells = [[_fmt(c) for c in row] for row in ([header] if header else []) + rows]
     widths = [max(len(row[i]) for row in cells) for i in range(len(cells[0]))]
-    lines = ["  ".join(c.ljust(w) for c, w in zip(row, widths)).rstrip() for row in cells]
+    lines = ["  ".join(c.ljust(w) for c, w in zip(row, widths, strict=True)).rstrip() for row in cells]
     if header:
         lines.insert(1, "  ".join("-" * w for w in widths))
     return "\n".join(lines)

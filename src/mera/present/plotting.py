@@ -158,7 +158,8 @@ def extension_figure(run):
     for a in axes:
         a.grid(alpha=0.3)
     fig.suptitle(
-        f"{design.name}: extension, {describe_load(run.load)}, clearance {run.clearance * 1e6:g} µm",
+        f"{design.name}: extension, {describe_load(run.load)}, "
+        f"clearance {run.clearance * 1e6:g} µm",
         fontsize=10,
     )
     fig.tight_layout()
@@ -258,9 +259,9 @@ def _draw_lock_boundary(ax, sweep, k: int, gaps_um: np.ndarray) -> None:
 
 
 def critical_mode_figure(design: ScissorDesign, value, title: str | None = None):
-    """The frame at a located critical state (a :class:`mera.analysis.critical.CriticalValue`), grey,
-    with its critical mode added (red, its largest node motion scaled to a fifth of the frame's
-    height there): the shape in which the frame snaps, and the segment that leads it."""
+    """The frame at a located critical state (a :class:`mera.analysis.critical.CriticalValue`),
+    grey, with its critical mode added (red, its largest node motion scaled to a fifth of the
+    frame's height there): the shape in which the frame snaps, and the segment that leads it."""
     nodes, mode, link = value.nodes, value.mode_nodes, value.node_link
     extent = np.ptp(nodes, axis=0)
     fig, ax = plt.subplots(figsize=(6.5, max(3.0, min(8.0, 6.5 * extent[1] / max(extent[0], 1e-9)

@@ -115,6 +115,19 @@ def build_report(design: ScissorDesign, out: str | Path, load=(0.0, -PAYLOAD_N),
         return (f'<figure><img src="{name}" alt="{html.escape(caption)}">'
                 f"<figcaption>{html.escape(caption)}</figcaption></figure>")
 
+    # the template's longer pieces, so that its lines stay within 100 columns
+    kind = verdict["verdict"]
+    verdict_line = f'<p class="verdict {kind}">The design {words[kind]}{html.escape(where)}.</p>'
+    mode_figure = ("" if mode_source is None else
+                   fig("critical_mode.png", "The frame at the located fold and its critical mode"))
+    extension_figure = fig("extension.png", "Opening beyond the ideal angle, holding torque (rigid "
+                           "and deformed, motor limit) and lost motion along the extension")
+    sweep_header = ["contracted angle (deg)", "clearance (µm)", "payload (kg)", "verdict",
+                    "peak torque (N·m)", "min margin (deg)"]
+    solution_header = ["solution", "change", "cost", "verdict", "peak motor torque (N·m)",
+                       "min margin (deg)", "stroke (m)", "extension ratio", "added mass (kg)",
+                       "critical clearance (µm)", "limit payload (× load)"]
+
     page = f"""<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8">
 <title>mera report: {html.escape(d.name)}</title>
@@ -134,7 +147,7 @@ figure {{ margin: 1.5em 0; }} img {{ max-width: 100%; }}
 Asada, IROS 2019 (rigid statics, eqs. 5–15), and mera's large-deflection frame with joint
 clearance (docs/model.md).</p>
 <h2>Verdict</h2>
-<p class="verdict {verdict['verdict']}">The design {words[verdict['verdict']]}{html.escape(where)}.</p>
+{verdict_line}
 <p>{_branch_text(verdict)}</p>
 <p>{html.escape(fix_text)}</p>
 <h2>Where it locks</h2>
@@ -143,11 +156,11 @@ pseudo-arc-length continuation from a stable start and located to 0.001 µm, 0.0
 (docs/model.md, "Critical values"), at the contracted posture
 q1 = {math.degrees(q1):.2f}°, q2 = {math.degrees(q2):.2f}°.</p>
 {_table(["quantity", "value", "event", "segment leading the mode"], lock_rows)}
-{fig("critical_mode.png", "The frame at the located fold and its critical mode") if mode_source is not None else ""}
+{mode_figure}
 <h2>Design</h2>
 {_table(["quantity", "value"], design_rows)}
 <h2>Torque along the extension</h2>
-{fig("extension.png", "Opening beyond the ideal angle, holding torque (rigid and deformed, motor limit) and lost motion along the extension")}
+{extension_figure}
 {fig("torque_curve.png", "Rigid-body motor torques along the extension (paper Fig. 13)")}
 <h2>Deformed shape at the contracted posture</h2>
 <p>{html.escape(shape_note)}</p>
@@ -159,10 +172,10 @@ q1 = {math.degrees(q1):.2f}°, q2 = {math.degrees(q2):.2f}°.</p>
 {fig("sweep_peak_torque.png", "Peak holding torque over contracted angle, clearance and payload")}
 {fig("sweep_margin.png", "Smallest margin to 180° over contracted angle, clearance and payload")}
 <details><summary>Sweep table</summary>
-{_table(["contracted angle (deg)", "clearance (µm)", "payload (kg)", "verdict", "peak torque (N·m)", "min margin (deg)"], sweep_rows)}
+{_table(sweep_header, sweep_rows)}
 </details>
 <h2>Design solutions under the same load and clearance</h2>
-{_table(["solution", "change", "cost", "verdict", "peak motor torque (N·m)", "min margin (deg)", "stroke (m)", "extension ratio", "added mass (kg)", "critical clearance (µm)", "limit payload (× load)"], solution_rows)}
+{_table(solution_header, solution_rows)}
 </body></html>
 """
     with staged_directory(out) as scratch:

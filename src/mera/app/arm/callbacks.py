@@ -73,7 +73,7 @@ def register(app, context) -> None:
             log.exception("IK")
             return None, [], None, "", f"internal error ({type(err).__name__}): {err}"
         options = [{"label": f" #{i + 1}: score {s:.2f}, clearance {c * 1e3:.0f} mm",
-                    "value": i} for i, (s, c) in enumerate(zip(sol.score, sol.clearance))]
+                    "value": i} for i, (s, c) in enumerate(zip(sol.score, sol.clearance, strict=True))]
         data = {"target": t.tolist(), "joints": sol.joints.tolist()}
         return data, options, 0, solutions_table(sol), ""
 

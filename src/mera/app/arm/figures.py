@@ -93,7 +93,7 @@ def side_view(arm, scene, joints, target=None, path=None, note: str = "") -> dic
     pl = st.planar
     hulls = (layer_hull(arm.layer1.scissor, q[1], q[2]),
              layer_hull(arm.layer2.scissor, pl.Q1, pl.Q2, pl.O2))
-    for k, (jp, hull) in enumerate(zip((st.layer1, st.layer2), hulls)):
+    for k, (jp, hull) in enumerate(zip((st.layer1, st.layer2), hulls, strict=True)):
         h = np.vstack([hull, hull[:1]])
         data.append({"type": "scatter", "x": h[:, 0].tolist(), "y": (h[:, 1] + shaft).tolist(),
                      "fill": "toself", "mode": "lines", "line": {"width": 0},

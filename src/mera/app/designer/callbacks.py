@@ -124,7 +124,7 @@ def register(app) -> None:
     def on_form(*args):
         *field_values, kind, loaded = args
         kind = kind if isinstance(kind, str) else "(not a name)"
-        values = dict(zip(FIELD_IDS, field_values)) | {"section_kind": kind}
+        values = dict(zip(FIELD_IDS, field_values, strict=True)) | {"section_kind": kind}
         errors: dict[str, str] = {}
         try:
             base = design_of(loaded["design"] if isinstance(loaded, dict) else None,

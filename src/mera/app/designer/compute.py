@@ -149,8 +149,8 @@ def posture(design: ScissorDesign, q1: float, q2: float, load, model: str):
 
 
 def compensation(design: ScissorDesign, q1: float, q2: float, load):
-    """The compensated IK (:func:`mera.calibration.compensation.compensated_ik`) of this posture's rigid
-    tip: the commands whose deformed tip (nonlinear model) lands where eqs. 1-2 put it."""
+    """The compensated IK (:func:`mera.calibration.compensation.compensated_ik`) of this posture's
+    rigid tip: the commands whose deformed tip (nonlinear model) lands where eqs. 1-2 put it."""
     from ...calibration.compensation import compensated_ik
     from ...kinematics import forward_kinematics
 

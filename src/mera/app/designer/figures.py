@@ -48,10 +48,10 @@ def mechanism_figure(design: ScissorDesign, result: DeformationResult, load,
                      exaggeration: float, compensation=None) -> go.Figure:
     """The mechanism at one posture: undeformed (grey) and deformed (blue, exaggerated).
 
-    With ``compensation`` (a :class:`mera.calibration.compensation.CompensatedIK` of this posture's rigid
-    tip) it also marks the rigid tip (the target), the deformed tip, and where the deformed
-    tip of the compensated command lands (true scale: on the target), and the title says by
-    how much the rigid command misses."""
+    With ``compensation`` (a :class:`mera.calibration.compensation.CompensatedIK` of this posture's
+    rigid tip) it also marks the rigid tip (the target), the deformed tip, and where the deformed
+    tip of the compensated command lands (true scale: on the target), and the title says by how much
+    the rigid command misses."""
     ideal = result.ideal
     disp = result.displacements()
     shown = JointPositions(D=ideal.D + exaggeration * disp.D, E=ideal.E + exaggeration * disp.E,
