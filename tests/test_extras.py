@@ -87,8 +87,8 @@ def test_the_extras_block_list_covers_every_extra_of_pyproject():
     for extra, reqs in project["optional-dependencies"].items():
         for req in reqs:
             dist = req.split(">")[0].split("[")[0]
-            if dist in ("mera-arm", "pytest", "hypothesis"):
-                continue
+            if dist in ("mera-arm", "pytest", "hypothesis", "ruff", "mypy"):
+                continue  # mera itself, and the tools that run it: never imported
             assert import_name[dist] in OPTIONAL, (extra, req)
 
 

@@ -226,7 +226,8 @@ def solve_statics(design: ScissorDesign, q1, q2, load=(0.0, 0.0)) -> StaticsResu
 
     def run(start: int) -> None:
         stop = min(start + _CHUNK, total)
-        _solve_chunk(constants, *(part(start, stop) for part in sources),
+        q1_part, q2_part, load_part = (part(start, stop) for part in sources)
+        _solve_chunk(constants, q1_part, q2_part, load_part,
                      {name: value[start:stop] for name, value in out.items()})
 
     starts = range(0, total, _CHUNK)

@@ -370,7 +370,7 @@ class Continuation:
         kind = np.full(B, None, dtype=object)
         steps = np.zeros(B, dtype=int)
         hist_p = [[float(v)] for v in p]
-        hist_t = [[] for _ in range(B)]
+        hist_t: list[list[np.ndarray]] = [[] for _ in range(B)]
         start_ok = np.all(np.isfinite(u), axis=1)
         u = np.where(start_ok[:, None], u, 0.0)
         # the start's tangent and stability

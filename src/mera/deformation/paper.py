@@ -379,6 +379,7 @@ def deform_paper(design: ScissorDesign, q1, q2, load=(0.0, 0.0), clearance=None,
     the chunks of a large batch (default: up to 4, one per core; the numbers do not depend on
     it). Returns a :class:`~mera.deformation.result.DeformationResult`.
     """
+    ga: float | Mapping  # one Ga for every pin, or the gaps of each pin family
     if clearance is None:
         ga = design.joints.clearance
     elif isinstance(clearance, Mapping):

@@ -101,29 +101,38 @@ class Section(_Table):
         ]
         if missing:
             raise ValueError(f"missing {', '.join(missing)} (or give area and second_moment)")
-        if self.inner_width >= self.outer_width:
+        outer_width, outer_height, inner_width, inner_height = self._tube()
+        if inner_width >= outer_width:
             raise ValueError("inner_width must be smaller than outer_width (bore larger than tube)")
-        if self.inner_height >= self.outer_height:
+        if inner_height >= outer_height:
             raise ValueError(
                 "inner_height must be smaller than outer_height (bore larger than tube)"
             )
         return self
+
+    def _tube(self) -> tuple[float, float, float, float]:
+        """(outer_width, outer_height, inner_width, inner_height), m, of a tube section."""
+        dims = self.outer_width, self.outer_height, self.inner_width, self.inner_height
+        ow, oh, iw, ih = dims
+        if ow is None or oh is None or iw is None or ih is None:  # only an unvalidated model
+            raise ValueError("not a tube section: a dimension is missing")
+        return ow, oh, iw, ih
 
     @property
     def cross_section_area(self) -> float:
         """Cross-section area A, m^2."""
         if self.area is not None:
             return self.area
-        return self.outer_width * self.outer_height - self.inner_width * self.inner_height
+        outer_width, outer_height, inner_width, inner_height = self._tube()
+        return outer_width * outer_height - inner_width * inner_height
 
     @property
     def in_plane_second_moment(self) -> float:
         """Second moment of area I about the out-of-plane axis z, m^4."""
         if self.second_moment is not None:
             return self.second_moment
-        return (
-            self.outer_width * self.outer_height**3 - self.inner_width * self.inner_height**3
-        ) / 12.0
+        outer_width, outer_height, inner_width, inner_height = self._tube()
+        return (outer_width * outer_height**3 - inner_width * inner_height**3) / 12.0
 
 
 class Material(_Table):
