@@ -39,7 +39,7 @@ def _corners(arm, pose):
 
 
 def _check_poses(arm, scene, target, found, start, approach=None):
-    for pose, q in zip(found.poses, found.joints):
+    for pose, q in zip(found.poses, found.joints, strict=True):
         tool, app = tool_and_approach(arm, q, pose)
         assert np.linalg.norm(tool - target) < 1e-6  # the candidate reaches the target
         if approach is not None:
@@ -49,7 +49,9 @@ def _check_poses(arm, scene, target, found, start, approach=None):
         assert arm_statics(arm, q).min_torque_margin >= 0.05
         assert lock_margins(arm, q).min() >= math.radians(2.0)
     # ranked by the drive from the start: table axes' distance + half length x heading change
-    axis = lambda p: np.array(p[:2])  # noqa: E731 (the mera preset's table axis is the vehicle origin)
+    def axis(pose):  # the mera preset's table axis is the vehicle origin
+        return np.array(pose[:2])
+
     drive = [float(np.linalg.norm(axis(p) - axis(start))) + 0.5 * arm.vehicle.length
              * abs((p[2] - start[2] + math.pi) % (2 * math.pi) - math.pi) for p in found.poses]
     assert np.allclose(drive, found.drive, atol=1e-9)
@@ -74,7 +76,7 @@ def test_any_approach_and_rank_by_score(pipe):
     target = np.asarray(scene.target.point)
     found = find_parking(arm, scene, target, "any", FAR, rank="score")
     assert np.all(np.diff(found.score) <= 1e-12)
-    for pose, q in zip(found.poses, found.joints):
+    for pose, q in zip(found.poses, found.joints, strict=True):
         tool, _ = tool_and_approach(arm, q, pose)
         assert np.linalg.norm(tool - target) < 1e-6
         assert clearances(arm, scene, q, pose).collision_free
@@ -104,7 +106,7 @@ def test_forbidden_floor_area_is_avoided(pipe):
         assert not _inside_convex(corners, np.asarray(area, float)).any()
         # and no edge crossing: sample the footprint's boundary finely
         t = np.linspace(0, 1, 50)[:, None]
-        edge = np.concatenate([a + t * (b - a) for a, b in zip(corners, np.roll(corners, -1, 0))])
+        edge = np.concatenate([a + t * (b - a) for a, b in zip(corners, np.roll(corners, -1, 0), strict=True)])
         assert not _inside_convex(area, edge).any()
 
 
