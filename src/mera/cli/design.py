@@ -6,7 +6,7 @@ from typing import Annotated
 
 import typer
 
-from ..design import resolve_design
+from ..design import PAYLOAD_N, resolve_design
 from ..present.output import dumps, table
 from .options import Commands, DesignOpt, JsonOpt
 
@@ -52,7 +52,23 @@ def design_show(
     if json_out:
         typer.echo(dumps(summary | {"design": d.to_dict()}))
         return
-    typer.echo(table([[k, v] for k, v in summary.items()]))
+    typer.echo(table([[_LABELS.get(k, k), v] for k, v in summary.items()],
+                     missing="not given in the design", quantity_per_row=True))
+
+
+#: The table's names of the JSON keys whose unit suffix would read badly ("Nm" for N·m).
+_LABELS = {
+    "half_link_length_m": "half_link_length (m)",
+    "total_length_m": "total_length (m)",
+    "area_m2": "area (m²)",
+    "second_moment_m4": "second_moment (m⁴)",
+    "bending_stiffness_Nm2": "bending_stiffness (N·m²)",
+    "mass_kg": "mass (kg)",
+    "clearance_m": "clearance (m)",
+    "continuous_torque_Nm": "continuous_torque (N·m)",
+    "max_base_angle_deg": "max_base_angle (deg)",
+    "min_base_angle_deg": "min_base_angle (deg)",
+}
 
 
 @commands.command("placements")
@@ -72,6 +88,6 @@ def design_placements(
     typer.echo(
         table(
             [[r["placement"], r["torque_no_payload"], r["torque_1kg"]] for r in rows],
-            header=["joint parts at", "tau1 no payload (N m)", "tau1 with 9.8 N (N m)"],
+            header=["joint parts at", "τ1 no payload (N·m)", f"τ1 with {PAYLOAD_N:g} N (N·m)"],
         )
     )

@@ -19,7 +19,7 @@ import numpy as np
 import typer
 
 from .. import kinematics as kin
-from ..design import ScissorDesign
+from ..design import PAYLOAD_N, ScissorDesign
 from ..design.units import parse_quantity
 from ..errors import MeraError
 
@@ -126,6 +126,29 @@ def check_figure_path(path: Path | None) -> None:
         raise MeraError(f"--plot: {path} must end in .png, .svg or .pdf")
     if path is not None:
         check_file_target(path)  # before the work, not after it
+
+
+LOADS_HELP = ("--load WX WY", "Tip load at C_n, N; repeat for several loads (default: "
+              f"self-weight only, and the paper's {PAYLOAD_N:g} N payload).")
+
+
+def listing_extra_options(*records: tuple[str, str]) -> type:
+    """A command class for ``commands.command(cls=...)`` whose ``--help`` lists, beside the
+    declared options, the ``(name, help)`` ``records`` of options it parses from its extra
+    arguments itself (typer has no repeatable two-value option: ``--load WX WY --load ...``)."""
+    from typer.core import TyperCommand
+
+    class ExtraOptionsCommand(TyperCommand):
+        def format_options(self, ctx, formatter) -> None:
+            opts = [rv for p in self.get_params(ctx) if p.param_type_name == "option"
+                    and (rv := p.get_help_record(ctx)) is not None]
+            at = next((i for i, (name, _) in enumerate(opts) if name.startswith("--help")),
+                      len(opts))
+            opts[at:at] = list(records)
+            with formatter.section("Options"):
+                formatter.write_dl(opts)
+
+    return ExtraOptionsCommand
 
 
 def repeated_loads(extra: list[str]) -> np.ndarray | None:

@@ -15,10 +15,10 @@ from ..analysis.verdict import DEFAULT_POINTS
 from ..design import PAYLOAD_N, ScissorDesign, resolve_design
 from ..errors import MeraError
 from ..present.output import dumps, table
-from .options import (ClearanceOpt, Commands, DesignOpt, JsonOpt, LoadOpt, Model,
+from .options import (LOADS_HELP, ClearanceOpt, Commands, DesignOpt, JsonOpt, LoadOpt, Model,
                       ModelOpt, PlotOpt, Q1Opt, Q2Opt, check_extension_points, check_figure_path,
                       limits_note, parse_clearance, parse_load, point, posture, repeated_loads,
-                      status_word)
+                      status_word, listing_extra_options)
 
 commands = Commands()
 
@@ -259,21 +259,29 @@ def deform(
     if json_out:
         typer.echo(dumps(data))
         return
-    tip = r.tip_displacement * 1e3
     typer.echo(
         f"{d.name}: {r.model} model, q1 = {data['q1_deg']:.4f}°, q2 = {data['q2_deg']:.4f}°, "
         f"load = ({w[0]:g}, {w[1]:g}) N, clearance = {ga * 1e6:g} µm"
     )
     if data["status"] == "no_equilibrium":
-        typer.echo("no stable equilibrium: the frame snaps through (it locks) at this posture")
-    elif data["status"] == "singular":
+        # every displacement and torque is undefined (NaN in the result, null in the JSON)
+        typer.echo("no equilibrium: the frame has no stable equilibrium at this posture (it "
+                   "snaps through: it locks); where the lock starts: `mera critical --vary "
+                   "clearance` or `--vary payload` at this posture")
+        return
+    if data["status"] == "singular":
         typer.echo(f"the frame does not close: segment {data['failed_segment']} is driven past 180°")
-    typer.echo(f"tip displacement = ({tip[0]:.4g}, {tip[1]:.4g}) mm")
-    typer.echo(f"motor torque: τ1 = {r.motor_torque[0]:.6g} N·m, τ2 = {r.motor_torque[1]:.6g} N·m")
+    tip = r.tip_displacement * 1e3
+    if np.all(np.isfinite(tip)):
+        typer.echo(f"tip displacement = ({tip[0]:.4g}, {tip[1]:.4g}) mm")
+    if np.all(np.isfinite(r.motor_torque)):
+        typer.echo(f"motor torque: τ1 = {r.motor_torque[0]:.4g} N·m, "
+                   f"τ2 = {r.motor_torque[1]:.4g} N·m")
     typer.echo(
         table(
             [[s["k"], s["opening_angle_deg"], s["margin_deg"]] for s in data["segments"]],
-            ["segment", "opening angle (deg)", "margin to 180 (deg)"],
+            ["segment", "opening angle (deg)", "margin to 180° (deg)"],
+            missing="no opening angle: the frame does not close",
         )
     )
 
@@ -281,6 +289,7 @@ def deform(
 @commands.command(
     "torque-curve",
     context_settings={"allow_extra_args": True, "ignore_unknown_options": True},
+    cls=listing_extra_options(LOADS_HELP),
 )
 def torque_curve_cmd(
     ctx: typer.Context,
@@ -291,7 +300,8 @@ def torque_curve_cmd(
 ) -> None:
     """Both motor torques along the vertical extension, contracted to extended (Fig. 13).
 
-    Loads: ``--load WX WY`` (N), repeated for several; default self-weight only and 9.8 N.
+    Loads: ``--load WX WY`` (N), repeated for several; default self-weight only and the
+    paper's 9.8 N payload.
     """
     from ..analysis.extension import torque_curve
 
@@ -412,11 +422,14 @@ def extend(
             # a one-segment scissor has no crossing segment, hence no opening angle
             float(np.nanmax(st["opening_angle_deg"]))
             if st["solved"] and np.size(st["opening_angle_deg"]) else math.nan,
-            float(st["lost_motion"][1] * 1e3), "yes" if st["solved"] else "NO EQUILIBRIUM",
+            float(st["lost_motion"][1] * 1e3), "yes" if st["solved"] else "no",
         ])
-    typer.echo(table(rows, ["Δ (deg)", "length (m)", "τ1 rigid", "τ1 deformed",
-                            *(["τ1 extending (+ friction)"] if with_friction else []),
-                            "max opening (deg)", "lost motion y (mm)", "equilibrium"]))
+    why = [*(["no stable equilibrium at this posture"] if not np.all(run.solved) else []),
+           *(["one segment: no crossing segment, no opening angle"] if run.design.n == 1 else [])]
+    typer.echo(table(rows, ["Δ (deg)", "length (m)", "τ1 rigid (N·m)", "τ1 deformed (N·m)",
+                            *(["τ1 extending, + friction (N·m)"] if with_friction else []),
+                            "max opening (deg)", "lost motion y (mm)", "equilibrium"],
+                     missing="; ".join(why) or None))
     typer.echo(f"verdict: {data['verdict']}; " + _branch_summary(data))
 
 

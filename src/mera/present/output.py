@@ -39,23 +39,75 @@ def dumps(data: dict[str, Any]) -> str:
     return json.dumps(jsonable(data), indent=2)
 
 
-def table(rows: list[list[Any]], header: list[str] | None = None) -> str:
-    """A plain left-aligned text table."""
-    cells = [[_fmt(c) for c in row] for row in ([header] if header else []) + rows]
+#: A table shows this for a value that does not exist (JSON has ``null`` there).
+MISSING = "—"
+#: A table value below this fraction of its column's largest magnitude is round-off of zero.
+ZERO_FRACTION = 1e-9
+#: Significant digits of every number in a CLI table (JSON keeps full precision).
+TABLE_DIGITS = 4
+
+
+def table(rows: list[list[Any]], header: list[str] | None = None,
+          missing: str | None = None, quantity_per_row: bool = False) -> str:
+    """A plain left-aligned text table: every number to :data:`TABLE_DIGITS` significant digits;
+    a value that is round-off of zero (an exact -0.0, or below :data:`ZERO_FRACTION` of its
+    column's largest magnitude, e.g. 4.9e-14 beside 2868) shows ``0``; a missing value (None,
+    NaN) shows :data:`MISSING`, and ``missing`` says why, once, in a line under the table.
+    ``quantity_per_row``: each row is one quantity (a name-value table), so round-off is judged
+    within a row, not against the column's unrelated values."""
+    if quantity_per_row:
+        body = [[_fmt(c, s) for c, s in zip(row, _column_scales([row]))] for row in rows]
+    else:
+        scales = _column_scales(rows)
+        body = [[_fmt(c, scales[i]) for i, c in enumerate(row)] for row in rows]
+    cells = ([[str(h) for h in header]] if header else []) + body
+    if not cells:
+        return ""
     widths = [max(len(row[i]) for row in cells) for i in range(len(cells[0]))]
     lines = ["  ".join(c.ljust(w) for c, w in zip(row, widths)).rstrip() for row in cells]
     if header:
         lines.insert(1, "  ".join("-" * w for w in widths))
+    if missing is not None and any(MISSING in c for row in body for c in row):
+        lines.append(f"{MISSING}: {missing}")
     return "\n".join(lines)
 
 
-def _fmt(value: Any) -> str:
-    if isinstance(value, (float, np.floating)):
-        if not math.isfinite(value):
-            return "-"
-        return f"{value:.6g}"
+def _numbers(value: Any) -> Iterator[float]:
+    """The finite real numbers in one cell (a number, or a vector of them)."""
+    if isinstance(value, (bool, np.bool_, str)) or value is None:
+        return
     if isinstance(value, (list, tuple, np.ndarray)):
-        return "(" + ", ".join(_fmt(v) for v in value) + ")"
+        for v in value:
+            yield from _numbers(v)
+    elif isinstance(value, (int, float, np.integer, np.floating)) and math.isfinite(value):
+        yield abs(float(value))
+
+
+def _column_scales(rows: list[list[Any]]) -> list[float]:
+    """The largest magnitude of each column (0 for a column without numbers)."""
+    width = max((len(r) for r in rows), default=0)
+    return [max((v for r in rows if i < len(r) for v in _numbers(r[i])), default=0.0)
+            for i in range(width)]
+
+
+def _fmt(value: Any, scale: float = 0.0) -> str:
+    if value is None:
+        return MISSING
+    if isinstance(value, (bool, np.bool_)):
+        return str(bool(value))
+    if isinstance(value, (float, np.floating)):
+        value = float(value)
+        if math.isnan(value):
+            return MISSING
+        if math.isinf(value):
+            return "∞" if value > 0 else "-∞"
+        if value == 0 or abs(value) < ZERO_FRACTION * scale:
+            return "0"  # also an exact -0.0
+        if 10**TABLE_DIGITS <= abs(value) < 1e6:  # 12350 reads better than 1.235e+04
+            return str(int(round(value, TABLE_DIGITS - 1 - math.floor(math.log10(abs(value))))))
+        return f"{value:.{TABLE_DIGITS}g}"
+    if isinstance(value, (list, tuple, np.ndarray)):
+        return "(" + ", ".join(_fmt(v, scale) for v in np.ravel(np.asarray(value, dtype=object))) + ")"
     return str(value)
 
 
