@@ -238,7 +238,7 @@ def solve_arm_ik(arm: ArmDesign, target, approach="any", scene: Scene | None = N
         m = int(np.argmin(st.torque_margin[i]))
         raise ReachError(f"no IK solution for {where}: every posture that reaches it exceeds "
                          f"a motor's continuous torque (best: {MOTOR_NAMES[m]} needs "
-                         f"{abs(st.motor_torque[i, m]):.3g} N m > {st.torque_limit[m]:.3g})")
+                         f"{abs(st.motor_torque[i, m]):.3g} N·m > {st.torque_limit[m]:.3g})")
     joints = joints[ok]
     cl = clearances(arm, scene, joints, pose, include_static=False)
     free = cl.collision_free

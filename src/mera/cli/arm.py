@@ -243,9 +243,9 @@ def statics_cmd(joints: JointsOpt, arm: ArmOpt = None,
         return
     typer.echo(f"{a.name}: {joints_text(q)}, payload {data['payload_kg']:g} kg")
     typer.echo(table([[n, m["torque"], m["limit"], 100 * m["margin"]] for n, m in data["motors"].items()],
-                     ["motor", "torque (N m)", "limit (N m)", "margin (%)"]))
+                     ["motor", "torque (N·m)", "limit (N·m)", "margin (%)"]))
     typer.echo(f"mount on layer 1: force ({data['mount_force'][0]:.4g}, {data['mount_force'][1]:.4g}) N, "
-               f"moment {data['mount_moment']:.4g} N m")
+               f"moment {data['mount_moment']:.4g} N·m")
     typer.echo(f"singularity margin ({deformation}): layer 1 {data['singularity_margin_deg'][0]:.3g}°, "
                f"layer 2 {data['singularity_margin_deg'][1]:.3g}°")
 
@@ -463,7 +463,7 @@ def plan_cmd(scene: Annotated[Path, typer.Option("--scene", help="Scene TOML fil
     if json_out:
         typer.echo(dumps(data))
         return
-    typer.echo(f"{a.name} in {sc.name}: collision-free motion in {traj.duration:.2f} s, "
+    typer.echo(f"{a.name} in {sc.name}: collision-free motion, motion duration {traj.duration:.2f} s, "
                f"{len(plan.waypoints)} waypoints, {len(plan.checked)} postures checked every "
                f"{1e3 * plan.check_resolution:.0f} mm")
     typer.echo(f"goal: {data['goal']['joints_text']}")
@@ -643,15 +643,14 @@ def park_cmd(scene: Annotated[Path, typer.Option("--scene", help="Scene TOML fil
                f"({', '.join(f'{v:.4g}' for v in t)}) m, approach {data['approach_spec']} "
                f"(found in {search_s:.2f} s; ranked by {rank} from "
                f"{sc.pose[0]:g} {sc.pose[1]:g} {math.degrees(sc.pose[2]):g}°)")
-    typer.echo(table([[k + 1, f"{p['x']:.3f}", f"{p['y']:.3f}", f"{p['heading_deg']:.1f}",
-                       f"{p['drive_m']:.2f}", f"{p['score']:.2f}", f"{1e3 * p['clearance_m']:.0f}",
-                       f"{100 * p['torque_margin']:.1f}", f"{p['lock_margin_deg']:.1f}"]
+    typer.echo(table([[k + 1, p["x"], p["y"], p["heading_deg"], p["drive_m"], p["score"],
+                       1e3 * p["clearance_m"], 100 * p["torque_margin"], p["lock_margin_deg"]]
                       for k, p in enumerate(poses)],
                      ["#", "x (m)", "y (m)", "heading (deg)", "drive (m)", "score",
                       "clearance (mm)", "torque margin (%)", "lock margin (deg)"]))
     best = data["best"]
     if best is not None:
         typer.echo(f"at pose #{best['rank']}: goal {best['goal']['joints_text']}")
-        typer.echo(f"  motion in {best['plan']['duration_s']:.2f} s, "
+        typer.echo(f"  motion duration {best['plan']['duration_s']:.2f} s, "
                    f"{len(best['plan']['waypoints'])} waypoints ({best['plan']['planner']}), "
                    f"goal clearance {1e3 * best['goal']['clearance_m']:.0f} mm")

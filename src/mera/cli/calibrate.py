@@ -13,7 +13,7 @@ from .options import Commands, DesignOpt, JsonOpt, Model, ModelOpt
 from .paths import check_output_path, figure_bytes, write_outputs
 from ..design import resolve_design
 from ..errors import MeraError
-from ..present.output import dumps, table
+from ..present.output import MISSING, TABLE_DIGITS, dumps, table
 from ..design.units import parse_quantity
 
 commands = Commands()
@@ -26,8 +26,8 @@ _SHOWN = {"m": (1e6, "µm"), "Pa": (1e-9, "GPa"), "kg": (1e3, "g"), "deg": (1.0,
 def _shown(value: float, unit: str) -> str:
     factor, label = _SHOWN.get(unit, (1.0, unit))
     if value is None or not math.isfinite(value):
-        return "-"
-    return f"{value * factor:.6g}{' ' + label if label else ''}"
+        return MISSING
+    return f"{value * factor:.{TABLE_DIGITS}g}{' ' + label if label else ''}"
 
 
 #: The most row resamplings ``--bootstrap`` takes: a few minutes of refits at most.
@@ -119,15 +119,15 @@ def calibrate(
     header = ["parameter", "start", "fitted", "95 % interval"]
     if bootstrap:
         header.append(f"bootstrap 95 % ({result.bootstrap_converged}/{bootstrap} refits)")
-    typer.echo(table(rows, header))
+    typer.echo(table(rows, header, missing="no bootstrap refit converged"))
     typer.echo(f"RMS residual {result.rms_before * 1e3:.4g} mm -> {result.rms_after * 1e3:.4g} mm"
                f", largest {result.max_before * 1e3:.4g} mm -> {result.max_after * 1e3:.4g} mm "
                f"(row {report['worst_row']})")
     if len(result.parameters) > 1:
         names = [p.name for p in result.parameters]
         typer.echo("correlation:")
-        typer.echo(table([[a, *np.round(result.correlation[i], 3)] for i, a in enumerate(names)],
-                         ["", *names]))
+        typer.echo(table([[a, *result.correlation[i]] for i, a in enumerate(names)],
+                         ["", *names], missing="a parameter that moves no measurement"))
     status = "converged" if result.converged else "NOT converged"
     typer.echo(f"fit {status} after {result.evaluations} model evaluations "
                f"({result.seconds:.2f} s)")

@@ -108,7 +108,7 @@ def format_critical(data: dict) -> str:
         lines.append(f"  the critical mode is led by segment {data['mode_segment']}")
     if data["torque"] is not None:
         t, tip = data["torque"], data["tip_displacement"]
-        lines.append(table([[f"{t[0]:.3f}", f"{t[1]:.3f}", f"{tip[0] * 1e3:.3f}",
-                             f"{tip[1] * 1e3:.3f}"]],
-                           ["tau1 (N·m)", "tau2 (N·m)", "tip dx (mm)", "tip dy (mm)"]))
+        lines.append(table([[t[0], t[1], tip[0] * 1e3, tip[1] * 1e3]],
+                           ["τ1 (N·m)", "τ2 (N·m)", "tip displacement x (mm)",
+                            "tip displacement y (mm)"]))
     return "\n".join(lines)

@@ -136,7 +136,24 @@ def sweep(
         [[r["max_base_angle_deg"], r["clearance"] * 1e6, r["payload_kg"], r["verdict"],
           r["peak_torque"], r["min_margin_deg"]] for r in rows],
         ["contracted (deg)", "Ga (µm)", "payload (kg)", "verdict", "peak torque (N·m)", "min margin (deg)"],
+        missing=_NO_BRANCH,
     ))
+
+
+#: Why a verdict row has no peak torque or margin.
+_NO_BRANCH = ("no stable branch from the contracted posture to take a peak torque or margin on "
+              "(it locks there, or a segment reaches 180°)")
+
+
+def _solutions_missing(rows: list[dict]) -> str | None:
+    """Why cells of the solutions table are empty, each reason once (None: none is)."""
+    why = []
+    if any(r["peak_torque"] is None or r["min_margin_deg"] is None for r in rows):
+        why.append(_NO_BRANCH)
+    critical = [r["critical_clearance"] for r in rows] + [r["limit_payload"] for r in rows]
+    if any(v is None for v in critical):
+        why.append("no critical value found by the continuation (`mera critical` says why)")
+    return "; ".join(why) or None
 
 
 @commands.command()
@@ -173,6 +190,7 @@ def solutions(
           r["limit_payload"]] for r in rows],
         ["solution", "verdict", "peak motor torque (N·m)", "min margin (deg)", "stroke (m)",
          "extension ratio", "added mass (kg)", "critical Ga (µm)", "limit payload (× load)"],
+        missing=_solutions_missing(rows),
     ))
     typer.echo(f"stopper: {rows[1]['change']}")
 

@@ -110,14 +110,14 @@ def dynamics(
     if plot is not None:
         from ..present.motor_plot import motor_run_figure
 
-        title = (f"{d.name}: {motion.value} in {run.duration:.3g} s ({timing.value} timing), "
+        title = (f"{d.name}: {motion.value}, motion duration {run.duration:.3g} s ({timing.value} timing), "
                  f"payload {mass:g} kg, load ({w[0]:g}, {w[1]:g}) N")
         write_outputs([(plot, figure_bytes(motor_run_figure(run, title), plot))])
     if json_out:
         typer.echo(dumps(data))
         return
     m = d.motors
-    typer.echo(f"{d.name}: {motion.value} in {run.duration:.4g} s ({timing.value} timing), "
+    typer.echo(f"{d.name}: {motion.value}, motion duration {run.duration:.4g} s ({timing.value} timing), "
                f"payload {mass:g} kg, load ({w[0]:g}, {w[1]:g}) N")
     current = run.peak_current
     rows = []
@@ -126,9 +126,9 @@ def dynamics(
                      float(run.rms_torque[i]), m.continuous_torque, float(run.peak_speed[i]),
                      m.max_speed, None if current is None else float(current[i]),
                      m.current_limit])
-    typer.echo(table([[c if c is not None else "-" for c in r] for r in rows],
-                     ["", "peak τ (N·m)", "peak_torque", "RMS τ (N·m)", "continuous",
-                      "peak ω (rad/s)", "max_speed", "peak i (A)", "current_limit"]))
+    typer.echo(table(rows, ["", "peak τ (N·m)", "peak_torque", "RMS τ (N·m)", "continuous",
+                            "peak ω (rad/s)", "max_speed", "peak i (A)", "current_limit"],
+                     missing="not given in the design's [motors] (not checked)"))
     typer.echo(f"energy {run.energy:.4g} J into the gearboxes (net work {run.work:.4g} J)")
     tilts = np.degrees([start.sum(), end.sum()]) / 2  # (start tilt, end tilt)
     if motion is not Motion.tilt and abs(tilts[0] - 90) > 1e-9:

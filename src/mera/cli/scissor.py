@@ -335,7 +335,7 @@ def torque_curve_cmd(
     if json_out:
         typer.echo(dumps(data))
         return
-    header = ["Δ (deg)", "length (m)"]
+    header = ["Δ = q2 − q1 (deg)", "length (m)"]
     for w in c.loads:
         header += [f"τ1 @({w[0]:g},{w[1]:g}) N", "τ2"]
     rows = []
@@ -426,7 +426,7 @@ def extend(
         ])
     why = [*(["no stable equilibrium at this posture"] if not np.all(run.solved) else []),
            *(["one segment: no crossing segment, no opening angle"] if run.design.n == 1 else [])]
-    typer.echo(table(rows, ["Δ (deg)", "length (m)", "τ1 rigid (N·m)", "τ1 deformed (N·m)",
+    typer.echo(table(rows, ["Δ = q2 − q1 (deg)", "length (m)", "τ1 rigid (N·m)", "τ1 deformed (N·m)",
                             *(["τ1 extending, + friction (N·m)"] if with_friction else []),
                             "max opening (deg)", "lost motion y (mm)", "equilibrium"],
                      missing="; ".join(why) or None))

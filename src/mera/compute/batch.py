@@ -39,7 +39,7 @@ from ..errors import MeraError
 
 #: Per-posture results that :func:`evaluate` can keep: name -> (trailing shape, dtype, unit).
 QUANTITIES: dict[str, tuple[tuple[int, ...], type, str]] = {
-    "torque": ((2,), float, "N m"),  # motor torques (tau_1, tau_2), rigid-body statics
+    "torque": ((2,), float, "N·m"),  # motor torques (tau_1, tau_2), rigid-body statics
     "tip": ((2,), float, "m"),  # ideal tip position C_n
     "tip_displacement": ((2,), float, "m"),  # deformed minus ideal tip (0 for 'statics')
     "min_margin": ((), float, "rad"),  # smallest pi - opening angle over the segments

@@ -39,7 +39,7 @@ RANGES: dict[str, tuple[float, float, str]] = {
     "joints.mass_center": (0.0, 10.0, "kg"),
     "joints.mass_tip": (0.0, 10.0, "kg"),
     "joints.clearance": (0.0, 1e-3, "m"),
-    "motors.continuous_torque": (1e-3, 1e5, "N m"),
+    "motors.continuous_torque": (1e-3, 1e5, "N·m"),
     "limits.max_base_angle_deg": (2.0, 179.0, "deg"),
     "limits.min_base_angle_deg": (1.0, 178.0, "deg"),
 }

@@ -142,8 +142,8 @@ def mjcf_text(design: ScissorDesign, payload: float = 0.0, reference=None) -> st
     limit, braking = sorted([abs(float(lower[0])), abs(float(upper[0]))])  # driving first
     force = (f' forcelimited="true" forcerange="{_f(-limit)} {_f(limit)}"'
              if math.isfinite(limit) else "")
-    note = (f"<!-- motor forcerange: the driving bound {limit:.4g} N m both ways; braking, "
-            f"the current limit allows {braking:.4g} N m, which a forcerange cannot follow "
+    note = (f"<!-- motor forcerange: the driving bound {limit:.4g} N·m both ways; braking, "
+            f"the current limit allows {braking:.4g} N·m, which a forcerange cannot follow "
             "(it depends on the way the motor turns) -->" if math.isfinite(limit)
             and braking > limit else "")
     actuators = "".join(f'<motor name="motor{i}" joint="base{i}_hinge" gear="1"{force}/>'

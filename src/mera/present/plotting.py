@@ -35,6 +35,13 @@ def describe_load(load) -> str:
     return f"tip load ({wx:.4g}, {wy:.4g}) N"
 
 
+def with_self_weight(load) -> str:
+    """What a curve drawn under the tip load ``load`` carries: the frame's own weight always,
+    plus the load (:func:`describe_load`) when there is one."""
+    words = describe_load(load)
+    return words if words == "self-weight only" else f"self-weight + {words}"
+
+
 def save_figure(fig, path: str | Path) -> Path:
     """Write a figure atomically (format from the suffix): never a half-written file."""
     from .output import atomic_path
@@ -82,10 +89,13 @@ def mechanism_figure(
         failed = int(np.asarray(result.failed_segment)[index])
         status = ("\nno stable equilibrium: the frame snaps through" if failed == 0
                   else f"\nthe frame does not close: segment {failed} passes 180°")
+    # Δ is the base angle q2 - q1 only (docs/conventions.md): the tip's move is spelled out
+    moved = (f"; tip displacement ({tip[0]:.3g}, {tip[1]:.3g}) mm"
+             if np.all(np.isfinite(tip)) else "")
     ax.set_title(
         f"{design.name}: q1 = {np.degrees(q1):.1f}°, q2 = {np.degrees(q2):.1f}°, "
-        f"{describe_load(load)}\n{result.model} model, displacements ×{exaggeration:g}; "
-        f"tip Δ = ({tip[0]:.3g}, {tip[1]:.3g}) mm{status}",
+        f"{describe_load(load)}\n{result.model} model, displacements ×{exaggeration:g}"
+        f"{moved}{status}",
         fontsize=9,
     )
     ax.set_xlabel("x (m)")
@@ -101,7 +111,7 @@ def torque_curve_figure(design: ScissorDesign, curve: TorqueCurve):
     fig, ax = plt.subplots(figsize=(7, 4.5))
     delta = np.degrees(curve.base_angle)
     for k, load in enumerate(curve.loads):
-        label = describe_load(load)
+        label = with_self_weight(load)
         (line,) = ax.plot(delta, curve.torque[k, :, 0], lw=1.8, label=f"τ1, {label}")
         ax.plot(delta, curve.torque[k, :, 1], lw=1.2, ls="--", color=line.get_color(),
                 label=f"τ2, {label}")
@@ -113,8 +123,10 @@ def torque_curve_figure(design: ScissorDesign, curve: TorqueCurve):
     ax.invert_xaxis()  # contracted on the left, as the arm extends
     ax.set_xlabel("base-link angle Δ = q2 − q1 (deg)  — contracted → extended")
     ax.set_ylabel("holding torque (N·m)")
-    loads = ", ".join(describe_load(w) for w in curve.loads)
-    ax.set_title(f"{design.name}: motor torque along the vertical extension ({loads})", fontsize=9)
+    loads = "; ".join(with_self_weight(w) for w in curve.loads)
+    ax.set_title(f"{design.name}: motor torque along the vertical extension, {delta.size} "
+                 f"postures\n{len(curve.loads)} load{'s' if len(curve.loads) > 1 else ''}: {loads}",
+                 fontsize=9)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7, ncols=2)
     return fig
@@ -129,7 +141,7 @@ def extension_figure(run):
     excess = np.degrees(run.result.opening_angle - run.base_angle[:, None])
     for k in range(excess.shape[1]):
         ax.plot(delta, excess[:, k], lw=1.2, marker=".", label=f"segment {k + 1}")
-    ax.set_ylabel("opening beyond ideal Δ (deg)")
+    ax.set_ylabel("opening beyond the ideal (deg)")
     margin = np.degrees(np.nanmin(run.margin[run.solved])) if run.solved.any() else np.nan
     ax.set_title(f"smallest margin to 180° along the path: {margin:.2f}°", fontsize=9)
     ax.legend(fontsize=7, ncols=4)
