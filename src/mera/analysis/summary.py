@@ -50,7 +50,12 @@ def joint_placement_torques(design: ScissorDesign, mass: float) -> list[dict[str
 
 def summarize(design: ScissorDesign, load=(0.0, -PAYLOAD_N)) -> dict[str, Any]:
     """Reach, stroke, torques against the motor limit, deformation and opening angles at the
-    contracted posture, for self-weight only and for ``load`` (N at the tip)."""
+    contracted posture, for self-weight only and for ``load`` (N at the tip), and for each the
+    verdict of the nonlinear model at the design's clearance (:func:`mera.analysis.verdict.assess`,
+    :data:`~mera.analysis.verdict.DEFAULT_POINTS` postures: the numbers of ``mera singularity``).
+    The rigid torques and the paper's linear model cannot show a lock; the verdict does."""
+    from .verdict import DEFAULT_POINTS, assess
+
     L = design.total_length
     q1, q2 = design.contracted_posture
     qe1, qe2 = design.extended_posture
@@ -64,6 +69,7 @@ def summarize(design: ScissorDesign, load=(0.0, -PAYLOAD_N)) -> dict[str, Any]:
     cases = []
     for k, w in enumerate(loads):
         peak = float(curve.peak[k])
+        verdict = assess(design, w, design.joints.clearance, DEFAULT_POINTS, "nonlinear")
         cases.append(
             {
                 "load": w,
@@ -77,6 +83,16 @@ def summarize(design: ScissorDesign, load=(0.0, -PAYLOAD_N)) -> dict[str, Any]:
                     "min_margin_deg": float(180 - np.degrees(np.nanmax(paper.opening_angle[k])))
                     if paper.opening_angle.shape[-1]
                     else None,
+                },
+                "verdict": {
+                    "model": "nonlinear",
+                    "clearance": design.joints.clearance,
+                    "points": DEFAULT_POINTS,
+                    "verdict": verdict.verdict,
+                    "peak_torque": verdict.peak_torque,
+                    "allowed_torque": verdict.allowed_torque,
+                    "min_margin_deg": None if verdict.min_margin is None
+                    else math.degrees(verdict.min_margin),
                 },
             }
         )
@@ -113,23 +129,46 @@ def format_summary(s: dict[str, Any]) -> str:
         lines.append("")
         lines.append(f"load ({w[0]:g}, {w[1]:g}) N:")
         used = "" if limit is None else f" of {limit:g} N·m ({100 * abs(tau[0]) / limit:.0f} %)"
-        lines.append(f"  torque to start extending: τ1 = {tau[0]:.3f}, τ2 = {tau[1]:.3f} N·m{used}")
-        lines.append(f"  peak torque along the extension: {case['peak_torque_extension']:.3f} N·m")
+        lines.append(f"  rigid torque to start extending: τ1 = {tau[0]:.3f}, τ2 = {tau[1]:.3f} "
+                     f"N·m{used}")
+        lines.append(f"  peak rigid torque along the extension: "
+                     f"{case['peak_torque_extension']:.3f} N·m")
         pm = case["paper_model"]
         tip = np.asarray(pm["tip_displacement"], dtype=float) * 1e3
         if pm["closed"]:
             lines.append(
-                f"  paper deformation model: tip moves ({tip[0]:.3g}, {tip[1]:.3g}) mm; "
+                f"  paper deformation model (linear: it cannot show a lock): tip moves ({tip[0]:.3g}, {tip[1]:.3g}) mm; "
                 f"smallest margin to 180°: {pm['min_margin_deg']:.3f}°"
             )
         else:
             lines.append("  paper deformation model: the frame does not close (a segment passes 180°)")
         angles = ", ".join(f"{a:.2f}" for a in pm["opening_angle_deg"])
         lines.append(f"  opening angles of segments 1..n-1 (deg): {angles}")
+        if "verdict" in case:
+            lines.append("  " + _verdict_line(case["verdict"]))
     if s.get("figures"):
         lines.append("")
         lines.append("figures: " + ", ".join(s["figures"]))
     return "\n".join(lines)
+
+
+_VERDICT_WORDS = {
+    "extends": "EXTENDS",
+    "over_torque": "OVER TORQUE (a motor torque exceeds the motor limit)",
+    "singular": "SINGULAR (a segment is driven to 180°)",
+    "no_equilibrium": "LOCKS (no stable equilibrium: the frame snaps through)",
+}
+
+
+def _verdict_line(v: dict[str, Any]) -> str:
+    """One line: the nonlinear verdict of a case, worded as ``mera singularity`` words it."""
+    head = (f"verdict ({v['model']} model, clearance {v['clearance'] * 1e6:g} µm, "
+            f"{v['points']} postures; why: `mera singularity`): {_VERDICT_WORDS[v['verdict']]}")
+    if v["peak_torque"] is None:
+        return head + "; no stable branch from the contracted posture"
+    margin = ("" if v["min_margin_deg"] is None
+              else f", smallest margin to 180° {v['min_margin_deg']:.3f}°")
+    return head + f"; peak torque {v['peak_torque']:.3f} N·m{margin} on the stable branch"
 
 
 def write_figures(design: ScissorDesign, load, out: str | Path,

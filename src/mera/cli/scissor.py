@@ -515,7 +515,9 @@ def analyze(
     load: LoadOpt = (0.0, -PAYLOAD_N),
     json_out: JsonOpt = False,
 ) -> None:
-    """The main job: a summary of a design at its contracted posture, figures to --out."""
+    """A short text summary of a design at its contracted posture, figures to --out: the
+    rigid torques and the paper model's deformation, and for each load the nonlinear model's
+    verdict (the numbers of `mera singularity`). The full analysis is `mera report`."""
     from ..analysis.summary import summarize
 
     d = resolve_design(design)
