@@ -23,7 +23,7 @@ import typer
 
 from ..errors import MeraError
 from .options import Commands, JsonOpt
-from ..present.output import dumps, table
+from ..present.output import dumps, table, vector_text
 
 HELP = ("The whole MERA arm: two scissor layers on a rotation table and a vehicle (FK, statics, "
         "IK, planning, URDF).")
@@ -206,7 +206,7 @@ def fk_cmd(joints: JointsOpt, arm: ArmOpt = None, scene: SceneOpt = None,
         return
     typer.echo(f"{a.name}: {joints_text(q)}")
     typer.echo(f"tool = ({', '.join(f'{v:.6g}' for v in data['tip'])}) m, approach = "
-               f"({', '.join(f'{v:.4g}' for v in data['approach'])})")
+               f"{vector_text(data['approach'])}")
     rows = [[f"layer {k}", data[f'layer{k}']['tilt_deg'], data[f'layer{k}']['length'],
              data[f'layer{k}']['base_angle_deg']] for k in (1, 2)]
     typer.echo(table(rows, ["", "tilt (deg)", "length (m)", "base angle (deg)"]))
@@ -356,7 +356,7 @@ def ik_cmd(target: TargetOpt = None, approach: ApproachOpt = None, arm: ArmOpt =
                        f"{s['residual_m'] * 1e3:.2g} mm")
         typer.echo(f"   clearance {s['clearance_m']:.3g} m, torque margin {100 * s['torque_margin']:.1f} %, "
                    f"singularity margin {min(s['singularity_margin_deg']):.3g}°, travel "
-                   f"{s['joint_travel_deg']:.1f}°, approach ({', '.join(f'{v:.3g}' for v in s['approach'])})")
+                   f"{s['joint_travel_deg']:.1f}°, approach {vector_text(s['approach'])}")
 
 
 @commands.command("plan")

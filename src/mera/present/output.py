@@ -72,6 +72,11 @@ def table(rows: list[list[Any]], header: list[str] | None = None,
     return "\n".join(lines)
 
 
+def vector_text(values: Any) -> str:
+    """A vector in running text by the table rule: ``(6.12e-17, 0, -1)`` reads ``(0, 0, -1)``."""
+    return _fmt(tuple(values), max(_numbers(values), default=0.0))
+
+
 def _numbers(value: Any) -> Iterator[float]:
     """The finite real numbers in one cell (a number, or a vector of them)."""
     if isinstance(value, (bool, np.bool_, str)) or value is None:
