@@ -11,10 +11,11 @@ import re
 import shlex
 from pathlib import Path
 
+import matplotlib.pyplot as plt
 import numpy as np
 import pytest
-
 from conftest import run_cli
+
 from mera.present.output import MISSING, table
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -119,7 +120,7 @@ def _table_bodies(text: str) -> list[str]:
 
 
 def _check_human(text: str) -> None:
-    assert not re.search(r"\bnan\b", text, re.I), text
+    assert not re.search(r"\bnan\b", text, re.IGNORECASE), text
     assert "None" not in text, text
     assert not NEG_ZERO.search(text), text
     vectors = re.findall(r"\((-?[\d.]+(?:e[-+]\d+)?(?:, -?[\d.]+(?:e[-+]\d+)?)+)\)", text)
@@ -217,6 +218,7 @@ def test_torque_curve_figure_names_each_plotted_load(proto):
     lines = {line.get_label(): line.get_ydata() for line in ax.get_lines()}
     loaded = next(k for k in lines if k.startswith("τ1, self-weight +"))
     assert np.all(lines[loaded] > lines["τ1, self-weight only"])
+    plt.close(fig)
 
 
 def test_delta_means_the_base_angle_only(proto):
@@ -230,6 +232,8 @@ def test_delta_means_the_base_angle_only(proto):
             mechanism_figure(proto, deform_nonlinear(proto, q1, q2, (0.0, -2.0)), (0.0, -2.0)),
             mechanism_figure(proto, deform_nonlinear(proto, q1, q2, (0.0, -9.8)), (0.0, -9.8))]
     texts = [t for fig in figs for t in _texts(fig)]
+    for fig in figs:
+        plt.close(fig)
     for text in texts:
         if "Δ" in text:
             assert "Δ = q2 − q1" in text, text
@@ -267,7 +271,7 @@ def test_torque_curve_help_lists_load(capsys):
     code, out, _ = run_cli(capsys, "torque-curve", "--help")
     assert code == 0
     options = out[out.index("Options:"):]
-    assert re.search(r"^\s+--load WX WY\s", options, re.M), out
+    assert re.search(r"^\s+--load WX WY\s", options, re.MULTILINE), out
 
 
 def _readme_command_lines() -> list[tuple[str, bool]]:

@@ -6,7 +6,6 @@ import math
 from pathlib import Path
 from typing import Annotated, Optional
 
-import numpy as np
 import typer
 
 from .options import Commands, DesignOpt, JsonOpt, Model, ModelOpt

@@ -128,8 +128,8 @@ def check_figure_path(path: Path | None) -> None:
         check_file_target(path)  # before the work, not after it
 
 
-LOADS_HELP = ("--load WX WY", "Tip load at C_n, N; repeat for several loads (default: "
-              f"self-weight only, and the paper's {PAYLOAD_N:g} N payload).")
+LOADS_HELP = ("--load WX WY", ("Tip load at C_n, N; repeat for several loads (default: "
+                              f"self-weight only, and the paper's {PAYLOAD_N:g} N payload)."))
 
 
 def listing_extra_options(*records: tuple[str, str]) -> type:
