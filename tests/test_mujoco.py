@@ -35,7 +35,7 @@ def test_mjcf_motor_forcerange_is_the_driving_bound(proto):
     np.testing.assert_allclose(model.actuator_forcerange, [[-driving, driving]] * 2, rtol=1e-9)
     assert driving == pytest.approx(21.99)
     text = mjcf_text(proto, 0.0)
-    assert "39.09 N m" in text and "21.99 N m" in text
+    assert "39.09 N·m" in text and "21.99 N·m" in text
 
 
 def test_mjcf_masses_and_constraints(proto):
