@@ -89,8 +89,8 @@ def test_the_extras_block_list_covers_every_extra_of_pyproject():
             continue
         for req in reqs:
             dist = req.split(">")[0].split("[")[0]
-            if dist in ("mera-arm", "pytest", "hypothesis"):
-                continue
+            if dist in ("mera-arm", "pytest", "hypothesis", "ruff", "mypy"):
+                continue  # mera itself, and the tools that run it: never imported
             assert import_name[dist] in OPTIONAL, (extra, req)
 
 

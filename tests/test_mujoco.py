@@ -35,7 +35,7 @@ def test_mjcf_motor_forcerange_is_the_driving_bound(proto):
     np.testing.assert_allclose(model.actuator_forcerange, [[-driving, driving]] * 2, rtol=1e-9)
     assert driving == pytest.approx(21.99)
     text = mjcf_text(proto, 0.0)
-    assert "39.09 N m" in text and "21.99 N m" in text
+    assert "39.09 N·m" in text and "21.99 N·m" in text
 
 
 def test_mjcf_masses_and_constraints(proto):
@@ -79,7 +79,7 @@ def test_mujoco_extends_in_the_optimal_time_under_the_motor_limits(proto, payloa
     best = fastest_timing(dyn, start, end, samples=4001)
     feed = dyn.inverse_dynamics(best.joints, best.rates, best.accelerations)
     model, data = _model(proto, payload)
-    G, q_ref = tree_map(proto), np.array(proto.contracted_posture)
+    q_ref = np.array(proto.contracted_posture)
     base = [model.joint(f"base{i}_hinge").qposadr[0] for i in (1, 2)]
     lower, upper = torque_bounds(proto.motors, end - start)
     # the export limits both ways to the driving torque (it cannot know the way of travel);

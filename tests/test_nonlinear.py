@@ -1,9 +1,9 @@
 """The large-deflection model (:mod:`mera.deformation.nonlinear`) against independent routes.
 
-Every expected value comes from somewhere else than the solver under test: the OpenSeesPy FEM
-engine (linear and corotational, and with its pins seated in their clearance), the paper model's closed-form bending (eqs. 17-18), the
-unit-load theorem on rigid-body statics, a hand closure of a one-segment frame, or the
-solver's own single-posture runs (batch independence).
+Every expected value comes from somewhere else than the solver under test: the OpenSeesPy FEM engine
+(linear and corotational, and with its pins seated in their clearance), the paper model's
+closed-form bending (eqs. 17-18), the unit-load theorem on rigid-body statics, a hand closure of a
+one-segment frame, or the solver's own single-posture runs (batch independence).
 
 The FEM tests are marked ``fem`` and skipped when openseespy cannot be imported, unless
 ``MERA_REQUIRE_FEM=1`` (then the module fails to import). The other tests always run.
@@ -204,19 +204,19 @@ def test_single_segment_lost_motion_by_hand():
     (it slides -Ga u2), a_1's hole sits another -Ga u2 from D0 (E0 likewise along u1), and at
     C1 a_1 pushes b_1 along -u1, so b_1's hole sits +Ga u1 from a_1's pin. The rigid closure of
     the two tip links is then solved by a generic root finder."""
-    l = 0.2
-    design = make_design([l], youngs=STIFF, outer=0.0, density=1e-30)
+    half_length = 0.2
+    design = make_design([half_length], youngs=STIFF, outer=0.0, density=1e-30)
     delta = math.radians(120)
     q1, q2 = math.pi / 2 - delta / 2, math.pi / 2 + delta / 2
     u1, u2 = unit(q1), unit(q2)
     load = (0.0, -10.0)
 
     def by_hand(ga):
-        lower_a, lower_b, gap = l * u1 - 2 * ga * u2, l * u2 - 2 * ga * u1, ga * u1
-        tip = fsolve(lambda c: [np.linalg.norm(c - lower_a) - l,
-                                np.linalg.norm(c + gap - lower_b) - l],
-                     l * (u1 + u2), xtol=1e-15)
-        return tip - l * (u1 + u2)
+        lower_a, lower_b, gap = half_length * u1 - 2 * ga * u2, half_length * u2 - 2 * ga * u1, ga * u1
+        tip = fsolve(lambda c: [np.linalg.norm(c - lower_a) - half_length,
+                                np.linalg.norm(c + gap - lower_b) - half_length],
+                     half_length * (u1 + u2), xtol=1e-15)
+        return tip - half_length * (u1 + u2)
 
     ga = 1e-6
     one, two = lost_motion(design, q1, q2, load, ga), lost_motion(design, q1, q2, load, 2 * ga)
@@ -470,8 +470,8 @@ def test_shared_solver_is_reentrant_across_threads():
 
 
 def test_shared_solver_critical_values_across_threads():
-    """The continuation (mera.analysis.critical) on one shared FrameSolver, four threads at once, gives
-    the critical clearance and the limit payload of every posture exactly as one call at a
+    """The continuation (mera.analysis.critical) on one shared FrameSolver, four threads at once,
+    gives the critical clearance and the limit payload of every posture exactly as one call at a
     time does: a path and its continuation keep their states in their own run."""
     import sys
     from concurrent.futures import ThreadPoolExecutor

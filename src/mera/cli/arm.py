@@ -23,7 +23,7 @@ import typer
 
 from ..errors import MeraError
 from .options import Commands, JsonOpt
-from ..present.output import dumps, table
+from ..present.output import dumps, table, vector_text
 
 HELP = ("The whole MERA arm: two scissor layers on a rotation table and a vehicle (FK, statics, "
         "IK, planning, URDF).")
@@ -135,7 +135,7 @@ def parse_joints(text: str, arm) -> np.ndarray:
 def joints_dict(q) -> dict[str, float]:
     from ..arm.kinematics import JOINT_NAMES
 
-    return {n: float(math.degrees(v)) for n, v in zip(JOINT_NAMES, q)}
+    return {n: float(math.degrees(v)) for n, v in zip(JOINT_NAMES, q, strict=True)}
 
 
 def joints_text(q) -> str:
@@ -188,7 +188,7 @@ def fk_data(arm, scene, q) -> dict:
         **layers,
         "bracket": {"layer1_tip": _v(st.frame.to_world(pl.tip1)),
                     "layer2_base": _v(st.frame.to_world(pl.O2))},
-        "urdf_joints": dict(zip(URDF_JOINTS, _v(urdf_joint_values(arm, q)))),
+        "urdf_joints": dict(zip(URDF_JOINTS, _v(urdf_joint_values(arm, q)), strict=True)),
     }
 
 
@@ -206,7 +206,7 @@ def fk_cmd(joints: JointsOpt, arm: ArmOpt = None, scene: SceneOpt = None,
         return
     typer.echo(f"{a.name}: {joints_text(q)}")
     typer.echo(f"tool = ({', '.join(f'{v:.6g}' for v in data['tip'])}) m, approach = "
-               f"({', '.join(f'{v:.4g}' for v in data['approach'])})")
+               f"{vector_text(data['approach'])}")
     rows = [[f"layer {k}", data[f'layer{k}']['tilt_deg'], data[f'layer{k}']['length'],
              data[f'layer{k}']['base_angle_deg']] for k in (1, 2)]
     typer.echo(table(rows, ["", "tilt (deg)", "length (m)", "base angle (deg)"]))
@@ -232,7 +232,7 @@ def statics_cmd(joints: JointsOpt, arm: ArmOpt = None,
         "arm": a.name, "joints": joints_dict(q), "deformation": deformation,
         "payload_kg": a.payload.mass if payload is None else payload,
         "motors": {n: {"torque": float(t), "limit": float(lim), "margin": float(m)}
-                   for n, t, lim, m in zip(MOTOR_NAMES, st.motor_torque, st.torque_limit, st.torque_margin)},
+                   for n, t, lim, m in zip(MOTOR_NAMES, st.motor_torque, st.torque_limit, st.torque_margin, strict=True)},
         "mount_force": _v(st.mount_force), "mount_moment": float(st.mount_moment),
         "tool_force": _v(st.tool_force), "tool_moment": float(st.tool_moment),
         "singularity_margin_deg": _v(np.degrees(st.singularity_margin)),
@@ -243,9 +243,9 @@ def statics_cmd(joints: JointsOpt, arm: ArmOpt = None,
         return
     typer.echo(f"{a.name}: {joints_text(q)}, payload {data['payload_kg']:g} kg")
     typer.echo(table([[n, m["torque"], m["limit"], 100 * m["margin"]] for n, m in data["motors"].items()],
-                     ["motor", "torque (N m)", "limit (N m)", "margin (%)"]))
+                     ["motor", "torque (N·m)", "limit (N·m)", "margin (%)"]))
     typer.echo(f"mount on layer 1: force ({data['mount_force'][0]:.4g}, {data['mount_force'][1]:.4g}) N, "
-               f"moment {data['mount_moment']:.4g} N m")
+               f"moment {data['mount_moment']:.4g} N·m")
     typer.echo(f"singularity margin ({deformation}): layer 1 {data['singularity_margin_deg'][0]:.3g}°, "
                f"layer 2 {data['singularity_margin_deg'][1]:.3g}°")
 
@@ -354,9 +354,10 @@ def ik_cmd(target: TargetOpt = None, approach: ApproachOpt = None, arm: ArmOpt =
             typer.echo(f"   rigid {s['rigid_joints_text']}: its deformed tool misses by "
                        f"{s['rigid_tool_error_m'] * 1e3:.3g} mm; compensated residual "
                        f"{s['residual_m'] * 1e3:.2g} mm")
-        typer.echo(f"   clearance {s['clearance_m']:.3g} m, torque margin {100 * s['torque_margin']:.1f} %, "
+        typer.echo(f"   clearance {s['clearance_m']:.3g} m, "
+                   f"torque margin {100 * s['torque_margin']:.1f} %, "
                    f"singularity margin {min(s['singularity_margin_deg']):.3g}°, travel "
-                   f"{s['joint_travel_deg']:.1f}°, approach ({', '.join(f'{v:.3g}' for v in s['approach'])})")
+                   f"{s['joint_travel_deg']:.1f}°, approach {vector_text(s['approach'])}")
 
 
 @commands.command("plan")
@@ -410,11 +411,12 @@ def plan_cmd(scene: Annotated[Path, typer.Option("--scene", help="Scene TOML fil
     goal_joints = list(sol.joints)
     if compensate:
         goals, _, goal_joints = _compensated_solutions(a, sol, goals)
-    plan, errors = None, []
+    plan, goal, errors = None, None, []
     for i, q_goal in enumerate(goal_joints):  # the best-ranked one the planner can reach
         try:
             plan = plan_motion(a, sc, start, q_goal, time_limit=time_limit, seed=seed,
                                lock_model=lock_check)
+            goal = goals[i]
             break
         except MeraError as err:
             errors.append(str(err))
@@ -432,12 +434,12 @@ def plan_cmd(scene: Annotated[Path, typer.Option("--scene", help="Scene TOML fil
     data = {
         "arm": a.name, "scene": sc.name, "target": _v(t),
         "approach_spec": app if isinstance(app, str) else _v(app),
-        "goal": goals[i],
+        "goal": goal,
         "compensated": compensate,
         "collision_free": plan.collision_free,
         "duration_s": traj.duration,
         "waypoints": [{"joints": joints_dict(w), "time_s": float(tw)}
-                      for w, tw in zip(plan.waypoints, traj.waypoint_times)],
+                      for w, tw in zip(plan.waypoints, traj.waypoint_times, strict=True)],
         "planner": plan.planner,
         "checked_postures": int(len(plan.checked)),
         "check_resolution_m": plan.check_resolution,
@@ -463,7 +465,7 @@ def plan_cmd(scene: Annotated[Path, typer.Option("--scene", help="Scene TOML fil
     if json_out:
         typer.echo(dumps(data))
         return
-    typer.echo(f"{a.name} in {sc.name}: collision-free motion in {traj.duration:.2f} s, "
+    typer.echo(f"{a.name} in {sc.name}: collision-free motion, motion duration {traj.duration:.2f} s, "
                f"{len(plan.waypoints)} waypoints, {len(plan.checked)} postures checked every "
                f"{1e3 * plan.check_resolution:.0f} mm")
     typer.echo(f"goal: {data['goal']['joints_text']}")
@@ -610,7 +612,7 @@ def park_cmd(scene: Annotated[Path, typer.Option("--scene", help="Scene TOML fil
               "joints": joints_dict(q), "joints_text": joints_text(q)}
              for p, dr, s, c, tm, lm, q in zip(found.poses, found.drive, found.score,
                                                 found.clearance, found.torque_margin,
-                                                found.lock_margin, found.joints)]
+                                                found.lock_margin, found.joints, strict=True)]
     data = {"arm": a.name, "scene": sc.name, "target": _v(t),
             "approach_spec": app if isinstance(app, str) else _v(app),
             "from": pose_dict(sc.pose), "rank": rank, "search_time_s": search_s,
@@ -629,7 +631,7 @@ def park_cmd(scene: Annotated[Path, typer.Option("--scene", help="Scene TOML fil
             data["best"] = {"rank": k + 1, "pose": pose_dict(p), "goal": _solution_dict(sol, i),
                             "plan": {"planner": mp.planner, "duration_s": traj.duration,
                                      "waypoints": [{"joints": joints_dict(w), "time_s": float(tw)}
-                                                   for w, tw in zip(mp.waypoints, traj.waypoint_times)],
+                                                   for w, tw in zip(mp.waypoints, traj.waypoint_times, strict=True)],
                                      "checked_postures": int(len(mp.checked)),
                                      "check_resolution_m": mp.check_resolution}}
             break
@@ -643,15 +645,14 @@ def park_cmd(scene: Annotated[Path, typer.Option("--scene", help="Scene TOML fil
                f"({', '.join(f'{v:.4g}' for v in t)}) m, approach {data['approach_spec']} "
                f"(found in {search_s:.2f} s; ranked by {rank} from "
                f"{sc.pose[0]:g} {sc.pose[1]:g} {math.degrees(sc.pose[2]):g}°)")
-    typer.echo(table([[k + 1, f"{p['x']:.3f}", f"{p['y']:.3f}", f"{p['heading_deg']:.1f}",
-                       f"{p['drive_m']:.2f}", f"{p['score']:.2f}", f"{1e3 * p['clearance_m']:.0f}",
-                       f"{100 * p['torque_margin']:.1f}", f"{p['lock_margin_deg']:.1f}"]
+    typer.echo(table([[k + 1, p["x"], p["y"], p["heading_deg"], p["drive_m"], p["score"],
+                       1e3 * p["clearance_m"], 100 * p["torque_margin"], p["lock_margin_deg"]]
                       for k, p in enumerate(poses)],
                      ["#", "x (m)", "y (m)", "heading (deg)", "drive (m)", "score",
                       "clearance (mm)", "torque margin (%)", "lock margin (deg)"]))
     best = data["best"]
     if best is not None:
         typer.echo(f"at pose #{best['rank']}: goal {best['goal']['joints_text']}")
-        typer.echo(f"  motion in {best['plan']['duration_s']:.2f} s, "
+        typer.echo(f"  motion duration {best['plan']['duration_s']:.2f} s, "
                    f"{len(best['plan']['waypoints'])} waypoints ({best['plan']['planner']}), "
                    f"goal clearance {1e3 * best['goal']['clearance_m']:.0f} mm")

@@ -39,7 +39,7 @@ RANGES: dict[str, tuple[float, float, str]] = {
     "joints.mass_center": (0.0, 10.0, "kg"),
     "joints.mass_tip": (0.0, 10.0, "kg"),
     "joints.clearance": (0.0, 1e-3, "m"),
-    "motors.continuous_torque": (1e-3, 1e5, "N m"),
+    "motors.continuous_torque": (1e-3, 1e5, "N·m"),
     "limits.max_base_angle_deg": (2.0, 179.0, "deg"),
     "limits.min_base_angle_deg": (1.0, 178.0, "deg"),
 }
@@ -89,7 +89,7 @@ def check_ranges(data: dict[str, Any], source: str) -> None:
     name = data.get("name", "")
     if isinstance(name, str) and len(name) > MAX_NAME:
         raise DesignError(f"{source}: name: at most {MAX_NAME} characters")
-    for key, (low, high, unit) in RANGES.items():
+    for key, (low, high, _unit) in RANGES.items():
         value = _value(data, key)
         if value is None:
             continue

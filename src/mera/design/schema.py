@@ -128,13 +128,22 @@ class Section(_Table):
         ]
         if missing:
             raise ValueError(f"missing {', '.join(missing)} (or give area and second_moment)")
-        if self.inner_width >= self.outer_width:
+        outer_width, outer_height, inner_width, inner_height = self._tube()
+        if inner_width >= outer_width:
             raise ValueError("inner_width must be smaller than outer_width (bore larger than tube)")
-        if self.inner_height >= self.outer_height:
+        if inner_height >= outer_height:
             raise ValueError(
                 "inner_height must be smaller than outer_height (bore larger than tube)"
             )
         return self
+
+    def _tube(self) -> tuple[float, float, float, float]:
+        """(outer_width, outer_height, inner_width, inner_height), m, of a tube section."""
+        dims = self.outer_width, self.outer_height, self.inner_width, self.inner_height
+        ow, oh, iw, ih = dims
+        if ow is None or oh is None or iw is None or ih is None:  # only an unvalidated model
+            raise ValueError("not a tube section: a dimension is missing")
+        return ow, oh, iw, ih
 
     @property
     def cross_section_area(self) -> float:
@@ -150,7 +159,8 @@ class Section(_Table):
         """
         if self.area is not None:
             return self.area
-        return self.outer_width * self.outer_height - self.inner_width * self.inner_height
+        outer_width, outer_height, inner_width, inner_height = self._tube()
+        return outer_width * outer_height - inner_width * inner_height
 
     @property
     def in_plane_second_moment(self) -> float:
@@ -166,9 +176,8 @@ class Section(_Table):
         """
         if self.second_moment is not None:
             return self.second_moment
-        return (
-            self.outer_width * self.outer_height**3 - self.inner_width * self.inner_height**3
-        ) / 12.0
+        outer_width, outer_height, inner_width, inner_height = self._tube()
+        return (outer_width * outer_height**3 - inner_width * inner_height**3) / 12.0
 
 
 class Material(_Table):
@@ -588,8 +597,8 @@ def design_from_dict(data: dict[str, Any], source: str = "design", *,
 def read_text_file(path: str | Path, what: str) -> str:
     """The text of a UTF-8 file, or one :class:`~mera.errors.DesignError` line saying why not.
 
-    Only a regular file of at most :data:`mera.design.limits.MAX_FILE_BYTES` is read (``/dev/zero``
-    or a FIFO would not end).
+    Only a regular file of at most :data:`mera.design.limits.MAX_FILE_BYTES` is read
+    (``/dev/zero`` or a FIFO would not end).
 
     Parameters
     ----------
@@ -611,10 +620,10 @@ def read_text_file(path: str | Path, what: str) -> str:
     Examples
     --------
     >>> from mera.design import read_text_file
-    >>> read_text_file("/nonexistent/design.toml", "design")
+    >>> read_text_file("/nonexistent/design.toml", "design")  # doctest: +ELLIPSIS
     Traceback (most recent call last):
     ...
-    mera.errors.DesignError: cannot read design file /nonexistent/design.toml: No such file or directory
+    mera.errors.DesignError: cannot read design file /nonexistent/design.toml: No such file ...
     """
     from .limits import check_input_file
 

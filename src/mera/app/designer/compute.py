@@ -23,14 +23,13 @@ from typing import Any, Callable
 
 import numpy as np
 
+from ...analysis.verdict import DEFAULT_POINTS as POINTS  # postures at 8 segments, as the CLI
 from ...design import ScissorDesign
 from ...errors import MeraError
 
 #: Evaluations running at once (the others wait, up to WAIT seconds).
 WORKERS = 2
 WAIT = 15.0
-#: Postures along the extension for the prototype's 8 segments (the CLI's default is 25).
-from ...analysis.verdict import DEFAULT_POINTS as POINTS  # the CLI's resolution: one answer
 
 _slots = threading.BoundedSemaphore(WORKERS)
 
@@ -150,8 +149,8 @@ def posture(design: ScissorDesign, q1: float, q2: float, load, model: str):
 
 
 def compensation(design: ScissorDesign, q1: float, q2: float, load):
-    """The compensated IK (:func:`mera.calibration.compensation.compensated_ik`) of this posture's rigid
-    tip: the commands whose deformed tip (nonlinear model) lands where eqs. 1-2 put it."""
+    """The compensated IK (:func:`mera.calibration.compensation.compensated_ik`) of this posture's
+    rigid tip: the commands whose deformed tip (nonlinear model) lands where eqs. 1-2 put it."""
     from ...calibration.compensation import compensated_ik
     from ...kinematics import forward_kinematics
 
