@@ -23,7 +23,7 @@ _TARGET = re.compile(r"\]\(([^)\s]+)")
 
 def _reroot(target: str) -> str:
     if target.startswith("docs/"):
-        return target[len("docs/"):]
+        return target[len("docs/") :]
     path, _, anchor = target.partition("#")
     if path in ROOT_PAGES:
         return ROOT_PAGES[path] + (f"#{anchor}" if anchor else "")

@@ -80,8 +80,9 @@ class SphinxRoles(griffe.Extension):
             return obj.path in self.with_members or obj.path in self.bare
         chain = [obj] + [p for p in _parents(obj) if not p.is_module]
         module = obj.module.path
-        return (module in self.with_members
-                and all(not o.name.startswith("_") and o.docstring is not None for o in chain))
+        return module in self.with_members and all(
+            not o.name.startswith("_") and o.docstring is not None for o in chain
+        )
 
 
 def _parents(obj: griffe.Object):

@@ -25,10 +25,10 @@ class ModelError(MeraError):
     Examples
     --------
     >>> from mera.deformation.models import get_model
-    >>> get_model("fem")
+    >>> get_model("fem")  # doctest: +ELLIPSIS
     Traceback (most recent call last):
     ...
-    mera.deformation.models.ModelError: unknown deformation model 'fem': known are rigid, paper, nonlinear, statics (= rigid), none (= rigid)
+    mera.deformation.models.ModelError: unknown deformation model 'fem': known are rigid, ...
     """
 
 

@@ -141,7 +141,8 @@ def overhang_deflection(load, span, overhang, bending_stiffness: float):
 
     >>> from mera.deformation.paper import cantilever_deflection, overhang_deflection
     >>> ei = 540.0  # N m^2, the prototype's tube
-    >>> round(float(overhang_deflection(1.0, 0.125, 0.125, ei) / cantilever_deflection(1.0, 0.125, ei)), 6)
+    >>> ratio = overhang_deflection(1.0, 0.125, 0.125, ei) / cantilever_deflection(1.0, 0.125, ei)
+    >>> round(float(ratio), 6)
     2.0
     """
     overhang = np.asarray(overhang, dtype=float)
