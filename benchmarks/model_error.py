@@ -23,8 +23,10 @@ from _opensees_oracle import build_and_solve  # noqa: E402
 
 def main() -> None:
     d = resolve_design("iros2019")
-    print("| q1, q2 (deg) | load (N) | paper dy (mm) | FEM linear dy (mm) | nonlinear dy (mm) "
-          "| FEM corot. dy (mm) | τ1 rigid | τ1 nonlinear | τ1 FEM corot. |")
+    print(
+        "| q1, q2 (deg) | load (N) | paper dy (mm) | FEM linear dy (mm) | nonlinear dy (mm) "
+        "| FEM corot. dy (mm) | τ1 rigid | τ1 nonlinear | τ1 FEM corot. |"
+    )
     print("|---|---|---|---|---|---|---|---|---|")
     for q1d, q2d in [(5, 175), (10, 170), (20, 160), (45, 135), (75, 105)]:
         for W in [(0.0, 0.0), (0.0, -9.8)]:
@@ -33,10 +35,12 @@ def main() -> None:
             lin = build_and_solve(d, q1, q2, W, corotational=False)
             cor = build_and_solve(d, q1, q2, W, corotational=True, steps=20, self_weight="nodal")
             nl = deform_nonlinear(d, q1, q2, W, clearance=0.0)
-            print(f"| {q1d}, {q2d} | {W[1]:g} | {paper.tip_displacement[1]*1e3:.3f} | "
-                  f"{lin.tip_displacement[1]*1e3:.3f} | {nl.tip_displacement[1]*1e3:.3f} | "
-                  f"{cor.tip_displacement[1]*1e3:.3f} | {paper.motor_torque[0]:.3f} | "
-                  f"{nl.motor_torque[0]:.3f} | {cor.motor_torque[0]:.3f} |")
+            print(
+                f"| {q1d}, {q2d} | {W[1]:g} | {paper.tip_displacement[1] * 1e3:.3f} | "
+                f"{lin.tip_displacement[1] * 1e3:.3f} | {nl.tip_displacement[1] * 1e3:.3f} | "
+                f"{cor.tip_displacement[1] * 1e3:.3f} | {paper.motor_torque[0]:.3f} | "
+                f"{nl.motor_torque[0]:.3f} | {cor.motor_torque[0]:.3f} |"
+            )
 
 
 if __name__ == "__main__":

@@ -46,11 +46,28 @@ class Plan:
     statics_n: tuple[int, int]  # postures of the two solve_statics throughput rows
 
 
-FULL = Plan(n=100_000, loop_n=2000, fem_linear_n=50, fem_corot_n=100, repeats=7,
-            base_repeats=3, memory_n=(1_000_000, 10_000_000), memory_chunk=200_000,
-            statics_n=(100_000, 1_000_000))
-QUICK = Plan(n=10_000, loop_n=200, fem_linear_n=5, fem_corot_n=5, repeats=3, base_repeats=1,
-             memory_n=(100_000, 400_000), memory_chunk=50_000, statics_n=(10_000, 100_000))
+FULL = Plan(
+    n=100_000,
+    loop_n=2000,
+    fem_linear_n=50,
+    fem_corot_n=100,
+    repeats=7,
+    base_repeats=3,
+    memory_n=(1_000_000, 10_000_000),
+    memory_chunk=200_000,
+    statics_n=(100_000, 1_000_000),
+)
+QUICK = Plan(
+    n=10_000,
+    loop_n=200,
+    fem_linear_n=5,
+    fem_corot_n=5,
+    repeats=3,
+    base_repeats=1,
+    memory_n=(100_000, 400_000),
+    memory_chunk=50_000,
+    statics_n=(10_000, 100_000),
+)
 
 
 # ---- machine and timing ----------------------------------------------------------------------
@@ -153,13 +170,19 @@ def bench_statics(plan: Plan, design, fem: bool) -> list[dict]:
 
     t, t_loop = side_by_side(fast, loop, plan.repeats, plan.base_repeats)
     scale = plan.n / plan.loop_n
-    out = [record(
-        f"kinematics+statics, {plan.n:.0e} postures (joint_positions + solve_statics)", plan.n,
-        t, f"per-posture Python loop of the same calls ({plan.loop_n} postures timed, "
-        f"scaled x{scale:g})", t_loop * scale,
-        target="<= 0.5 s for 1e5 postures and >= 100x the loop",
-        met=_met(plan, t <= 0.5, t_loop * scale / t >= 100),
-        notes="1 kg tip load; random postures, base angle 20-170 deg" + _at(plan))]
+    out = [
+        record(
+            f"kinematics+statics, {plan.n:.0e} postures (joint_positions + solve_statics)",
+            plan.n,
+            t,
+            f"per-posture Python loop of the same calls ({plan.loop_n} postures timed, "
+            f"scaled x{scale:g})",
+            t_loop * scale,
+            target="<= 0.5 s for 1e5 postures and >= 100x the loop",
+            met=_met(plan, t <= 0.5, t_loop * scale / t >= 100),
+            notes="1 kg tip load; random postures, base angle 20-170 deg" + _at(plan),
+        )
+    ]
     if fem:
         from _opensees_oracle import build_and_solve
 
@@ -169,12 +192,19 @@ def bench_statics(plan: Plan, design, fem: bool) -> list[dict]:
 
         t, t_fem = side_by_side(fast, fem_linear, plan.repeats, plan.base_repeats)
         scale = plan.n / plan.fem_linear_n
-        out.append(record(
-            f"kinematics+statics, {plan.n:.0e} postures vs the FEM engine", plan.n, t,
-            f"OpenSeesPy linear solution, one posture per call ({plan.fem_linear_n} postures "
-            f"timed, scaled x{scale:g})", t_fem * scale,
-            target=">= 1000x the FEM engine per posture", met=bool(t_fem * scale / t >= 1000),
-            notes="tests/_opensees_oracle.build_and_solve, 4 elements per link portion"))
+        out.append(
+            record(
+                f"kinematics+statics, {plan.n:.0e} postures vs the FEM engine",
+                plan.n,
+                t,
+                f"OpenSeesPy linear solution, one posture per call ({plan.fem_linear_n} postures "
+                f"timed, scaled x{scale:g})",
+                t_fem * scale,
+                target=">= 1000x the FEM engine per posture",
+                met=bool(t_fem * scale / t >= 1000),
+                notes="tests/_opensees_oracle.build_and_solve, 4 elements per link portion",
+            )
+        )
     return out
 
 
@@ -202,17 +232,27 @@ def bench_statics_scale(plan: Plan, design) -> list[dict]:
     out = []
     for n in sizes:
         ok = rates[n] >= 1e6 and (n == small or rates[large] >= 0.5 * rates[small])
-        notes = (f"{rates[n]:.3g} postures/s (best of 3; median {n / np.median(times[n]):.3g}/s); "
-                 "1 kg tip load; random postures, base angle 20-170 deg")
+        notes = (
+            f"{rates[n]:.3g} postures/s (best of 3; median {n / np.median(times[n]):.3g}/s); "
+            "1 kg tip load; random postures, base angle 20-170 deg"
+        )
         if n == large:
             notes += f"; {rates[large] / rates[small]:.2f}x the {small:.0e} rate"
         if not full:
             notes += "; targets (for 1e5 and 1e6) not judged at this n"
-        out.append(record(
-            f"solve_statics throughput, {n:.0e} postures", n, min(times[n]), None, None,
-            target=">= 1e6 postures/s" + (f", and >= half the {small:.0e} rate"
-                                          if n == large else ""),
-            met=bool(ok) if full else None, notes=notes))
+        out.append(
+            record(
+                f"solve_statics throughput, {n:.0e} postures",
+                n,
+                min(times[n]),
+                None,
+                None,
+                target=">= 1e6 postures/s"
+                + (f", and >= half the {small:.0e} rate" if n == large else ""),
+                met=bool(ok) if full else None,
+                notes=notes,
+            )
+        )
     return out
 
 
@@ -228,19 +268,26 @@ def bench_paper(plan: Plan, design) -> list[dict]:
 
     out = []
     for threads in (None, 1):
+
         def fast(threads=threads):
             deform_paper(design, q1, q2, load, threads=threads)
 
         t, t_loop = side_by_side(fast, loop, plan.repeats, plan.base_repeats)
         scale = plan.n / plan.loop_n
         label = "default threads (one per core)" if threads is None else "1 thread"
-        out.append(record(
-            f"paper deformation model, {plan.n:.0e} postures (deform_paper, {label})", plan.n,
-            t, f"per-posture Python loop of deform_paper ({plan.loop_n} postures timed, "
-            f"scaled x{scale:g})", t_loop * scale,
-            target="<= 0.5 s for 1e5 postures and >= 100x the loop",
-            met=_met(plan, t <= 0.5, t_loop * scale / t >= 100),
-            notes="1 kg tip load, the design's clearance (10 um)" + _at(plan)))
+        out.append(
+            record(
+                f"paper deformation model, {plan.n:.0e} postures (deform_paper, {label})",
+                plan.n,
+                t,
+                f"per-posture Python loop of deform_paper ({plan.loop_n} postures timed, "
+                f"scaled x{scale:g})",
+                t_loop * scale,
+                target="<= 0.5 s for 1e5 postures and >= 100x the loop",
+                met=_met(plan, t <= 0.5, t_loop * scale / t >= 100),
+                notes="1 kg tip load, the design's clearance (10 um)" + _at(plan),
+            )
+        )
     return out
 
 
@@ -265,8 +312,9 @@ def bench_nonlinear(plan: Plan, design, fem: bool) -> list[dict]:
                 if ga > 0:
                     solve_with_clearance(design, q1[i], q2[i], load, ga, self_weight="nodal")
                 else:
-                    build_and_solve(design, q1[i], q2[i], load, corotational=True, steps=20,
-                                    self_weight="nodal")
+                    build_and_solve(
+                        design, q1[i], q2[i], load, corotational=True, steps=20, self_weight="nodal"
+                    )
             except RuntimeError:
                 failed += 1
         failures[(ga, load)] = failed
@@ -274,35 +322,60 @@ def bench_nonlinear(plan: Plan, design, fem: bool) -> list[dict]:
     out = []
     # the two target rows (self-weight), then the 1 kg payload for the record (no target)
     for ga, load in ((0.0, (0.0, 0.0)), (10e-6, (0.0, 0.0)), (10e-6, (0.0, -9.8))):
+
         def fast(ga=ga, load=load):
             deform_nonlinear(design, q1, q2, load, ga, solver=solver)
 
         if fem:
-            t, t_fem = side_by_side(fast, lambda load=load, ga=ga: fem_corot(load, ga),
-                                    plan.repeats, plan.base_repeats)
+            t, t_fem = side_by_side(
+                fast, lambda load=load, ga=ga: fem_corot(load, ga), plan.repeats, plan.base_repeats
+            )
             t_fem *= 100 / len(picks)
         else:
             t, _ = side_by_side(fast, lambda: None, plan.repeats, 0)
             t_fem = None
-        subset = "all 100 postures" if len(picks) == 100 else \
-            f"{len(picks)} postures timed, scaled x{100 / len(picks):g}"
+        subset = (
+            "all 100 postures"
+            if len(picks) == 100
+            else f"{len(picks)} postures timed, scaled x{100 / len(picks):g}"
+        )
         payload = load[1] != 0
-        baseline = ("OpenSeesPy corotational, steps=20, one posture per call"
-                    + (f", pins seated in the {ga * 1e6:g} um clearance (solve_with_clearance)"
-                       if ga > 0 else "") + f" ({subset})")
+        baseline = (
+            "OpenSeesPy corotational, steps=20, one posture per call"
+            + (
+                f", pins seated in the {ga * 1e6:g} um clearance (solve_with_clearance)"
+                if ga > 0
+                else ""
+            )
+            + f" ({subset})"
+        )
         failed = failures.get((ga, load), 0)
-        out.append(record(
-            f"nonlinear model, 100-point extension curve, Ga = {ga * 1e6:g} um"
-            f"{', 1 kg tip load' if payload else ''} (deform_nonlinear, one batch)", 100, t,
-            baseline if fem else None, t_fem,
-            target=None if payload else
-            "<= 0.3 s and >= 5x the FEM engine's corotational solution",
-            met=None if payload else bool(t <= 0.3 and (t_fem is None or t_fem / t >= 5)),
-            notes=("9.8 N tip load: the postures near the contracted end fold (no equilibrium) "
-                   "and are decided by the gap continuation; " if payload else
-                   "self-weight only; ") + "extension_path(design, 100, cluster=True)"
-                  + (f"; {failed} postures without an FEM solution (timed until they failed)"
-                     if failed else "")))
+        out.append(
+            record(
+                f"nonlinear model, 100-point extension curve, Ga = {ga * 1e6:g} um"
+                f"{', 1 kg tip load' if payload else ''} (deform_nonlinear, one batch)",
+                100,
+                t,
+                baseline if fem else None,
+                t_fem,
+                target=None
+                if payload
+                else "<= 0.3 s and >= 5x the FEM engine's corotational solution",
+                met=None if payload else bool(t <= 0.3 and (t_fem is None or t_fem / t >= 5)),
+                notes=(
+                    "9.8 N tip load: the postures near the contracted end fold (no equilibrium) "
+                    "and are decided by the gap continuation; "
+                    if payload
+                    else "self-weight only; "
+                )
+                + "extension_path(design, 100, cluster=True)"
+                + (
+                    f"; {failed} postures without an FEM solution (timed until they failed)"
+                    if failed
+                    else ""
+                ),
+            )
+        )
     return out
 
 
@@ -317,15 +390,23 @@ def bench_montecarlo(plan: Plan, design) -> list[dict]:
         for i in range(plan.loop_n):
             deform_paper(design, q1, q2, (0.0, 0.0), {k: v[i] for k, v in gaps.items()})
 
-    t, t_loop = side_by_side(lambda: clearance_monte_carlo(design, plan.n), loop, plan.repeats,
-                             plan.base_repeats)
+    t, t_loop = side_by_side(
+        lambda: clearance_monte_carlo(design, plan.n), loop, plan.repeats, plan.base_repeats
+    )
     scale = plan.n / plan.loop_n
-    return [record(
-        f"Monte Carlo of per-joint clearance, {plan.n:.0e} draws (clearance_monte_carlo)",
-        plan.n, t, f"per-draw Python loop of deform_paper ({plan.loop_n} draws timed, scaled "
-        f"x{scale:g})", t_loop * scale, target="(none set)", met=None,
-        notes="26 gaps per draw, uniform 5-10 um; contracted posture, self-weight; "
-              "includes drawing the random numbers")]
+    return [
+        record(
+            f"Monte Carlo of per-joint clearance, {plan.n:.0e} draws (clearance_monte_carlo)",
+            plan.n,
+            t,
+            f"per-draw Python loop of deform_paper ({plan.loop_n} draws timed, scaled x{scale:g})",
+            t_loop * scale,
+            target="(none set)",
+            met=None,
+            notes="26 gaps per draw, uniform 5-10 um; contracted posture, self-weight; "
+            "includes drawing the random numbers",
+        )
+    ]
 
 
 def bench_dynamics(plan: Plan, design) -> list[dict]:
@@ -342,15 +423,24 @@ def bench_dynamics(plan: Plan, design) -> list[dict]:
         for i in range(plan.loop_n):
             dyn.inverse_dynamics(q[i], qd[i], qdd[i])
 
-    t, t_loop = side_by_side(lambda: dyn.inverse_dynamics(q, qd, qdd), loop, plan.repeats,
-                             plan.base_repeats)
+    t, t_loop = side_by_side(
+        lambda: dyn.inverse_dynamics(q, qd, qdd), loop, plan.repeats, plan.base_repeats
+    )
     scale = plan.n / plan.loop_n
-    return [record(
-        f"scissor inverse dynamics (ScissorDynamics.inverse_dynamics), {plan.n:.0e} states",
-        plan.n, t, f"the same call state by state in a Python loop ({plan.loop_n} timed, "
-        f"scaled x{scale:g})", t_loop * scale, target="<= 0.5 s",
-        met=_met(plan, t <= 0.5, True), notes="random postures, rates and accelerations; "
-        "1 kg payload; frictionless joints (the prototype's)" + _at(plan))]
+    return [
+        record(
+            f"scissor inverse dynamics (ScissorDynamics.inverse_dynamics), {plan.n:.0e} states",
+            plan.n,
+            t,
+            f"the same call state by state in a Python loop ({plan.loop_n} timed, "
+            f"scaled x{scale:g})",
+            t_loop * scale,
+            target="<= 0.5 s",
+            met=_met(plan, t <= 0.5, True),
+            notes="random postures, rates and accelerations; "
+            "1 kg payload; frictionless joints (the prototype's)" + _at(plan),
+        )
+    ]
 
 
 def bench_critical(plan: Plan, design) -> list[dict]:
@@ -377,23 +467,41 @@ def bench_critical(plan: Plan, design) -> list[dict]:
         lo, hi = 0.0, 20e-6
         while hi - lo > 5e-9:
             mid = 0.5 * (lo + hi)
-            ok = solver._solve_once(np.array([q1]), np.array([q2]), np.array([W]), mid, 8,
-                                    128).converged[0]
+            ok = solver._solve_once(
+                np.array([q1]), np.array([q2]), np.array([W]), mid, 8, 128
+            ).converged[0]
             lo, hi = (mid, hi) if ok else (lo, mid)
         return lo
 
     t, t_base = side_by_side(located, bisection, plan.repeats, 1)
-    rows = [record("critical clearance of one posture (5/175 deg, 9.8 N), continuation", 1, t,
-                   "bisection to 0.005 um on the displacement path (128 gap steps)", t_base,
-                   target="<= 0.5 s", met=t <= 0.5,
-                   notes=f"Ga* = {located() * 1e6:.4f} um, bisection {bisection() * 1e6:.4f} um")]
+    rows = [
+        record(
+            "critical clearance of one posture (5/175 deg, 9.8 N), continuation",
+            1,
+            t,
+            "bisection to 0.005 um on the displacement path (128 gap steps)",
+            t_base,
+            target="<= 0.5 s",
+            met=t <= 0.5,
+            notes=f"Ga* = {located() * 1e6:.4f} um, bisection {bisection() * 1e6:.4f} um",
+        )
+    ]
     angles = np.linspace(150.0, 175.0, 30)
     start = time.perf_counter()
     lock_boundary(design, angles, (0.0, 1.0, 2.0))
     t_map = time.perf_counter() - start
-    rows.append(record("lock boundary: critical clearance at 30 contracted angles x 3 payloads",
-                       90, t_map, None, None, target="<= 10 s", met=t_map <= 10,
-                       notes="one batch of 90 continuations"))
+    rows.append(
+        record(
+            "lock boundary: critical clearance at 30 contracted angles x 3 payloads",
+            90,
+            t_map,
+            None,
+            None,
+            target="<= 10 s",
+            met=t_map <= 10,
+            notes="one batch of 90 continuations",
+        )
+    )
     scratch = Path(tempfile.mkdtemp())
     try:
         start = time.perf_counter()
@@ -401,8 +509,17 @@ def bench_critical(plan: Plan, design) -> list[dict]:
         t_rep = time.perf_counter() - start
     finally:
         shutil.rmtree(scratch, ignore_errors=True)
-    rows.append(record("mera report on the prototype (1 kg, 10 um), everything included", 1,
-                       t_rep, None, None, target="<= 15 s", met=t_rep <= 15))
+    rows.append(
+        record(
+            "mera report on the prototype (1 kg, 10 um), everything included",
+            1,
+            t_rep,
+            None,
+            None,
+            target="<= 15 s",
+            met=t_rep <= 15,
+        )
+    )
     return rows
 
 
@@ -424,13 +541,18 @@ def bench_memory(plan: Plan, design) -> list[dict]:
         tracemalloc.stop()
         outputs = sum(a.nbytes for a in r.arrays.values())
         rec = record(
-            f"memory: batch.evaluate(model='paper', chunk={plan.memory_chunk}), {n:.0e} "
-            "postures", n, seconds, None, None,
-            target="working memory independent of N", met=None,
+            f"memory: batch.evaluate(model='paper', chunk={plan.memory_chunk}), {n:.0e} postures",
+            n,
+            seconds,
+            None,
+            None,
+            target="working memory independent of N",
+            met=None,
             notes=f"tracemalloc peak {peak / 2**20:.0f} MiB = outputs {outputs / 2**20:.0f} MiB "
-                  f"+ working {(peak - outputs) / 2**20:.0f} MiB (the inputs q1, q2, "
-                  f"{inputs / 2**20:.0f} MiB, were made before tracing); seconds under "
-                  "tracemalloc")
+            f"+ working {(peak - outputs) / 2**20:.0f} MiB (the inputs q1, q2, "
+            f"{inputs / 2**20:.0f} MiB, were made before tracing); seconds under "
+            "tracemalloc",
+        )
         rec["peak_bytes"] = int(peak)
         rec["working_bytes"] = int(peak - outputs)
         out.append(rec)
@@ -448,8 +570,9 @@ def bench_calibration(plan: Plan, design) -> list[dict]:
     from mera.calibration.synthetic import random_postures, synthesize
 
     rng = np.random.default_rng(15)
-    true = apply_parameters(design, {"clearance": 13e-6, "youngs_modulus": 65e9,
-                                     "q1_offset": 0.06, "q2_offset": -0.04})
+    true = apply_parameters(
+        design, {"clearance": 13e-6, "youngs_modulus": 65e9, "q1_offset": 0.06, "q2_offset": -0.04}
+    )
     data = synthesize(true, *random_postures(true, 30, rng), 1e-4, rng)
     names = ["clearance", "youngs_modulus", "q1_offset", "q2_offset"]
     runs = []
@@ -463,15 +586,26 @@ def bench_calibration(plan: Plan, design) -> list[dict]:
 
     t, t_row = side_by_side(fit, one_row_at_a_time, max(plan.repeats // 2, 2), plan.base_repeats)
     evaluations = runs[-1].evaluations
-    return [record(
-        "calibration: 30 measurements, 4 parameters (clearance, E, both zero offsets), "
-        "nonlinear model (mera.calibration.calibrate)", 30, t,
-        f"the same {evaluations} model evaluations with one model call per row (one evaluation "
-        f"timed, x{evaluations})", t_row * evaluations, target="<= 5 s", met=bool(t <= 5.0),
-        notes=f"{evaluations} batched model evaluations (fit, central-difference Jacobian for "
-              "the intervals, misfit tests); every value inside its 95 % interval: "
-              + str(all(p.low <= v <= p.high for p, v in zip(
-                  runs[-1].parameters, [13e-6, 65e9, 0.06, -0.04], strict=True)))),
+    return [
+        record(
+            "calibration: 30 measurements, 4 parameters (clearance, E, both zero offsets), "
+            "nonlinear model (mera.calibration.calibrate)",
+            30,
+            t,
+            f"the same {evaluations} model evaluations with one model call per row (one evaluation "
+            f"timed, x{evaluations})",
+            t_row * evaluations,
+            target="<= 5 s",
+            met=bool(t <= 5.0),
+            notes=f"{evaluations} batched model evaluations (fit, central-difference Jacobian for "
+            "the intervals, misfit tests); every value inside its 95 % interval: "
+            + str(
+                all(
+                    p.low <= v <= p.high
+                    for p, v in zip(runs[-1].parameters, [13e-6, 65e9, 0.06, -0.04], strict=True)
+                )
+            ),
+        ),
     ]
 
 
@@ -483,8 +617,9 @@ def bench_compensation(plan: Plan, design) -> list[dict]:
     n = 200 if plan is FULL else 40
     rng = np.random.default_rng(16)
     delta = np.radians(rng.uniform(25.0, 167.0, n))
-    tilt = np.clip(np.radians(rng.uniform(40.0, 140.0, n)), delta / 2 + 0.05,
-                   np.pi - delta / 2 - 0.05)
+    tilt = np.clip(
+        np.radians(rng.uniform(40.0, 140.0, n)), delta / 2 + 0.05, np.pi - delta / 2 - 0.05
+    )
     target = forward_kinematics(design.total_length, tilt - delta / 2, tilt + delta / 2)
     load = np.stack([rng.uniform(-3, 3, n), -rng.uniform(0, 9.8, n)], axis=-1)
     results = []
@@ -501,13 +636,21 @@ def bench_compensation(plan: Plan, design) -> list[dict]:
     r = results[-1]
     ok = r.status == "ok"
     per = t / n
-    return [record(
-        "compensated IK (mera.calibration.compensation.compensated_ik), "
-        f"{n} random targets and loads, one batch", n, t, f"the same, target by target ({timed} timed, x{n / timed:g})",
-        t_loop * n / timed, target="<= 50 ms per target", met=bool(per <= 0.05),
-        notes=f"{per * 1e3:.2f} ms per target; {ok.sum()} of {n} solved, largest residual "
-              f"{np.nanmax(r.residual[ok]) * 1e3:.2g} mm; median rigid-IK miss "
-              f"{np.nanmedian(r.rigid_error) * 1e3:.3g} mm; {r.iterations} iterations")]
+    return [
+        record(
+            "compensated IK (mera.calibration.compensation.compensated_ik), "
+            f"{n} random targets and loads, one batch",
+            n,
+            t,
+            f"the same, target by target ({timed} timed, x{n / timed:g})",
+            t_loop * n / timed,
+            target="<= 50 ms per target",
+            met=bool(per <= 0.05),
+            notes=f"{per * 1e3:.2f} ms per target; {ok.sum()} of {n} solved, largest residual "
+            f"{np.nanmax(r.residual[ok]) * 1e3:.2g} mm; median rigid-IK miss "
+            f"{np.nanmedian(r.rigid_error) * 1e3:.3g} mm; {r.iterations} iterations",
+        )
+    ]
 
 
 # ---- main ------------------------------------------------------------------------------------
@@ -515,19 +658,42 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--quick", action="store_true", help="smaller n, fewer repeats")
     parser.add_argument("--json", action="store_true", help="print a JSON list of records")
-    parser.add_argument("--only", nargs="+", metavar="NAME",
-                        choices=["statics", "statics-scale", "paper", "nonlinear",
-                                 "montecarlo", "dynamics",
-                                 "critical", "memory", "calibration", "compensation"],
-                        help="run only these benchmarks")
+    parser.add_argument(
+        "--only",
+        nargs="+",
+        metavar="NAME",
+        choices=[
+            "statics",
+            "statics-scale",
+            "paper",
+            "nonlinear",
+            "montecarlo",
+            "dynamics",
+            "critical",
+            "memory",
+            "calibration",
+            "compensation",
+        ],
+        help="run only these benchmarks",
+    )
     parser.add_argument("--no-fem", action="store_true", help="skip the OpenSeesPy baselines")
     args = parser.parse_args(argv)
     plan = QUICK if args.quick else FULL
     design = resolve_design("iros2019")
     fem = not args.no_fem and _fem_available()
     info = machine()
-    chosen = args.only or ["statics", "statics-scale", "paper", "nonlinear", "montecarlo",
-                           "dynamics", "critical", "memory", "calibration", "compensation"]
+    chosen = args.only or [
+        "statics",
+        "statics-scale",
+        "paper",
+        "nonlinear",
+        "montecarlo",
+        "dynamics",
+        "critical",
+        "memory",
+        "calibration",
+        "compensation",
+    ]
     runners = {
         "statics": lambda: bench_statics(plan, design, fem),
         "statics-scale": lambda: bench_statics_scale(plan, design),
@@ -541,11 +707,14 @@ def main(argv=None) -> int:
         "compensation": lambda: bench_compensation(plan, design),
     }
     log = sys.stderr if args.json else sys.stdout  # with --json, stdout is the JSON alone
-    print(f"machine: {info['cores']} cores, {info['cpu']}; python {info['python']}, numpy "
-          f"{info['numpy']}; OPENBLAS_CORETYPE={info['OPENBLAS_CORETYPE']}, "
-          f"OPENBLAS_L2_SIZE={info['OPENBLAS_L2_SIZE']}; "
-          f"{'quick' if args.quick else 'full'} run, FEM baselines {'on' if fem else 'off'}",
-          file=log, flush=True)
+    print(
+        f"machine: {info['cores']} cores, {info['cpu']}; python {info['python']}, numpy "
+        f"{info['numpy']}; OPENBLAS_CORETYPE={info['OPENBLAS_CORETYPE']}, "
+        f"OPENBLAS_L2_SIZE={info['OPENBLAS_L2_SIZE']}; "
+        f"{'quick' if args.quick else 'full'} run, FEM baselines {'on' if fem else 'off'}",
+        file=log,
+        flush=True,
+    )
     records = []
     for key in chosen:
         for rec in runners[key]():
@@ -562,8 +731,10 @@ def _line(rec: dict) -> str:
     met = {True: "met", False: "NOT met", None: "-"}[rec["met"]]
     text = f"- {rec['name']}: {rec['seconds']:.4g} s"
     if rec["baseline_seconds"] is not None:
-        text += (f"; baseline {rec['baseline_seconds']:.4g} s ({rec['baseline']}); "
-                 f"speedup {rec['speedup']:.3g}x")
+        text += (
+            f"; baseline {rec['baseline_seconds']:.4g} s ({rec['baseline']}); "
+            f"speedup {rec['speedup']:.3g}x"
+        )
     text += f"; target {rec['target']}: {met}"
     if rec["notes"]:
         text += f" [{rec['notes']}]"

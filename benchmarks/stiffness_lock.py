@@ -18,8 +18,10 @@ CLEARANCES = (0.0, 2e-6, 10e-6, 20e-6)
 def main() -> None:
     proto = resolve_design("iros2019")
     q1, q2 = proto.contracted_posture
-    print("smallest margin to 180 deg at the contracted posture (deg); LOCK: no equilibrium;"
-          " tau1 in N m")
+    print(
+        "smallest margin to 180 deg at the contracted posture (deg); LOCK: no equilibrium;"
+        " tau1 in N m"
+    )
     print("Ga (um)  " + "  ".join(f"{e:>9.3g}" for e in MODULI))
     for ga in CLEARANCES:
         cells = []
@@ -27,8 +29,11 @@ def main() -> None:
             d = proto.with_changes(idealised=True, material={"youngs_modulus": E})
             r = deform_nonlinear(d, q1, q2, np.zeros(2), clearance=ga)
             margin = 180 - np.degrees(np.asarray(r.opening_angle))
-            cells.append(f"{np.min(margin):6.3f}/{float(np.asarray(r.motor_torque)[0]):.2f}"
-                         if bool(r.closed) else "     LOCK")
+            cells.append(
+                f"{np.min(margin):6.3f}/{float(np.asarray(r.motor_torque)[0]):.2f}"
+                if bool(r.closed)
+                else "     LOCK"
+            )
         print(f"{ga * 1e6:7.1f}  " + "  ".join(f"{c:>9}" for c in cells))
 
 

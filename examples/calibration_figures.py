@@ -50,8 +50,9 @@ def maps(design):
     for load in PAYLOADS:
         r = compensated_ik(design, target[inside], load)
         ok = r.status == "ok"
-        check = deform_nonlinear(design, r.base_q1[ok], r.base_q2[ok], load,
-                                 solver=FrameSolver(design))
+        check = deform_nonlinear(
+            design, r.base_q1[ok], r.base_q2[ok], load, solver=FrameSolver(design)
+        )
         residual = np.full(dd.shape, np.nan)
         rigid = np.full(dd.shape, np.nan)
         res_in = np.full(inside.sum(), np.nan)
@@ -70,26 +71,53 @@ def figure(design, dd, tt, out, which: str):
         value = rigid if which == "rigid" else residual
         mm = value * 1e3
         if which == "rigid":
-            mesh = ax.pcolormesh(np.degrees(dd), np.degrees(tt), mm, shading="nearest",
-                                 cmap="viridis")
+            mesh = ax.pcolormesh(
+                np.degrees(dd), np.degrees(tt), mm, shading="nearest", cmap="viridis"
+            )
             label = "deformed tip − target (mm), rigid IK"
         else:
-            mesh = ax.pcolormesh(np.degrees(dd), np.degrees(tt), np.log10(np.maximum(mm, 1e-7)),
-                                 shading="nearest", cmap="magma", vmin=-7, vmax=-1)
+            mesh = ax.pcolormesh(
+                np.degrees(dd),
+                np.degrees(tt),
+                np.log10(np.maximum(mm, 1e-7)),
+                shading="nearest",
+                cmap="magma",
+                vmin=-7,
+                vmax=-1,
+            )
             label = "log10 residual (mm), compensated IK"
         if which == "rigid":
             rigid_locks = (status != "") & ~np.isfinite(rigid)
             if rigid_locks.any():
-                ax.plot(np.degrees(dd[rigid_locks]), np.degrees(tt[rigid_locks]), "s",
-                        mfc="none", color="red", ms=5, label="the rigid command locks")
+                ax.plot(
+                    np.degrees(dd[rigid_locks]),
+                    np.degrees(tt[rigid_locks]),
+                    "s",
+                    mfc="none",
+                    color="red",
+                    ms=5,
+                    label="the rigid command locks",
+                )
         locked = status == "locks"
         if locked.any():
-            ax.plot(np.degrees(dd[locked]), np.degrees(tt[locked]), "x", color="red", ms=4,
-                    label="locks (no equilibrium)")
+            ax.plot(
+                np.degrees(dd[locked]),
+                np.degrees(tt[locked]),
+                "x",
+                color="red",
+                ms=4,
+                label="locks (no equilibrium)",
+            )
         outside = status == "outside_limits"
         if outside.any():
-            ax.plot(np.degrees(dd[outside]), np.degrees(tt[outside]), "+", color="orange",
-                    ms=5, label="leaves the limits")
+            ax.plot(
+                np.degrees(dd[outside]),
+                np.degrees(tt[outside]),
+                "+",
+                color="orange",
+                ms=5,
+                label="leaves the limits",
+            )
         fig.colorbar(mesh, ax=ax, label=label)
         w = "self-weight only" if load[1] == 0 else f"payload {-load[1]:.3g} N (1 kg)"
         finite = np.isfinite(value)
@@ -99,10 +127,14 @@ def figure(design, dd, tt, out, which: str):
         if ax.get_legend_handles_labels()[0]:
             ax.legend(fontsize=7, loc="lower left")
     axes[0].set_ylabel("tilt φ (deg)")
-    title = ("rigid IK (eqs. 3-4): how far the deformed tip misses" if which == "rigid" else
-             "compensated IK: the deformed tip's residual, solved again at the commands")
-    fig.suptitle(f"{design.name}, nonlinear model, Ga = {design.joints.clearance * 1e6:g} µm: "
-                 + title)
+    title = (
+        "rigid IK (eqs. 3-4): how far the deformed tip misses"
+        if which == "rigid"
+        else "compensated IK: the deformed tip's residual, solved again at the commands"
+    )
+    fig.suptitle(
+        f"{design.name}, nonlinear model, Ga = {design.joints.clearance * 1e6:g} µm: " + title
+    )
     fig.tight_layout()
     return fig
 
@@ -114,17 +146,23 @@ def main() -> None:
     design = resolve_design("iros2019")
     dd, tt, out = maps(design)
     save_figure(figure(design, dd, tt, out, "rigid"), args.out / "calibration_rigid_miss.png")
-    save_figure(figure(design, dd, tt, out, "compensated"),
-                args.out / "calibration_compensated.png")
+    save_figure(
+        figure(design, dd, tt, out, "compensated"), args.out / "calibration_compensated.png"
+    )
     for load, rigid, residual, status in out:
-        print(f"load {load}: rigid-IK miss up to {np.nanmax(rigid) * 1e3:.3g} mm (median "
-              f"{np.nanmedian(rigid) * 1e3:.3g}); compensated residual up to "
-              f"{np.nanmax(residual) * 1e3:.2g} mm; "
-              f"{(status == 'ok').sum()} ok, {(status == 'locks').sum()} lock, "
-              f"{(status == 'outside_limits').sum()} outside the limits")
-    data = load_measurements(ROOT / "src" / "mera" / "examples" / "measurements_synthetic.csv", design)
-    result = calibrate(design, data, ["clearance", "youngs_modulus", "mass_outer", "q1_offset",
-                                      "q2_offset"])
+        print(
+            f"load {load}: rigid-IK miss up to {np.nanmax(rigid) * 1e3:.3g} mm (median "
+            f"{np.nanmedian(rigid) * 1e3:.3g}); compensated residual up to "
+            f"{np.nanmax(residual) * 1e3:.2g} mm; "
+            f"{(status == 'ok').sum()} ok, {(status == 'locks').sum()} lock, "
+            f"{(status == 'outside_limits').sum()} outside the limits"
+        )
+    data = load_measurements(
+        ROOT / "src" / "mera" / "examples" / "measurements_synthetic.csv", design
+    )
+    result = calibrate(
+        design, data, ["clearance", "youngs_modulus", "mass_outer", "q1_offset", "q2_offset"]
+    )
     save_figure(calibration_figure(result), args.out / "calibration_residuals.png")
     print(f"wrote {args.out}")
 

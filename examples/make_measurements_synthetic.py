@@ -61,9 +61,15 @@ def make() -> str:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", type=Path,
-                        default=Path(__file__).resolve().parents[1] / "src" / "mera" / "examples"
-                        / "measurements_synthetic.csv")
+    parser.add_argument(
+        "--out",
+        type=Path,
+        default=Path(__file__).resolve().parents[1]
+        / "src"
+        / "mera"
+        / "examples"
+        / "measurements_synthetic.csv",
+    )
     args = parser.parse_args()
     write_text_atomic(args.out, make())
     print(f"wrote {args.out}")

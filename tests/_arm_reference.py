@@ -49,7 +49,9 @@ def world(arm, q, p2d, pose=(0.0, 0.0, 0.0)):
     ax = x + math.cos(heading) * t.offset_x - math.sin(heading) * t.offset_y
     ay = y + math.sin(heading) * t.offset_x + math.cos(heading) * t.offset_y
     psi = heading + q[0]
-    return np.array([ax + p2d[0] * math.cos(psi), ay + p2d[0] * math.sin(psi), t.shaft_height + p2d[1]])
+    return np.array(
+        [ax + p2d[0] * math.cos(psi), ay + p2d[0] * math.sin(psi), t.shaft_height + p2d[1]]
+    )
 
 
 def tool_and_approach(arm, q, pose=(0.0, 0.0, 0.0)):
@@ -82,5 +84,9 @@ def potential_energy(arm, q, payload=None):
     """Whole arm's potential energy (J) as a function of the joints (rad)."""
     p1, p2, O2, _, tool, _ = planar(arm, q)
     m_tool = arm.end_effector.mass + (arm.payload.mass if payload is None else payload)
-    return (_scissor_energy(arm.layer1.scissor, p1) + _scissor_energy(arm.layer2.scissor, p2)
-            + arm.mount.mass * G * O2[1] + m_tool * G * tool[1])
+    return (
+        _scissor_energy(arm.layer1.scissor, p1)
+        + _scissor_energy(arm.layer2.scissor, p2)
+        + arm.mount.mass * G * O2[1]
+        + m_tool * G * tool[1]
+    )

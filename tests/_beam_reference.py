@@ -17,13 +17,19 @@ def beam_deflection(nodes, bending_stiffness: float, pinned=(), clamped=(), load
     x = np.asarray(nodes, dtype=float)
     k = np.zeros((2 * len(x), 2 * len(x)))
     for i, h in enumerate(np.diff(x)):
-        ke = bending_stiffness / h**3 * np.array([
-            [12, 6 * h, -12, 6 * h],
-            [6 * h, 4 * h * h, -6 * h, 2 * h * h],
-            [-12, -6 * h, 12, -6 * h],
-            [6 * h, 2 * h * h, -6 * h, 4 * h * h],
-        ])
-        k[2 * i:2 * i + 4, 2 * i:2 * i + 4] += ke
+        ke = (
+            bending_stiffness
+            / h**3
+            * np.array(
+                [
+                    [12, 6 * h, -12, 6 * h],
+                    [6 * h, 4 * h * h, -6 * h, 2 * h * h],
+                    [-12, -6 * h, 12, -6 * h],
+                    [6 * h, 2 * h * h, -6 * h, 4 * h * h],
+                ]
+            )
+        )
+        k[2 * i : 2 * i + 4, 2 * i : 2 * i + 4] += ke
     f = np.zeros(2 * len(x))
     for i, force in (loads or {}).items():
         f[2 * i] += force
@@ -34,21 +40,23 @@ def beam_deflection(nodes, bending_stiffness: float, pinned=(), clamped=(), load
     return u[0::2]
 
 
-def overhang_tip_compliance(span: float, overhang: float, bending_stiffness: float,
-                            elements: int = 6) -> float:
+def overhang_tip_compliance(
+    span: float, overhang: float, bending_stiffness: float, elements: int = 6
+) -> float:
     """Deflection per unit load (m/N) at the free end of a beam on pin supports ``span`` apart
     that overhangs the second support by ``overhang``, loaded at that end."""
     x = np.linspace(0.0, span, elements + 1)
     if overhang > 0:  # else the load sits on the support
         x = np.concatenate([x, span + np.linspace(0.0, overhang, elements + 1)[1:]])
     last = len(x) - 1
-    return float(beam_deflection(x, bending_stiffness, pinned=(0, elements),
-                                 loads={last: 1.0})[last])
+    return float(
+        beam_deflection(x, bending_stiffness, pinned=(0, elements), loads={last: 1.0})[last]
+    )
 
 
-def cantilever_tip_compliance(length: float, bending_stiffness: float,
-                              elements: int = 6) -> float:
+def cantilever_tip_compliance(length: float, bending_stiffness: float, elements: int = 6) -> float:
     """Deflection per unit load (m/N) at the free end of a cantilever loaded there."""
     x = np.linspace(0.0, length, elements + 1)
-    return float(beam_deflection(x, bending_stiffness, clamped=(0,),
-                                 loads={elements: 1.0})[elements])
+    return float(
+        beam_deflection(x, bending_stiffness, clamped=(0,), loads={elements: 1.0})[elements]
+    )

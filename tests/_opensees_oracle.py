@@ -209,9 +209,15 @@ def build_and_solve(
                 previous = (node_tag, p)
         links[name] = link
 
-    offsets = {} if pin_offsets is None else {k: np.asarray(v, dtype=float) for k, v in pin_offsets.items()}
-    pin_list = [(joint, links[back].nodes[joint], links[forward].nodes[joint])
-                for joint, back, forward in _pins(n)]
+    offsets = (
+        {}
+        if pin_offsets is None
+        else {k: np.asarray(v, dtype=float) for k, v in pin_offsets.items()}
+    )
+    pin_list = [
+        (joint, links[back].nodes[joint], links[forward].nodes[joint])
+        for joint, back, forward in _pins(n)
+    ]
     base_pinned = "O1" in offsets or "O2" in offsets
     for i, name in enumerate(("base1", "base2"), start=1):
         tag = links[name].nodes["O"]
@@ -300,8 +306,9 @@ def build_and_solve(
         nonlocal spread
         j_node = ops.eleNodes(pin_elements[joint])[1]
         from_beams = beam_force[j_node] - nodal.get(j_node, np.zeros(2))
-        from_spring = (-np.asarray(ops.eleForce(pin_elements[joint])[3:5], dtype=float)
-                       + pin_stiffness * offsets.get(joint, np.zeros(2)))
+        from_spring = -np.asarray(
+            ops.eleForce(pin_elements[joint])[3:5], dtype=float
+        ) + pin_stiffness * offsets.get(joint, np.zeros(2))
         spread = max(spread, float(np.max(np.abs(from_beams - from_spring))))
         return from_beams
 
@@ -349,10 +356,17 @@ def _pin_forces_by_joint(result) -> dict[str, np.ndarray]:
     return out
 
 
-def solve_with_clearance(design: ScissorDesign, q1: float, q2: float, load=(0.0, 0.0),
-                         clearance: float | None = None, *,
-                         direction_tolerance: float = 1e-8,
-                         max_rounds: int = 15, **kwargs) -> tuple[FemResult, int]:
+def solve_with_clearance(
+    design: ScissorDesign,
+    q1: float,
+    q2: float,
+    load=(0.0, 0.0),
+    clearance: float | None = None,
+    *,
+    direction_tolerance: float = 1e-8,
+    max_rounds: int = 15,
+    **kwargs,
+) -> tuple[FemResult, int]:
     """The frame with a radial clearance ``clearance`` (m, default the design's) in every pin
     and in both base bearings, every pin bearing: OpenSees' corotational solution, found
     independently of mera's solver.
@@ -375,16 +389,25 @@ def solve_with_clearance(design: ScissorDesign, q1: float, q2: float, load=(0.0,
     # under the large seat loads k Ga the displacement increments stall at 1e-13..1e-11 m:
     # converge to 1e-10 m, 1e-5 of the clearance; pins 1e3 E A / h stiff (mera's own
     # stiffness; at 1e6 the seat loads k Ga are so large that Newton stalls in round-off)
-    kwargs = {"corotational": True, "steps": 20, "tolerance": 1e-10,
-              "pin_stiffness_factor": 1e3, **kwargs}
+    kwargs = {
+        "corotational": True,
+        "steps": 20,
+        "tolerance": 1e-10,
+        "pin_stiffness_factor": 1e3,
+        **kwargs,
+    }
     forces = _pin_forces_by_joint(solve_statics(design, float(q1), float(q2), load))
     for rounds in range(1, max_rounds + 1):
         seats = {j: -ga * f / np.linalg.norm(f) for j, f in forces.items()}
         fem = build_and_solve(design, q1, q2, load, pin_offsets=seats, **kwargs)
         forces = _pin_forces_by_joint(fem)
-        change = max(float(np.linalg.norm(-ga * f / np.linalg.norm(f) - seats[j])) / ga
-                     for j, f in forces.items())
+        change = max(
+            float(np.linalg.norm(-ga * f / np.linalg.norm(f) - seats[j])) / ga
+            for j, f in forces.items()
+        )
         if change < direction_tolerance:
             return fem, rounds
-    raise RuntimeError(f"seat directions did not settle in {max_rounds} solves "
-                       f"(last change {change:.2e} rad) at q1={q1!r}, q2={q2!r}")
+    raise RuntimeError(
+        f"seat directions did not settle in {max_rounds} solves "
+        f"(last change {change:.2e} rad) at q1={q1!r}, q2={q2!r}"
+    )

@@ -17,16 +17,29 @@ def proto() -> ScissorDesign:
     return resolve_design("iros2019")
 
 
-def make_design(lengths, *, density=2690.0, youngs=68.6e9, outer=0.021, center=0.0, tip=0.0,
-                clearance=0.0, name="test") -> ScissorDesign:
+def make_design(
+    lengths,
+    *,
+    density=2690.0,
+    youngs=68.6e9,
+    outer=0.021,
+    center=0.0,
+    tip=0.0,
+    clearance=0.0,
+    name="test",
+) -> ScissorDesign:
     lengths = [float(v) for v in np.atleast_1d(lengths)]
     return resolve_design("iros2019").with_changes(
         idealised=True,  # tests use idealised frames (E = 1e30, weightless) beyond the ranges
         name=name,
         scissor={"segments": len(lengths), "half_link_length": lengths},
         material={"density": density, "youngs_modulus": youngs},
-        joints={"mass_outer": outer, "mass_center": center, "mass_tip": tip,
-                "clearance": clearance},
+        joints={
+            "mass_outer": outer,
+            "mass_center": center,
+            "mass_tip": tip,
+            "clearance": clearance,
+        },
     )
 
 
@@ -35,11 +48,17 @@ def designs(draw, max_segments: int = 9) -> ScissorDesign:
     """Random valid designs: 1..9 segments, uniform or not, random masses."""
     n = draw(st.integers(1, max_segments))
     length = st.floats(0.03, 0.4)
-    lengths = draw(st.one_of(st.lists(length, min_size=n, max_size=n),
-                             length.map(lambda v: [v] * n)))
+    lengths = draw(
+        st.one_of(st.lists(length, min_size=n, max_size=n), length.map(lambda v: [v] * n))
+    )
     mass = st.floats(0.0, 0.1)
-    return make_design(lengths, density=draw(st.floats(500.0, 8000.0)), outer=draw(mass),
-                       center=draw(mass), tip=draw(mass))
+    return make_design(
+        lengths,
+        density=draw(st.floats(500.0, 8000.0)),
+        outer=draw(mass),
+        center=draw(mass),
+        tip=draw(mass),
+    )
 
 
 @st.composite
@@ -98,8 +117,11 @@ def assert_paper_clearance_obeys_unit_load(design, q1d, q2d, gaps):
 
 def weightless(design):
     """The same frame without any weight: the design for unit-load (virtual) force systems."""
-    return design.with_changes(idealised=True, material={"density": 1e-30},
-                               joints={"mass_outer": 0.0, "mass_center": 0.0, "mass_tip": 0.0})
+    return design.with_changes(
+        idealised=True,
+        material={"density": 1e-30},
+        joints={"mass_outer": 0.0, "mass_center": 0.0, "mass_tip": 0.0},
+    )
 
 
 def unit_load_clearance_displacement(design, q1, q2, load, gaps, require_loaded=False):
@@ -115,10 +137,12 @@ def unit_load_clearance_displacement(design, q1, q2, load, gaps, require_loaded=
     for e in np.eye(2):
         probe = solve_statics(weightless(design), q1, q2, e)
         work = 0.0
-        for key, F_unit, F_real in (("D", probe.force_D, real.force_D),
-                                    ("E", probe.force_E, real.force_E),
-                                    ("C", probe.force_C, real.force_C),
-                                    ("O", probe.reaction_O, real.reaction_O)):
+        for key, F_unit, F_real in (
+            ("D", probe.force_D, real.force_D),
+            ("E", probe.force_E, real.force_E),
+            ("C", probe.force_C, real.force_C),
+            ("O", probe.reaction_O, real.reaction_O),
+        ):
             size = np.linalg.norm(F_real, axis=-1, keepdims=True)
             if require_loaded:
                 assert size.min() > 1e-3, "a pin carries (almost) no load: its contact is undefined"

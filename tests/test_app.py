@@ -14,8 +14,15 @@ import pytest
 pytest.importorskip("dash")
 
 from mera.app.designer import compute  # noqa: E402
-from mera.app.designer.form import (CUSTOM_AI, CUSTOM_TUBE, MAX_SEGMENTS, design_from_form,  # noqa: E402
-                           form_values, parse_load, parse_posture)
+from mera.app.designer.form import (
+    CUSTOM_AI,
+    CUSTOM_TUBE,
+    MAX_SEGMENTS,
+    design_from_form,  # noqa: E402
+    form_values,
+    parse_load,
+    parse_posture,
+)
 from mera.app.server import create_app, is_loopback  # noqa: E402
 from mera.design import design_from_dict, resolve_design  # noqa: E402
 from mera.errors import MeraError, PostureError  # noqa: E402
@@ -36,8 +43,12 @@ def test_form_round_trip_is_exact(proto):
     assert errors == {} and design == proto
     odd = proto.with_changes(
         scissor={"segments": 3, "half_link_length": [0.13, 0.12, 0.11]},
-        section={"outer_width": 0.0213, "outer_height": 0.0187, "inner_width": 0.0171,
-                 "inner_height": 0.0149},
+        section={
+            "outer_width": 0.0213,
+            "outer_height": 0.0187,
+            "inner_width": 0.0171,
+            "inner_height": 0.0149,
+        },
         material={"density": 7850.0, "youngs_modulus": 206e9},
         joints={"clearance": 3.3e-6, "mass_outer": 0.0177},
         motors={"continuous_torque": None},
@@ -45,23 +56,27 @@ def test_form_round_trip_is_exact(proto):
     values = form_values(odd)
     assert values["section_kind"] == CUSTOM_TUBE and values["torque"] == ""
     assert design_from_form(odd.to_dict(), values) == (odd, {})
-    ai = design_from_dict(proto.to_dict() | {"section": {"area": 1.44e-4,
-                                                         "second_moment": 7.872e-9}})
+    ai = design_from_dict(
+        proto.to_dict() | {"section": {"area": 1.44e-4, "second_moment": 7.872e-9}}
+    )
     values = form_values(ai)
     assert values["section_kind"] == CUSTOM_AI
     assert design_from_form(ai.to_dict(), values) == (ai, {})
 
 
-@pytest.mark.parametrize(("change", "control", "words"), [
-    ({"clearance": "-1"}, "clearance", "joints.clearance"),
-    ({"clearance": "ten"}, "clearance", "not a number"),
-    ({"segments": str(MAX_SEGMENTS + 1)}, "segments", f"at most {MAX_SEGMENTS}"),
-    ({"half_link": "125, 125"}, "half_link", "half_link_length has 2 values"),
-    ({"section_kind": CUSTOM_TUBE, "inner_width": "25"}, "inner_width", "inner_width"),
-    ({"min_angle": "175"}, "min_angle", "min_base_angle_deg"),
-    ({"max_angle": "180"}, "max_angle", "limits.max_base_angle_deg"),
-    ({"youngs_modulus": "0"}, "youngs_modulus", "material.youngs_modulus"),
-])
+@pytest.mark.parametrize(
+    ("change", "control", "words"),
+    [
+        ({"clearance": "-1"}, "clearance", "joints.clearance"),
+        ({"clearance": "ten"}, "clearance", "not a number"),
+        ({"segments": str(MAX_SEGMENTS + 1)}, "segments", f"at most {MAX_SEGMENTS}"),
+        ({"half_link": "125, 125"}, "half_link", "half_link_length has 2 values"),
+        ({"section_kind": CUSTOM_TUBE, "inner_width": "25"}, "inner_width", "inner_width"),
+        ({"min_angle": "175"}, "min_angle", "min_base_angle_deg"),
+        ({"max_angle": "180"}, "max_angle", "limits.max_base_angle_deg"),
+        ({"youngs_modulus": "0"}, "youngs_modulus", "material.youngs_modulus"),
+    ],
+)
 def test_form_errors_name_the_key_beside_its_control(proto, change, control, words):
     design, errors = design_from_form(proto.to_dict(), form_values(proto) | change)
     assert design is None
@@ -71,8 +86,11 @@ def test_form_errors_name_the_key_beside_its_control(proto, change, control, wor
 def test_load_and_posture_controls(proto):
     np.testing.assert_array_equal(parse_load("1", "-90"), [0.0, -9.80665])
     np.testing.assert_allclose(parse_load("2", "0"), [2 * 9.80665, 0.0])
-    for bad, why in ((("x", "-90"), "must be numbers"), (("-1", "-90"), "between 0 and 100 kg"),
-                     (("1", "nan"), "finite")):
+    for bad, why in (
+        (("x", "-90"), "must be numbers"),
+        (("-1", "-90"), "between 0 and 100 kg"),
+        (("1", "nan"), "finite"),
+    ):
         with pytest.raises(MeraError, match=f"^load: .*{why}"):
             parse_load(*bad)
     q1, q2 = parse_posture(proto, "angles", "5", "175", None, None)
@@ -157,14 +175,31 @@ def test_bad_values_never_crash_a_callback(client, proto):
     out = _call(client, "fig-torque", {"design.data": bad, "load.data": [0, 0]})
     assert out["response"]["verdict"]["data-verdict"] == "error"
     assert "joints" in str(out["response"]["verdict"]["children"])
-    out = _call(client, "fig-mechanism", {
-        "design.data": proto.to_dict(), "load.data": [0, 0], "in-posture_mode.value": "angles",
-        "in-q1.value": "170", "in-q2.value": "10", "in-tilt.value": "90", "in-length.value": "1",
-        "in-model.value": "paper", "in-exaggeration.value": ""})
+    out = _call(
+        client,
+        "fig-mechanism",
+        {
+            "design.data": proto.to_dict(),
+            "load.data": [0, 0],
+            "in-posture_mode.value": "angles",
+            "in-q1.value": "170",
+            "in-q2.value": "10",
+            "in-tilt.value": "90",
+            "in-length.value": "1",
+            "in-model.value": "paper",
+            "in-exaggeration.value": "",
+        },
+    )
     assert "q1 must be smaller" in out["response"]["err-posture"]["children"]
-    upload = _call(client, "upload-status", {
-        "upload.contents": "data:application/octet-stream;base64,bm90IHRvbWwgWw==",
-        "upload.filename": "junk.toml", "loaded.data": {"design": proto.to_dict(), "nonce": 0}})
+    upload = _call(
+        client,
+        "upload-status",
+        {
+            "upload.contents": "data:application/octet-stream;base64,bm90IHRvbWwgWw==",
+            "upload.filename": "junk.toml",
+            "loaded.data": {"design": proto.to_dict(), "nonce": 0},
+        },
+    )
     assert "not valid TOML" in upload["response"]["err-upload"]["children"]
 
 
@@ -185,8 +220,12 @@ def test_mera_app_prints_its_loopback_address_and_stops_on_ctrl_c():
 def test_mera_app_refuses_a_bad_design_with_one_error_line(tmp_path):
     bad = tmp_path / "bad.toml"
     bad.write_text("name = 'x'\n[scissor]\nsegments = 0\n")
-    r = subprocess.run([sys.executable, "-m", "mera", "app", "--design", str(bad), "--port", "0"],
-                       capture_output=True, text=True, timeout=60)
+    r = subprocess.run(
+        [sys.executable, "-m", "mera", "app", "--design", str(bad), "--port", "0"],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert r.returncode == 2
     assert r.stderr.startswith("error: ") and r.stderr.count("\n") == 1
     assert "Traceback" not in r.stderr
@@ -200,8 +239,9 @@ def test_a_burst_of_requests_is_answered_and_the_server_keeps_answering(proto):
         def one(i: int):
             if i % 10 == 9:
                 return get(server.url)[0], "page"
-            body = callback_body(deps, "fig-torque",
-                                 {"design.data": proto.to_dict(), "load.data": loads[i % 5]})
+            body = callback_body(
+                deps, "fig-torque", {"design.data": proto.to_dict(), "load.data": loads[i % 5]}
+            )
             status, out = post_json(server.url + "_dash-update-component", body)
             return status, out["response"]["verdict"]["data-verdict"]
 

@@ -21,8 +21,16 @@ import pytest
 from test_app_support import get, running_server
 
 CHROMIUM = Path("/usr/bin/chromium")
-ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-        "--disable-background-networking", "--disable-component-update", "--disable-sync"]
+ARGS = [
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+]
 SHOTS = Path(os.environ.get("MERA_SCREENSHOT_DIR") or tempfile.mkdtemp(prefix="mera-shots-"))
 REQUIRED = os.environ.get("MERA_REQUIRE_BROWSER") == "1"
 WAIT = 20_000  # ms, bound on any one wait in the page
@@ -75,8 +83,9 @@ def _change(pg, selector: str, value: str, watch: str) -> float:
     before = pg.inner_text(watch)
     start = time.perf_counter()
     pg.fill(selector, value)
-    pg.wait_for_function("([s, b]) => document.querySelector(s).innerText !== b",
-                         arg=[watch, before], polling=20)
+    pg.wait_for_function(
+        "([s, b]) => document.querySelector(s).innerText !== b", arg=[watch, before], polling=20
+    )
     return time.perf_counter() - start
 
 
@@ -88,10 +97,12 @@ def test_a_change_updates_the_views_and_the_verdict(page):
     latency = _change(page, "#in-payload", "1", "#verdict")
     assert page.get_attribute("#verdict", "data-verdict") == "no_equilibrium"
     assert "Locks" in page.inner_text("#verdict")
-    page.wait_for_function("document.querySelector('#fig-torque .gtitle').textContent"
-                           ".includes('1 kg')")
-    page.wait_for_function("document.querySelector('#fig-mechanism .gtitle').textContent"
-                           ".includes('1 kg')")
+    page.wait_for_function(
+        "document.querySelector('#fig-torque .gtitle').textContent.includes('1 kg')"
+    )
+    page.wait_for_function(
+        "document.querySelector('#fig-mechanism .gtitle').textContent.includes('1 kg')"
+    )
     assert "1 kg" in _title(page, "fig-margins")
     # a design value: the motors' torque below the self-weight's holding torque
     _change(page, "#in-payload", "0", "#verdict")
@@ -102,26 +113,33 @@ def test_a_change_updates_the_views_and_the_verdict(page):
     assert "q1 = 30.0°" in _title(page, "fig-mechanism")
     # reported, not asserted: on a shared machine a wall-clock bound only flakes (the
     # latency's numbers belong to benchmarks/run.py)
-    print(f"\nupdate latency (incl. 0.2 s debounce): payload {latency:.2f} s, "
-          f"torque {latency2:.2f} s, posture {latency3:.2f} s")
+    print(
+        f"\nupdate latency (incl. 0.2 s debounce): payload {latency:.2f} s, "
+        f"torque {latency2:.2f} s, posture {latency3:.2f} s"
+    )
 
 
 def test_invalid_values_and_a_bad_upload_are_shown_beside_their_control(page, server):
     page.fill("#in-clearance", "-3")
-    page.wait_for_function("document.querySelector('#err-clearance').innerText.includes("
-                           "'joints.clearance')")
+    page.wait_for_function(
+        "document.querySelector('#err-clearance').innerText.includes('joints.clearance')"
+    )
     assert "views show the last valid design" in page.inner_text("#design-stale")
     page.fill("#in-clearance", "10")
     page.wait_for_function("document.querySelector('#err-clearance').innerText === ''")
     bad = b'name = "bad"\n[scissor]\nsegments = 8\nhalf_link_length = -0.1\n'
-    page.set_input_files("#upload input[type=file]", files=[
-        {"name": "bad.toml", "mimeType": "application/toml", "buffer": bad}])
+    page.set_input_files(
+        "#upload input[type=file]",
+        files=[{"name": "bad.toml", "mimeType": "application/toml", "buffer": bad}],
+    )
     page.wait_for_function("document.querySelector('#err-upload').innerText.length > 0")
     message = page.inner_text("#err-upload")
     assert "bad.toml" in message and "scissor.half_link_length" in message, message
     assert page.input_value("#in-half_link") == "125"  # the form keeps the valid design
-    page.set_input_files("#upload input[type=file]", files=[
-        {"name": "junk.toml", "mimeType": "application/toml", "buffer": b"[[[ not toml"}])
+    page.set_input_files(
+        "#upload input[type=file]",
+        files=[{"name": "junk.toml", "mimeType": "application/toml", "buffer": b"[[[ not toml"}],
+    )
     page.wait_for_function("document.querySelector('#err-upload').innerText.includes('junk')")
     assert "not valid TOML" in page.inner_text("#err-upload")
     # the server still answers, and the page still works
@@ -146,18 +164,26 @@ def test_download_reads_back_as_the_same_design(page, tmp_path):
     page.wait_for_function("document.querySelector('#in-outer_width').value === '25'")
     page.fill("#in-segments", "6")
     page.fill("#in-name", "from-the-page")
-    page.wait_for_function("document.querySelector('#design-summary').innerText"
-                           ".startsWith('from-the-page: ') && document.querySelector("
-                           "'#design-summary').innerText.includes('6 segments')")
+    page.wait_for_function(
+        "document.querySelector('#design-summary').innerText"
+        ".startsWith('from-the-page: ') && document.querySelector("
+        "'#design-summary').innerText.includes('6 segments')"
+    )
     with page.expect_download() as info:
         page.click("#download-btn")
     path = tmp_path / "downloaded.toml"
     info.value.save_as(path)
     assert info.value.suggested_filename == "from-the-page.toml"
-    expected = start.with_changes(name="from-the-page", scissor={"segments": 6},
-                                  section=tube_section("25x25x2"))
-    shown = subprocess.run([sys.executable, "-m", "mera", "design", "show", str(path), "--toml"],
-                           capture_output=True, text=True, timeout=60, check=True).stdout
+    expected = start.with_changes(
+        name="from-the-page", scissor={"segments": 6}, section=tube_section("25x25x2")
+    )
+    shown = subprocess.run(
+        [sys.executable, "-m", "mera", "design", "show", str(path), "--toml"],
+        capture_output=True,
+        text=True,
+        timeout=60,
+        check=True,
+    ).stdout
     assert shown == expected.to_toml()
     assert resolve_design(path) == expected
 
@@ -177,8 +203,9 @@ def test_arm_tab_solves_plans_and_plays(page):
     assert "pipe_inspection" in (page.text_content("#fig-arm .gtitle") or "")
     start = time.perf_counter()
     page.click("#plan-btn")
-    page.wait_for_function("document.querySelector('#play-status').innerText.includes('played')",
-                           timeout=40_000)
+    page.wait_for_function(
+        "document.querySelector('#play-status').innerText.includes('played')", timeout=40_000
+    )
     took = time.perf_counter() - start
     status = page.inner_text("#plan-status")
     assert "collision-free motion" in status, status
@@ -204,9 +231,11 @@ def test_arm_tab_solves_plans_and_plays(page):
     page.mouse.click(box["x"] + box["width"] * 0.6, box["y"] + box["height"] * 0.55)
     page.wait_for_function("document.querySelector('#in-tz').value !== '9'")
     z = page.input_value("#in-tz")
-    page.wait_for_function("z => document.querySelector('#ik-solutions') !== null || "
-                           "document.querySelector('#err-target').innerText.includes(z)",
-                           arg=f"{float(z):.4g}")
+    page.wait_for_function(
+        "z => document.querySelector('#ik-solutions') !== null || "
+        "document.querySelector('#err-target').innerText.includes(z)",
+        arg=f"{float(z):.4g}",
+    )
 
 
 def test_arm_tab_takes_the_designers_design_as_layer_1(page):
@@ -217,11 +246,13 @@ def test_arm_tab_takes_the_designers_design_as_layer_1(page):
     page.wait_for_selector("#ik-solutions")
     page.check("#in-arm-layer1 input[type=checkbox]")
     page.wait_for_function(
-        "document.querySelector('#arm-layer1-note').innerText.includes('iros2019')")
+        "document.querySelector('#arm-layer1-note').innerText.includes('iros2019')"
+    )
     page.wait_for_selector("#ik-solutions")
     page.click("#plan-btn")
-    page.wait_for_function("document.querySelector('#err-plan').innerText.includes('locks')",
-                           timeout=40_000)
+    page.wait_for_function(
+        "document.querySelector('#err-plan').innerText.includes('locks')", timeout=40_000
+    )
     message = page.inner_text("#err-plan")
     assert "start posture locks: layer 1" in message, message
     # unticked, the arm's own layer 1 plans again
@@ -238,27 +269,44 @@ def test_a_callback_forged_in_the_page_is_refused(page, server):
     from test_app_support import callback_body
 
     deps = json.loads(get(server.url + "_dash-dependencies")[1])
-    body = callback_body(deps, "arm-solutions", {
-        "in-tx.value": "1", "in-ty.value": "0", "in-tz.value": "1.5",
-        "in-approach.value": "any", "arm-layer1.data": "/etc/passwd"})
-    answer = page.evaluate("""async (body) => {
+    body = callback_body(
+        deps,
+        "arm-solutions",
+        {
+            "in-tx.value": "1",
+            "in-ty.value": "0",
+            "in-tz.value": "1.5",
+            "in-approach.value": "any",
+            "arm-layer1.data": "/etc/passwd",
+        },
+    )
+    answer = page.evaluate(
+        """async (body) => {
         const r = await fetch('/_dash-update-component', {method: 'POST',
             headers: {'Content-Type': 'application/json'}, body: JSON.stringify(body)});
         return {status: r.status, text: await r.text()};
-    }""", body)
+    }""",
+        body,
+    )
     assert answer["status"] == 200, answer
     message = json.loads(answer["text"])["response"]["err-target"]["children"]
     assert "a path or a preset name is not accepted" in message, message
     assert "root:" not in answer["text"]
     # a forged NaN load from the page: an input error, not a verdict
-    body = callback_body(deps, "fig-torque", {
-        "design.data": resolve_design("iros2019").to_dict(), "load.data": [0, 0]})
+    body = callback_body(
+        deps,
+        "fig-torque",
+        {"design.data": resolve_design("iros2019").to_dict(), "load.data": [0, 0]},
+    )
     text = json.dumps(body).replace('"value": [0, 0]', '"value": [NaN, 0]')
-    answer = page.evaluate("""async (text) => {
+    answer = page.evaluate(
+        """async (text) => {
         const r = await fetch('/_dash-update-component', {method: 'POST',
             headers: {'Content-Type': 'application/json'}, body: text});
         return {status: r.status, text: await r.text()};
-    }""", text)
+    }""",
+        text,
+    )
     assert answer["status"] == 200, answer
     verdict = json.loads(answer["text"])["response"]["verdict"]
     assert verdict["data-verdict"] == "error" and "finite" in json.dumps(verdict)

@@ -21,8 +21,7 @@ from mera.design import resolve_design  # noqa: E402
 
 from test_app_support import callback_body, dependency_body, running_server  # noqa: E402
 
-TARGET = {"in-tx.value": "1", "in-ty.value": "0", "in-tz.value": "1.5",
-          "in-approach.value": "any"}
+TARGET = {"in-tx.value": "1", "in-ty.value": "0", "in-tz.value": "1.5", "in-approach.value": "any"}
 
 
 @pytest.fixture(scope="module")
@@ -48,8 +47,9 @@ def _post(client, output_id, values, raw: str | None = None):
     if raw is None:
         r = c.post("/_dash-update-component", json=body)
     else:  # exact JSON text (NaN, Infinity, 1e999 as a hostile client writes them)
-        r = c.post("/_dash-update-component", data=raw(json.dumps(body)),
-                   content_type="application/json")
+        r = c.post(
+            "/_dash-update-component", data=raw(json.dumps(body)), content_type="application/json"
+        )
     assert r.status_code in (200, 204), r.data[:500]
     return r.get_json() if r.status_code == 200 else None
 
@@ -74,38 +74,101 @@ def no_file_reads(monkeypatch):
 
 
 # ---- 1. no client value names a server path --------------------------------------------------
-@pytest.mark.parametrize("path", ["/etc/shadow", "/etc/passwd", "/dev/zero",
-                                  "/nonexistent/never.toml", "iros2019", "mera",
-                                  "src/mera/examples/pipe_inspection.toml"])
+@pytest.mark.parametrize(
+    "path",
+    [
+        "/etc/shadow",
+        "/etc/passwd",
+        "/dev/zero",
+        "/nonexistent/never.toml",
+        "iros2019",
+        "mera",
+        "src/mera/examples/pipe_inspection.toml",
+    ],
+)
 def test_arm_layer1_store_never_names_a_file(client, no_file_reads, path):
     out = _post(client, "arm-solutions", TARGET | {"arm-layer1.data": path})
     message = out["response"]["err-target"]["children"]
     # the same answer whether the file exists or not: nothing about the server's files
-    assert message == ("no solution: layer 1: expected a table of design keys (a path or a "
-                       "preset name is not accepted from the page)")
+    assert message == (
+        "no solution: layer 1: expected a table of design keys (a path or a "
+        "preset name is not accepted from the page)"
+    )
     assert no_file_reads == []
 
 
-@pytest.mark.parametrize(("output", "values"), [
-    ("arm-layer1", {"in-arm-layer1.value": ["designer"], "design.data": "/etc/passwd"}),
-    ("in-tx", {"fig-arm.clickData": {"points": [{"x": 1, "y": 1}]},
-               "arm-shown.data": None, "arm-layer1.data": "/etc/passwd"}),
-    ("arm-plan", {"plan-btn.n_clicks": 1, "in-solution.value": 0,
-                  "arm-solutions.data": {"target": [1, 0, 1.5], "joints": [[0, 1, 2, 1, 2]]},
-                  "arm-layer1.data": "/etc/passwd"}),
-    ("fig-torque", {"design.data": "/etc/passwd", "load.data": [0, 0]}),
-    ("fig-mechanism", {"design.data": "iros2019", "load.data": [0, 0],
-                       "in-posture_mode.value": "angles", "in-q1.value": "5",
-                       "in-q2.value": "175", "in-tilt.value": "90", "in-length.value": "1",
-                       "in-model.value": "paper", "in-exaggeration.value": ""}),
-    ("design", {**{f"in-{k}.value": "" for k in (
-        "name", "segments", "half_link", "outer_width", "outer_height", "inner_width",
-        "inner_height", "area", "second_moment", "density", "youngs_modulus", "mass_outer",
-        "mass_center", "mass_tip", "clearance", "torque", "max_angle", "min_angle")},
-        "in-section_kind.value": "20x20x2", "loaded.data": {"design": "/etc/passwd"}}),
-    ("download", {"download-btn.n_clicks": 1, "design.data": "/etc/passwd",
-                  "design-stale.children": ""}),
-])
+@pytest.mark.parametrize(
+    ("output", "values"),
+    [
+        ("arm-layer1", {"in-arm-layer1.value": ["designer"], "design.data": "/etc/passwd"}),
+        (
+            "in-tx",
+            {
+                "fig-arm.clickData": {"points": [{"x": 1, "y": 1}]},
+                "arm-shown.data": None,
+                "arm-layer1.data": "/etc/passwd",
+            },
+        ),
+        (
+            "arm-plan",
+            {
+                "plan-btn.n_clicks": 1,
+                "in-solution.value": 0,
+                "arm-solutions.data": {"target": [1, 0, 1.5], "joints": [[0, 1, 2, 1, 2]]},
+                "arm-layer1.data": "/etc/passwd",
+            },
+        ),
+        ("fig-torque", {"design.data": "/etc/passwd", "load.data": [0, 0]}),
+        (
+            "fig-mechanism",
+            {
+                "design.data": "iros2019",
+                "load.data": [0, 0],
+                "in-posture_mode.value": "angles",
+                "in-q1.value": "5",
+                "in-q2.value": "175",
+                "in-tilt.value": "90",
+                "in-length.value": "1",
+                "in-model.value": "paper",
+                "in-exaggeration.value": "",
+            },
+        ),
+        (
+            "design",
+            {
+                **{
+                    f"in-{k}.value": ""
+                    for k in (
+                        "name",
+                        "segments",
+                        "half_link",
+                        "outer_width",
+                        "outer_height",
+                        "inner_width",
+                        "inner_height",
+                        "area",
+                        "second_moment",
+                        "density",
+                        "youngs_modulus",
+                        "mass_outer",
+                        "mass_center",
+                        "mass_tip",
+                        "clearance",
+                        "torque",
+                        "max_angle",
+                        "min_angle",
+                    )
+                },
+                "in-section_kind.value": "20x20x2",
+                "loaded.data": {"design": "/etc/passwd"},
+            },
+        ),
+        (
+            "download",
+            {"download-btn.n_clicks": 1, "design.data": "/etc/passwd", "design-stale.children": ""},
+        ),
+    ],
+)
 def test_no_callback_takes_a_path_for_a_design(client, no_file_reads, output, values):
     out = _post(client, output, values)
     text = json.dumps(out)
@@ -114,8 +177,9 @@ def test_no_callback_takes_a_path_for_a_design(client, no_file_reads, output, va
 
 
 def test_the_arm_tab_still_takes_the_designers_design_as_a_table(client, proto):
-    out = _post(client, "arm-layer1", {"in-arm-layer1.value": ["designer"],
-                                       "design.data": proto.to_dict()})
+    out = _post(
+        client, "arm-layer1", {"in-arm-layer1.value": ["designer"], "design.data": proto.to_dict()}
+    )
     assert out["response"]["arm-layer1"]["data"]["name"] == "iros2019"
     assert "iros2019" in out["response"]["arm-layer1-note"]["children"]
 
@@ -147,11 +211,20 @@ def test_a_forged_large_design_is_refused_at_once(client, proto, n, no_design_wo
     assert out["response"]["verdict"]["data-verdict"] == "error"
     assert f"at most {MAX_SEGMENTS}" in json.dumps(out["response"]["verdict"]["children"])
     for output, values in (
-        ("fig-mechanism", {"design.data": _big(proto, n), "load.data": [0, 0],
-                           "in-posture_mode.value": "angles", "in-q1.value": "5",
-                           "in-q2.value": "175", "in-tilt.value": "90",
-                           "in-length.value": "1", "in-model.value": "nonlinear",
-                           "in-exaggeration.value": ""}),
+        (
+            "fig-mechanism",
+            {
+                "design.data": _big(proto, n),
+                "load.data": [0, 0],
+                "in-posture_mode.value": "angles",
+                "in-q1.value": "5",
+                "in-q2.value": "175",
+                "in-tilt.value": "90",
+                "in-length.value": "1",
+                "in-model.value": "nonlinear",
+                "in-exaggeration.value": "",
+            },
+        ),
         ("arm-solutions", TARGET | {"arm-layer1.data": _big(proto, n)}),
         ("arm-layer1", {"in-arm-layer1.value": ["designer"], "design.data": _big(proto, n)}),
     ):
@@ -163,62 +236,111 @@ def test_a_forged_loaded_design_does_not_fill_the_form(client, proto):
     assert _post(client, "in-name", {"loaded.data": {"design": _big(proto)}}) is None
 
 
-@pytest.mark.parametrize("load", ["[NaN, 0]", "[0, -Infinity]", "[0, -1e308]", "[1e999, 0]",
-                                  "[0, -1e4]", "[true, 0]", "[0]", "\"0, -9.8\"", "null"])
+@pytest.mark.parametrize(
+    "load",
+    [
+        "[NaN, 0]",
+        "[0, -Infinity]",
+        "[0, -1e308]",
+        "[1e999, 0]",
+        "[0, -1e4]",
+        "[true, 0]",
+        "[0]",
+        '"0, -9.8"',
+        "null",
+    ],
+)
 def test_nan_inf_and_huge_loads_get_an_input_error(client, proto, load):
     values = {"design.data": proto.to_dict(), "load.data": "__LOAD__"}
     out = _post(client, "fig-torque", values, raw=lambda t: t.replace('"__LOAD__"', load))
     verdict = out["response"]["verdict"]
     assert verdict["data-verdict"] == "error", verdict
     assert "load" in json.dumps(verdict["children"])
-    posture = {"design.data": proto.to_dict(), "load.data": "__LOAD__",
-               "in-posture_mode.value": "angles", "in-q1.value": "5", "in-q2.value": "175",
-               "in-tilt.value": "90", "in-length.value": "1", "in-model.value": "nonlinear",
-               "in-exaggeration.value": ""}
+    posture = {
+        "design.data": proto.to_dict(),
+        "load.data": "__LOAD__",
+        "in-posture_mode.value": "angles",
+        "in-q1.value": "5",
+        "in-q2.value": "175",
+        "in-tilt.value": "90",
+        "in-length.value": "1",
+        "in-model.value": "nonlinear",
+        "in-exaggeration.value": "",
+    }
     out = _post(client, "fig-mechanism", posture, raw=lambda t: t.replace('"__LOAD__"', load))
     assert "load" in out["response"]["err-posture"]["children"]
 
 
 def test_the_largest_form_load_is_still_evaluated(client, proto):
-    out = _post(client, "fig-torque", {"design.data": proto.to_dict(),
-                                       "load.data": [0.0, -guard.MAX_LOAD]})
+    out = _post(
+        client, "fig-torque", {"design.data": proto.to_dict(), "load.data": [0.0, -guard.MAX_LOAD]}
+    )
     assert out["response"]["verdict"]["data-verdict"] != "error"
 
 
-@pytest.mark.parametrize("solutions", [
-    {"target": [1, 0, 1.5], "joints": [[math.nan, 1, 2, 1, 2]]},
-    {"target": [1, 0, 1.5], "joints": [[0, 1, 2, 1]]},
-    {"target": [1, 0, 1.5], "joints": [[0, 1, 2, 1, 2]] * 500},
-    {"target": [1e308, 0, 1.5], "joints": [[0, 1, 2, 1, 2]]},
-    {"target": "/etc/passwd", "joints": "/etc/passwd"},
-    "junk",
-])
+@pytest.mark.parametrize(
+    "solutions",
+    [
+        {"target": [1, 0, 1.5], "joints": [[math.nan, 1, 2, 1, 2]]},
+        {"target": [1, 0, 1.5], "joints": [[0, 1, 2, 1]]},
+        {"target": [1, 0, 1.5], "joints": [[0, 1, 2, 1, 2]] * 500},
+        {"target": [1e308, 0, 1.5], "joints": [[0, 1, 2, 1, 2]]},
+        {"target": "/etc/passwd", "joints": "/etc/passwd"},
+        "junk",
+    ],
+)
 def test_forged_ik_solutions_are_refused_before_planning(client, solutions):
-    out = _post(client, "arm-plan", {"plan-btn.n_clicks": 1, "in-solution.value": 0,
-                                     "arm-solutions.data": solutions,
-                                     "arm-layer1.data": None})
+    out = _post(
+        client,
+        "arm-plan",
+        {
+            "plan-btn.n_clicks": 1,
+            "in-solution.value": 0,
+            "arm-solutions.data": solutions,
+            "arm-layer1.data": None,
+        },
+    )
     assert out["response"]["err-plan"]["children"].startswith("no motion: ")
     assert "internal error" not in out["response"]["err-plan"]["children"]
 
 
 @pytest.mark.parametrize("index", [5, -1, 10**9, 0.5, True, "0", [0]])
 def test_a_forged_solution_index_is_refused(client, index):
-    out = _post(client, "arm-plan", {"plan-btn.n_clicks": 1, "in-solution.value": index,
-                                     "arm-solutions.data": {"target": [1, 0, 1.5],
-                                                            "joints": [[0, 1, 2, 1, 2]]},
-                                     "arm-layer1.data": None})
+    out = _post(
+        client,
+        "arm-plan",
+        {
+            "plan-btn.n_clicks": 1,
+            "in-solution.value": index,
+            "arm-solutions.data": {"target": [1, 0, 1.5], "joints": [[0, 1, 2, 1, 2]]},
+            "arm-layer1.data": None,
+        },
+    )
     assert "pick one of the 1 listed" in out["response"]["err-plan"]["children"]
 
 
 def test_a_forged_motion_is_not_played(client):
-    plan = {"time": [0.0], "joints": [[0, 1, 2, 1, 2]] * 1000, "tool_path": [[0, 0, 0]],
-            "duration": 1.0, "target": [1, 0, 1.5], "speed": 1.0}
+    plan = {
+        "time": [0.0],
+        "joints": [[0, 1, 2, 1, 2]] * 1000,
+        "tool_path": [[0, 0, 0]],
+        "duration": 1.0,
+        "target": [1, 0, 1.5],
+        "speed": 1.0,
+    }
     c, deps = client
-    body = callback_body(deps, "fig-arm", {"arm-interval.n_intervals": 1,
-                                           "in-solution.value": None,
-                                           "arm-solutions.data": None, "arm-plan.data": plan,
-                                           "arm-interval.disabled": False,
-                                           "arm-layer1.data": None})
+    body = callback_body(
+        deps,
+        "fig-arm",
+        {
+            "arm-interval.n_intervals": 1,
+            "in-solution.value": None,
+            "arm-solutions.data": None,
+            "arm-plan.data": plan,
+            "arm-interval.disabled": False,
+            "arm-layer1.data": None,
+        },
+    )
     body["changedPropIds"] = ["arm-interval.n_intervals"]
     r = c.post("/_dash-update-component", json=body)
     assert r.status_code == 200
@@ -246,9 +368,24 @@ def _initial_values(app) -> dict[str, object]:
     return values
 
 
-JUNK = [None, "", "/etc/passwd", "iros2019", 1e308, math.nan, -math.inf, -1, True, [], [None],
-        {"a": 1}, "x" * 5000, [[1.0, 2.0, 3.0]] * 50, {"design": "/etc/passwd"},
-        {"points": [{"x": math.nan, "y": "a"}]}]
+JUNK = [
+    None,
+    "",
+    "/etc/passwd",
+    "iros2019",
+    1e308,
+    math.nan,
+    -math.inf,
+    -1,
+    True,
+    [],
+    [None],
+    {"a": 1},
+    "x" * 5000,
+    [[1.0, 2.0, 3.0]] * 50,
+    {"design": "/etc/passwd"},
+    {"points": [{"x": math.nan, "y": "a"}]},
+]
 
 
 def test_no_forged_value_makes_any_callback_fail(app, client, no_file_reads):
@@ -262,8 +399,10 @@ def test_no_forged_value_makes_any_callback_fail(app, client, no_file_reads):
         for item in items:
             key = f"{item['id']}.{item['property']}"
             for junk in JUNK:
-                values = {f"{i['id']}.{i['property']}": base.get(f"{i['id']}.{i['property']}")
-                          for i in items} | {key: junk}
+                values = {
+                    f"{i['id']}.{i['property']}": base.get(f"{i['id']}.{i['property']}")
+                    for i in items
+                } | {key: junk}
                 body = dependency_body(dep, values, key)
                 r = c.post("/_dash-update-component", json=body)
                 posted += 1
@@ -273,12 +412,24 @@ def test_no_forged_value_makes_any_callback_fail(app, client, no_file_reads):
 
 
 # ---- 4. the Host header -----------------------------------------------------------------------
-@pytest.mark.parametrize(("header", "ok"), [
-    ("localhost", True), ("localhost:8050", True), ("127.0.0.1:8050", True),
-    ("127.1.2.3", True), ("[::1]:8050", True), ("LOCALHOST.", True),
-    ("evil.example.com", False), ("evil.example.com:8050", False), ("localhost.evil.com", False),
-    ("127.0.0.1.evil.com", False), ("0.0.0.0:8050", False), ("", False), ("[::2]:80", False),
-])
+@pytest.mark.parametrize(
+    ("header", "ok"),
+    [
+        ("localhost", True),
+        ("localhost:8050", True),
+        ("127.0.0.1:8050", True),
+        ("127.1.2.3", True),
+        ("[::1]:8050", True),
+        ("LOCALHOST.", True),
+        ("evil.example.com", False),
+        ("evil.example.com:8050", False),
+        ("localhost.evil.com", False),
+        ("127.0.0.1.evil.com", False),
+        ("0.0.0.0:8050", False),
+        ("", False),
+        ("[::2]:80", False),
+    ],
+)
 def test_only_loopback_host_names_are_answered(client, header, ok):
     c, _ = client
     r = c.get("/", headers={"Host": header})
@@ -300,15 +451,18 @@ def test_host_option_names_the_accepted_hosts():
 
 
 # ---- 5. traversal -----------------------------------------------------------------------------
-@pytest.mark.parametrize("url", [
-    "/_dash-component-suites/dash/../../../../etc/passwd",
-    "/_dash-component-suites/dash/..%2f..%2f..%2fetc%2fpasswd",
-    "/_dash-component-suites/dash/%2e%2e/%2e%2e/etc/passwd",
-    "/_dash-component-suites/dash/..\\..\\etc\\passwd",
-    "/_dash-component-suites/nopackage/x.js",
-    "/_dash-component-suites/dash/not-a-file.js",
-    "/assets/../../etc/passwd",
-])
+@pytest.mark.parametrize(
+    "url",
+    [
+        "/_dash-component-suites/dash/../../../../etc/passwd",
+        "/_dash-component-suites/dash/..%2f..%2f..%2fetc%2fpasswd",
+        "/_dash-component-suites/dash/%2e%2e/%2e%2e/etc/passwd",
+        "/_dash-component-suites/dash/..\\..\\etc\\passwd",
+        "/_dash-component-suites/nopackage/x.js",
+        "/_dash-component-suites/dash/not-a-file.js",
+        "/assets/../../etc/passwd",
+    ],
+)
 def test_traversal_urls_answer_404(client, url):
     c, _ = client
     r = c.get(url)
@@ -319,7 +473,7 @@ def test_traversal_urls_answer_404(client, url):
 def test_the_running_server_checks_host_and_paths():
     """The same checks on the real server, with raw HTTP as a hostile client sends it."""
     with running_server() as server:
-        host, port = server.url[len("http://"):-1].split(":")
+        host, port = server.url[len("http://") : -1].split(":")
 
         def raw(path: str, host_header: str) -> int:
             conn = http.client.HTTPConnection(host, int(port), timeout=30)
@@ -333,7 +487,8 @@ def test_the_running_server_checks_host_and_paths():
         assert raw("/", f"127.0.0.1:{port}") == 200
         assert raw("/", f"localhost:{port}") == 200
         assert raw("/", "evil.example.com") == 400
-        assert raw("/_dash-component-suites/dash/../../../../etc/passwd",
-                   f"127.0.0.1:{port}") == 404
+        assert (
+            raw("/_dash-component-suites/dash/../../../../etc/passwd", f"127.0.0.1:{port}") == 404
+        )
         assert server.proc.poll() is None
     assert "Traceback" not in "".join(server.errors)

@@ -46,8 +46,13 @@ def _pump(stream, sink: list[str], q: queue.Queue | None) -> None:
 def running_server(*args: str):
     """``mera app --port 0 ARGS`` in a subprocess; yields a :class:`Server` once it listens."""
     env = dict(os.environ, PYTHONUNBUFFERED="1", MPLBACKEND="Agg")
-    proc = subprocess.Popen([sys.executable, "-m", "mera", "app", "--port", "0", *args],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "mera", "app", "--port", "0", *args],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=env,
+    )
     lines: list[str] = []
     errors: list[str] = []
     q: queue.Queue = queue.Queue()
@@ -77,8 +82,12 @@ def get(url: str, timeout: float = 30.0) -> tuple[int, bytes]:
 
 
 def post_json(url: str, body, timeout: float = 60.0) -> tuple[int, dict]:
-    req = urllib.request.Request(url, data=json.dumps(body).encode(), method="POST",
-                                 headers={"Content-Type": "application/json"})
+    req = urllib.request.Request(
+        url,
+        data=json.dumps(body).encode(),
+        method="POST",
+        headers={"Content-Type": "application/json"},
+    )
     with urllib.request.urlopen(req, timeout=timeout) as r:  # noqa: S310 (loopback only)
         return r.status, json.loads(r.read() or b"{}")
 
@@ -97,10 +106,16 @@ def dependency_body(dep: dict, values: dict, changed: str | None = None) -> dict
     spec = dep["output"]
     parts = spec[2:-2].split("...") if spec.startswith("..") else [spec]
     outputs = [dict(zip(("id", "property"), p.split(".", 1), strict=True)) for p in parts]
+
     def fill(items):
         return [dict(i, value=values[f"{i['id']}.{i['property']}"]) for i in items]
 
-    return {"output": spec, "outputs": outputs if len(outputs) > 1 else outputs[0],
-            "inputs": fill(dep["inputs"]), "state": fill(dep["state"]),
-            "changedPropIds": [changed] if changed else [f"{i['id']}.{i['property']}"
-                                                          for i in dep["inputs"]]}
+    return {
+        "output": spec,
+        "outputs": outputs if len(outputs) > 1 else outputs[0],
+        "inputs": fill(dep["inputs"]),
+        "state": fill(dep["state"]),
+        "changedPropIds": [changed]
+        if changed
+        else [f"{i['id']}.{i['property']}" for i in dep["inputs"]],
+    }

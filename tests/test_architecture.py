@@ -14,17 +14,50 @@ SRC = Path(mera.__file__).resolve().parent
 # The physics and the design description are the base: the analysis, the arm, the
 # presentation, the CLI and the app are built on them, never the other way round.
 FORBIDDEN = {
-    "mera.design": ("mera.analysis", "mera.present", "mera.cli", "mera.app", "mera.arm",
-                    "mera.calibration", "mera.compute", "mera.kinematics", "mera.statics",
-                    "mera.deformation"),
-    "mera.kinematics": ("mera.analysis", "mera.present", "mera.cli", "mera.app", "mera.arm",
-                        "mera.calibration"),
-    "mera.statics": ("mera.analysis", "mera.present", "mera.cli", "mera.app", "mera.arm",
-                     "mera.calibration"),
-    "mera.friction": ("mera.analysis", "mera.present", "mera.cli", "mera.app", "mera.arm",
-                      "mera.calibration"),
-    "mera.deformation": ("mera.analysis", "mera.present", "mera.cli", "mera.app", "mera.arm",
-                         "mera.calibration"),
+    "mera.design": (
+        "mera.analysis",
+        "mera.present",
+        "mera.cli",
+        "mera.app",
+        "mera.arm",
+        "mera.calibration",
+        "mera.compute",
+        "mera.kinematics",
+        "mera.statics",
+        "mera.deformation",
+    ),
+    "mera.kinematics": (
+        "mera.analysis",
+        "mera.present",
+        "mera.cli",
+        "mera.app",
+        "mera.arm",
+        "mera.calibration",
+    ),
+    "mera.statics": (
+        "mera.analysis",
+        "mera.present",
+        "mera.cli",
+        "mera.app",
+        "mera.arm",
+        "mera.calibration",
+    ),
+    "mera.friction": (
+        "mera.analysis",
+        "mera.present",
+        "mera.cli",
+        "mera.app",
+        "mera.arm",
+        "mera.calibration",
+    ),
+    "mera.deformation": (
+        "mera.analysis",
+        "mera.present",
+        "mera.cli",
+        "mera.app",
+        "mera.arm",
+        "mera.calibration",
+    ),
     "mera.dynamics": ("mera.analysis", "mera.present", "mera.cli", "mera.app", "mera.arm"),
     "mera.motors": ("mera.analysis", "mera.present", "mera.cli", "mera.app", "mera.arm"),
     "mera.analysis": ("mera.cli", "mera.app"),
@@ -63,7 +96,8 @@ def _imports(path: Path, top_level_only: bool) -> set[str]:
             for alias in node.names:
                 candidate = f"{module}.{alias.name}"
                 if (SRC / Path(*candidate.split(".")[1:])).with_suffix(".py").exists() or (
-                        SRC / Path(*candidate.split(".")[1:]) / "__init__.py").exists():
+                    SRC / Path(*candidate.split(".")[1:]) / "__init__.py"
+                ).exists():
                     found.add(candidate)
     found.discard(name)
     return found
@@ -87,7 +121,7 @@ def test_no_import_cycle_among_module_level_imports():
         stack.append(node)
         for nxt in sorted(graph[node]):
             if state.get(nxt) == 1:
-                cycles.append(stack[stack.index(nxt):] + [nxt])
+                cycles.append(stack[stack.index(nxt) :] + [nxt])
             elif nxt not in state:
                 visit(nxt, stack)
         stack.pop()

@@ -30,8 +30,15 @@ def test_ik_joints_feed_fk_as_printed(capsys):
     data = run_json(capsys, "arm", "ik", "--target", "1.0", "0.4", "1.5", "--approach", "down")
     assert data["solutions"]
     for s in data["solutions"]:
-        assert set(s) >= {"joints", "tip", "approach", "collision_free", "torque_margin",
-                          "singularity_margin_deg", "clearance_m"}
+        assert set(s) >= {
+            "joints",
+            "tip",
+            "approach",
+            "collision_free",
+            "torque_margin",
+            "singularity_margin_deg",
+            "clearance_m",
+        }
         np.testing.assert_allclose(s["tip"], [1.0, 0.4, 1.5], atol=1e-6)
         np.testing.assert_allclose(s["approach"], [0, 0, -1], atol=1e-6)
         for form in (json.dumps(s["joints"]), s["joints_text"]):
@@ -61,16 +68,23 @@ def test_urdf_matches_fk(capsys, tmp_path):
     code, _, err = run(capsys, "arm", "urdf", "--out", str(out))
     assert code == 0, err
     robot = yourdfpy.URDF.load(str(out), build_scene_graph=True, load_meshes=False)
-    for joints in ("yaw=30 l1q1=40 l1q2=100 l2q1=20 l2q2=120", "yaw=-120 l1q1=60 l1q2=150 l2q1=70 l2q2=100"):
+    for joints in (
+        "yaw=30 l1q1=40 l1q2=100 l2q1=20 l2q2=120",
+        "yaw=-120 l1q1=60 l1q2=150 l2q1=70 l2q2=100",
+    ):
         fk = run_json(capsys, "arm", "fk", "--joints", joints)
         robot.update_cfg(fk["urdf_joints"])
         T = robot.get_transform("tool", "vehicle")
         np.testing.assert_allclose(T[:3, 3], fk["tip"], atol=1e-9)
         np.testing.assert_allclose(T[:3, 0], fk["approach"], atol=1e-9)
-        np.testing.assert_allclose(robot.get_transform("bracket", "vehicle")[:3, 3],
-                                   fk["bracket"]["layer1_tip"], atol=1e-9)
-        np.testing.assert_allclose(robot.get_transform("l2_frame", "vehicle")[:3, 3],
-                                   fk["bracket"]["layer2_base"], atol=1e-9)
+        np.testing.assert_allclose(
+            robot.get_transform("bracket", "vehicle")[:3, 3], fk["bracket"]["layer1_tip"], atol=1e-9
+        )
+        np.testing.assert_allclose(
+            robot.get_transform("l2_frame", "vehicle")[:3, 3],
+            fk["bracket"]["layer2_base"],
+            atol=1e-9,
+        )
 
 
 def test_plan_pipe_example_with_animation(capsys, tmp_path):
@@ -82,7 +96,9 @@ def test_plan_pipe_example_with_animation(capsys, tmp_path):
     np.testing.assert_allclose(data["goal"]["tip"], [1.2, 0.0, 1.81], atol=1e-6)
     np.testing.assert_allclose(data["goal"]["approach"], [0, 0, -1], atol=1e-6)
     assert data["check_resolution_m"] < 0.012
-    assert np.all(np.array(data["peak_motor_speed"]) <= np.array(data["motor_speed_limit"]) * (1 + 1e-9))
+    assert np.all(
+        np.array(data["peak_motor_speed"]) <= np.array(data["motor_speed_limit"]) * (1 + 1e-9)
+    )
     assert np.all(np.array(data["peak_holding_torque"]) <= np.array(data["motor_torque_limit"]))
     assert gif.read_bytes()[:6] in (b"GIF89a", b"GIF87a")
 
@@ -94,15 +110,21 @@ def test_show_writes_a_figure(capsys, tmp_path):
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
-@pytest.mark.parametrize("argv, match", [
-    (["arm", "fk", "--joints", "yaw=1 l1q1=10"], "l1q2"),
-    (["arm", "fk", "--joints", "elbow=3"], "unknown joint"),
-    (["arm", "fk", "--joints", "{bad"], "JSON"),
-    (["arm", "ik", "--target", "5", "0", "1", "--approach", "down"], "out of reach"),
-    (["arm", "ik", "--target", "1", "0", "1", "--approach", "sideways"], "approach"),
-    (["arm", "plan", "--scene", "/nonexistent/scene.toml"], "cannot read scene"),
-    (["arm", "fk", "--arm", "nosuch", "--joints", "l1q1=5 l1q2=175 l2q1=5 l2q2=175"], "unknown arm"),
-])
+@pytest.mark.parametrize(
+    "argv, match",
+    [
+        (["arm", "fk", "--joints", "yaw=1 l1q1=10"], "l1q2"),
+        (["arm", "fk", "--joints", "elbow=3"], "unknown joint"),
+        (["arm", "fk", "--joints", "{bad"], "JSON"),
+        (["arm", "ik", "--target", "5", "0", "1", "--approach", "down"], "out of reach"),
+        (["arm", "ik", "--target", "1", "0", "1", "--approach", "sideways"], "approach"),
+        (["arm", "plan", "--scene", "/nonexistent/scene.toml"], "cannot read scene"),
+        (
+            ["arm", "fk", "--arm", "nosuch", "--joints", "l1q1=5 l1q2=175 l2q1=5 l2q2=175"],
+            "unknown arm",
+        ),
+    ],
+)
 def test_user_errors_exit_2_with_one_line(capsys, argv, match):
     code, out, err = run(capsys, *argv)
     assert code == 2
@@ -113,8 +135,11 @@ def test_user_errors_exit_2_with_one_line(capsys, argv, match):
 def test_error_in_a_real_process(tmp_path):
     bad = tmp_path / "scene.toml"
     bad.write_text('name = "x"\n[[cylinders]]\npoint = [0, 0, 1]\naxis = [0, 0, 0]\nradius = 0.1\n')
-    proc = subprocess.run([sys.executable, "-m", "mera", "arm", "ik", "--scene", str(bad),
-                           "--target", "1", "0", "1"], capture_output=True, text=True)
+    proc = subprocess.run(
+        [sys.executable, "-m", "mera", "arm", "ik", "--scene", str(bad), "--target", "1", "0", "1"],
+        capture_output=True,
+        text=True,
+    )
     assert proc.returncode == 2
     assert proc.stderr.startswith("error:") and len(proc.stderr.strip().splitlines()) == 1
     assert "Traceback" not in proc.stderr

@@ -21,7 +21,9 @@ DEPTH1 = 2 * D1.section.outer_width  # two tube layers out of the plane
 def _vertical(delta_deg: float) -> np.ndarray:
     """Yaw 0, layer 1 vertical at base angle delta, layer 2 folded to the side, up high."""
     half = math.radians(delta_deg) / 2
-    return np.array([0.0, math.pi / 2 - half, math.pi / 2 + half, math.radians(20), math.radians(120)])
+    return np.array(
+        [0.0, math.pi / 2 - half, math.pi / 2 + half, math.radians(20), math.radians(120)]
+    )
 
 
 def _pair(scene_dict, q, pair):
@@ -37,7 +39,11 @@ def test_pipe_just_touching_the_side_of_the_envelope(gap):
     R = 0.05
     z = ARM.table.shaft_height + 0.5  # beside the middle of layer 1
     # the arm plane is X-Z (yaw 0, heading 0): a pipe along Y crosses it
-    pipe = {"cylinders": [{"name": "p", "point": [half_width + R + gap, 0, z], "axis": [0, 1, 0], "radius": R}]}
+    pipe = {
+        "cylinders": [
+            {"name": "p", "point": [half_width + R + gap, 0, z], "axis": [0, 1, 0], "radius": R}
+        ]
+    }
     value, c = _pair(pipe, q, "layer1/p")
     assert value == pytest.approx(gap, abs=1e-9)
     assert bool(c.ok[c.pairs.index("layer1/p")]) is (gap > 0)
@@ -49,15 +55,28 @@ def test_pipe_just_touching_the_face_of_the_envelope(gap):
     R = 0.03
     # a pipe along X, in front of the layer's face (out of the plane), across its middle
     y = -(DEPTH1 / 2 + R + gap)
-    pipe = {"cylinders": [{"name": "p", "point": [0, y, ARM.table.shaft_height + 0.5], "axis": [1, 0, 0], "radius": R}]}
+    pipe = {
+        "cylinders": [
+            {
+                "name": "p",
+                "point": [0, y, ARM.table.shaft_height + 0.5],
+                "axis": [1, 0, 0],
+                "radius": R,
+            }
+        ]
+    }
     value, _ = _pair(pipe, q, "layer1/p")
     assert value == pytest.approx(gap, abs=1e-9)
 
 
 def test_compressed_layer_wider_than_a_gap_collides_extended_fits():
     gap = 0.20  # between two walls either side of the vertical layer 1
-    walls = {"planes": [{"name": "left", "point": [-gap / 2, 0, 0], "normal": [1, 0, 0]},
-                        {"name": "right", "point": [gap / 2, 0, 0], "normal": [-1, 0, 0]}]}
+    walls = {
+        "planes": [
+            {"name": "left", "point": [-gap / 2, 0, 0], "normal": [1, 0, 0]},
+            {"name": "right", "point": [gap / 2, 0, 0], "normal": [-1, 0, 0]},
+        ]
+    }
     for delta, fits in ((170.0, False), (120.0, False), (40.0, True)):
         width = 2 * L_HALF * math.sin(math.radians(delta) / 2) + H1
         assert (width < gap) is fits  # the hand computation
@@ -69,13 +88,21 @@ def test_compressed_layer_wider_than_a_gap_collides_extended_fits():
 def test_box_face_and_ceiling():
     q = _vertical(90.0)
     half_width = L_HALF * math.sin(math.radians(45)) + H1 / 2
-    box = {"boxes": [{"name": "b", "center": [half_width + 0.1 + 0.003, 0, 1.0], "size": [0.2, 0.3, 0.3]}]}
+    box = {
+        "boxes": [
+            {"name": "b", "center": [half_width + 0.1 + 0.003, 0, 1.0], "size": [0.2, 0.3, 0.3]}
+        ]
+    }
     value, _ = _pair(box, q, "layer1/b")
     assert value == pytest.approx(0.003, abs=1e-9)
     # the top of layer 2 under a ceiling: clearance = ceiling - highest envelope point
     ab = arm_bodies(ARM, q)
     top = ab.bodies["layer2"].vertices[..., 2].max() + ab.bodies["layer2"].radius
-    value, _ = _pair({"planes": [{"name": "c", "point": [0, 0, top + 0.01], "normal": [0, 0, -1]}]}, q, "layer2/c")
+    value, _ = _pair(
+        {"planes": [{"name": "c", "point": [0, 0, top + 0.01], "normal": [0, 0, -1]}]},
+        q,
+        "layer2/c",
+    )
     assert value == pytest.approx(0.01, abs=1e-12)
 
 

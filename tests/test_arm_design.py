@@ -17,7 +17,8 @@ def test_preset_numbers():
     # layer 1 is the prototype with a stopper at 165 deg
     prototype = resolve_design("iros2019")
     assert arm.layer1.scissor == prototype.with_changes(
-        name="iros2019-stopper165", limits={"max_base_angle_deg": 165.0})
+        name="iros2019-stopper165", limits={"max_base_angle_deg": 165.0}
+    )
     assert arm.layer1.torque_limit == 22.0
     l2 = arm.layer2.scissor
     assert l2.total_length == pytest.approx(2 * 5 * 0.07)
@@ -39,23 +40,34 @@ def test_toml_round_trip(tmp_path):
 
 def test_layer_design_file_relative_to_the_arm_file(tmp_path):
     (tmp_path / "designs").mkdir()
-    (tmp_path / "designs" / "small.toml").write_text(resolve_design("iros2019").with_changes(
-        name="small", scissor={"segments": 4, "half_link_length": 0.06}).to_toml())
+    (tmp_path / "designs" / "small.toml").write_text(
+        resolve_design("iros2019")
+        .with_changes(name="small", scissor={"segments": 4, "half_link_length": 0.06})
+        .to_toml()
+    )
     data = resolve_arm("mera").to_dict()
     data["layer2"]["design"] = "designs/small.toml"
     import tomli_w
 
     (tmp_path / "arm.toml").write_text(tomli_w.dumps(data))
     arm = load_arm(tmp_path / "arm.toml")
-    assert arm.layer2.scissor.name == "small" and arm.layer2.scissor.total_length == pytest.approx(0.48)
+    assert arm.layer2.scissor.name == "small" and arm.layer2.scissor.total_length == pytest.approx(
+        0.48
+    )
 
 
-@pytest.mark.parametrize("change, match", [
-    ({"vehicle": {"length": 0.6, "width": 0.5, "height": 0.4, "colour": 1}}, "vehicle.colour: unknown key"),
-    ({"mount": {"offset": -0.1, "mass": 0.4}}, "mount.offset"),
-    ({"table": {"radius": 0.2, "thickness": 0.05, "shaft_height": 0.2}}, "shaft_height"),
-    ({"layer2": {"design": "nosuch", "max_speed_rpm": 10}}, "unknown design"),
-])
+@pytest.mark.parametrize(
+    "change, match",
+    [
+        (
+            {"vehicle": {"length": 0.6, "width": 0.5, "height": 0.4, "colour": 1}},
+            "vehicle.colour: unknown key",
+        ),
+        ({"mount": {"offset": -0.1, "mass": 0.4}}, "mount.offset"),
+        ({"table": {"radius": 0.2, "thickness": 0.05, "shaft_height": 0.2}}, "shaft_height"),
+        ({"layer2": {"design": "nosuch", "max_speed_rpm": 10}}, "unknown design"),
+    ],
+)
 def test_errors_name_the_key(change, match):
     data = resolve_arm("mera").to_dict() | change
     with pytest.raises(DesignError, match=match):

@@ -35,8 +35,14 @@ def _bodies(arm, q):
                     continue
                 angle = math.atan2(r1[1] - r0[1], r1[0] - r0[0])
                 for s, w in zip(GAUSS_S, GAUSS_W, strict=True):
-                    out.append((mu * length * 0.5 * w, p0 + 0.5 * (1 + s) * (p1 - p0), angle,
-                                spin * length * 0.5 * w))
+                    out.append(
+                        (
+                            mu * length * 0.5 * w,
+                            p0 + 0.5 * (1 + s) * (p1 - p0),
+                            angle,
+                            spin * length * 0.5 * w,
+                        )
+                    )
         j = layer.joints
         for key, mass in (("D", j.mass_outer), ("E", j.mass_outer)):
             for p in getattr(world, key):
@@ -60,8 +66,11 @@ def sampled_mass_matrix(arm, q, h=1e-6):
         if angle is not None:
             rate = np.array([(plus[j][i][2] - minus[j][i][2]) / (2 * h) for j in range(5)])
             M += inertia * np.outer(rate, rate)
-    rotors = [arm.table.inertia] + [arm.layer1.scissor.motors.rotor_inertia or 0.0] * 2 \
+    rotors = (
+        [arm.table.inertia]
+        + [arm.layer1.scissor.motors.rotor_inertia or 0.0] * 2
         + [arm.layer2.scissor.motors.rotor_inertia or 0.0] * 2
+    )
     return M + np.diag(rotors)
 
 
@@ -76,8 +85,9 @@ def _with_table(arm):
 @pytest.mark.parametrize("arm", _arms(), ids=["mera", "variant"])
 def test_gravity_equals_the_arm_statics(arm):
     q = _postures(np.random.default_rng(2), 50)
-    np.testing.assert_allclose(ArmDynamics.of(arm).gravity(q), arm_statics(arm, q).motor_torque,
-                               rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(
+        ArmDynamics.of(arm).gravity(q), arm_statics(arm, q).motor_torque, rtol=1e-9, atol=1e-9
+    )
 
 
 @pytest.mark.parametrize("arm", _arms(), ids=["mera", "variant"])
@@ -101,14 +111,28 @@ def test_equation_of_motion_is_lagrange_by_finite_differences():
     for q in _postures(rng, 3):
         qd, qdd = rng.normal(size=5) * 1.5, rng.normal(size=5) * 4
         M = sampled_mass_matrix(arm, q)
-        dM = [(sampled_mass_matrix(arm, q + h * e) - sampled_mass_matrix(arm, q - h * e)) / (2 * h)
-              for e in np.eye(5)]
-        dV = np.array([(sampled_potential(arm, q + h * e) - sampled_potential(arm, q - h * e))
-                       / (2 * h) for e in np.eye(5)])
-        expected = (M @ qdd + sum(dM[k] * qd[k] for k in range(5)) @ qd
-                    - np.array([0.5 * qd @ dM[k] @ qd for k in range(5)]) + dV)
-        np.testing.assert_allclose(dyn.inverse_dynamics(q, qd, qdd), expected, rtol=1e-5,
-                                   atol=1e-5 * np.abs(expected).max())
+        dM = [
+            (sampled_mass_matrix(arm, q + h * e) - sampled_mass_matrix(arm, q - h * e)) / (2 * h)
+            for e in np.eye(5)
+        ]
+        dV = np.array(
+            [
+                (sampled_potential(arm, q + h * e) - sampled_potential(arm, q - h * e)) / (2 * h)
+                for e in np.eye(5)
+            ]
+        )
+        expected = (
+            M @ qdd
+            + sum(dM[k] * qd[k] for k in range(5)) @ qd
+            - np.array([0.5 * qd @ dM[k] @ qd for k in range(5)])
+            + dV
+        )
+        np.testing.assert_allclose(
+            dyn.inverse_dynamics(q, qd, qdd),
+            expected,
+            rtol=1e-5,
+            atol=1e-5 * np.abs(expected).max(),
+        )
 
 
 def test_table_torque_from_the_layers_inertia():
@@ -118,8 +142,11 @@ def test_table_torque_from_the_layers_inertia():
     dyn = ArmDynamics.of(arm)
     q = _postures(np.random.default_rng(4), 1)[0]
     tau = dyn.inverse_dynamics(q, np.zeros(5), np.array([2.0, 0, 0, 0, 0]))
-    inertia = sum(m * (p[0] - arm_fk(arm, q).frame.origin[0]) ** 2
-                  + m * (p[1] - arm_fk(arm, q).frame.origin[1]) ** 2 for m, p, _, _ in _bodies(arm, q))
+    inertia = sum(
+        m * (p[0] - arm_fk(arm, q).frame.origin[0]) ** 2
+        + m * (p[1] - arm_fk(arm, q).frame.origin[1]) ** 2
+        for m, p, _, _ in _bodies(arm, q)
+    )
     assert tau[0] == pytest.approx(2.0 * inertia, rel=1e-9)
     np.testing.assert_allclose(tau[1:], dyn.gravity(q)[1:], rtol=1e-12)
 

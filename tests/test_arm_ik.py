@@ -60,7 +60,9 @@ def test_round_trips_random_targets_and_approach_vectors():
             assert within_limits(ARM, j)
 
 
-@pytest.mark.parametrize("approach, vector", [("down", (0, 0, -1)), ("horizontal", None), ("any", None)])
+@pytest.mark.parametrize(
+    "approach, vector", [("down", (0, 0, -1)), ("horizontal", None), ("any", None)]
+)
 def test_named_approaches(approach, vector):
     target = np.array([1.0, 0.5, 1.6])
     sol = solve_arm_ik(ARM, target, approach, samples=80)
@@ -82,5 +84,8 @@ def test_errors_name_the_constraint():
     with pytest.raises(ReachError, match="not in a vertical plane"):
         solve_arm_ik(ARM, [1.0, 0.0, 1.0], (0.0, 1.0, 0.0))
     with pytest.raises(ReachError, match="torque"):
-        solve_arm_ik(ARM.model_copy(update={"payload": ARM.payload.model_copy(update={"mass": 30.0})}),
-                     [1.0, 0.0, 1.5], "down")
+        solve_arm_ik(
+            ARM.model_copy(update={"payload": ARM.payload.model_copy(update={"mass": 30.0})}),
+            [1.0, 0.0, 1.5],
+            "down",
+        )

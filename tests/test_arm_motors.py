@@ -63,7 +63,9 @@ def test_optimal_trajectory_keeps_every_limit_and_rides_one(arm):
         inside = (tr.time > tr.waypoint_times[seg]) & (tr.time <= tr.waypoint_times[seg + 1])
         step = WAYPOINTS[seg + 1] - WAYPOINTS[seg]
         for name, cols in (("layer1", [1, 2]), ("layer2", [3, 4])):
-            lower, upper = torque_bounds(groups[name], np.broadcast_to(step[cols], (inside.sum(), 2)))
+            lower, upper = torque_bounds(
+                groups[name], np.broadcast_to(step[cols], (inside.sum(), 2))
+            )
             ratio = np.maximum(tau[inside][:, cols] / upper, tau[inside][:, cols] / lower)
             assert ratio.max() <= 1.0 + 1e-3, name
             use.append(ratio.max())
@@ -75,8 +77,9 @@ def test_optimal_trajectory_keeps_every_limit_and_rides_one(arm):
 
 
 def _plan(capsys, *extra):
-    code, out, err = run_cli(capsys, "arm", "plan", "--scene", "src/mera/examples/pipe_inspection.toml",
-                             "--json", *extra)
+    code, out, err = run_cli(
+        capsys, "arm", "plan", "--scene", "src/mera/examples/pipe_inspection.toml", "--json", *extra
+    )
     assert code == 0, err
     return json.loads(out)
 
@@ -90,12 +93,21 @@ def test_plan_with_dynamics_and_optimal_timing(capsys):
     # the trapezoids ignore inertia: layer 1 breaks its current limit early on
     assert "layer1.current_limit" in dyn["exceeded"]
     assert optimal["timing"] == "optimal"
-    assert optimal["dynamics"]["verdict"] == "within every limit checked" or \
-        set(optimal["dynamics"]["exceeded"]) <= {"layer1.continuous_torque",
-                                                 "layer2.continuous_torque"}
+    assert optimal["dynamics"]["verdict"] == "within every limit checked" or set(
+        optimal["dynamics"]["exceeded"]
+    ) <= {"layer1.continuous_torque", "layer2.continuous_torque"}
     assert optimal["waypoints"][-1]["time_s"] == pytest.approx(optimal["duration_s"])
 
 
 def test_plan_rejects_an_unknown_timing(capsys):
-    assert_user_error(*run_cli(capsys, "arm", "plan", "--scene", "src/mera/examples/pipe_inspection.toml",
-                               "--timing", "fast"))
+    assert_user_error(
+        *run_cli(
+            capsys,
+            "arm",
+            "plan",
+            "--scene",
+            "src/mera/examples/pipe_inspection.toml",
+            "--timing",
+            "fast",
+        )
+    )

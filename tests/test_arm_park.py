@@ -34,7 +34,10 @@ def _corners(arm, pose):
     """The vehicle's footprint corners from its pose (an independent route), (4, 2)."""
     x, y, h = pose
     c, s = math.cos(h), math.sin(h)
-    half = np.array([[1, 1], [-1, 1], [-1, -1], [1, -1]]) * [arm.vehicle.length / 2, arm.vehicle.width / 2]
+    half = np.array([[1, 1], [-1, 1], [-1, -1], [1, -1]]) * [
+        arm.vehicle.length / 2,
+        arm.vehicle.width / 2,
+    ]
     return np.array([[x + c * a - s * b, y + s * a + c * b] for a, b in half])
 
 
@@ -48,12 +51,16 @@ def _check_poses(arm, scene, target, found, start, approach=None):
         assert clearances(arm, scene, q, pose).collision_free  # with the vehicle and the table
         assert arm_statics(arm, q).min_torque_margin >= 0.05
         assert lock_margins(arm, q).min() >= math.radians(2.0)
+
     # ranked by the drive from the start: table axes' distance + half length x heading change
     def axis(pose):  # the mera preset's table axis is the vehicle origin
         return np.array(pose[:2])
 
-    drive = [float(np.linalg.norm(axis(p) - axis(start))) + 0.5 * arm.vehicle.length
-             * abs((p[2] - start[2] + math.pi) % (2 * math.pi) - math.pi) for p in found.poses]
+    drive = [
+        float(np.linalg.norm(axis(p) - axis(start)))
+        + 0.5 * arm.vehicle.length * abs((p[2] - start[2] + math.pi) % (2 * math.pi) - math.pi)
+        for p in found.poses
+    ]
     assert np.allclose(drive, found.drive, atol=1e-9)
     assert np.all(np.diff(found.drive) >= -1e-12)
 
@@ -96,7 +103,9 @@ def test_forbidden_floor_area_is_avoided(pipe):
     best = find_parking(arm, scene, target, "down", FAR).poses[0]
     # a walkway over the best pose and every place on the near side of the pipe
     area = [[-3.5, -0.4], [1.0, -0.4], [1.0, 0.4], [-3.5, 0.4]]
-    walled = scene_from_dict(scene.model_dump() | {"forbidden": [{"name": "walkway", "polygon": area}]})
+    walled = scene_from_dict(
+        scene.model_dump() | {"forbidden": [{"name": "walkway", "polygon": area}]}
+    )
     found = find_parking(arm, walled, target, "down", FAR)
     assert not np.allclose(found.poses[0], best)
     for pose in found.poses:
@@ -106,7 +115,9 @@ def test_forbidden_floor_area_is_avoided(pipe):
         assert not _inside_convex(corners, np.asarray(area, float)).any()
         # and no edge crossing: sample the footprint's boundary finely
         t = np.linspace(0, 1, 50)[:, None]
-        edge = np.concatenate([a + t * (b - a) for a, b in zip(corners, np.roll(corners, -1, 0), strict=True)])
+        edge = np.concatenate(
+            [a + t * (b - a) for a, b in zip(corners, np.roll(corners, -1, 0), strict=True)]
+        )
         assert not _inside_convex(area, edge).any()
 
 
@@ -114,7 +125,9 @@ def test_no_admissible_pose_names_why(pipe):
     scene, arm = pipe
     target = np.asarray(scene.target.point)
     everywhere = [[-10, -10], [10, -10], [10, 10], [-10, 10]]
-    closed = scene_from_dict(scene.model_dump() | {"forbidden": [{"name": "hall", "polygon": everywhere}]})
+    closed = scene_from_dict(
+        scene.model_dump() | {"forbidden": [{"name": "hall", "polygon": everywhere}]}
+    )
     with pytest.raises(ReachError, match="forbidden area 'hall'"):
         find_parking(arm, closed, target, "down", FAR)
     with pytest.raises(ReachError, match="out of reach"):
@@ -132,8 +145,20 @@ def test_non_convex_forbidden_area_is_refused():
 
 def test_park_cli_plans_at_the_best_pose(capsys, pipe):
     scene, arm = pipe
-    code, out, err = run_cli(capsys, "arm", "park", "--scene", str(EXAMPLE), "--from", "-3", "0", "0",
-                             "--time-limit", "5", "--json")
+    code, out, err = run_cli(
+        capsys,
+        "arm",
+        "park",
+        "--scene",
+        str(EXAMPLE),
+        "--from",
+        "-3",
+        "0",
+        "0",
+        "--time-limit",
+        "5",
+        "--json",
+    )
     assert code == 0, err
     data = json.loads(out)
     assert data["poses"] and data["best"] is not None
@@ -143,22 +168,32 @@ def test_park_cli_plans_at_the_best_pose(capsys, pipe):
     tool, _ = tool_and_approach(arm, goal, pose)
     assert np.linalg.norm(tool - np.asarray(scene.target.point)) < 1e-6
     last = best["plan"]["waypoints"][-1]["joints"]
-    assert np.allclose([last[k] for k in best["goal"]["joints"]], list(best["goal"]["joints"].values()))
+    assert np.allclose(
+        [last[k] for k in best["goal"]["joints"]], list(best["goal"]["joints"].values())
+    )
     assert data["search_time_s"] > 0
 
 
-@pytest.mark.parametrize("argv, match", [
-    (["--target", "1.2", "0", "1.76", "--approach", "down"], "inside 'pipe'"),
-    (["--target", "1.2", "0", "9", "--approach", "down", "--scene", "OPEN"], "out of reach"),
-    (["--scene", "CLOSED"], "forbidden area 'hall'"),
-    (["--rank", "nearest"], "--rank"),
-])
+@pytest.mark.parametrize(
+    "argv, match",
+    [
+        (["--target", "1.2", "0", "1.76", "--approach", "down"], "inside 'pipe'"),
+        (["--target", "1.2", "0", "9", "--approach", "down", "--scene", "OPEN"], "out of reach"),
+        (["--scene", "CLOSED"], "forbidden area 'hall'"),
+        (["--rank", "nearest"], "--rank"),
+    ],
+)
 def test_park_cli_errors(capsys, tmp_path, argv, match):
-    (tmp_path / "open.toml").write_text('name = "open"\n[[planes]]\nname = "floor"\n'
-                                        'point = [0, 0, 0]\nnormal = [0, 0, 1]\n')
-    closed = EXAMPLE.read_text().replace("[[planes]]", "[[forbidden]]\nname = \"hall\"\n"
-                                         "polygon = [[-10, -10], [10, -10], [10, 10], [-10, 10]]\n\n"
-                                         "[[planes]]", 1)
+    (tmp_path / "open.toml").write_text(
+        'name = "open"\n[[planes]]\nname = "floor"\npoint = [0, 0, 0]\nnormal = [0, 0, 1]\n'
+    )
+    closed = EXAMPLE.read_text().replace(
+        "[[planes]]",
+        '[[forbidden]]\nname = "hall"\n'
+        "polygon = [[-10, -10], [10, -10], [10, 10], [-10, 10]]\n\n"
+        "[[planes]]",
+        1,
+    )
     (tmp_path / "closed.toml").write_text(closed)
     scenes = {"OPEN": str(tmp_path / "open.toml"), "CLOSED": str(tmp_path / "closed.toml")}
     argv = [scenes.get(a, a) for a in argv]

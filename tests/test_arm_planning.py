@@ -31,8 +31,13 @@ def _check_plan(arm, scene, plan):
     q = plan.checked
     # resolution: between two checked postures no envelope vertex moves by a link width
     link = min(arm.layer1.scissor.section.outer_width, arm.layer2.scissor.section.outer_width)
-    verts = np.concatenate([arm_bodies(arm, q, scene.pose).bodies[k].vertices
-                            for k in ("layer1", "layer2", "bracket")], axis=1)
+    verts = np.concatenate(
+        [
+            arm_bodies(arm, q, scene.pose).bodies[k].vertices
+            for k in ("layer1", "layer2", "bracket")
+        ],
+        axis=1,
+    )
     step = np.linalg.norm(np.diff(verts, axis=0), axis=-1).max()
     assert step < link
     # every checked posture: inside the limits, within the torques, collision-free
@@ -135,19 +140,22 @@ def _least_stop_go_time(d, speeds, accels) -> float:
     def slowness(s):  # dt/ds on the limit curve
         return 1.0 / min(V, np.sqrt(2 * A * s), np.sqrt(2 * A * (1 - s)))
 
-    half, _ = quad(slowness, 0.0, 0.5, points=[min(V * V / (2 * A), 0.5)],
-                   epsabs=0.0, epsrel=1e-10, limit=200)
+    half, _ = quad(
+        slowness, 0.0, 0.5, points=[min(V * V / (2 * A), 0.5)], epsabs=0.0, epsrel=1e-10, limit=200
+    )
     return 2 * half  # the limit curve is symmetric about s = 1/2
 
 
 # ---- the lock check ---------------------------------------------------------------------------
 
+
 def _carried_by_layer1(arm) -> float:
     """Weight on layer 1's tip, N, from the masses: layer 2, the bracket, the tool, the payload."""
     from mera.design import GRAVITY
 
-    return GRAVITY * (arm.layer2.scissor.total_mass + arm.mount.mass + arm.end_effector.mass
-                      + arm.payload.mass)
+    return GRAVITY * (
+        arm.layer2.scissor.total_mass + arm.mount.mass + arm.end_effector.mass + arm.payload.mass
+    )
 
 
 def test_the_prototype_as_layer_1_locks_when_stowed(pipe):
@@ -164,8 +172,9 @@ def test_the_prototype_as_layer_1_locks_when_stowed(pipe):
     bare = arm_from_dict(data)
     start = np.array([bare.stowed_joints[k] for k in JOINT_NAMES])
     assert np.degrees(start[2] - start[1]) == pytest.approx(170)
-    alone = deform_nonlinear(bare.layer1.scissor, start[1], start[2],
-                             (0.0, -_carried_by_layer1(bare)))
+    alone = deform_nonlinear(
+        bare.layer1.scissor, start[1], start[2], (0.0, -_carried_by_layer1(bare))
+    )
     assert not bool(alone.closed)
     with pytest.raises(MeraError, match="start posture locks: layer 1"):
         plan_motion(bare, scene, start, sol.joints[0], time_limit=5.0)
@@ -184,8 +193,9 @@ def test_planned_path_keeps_every_layer_out_of_the_lock(pipe):
     plan = plan_motion(arm, scene, start, sol.joints[0], time_limit=5.0)
     assert plan.lock_model == "nonlinear"
     assert (plan.lock_margin > np.radians(5)).all()
-    stowed = deform_nonlinear(arm.layer1.scissor, start[1], start[2],
-                              (0.0, -_carried_by_layer1(arm)))
+    stowed = deform_nonlinear(
+        arm.layer1.scissor, start[1], start[2], (0.0, -_carried_by_layer1(arm))
+    )
     assert bool(stowed.closed)
     worst_layer1 = np.pi - np.nanmax(stowed.opening_angle)
     assert plan.lock_margin[0] <= worst_layer1 + 1e-9  # the stowed start is on the path

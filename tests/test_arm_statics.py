@@ -12,9 +12,12 @@ from mera.arm.statics import arm_statics
 
 def _arms():
     a = resolve_arm("mera")
-    other = dict(MERA, mount=dict(MERA["mount"], offset=0.13, mid_direction_deg=-100.0, mass=0.7),
-                 end_effector={"offset_axial": 0.08, "offset_normal": -0.03, "mass": 0.25},
-                 payload={"mass": 0.9})
+    other = dict(
+        MERA,
+        mount=dict(MERA["mount"], offset=0.13, mid_direction_deg=-100.0, mass=0.7),
+        end_effector={"offset_axial": 0.08, "offset_normal": -0.03, "mass": 0.25},
+        payload={"mass": 0.9},
+    )
     return [a, arm_from_dict(other)]
 
 
@@ -39,7 +42,9 @@ def test_torques_equal_gradient_of_potential_energy(arm):
         for j in range(5):
             dq = np.zeros(5)
             dq[j] = h
-            grad[j] = (potential_energy(arm, q[i] + dq) - potential_energy(arm, q[i] - dq)) / (2 * h)
+            grad[j] = (potential_energy(arm, q[i] + dq) - potential_energy(arm, q[i] - dq)) / (
+                2 * h
+            )
         # tau = dPE/dq (all loads are weights); the table's vertical axis carries none
         np.testing.assert_allclose(tau[i], grad, atol=2e-6 * max(1.0, np.abs(grad).max()))
 
@@ -48,7 +53,10 @@ def test_payload_changes_torques_by_its_virtual_work():
     arm = resolve_arm("mera")
     q = _postures(np.random.default_rng(2), 4)
     extra = 0.5
-    dtau = arm_statics(arm, q, payload=arm.payload.mass + extra).motor_torque - arm_statics(arm, q).motor_torque
+    dtau = (
+        arm_statics(arm, q, payload=arm.payload.mass + extra).motor_torque
+        - arm_statics(arm, q).motor_torque
+    )
     h = 1e-6
 
     def added_energy(qi):  # the extra payload's potential at the joints qi

@@ -44,15 +44,18 @@ def test_default_tool_is_a_20_mm_capsule():
     assert again.tool == ARM.tool
 
 
-@pytest.mark.parametrize("tool, match", [
-    ({"shape": "sphere"}, "shape"),
-    ({"shape": "box"}, "size"),
-    ({"shape": "box", "size": [0.03, 0.03], "radius": 0.01}, "radius"),
-    ({"shape": "capsule", "size": [0.03, 0.03]}, "size"),
-    ({"radius": -0.01}, "tool.radius"),
-    ({"radius": 0.02, "colour": "red"}, "unknown key"),
-    ({"shape": "box", "size": [0.03]}, "tool.size"),
-])
+@pytest.mark.parametrize(
+    "tool, match",
+    [
+        ({"shape": "sphere"}, "shape"),
+        ({"shape": "box"}, "size"),
+        ({"shape": "box", "size": [0.03, 0.03], "radius": 0.01}, "radius"),
+        ({"shape": "capsule", "size": [0.03, 0.03]}, "size"),
+        ({"radius": -0.01}, "tool.radius"),
+        ({"radius": 0.02, "colour": "red"}, "unknown key"),
+        ({"shape": "box", "size": [0.03]}, "tool.size"),
+    ],
+)
 def test_malformed_tool_table_is_refused(tool, match):
     with pytest.raises(DesignError, match=match):
         _with_tool(tool)
@@ -65,8 +68,9 @@ def test_malformed_tool_in_an_arm_file_exits_2(capsys, tmp_path):
     import tomli_w
 
     path.write_text(tomli_w.dumps(data))
-    code, out, err = run_cli(capsys, "arm", "fk", "--arm", str(path), "--joints",
-                             "l1q1=5 l1q2=175 l2q1=5 l2q2=175")
+    code, out, err = run_cli(
+        capsys, "arm", "fk", "--arm", str(path), "--joints", "l1q1=5 l1q2=175 l2q1=5 l2q2=175"
+    )
     assert code == 2
     lines = err.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("error:") and "tool" in lines[0]
@@ -92,7 +96,9 @@ def tool_surface(arm, q, pose=(0.0, 0.0, 0.0), n=24):
         th = np.linspace(0, 2 * math.pi, 4 * n, endpoint=False)
         ring = t.body_radius * (np.cos(th)[:, None] * side + np.sin(th)[:, None] * n_out)
         pts = [a + si * ax + ring for si in s]
-        disc = [b + f * ring for f in np.linspace(0, 1, n)] + [a + f * ring for f in np.linspace(0, 1, n)]
+        disc = [b + f * ring for f in np.linspace(0, 1, n)] + [
+            a + f * ring for f in np.linspace(0, 1, n)
+        ]
         return np.concatenate(pts + disc), 0.0
     w, d = t.size
     g = np.linspace(-0.5, 0.5, n)
@@ -109,7 +115,9 @@ def independent_tool_clearance(arm, scene, q, pose=None):
     for c in scene.cylinders:
         ax = np.asarray(c.axis, float) / np.linalg.norm(c.axis)
         d = pts - np.asarray(c.point, float)
-        out[c.name] = float((np.linalg.norm(d - (d @ ax)[:, None] * ax, axis=1) - c.radius).min() - r)
+        out[c.name] = float(
+            (np.linalg.norm(d - (d @ ax)[:, None] * ax, axis=1) - c.radius).min() - r
+        )
     for p in scene.planes:
         nrm = np.asarray(p.normal, float) / np.linalg.norm(p.normal)
         out[p.name] = float(((pts - np.asarray(p.point, float)) @ nrm).min() - r)
@@ -122,14 +130,25 @@ def _random_valid(arm, rng, count):
     return q[within_limits(arm, q)][:count]
 
 
-@pytest.mark.parametrize("tool", [{}, {"shape": "capsule", "radius": 0.035},
-                                  {"shape": "cylinder", "radius": 0.025},
-                                  {"shape": "box", "size": [0.04, 0.06]}])
+@pytest.mark.parametrize(
+    "tool",
+    [
+        {},
+        {"shape": "capsule", "radius": 0.035},
+        {"shape": "cylinder", "radius": 0.025},
+        {"shape": "box", "size": [0.04, 0.06]},
+    ],
+)
 def test_tool_clearance_agrees_with_sampling_its_body(tool):
     arm = _with_tool(tool)
-    scene = scene_from_dict({"planes": [{"name": "ceiling", "point": [0, 0, 1.6], "normal": [0, 0, -1]}],
-                             "cylinders": [{"name": "pipe", "point": [0.9, 0, 1.2], "axis": [0.3, 1, 0.2],
-                                            "radius": 0.07}]})
+    scene = scene_from_dict(
+        {
+            "planes": [{"name": "ceiling", "point": [0, 0, 1.6], "normal": [0, 0, -1]}],
+            "cylinders": [
+                {"name": "pipe", "point": [0.9, 0, 1.2], "axis": [0.3, 1, 0.2], "radius": 0.07}
+            ],
+        }
+    )
     q = _random_valid(arm, np.random.default_rng(4), 60)
     c = clearances(arm, scene, q)
     for name in ("pipe", "ceiling"):
@@ -154,15 +173,30 @@ def test_tool_sticking_into_a_pipe_is_a_collision():
     c = clearances(arm, scene, q)
     assert "tool/pipe" in c.colliding()
     assert not validity(arm, scene, q[None])[0]
-    others = [v for name, v in zip(c.pairs, c.values, strict=True) if name.endswith("/pipe") and name != "tool/pipe"]
+    others = [
+        v
+        for name, v in zip(c.pairs, c.values, strict=True)
+        if name.endswith("/pipe") and name != "tool/pipe"
+    ]
     assert min(others) > 0  # before, nothing saw it
 
 
 # ---- the issue's reproductions ------------------------------------------------------------------
 def test_target_inside_the_pipe_is_refused(capsys):
     for cmd in ("ik", "plan"):
-        code, out, err = run_cli(capsys, "arm", cmd, "--scene", str(EXAMPLE), "--target", "1.2", "0",
-                                 "1.76", "--approach", "down")
+        code, out, err = run_cli(
+            capsys,
+            "arm",
+            cmd,
+            "--scene",
+            str(EXAMPLE),
+            "--target",
+            "1.2",
+            "0",
+            "1.76",
+            "--approach",
+            "down",
+        )
         assert code == 2
         lines = err.strip().splitlines()
         assert len(lines) == 1 and lines[0].startswith("error:")
@@ -192,12 +226,33 @@ def reproduction_plans():
     """The issue's two plan reproductions run as it ran them: ``mera arm plan ... --approach
     any`` with seed 1, each in a fresh process (OMPL takes its seed once per process, so this is
     the same search every time; the time limit only bounds it)."""
-    procs = {t: subprocess.Popen([sys.executable, "-m", "mera", "arm", "plan", "--scene",
-                                  str(EXAMPLE), "--target", *map(str, t), "--approach", "any",
-                                  "--seed", "1", "--time-limit", "30", "--json"],
-                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                                 env={**os.environ, "MPLBACKEND": "Agg"})
-             for t in ((1.75, 0.0, 1.75), (1.4, 0.0, 1.95))}
+    procs = {
+        t: subprocess.Popen(
+            [
+                sys.executable,
+                "-m",
+                "mera",
+                "arm",
+                "plan",
+                "--scene",
+                str(EXAMPLE),
+                "--target",
+                *map(str, t),
+                "--approach",
+                "any",
+                "--seed",
+                "1",
+                "--time-limit",
+                "30",
+                "--json",
+            ],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+            env={**os.environ, "MPLBACKEND": "Agg"},
+        )
+        for t in ((1.75, 0.0, 1.75), (1.4, 0.0, 1.95))
+    }
     out = {}
     for t, proc in procs.items():
         stdout, stderr = proc.communicate(timeout=600)

@@ -88,7 +88,9 @@ def test_every_scissor_link_is_a_link_with_box_geometry_and_inertia(loaded):
         assert link.inertial is not None and link.inertial.mass > 0
         for shapes in (link.visuals, link.collisions):
             (shape,) = shapes
-            assert np.allclose(shape.geometry.box.size, [x1 - x0, sec.outer_height, sec.outer_width])
+            assert np.allclose(
+                shape.geometry.box.size, [x1 - x0, sec.outer_height, sec.outer_width]
+            )
     for name in ("vehicle", "table", "bracket", "tool"):
         link = robot.link_map[name]
         assert link.inertial is not None and link.collisions and link.visuals
@@ -113,13 +115,21 @@ def test_link_pins_match_mera_fk(loaded):
 def test_masses_add_up(loaded):
     arm, robot, _ = loaded
     total = sum(link.inertial.mass for link in robot.robot.links if link.inertial is not None)
-    by_parts = (arm.vehicle.mass + arm.table.mass + arm.layer1.scissor.total_mass
-                + arm.layer2.scissor.total_mass + arm.mount.mass + arm.end_effector.mass
-                + arm.payload.mass)
+    by_parts = (
+        arm.vehicle.mass
+        + arm.table.mass
+        + arm.layer1.scissor.total_mass
+        + arm.layer2.scissor.total_mass
+        + arm.mount.mass
+        + arm.end_effector.mass
+        + arm.payload.mass
+    )
     assert total == pytest.approx(by_parts, rel=1e-12)
     assert arm_mass(arm) == pytest.approx(by_parts, rel=1e-12)
     for k, layer in ((1, arm.layer1), (2, arm.layer2)):
-        mine = sum(robot.link_map[n].inertial.mass for n in link_pins(arm) if n.startswith(f"l{k}_"))
+        mine = sum(
+            robot.link_map[n].inertial.mass for n in link_pins(arm) if n.startswith(f"l{k}_")
+        )
         assert mine == pytest.approx(layer.scissor.total_mass, rel=1e-12)
 
 
@@ -187,7 +197,11 @@ def test_pinocchio_places_every_link_and_weighs_the_arm(loaded):
         # gravity on the actuated joints: the closed chain's motor torques (mimics projected)
         g = pin.computeGeneralizedGravity(model, data, qv)
         tau = arm_statics(arm, q).motor_torque
-        want_g = dict(zip(URDF_JOINTS, [tau[0], tau[1] + tau[2], tau[2], tau[3] + tau[4], tau[4]], strict=True))
+        want_g = dict(
+            zip(
+                URDF_JOINTS, [tau[0], tau[1] + tau[2], tau[2], tau[3] + tau[4], tau[4]], strict=True
+            )
+        )
         for name, value in want_g.items():
             assert g[model.joints[model.getJointId(name)].idx_v] == pytest.approx(value, abs=1e-9)
 

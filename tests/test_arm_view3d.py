@@ -47,11 +47,23 @@ def test_every_link_is_drawn_where_the_reference_puts_it():
         # every joint of the layer is an end or the middle pin of a drawn link, and back
         d = np.linalg.norm(drawn[:, None] - ref[None], axis=-1)
         assert d.min(axis=1).max() < 1e-9 and d.min(axis=0).max() < 1e-9
-    for name in ("pipe", "conduit", "floor", "ceiling", "vehicle", "table", "bracket",
-                 "tool (capsule)", "tool point", "target"):
+    for name in (
+        "pipe",
+        "conduit",
+        "floor",
+        "ceiling",
+        "vehicle",
+        "table",
+        "bracket",
+        "tool (capsule)",
+        "tool point",
+        "target",
+    ):
         assert name in traces
     _, _, _, tip2, tool, _ = planar(arm, q)
-    hull = np.c_[traces["tool (capsule)"]["x"], traces["tool (capsule)"]["y"], traces["tool (capsule)"]["z"]]
+    hull = np.c_[
+        traces["tool (capsule)"]["x"], traces["tool (capsule)"]["y"], traces["tool (capsule)"]["z"]
+    ]
     a, b = world(arm, q, tip2, scene.vehicle.array), world(arm, q, tool, scene.vehicle.array)
     # the tool's drawn body: within its 20 mm radius of its axis, and reaching the tool point
     u = (b - a) / np.linalg.norm(b - a)
@@ -62,13 +74,25 @@ def test_every_link_is_drawn_where_the_reference_puts_it():
 
 def test_show_3d_writes_a_page_and_a_figure(capsys, tmp_path):
     page = tmp_path / "arm.html"
-    code, out, err = run_cli(capsys, "arm", "show", "--3d", "--scene", str(EXAMPLE), "--joints",
-                             JOINTS, "--out", str(page))
+    code, out, err = run_cli(
+        capsys,
+        "arm",
+        "show",
+        "--3d",
+        "--scene",
+        str(EXAMPLE),
+        "--joints",
+        JOINTS,
+        "--out",
+        str(page),
+    )
     assert code == 0, err
     text = page.read_text()
     assert "plotly" in text and "layer 1 (iros2019-stopper165): every link" in text
     png = tmp_path / "arm3d.png"
-    code, out, err = run_cli(capsys, "arm", "show", "--3d", "--scene", str(EXAMPLE), "--out", str(png))
+    code, out, err = run_cli(
+        capsys, "arm", "show", "--3d", "--scene", str(EXAMPLE), "--out", str(png)
+    )
     assert code == 0, err
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 20_000
     code, out, err = run_cli(capsys, "arm", "show", "--out", str(tmp_path / "side.html"))

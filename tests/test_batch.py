@@ -40,8 +40,7 @@ def test_chunked_equals_unchunked(proto, model):
     what = ("torque", "tip", "tip_displacement", "min_margin", "closed", "max_pin_force")
     whole = evaluate(proto, q1, q2, load, model=model, what=what, chunk=10**9)
     for chunk, threads in ((1000, 1), (7777, 2), (20_010, None)):
-        part = evaluate(proto, q1, q2, load, model=model, what=what, chunk=chunk,
-                        threads=threads)
+        part = evaluate(proto, q1, q2, load, model=model, what=what, chunk=chunk, threads=threads)
         assert_same(whole.arrays, part.arrays)
 
 
@@ -57,8 +56,9 @@ def test_batch_matches_the_models(proto):
     direct = solve_statics(proto, q1, q2, (0.0, -9.8))
     np.testing.assert_array_equal(st["torque"], direct.motor_torque)
     forces = np.concatenate([direct.force_D, direct.force_E, direct.force_C], axis=-2)
-    np.testing.assert_allclose(st["max_pin_force"], np.linalg.norm(forces, axis=-1).max(-1),
-                               rtol=1e-15)
+    np.testing.assert_allclose(
+        st["max_pin_force"], np.linalg.norm(forces, axis=-1).max(-1), rtol=1e-15
+    )
 
 
 def test_broadcast_batch_shapes(proto):
@@ -87,20 +87,29 @@ def test_bad_input_is_a_user_error(proto):
 @pytest.fixture(scope="module")
 def dask_cluster():
     distributed = pytest.importorskip("distributed")
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                                  dashboard_address=None) as cluster:
+    with distributed.LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+    ) as cluster:
         yield cluster
 
 
 def test_dask_cluster_gives_identical_numbers(proto, dask_cluster):
     q1, q2 = random_postures(30_000, seed=4)
     local = evaluate(proto, q1, q2, (0.0, -9.8), model="paper", chunk=7000)
-    remote = evaluate(proto, q1, q2, (0.0, -9.8), model="paper", chunk=7000,
-                      scheduler=dask_cluster.scheduler_address)
+    remote = evaluate(
+        proto,
+        q1,
+        q2,
+        (0.0, -9.8),
+        model="paper",
+        chunk=7000,
+        scheduler=dask_cluster.scheduler_address,
+    )
     assert_same(local.arrays, remote.arrays)
     mc_local = clearance_monte_carlo(proto, 5000, chunk=1500)
-    mc_remote = clearance_monte_carlo(proto, 5000, chunk=1500,
-                                      scheduler=dask_cluster.scheduler_address)
+    mc_remote = clearance_monte_carlo(
+        proto, 5000, chunk=1500, scheduler=dask_cluster.scheduler_address
+    )
     np.testing.assert_array_equal(mc_local.tip_displacement, mc_remote.tip_displacement)
     np.testing.assert_array_equal(mc_local.min_margin, mc_remote.min_margin)
 
@@ -126,8 +135,9 @@ def test_equal_per_joint_clearance_is_the_scalar_call(proto, ga):
     scalar = deform_paper(proto, q1, q2, (0.0, -9.8), ga)
     joints = deform_paper(proto, q1, q2, (0.0, -9.8), uniform_clearance(proto, ga))
     for name in "DEC":
-        np.testing.assert_array_equal(getattr(joints.positions, name),
-                                      getattr(scalar.positions, name))
+        np.testing.assert_array_equal(
+            getattr(joints.positions, name), getattr(scalar.positions, name)
+        )
     np.testing.assert_array_equal(joints.opening_angle, scalar.opening_angle)
     np.testing.assert_array_equal(joints.closed, scalar.closed)
     np.testing.assert_array_equal(joints.failed_segment, scalar.failed_segment)
@@ -138,17 +148,26 @@ def test_equal_per_joint_clearance_is_the_scalar_call(proto, ga):
 def test_per_joint_clearance_arrays_broadcast_per_posture(proto):
     q1, q2 = random_postures(5, seed=6)
     n = proto.n
-    gaps = {"O": np.full((5, 2), 4e-6), "D": np.full(n, 4e-6), "E": 4e-6, "C": np.full((1, n), 4e-6)}
-    np.testing.assert_array_equal(deform_paper(proto, q1, q2, (0, 0), gaps).tip_displacement,
-                                  deform_paper(proto, q1, q2, (0, 0), 4e-6).tip_displacement)
+    gaps = {
+        "O": np.full((5, 2), 4e-6),
+        "D": np.full(n, 4e-6),
+        "E": 4e-6,
+        "C": np.full((1, n), 4e-6),
+    }
+    np.testing.assert_array_equal(
+        deform_paper(proto, q1, q2, (0, 0), gaps).tip_displacement,
+        deform_paper(proto, q1, q2, (0, 0), 4e-6).tip_displacement,
+    )
     # one posture, a batch of gaps: the gaps bring the batch axis
     draws = clearance_draws(proto, 0, 40)
     several = deform_paper(proto, q1[0], q2[0], (0, 0), draws)
     assert several.tip_displacement.shape == (40, 2)
     np.testing.assert_array_equal(
         several.tip_displacement[7],
-        deform_paper(proto, q1[0], q2[0], (0, 0), {k: v[7] for k, v in draws.items()})
-        .tip_displacement)
+        deform_paper(
+            proto, q1[0], q2[0], (0, 0), {k: v[7] for k, v in draws.items()}
+        ).tip_displacement,
+    )
     with pytest.raises(MeraError, match="keys"):
         deform_paper(proto, q1, q2, (0, 0), {"O": 1e-6, "D": 1e-6})
     with pytest.raises(MeraError, match="finite"):
@@ -163,8 +182,12 @@ def test_per_joint_clearance_obeys_unit_load_theorem(q1d, q2d, lengths):
     design = rigid_linked(lengths)
     n = design.n
     rng = np.random.default_rng(int(q1d * 10 + len(lengths)))
-    gaps = {"O": rng.uniform(0.5e-9, 1.5e-9, 2), "D": rng.uniform(0.5e-9, 1.5e-9, n),
-            "E": rng.uniform(0.5e-9, 1.5e-9, n), "C": rng.uniform(0.5e-9, 1.5e-9, n)}
+    gaps = {
+        "O": rng.uniform(0.5e-9, 1.5e-9, 2),
+        "D": rng.uniform(0.5e-9, 1.5e-9, n),
+        "E": rng.uniform(0.5e-9, 1.5e-9, n),
+        "C": rng.uniform(0.5e-9, 1.5e-9, n),
+    }
     assert len({*np.concatenate(list(gaps.values()))}) == 3 * n + 2  # all different
     assert_paper_clearance_obeys_unit_load(design, q1d, q2d, gaps)
 

@@ -15,8 +15,15 @@ import numpy as np
 import pytest
 
 from conftest import assert_user_error, run_cli
-from mera.calibration import (apply_parameters, calibrate, format_measurements,
-                              load_measurements, parse_fit, parse_measurements, predict)
+from mera.calibration import (
+    apply_parameters,
+    calibrate,
+    format_measurements,
+    load_measurements,
+    parse_fit,
+    parse_measurements,
+    predict,
+)
 from mera.calibration.synthetic import random_postures, synthesize
 from mera.design import load_design, resolve_design
 from mera.errors import MeraError
@@ -78,25 +85,31 @@ def test_columns_in_any_order_without_sigma(tmp_path):
 GOOD = "q1_deg,q2_deg,load_x,load_y,tip_x,tip_y\n30,120,0,0,0.5,1.2\n40,130,0,-9.8,0.4,1.2\n"
 
 
-@pytest.mark.parametrize("text, words", [
-    ("q1_deg,q2_deg,load_x,tip_x,tip_y\n30,120,0,0.5,1.2\n", ["missing column load_y"]),
-    (GOOD.replace("0.4,1.2", "0.4,abc"), ["row 2 (line 3)", "column tip_y", "'abc'"]),
-    (GOOD.replace("0.4,1.2", "0.4,nan"), ["row 2 (line 3)", "column tip_y", "not finite"]),
-    (GOOD.replace("0.4,1.2", "0.4,inf"), ["row 2", "column tip_y", "not finite"]),
-    (GOOD.replace("40,130", "4,179"), ["row 2", "columns q1_deg, q2_deg",
-                                       "max_base_angle_deg"]),
-    (GOOD.replace("40,130", "-4,130"), ["row 2", "column q1_deg", "outside 0..180"]),
-    (GOOD.replace("40,130", "130,40"), ["row 2", "q1 must be smaller"]),
-    (GOOD.replace("tip_y\n", "tip_y,D9_x,D9_y\n"), ["D9_x", "D0..7"]),
-    (GOOD.replace("tip_y\n", "tip_y,D3_x\n"), ["D3_y is missing"]),
-    (GOOD.replace("tip_y\n", "tip_y,camera\n"), ["'camera'"]),
-    (GOOD.replace("0.4,1.2", "0.4"), ["row 2", "5 cells"]),
-])
+@pytest.mark.parametrize(
+    "text, words",
+    [
+        ("q1_deg,q2_deg,load_x,tip_x,tip_y\n30,120,0,0.5,1.2\n", ["missing column load_y"]),
+        (GOOD.replace("0.4,1.2", "0.4,abc"), ["row 2 (line 3)", "column tip_y", "'abc'"]),
+        (GOOD.replace("0.4,1.2", "0.4,nan"), ["row 2 (line 3)", "column tip_y", "not finite"]),
+        (GOOD.replace("0.4,1.2", "0.4,inf"), ["row 2", "column tip_y", "not finite"]),
+        (
+            GOOD.replace("40,130", "4,179"),
+            ["row 2", "columns q1_deg, q2_deg", "max_base_angle_deg"],
+        ),
+        (GOOD.replace("40,130", "-4,130"), ["row 2", "column q1_deg", "outside 0..180"]),
+        (GOOD.replace("40,130", "130,40"), ["row 2", "q1 must be smaller"]),
+        (GOOD.replace("tip_y\n", "tip_y,D9_x,D9_y\n"), ["D9_x", "D0..7"]),
+        (GOOD.replace("tip_y\n", "tip_y,D3_x\n"), ["D3_y is missing"]),
+        (GOOD.replace("tip_y\n", "tip_y,camera\n"), ["'camera'"]),
+        (GOOD.replace("0.4,1.2", "0.4"), ["row 2", "5 cells"]),
+    ],
+)
 def test_bad_files_name_row_and_column(capsys, tmp_path, text, words):
     path = tmp_path / "bad.csv"
     path.write_text(text)
-    code, out, err = run_cli(capsys, "calibrate", "--design", "iros2019", "--data", str(path),
-                             "--fit", "clearance")
+    code, out, err = run_cli(
+        capsys, "calibrate", "--design", "iros2019", "--data", str(path), "--fit", "clearance"
+    )
     line = assert_user_error(code, out, err)
     for word in words:
         assert word in line
@@ -105,8 +118,16 @@ def test_bad_files_name_row_and_column(capsys, tmp_path, text, words):
 def test_fewer_rows_than_parameters(capsys, tmp_path):
     path = tmp_path / "two.csv"
     path.write_text(GOOD)
-    code, out, err = run_cli(capsys, "calibrate", "--design", "iros2019", "--data", str(path),
-                             "--fit", "clearance,youngs_modulus,mass_outer")
+    code, out, err = run_cli(
+        capsys,
+        "calibrate",
+        "--design",
+        "iros2019",
+        "--data",
+        str(path),
+        "--fit",
+        "clearance,youngs_modulus,mass_outer",
+    )
     assert "2 rows for 3 parameters" in assert_user_error(code, out, err)
 
 
@@ -121,17 +142,29 @@ def test_locked_row_is_refused():
     data = data_set(PROTO, 6, seed=2)
     q1, q2, load = data.q1.copy(), data.q2.copy(), data.load.copy()
     q1[3], q2[3], load[3] = math.radians(5), math.radians(175), (0.0, -40.0)
-    locked = type(data)(q1=q1, q2=q2, load=load, points=data.points, measured=data.measured,
-                        sigma=data.sigma, lines=data.lines, source="f.csv")
-    with pytest.raises(MeraError, match=r"f.csv row 4 \(line 5\): the nonlinear model finds no "
-                                        "equilibrium"):
+    locked = type(data)(
+        q1=q1,
+        q2=q2,
+        load=load,
+        points=data.points,
+        measured=data.measured,
+        sigma=data.sigma,
+        lines=data.lines,
+        source="f.csv",
+    )
+    with pytest.raises(
+        MeraError,
+        match=r"f.csv row 4 \(line 5\): the nonlinear model finds no "
+        "equilibrium",
+    ):
         calibrate(PROTO, locked, ["clearance"])
 
 
 # ---- parameters -----------------------------------------------------------------------------
 def test_parameters_change_the_design_as_named():
-    d = apply_parameters(PROTO, {"ei_scale": 1.1, "length_scale": 1.01, "q2_offset": -0.1,
-                                 "mass_tip": 0.2})
+    d = apply_parameters(
+        PROTO, {"ei_scale": 1.1, "length_scale": 1.01, "q2_offset": -0.1, "mass_tip": 0.2}
+    )
     assert d.bending_stiffness == pytest.approx(1.1 * PROTO.bending_stiffness)
     assert d.axial_stiffness == pytest.approx(PROTO.axial_stiffness)
     joint_parts = 2 * PROTO.n * PROTO.joints.mass_outer  # the prototype's only joint parts
@@ -146,9 +179,15 @@ def test_zero_offsets_turn_readings_into_base_link_angles():
     data = data_set(PROTO, 3, seed=3)
     shifted = apply_parameters(PROTO, {"q1_offset": 0.5})
     pred_a, _ = predict(shifted, data, "paper")
-    turned = type(data)(q1=data.q1 + np.radians(0.5), q2=data.q2, load=data.load,
-                        points=data.points, measured=data.measured, sigma=data.sigma,
-                        lines=data.lines)
+    turned = type(data)(
+        q1=data.q1 + np.radians(0.5),
+        q2=data.q2,
+        load=data.load,
+        points=data.points,
+        measured=data.measured,
+        sigma=data.sigma,
+        lines=data.lines,
+    )
     pred_b, _ = predict(PROTO, turned, "paper")
     np.testing.assert_allclose(pred_a, pred_b, atol=1e-15)
 
@@ -157,13 +196,31 @@ def test_zero_offsets_turn_readings_into_base_link_angles():
 def test_cli_recovers_the_example(capsys, tmp_path):
     true = example_script().TRUE
     out, plot = tmp_path / "cal.toml", tmp_path / "res.png"
-    code, text, err = run_cli(capsys, "calibrate", "--design", "iros2019", "--data",
-                              str(EXAMPLE), "--fit", ",".join(true), "--out", str(out),
-                              "--plot", str(plot), "--json")
+    code, text, err = run_cli(
+        capsys,
+        "calibrate",
+        "--design",
+        "iros2019",
+        "--data",
+        str(EXAMPLE),
+        "--fit",
+        ",".join(true),
+        "--out",
+        str(out),
+        "--plot",
+        str(plot),
+        "--json",
+    )
     assert code == 0, err
     report = json.loads(text)
-    for key in ("parameters", "correlation", "rms_before_m", "rms_after_m", "max_residual_m",
-                "warnings"):
+    for key in (
+        "parameters",
+        "correlation",
+        "rms_before_m",
+        "rms_after_m",
+        "max_residual_m",
+        "warnings",
+    ):
         assert key in report
     assert report["warnings"] == []
     for name, value in true.items():
@@ -179,8 +236,13 @@ def test_cli_recovers_the_example(capsys, tmp_path):
     # here at the fitted values (steps of 1e-3 of each value's size)
     data = load_measurements(EXAMPLE, PROTO)
     fitted = {n: report["parameters"][n]["value"] for n in names}
-    size = {"clearance": 1e-5, "youngs_modulus": 7e10, "mass_outer": 0.02, "q1_offset": 1.0,
-            "q2_offset": 1.0}
+    size = {
+        "clearance": 1e-5,
+        "youngs_modulus": 7e10,
+        "mass_outer": 0.02,
+        "q1_offset": 1.0,
+        "q2_offset": 1.0,
+    }
     columns = []
     for n in names:
         h = 1e-3 * size[n]
@@ -196,14 +258,24 @@ def test_cli_recovers_the_example(capsys, tmp_path):
     calibrated = load_design(out)
     assert calibrated.joints.clearance == pytest.approx(report["parameters"]["clearance"]["value"])
     assert calibrated.motors.q1_offset_deg == pytest.approx(
-        report["parameters"]["q1_offset"]["value"])
+        report["parameters"]["q1_offset"]["value"]
+    )
     assert plot.read_bytes().startswith(b"\x89PNG")
 
 
 def test_text_output(capsys):
-    code, out, err = run_cli(capsys, "calibrate", "--design", "iros2019", "--data",
-                             str(EXAMPLE), "--fit", "clearance,youngs_modulus", "--model",
-                             "paper")
+    code, out, err = run_cli(
+        capsys,
+        "calibrate",
+        "--design",
+        "iros2019",
+        "--data",
+        str(EXAMPLE),
+        "--fit",
+        "clearance,youngs_modulus",
+        "--model",
+        "paper",
+    )
     assert code == 0, err
     assert "95 % interval" in out and "RMS residual" in out and "correlation" in out
 
@@ -233,8 +305,9 @@ def test_misfit_without_sigma_uses_the_structure_test():
 def test_ei_and_clearance_under_one_load_cannot_be_separated():
     # the example: tip data under a single load over a narrow posture range
     true = apply_parameters(PROTO, {"ei_scale": 0.95, "clearance": 12e-6})
-    data = data_set(true, 20, seed=6, payloads_kg=(1.0,), base_angle_deg=(100, 140),
-                    tilt_deg=(85, 95))
+    data = data_set(
+        true, 20, seed=6, payloads_kg=(1.0,), base_angle_deg=(100, 140), tilt_deg=(85, 95)
+    )
     result = calibrate(PROTO, data, ["ei_scale", "clearance"])
     line = next(w for w in result.warnings if "cannot be separated" in w)
     assert line.startswith("ei_scale and clearance cannot be separated")
@@ -255,18 +328,36 @@ def test_inseparable_parameters_are_named_with_the_measurement_that_separates_th
     assert abs(result.correlation[0, 1]) > 0.95
     # with the second load it asks for, they separate and the warning goes
     rng = np.random.default_rng(7)
-    both = synthesize(true, np.r_[data.q1, data.q1], np.r_[data.q2, data.q2],
-                      np.concatenate([data.load, np.zeros_like(data.load)]), SIGMA, rng,
-                      model="paper")
+    both = synthesize(
+        true,
+        np.r_[data.q1, data.q1],
+        np.r_[data.q2, data.q2],
+        np.concatenate([data.load, np.zeros_like(data.load)]),
+        SIGMA,
+        rng,
+        model="paper",
+    )
     result = calibrate(PROTO, both, ["youngs_modulus", "mass_outer"], model="paper")
     assert not any("cannot be separated" in w for w in result.warnings), result.warnings
     assert abs(result.correlation[0, 1]) < 0.95
 
 
 def test_bootstrap_intervals(capsys):
-    code, out, err = run_cli(capsys, "calibrate", "--design", "iros2019", "--data",
-                             str(EXAMPLE), "--fit", "clearance,q1_offset", "--model", "paper",
-                             "--bootstrap", "20", "--json")
+    code, out, err = run_cli(
+        capsys,
+        "calibrate",
+        "--design",
+        "iros2019",
+        "--data",
+        str(EXAMPLE),
+        "--fit",
+        "clearance,q1_offset",
+        "--model",
+        "paper",
+        "--bootstrap",
+        "20",
+        "--json",
+    )
     assert code == 0, err
     report = json.loads(out)
     assert report["bootstrap"] == 20 and report["bootstrap_converged"] >= 18
@@ -292,18 +383,35 @@ def test_bootstrap_width_matches_the_jacobian_interval_of_a_well_modelled_fit():
         assert 0.6 < ratio < 1.5, (p.name, ratio)
 
 
-@pytest.mark.parametrize("argv, words", [
-    (("--bootstrap", "2", "--seed", "-1"), "--seed"),
-    (("--bootstrap", "501"), "--bootstrap"),
-    (("--bootstrap", "-1"), "--bootstrap"),
-    (("--sigma", "nan"), "--sigma"),
-    (("--sigma", "0.1mm"), "sigma_m column"),  # the example file has sigma_m
-])
+@pytest.mark.parametrize(
+    "argv, words",
+    [
+        (("--bootstrap", "2", "--seed", "-1"), "--seed"),
+        (("--bootstrap", "501"), "--bootstrap"),
+        (("--bootstrap", "-1"), "--bootstrap"),
+        (("--sigma", "nan"), "--sigma"),
+        (("--sigma", "0.1mm"), "sigma_m column"),  # the example file has sigma_m
+    ],
+)
 def test_numeric_mistakes_are_refused_before_the_fit(capsys, tmp_path, argv, words):
     out = tmp_path / "good.toml"
-    line = assert_user_error(*run_cli(capsys, "calibrate", "--design", "iros2019", "--data",
-                                      str(EXAMPLE), "--fit", "clearance", "--model", "paper",
-                                      "--out", str(out), *argv))
+    line = assert_user_error(
+        *run_cli(
+            capsys,
+            "calibrate",
+            "--design",
+            "iros2019",
+            "--data",
+            str(EXAMPLE),
+            "--fit",
+            "clearance",
+            "--model",
+            "paper",
+            "--out",
+            str(out),
+            *argv,
+        )
+    )
     assert words in line
     assert not out.exists()
 
@@ -312,14 +420,27 @@ def test_output_paths_are_checked_before_the_fit_and_nothing_is_left(capsys, tmp
     blocker = tmp_path / "f"
     blocker.write_text("x")
     (tmp_path / "dir.toml").mkdir()
-    for extra, words in [(("--plot", str(blocker / "x.png")), f"{blocker} is not a directory"),
-                         (("--plot", str(blocker / "sub" / "x.png")),
-                          f"{blocker} is not a directory"),
-                         (("--out", str(tmp_path / "dir.toml")), "is a directory")]:
+    for extra, words in [
+        (("--plot", str(blocker / "x.png")), f"{blocker} is not a directory"),
+        (("--plot", str(blocker / "sub" / "x.png")), f"{blocker} is not a directory"),
+        (("--out", str(tmp_path / "dir.toml")), "is a directory"),
+    ]:
         argv = ["--out", str(tmp_path / "good.toml"), *extra]
-        line = assert_user_error(*run_cli(capsys, "calibrate", "--design", "iros2019", "--data",
-                                          str(EXAMPLE), "--fit", "clearance", "--model",
-                                          "paper", *argv))
+        line = assert_user_error(
+            *run_cli(
+                capsys,
+                "calibrate",
+                "--design",
+                "iros2019",
+                "--data",
+                str(EXAMPLE),
+                "--fit",
+                "clearance",
+                "--model",
+                "paper",
+                *argv,
+            )
+        )
         assert words in line, line
         assert sorted(p.name for p in tmp_path.iterdir()) == ["dir.toml", "f"]
         assert list((tmp_path / "dir.toml").iterdir()) == []
@@ -344,11 +465,13 @@ def coverage(sets: int, model: str, seed: int = 2015):
     names = ["clearance", "youngs_modulus", "mass_outer", "q1_offset", "q2_offset"]
     hits = total = 0
     for s in range(sets):
-        truth = {"clearance": rng.uniform(5e-6, 15e-6),
-                 "youngs_modulus": rng.uniform(62e9, 75e9),
-                 "mass_outer": rng.uniform(0.015, 0.03),
-                 "q1_offset": rng.uniform(-0.2, 0.2),
-                 "q2_offset": rng.uniform(-0.2, 0.2)}
+        truth = {
+            "clearance": rng.uniform(5e-6, 15e-6),
+            "youngs_modulus": rng.uniform(62e9, 75e9),
+            "mass_outer": rng.uniform(0.015, 0.03),
+            "q1_offset": rng.uniform(-0.2, 0.2),
+            "q2_offset": rng.uniform(-0.2, 0.2),
+        }
         true = apply_parameters(PROTO, truth)
         data = data_set(true, int(rng.integers(10, 31)), seed=1000 + s, model=model)
         result = calibrate(PROTO, data, names, model=model, check_separation=False)
@@ -389,14 +512,16 @@ def test_scales_and_tip_mass_are_recovered_and_written_back(tmp_path):
     path.write_text(result.design.to_toml())
     again = load_design(path)
     assert again.bending_stiffness == pytest.approx(
-        result.parameters[1].value * PROTO.bending_stiffness)
+        result.parameters[1].value * PROTO.bending_stiffness
+    )
     assert again.total_length == pytest.approx(result.parameters[0].value * 2.0)
 
 
 def test_a_fit_that_does_not_converge_says_so():
     data = load_measurements(EXAMPLE, PROTO)
-    result = calibrate(PROTO, data, ["clearance", "youngs_modulus", "mass_outer"],
-                       model="paper", max_evaluations=2)
+    result = calibrate(
+        PROTO, data, ["clearance", "youngs_modulus", "mass_outer"], model="paper", max_evaluations=2
+    )
     assert not result.converged
     assert "did not converge" in result.warnings[0] and "best found" in result.warnings[0]
     assert result.rms_after < result.rms_before  # the best values found so far

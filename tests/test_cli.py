@@ -31,8 +31,12 @@ def run_json(capsys, *argv: str) -> tuple[dict, str]:
 
 
 def joint_names(n: int) -> set[str]:
-    return ({"O"} | {f"D{k}" for k in range(n)} | {f"E{k}" for k in range(n)}
-            | {f"C{k}" for k in range(1, n + 1)})
+    return (
+        {"O"}
+        | {f"D{k}" for k in range(n)}
+        | {f"E{k}" for k in range(n)}
+        | {f"C{k}" for k in range(1, n + 1)}
+    )
 
 
 # ---- kinematics -----------------------------------------------------------------------------
@@ -73,8 +77,9 @@ def test_human_readable_output(capsys):
     code, out, err = run(capsys, "kinematics", *PROTO, *CONTRACTED)
     assert code == 0 and err == "" and "iros2019" in out
     (c8,) = [line for line in out.splitlines() if line.startswith("C8 ")]
-    assert _numbers(c8.split(maxsplit=1)[1]) == pytest.approx([0.0, 2 * math.cos(math.radians(85))],
-                                                               rel=1e-4, abs=1e-12)
+    assert _numbers(c8.split(maxsplit=1)[1]) == pytest.approx(
+        [0.0, 2 * math.cos(math.radians(85))], rel=1e-4, abs=1e-12
+    )
     code, out, err = run(capsys, "statics", *PROTO, *CONTRACTED)
     assert code == 0 and err == ""
     (torque,) = [line for line in out.splitlines() if line.startswith("motor torque")]
@@ -82,8 +87,9 @@ def test_human_readable_output(capsys):
     assert tau1 == pytest.approx(9.2, rel=0.01) and tau2 == pytest.approx(-tau1, rel=1e-4)
     (shaft,) = [line for line in out.splitlines() if line.startswith("O ")]
     weight = 9.80665 * (2690 * (0.020**2 - 0.016**2) * 4.0 + 16 * 0.021)
-    assert _numbers(shaft.split(maxsplit=1)[1])[2:4] == pytest.approx([0.0, weight], rel=1e-4,
-                                                                      abs=1e-9)
+    assert _numbers(shaft.split(maxsplit=1)[1])[2:4] == pytest.approx(
+        [0.0, weight], rel=1e-4, abs=1e-9
+    )
 
 
 # ---- statics --------------------------------------------------------------------------------
@@ -158,8 +164,14 @@ def test_analyze_writes_figures_and_summary(capsys, tmp_path):
     code, _, err = run(capsys, "analyze", *PROTO, "--out", str(out))
     assert code == 0, err
     names = {p.name for p in out.iterdir()}
-    assert names == {"mechanism.png", "mechanism.svg", "torque_curve.png", "torque_curve.svg",
-                     "summary.json", ".mera-output"}  # the marker of mera's output (issue 12)
+    assert names == {
+        "mechanism.png",
+        "mechanism.svg",
+        "torque_curve.png",
+        "torque_curve.svg",
+        "summary.json",
+        ".mera-output",
+    }  # the marker of mera's output (issue 12)
     assert (out / "mechanism.png").read_bytes()[:8] == PNG_MAGIC
     assert (out / "torque_curve.png").read_bytes()[:8] == PNG_MAGIC
     assert b"<svg" in (out / "mechanism.svg").read_bytes()[:2000]
@@ -185,10 +197,10 @@ def _assert_summary_of_the_prototype(summary):
     tube = 0.020**2 - 0.016**2
     assert summary["mass"] == pytest.approx(2690 * tube * link_metres + 16 * 0.021, rel=1e-12)
     contracted, extended = 2 * math.cos(math.radians(85)), 2 * math.cos(math.radians(10))
-    assert summary["contracted"] == pytest.approx({"q1_deg": 5, "q2_deg": 175,
-                                                   "length": contracted})
-    assert summary["extended"] == pytest.approx({"q1_deg": 80, "q2_deg": 100,
-                                                 "length": extended})
+    assert summary["contracted"] == pytest.approx(
+        {"q1_deg": 5, "q2_deg": 175, "length": contracted}
+    )
+    assert summary["extended"] == pytest.approx({"q1_deg": 80, "q2_deg": 100, "length": extended})
     assert summary["stroke"] == pytest.approx(extended - contracted)
     assert summary["extension_ratio"] == pytest.approx(extended / contracted)
 
@@ -233,8 +245,18 @@ def test_posture_outside_limits_is_evaluated_and_flagged(capsys, command):
     assert data["limit_violations"]
 
 
-@pytest.mark.parametrize("q1, q2", [("100", "90"), ("90", "90"), ("nan", "100"), ("10", "190"),
-                                    ("0", "90"), ("-5", "90"), ("10", "inf")])
+@pytest.mark.parametrize(
+    "q1, q2",
+    [
+        ("100", "90"),
+        ("90", "90"),
+        ("nan", "100"),
+        ("10", "190"),
+        ("0", "90"),
+        ("-5", "90"),
+        ("10", "inf"),
+    ],
+)
 def test_impossible_posture_is_an_error(capsys, q1, q2):
     for command in ("kinematics", "statics"):
         assert_user_error(*run(capsys, command, *PROTO, "--q1", q1, "--q2", q2, "--json"))
@@ -290,27 +312,34 @@ def test_user_mistakes_give_one_error_line(capsys, error_files, argv):
 
 
 def test_error_messages_name_the_problem(capsys, error_files):
-    line = assert_user_error(*run(capsys, "statics", "--design", str(error_files / "invalid.toml"),
-                                  *CONTRACTED))
+    line = assert_user_error(
+        *run(capsys, "statics", "--design", str(error_files / "invalid.toml"), *CONTRACTED)
+    )
     assert "required key is missing" in line
     line = assert_user_error(*run(capsys, "kinematics", *PROTO, "--ik", "2.5", "0"))
     assert "reachable" in line
-    line = assert_user_error(*run(capsys, "deform", *PROTO, *CONTRACTED,
-                                  "--clearance", "10furlongs"))
+    line = assert_user_error(
+        *run(capsys, "deform", *PROTO, *CONTRACTED, "--clearance", "10furlongs")
+    )
     assert "--clearance" in line and "furlongs" in line
 
 
 # ---- the real executable --------------------------------------------------------------------
 def _mera(*argv: str, cwd) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "mera", *argv], capture_output=True, text=True,
-                          timeout=60, cwd=cwd)
+    return subprocess.run(
+        [sys.executable, "-m", "mera", *argv], capture_output=True, text=True, timeout=60, cwd=cwd
+    )
 
 
-@pytest.mark.parametrize("argv", [
-    ["kinematics", "--design", "iros2019", "--ik", "2.5", "0"],
-    ["statics", "--design", "missing.toml", "--q1", "5", "--q2", "175"],
-    ["torque-curve", "--design", "iros2019", "--points", "5", "--plot", "out.txt"],
-], ids=["unreachable", "missing-file", "bad-plot-suffix"])
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["kinematics", "--design", "iros2019", "--ik", "2.5", "0"],
+        ["statics", "--design", "missing.toml", "--q1", "5", "--q2", "175"],
+        ["torque-curve", "--design", "iros2019", "--points", "5", "--plot", "out.txt"],
+    ],
+    ids=["unreachable", "missing-file", "bad-plot-suffix"],
+)
 def test_executable_reports_user_errors(tmp_path, argv):
     proc = _mera(*argv, cwd=tmp_path)
     assert proc.returncode == 2
@@ -322,7 +351,8 @@ def test_executable_reports_user_errors(tmp_path, argv):
 
 
 def test_executable_success(tmp_path):
-    proc = _mera("statics", "--design", "iros2019", "--q1", "5", "--q2", "175", "--json",
-                 cwd=tmp_path)
+    proc = _mera(
+        "statics", "--design", "iros2019", "--q1", "5", "--q2", "175", "--json", cwd=tmp_path
+    )
     assert proc.returncode == 0, proc.stderr
     assert json.loads(proc.stdout)["motor_torque"][0] == pytest.approx(9.21, abs=0.005)

@@ -11,8 +11,16 @@ from conftest import assert_user_error, run_cli
 
 from mera.analysis.timing import toppra_available
 
-KEYS = {"duration_s", "peak_torque", "rms_torque", "peak_speed", "peak_current", "energy_j",
-        "verdict", "exceeded"}
+KEYS = {
+    "duration_s",
+    "peak_torque",
+    "rms_torque",
+    "peak_speed",
+    "peak_current",
+    "energy_j",
+    "verdict",
+    "exceeded",
+}
 
 
 def _json(capsys, *argv):
@@ -35,8 +43,9 @@ def test_json_has_the_issue_keys_and_agrees_with_its_limits(capsys):
     q0 = np.radians([data["series"]["q1_deg"][0], data["series"]["q2_deg"][0]])
     hold = motor_torques(d, q0[0], q0[1], (0.0, -9.80665))
     np.testing.assert_allclose(data["series"]["torque"][0], hold, rtol=1e-9)
-    np.testing.assert_allclose(data["series"]["current"][0], hold / (0.04 * 100 * 0.75),
-                               rtol=1e-9)  # 6.33 A
+    np.testing.assert_allclose(
+        data["series"]["current"][0], hold / (0.04 * 100 * 0.75), rtol=1e-9
+    )  # 6.33 A
     # the first sample over 7.33 A is the verdict's crossing; the speeds stay below
     # 2.0944 rad/s, which the profile's peak 1.875 |dq| / T = 1.227 rad/s shows by hand
     current = np.abs(np.array(data["series"]["current"]))
@@ -73,24 +82,37 @@ def test_optimal_timing_is_within_every_limit_but_the_rms(capsys):
 
 def test_text_output_and_plot(capsys, tmp_path):
     fig = tmp_path / "motors.png"
-    code, out, err = run_cli(capsys, "dynamics", "-d", "iros2019", "--motion", "tilt",
-                             "--duration", "1.5", "--plot", str(fig))
+    code, out, err = run_cli(
+        capsys,
+        "dynamics",
+        "-d",
+        "iros2019",
+        "--motion",
+        "tilt",
+        "--duration",
+        "1.5",
+        "--plot",
+        str(fig),
+    )
     assert code == 0, err
     assert "verdict:" in out and "motor 1" in out
     assert fig.stat().st_size > 10_000
 
 
-@pytest.mark.parametrize("argv", [
-    ("--duration", "0"),
-    ("--duration", "0.001"),  # below the 10 ms the profile is meant for
-    ("--duration", "-1"),
-    ("--duration", "nan"),
-    ("--duration", "2", "--timing", "optimal"),
-    ("--payload", "-1"),
-    ("--load", "nan", "0"),
-    ("--plot", "figure.txt"),
-    ("--motion", "jump"),
-])
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ("--duration", "0"),
+        ("--duration", "0.001"),  # below the 10 ms the profile is meant for
+        ("--duration", "-1"),
+        ("--duration", "nan"),
+        ("--duration", "2", "--timing", "optimal"),
+        ("--payload", "-1"),
+        ("--load", "nan", "0"),
+        ("--plot", "figure.txt"),
+        ("--motion", "jump"),
+    ],
+)
 def test_user_mistakes_are_one_error_line(capsys, argv):
     assert_user_error(*run_cli(capsys, "dynamics", "-d", "iros2019", *argv))
 
@@ -99,12 +121,14 @@ def test_unwritable_plot_path_is_an_error_and_leaves_nothing(capsys, tmp_path):
     blocker = tmp_path / "file"
     blocker.write_text("x")
     for target in (blocker / "fig.png", blocker / "sub" / "fig.png"):
-        line = assert_user_error(*run_cli(capsys, "dynamics", "-d", "iros2019", "--plot",
-                                          str(target)))
+        line = assert_user_error(
+            *run_cli(capsys, "dynamics", "-d", "iros2019", "--plot", str(target))
+        )
         assert f"{blocker} is not a directory" in line, line
     (tmp_path / "d.png").mkdir()
-    line = assert_user_error(*run_cli(capsys, "dynamics", "-d", "iros2019", "--plot",
-                                      str(tmp_path / "d.png")))
+    line = assert_user_error(
+        *run_cli(capsys, "dynamics", "-d", "iros2019", "--plot", str(tmp_path / "d.png"))
+    )
     assert "is a directory" in line
     assert sorted(p.name for p in tmp_path.iterdir()) == ["d.png", "file"]
 
@@ -115,17 +139,21 @@ def test_a_design_that_forbids_upright_runs_inside_its_limits_or_is_refused(caps
     from mera import resolve_design
 
     path = tmp_path / "d.toml"
-    path.write_text(resolve_design("iros2019").with_changes(
-        limits={"max_tilt_deg": 80.0}).to_toml())
+    path.write_text(
+        resolve_design("iros2019").with_changes(limits={"max_tilt_deg": 80.0}).to_toml()
+    )
     data = _json(capsys, "-d", str(path), "--motion", "extend")
-    tilts = [(data["start_deg"][0] + data["start_deg"][1]) / 2,
-             (data["end_deg"][0] + data["end_deg"][1]) / 2]
+    tilts = [
+        (data["start_deg"][0] + data["start_deg"][1]) / 2,
+        (data["end_deg"][0] + data["end_deg"][1]) / 2,
+    ]
     assert tilts == pytest.approx([80.0, 80.0])
     q1, q2 = data["series"]["q1_deg"], data["series"]["q2_deg"]
     assert max((a + b) / 2 for a, b in zip(q1, q2, strict=True)) <= 80.0 + 1e-9
     code, out, _ = run_cli(capsys, "dynamics", "-d", str(path), "--motion", "extend")
     assert code == 0 and "at tilt 80 deg" in out
-    path.write_text(resolve_design("iros2019").with_changes(
-        limits={"min_tilt_deg": 95.0}).to_toml())
+    path.write_text(
+        resolve_design("iros2019").with_changes(limits={"min_tilt_deg": 95.0}).to_toml()
+    )
     line = assert_user_error(*run_cli(capsys, "dynamics", "-d", str(path), "--motion", "tilt"))
     assert "min_tilt_deg" in line

@@ -27,8 +27,14 @@ PROMISE = 1e-4  # m: the compensated tip lands within 0.1 mm
 def deformed_tip(design, q1_cmd, q2_cmd, load, clearance=None):
     """The nonlinear model's tip at motor commands, solved from scratch (fresh solver)."""
     offsets = design.motors.zero_offsets
-    r = deform_nonlinear(design, np.asarray(q1_cmd) + offsets[0], np.asarray(q2_cmd) + offsets[1],
-                         load, clearance=clearance, solver=FrameSolver(design))
+    r = deform_nonlinear(
+        design,
+        np.asarray(q1_cmd) + offsets[0],
+        np.asarray(q2_cmd) + offsets[1],
+        load,
+        clearance=clearance,
+        solver=FrameSolver(design),
+    )
     assert np.all(r.closed)
     return r.positions.tip
 
@@ -102,32 +108,63 @@ def test_refusals_say_which():
 
 
 def test_cli_json_contract(capsys):
-    code, out, err = run_cli(capsys, "kinematics", "--design", "iros2019", "--ik", "0.5", "1.2",
-                             "--compensate", "--load", "0", "-9.8", "--clearance", "10um",
-                             "--json")
+    code, out, err = run_cli(
+        capsys,
+        "kinematics",
+        "--design",
+        "iros2019",
+        "--ik",
+        "0.5",
+        "1.2",
+        "--compensate",
+        "--load",
+        "0",
+        "-9.8",
+        "--clearance",
+        "10um",
+        "--json",
+    )
     assert code == 0, err
     data = json.loads(out)
-    for key in ("q1_deg", "q2_deg", "rigid_q1_deg", "rigid_q2_deg", "deformed_tip",
-                "rigid_ik_error_m", "residual_m"):
+    for key in (
+        "q1_deg",
+        "q2_deg",
+        "rigid_q1_deg",
+        "rigid_q2_deg",
+        "deformed_tip",
+        "rigid_ik_error_m",
+        "residual_m",
+    ):
         assert key in data
     assert data["residual_m"] < PROMISE
     assert data["rigid_ik_error_m"] > 1e-3
-    tip = deformed_tip(PROTO, math.radians(data["q1_deg"]), math.radians(data["q2_deg"]),
-                       (0.0, -9.8), clearance=10e-6)
+    tip = deformed_tip(
+        PROTO,
+        math.radians(data["q1_deg"]),
+        math.radians(data["q2_deg"]),
+        (0.0, -9.8),
+        clearance=10e-6,
+    )
     assert np.linalg.norm(tip - [0.5, 1.2]) < PROMISE
     # the rigid angles are the paper's IK
-    rigid, _ = run_cli(capsys, "kinematics", "--design", "iros2019", "--ik", "0.5", "1.2",
-                       "--json")[1:]
+    rigid, _ = run_cli(
+        capsys, "kinematics", "--design", "iros2019", "--ik", "0.5", "1.2", "--json"
+    )[1:]
     assert json.loads(rigid)["q1_deg"] == pytest.approx(data["rigid_q1_deg"])
 
 
-@pytest.mark.parametrize("argv, words", [
-    (["--ik", "0", "1.9726", "--compensate", "--load", "0", "-9.8"],
-     ["leaves the design's limits", "min_base_angle_deg"]),
-    (["--ik", "0", "0.05", "--compensate", "--load", "0", "-9.8"], ["locks"]),
-    (["--q1", "30", "--q2", "120", "--compensate"], ["--compensate needs a target"]),
-    (["--ik", "0", "1", "--load", "0", "-9.8"], ["go with --ik X Y --compensate"]),
-])
+@pytest.mark.parametrize(
+    "argv, words",
+    [
+        (
+            ["--ik", "0", "1.9726", "--compensate", "--load", "0", "-9.8"],
+            ["leaves the design's limits", "min_base_angle_deg"],
+        ),
+        (["--ik", "0", "0.05", "--compensate", "--load", "0", "-9.8"], ["locks"]),
+        (["--q1", "30", "--q2", "120", "--compensate"], ["--compensate needs a target"]),
+        (["--ik", "0", "1", "--load", "0", "-9.8"], ["go with --ik X Y --compensate"]),
+    ],
+)
 def test_cli_refusals(capsys, argv, words):
     code, out, err = run_cli(capsys, "kinematics", "--design", "iros2019", *argv)
     line = assert_user_error(code, out, err)
@@ -159,12 +196,15 @@ def stiff_arm():
 
     data = resolve_arm("mera").to_dict()
     for key in ("layer1", "layer2"):
-        design = resolve_design(data[key]["design"]) if isinstance(data[key]["design"], str) \
+        design = (
+            resolve_design(data[key]["design"])
+            if isinstance(data[key]["design"], str)
             else resolve_design("iros2019").with_changes(**data[key]["design"])
+        )
         # an idealised frame, beyond the plausible ranges (docs/limits.md): passed as a design
-        data[key]["design"] = design.with_changes(idealised=True,
-                                                  material={"youngs_modulus": 1e20},
-                                                  joints={"clearance": 0.0})
+        data[key]["design"] = design.with_changes(
+            idealised=True, material={"youngs_modulus": 1e20}, joints={"clearance": 0.0}
+        )
     return arm_from_dict(data)
 
 
@@ -235,9 +275,12 @@ def _composed_tool(arm, q, lateral=0.0):
     assert np.all(r1.closed) and np.all(r2.closed)
     axis2 = 0.5 * (Q1 + Q2) + _tip_link_turn(r2, d2.n)
     ee = arm.end_effector
-    return (o2 + r2.positions.tip
-            + ee.offset_axial * np.stack([np.cos(axis2), np.sin(axis2)], 1)
-            + ee.offset_normal * np.stack([-np.sin(axis2), np.cos(axis2)], 1))
+    return (
+        o2
+        + r2.positions.tip
+        + ee.offset_axial * np.stack([np.cos(axis2), np.sin(axis2)], 1)
+        + ee.offset_normal * np.stack([-np.sin(axis2), np.cos(axis2)], 1)
+    )
 
 
 def test_arm_compensated_ik_checked_by_separate_layer_models():
@@ -270,9 +313,11 @@ def test_arm_compensated_ik_checked_by_separate_layer_models():
     g, pl = 9.80665, planar_fk(arm, q)
     mass2, pos2 = scissor_mass_points(arm.layer2.scissor, pl.Q1, pl.Q2, pl.O2)
     m_tool = arm.end_effector.mass + arm.payload.mass
-    arm_x = ((mass2 * (pos2[..., 0] - pl.tip1[:, None, 0])).sum(axis=1)
-             + arm.mount.mass * (pl.O2[:, 0] - pl.tip1[:, 0])
-             + m_tool * (pl.tool[:, 0] - pl.tip1[:, 0]))
+    arm_x = (
+        (mass2 * (pos2[..., 0] - pl.tip1[:, None, 0])).sum(axis=1)
+        + arm.mount.mass * (pl.O2[:, 0] - pl.tip1[:, 0])
+        + m_tool * (pl.tool[:, 0] - pl.tip1[:, 0])
+    )
     moment = -g * arm_x
     moved = _composed_tool(arm, q, moment / pl.rho1)
     error = np.linalg.norm(moved - tool, axis=1)
@@ -282,16 +327,32 @@ def test_arm_compensated_ik_checked_by_separate_layer_models():
 
 
 def test_cli_arm_ik_and_plan_compensate(capsys):
-    code, out, err = run_cli(capsys, "arm", "ik", "--scene", "src/mera/examples/pipe_inspection.toml",
-                             "--compensate", "--count", "2", "--json")
+    code, out, err = run_cli(
+        capsys,
+        "arm",
+        "ik",
+        "--scene",
+        "src/mera/examples/pipe_inspection.toml",
+        "--compensate",
+        "--count",
+        "2",
+        "--json",
+    )
     assert code == 0, err
     data = json.loads(out)
     assert data["compensated"] is True and len(data["solutions"]) == 2
     for s in data["solutions"]:
         assert s["residual_m"] < PROMISE and s["rigid_tool_error_m"] > 5e-3
         assert s["joints"] != s["rigid_joints"]
-    code, out, err = run_cli(capsys, "arm", "plan", "--scene", "src/mera/examples/pipe_inspection.toml",
-                             "--compensate", "--json")
+    code, out, err = run_cli(
+        capsys,
+        "arm",
+        "plan",
+        "--scene",
+        "src/mera/examples/pipe_inspection.toml",
+        "--compensate",
+        "--json",
+    )
     assert code == 0, err
     plan = json.loads(out)
     assert plan["compensated"] is True and plan["goal"]["residual_m"] < PROMISE

@@ -92,8 +92,10 @@ def test_critical_angle_is_where_the_torque_reaches_the_limit(proto, solver):
     # the stability limit: an equilibrium just below it, none just above
     stab = c.extra["stability_limit"]
     for delta, below in ((stab - 0.05, True), (stab + 0.05, False)):
-        assert _displacement_path_stable(solver, R(90 - delta / 2), R(90 + delta / 2), KG,
-                                         10e-6) == below
+        assert (
+            _displacement_path_stable(solver, R(90 - delta / 2), R(90 + delta / 2), KG, 10e-6)
+            == below
+        )
 
 
 def test_reserve_lowers_the_critical_angle(proto, solver):
@@ -130,29 +132,66 @@ def test_far_from_the_lock_reaches_the_bound(proto, solver):
 def test_cli_critical_json(capsys):
     import json
 
-    code, out, _ = run_cli(capsys, "critical", "-d", "iros2019", "--vary", "payload",
-                           "--q1", "5", "--q2", "175", "--load", "0", "-9.8", "--json")
+    code, out, _ = run_cli(
+        capsys,
+        "critical",
+        "-d",
+        "iros2019",
+        "--vary",
+        "payload",
+        "--q1",
+        "5",
+        "--q2",
+        "175",
+        "--load",
+        "0",
+        "-9.8",
+        "--json",
+    )
     assert code == 0
     data = json.loads(out)
-    for key in ("vary", "critical", "unit", "critical_load", "reason", "mode_segment", "torque",
-                "tip_displacement", "opening_angles_deg"):
+    for key in (
+        "vary",
+        "critical",
+        "unit",
+        "critical_load",
+        "reason",
+        "mode_segment",
+        "torque",
+        "tip_displacement",
+        "opening_angles_deg",
+    ):
         assert key in data
     assert data["critical_load"][1] == pytest.approx(-9.8 * data["critical"])
 
 
-@pytest.mark.parametrize("argv", [
-    ["--vary", "clearance", "--q1", "175", "--q2", "5"],
-    ["--vary", "clearance"],
-    ["--vary", "payload", "--q1", "5", "--q2", "175"],
-    ["--vary", "payload", "--q1", "5", "--q2", "175", "--load", "0", "nan"],
-    ["--vary", "payload", "--q1", "5", "--q2", "175", "--load", "0", "-9.8",
-     "--clearance", "-1um"],
-    ["--vary", "angle", "--q1", "5", "--q2", "175"],
-    ["--vary", "angle", "--reserve", "1.5"],
-    ["--vary", "speed"],
-    ["--vary", "clearance", "--q1", "5", "--q2", "175", "--model", "paper"],
-    ["--vary", "clearance", "--q1", "5", "--q2", "175", "--model", "fem"],
-])
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["--vary", "clearance", "--q1", "175", "--q2", "5"],
+        ["--vary", "clearance"],
+        ["--vary", "payload", "--q1", "5", "--q2", "175"],
+        ["--vary", "payload", "--q1", "5", "--q2", "175", "--load", "0", "nan"],
+        [
+            "--vary",
+            "payload",
+            "--q1",
+            "5",
+            "--q2",
+            "175",
+            "--load",
+            "0",
+            "-9.8",
+            "--clearance",
+            "-1um",
+        ],
+        ["--vary", "angle", "--q1", "5", "--q2", "175"],
+        ["--vary", "angle", "--reserve", "1.5"],
+        ["--vary", "speed"],
+        ["--vary", "clearance", "--q1", "5", "--q2", "175", "--model", "paper"],
+        ["--vary", "clearance", "--q1", "5", "--q2", "175", "--model", "fem"],
+    ],
+)
 def test_cli_critical_user_errors(capsys, argv):
     assert_user_error(*run_cli(capsys, "critical", "-d", "iros2019", *argv))
 
@@ -178,9 +217,17 @@ def test_limit_payload_at_zero_clearance_matches_opensees(proto, solver):
 
     def converges(factor):
         try:
-            build_and_solve(proto, R(5), R(175), (0.0, -9.8 * factor), corotational=True,
-                            steps=40, elements_per_half=4, self_weight="nodal",
-                            tolerance=1e-12)
+            build_and_solve(
+                proto,
+                R(5),
+                R(175),
+                (0.0, -9.8 * factor),
+                corotational=True,
+                steps=40,
+                elements_per_half=4,
+                self_weight="nodal",
+                tolerance=1e-12,
+            )
         except RuntimeError:
             return False
         return True
@@ -207,8 +254,9 @@ def test_a_stiffer_frame_folds_where_opensees_loses_its_seats():
 
     def settles(gap):
         try:
-            solve_with_clearance(stiff, R(20), R(160), KG, gap, direction_tolerance=1e-7,
-                                 max_rounds=25)
+            solve_with_clearance(
+                stiff, R(20), R(160), KG, gap, direction_tolerance=1e-7, max_rounds=25
+            )
         except RuntimeError:
             return False
         return True
@@ -247,8 +295,7 @@ def test_an_unloading_pin_is_not_called_a_bifurcation(proto, solver):
     frame solver still finds stable equilibria well past it."""
     c = limit_payload(proto, R(5), R(175), (0.0, 9.8), 10e-6, solver=solver)[0]
     assert c.kind == "contact" and c.critical is None and "pin unloads" in c.reason
-    assert bool(deform_nonlinear(proto, R(5), R(175), (0.0, 9.8 * 2), 10e-6,
-                                 solver=solver).closed)
+    assert bool(deform_nonlinear(proto, R(5), R(175), (0.0, 9.8 * 2), 10e-6, solver=solver).closed)
 
 
 def test_a_stopper_for_a_side_load_where_the_continuation_stops_short(proto):
@@ -276,11 +323,13 @@ def test_a_stiff_three_segment_design_folds_where_the_displacement_path_does():
     from mera.design import resolve_design
 
     d3 = resolve_design("iros2019").with_changes(
-        scissor={"segments": 3, "half_link_length": 0.125},
-        material={"youngs_modulus": 68.6e10})
+        scissor={"segments": 3, "half_link_length": 0.125}, material={"youngs_modulus": 68.6e10}
+    )
     s3 = FrameSolver(d3)
     c = critical_angle(d3, (0.0, 0.0), 10e-6, solver=s3)[0]
     assert c.kind == "fold" and c.extra["limited_by"] == "stability"
     for delta, below in ((c.critical - 0.05, True), (c.critical + 0.05, False)):
-        assert _displacement_path_stable(s3, R(90 - delta / 2), R(90 + delta / 2), (0.0, 0.0),
-                                         10e-6) == below
+        assert (
+            _displacement_path_stable(s3, R(90 - delta / 2), R(90 + delta / 2), (0.0, 0.0), 10e-6)
+            == below
+        )

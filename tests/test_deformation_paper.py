@@ -47,9 +47,13 @@ def test_bending_field_obeys_maxwell_betti(q1d, q2d, lengths):
     half_lengths, ei = design.half_lengths, design.bending_stiffness
     # the base links as cantilevers, link k's overhang l_(k+1) beyond its span l_k, each
     # solved as a beam (not eqs. 17-18's closed forms)
-    compliance = np.array([cantilever_tip_compliance(half_lengths[0], ei)]
-                          + [overhang_tip_compliance(half_lengths[k], half_lengths[k + 1], ei)
-                             for k in range(design.n - 1)])
+    compliance = np.array(
+        [cantilever_tip_compliance(half_lengths[0], ei)]
+        + [
+            overhang_tip_compliance(half_lengths[k], half_lengths[k + 1], ei)
+            for k in range(design.n - 1)
+        ]
+    )
     n1, n2 = unit(q1 + np.pi / 2), unit(q2 + np.pi / 2)
     for e in (np.array([1.0, 0.0]), np.array([0.0, 1.0])):
         probe = solve_statics(weightless(design), q1, q2, e)
@@ -62,16 +66,17 @@ def test_bending_field_obeys_maxwell_betti(q1d, q2d, lengths):
         assert moved.tip_displacement @ e == pytest.approx(total, rel=1e-4, abs=1e-16)
 
 
-@pytest.mark.parametrize("span, overhang", [(0.2, 0.1), (0.125, 0.125), (0.1, 0.15),
-                                             (0.15, 0.02)])
+@pytest.mark.parametrize("span, overhang", [(0.2, 0.1), (0.125, 0.125), (0.1, 0.15), (0.15, 0.02)])
 def test_bending_formulas_equal_a_beam_solution(span, overhang):
     """Eq. (17) (overhanging beam, load at the free end) and eq. (18) (cantilever) against an
     Euler-Bernoulli beam solved by finite elements (tests/_beam_reference.py)."""
     for load, ei in ((10.0, 500.0), (-3.0, 2.0)):
         assert overhang_deflection(load, span, overhang, ei) == pytest.approx(
-            load * overhang_tip_compliance(span, overhang, ei), rel=1e-10)
+            load * overhang_tip_compliance(span, overhang, ei), rel=1e-10
+        )
         assert cantilever_deflection(load, overhang, ei) == pytest.approx(
-            load * cantilever_tip_compliance(overhang, ei), rel=1e-10)
+            load * cantilever_tip_compliance(overhang, ei), rel=1e-10
+        )
     # with no overhang the end is on the support and does not move (tip links)
     assert overhang_deflection(10.0, span, 0.0, 500.0) == 0.0
 
@@ -80,8 +85,7 @@ def test_beam_reference_against_textbook():
     """The reference beam itself: the textbook cantilever P L^3 / (3 E I), and the overhang
     whose span shrinks to nothing (the close supports clamp it: a cantilever of the overhang)."""
     assert cantilever_tip_compliance(0.5, 2.0) == pytest.approx(0.5**3 / (3 * 2.0), rel=1e-12)
-    assert overhang_tip_compliance(1e-5, 0.3, 2.0) == pytest.approx(0.3**3 / (3 * 2.0),
-                                                                    rel=1e-3)
+    assert overhang_tip_compliance(1e-5, 0.3, 2.0) == pytest.approx(0.3**3 / (3 * 2.0), rel=1e-3)
 
 
 @pytest.mark.fem
@@ -107,9 +111,14 @@ def test_beam_reference_against_opensees():
     ops.timeSeries("Constant", 1)
     ops.pattern("Plain", 1, 1)
     ops.load(len(xs), 0.0, 1.0, 0.0)
-    for step in (("system", "BandGeneral"), ("numberer", "Plain"), ("constraints", "Plain"),
-                 ("integrator", "LoadControl", 1.0), ("algorithm", "Linear"),
-                 ("analysis", "Static")):
+    for step in (
+        ("system", "BandGeneral"),
+        ("numberer", "Plain"),
+        ("constraints", "Plain"),
+        ("integrator", "LoadControl", 1.0),
+        ("algorithm", "Linear"),
+        ("analysis", "Static"),
+    ):
         getattr(ops, step[0])(*step[1:])
     assert ops.analyze(1) == 0
     fem = ops.nodeDisp(len(xs), 2)
@@ -147,8 +156,14 @@ def test_single_segment_lost_motion_by_hand():
     # so b_1's hole sits Ga along +u1 from a_1's pin.
     gap = ga * u1
     c_guess = half_length * (u1 + u2)
-    c_a = fsolve(lambda c: [np.linalg.norm(c - lower_a) - half_length,
-                            np.linalg.norm(c + gap - lower_b) - half_length], c_guess, xtol=1e-14)
+    c_a = fsolve(
+        lambda c: [
+            np.linalg.norm(c - lower_a) - half_length,
+            np.linalg.norm(c + gap - lower_b) - half_length,
+        ],
+        c_guess,
+        xtol=1e-14,
+    )
     np.testing.assert_allclose(r.positions.C[-1], c_a, atol=1e-12)
     assert r.tip_displacement[1] < -2 * ga  # the lost motion is amplified by the geometry
 

@@ -35,14 +35,17 @@ def test_design_show_toml_reads_back_as_the_preset(tmp_path, capsys):
     assert loaded.to_dict() == preset.to_dict()
     assert resolve_design(str(path)) == preset
 
-    code, out_file, _ = run(capsys, "statics", "--design", str(path), "--q1", "5", "--q2", "175",
-                            "--json")
+    code, out_file, _ = run(
+        capsys, "statics", "--design", str(path), "--q1", "5", "--q2", "175", "--json"
+    )
     assert code == 0
-    code, out_preset, _ = run(capsys, "statics", "--design", "iros2019", "--q1", "5", "--q2",
-                              "175", "--json")
+    code, out_preset, _ = run(
+        capsys, "statics", "--design", "iros2019", "--q1", "5", "--q2", "175", "--json"
+    )
     assert code == 0
     assert json.loads(out_file)["motor_torque"] == pytest.approx(
-        json.loads(out_preset)["motor_torque"], rel=1e-12)
+        json.loads(out_preset)["motor_torque"], rel=1e-12
+    )
 
 
 def test_designs_compare_after_their_derived_arrays_are_used():
@@ -55,7 +58,8 @@ def test_designs_compare_after_their_derived_arrays_are_used():
 def test_non_uniform_design_round_trips(tmp_path):
     lengths = [0.15, 0.13, 0.12, 0.11, 0.1]
     d = resolve_design("iros2019").with_changes(
-        name="tapered", scissor={"segments": 5, "half_link_length": lengths})
+        name="tapered", scissor={"segments": 5, "half_link_length": lengths}
+    )
     path = tmp_path / "tapered.toml"
     path.write_text(d.to_toml(), encoding="utf-8")
     back = load_design(path)
@@ -67,8 +71,12 @@ def test_non_uniform_design_round_trips(tmp_path):
 def test_explicit_section_round_trips(tmp_path):
     data = preset_dict()
     data["name"] = "explicit"
-    data["section"] = {"area": 1.2e-4, "second_moment": 7.5e-9,
-                       "outer_width": 0.02, "outer_height": 0.02}
+    data["section"] = {
+        "area": 1.2e-4,
+        "second_moment": 7.5e-9,
+        "outer_width": 0.02,
+        "outer_height": 0.02,
+    }
     d = design_from_dict(data)
     path = tmp_path / "explicit.toml"
     path.write_text(d.to_toml(), encoding="utf-8")
@@ -86,8 +94,12 @@ def test_motors_and_limits_are_optional(tmp_path):
     path.write_text(tomli_w.dumps(data), encoding="utf-8")
     d = load_design(path)
     assert d.motors.continuous_torque is None
-    assert (d.limits.max_base_angle_deg, d.limits.min_base_angle_deg,
-            d.limits.min_tilt_deg, d.limits.max_tilt_deg) == (170.0, 20.0, 0.0, 180.0)
+    assert (
+        d.limits.max_base_angle_deg,
+        d.limits.min_base_angle_deg,
+        d.limits.min_tilt_deg,
+        d.limits.max_tilt_deg,
+    ) == (170.0, 20.0, 0.0, 180.0)
     assert "motors" not in d.to_dict()
     assert load_design(_write(tmp_path / "again.toml", d.to_toml())) == d
 
@@ -102,6 +114,7 @@ def test_design_list_names_the_preset(capsys):
 def _set(table, key, value):
     def change(data):
         (data[table] if table else data)[key] = value
+
     return change
 
 
@@ -111,59 +124,93 @@ def _drop(table, key=None):
             del data[table]
         else:
             del data[table][key]
+
     return change
 
 
 _N = IROS2019["scissor"]["segments"]
 
 INVALID = {
-    "zero length": (_set("scissor", "half_link_length", 0.0),
-                    ["scissor.half_link_length", "greater than 0"]),
-    "negative length": (_set("scissor", "half_link_length", -0.125),
-                        ["scissor.half_link_length", "greater than 0"]),
-    "zero list element": (_set("scissor", "half_link_length", [0.125, 0.0] + [0.125] * (_N - 2)),
-                          ["half_link_length[1]", "greater than 0"]),
+    "zero length": (
+        _set("scissor", "half_link_length", 0.0),
+        ["scissor.half_link_length", "greater than 0"],
+    ),
+    "negative length": (
+        _set("scissor", "half_link_length", -0.125),
+        ["scissor.half_link_length", "greater than 0"],
+    ),
+    "zero list element": (
+        _set("scissor", "half_link_length", [0.125, 0.0] + [0.125] * (_N - 2)),
+        ["half_link_length[1]", "greater than 0"],
+    ),
     "negative list element": (
         _set("scissor", "half_link_length", [0.125, 0.125, -0.1] + [0.125] * (_N - 3)),
-        ["half_link_length[2]", "greater than 0"]),
-    "list length": (_set("scissor", "half_link_length", [0.125] * (_N - 1)),
-                    ["scissor", "half_link_length", f"{_N - 1} values", f"segments = {_N}"]),
-    "string in list": (_set("scissor", "half_link_length", [0.125, "long"] + [0.125] * (_N - 2)),
-                       ["half_link_length[1]", "valid number"]),
-    "bore wider": (_set("section", "inner_width", 0.020), ["section", "inner_width",
-                                                           "bore larger"]),
-    "bore taller": (_set("section", "inner_height", 0.025), ["section", "inner_height",
-                                                             "bore larger"]),
+        ["half_link_length[2]", "greater than 0"],
+    ),
+    "list length": (
+        _set("scissor", "half_link_length", [0.125] * (_N - 1)),
+        ["scissor", "half_link_length", f"{_N - 1} values", f"segments = {_N}"],
+    ),
+    "string in list": (
+        _set("scissor", "half_link_length", [0.125, "long"] + [0.125] * (_N - 2)),
+        ["half_link_length[1]", "valid number"],
+    ),
+    "bore wider": (
+        _set("section", "inner_width", 0.020),
+        ["section", "inner_width", "bore larger"],
+    ),
+    "bore taller": (
+        _set("section", "inner_height", 0.025),
+        ["section", "inner_height", "bore larger"],
+    ),
     "segments 0": (_set("scissor", "segments", 0), ["scissor.segments", "greater than or equal"]),
     "segments 1.5": (_set("scissor", "segments", 1.5), ["scissor.segments", "integer"]),
     "segments string": (_set("scissor", "segments", "8"), ["scissor.segments", "integer"]),
     "nan": (_set("material", "density", math.nan), ["material.density", "finite"]),
     "inf": (_set("material", "youngs_modulus", math.inf), ["material.youngs_modulus", "finite"]),
     "-inf clearance": (_set("joints", "clearance", -math.inf), ["joints.clearance", "finite"]),
-    "nan in list": (_set("scissor", "half_link_length", [0.125] * (_N - 1) + [math.nan]),
-                    [f"half_link_length[{_N - 1}]", "finite"]),
-    "string for number": (_set("material", "density", "heavy"),
-                          ["material.density", "valid number"]),
-    "string for length": (_set("scissor", "half_link_length", "long"),
-                          ["scissor.half_link_length", "valid number"]),
+    "nan in list": (
+        _set("scissor", "half_link_length", [0.125] * (_N - 1) + [math.nan]),
+        [f"half_link_length[{_N - 1}]", "finite"],
+    ),
+    "string for number": (
+        _set("material", "density", "heavy"),
+        ["material.density", "valid number"],
+    ),
+    "string for length": (
+        _set("scissor", "half_link_length", "long"),
+        ["scissor.half_link_length", "valid number"],
+    ),
     "unknown top-level key": (_set(None, "colour", "red"), ["colour", "unknown key"]),
     "unknown key in table": (_set("joints", "friction", 0.1), ["joints.friction", "unknown key"]),
     "missing key": (_drop("joints", "clearance"), ["joints.clearance", "required key is missing"]),
     "missing table": (_drop("material"), ["material", "required key is missing"]),
     "table not a table": (_set(None, "scissor", 8), ["scissor", "must be a table"]),
-    "negative mass": (_set("joints", "mass_outer", -0.021), ["joints.mass_outer",
-                                                              "greater than or equal to 0"]),
-    "zero motor torque": (_set("motors", "continuous_torque", 0.0),
-                          ["motors.continuous_torque", "greater than 0"]),
-    "min base angle = max": (_set("limits", "min_base_angle_deg", 170.0),
-                             ["limits", "min_base_angle_deg", "below max_base_angle_deg"]),
-    "min base angle > max": (_set("limits", "min_base_angle_deg", 175.0),
-                             ["limits", "min_base_angle_deg", "below max_base_angle_deg"]),
-    "max base angle 180": (_set("limits", "max_base_angle_deg", 180.0),
-                           ["limits.max_base_angle_deg", "less than 180"]),
+    "negative mass": (
+        _set("joints", "mass_outer", -0.021),
+        ["joints.mass_outer", "greater than or equal to 0"],
+    ),
+    "zero motor torque": (
+        _set("motors", "continuous_torque", 0.0),
+        ["motors.continuous_torque", "greater than 0"],
+    ),
+    "min base angle = max": (
+        _set("limits", "min_base_angle_deg", 170.0),
+        ["limits", "min_base_angle_deg", "below max_base_angle_deg"],
+    ),
+    "min base angle > max": (
+        _set("limits", "min_base_angle_deg", 175.0),
+        ["limits", "min_base_angle_deg", "below max_base_angle_deg"],
+    ),
+    "max base angle 180": (
+        _set("limits", "max_base_angle_deg", 180.0),
+        ["limits.max_base_angle_deg", "less than 180"],
+    ),
     "tilt limits": (_set("limits", "min_tilt_deg", 180.0), ["limits", "min_tilt_deg"]),
-    "area without second moment": (_set("section", "area", 1e-4),
-                                   ["section", "area and second_moment"]),
+    "area without second moment": (
+        _set("section", "area", 1e-4),
+        ["section", "area and second_moment"],
+    ),
     "empty name": (_set(None, "name", ""), ["name", "at least 1 character"]),
 }
 
@@ -196,8 +243,7 @@ def test_invalid_design_file_is_rejected(tmp_path, change, expected):
 
 @pytest.mark.parametrize("literal", ["nan", "inf", "-inf", "+nan"])
 def test_toml_special_floats_are_rejected(tmp_path, literal):
-    text = resolve_design("iros2019").to_toml().replace("density = 2690.0",
-                                                        f"density = {literal}")
+    text = resolve_design("iros2019").to_toml().replace("density = 2690.0", f"density = {literal}")
     assert f"density = {literal}" in text
     with pytest.raises(DesignError, match=r"material\.density: .*finite"):
         load_design(_write(tmp_path / "special.toml", text))

@@ -20,7 +20,12 @@ from mera.design import resolve_design
 from mera.analysis.search import TUBES, Bounds, Requirements, check, search, tube_section
 from mera.analysis.solutions import AssistSpring
 from mera.analysis.verdict import VERDICTS, judge, simulate_extension, simulate_extensions
-from mera.analysis.solutions import evaluate_solutions, size_assist_spring, standard_solutions, stroke
+from mera.analysis.solutions import (
+    evaluate_solutions,
+    size_assist_spring,
+    standard_solutions,
+    stroke,
+)
 from mera.statics import solve_statics
 from mera.analysis.sweeps import SweepSpec, run_sweep, sweep_cell
 from test_statics import potential_energy
@@ -28,11 +33,19 @@ from conftest import assert_user_error, run_cli
 
 G = 9.80665  # standard gravity, m/s^2 (written here, not imported)
 
-SPEC = SweepSpec(max_base_angle_deg=(160.0, 170.0), clearance=(0.0, 10e-6), payload=(0.0, 1.0),
-                 points=7)
+SPEC = SweepSpec(
+    max_base_angle_deg=(160.0, 170.0), clearance=(0.0, 10e-6), payload=(0.0, 1.0), points=7
+)
 
-SOLUTION_NAMES = ["baseline", "stopper", "stiffer section", "preloaded bearings",
-                  "assist spring", "tapered segments", "tilted extension"]
+SOLUTION_NAMES = [
+    "baseline",
+    "stopper",
+    "stiffer section",
+    "preloaded bearings",
+    "assist spring",
+    "tapered segments",
+    "tilted extension",
+]
 
 
 # ---- helpers (independent recomputations) ----------------------------------------------------
@@ -65,7 +78,9 @@ def my_mass(design) -> float:
     raw = design.scissor.half_link_length
     half_lengths = list(raw) if isinstance(raw, tuple) else [raw] * n
     l_next = half_lengths[1:] + [0.0]  # l_{n+1} = 0
-    link_length = 2 * half_lengths[0] + sum(2 * (half_lengths[k] + l_next[k]) for k in range(n))  # base + a_k, b_k
+    link_length = 2 * half_lengths[0] + sum(
+        2 * (half_lengths[k] + l_next[k]) for k in range(n)
+    )  # base + a_k, b_k
     j = design.joints
     parts = 2 * n * j.mass_outer + (n - 1) * j.mass_center + 1 * j.mass_tip
     return area * link_length * design.material.density + parts
@@ -102,7 +117,9 @@ def serial(proto):
 # ---- 1. sweeps equal the single-posture command they batch -----------------------------------
 def test_sweep_cells_equal_single_runs(proto, serial):
     A, C, K = len(SPEC.max_base_angle_deg), len(SPEC.clearance), len(SPEC.payload)
-    assert serial.verdict.shape == serial.peak_torque.shape == serial.min_margin_deg.shape == (A, C, K)
+    assert (
+        serial.verdict.shape == serial.peak_torque.shape == serial.min_margin_deg.shape == (A, C, K)
+    )
     seen = set()
     for a, angle in enumerate(SPEC.max_base_angle_deg):
         d = proto.with_changes(limits={"max_base_angle_deg": angle})
@@ -116,25 +133,49 @@ def test_sweep_cells_equal_single_runs(proto, serial):
                     assert np.isnan(serial.peak_torque[a, c, k])
                     assert np.isnan(serial.min_margin_deg[a, c, k])
                     continue
-                assert serial.peak_torque[a, c, k] == pytest.approx(v.peak_torque, rel=1e-9, abs=1e-9)
+                assert serial.peak_torque[a, c, k] == pytest.approx(
+                    v.peak_torque, rel=1e-9, abs=1e-9
+                )
                 assert serial.min_margin_deg[a, c, k] == pytest.approx(
-                    math.degrees(v.min_margin), rel=1e-9, abs=1e-9)
+                    math.degrees(v.min_margin), rel=1e-9, abs=1e-9
+                )
     assert len(seen) >= 2  # the small spec covers more than one verdict
     # sweep_cell is the same function on plain data
-    codes, peaks, margins = sweep_cell(proto.to_dict(), 170.0, 10e-6, (0.0, 1.0), 7, "nonlinear", 0.0)
+    codes, peaks, margins = sweep_cell(
+        proto.to_dict(), 170.0, 10e-6, (0.0, 1.0), 7, "nonlinear", 0.0
+    )
     np.testing.assert_array_equal(codes, serial.verdict[1, 1])
     np.testing.assert_array_equal(peaks, serial.peak_torque[1, 1])
     np.testing.assert_array_equal(margins, serial.min_margin_deg[1, 1])
 
 
 def test_sweep_cli_equals_singularity_cli(proto, capsys, tmp_path):
-    data = run_json(capsys, "sweep", "-d", "iros2019", "--angles", "160,170",
-                    "--clearances", "0,10um", "--payloads", "0,1", "--points", "7")
+    data = run_json(
+        capsys,
+        "sweep",
+        "-d",
+        "iros2019",
+        "--angles",
+        "160,170",
+        "--clearances",
+        "0,10um",
+        "--payloads",
+        "0,1",
+        "--points",
+        "7",
+    )
     assert set(data) == {"design", "cells"}
     cells = data["cells"]
     assert len(cells) == 8
-    keys = {"max_base_angle_deg", "clearance", "payload_kg", "verdict", "peak_torque",
-            "min_margin_deg", "critical_clearance"}
+    keys = {
+        "max_base_angle_deg",
+        "clearance",
+        "payload_kg",
+        "verdict",
+        "peak_torque",
+        "min_margin_deg",
+        "critical_clearance",
+    }
     for cell in cells:
         assert set(cell) == keys
     combos = {(c["max_base_angle_deg"], c["clearance"], c["payload_kg"]) for c in cells}
@@ -142,11 +183,24 @@ def test_sweep_cli_equals_singularity_cli(proto, capsys, tmp_path):
     for cell in cells:
         path = tmp_path / f"d{cell['max_base_angle_deg']:g}.toml"
         if not path.exists():
-            path.write_text(proto.with_changes(
-                limits={"max_base_angle_deg": cell["max_base_angle_deg"]}).to_toml())
-        single = run_json(capsys, "singularity", "--design", str(path), "--points", "7",
-                          "--clearance", repr(cell["clearance"]),
-                          "--load", "0", repr(0.0 - cell["payload_kg"] * G))
+            path.write_text(
+                proto.with_changes(
+                    limits={"max_base_angle_deg": cell["max_base_angle_deg"]}
+                ).to_toml()
+            )
+        single = run_json(
+            capsys,
+            "singularity",
+            "--design",
+            str(path),
+            "--points",
+            "7",
+            "--clearance",
+            repr(cell["clearance"]),
+            "--load",
+            "0",
+            repr(0.0 - cell["payload_kg"] * G),
+        )
         assert single["verdict"] == cell["verdict"], cell
         if single["peak_torque"] is None:  # locked at the contracted posture: no branch
             assert cell["peak_torque"] is None and cell["min_margin_deg"] is None
@@ -174,8 +228,9 @@ def test_dask_scheduler_address_equals_serial(proto, serial):
 
     from mera.compute.distributed import dask_mapper
 
-    with LocalCluster(n_workers=2, processes=True, threads_per_worker=1,
-                      dashboard_address=None) as cluster:
+    with LocalCluster(
+        n_workers=2, processes=True, threads_per_worker=1, dashboard_address=None
+    ) as cluster:
         result = run_sweep(proto, SPEC, mapper=dask_mapper(cluster.scheduler_address))
     _assert_same(result, serial)
 
@@ -211,7 +266,8 @@ def test_solution_rows_stroke_and_mass(proto, solved):
     angle = by["stopper"][0].design.limits.max_base_angle_deg
     assert angle < proto.limits.max_base_angle_deg
     assert by["stopper"][1]["contracted_length"] == pytest.approx(
-        2.0 * math.cos(math.radians(angle / 2)), rel=1e-12)
+        2.0 * math.cos(math.radians(angle / 2)), rel=1e-12
+    )
     # stiffer 25x25x2 tube: (625 - 441) - (400 - 256) = 40 mm^2 more over 4.0 m of links
     assert by["stiffer section"][1]["added_mass"] == pytest.approx(40e-6 * 4.0 * 2690.0, rel=1e-9)
     # tapered: same n and L, linear taper of 20 % of the mean from base to tip, no added mass
@@ -275,7 +331,9 @@ def test_assist_spring_sizing_by_virtual_work(proto):
         e = spring.torque(math.radians(80.0), math.radians(100.0))  # relaxed at full extension
         assert e == pytest.approx([0.0, 0.0], abs=1e-9)
     # the prototype's published self-weight torque at the contracted posture: about 9.2 N m
-    assert my_tau1(proto, math.radians(5.0), math.radians(175.0), np.zeros(2)) == pytest.approx(9.2, abs=0.05)
+    assert my_tau1(proto, math.radians(5.0), math.radians(175.0), np.zeros(2)) == pytest.approx(
+        9.2, abs=0.05
+    )
 
 
 def test_assist_spring_subtracts_exactly_its_torque(proto, solved):
@@ -284,17 +342,24 @@ def test_assist_spring_subtracts_exactly_its_torque(proto, solved):
     ga = proto.joints.clearance
     bare = simulate_extensions(proto, [LOAD], ga, POINTS)[0]
     helped = simulate_extensions(proto, [LOAD], ga, POINTS, assist=spring)[0]
+
     # the spring's torques as minus the gradient of its energy k/2 (Delta - Delta_free)^2,
     # by complex step (not its torque formula)
     def energy(q1, q2):
         return 0.5 * spring.stiffness * (q2 - q1 - spring.free_angle) ** 2
 
     h = 1e-30
-    mine = -np.stack([np.imag(energy(bare.q1 + 1j * h, bare.q2)) / h,
-                      np.imag(energy(bare.q1, bare.q2 + 1j * h)) / h], axis=-1)
+    mine = -np.stack(
+        [
+            np.imag(energy(bare.q1 + 1j * h, bare.q2)) / h,
+            np.imag(energy(bare.q1, bare.q2 + 1j * h)) / h,
+        ],
+        axis=-1,
+    )
     np.testing.assert_allclose(helped.torque, bare.result.motor_torque - mine, rtol=0, atol=1e-12)
-    np.testing.assert_allclose(helped.rigid_torque, bare.result.rigid_motor_torque - mine,
-                               rtol=0, atol=1e-12)
+    np.testing.assert_allclose(
+        helped.rigid_torque, bare.result.rigid_motor_torque - mine, rtol=0, atol=1e-12
+    )
     assert np.all(np.isfinite(bare.result.rigid_motor_torque))
     # rigid motor torque 1 at the contracted posture is cancelled by the spring
     assert helped.rigid_torque[0, 0] == pytest.approx(0.0, abs=1e-9)
@@ -307,15 +372,20 @@ def test_assist_spring_subtracts_exactly_its_torque(proto, solved):
     # the rigid peak with the spring: rigid statics less the spring's torque over the path
     rigid = solve_statics(proto, bare.q1, bare.q2, np.broadcast_to(LOAD, (len(bare.q1), 2)))
     assert by["assist spring"]["peak_rigid_torque"] == pytest.approx(
-        float(np.abs(rigid.motor_torque - mine).max()), rel=1e-12)
+        float(np.abs(rigid.motor_torque - mine).max()), rel=1e-12
+    )
     assert by["assist spring"]["spring_stiffness"] == pytest.approx(spring.stiffness)
 
 
 # ---- 4. design search --------------------------------------------------------------------------
 REQ = Requirements(reach=1.8, payload=1.0, reserve=0.2, margin_deg=5.0)
 TUBE_NAMES = ("15x15x1.5", "20x20x1.5", "20x20x2")
-BOUNDS = Bounds(segments=(6, 7, 8), half_link_length=(0.12, 0.13, 0.14), tubes=TUBE_NAMES,
-                max_base_angle_deg=(160.0, 165.0, 170.0))
+BOUNDS = Bounds(
+    segments=(6, 7, 8),
+    half_link_length=(0.12, 0.13, 0.14),
+    tubes=TUBE_NAMES,
+    max_base_angle_deg=(160.0, 165.0, 170.0),
+)
 
 
 @pytest.fixture(scope="module")
@@ -324,8 +394,11 @@ def found(proto):
 
 
 def _variant(proto, n, half_length, tube, angle):
-    return proto.with_changes(scissor={"segments": n, "half_link_length": half_length},
-                              section=tube_section(tube), limits={"max_base_angle_deg": angle})
+    return proto.with_changes(
+        scissor={"segments": n, "half_link_length": half_length},
+        section=tube_section(tube),
+        limits={"max_base_angle_deg": angle},
+    )
 
 
 def test_search_answer_meets_every_constraint(proto, found):
@@ -348,8 +421,9 @@ def test_search_lighter_candidates_all_fail(proto, found):
     best_mass = my_mass(best)
     load = (0.0, -REQ.payload * G)
     lighter = []
-    for n, half_length, tube, angle in itertools.product(BOUNDS.segments, BOUNDS.half_link_length,
-                                               TUBE_NAMES, BOUNDS.max_base_angle_deg):
+    for n, half_length, tube, angle in itertools.product(
+        BOUNDS.segments, BOUNDS.half_link_length, TUBE_NAMES, BOUNDS.max_base_angle_deg
+    ):
         d = _variant(proto, n, half_length, tube, angle)
         if my_mass(d) < best_mass - 1e-9:
             lighter.append(d)
@@ -369,7 +443,9 @@ def test_search_neighbours_violate_a_constraint(proto, found):
     best = found["best"]
     n, half_length = best.scissor.segments, best.scissor.half_link_length
     angle = best.limits.max_base_angle_deg
-    tube = next(t for t in TUBE_NAMES if tube_section(t) == best.section.model_dump(exclude_none=True))
+    tube = next(
+        t for t in TUBE_NAMES if tube_section(t) == best.section.model_dump(exclude_none=True)
+    )
     density = best.material.density
     checked = 0
     # the next shorter half-length, same n, tube and stopper: too short
@@ -382,8 +458,11 @@ def test_search_neighbours_violate_a_constraint(proto, found):
         assert not result["feasible"] and result["failed"] == "reach"
         checked += 1
     # the next lighter tube of the bounds (masses computed here), same n, length and stopper
-    lighter_tubes = [t for t in TUBE_NAMES
-                     if my_tube_mass_per_length(t, density) < my_tube_mass_per_length(tube, density)]
+    lighter_tubes = [
+        t
+        for t in TUBE_NAMES
+        if my_tube_mass_per_length(t, density) < my_tube_mass_per_length(tube, density)
+    ]
     if lighter_tubes:
         t = max(lighter_tubes, key=lambda t: my_tube_mass_per_length(t, density))
         d = _variant(proto, n, half_length, t, angle)
@@ -496,8 +575,22 @@ def test_report_interrupted_while_writing_keeps_old_report(proto, tmp_path, monk
 # ---- 6. CLI --------------------------------------------------------------------------------------
 def test_sweep_cli_csv(capsys, tmp_path):
     path = tmp_path / "sweep.csv"
-    data = run_json(capsys, "sweep", "-d", "iros2019", "--angles", "170", "--clearances", "0,10um",
-                    "--payloads", "0", "--points", "5", "--csv", str(path))
+    data = run_json(
+        capsys,
+        "sweep",
+        "-d",
+        "iros2019",
+        "--angles",
+        "170",
+        "--clearances",
+        "0,10um",
+        "--payloads",
+        "0",
+        "--points",
+        "5",
+        "--csv",
+        str(path),
+    )
     with path.open() as fh:
         rows = list(csv.DictReader(fh))
     assert len(rows) == len(data["cells"]) == 2
@@ -511,8 +604,22 @@ def test_sweep_cli_csv(capsys, tmp_path):
 
 def test_sweep_cli_bad_angles(capsys, tmp_path):
     path = tmp_path / "sweep.csv"
-    code, out, err = run(capsys, "sweep", "-d", "iros2019", "--angles", "10,170",
-                         "--clearances", "0", "--payloads", "0", "--points", "3", "--csv", str(path))
+    code, out, err = run(
+        capsys,
+        "sweep",
+        "-d",
+        "iros2019",
+        "--angles",
+        "10,170",
+        "--clearances",
+        "0",
+        "--payloads",
+        "0",
+        "--points",
+        "3",
+        "--csv",
+        str(path),
+    )
     line = assert_user_error(code, out, err)
     assert "--angles" in line
     assert not path.exists()
@@ -521,10 +628,26 @@ def test_sweep_cli_bad_angles(capsys, tmp_path):
 
 def test_search_cli_writes_a_readable_toml(capsys, tmp_path, found):
     path = tmp_path / "best.toml"
-    code, out, err = run(capsys, "search", "-d", "iros2019", "--reach", "1.8", "--payload", "1",
-                         "--segments", "6:8:1", "--lengths", "120mm,130mm,140mm",
-                         "--angles", "160,165,170", "--tubes", ",".join(TUBE_NAMES),
-                         "--toml", str(path))
+    code, out, err = run(
+        capsys,
+        "search",
+        "-d",
+        "iros2019",
+        "--reach",
+        "1.8",
+        "--payload",
+        "1",
+        "--segments",
+        "6:8:1",
+        "--lengths",
+        "120mm,130mm,140mm",
+        "--angles",
+        "160,165,170",
+        "--tubes",
+        ",".join(TUBE_NAMES),
+        "--toml",
+        str(path),
+    )
     assert code == 0, err
     assert path.is_file()
     code, shown, err = run(capsys, "design", "show", str(path), "--toml")
@@ -541,8 +664,12 @@ def test_solutions_cli_json(capsys):
     assert [r["name"] for r in rows] == SOLUTION_NAMES
     for r in rows:
         assert r["verdict"] in VERDICTS
-        assert {"peak_torque", "min_margin_deg", "stroke", "extension_ratio", "added_mass"} <= set(r)
-    assert rows[1]["contracted_length"] == pytest.approx(2.0 * math.cos(math.radians(80)), rel=1e-12)
+        assert {"peak_torque", "min_margin_deg", "stroke", "extension_ratio", "added_mass"} <= set(
+            r
+        )
+    assert rows[1]["contracted_length"] == pytest.approx(
+        2.0 * math.cos(math.radians(80)), rel=1e-12
+    )
 
 
 def test_largest_stopper_is_the_edge_of_extending(proto):

@@ -84,8 +84,9 @@ def test_gravity_equals_the_statics_holding_torques(design, posture, load, paylo
     scale = 1.0 + float(np.abs(expected).max())
     np.testing.assert_allclose(dyn.holding_torques(q), expected, rtol=1e-9, atol=1e-10 * scale)
     # and at rest the inverse dynamics is the holding torque
-    np.testing.assert_allclose(dyn.inverse_dynamics(q, np.zeros(2), np.zeros(2)), expected,
-                               rtol=1e-9, atol=1e-10 * scale)
+    np.testing.assert_allclose(
+        dyn.inverse_dynamics(q, np.zeros(2), np.zeros(2)), expected, rtol=1e-9, atol=1e-10 * scale
+    )
 
 
 def test_gravity_batch_equals_the_statics(proto):
@@ -93,13 +94,18 @@ def test_gravity_batch_equals_the_statics(proto):
     q2 = np.radians(175) - q1 + np.radians([[-20, 0, 20]])
     dyn = ScissorDynamics.of(proto, 1.0)
     q = np.stack([q1, q2], -1)
-    np.testing.assert_allclose(dyn.holding_torques(q),
-                               motor_torques(proto, q1, q2, (0.0, -GRAVITY)), rtol=1e-10)
+    np.testing.assert_allclose(
+        dyn.holding_torques(q), motor_torques(proto, q1, q2, (0.0, -GRAVITY)), rtol=1e-10
+    )
 
 
 @settings(max_examples=25, deadline=None)
-@given(design=designs(max_segments=6), posture=postures(), payload=st.floats(0.0, 2.0),
-       rotor=st.floats(0.0, 0.1))
+@given(
+    design=designs(max_segments=6),
+    posture=postures(),
+    payload=st.floats(0.0, 2.0),
+    rotor=st.floats(0.0, 0.1),
+)
 def test_mass_matrix_equals_the_sampled_kinetic_energy(design, posture, payload, rotor):
     design = _with_rotor(design, rotor)
     q = np.array(posture)
@@ -126,16 +132,33 @@ def test_equation_of_motion_is_lagrange_by_finite_differences(proto, payload):
         q = np.array([rng.uniform(0.1, 1.2), rng.uniform(1.9, 3.0)])
         qd, qdd = rng.normal(size=2) * 2, rng.normal(size=2) * 5
         M = sampled_mass_matrix(proto, q, payload)
-        dM = [(sampled_mass_matrix(proto, q + h * e, payload)
-               - sampled_mass_matrix(proto, q - h * e, payload)) / (2 * h) for e in np.eye(2)]
-        dV = np.array([(sampled_potential(proto, q + h * e, payload)
-                        - sampled_potential(proto, q - h * e, payload)) / (2 * h)
-                       for e in np.eye(2)])
+        dM = [
+            (
+                sampled_mass_matrix(proto, q + h * e, payload)
+                - sampled_mass_matrix(proto, q - h * e, payload)
+            )
+            / (2 * h)
+            for e in np.eye(2)
+        ]
+        dV = np.array(
+            [
+                (
+                    sampled_potential(proto, q + h * e, payload)
+                    - sampled_potential(proto, q - h * e, payload)
+                )
+                / (2 * h)
+                for e in np.eye(2)
+            ]
+        )
         ddt_momentum = M @ qdd + sum(dM[k] * qd[k] for k in range(2)) @ qd
         dT_dq = np.array([0.5 * qd @ dM[k] @ qd for k in range(2)])
         expected = ddt_momentum - dT_dq + dV
-        np.testing.assert_allclose(dyn.inverse_dynamics(q, qd, qdd), expected, rtol=1e-5,
-                                   atol=1e-6 * np.abs(expected).max())
+        np.testing.assert_allclose(
+            dyn.inverse_dynamics(q, qd, qdd),
+            expected,
+            rtol=1e-5,
+            atol=1e-6 * np.abs(expected).max(),
+        )
 
 
 def test_energy_balance_along_a_simulated_motion(proto):
@@ -151,8 +174,14 @@ def test_energy_balance_along_a_simulated_motion(proto):
         tau = torque(t, q)
         return np.concatenate([qd, dyn.forward_dynamics(q, qd, tau), [tau @ qd]])
 
-    sol = solve_ivp(rhs, (0.0, 0.6), np.concatenate([q0, [0.0, 0.0, 0.0]]), rtol=1e-10,
-                    atol=1e-12, dense_output=True)
+    sol = solve_ivp(
+        rhs,
+        (0.0, 0.6),
+        np.concatenate([q0, [0.0, 0.0, 0.0]]),
+        rtol=1e-10,
+        atol=1e-12,
+        dense_output=True,
+    )
     assert sol.success
     q, qd, work = sol.y[:2].T, sol.y[2:4].T, sol.y[4]
     energy = dyn.kinetic_energy(q, qd) + dyn.potential_energy(q)
@@ -167,12 +196,13 @@ def test_one_segment_point_mass_closed_form():
     T = 1/2 m l^2 (qd1^2 + qd2^2 + 2 cos(q2 - q1) qd1 qd2), V = m g l (sin q1 + sin q2)."""
     m, half_length, rotor = 0.7, 0.3, 0.01
     design = make_design([half_length], density=1e-9, outer=0.0, center=0.0, tip=m).with_changes(
-        motors={"rotor_inertia": rotor})
+        motors={"rotor_inertia": rotor}
+    )
     dyn = ScissorDynamics.of(design)
     q, qd, qdd = np.array([0.4, 2.1]), np.array([1.3, -0.7]), np.array([-2.0, 4.0])
     c, s = math.cos(q[1] - q[0]), math.sin(q[1] - q[0])
     M = m * half_length**2 * np.array([[1.0, c], [c, 1.0]]) + rotor * np.eye(2)
-    h = m * half_length**2 * s * np.array([-qd[1] ** 2, qd[0] ** 2])
+    h = m * half_length**2 * s * np.array([-(qd[1] ** 2), qd[0] ** 2])
     G = m * GRAVITY * half_length * np.cos(q)
     np.testing.assert_allclose(dyn.mass_matrix(q), M, rtol=1e-8)
     np.testing.assert_allclose(dyn.inverse_dynamics(q, qd, qdd), M @ qdd + h + G, rtol=1e-8)
@@ -183,10 +213,16 @@ def test_base_link_alone_is_a_bar_about_its_end():
     (m l^2 / 3 plus its section's rotary inertia); the rest of the frame adds to it."""
     design = make_design([0.2], outer=0.0)
     mu, half_length = design.mass_per_length, 0.2
-    bar = mu * half_length * half_length**2 / 3 + design.material.density * design.section.in_plane_second_moment * half_length
+    bar = (
+        mu * half_length * half_length**2 / 3
+        + design.material.density * design.section.in_plane_second_moment * half_length
+    )
     # base link 1, and tip link b_1 (E_0 -> C_1, parallel to u1: alpha from 0 to l, beta = l),
     # and tip link a_1 (D_0 -> C_1, parallel to u2: alpha = l)
-    tip_b = mu * half_length * half_length**2 / 3 + design.material.density * design.section.in_plane_second_moment * half_length
+    tip_b = (
+        mu * half_length * half_length**2 / 3
+        + design.material.density * design.section.in_plane_second_moment * half_length
+    )
     tip_a = mu * half_length * half_length**2
     M = ScissorDynamics.of(design).mass_matrix(np.array([0.5, 2.0]))
     rotor = design.motors.rotor_inertia  # the prototype's, reflected
@@ -201,7 +237,11 @@ def test_friction_adds_the_joint_friction_at_the_motor_rates(proto):
 
     expected = friction_torques(rough, q[0], q[1], (0.0, -GRAVITY), rates=qd)
     assert np.abs(expected).max() > 0.05
-    np.testing.assert_allclose(dyn.inverse_dynamics(q, qd, qdd) - smooth.inverse_dynamics(q, qd, qdd),
-                               expected, rtol=1e-10)
-    np.testing.assert_allclose(dyn.inverse_dynamics(q, qd, qdd, friction=False),
-                               smooth.inverse_dynamics(q, qd, qdd), rtol=1e-12)
+    np.testing.assert_allclose(
+        dyn.inverse_dynamics(q, qd, qdd) - smooth.inverse_dynamics(q, qd, qdd), expected, rtol=1e-10
+    )
+    np.testing.assert_allclose(
+        dyn.inverse_dynamics(q, qd, qdd, friction=False),
+        smooth.inverse_dynamics(q, qd, qdd),
+        rtol=1e-12,
+    )

@@ -24,8 +24,20 @@ SRC = Path(mera.__file__).resolve().parents[1]
 
 #: Every optional package mera or its tests import (the extras of pyproject.toml and the
 #: test-only cross-checks).
-OPTIONAL = ("dash", "plotly", "ompl", "dask", "distributed", "toppra", "mujoco", "openseespy",
-            "pinocchio", "pybullet", "yourdfpy", "playwright")
+OPTIONAL = (
+    "dash",
+    "plotly",
+    "ompl",
+    "dask",
+    "distributed",
+    "toppra",
+    "mujoco",
+    "openseespy",
+    "pinocchio",
+    "pybullet",
+    "yourdfpy",
+    "playwright",
+)
 
 SITECUSTOMIZE = f'''
 import sys
@@ -53,13 +65,16 @@ def core_env(tmp_path_factory) -> dict:
     then mera's source."""
     site = tmp_path_factory.mktemp("core_site")
     (site / "sitecustomize.py").write_text(SITECUSTOMIZE)
-    path = [str(site), str(SRC)] + [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p]
+    path = [str(site), str(SRC)] + [
+        p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p
+    ]
     return dict(os.environ, PYTHONPATH=os.pathsep.join(path), MPLBACKEND="Agg")
 
 
 def core_run(env, *args, cwd=None, timeout=300) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, *args], capture_output=True, text=True, env=env,
-                          cwd=cwd, timeout=timeout)
+    return subprocess.run(
+        [sys.executable, *args], capture_output=True, text=True, env=env, cwd=cwd, timeout=timeout
+    )
 
 
 def error_lines(stderr: str) -> list[str]:
@@ -77,10 +92,19 @@ def test_the_core_interpreter_cannot_import_any_optional_package(core_env, name)
 
 def test_the_extras_block_list_covers_every_extra_of_pyproject():
     """Every package an extra installs is blocked (by its import name)."""
-    import_name = {"dash": "dash", "plotly": "plotly", "ompl": "ompl", "dask": "dask",
-                   "toppra": "toppra", "mujoco": "mujoco", "openseespy": "openseespy",
-                   "pin": "pinocchio", "pybullet": "pybullet", "yourdfpy": "yourdfpy",
-                   "playwright": "playwright"}
+    import_name = {
+        "dash": "dash",
+        "plotly": "plotly",
+        "ompl": "ompl",
+        "dask": "dask",
+        "toppra": "toppra",
+        "mujoco": "mujoco",
+        "openseespy": "openseespy",
+        "pin": "pinocchio",
+        "pybullet": "pybullet",
+        "yourdfpy": "yourdfpy",
+        "playwright": "playwright",
+    }
     project = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
     core = {req.split(">")[0].split("[")[0] for req in project["dependencies"]}
     assert core == {"numpy", "scipy", "matplotlib", "typer", "pydantic", "tomli-w", "tqdm"}
@@ -96,8 +120,9 @@ def test_the_extras_block_list_covers_every_extra_of_pyproject():
 
 def test_the_main_job_runs_on_the_core_install(core_env, tmp_path):
     out = tmp_path / "mera-report"
-    r = core_run(core_env, "-m", "mera", "report", "--design", "iros2019", "--out", str(out),
-                 cwd=tmp_path)
+    r = core_run(
+        core_env, "-m", "mera", "report", "--design", "iros2019", "--out", str(out), cwd=tmp_path
+    )
     assert r.returncode == 0, r.stderr
     assert "Traceback" not in r.stderr
     html = (out / "report.html").read_text()
@@ -114,23 +139,50 @@ def test_help_works_on_the_core_install(core_env):
     assert "report" in r.stdout and "app" in r.stdout and r.stderr == ""
 
 
-@pytest.mark.parametrize(("args", "feature", "extra"), [
-    (["app", "--port", "0"], "mera app", "app"),
-    (["arm", "plan", "--scene", str(example_path("pipe_inspection.toml"))], "mera arm plan",
-     "plan"),
-    (["arm", "park", "--scene", str(example_path("pipe_inspection.toml"))],
-     "mera arm park (--no-plan skips the motion)", "plan"),
-    (["arm", "show", "--out", "view.html", "--3d"], "an interactive .html view", "app"),
-    (["dynamics", "--design", "iros2019", "--timing", "optimal"], "--timing optimal",
-     "dynamics"),
-    (["sweep", "--design", "iros2019", "--angles", "160", "--clearances", "0",
-      "--scheduler", "local"], "--scheduler", "dask"),
-])
-def test_a_command_that_needs_an_extra_names_it_on_one_error_line(core_env, tmp_path, args,
-                                                                  feature, extra):
+@pytest.mark.parametrize(
+    ("args", "feature", "extra"),
+    [
+        (["app", "--port", "0"], "mera app", "app"),
+        (
+            ["arm", "plan", "--scene", str(example_path("pipe_inspection.toml"))],
+            "mera arm plan",
+            "plan",
+        ),
+        (
+            ["arm", "park", "--scene", str(example_path("pipe_inspection.toml"))],
+            "mera arm park (--no-plan skips the motion)",
+            "plan",
+        ),
+        (["arm", "show", "--out", "view.html", "--3d"], "an interactive .html view", "app"),
+        (
+            ["dynamics", "--design", "iros2019", "--timing", "optimal"],
+            "--timing optimal",
+            "dynamics",
+        ),
+        (
+            [
+                "sweep",
+                "--design",
+                "iros2019",
+                "--angles",
+                "160",
+                "--clearances",
+                "0",
+                "--scheduler",
+                "local",
+            ],
+            "--scheduler",
+            "dask",
+        ),
+    ],
+)
+def test_a_command_that_needs_an_extra_names_it_on_one_error_line(
+    core_env, tmp_path, args, feature, extra
+):
     r = core_run(core_env, "-m", "mera", *args, cwd=tmp_path, timeout=120)
     assert r.returncode == 2, r.stderr
     assert error_lines(r.stderr) == [
         f"error: {feature} needs the optional '{extra}' dependencies: "
-        f"pip install 'mera-arm[{extra}]'"]
+        f"pip install 'mera-arm[{extra}]'"
+    ]
     assert list(tmp_path.iterdir()) == []  # nothing written

@@ -111,8 +111,10 @@ def test_pin_forces_do_not_depend_on_pin_stiffness():
 def test_corotational_approaches_linear_for_small_loads(self_weight):
     # 1e4 times stiffer: displacements 1e4 times smaller, geometric effects negligible
     design = resolve_design("iros2019")
-    stiff = design.with_changes(idealised=True,  # beyond the plausible E, as an idealisation
-                                material={"youngs_modulus": 1e4 * design.material.youngs_modulus})
+    stiff = design.with_changes(
+        idealised=True,  # beyond the plausible E, as an idealisation
+        material={"youngs_modulus": 1e4 * design.material.youngs_modulus},
+    )
     q1, q2 = np.radians(5), np.radians(175)
     load = (0.0, -9.8)
     linear = build_and_solve(stiff, q1, q2, load, self_weight=self_weight)

@@ -41,9 +41,9 @@ def _dissipation(design, q1, q2, load, w):
     rate = lambda new, old: (new - old) / h  # noqa: E731
     n = design.n
     back_D = [rate(B0, b0)] + [rate(Bb[k], b[k]) for k in range(n - 1)]  # D_k: back b_k
-    fwd_D = [rate(A[k], a[k]) for k in range(n)]                         # forward a_{k+1}
-    back_E = [rate(B1, b1)] + [rate(A[k], a[k]) for k in range(n - 1)]   # E_k: back a_k
-    fwd_E = [rate(Bb[k], b[k]) for k in range(n)]                        # forward b_{k+1}
+    fwd_D = [rate(A[k], a[k]) for k in range(n)]  # forward a_{k+1}
+    back_E = [rate(B1, b1)] + [rate(A[k], a[k]) for k in range(n - 1)]  # E_k: back a_k
+    fwd_E = [rate(Bb[k], b[k]) for k in range(n)]  # forward b_{k+1}
     mu_r = design.joints.friction_coefficient * design.joints.pin_radius
     power = 0.0
     for k in range(n):
@@ -56,10 +56,16 @@ def _dissipation(design, q1, q2, load, w):
 
 
 @settings(max_examples=40, deadline=None)
-@given(designs(), postures(), loads, st.tuples(st.floats(-2, 2), st.floats(-2, 2)),
-       st.floats(0.001, 0.3))
-@example(make_design([0.25] * 4, density=500.0, outer=0.0), (3.0, 3.0625), (0.0, 0.0),
-         (0.0, 1e-5), 0.25)  # tiny rates: the finite differences must not lose them
+@given(
+    designs(),
+    postures(),
+    loads,
+    st.tuples(st.floats(-2, 2), st.floats(-2, 2)),
+    st.floats(0.001, 0.3),
+)
+@example(
+    make_design([0.25] * 4, density=500.0, outer=0.0), (3.0, 3.0625), (0.0, 0.0), (0.0, 1e-5), 0.25
+)  # tiny rates: the finite differences must not lose them
 def test_friction_torques_do_the_work_the_joints_dissipate(design, posture, load, w, mu):
     """Virtual power: the motors' friction torques times their rates equal the sum over all
     joints of mu r |F| |relative rate|, the rates taken from the joint positions."""
@@ -80,7 +86,8 @@ def test_hand_case_one_segment_and_no_friction():
     and by symmetry each motor supplies half. Without a friction coefficient nothing changes."""
     mu, r = 0.1, 0.004
     design = make_design([0.1], density=1e-9, outer=0.0).with_changes(
-        idealised=True, joints={"friction_coefficient": mu, "pin_radius": r})
+        idealised=True, joints={"friction_coefficient": mu, "pin_radius": r}
+    )
     q1, q2, W = math.radians(10.0), math.radians(170.0), 10.0
     P = W / (2 * math.sin(math.radians(10.0)))
     tau = friction_torques(design, q1, q2, (0.0, -W), EXTENDING)
@@ -122,19 +129,46 @@ def test_extend_and_statics_report_the_friction(capsys, tmp_path):
     from conftest import run_cli
 
     path = tmp_path / "bushings.toml"
-    path.write_text(resolve_design("iros2019").with_changes(
-        name="bushings", joints={"friction_coefficient": 0.15}).to_toml())
-    code, out, _ = run_cli(capsys, "extend", "--design", str(path), "--load", "0", "-9.8",
-                           "--clearance", "0", "--points", "3", "--json")
+    path.write_text(
+        resolve_design("iros2019")
+        .with_changes(name="bushings", joints={"friction_coefficient": 0.15})
+        .to_toml()
+    )
+    code, out, _ = run_cli(
+        capsys,
+        "extend",
+        "--design",
+        str(path),
+        "--load",
+        "0",
+        "-9.8",
+        "--clearance",
+        "0",
+        "--points",
+        "3",
+        "--json",
+    )
     assert code == 0
     steps = json.loads(out)["steps"]
     for st_ in steps:
-        code, out, _ = run_cli(capsys, "statics", "--design", str(path), "--q1",
-                               repr(st_["q1_deg"]), "--q2", repr(st_["q2_deg"]),
-                               "--load", "0", "-9.8", "--json")
+        code, out, _ = run_cli(
+            capsys,
+            "statics",
+            "--design",
+            str(path),
+            "--q1",
+            repr(st_["q1_deg"]),
+            "--q2",
+            repr(st_["q2_deg"]),
+            "--load",
+            "0",
+            "-9.8",
+            "--json",
+        )
         fric = json.loads(out)["friction_torque_extending"]
-        assert np.allclose(np.subtract(st_["extending_torque"], st_["motor_torque"]), fric,
-                           rtol=1e-9, atol=1e-12)
+        assert np.allclose(
+            np.subtract(st_["extending_torque"], st_["motor_torque"]), fric, rtol=1e-9, atol=1e-12
+        )
         assert np.abs(fric).max() > 0.1
     code, out, _ = run_cli(capsys, "extend", "--design", "iros2019", "--points", "3", "--json")
     for st_ in json.loads(out)["steps"]:

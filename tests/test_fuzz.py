@@ -24,34 +24,68 @@ from mera.design import design_from_dict, load_design, resolve_design
 from mera.errors import MeraError
 from mera.statics import solve_statics
 
-FUZZ = settings(derandomize=True, deadline=None, database=None,
-                suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large,
-                                       HealthCheck.function_scoped_fixture])
+FUZZ = settings(
+    derandomize=True,
+    deadline=None,
+    database=None,
+    suppress_health_check=[
+        HealthCheck.too_slow,
+        HealthCheck.data_too_large,
+        HealthCheck.function_scoped_fixture,
+    ],
+)
 
 PROTO = resolve_design("iros2019").to_dict()
 SCENE = {
-    "name": "fuzz", "arm": "mera", "margin": 0.02,
+    "name": "fuzz",
+    "arm": "mera",
+    "margin": 0.02,
     "vehicle": {"x": 0.0, "y": 0.0, "heading_deg": 0.0},
     "target": {"point": [1.2, 0.0, 1.81], "approach": "down"},
     "planes": [{"name": "floor", "point": [0.0, 0.0, 0.0], "normal": [0.0, 0.0, 1.0]}],
-    "cylinders": [{"name": "pipe", "point": [1.2, 0.0, 1.65], "axis": [0.0, 1.0, 0.0],
-                   "radius": 0.13}],
-    "boxes": [{"name": "crate", "center": [-1.0, 1.0, 0.3], "size": [0.4, 0.4, 0.6],
-               "yaw_deg": 15.0}],
+    "cylinders": [
+        {"name": "pipe", "point": [1.2, 0.0, 1.65], "axis": [0.0, 1.0, 0.0], "radius": 0.13}
+    ],
+    "boxes": [
+        {"name": "crate", "center": [-1.0, 1.0, 0.3], "size": [0.4, 0.4, 0.6], "yaw_deg": 15.0}
+    ],
 }
 
 #: Hostile scalars: the edges of every range, non-finite floats, huge ints, wrong types.
 SCALARS = st.one_of(
     st.floats(allow_nan=True, allow_infinity=True),
-    st.sampled_from([0.0, -0.0, 1e-300, 5e-324, 1e308, -1e308, 1e102, 5.6e102, 1e300, 3e17,
-                     1e-9, 180.0, 179.0, 1.0, 64.0, 65.0]),
+    st.sampled_from(
+        [
+            0.0,
+            -0.0,
+            1e-300,
+            5e-324,
+            1e308,
+            -1e308,
+            1e102,
+            5.6e102,
+            1e300,
+            3e17,
+            1e-9,
+            180.0,
+            179.0,
+            1.0,
+            64.0,
+            65.0,
+        ]
+    ),
     st.integers(min_value=-(10**40), max_value=10**40),
     st.sampled_from([0, 1, 2, 64, 65, 10**6, 10**30]),
-    st.booleans(), st.none(), st.text(max_size=12),
+    st.booleans(),
+    st.none(),
+    st.text(max_size=12),
     st.sampled_from(["/etc/passwd", "/dev/zero", "iros2019", "nan", "1e308", ""]),
 )
-VALUES = st.one_of(SCALARS, st.lists(SCALARS, max_size=5),
-                   st.dictionaries(st.text(max_size=6), SCALARS, max_size=3))
+VALUES = st.one_of(
+    SCALARS,
+    st.lists(SCALARS, max_size=5),
+    st.dictionaries(st.text(max_size=6), SCALARS, max_size=3),
+)
 
 
 def _paths(data, prefix=()):
@@ -165,11 +199,47 @@ def test_scene_loader_loads_or_names_the_problem(data):
 
 #: Option values a hostile user types.
 TOKENS = st.one_of(
-    st.sampled_from(["nan", "inf", "-inf", "1e308", "-1e308", "1e-400", "0", "-0", "-1", "1",
-                     "5", "175", "180", "1e999", "10um", "1m", "1 mm", "5um,10um", "0:10:0",
-                     "1:0:1", "140:175:5", "", " ", "abc", "0x10", "--", "::::", "true",
-                     "{\"yaw\": true}", "{}", "[]", "yaw=nan", "l1q1=40 l1q2=100",
-                     "/dev/zero", "/etc/passwd", "iros2019", "mera"]),
+    st.sampled_from(
+        [
+            "nan",
+            "inf",
+            "-inf",
+            "1e308",
+            "-1e308",
+            "1e-400",
+            "0",
+            "-0",
+            "-1",
+            "1",
+            "5",
+            "175",
+            "180",
+            "1e999",
+            "10um",
+            "1m",
+            "1 mm",
+            "5um,10um",
+            "0:10:0",
+            "1:0:1",
+            "140:175:5",
+            "",
+            " ",
+            "abc",
+            "0x10",
+            "--",
+            "::::",
+            "true",
+            '{"yaw": true}',
+            "{}",
+            "[]",
+            "yaw=nan",
+            "l1q1=40 l1q2=100",
+            "/dev/zero",
+            "/etc/passwd",
+            "iros2019",
+            "mera",
+        ]
+    ),
     st.text(max_size=8),
     st.floats(allow_nan=True, allow_infinity=True).map(repr),
 )
@@ -178,13 +248,10 @@ TOKENS = st.one_of(
 COMMANDS = {
     ("kinematics", "-d", "iros2019"): ["--q1", "--q2", "--ik"],
     ("statics", "-d", "iros2019"): ["--q1", "--q2", "--load"],
-    ("deform", "-d", "iros2019", "--model", "paper"): ["--q1", "--q2", "--load",
-                                                      "--clearance"],
+    ("deform", "-d", "iros2019", "--model", "paper"): ["--q1", "--q2", "--load", "--clearance"],
     ("torque-curve", "-d", "iros2019"): ["--points", "--load"],
-    ("singularity", "-d", "iros2019", "--points", "3"): ["--load", "--clearance",
-                                                         "--reserve"],
-    ("sweep", "-d", "iros2019", "--points", "3", "--payloads", "0"): ["--angles",
-                                                                      "--clearances"],
+    ("singularity", "-d", "iros2019", "--points", "3"): ["--load", "--clearance", "--reserve"],
+    ("sweep", "-d", "iros2019", "--points", "3", "--payloads", "0"): ["--angles", "--clearances"],
     ("montecarlo", "-d", "iros2019", "--draws", "50"): ["--low", "--high", "--seed"],
     ("arm", "fk"): ["--joints", "--vehicle"],
     ("design", "show"): [],
@@ -219,18 +286,21 @@ def test_cli_options_give_a_result_or_one_error_line(capsys, argv):
 
 
 # ---- the crashes and the silent nonsense of the issue, one regression each ------------------
-@pytest.mark.parametrize(("table", "key", "value", "words"), [
-    ("section", "outer_height", 5.7e102, "section.outer_height"),  # OverflowError once
-    ("scissor", "segments", 10**30, "more than the 64 segments"),  # numpy's dimension error
-    ("scissor", "segments", 65, "more than the 64 segments"),
-    ("joints", "clearance", 1.0, "plausible range [0, 0.001] m"),
-    ("material", "density", 1e300, "material.density"),
-    ("material", "youngs_modulus", 1e300, "material.youngs_modulus"),
-    ("material", "youngs_modulus", 3e17, "plausible range"),  # the zero-torque frame
-    ("joints", "mass_outer", 1e300, "joints.mass_outer"),
-    ("scissor", "half_link_length", 1e300, "scissor.half_link_length"),
-    ("limits", "min_base_angle_deg", 1e-9, "limits.min_base_angle_deg"),
-])
+@pytest.mark.parametrize(
+    ("table", "key", "value", "words"),
+    [
+        ("section", "outer_height", 5.7e102, "section.outer_height"),  # OverflowError once
+        ("scissor", "segments", 10**30, "more than the 64 segments"),  # numpy's dimension error
+        ("scissor", "segments", 65, "more than the 64 segments"),
+        ("joints", "clearance", 1.0, "plausible range [0, 0.001] m"),
+        ("material", "density", 1e300, "material.density"),
+        ("material", "youngs_modulus", 1e300, "material.youngs_modulus"),
+        ("material", "youngs_modulus", 3e17, "plausible range"),  # the zero-torque frame
+        ("joints", "mass_outer", 1e300, "joints.mass_outer"),
+        ("scissor", "half_link_length", 1e300, "scissor.half_link_length"),
+        ("limits", "min_base_angle_deg", 1e-9, "limits.min_base_angle_deg"),
+    ],
+)
 def test_implausible_design_values_are_refused_naming_the_range(table, key, value, words):
     data = copy.deepcopy(PROTO)
     data[table][key] = value
@@ -241,10 +311,16 @@ def test_implausible_design_values_are_refused_naming_the_range(table, key, valu
 
 def test_a_plausible_design_beyond_the_models_warns(tmp_path, capsys):
     small = resolve_design("iros2019").with_changes(
-        name="tiny", scissor={"half_link_length": 0.01},
-        section={"outer_width": 0.003, "outer_height": 0.003, "inner_width": 0.002,
-                 "inner_height": 0.002},
-        joints={"clearance": 0.0005})
+        name="tiny",
+        scissor={"half_link_length": 0.01},
+        section={
+            "outer_width": 0.003,
+            "outer_height": 0.003,
+            "inner_width": 0.002,
+            "inner_height": 0.002,
+        },
+        joints={"clearance": 0.0005},
+    )
     path = tmp_path / "tiny.toml"
     path.write_text(small.to_toml())
     code, out, err = run_cli(capsys, "design", "show", str(path))
@@ -253,27 +329,54 @@ def test_a_plausible_design_beyond_the_models_warns(tmp_path, capsys):
     assert "no longer slender" in err
 
 
-@pytest.mark.parametrize("argv", [
-    ["singularity", "-d", "iros2019", "--clearance", "1m"],
-    ["sweep", "-d", "iros2019", "--clearances", "1m"],
-    ["montecarlo", "-d", "iros2019", "--high", "1m"],
-    ["montecarlo", "-d", "iros2019", "--draws", "50", "--low", "1um", "--high", "0"],
-    ["statics", "-d", "iros2019", "--q1", "5", "--q2", "175", "--load", "0", "-1e308"],
-    ["sweep", "-d", "iros2019", "--scheduler", "::::", "--angles", "170", "--clearances", "0",
-     "--payloads", "0"],
-    ["arm", "fk", "--joints", '{"yaw": true, "l1q1": 40, "l1q2": 100, "l2q1": 20, '
-                              '"l2q2": 120}'],
-    ["arm", "fk", "--joints", "l1q1=-40 l1q2=100 l2q1=20 l2q2=120"],
-    ["arm", "fk", "--joints", "l1q1=40 l1q2=100 l2q1=20 l2q2=360"],
-    ["arm", "fk", "--vehicle", "0", "0", "inf", "--joints", "l1q1=40 l1q2=100 l2q1=20 l2q2=120"],
-    # the counts of the issue's bombs, refused at once (docs/limits.md)
-    ["torque-curve", "-d", "iros2019", "--points", "1000000"],
-    ["singularity", "-d", "iros2019", "--points", "5000"],
-    ["montecarlo", "-d", "iros2019", "--draws", "10000000"],
-    ["arm", "ik", "--target", "1", "0", "1", "--samples", "100000"],
-    ["sweep", "-d", "iros2019", "--angles", "20:170:1", "--clearances", "0,5um,10um,15um,20um"],
-    ["search", "-d", "iros2019", "--reach", "2", "--payload", "1", "--segments", "1:200:1"],
-])
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["singularity", "-d", "iros2019", "--clearance", "1m"],
+        ["sweep", "-d", "iros2019", "--clearances", "1m"],
+        ["montecarlo", "-d", "iros2019", "--high", "1m"],
+        ["montecarlo", "-d", "iros2019", "--draws", "50", "--low", "1um", "--high", "0"],
+        ["statics", "-d", "iros2019", "--q1", "5", "--q2", "175", "--load", "0", "-1e308"],
+        [
+            "sweep",
+            "-d",
+            "iros2019",
+            "--scheduler",
+            "::::",
+            "--angles",
+            "170",
+            "--clearances",
+            "0",
+            "--payloads",
+            "0",
+        ],
+        [
+            "arm",
+            "fk",
+            "--joints",
+            '{"yaw": true, "l1q1": 40, "l1q2": 100, "l2q1": 20, "l2q2": 120}',
+        ],
+        ["arm", "fk", "--joints", "l1q1=-40 l1q2=100 l2q1=20 l2q2=120"],
+        ["arm", "fk", "--joints", "l1q1=40 l1q2=100 l2q1=20 l2q2=360"],
+        [
+            "arm",
+            "fk",
+            "--vehicle",
+            "0",
+            "0",
+            "inf",
+            "--joints",
+            "l1q1=40 l1q2=100 l2q1=20 l2q2=120",
+        ],
+        # the counts of the issue's bombs, refused at once (docs/limits.md)
+        ["torque-curve", "-d", "iros2019", "--points", "1000000"],
+        ["singularity", "-d", "iros2019", "--points", "5000"],
+        ["montecarlo", "-d", "iros2019", "--draws", "10000000"],
+        ["arm", "ik", "--target", "1", "0", "1", "--samples", "100000"],
+        ["sweep", "-d", "iros2019", "--angles", "20:170:1", "--clearances", "0,5um,10um,15um,20um"],
+        ["search", "-d", "iros2019", "--reach", "2", "--payload", "1", "--segments", "1:200:1"],
+    ],
+)
 def test_nonsense_options_get_one_error_line(capsys, argv):
     code, out, err = run_cli(capsys, *argv)
     assert code == 2 and err.startswith("error: ") and err.count("\n") == 1, (code, err)
@@ -282,17 +385,22 @@ def test_nonsense_options_get_one_error_line(capsys, argv):
 def test_arm_fk_and_kinematics_refuse_the_same_angles(capsys):
     code, _, err = run_cli(capsys, "kinematics", "-d", "iros2019", "--q1", "-40", "--q2", "100")
     assert code == 2 and "0 < q1 < q2 < 180" in err
-    code, _, err = run_cli(capsys, "arm", "fk", "--joints",
-                           "l1q1=-40 l1q2=100 l2q1=20 l2q2=120")
+    code, _, err = run_cli(capsys, "arm", "fk", "--joints", "l1q1=-40 l1q2=100 l2q1=20 l2q2=120")
     assert code == 2 and "0 < q1 < q2 < 180" in err
 
 
-@pytest.mark.parametrize(("table", "key", "value"), [
-    ("vehicle", "heading_deg", math.inf), ("vehicle", "x", math.nan),
-    ("target", "point", [math.nan, 0.0, 1.0]), ("boxes", "yaw_deg", math.inf),
-    ("cylinders", "point", [0.0, math.inf, 0.0]), ("planes", "point", [0.0, 0.0, math.nan]),
-    ("boxes", "center", [1e300, 0.0, 0.0]),
-])
+@pytest.mark.parametrize(
+    ("table", "key", "value"),
+    [
+        ("vehicle", "heading_deg", math.inf),
+        ("vehicle", "x", math.nan),
+        ("target", "point", [math.nan, 0.0, 1.0]),
+        ("boxes", "yaw_deg", math.inf),
+        ("cylinders", "point", [0.0, math.inf, 0.0]),
+        ("planes", "point", [0.0, 0.0, math.nan]),
+        ("boxes", "center", [1e300, 0.0, 0.0]),
+    ],
+)
 def test_scenes_refuse_nan_and_inf(table, key, value):
     data = copy.deepcopy(SCENE)
     item = data[table][0] if isinstance(data[table], list) else data[table]
@@ -319,16 +427,22 @@ def test_design_files_that_are_not_files_are_refused(tmp_path, capsys):
         code, _, err = run_cli(capsys, "design", "show", path)
         assert code == 2 and err.startswith("error: cannot read design file"), err
         # every reader goes through the one check: a measurement file too
-        code, _, err = run_cli(capsys, "calibrate", "-d", "iros2019", "--data", path,
-                               "--fit", "clearance")
+        code, _, err = run_cli(
+            capsys, "calibrate", "-d", "iros2019", "--data", path, "--fit", "clearance"
+        )
         assert code == 2 and err.startswith("error: cannot read measurement file"), err
 
 
-@pytest.mark.parametrize(("table", "key", "value"), [
-    ("vehicle", "length", 1e300), ("table", "continuous_torque", 1e300),
-    ("mount", "offset", math.inf), ("end_effector", "offset_axial", 1e10),
-    ("payload", "mass", 1e300),
-])
+@pytest.mark.parametrize(
+    ("table", "key", "value"),
+    [
+        ("vehicle", "length", 1e300),
+        ("table", "continuous_torque", 1e300),
+        ("mount", "offset", math.inf),
+        ("end_effector", "offset_axial", 1e10),
+        ("payload", "mass", 1e300),
+    ],
+)
 def test_arm_values_beyond_their_bounds_are_refused(table, key, value):
     data = copy.deepcopy(MERA)
     data[table][key] = value

@@ -47,8 +47,11 @@ def test_round_off_of_zero_is_zero_relative_to_the_column():
 
 
 def test_missing_values_show_a_dash_and_the_reason_once():
-    out = table([[1.0, None], [math.nan, 2.0], [3.0, np.float64("nan")]], ["a", "b"],
-                missing="no stable equilibrium at this posture")
+    out = table(
+        [[1.0, None], [math.nan, 2.0], [3.0, np.float64("nan")]],
+        ["a", "b"],
+        missing="no stable equilibrium at this posture",
+    )
     lines = out.splitlines()
     assert out.count(MISSING) == 3 + 1  # three cells and the legend
     assert lines[-1] == f"{MISSING}: no stable equilibrium at this posture"
@@ -65,22 +68,64 @@ COMMANDS = {
     "statics": ["statics", *PROTO, "--q1", "5", "--q2", "175", "--load", "0", "-9.8"],
     "deform paper": ["deform", *PROTO, "--q1", "5", "--q2", "175", "--load", "0", "-9.8"],
     "deform past 180": ["deform", *PROTO, "--q1", "1", "--q2", "179", "--load", "0", "-50"],
-    "deform locked": ["deform", *PROTO, "--q1", "5", "--q2", "175", "--load", "0", "-9.8",
-                      "--clearance", "10um", "--model", "nonlinear"],
+    "deform locked": [
+        "deform",
+        *PROTO,
+        "--q1",
+        "5",
+        "--q2",
+        "175",
+        "--load",
+        "0",
+        "-9.8",
+        "--clearance",
+        "10um",
+        "--model",
+        "nonlinear",
+    ],
     "torque-curve": ["torque-curve", *PROTO, "--points", "7"],
     "extend locked": ["extend", *PROTO, "--points", "6", "--load", "0", "-9.8"],
     "singularity": ["singularity", *PROTO],
     "singularity locked": ["singularity", *PROTO, "--load", "0", "-9.8", "--points", "10"],
-    "critical": ["critical", *PROTO, "--vary", "clearance", "--q1", "5", "--q2", "175",
-                 "--load", "0", "-9.8"],
+    "critical": [
+        "critical",
+        *PROTO,
+        "--vary",
+        "clearance",
+        "--q1",
+        "5",
+        "--q2",
+        "175",
+        "--load",
+        "0",
+        "-9.8",
+    ],
     "sweep": ["sweep", *PROTO, "--angles", "170", "--clearances", "0,10um", "--payloads", "0,1"],
     "solutions": ["solutions", *PROTO, "--points", "10"],
-    "search": ["search", *PROTO, "--reach", "1.5", "--payload", "0.5", "--segments", "8",
-               "--lengths", "100mm", "--angles", "160"],
+    "search": [
+        "search",
+        *PROTO,
+        "--reach",
+        "1.5",
+        "--payload",
+        "0.5",
+        "--segments",
+        "8",
+        "--lengths",
+        "100mm",
+        "--angles",
+        "160",
+    ],
     "montecarlo": ["montecarlo", *PROTO, "--draws", "500"],
     "dynamics": ["dynamics", *PROTO, "--motion", "extend"],
-    "calibrate": ["calibrate", *PROTO, "--data", str(EXAMPLES / "measurements_synthetic.csv"),
-                  "--fit", "clearance,youngs_modulus"],
+    "calibrate": [
+        "calibrate",
+        *PROTO,
+        "--data",
+        str(EXAMPLES / "measurements_synthetic.csv"),
+        "--fit",
+        "clearance,youngs_modulus",
+    ],
     "analyze": ["analyze"],
     "arm fk": ["arm", "fk", "--joints", JOINTS],
     "arm statics": ["arm", "statics", "--joints", JOINTS],
@@ -111,9 +156,13 @@ def _table_bodies(text: str) -> list[str]:
     for i, line in enumerate(lines):
         if re.fullmatch(r"-+(?: +-+)*", line):
             width = len(line)
-            for row in lines[i + 1:]:
-                if not row.strip() or row.startswith(MISSING + ":") or len(row) > width + 40 \
-                        or ": " in row:
+            for row in lines[i + 1 :]:
+                if (
+                    not row.strip()
+                    or row.startswith(MISSING + ":")
+                    or len(row) > width + 40
+                    or ": " in row
+                ):
                     break
                 rows.append(row)
     return rows
@@ -152,8 +201,9 @@ def test_the_arm_planning_tables_are_human(capsys, name):
 def test_statics_table_shows_the_symmetric_zero_as_zero(capsys):
     """At the symmetric posture (q1 + q2 = 180°) with a vertical load the crossing pins carry
     no vertical force (mirror symmetry about the y axis): the solver's 4.9e-14 shows as 0."""
-    code, out, _ = run_cli(capsys, "statics", *PROTO, "--q1", "5", "--q2", "175", "--load",
-                           "0", "-9.8")
+    code, out, _ = run_cli(
+        capsys, "statics", *PROTO, "--q1", "5", "--q2", "175", "--load", "0", "-9.8"
+    )
     assert code == 0
     for k in range(1, 8):
         row = next(line for line in out.splitlines() if line.startswith(f"C{k} "))
@@ -228,9 +278,11 @@ def test_delta_means_the_base_angle_only(proto):
 
     run = simulate_extension(proto, (0.0, -9.8), proto.joints.clearance, 6)
     q1, q2 = proto.contracted_posture
-    figs = [extension_figure(run),
-            mechanism_figure(proto, deform_nonlinear(proto, q1, q2, (0.0, -2.0)), (0.0, -2.0)),
-            mechanism_figure(proto, deform_nonlinear(proto, q1, q2, (0.0, -9.8)), (0.0, -9.8))]
+    figs = [
+        extension_figure(run),
+        mechanism_figure(proto, deform_nonlinear(proto, q1, q2, (0.0, -2.0)), (0.0, -2.0)),
+        mechanism_figure(proto, deform_nonlinear(proto, q1, q2, (0.0, -9.8)), (0.0, -9.8)),
+    ]
     texts = [t for fig in figs for t in _texts(fig)]
     for fig in figs:
         plt.close(fig)
@@ -270,7 +322,7 @@ def test_the_main_job_is_report_in_every_help(capsys):
 def test_torque_curve_help_lists_load(capsys):
     code, out, _ = run_cli(capsys, "torque-curve", "--help")
     assert code == 0
-    options = out[out.index("Options:"):]
+    options = out[out.index("Options:") :]
     assert re.search(r"^\s+--load WX WY\s", options, re.MULTILINE), out
 
 
@@ -282,7 +334,7 @@ def _readme_command_lines() -> list[tuple[str, bool]]:
     for line in text.splitlines():
         usage = line.split(" | ")[0] if line.startswith("| `mera ") else ""
         spans += [(span, True) for span in re.findall(r"`(mera [^`]+)`", usage)]
-        spans += [(span, False) for span in re.findall(r"`(mera [^`]+)`", line[len(usage):])]
+        spans += [(span, False) for span in re.findall(r"`(mera [^`]+)`", line[len(usage) :])]
     spans += [(part.strip(), True) for part in re.findall(r"&& (mera [^\n`]+)", text)]
     return spans
 
@@ -302,7 +354,7 @@ def _help_options(capsys, path: list[str]) -> tuple[set[str], list[set[str]]]:
     """(every option name, the names of each required option) from ``mera PATH --help``."""
     code, out, _ = run_cli(capsys, *path, "--help")
     assert code == 0, path
-    options = out[out.index("Options:"):]
+    options = out[out.index("Options:") :]
     names, required, current = set(), [], set()
     for line in options.splitlines():
         m = re.match(r"^  (-\S.*?)(?:\s{2,}|$)", line)
@@ -319,7 +371,7 @@ def _groups(capsys) -> dict[str, set[str]]:
         _, out, _ = run_cli(capsys, *path, "--help")
         if "Commands:" not in out:
             return set()
-        block = out[out.index("Commands:"):].splitlines()[1:]
+        block = out[out.index("Commands:") :].splitlines()[1:]
         return {m.group(1) for line in block if (m := re.match(r"^  ([\w-]+)", line))}
 
     groups = {"": commands([])}
@@ -338,7 +390,7 @@ def test_readme_command_lines_agree_with_the_help(capsys):
         words = shlex.split(span.replace("\\|", "|"))[1:]
         path = _command_path(words, groups)
         assert path, f"README: {span!r} names no command"
-        rest = words[len(path):]
+        rest = words[len(path) :]
         variants = [path]
         if rest[:1] == ["/"]:  # `mera arm fk / statics / ik`
             names = [w for w in rest if w != "/"]
@@ -349,8 +401,9 @@ def test_readme_command_lines_agree_with_the_help(capsys):
             known, required = _help_options(capsys, variant)
             named = set(re.findall(r"(?<![\w-])(--?[a-z][\w-]*)", " ".join(rest)))
             unknown = named - known
-            assert not unknown, f"README: {span!r}: {sorted(unknown)} not in `mera " \
-                                f"{' '.join(variant)} --help`"
+            assert not unknown, (
+                f"README: {span!r}: {sorted(unknown)} not in `mera {' '.join(variant)} --help`"
+            )
             missing = [sorted(r) for r in required if not r & named]  # -d or --design
             assert not (usage and missing), f"README: {span!r} omits required {sorted(missing)}"
             if usage:

@@ -30,8 +30,9 @@ def test_fk_ik_round_trip(design, posture):
 def test_tip_is_last_joint_and_links_have_their_lengths(design, posture):
     q1, q2 = posture
     pos = kin.joint_positions(design, q1, q2)
-    np.testing.assert_allclose(pos.tip, kin.forward_kinematics(design.total_length, q1, q2),
-                               atol=1e-12)
+    np.testing.assert_allclose(
+        pos.tip, kin.forward_kinematics(design.total_length, q1, q2), atol=1e-12
+    )
     # every link a_k runs along u2 and b_k along u1 with lengths l_k + l_{k+1}
     n, lengths = design.n, design.link_lengths
     upper_a = np.vstack([pos.E[1:], pos.C[-1:]])
@@ -51,10 +52,12 @@ def test_jacobian_matches_finite_differences_and_closed_form_det(design, posture
     L = design.total_length
     J = kin.tip_jacobian(L, q1, q2)
     h = 1e-20  # complex step: exact derivatives of eqs. (1)-(2)
-    num = np.column_stack([
-        np.imag(kin.forward_kinematics(L, q1 + 1j * h, q2)) / h,
-        np.imag(kin.forward_kinematics(L, q1, q2 + 1j * h)) / h,
-    ])
+    num = np.column_stack(
+        [
+            np.imag(kin.forward_kinematics(L, q1 + 1j * h, q2)) / h,
+            np.imag(kin.forward_kinematics(L, q1, q2 + 1j * h)) / h,
+        ]
+    )
     np.testing.assert_allclose(J, num, rtol=1e-12, atol=1e-14)
     assert np.linalg.det(J) == pytest.approx((L / 2) ** 2 * math.sin(q2 - q1), rel=1e-9, abs=1e-14)
 
@@ -73,8 +76,12 @@ def test_uniform_node_formulas(proto):
     pos = kin.joint_positions(proto, q1, q2)
     half_length = 0.125
     for k in range(proto.n):
-        np.testing.assert_allclose(pos.D[k], (k + 1) * half_length * u1 + k * half_length * u2, atol=1e-15)
-        np.testing.assert_allclose(pos.E[k], k * half_length * u1 + (k + 1) * half_length * u2, atol=1e-15)
+        np.testing.assert_allclose(
+            pos.D[k], (k + 1) * half_length * u1 + k * half_length * u2, atol=1e-15
+        )
+        np.testing.assert_allclose(
+            pos.E[k], k * half_length * u1 + (k + 1) * half_length * u2, atol=1e-15
+        )
         np.testing.assert_allclose(pos.C[k], k * half_length * (u1 + u2), atol=1e-15)
 
 
@@ -101,8 +108,11 @@ def test_coupled_drive_statements_of_section_two(proto):
 
 
 @settings(max_examples=60, deadline=None)
-@given(posture=postures(), rates=st.tuples(st.floats(-2, 2), st.floats(-2, 2)),
-       torques=st.tuples(st.floats(-20, 20), st.floats(-20, 20)))
+@given(
+    posture=postures(),
+    rates=st.tuples(st.floats(-2, 2), st.floats(-2, 2)),
+    torques=st.tuples(st.floats(-20, 20), st.floats(-20, 20)),
+)
 def test_coupled_drive_is_power_consistent(proto, posture, rates, torques):
     """Motor power equals tilt-moment power plus extension-force power, and rates invert."""
     q1, q2 = posture

@@ -18,8 +18,14 @@ DOC = (Path(__file__).resolve().parent.parent / "docs" / "limits.md").read_text(
 def test_the_page_lists_every_range_and_cap():
     for key in limits.RANGES:
         assert f"| `{key}` | {limits.describe_range(key)}" in DOC, key
-    for cap in (limits.MAX_CURVE_POINTS, limits.MAX_EXTENSION_POINTS, limits.MAX_IK_SAMPLES,
-                limits.MAX_DRAWS, limits.MAX_SWEEP_CELLS, limits.MAX_SEARCH_CANDIDATES):
+    for cap in (
+        limits.MAX_CURVE_POINTS,
+        limits.MAX_EXTENSION_POINTS,
+        limits.MAX_IK_SAMPLES,
+        limits.MAX_DRAWS,
+        limits.MAX_SWEEP_CELLS,
+        limits.MAX_SEARCH_CANDIDATES,
+    ):
         assert str(cap) in DOC, cap
 
 
@@ -52,7 +58,8 @@ def test_report_says_up_front_that_a_large_design_takes_minutes(tmp_path, capsys
     from conftest import run_cli
 
     big = resolve_design("iros2019").with_changes(
-        name="big", scissor={"segments": 40, "half_link_length": 0.05})
+        name="big", scissor={"segments": 40, "half_link_length": 0.05}
+    )
     path = tmp_path / "big.toml"
     path.write_text(big.to_toml())
     started = []
@@ -62,15 +69,17 @@ def test_report_says_up_front_that_a_large_design_takes_minutes(tmp_path, capsys
         return out / "report.html"
 
     monkeypatch.setattr(mera.present.report, "build_report", fake_report)
-    code, out, err = run_cli(capsys, "report", "-d", str(path), "--quick", "--out",
-                             str(tmp_path / "r"))
+    code, out, err = run_cli(
+        capsys, "report", "-d", str(path), "--quick", "--out", str(tmp_path / "r")
+    )
     assert code == 0, err
     assert "note: 40 segments: the report takes minutes" in started[0]
     small = tmp_path / "small.toml"
     small.write_text(resolve_design("iros2019").to_toml())
     started.clear()
-    code, _, err = run_cli(capsys, "report", "-d", str(small), "--quick", "--out",
-                           str(tmp_path / "s"))
+    code, _, err = run_cli(
+        capsys, "report", "-d", str(small), "--quick", "--out", str(tmp_path / "s")
+    )
     assert code == 0 and "note:" not in started[0]
 
 

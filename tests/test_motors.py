@@ -14,9 +14,16 @@ from mera.errors import DesignError
 from mera.motors import check_motors, motor_current, torque_bounds
 from mera.analysis.timing import fixed_duration, motion_endpoints, motor_run
 
-FULL = {"continuous_torque": 10.0, "peak_torque": 25.0, "torque_constant": 0.05,
-        "gear_ratio": 50, "efficiency": 0.8, "rotor_inertia": 0.01, "max_speed": 3.0,
-        "current_limit": 6.0}
+FULL = {
+    "continuous_torque": 10.0,
+    "peak_torque": 25.0,
+    "torque_constant": 0.05,
+    "gear_ratio": 50,
+    "efficiency": 0.8,
+    "rotor_inertia": 0.01,
+    "max_speed": 3.0,
+    "current_limit": 6.0,
+}
 
 
 def test_every_motor_key_round_trips_through_toml(proto, tmp_path):
@@ -44,10 +51,18 @@ def test_the_prototype_preset_has_every_motor_value(proto):
     assert m.peak_torque == 2 * m.continuous_torque
 
 
-@pytest.mark.parametrize("key, value", [("efficiency", 1.5), ("efficiency", 0.0),
-                                        ("torque_constant", -0.1), ("gear_ratio", 0.0),
-                                        ("rotor_inertia", -1.0), ("current_limit", math.inf),
-                                        ("max_speed", "fast")])
+@pytest.mark.parametrize(
+    "key, value",
+    [
+        ("efficiency", 1.5),
+        ("efficiency", 0.0),
+        ("torque_constant", -0.1),
+        ("gear_ratio", 0.0),
+        ("rotor_inertia", -1.0),
+        ("current_limit", math.inf),
+        ("max_speed", "fast"),
+    ],
+)
 def test_bad_motor_values_name_the_key(proto, key, value):
     with pytest.raises(DesignError, match=f"motors.{key}"):
         proto.with_changes(motors={key: value})
@@ -62,8 +77,9 @@ def test_current_driving_and_braking_by_hand(proto):
     m = proto.with_changes(motors=FULL).motors
     # driving: tau / (k_t N eta); braking: tau eta / (k_t N)
     i = motor_current(m, np.array([10.0, -10.0, 10.0, 0.0]), np.array([1.0, 1.0, -1.0, 1.0]))
-    np.testing.assert_allclose(i, [10 / (0.05 * 50 * 0.8), -10 * 0.8 / (0.05 * 50),
-                                   10 * 0.8 / (0.05 * 50), 0.0])
+    np.testing.assert_allclose(
+        i, [10 / (0.05 * 50 * 0.8), -10 * 0.8 / (0.05 * 50), 10 * 0.8 / (0.05 * 50), 0.0]
+    )
     lower, upper = torque_bounds(m, np.array([1.0, -1.0, 0.0]))
     # current limit 6 A: driving 6 * 0.05 * 50 * 0.8 = 12 N m, braking 6 * 2.5 / 0.8 = 18.75,
     # both under the 25 N m peak
@@ -75,10 +91,18 @@ def test_current_driving_and_braking_by_hand(proto):
 
 
 def test_missing_motor_data_names_the_checks_it_skips(proto):
-    bare = proto.with_changes(motors={"continuous_torque": 22.0, "peak_torque": None,
-                                      "torque_constant": None, "gear_ratio": None,
-                                      "efficiency": None, "rotor_inertia": None,
-                                      "max_speed": None, "current_limit": None})
+    bare = proto.with_changes(
+        motors={
+            "continuous_torque": 22.0,
+            "peak_torque": None,
+            "torque_constant": None,
+            "gear_ratio": None,
+            "efficiency": None,
+            "rotor_inertia": None,
+            "max_speed": None,
+            "current_limit": None,
+        }
+    )
     dyn = ScissorDynamics.of(bare, 1.0)
     run = motor_run(dyn, fixed_duration(*motion_endpoints(bare, "extend"), 2.0))
     assert run.current is None and run.peak_current is None
@@ -142,12 +166,14 @@ def test_net_work_of_an_extension_is_the_rise_of_the_centre_of_mass(proto, paylo
 
 def test_with_no_motor_data_the_verdict_says_nothing_was_checked(proto):
     bare = proto.with_changes(motors={key: None for key in FULL})
-    run = motor_run(ScissorDynamics.of(bare, 1.0), fixed_duration(*motion_endpoints(bare,
-                                                                                  "extend"), 0.2))
+    run = motor_run(
+        ScissorDynamics.of(bare, 1.0), fixed_duration(*motion_endpoints(bare, "extend"), 0.2)
+    )
     assert run.exceedances == ()
     assert run.verdict.startswith("nothing checked")
     # one limit is enough for "within every limit checked"
     some = proto.with_changes(motors={key: None for key in FULL} | {"max_speed": 100.0})
-    run = motor_run(ScissorDynamics.of(some, 1.0), fixed_duration(*motion_endpoints(some,
-                                                                                  "extend"), 2.0))
+    run = motor_run(
+        ScissorDynamics.of(some, 1.0), fixed_duration(*motion_endpoints(some, "extend"), 2.0)
+    )
     assert run.verdict == "within every limit checked"

@@ -12,7 +12,9 @@ from mera.present.mjcf import mjcf_text, tree_map
 from mera.motors import torque_bounds
 from mera.analysis.timing import fastest_timing, motion_endpoints, toppra_available
 
-mujoco = pytest.importorskip("mujoco", reason="MuJoCo not installed (pip install 'mera-arm[mujoco]')")
+mujoco = pytest.importorskip(
+    "mujoco", reason="MuJoCo not installed (pip install 'mera-arm[mujoco]')"
+)
 
 
 def _model(design, payload=0.0):

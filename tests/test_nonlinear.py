@@ -69,8 +69,14 @@ def lost_motion(design, q1, q2, load, ga) -> np.ndarray:
 
 # ---- 1. Ga = 0 against OpenSees corotational --------------------------------------------------
 
-POSTURES_DEG = [(5.0, 175.0), (10.0, 170.0), (20.0, 160.0), (45.0, 135.0), (75.0, 105.0),
-                (20.0, 100.0)]
+POSTURES_DEG = [
+    (5.0, 175.0),
+    (10.0, 170.0),
+    (20.0, 160.0),
+    (45.0, 135.0),
+    (75.0, 105.0),
+    (20.0, 100.0),
+]
 POSTURE_IDS = ["contracted", "base160", "base140", "base90", "base30", "tilted"]
 LOADS = {"none": (0.0, 0.0), "payload": (0.0, -9.8), "oblique": (3.0, -5.0)}
 
@@ -88,24 +94,31 @@ def nonlinear_batch(load: tuple[float, float]):
 @pytest.mark.parametrize("index", range(len(POSTURES_DEG)), ids=POSTURE_IDS)
 def test_no_clearance_matches_corotational_fem(index, load):
     q1, q2 = np.radians(POSTURES_DEG[index])
-    ref = build_and_solve(PROTO, q1, q2, load, corotational=True, steps=20,
-                          self_weight="nodal", elements_per_half=4)
+    ref = build_and_solve(
+        PROTO, q1, q2, load, corotational=True, steps=20, self_weight="nodal", elements_per_half=4
+    )
     r = nonlinear_batch(load)
     assert r.closed[index]
     assert rel(r.tip_displacement[index], ref.tip_displacement) < 0.01
     assert rel(r.motor_torque[index], ref.motor_torque) < 0.01
 
 
-CLEARANCE_CASES = [((5.0, 175.0), (0.0, 0.0), 10e-6), ((20.0, 160.0), (0.0, -9.8), 10e-6),
-                   ((45.0, 135.0), (0.0, -9.8), 10e-6), ((60.0, 120.0), (0.0, -9.8), 20e-6),
-                   ((20.0, 100.0), (3.0, -5.0), 10e-6)]
+CLEARANCE_CASES = [
+    ((5.0, 175.0), (0.0, 0.0), 10e-6),
+    ((20.0, 160.0), (0.0, -9.8), 10e-6),
+    ((45.0, 135.0), (0.0, -9.8), 10e-6),
+    ((60.0, 120.0), (0.0, -9.8), 20e-6),
+    ((20.0, 100.0), (3.0, -5.0), 10e-6),
+]
 
 
 @pytest.mark.fem
 @requires_fem
-@pytest.mark.parametrize("posture,load,ga", CLEARANCE_CASES,
-                         ids=[f"{a:g}-{b:g}_{w[0]:g},{w[1]:g}N_{g * 1e6:g}um"
-                              for (a, b), w, g in CLEARANCE_CASES])
+@pytest.mark.parametrize(
+    "posture,load,ga",
+    CLEARANCE_CASES,
+    ids=[f"{a:g}-{b:g}_{w[0]:g},{w[1]:g}N_{g * 1e6:g}um" for (a, b), w, g in CLEARANCE_CASES],
+)
 def test_clearance_matches_corotational_fem_with_seated_pins(posture, load, ga):
     """With clearance in every pin and base bearing, against OpenSees' corotational frame
     whose pins are seated at Ga along their own force directions, found by a fixed point from
@@ -116,10 +129,19 @@ def test_clearance_matches_corotational_fem_with_seated_pins(posture, load, ga):
     from _opensees_oracle import solve_with_clearance
 
     q1, q2 = np.radians(posture)
-    fem, _ = solve_with_clearance(PROTO, q1, q2, load, ga, self_weight="nodal",
-                                  pin_stiffness_factor=1e3)
-    fem0 = build_and_solve(PROTO, q1, q2, load, corotational=True, steps=20,
-                           self_weight="nodal", pin_stiffness_factor=1e3)
+    fem, _ = solve_with_clearance(
+        PROTO, q1, q2, load, ga, self_weight="nodal", pin_stiffness_factor=1e3
+    )
+    fem0 = build_and_solve(
+        PROTO,
+        q1,
+        q2,
+        load,
+        corotational=True,
+        steps=20,
+        self_weight="nodal",
+        pin_stiffness_factor=1e3,
+    )
     ours = deform_nonlinear(PROTO, q1, q2, load, ga)
     ours0 = deform_nonlinear(PROTO, q1, q2, load, 0.0)
     assert bool(ours.closed)
@@ -132,14 +154,18 @@ def test_clearance_matches_corotational_fem_with_seated_pins(posture, load, ga):
 
 # ---- 2. small loads: the linear limit ---------------------------------------------------------
 
+
 @pytest.mark.fem
 @requires_fem
 def test_small_loads_approach_linear_fem():
     """Weight 1e-6 of the prototype's, no joint parts, 1 mN payload: displacements of a few
     micrometres, so the corotational frame must give the linear FEM's tip displacement and
     torques (to 1e-3: the nonlinear model's softer pins are ~4e-4 of it at 170 deg)."""
-    tiny = PROTO.with_changes(idealised=True, material={"density": PROTO.material.density * 1e-6},
-                              joints={"mass_outer": 0.0, "mass_center": 0.0, "mass_tip": 0.0})
+    tiny = PROTO.with_changes(
+        idealised=True,
+        material={"density": PROTO.material.density * 1e-6},
+        joints={"mass_outer": 0.0, "mass_center": 0.0, "mass_tip": 0.0},
+    )
     postures = [(10.0, 170.0), (20.0, 160.0), (45.0, 135.0), (20.0, 100.0)]
     load = (0.0, -1e-3)
     q1, q2 = np.radians(np.array(postures)).T
@@ -153,13 +179,16 @@ def test_small_loads_approach_linear_fem():
 
 # ---- 3. the paper model's bending where its assumptions hold ----------------------------------
 
+
 def axially_rigid(factor: float):
     """The prototype's bending stiffness, ``factor`` times its axial stiffness, no weight."""
     data = PROTO.to_dict()
-    data["section"] = {"area": PROTO.section.cross_section_area * factor,
-                       "second_moment": PROTO.section.in_plane_second_moment,
-                       "outer_width": PROTO.section.outer_width,
-                       "outer_height": PROTO.section.outer_height}
+    data["section"] = {
+        "area": PROTO.section.cross_section_area * factor,
+        "second_moment": PROTO.section.in_plane_second_moment,
+        "outer_width": PROTO.section.outer_width,
+        "outer_height": PROTO.section.outer_height,
+    }
     data["material"]["density"] = PROTO.material.density / factor * 1e-6
     data["joints"].update(mass_outer=0.0, mass_center=0.0, mass_tip=0.0)
     return design_from_dict(data, source="axially rigid", idealised=True)
@@ -212,10 +241,19 @@ def test_single_segment_lost_motion_by_hand():
     load = (0.0, -10.0)
 
     def by_hand(ga):
-        lower_a, lower_b, gap = half_length * u1 - 2 * ga * u2, half_length * u2 - 2 * ga * u1, ga * u1
-        tip = fsolve(lambda c: [np.linalg.norm(c - lower_a) - half_length,
-                                np.linalg.norm(c + gap - lower_b) - half_length],
-                     half_length * (u1 + u2), xtol=1e-15)
+        lower_a, lower_b, gap = (
+            half_length * u1 - 2 * ga * u2,
+            half_length * u2 - 2 * ga * u1,
+            ga * u1,
+        )
+        tip = fsolve(
+            lambda c: [
+                np.linalg.norm(c - lower_a) - half_length,
+                np.linalg.norm(c + gap - lower_b) - half_length,
+            ],
+            half_length * (u1 + u2),
+            xtol=1e-15,
+        )
         return tip - half_length * (u1 + u2)
 
     ga = 1e-6
@@ -257,24 +295,26 @@ def test_stiff_links_converge():
     q1, q2 = math.radians(30), math.radians(150)
     r = deform_nonlinear(design, q1, q2, (0.0, -10.0), 0.0)
     assert r.closed, f"no equilibrium for a near-rigid frame (failed_segment {r.failed_segment})"
-    np.testing.assert_allclose(r.motor_torque, motor_torques(design, q1, q2, (0.0, -10.0)),
-                               rtol=1e-6)
+    np.testing.assert_allclose(
+        r.motor_torque, motor_torques(design, q1, q2, (0.0, -10.0)), rtol=1e-6
+    )
     assert np.linalg.norm(r.tip_displacement) < 1e-9
 
 
 # ---- 5. failures and the verdict --------------------------------------------------------------
 
+
 def test_failed_solve_is_a_result_not_an_exception():
     q1, q2 = PROTO.contracted_posture
-    r = deform_nonlinear(PROTO, [q1, math.radians(45)], [q2, math.radians(135)], (0.0, -9.8),
-                         10e-6)
+    r = deform_nonlinear(PROTO, [q1, math.radians(45)], [q2, math.radians(135)], (0.0, -9.8), 10e-6)
     assert r.closed.tolist() == [False, True]
     assert r.failed_segment.tolist() == [0, -1]  # 0: no stable equilibrium
     assert np.isnan(r.motor_torque[0]).all() and np.isnan(r.tip_displacement[0]).all()
     assert np.isfinite(r.motor_torque[1]).all()
-    np.testing.assert_allclose(r.rigid_motor_torque,
-                               motor_torques(PROTO, [q1, math.radians(45)],
-                                             [q2, math.radians(135)], (0.0, -9.8)))
+    np.testing.assert_allclose(
+        r.rigid_motor_torque,
+        motor_torques(PROTO, [q1, math.radians(45)], [q2, math.radians(135)], (0.0, -9.8)),
+    )
 
 
 def test_verdict_no_equilibrium_at_the_contracted_posture():
@@ -288,8 +328,9 @@ def test_verdict_no_equilibrium_at_the_contracted_posture():
 def dense_rigid_peak(design, load, samples: int = 4001) -> tuple[float, float]:
     """Largest |motor torque| of rigid statics (solve_statics itself) over ``samples``
     postures of the vertical extension, and the base angle (deg) where it is."""
-    delta = np.radians(np.linspace(design.limits.max_base_angle_deg,
-                                   design.limits.min_base_angle_deg, samples))
+    delta = np.radians(
+        np.linspace(design.limits.max_base_angle_deg, design.limits.min_base_angle_deg, samples)
+    )
     q1, q2 = np.pi / 2 - delta / 2, np.pi / 2 + delta / 2
     load = np.broadcast_to(np.asarray(load, dtype=float), (samples, 2))
     torque = np.abs(solve_statics(design, q1, q2, load).motor_torque).max(axis=-1)
@@ -329,8 +370,14 @@ def test_fem_agrees_with_the_verdicts_peak_on_the_deformed_frame():
     """The deformed prototype's peak (self-weight, Ga = 0) is its contracted holding torque,
     which the corotational FEM gives within 1 %."""
     v = judge(simulate_extension(PROTO, (0.0, 0.0), 0.0, points=7))
-    ref = build_and_solve(PROTO, *PROTO.contracted_posture, (0.0, 0.0), corotational=True,
-                          steps=20, self_weight="nodal")
+    ref = build_and_solve(
+        PROTO,
+        *PROTO.contracted_posture,
+        (0.0, 0.0),
+        corotational=True,
+        steps=20,
+        self_weight="nodal",
+    )
     assert v.peak_torque == pytest.approx(np.abs(ref.motor_torque).max(), rel=0.01)
 
 
@@ -345,8 +392,9 @@ def test_fem_agrees_the_contracted_payload_is_over_torque():
     """1 kg, Ga = 0, contracted: the corotational FEM's holding torque exceeds the 22 N m
     motors too (the rigid statics says 19 N m: the over-torque comes from the deformation)."""
     q1, q2 = PROTO.contracted_posture
-    ref = build_and_solve(PROTO, q1, q2, (0.0, -9.8), corotational=True, steps=20,
-                          self_weight="nodal")
+    ref = build_and_solve(
+        PROTO, q1, q2, (0.0, -9.8), corotational=True, steps=20, self_weight="nodal"
+    )
     assert np.abs(ref.motor_torque).max() > PROTO.motors.continuous_torque
     assert np.abs(motor_torques(PROTO, q1, q2, (0.0, -9.8))).max() < 22.0
     r = deform_nonlinear(PROTO, q1, q2, (0.0, -9.8), 0.0)
@@ -355,11 +403,13 @@ def test_fem_agrees_the_contracted_payload_is_over_torque():
 
 # ---- 6. batch independence --------------------------------------------------------------------
 
+
 def test_batch_equals_single_postures():
     """Five postures with their own loads, one that has no equilibrium: the batch gives each
     posture exactly what it gets alone (the failing one does not disturb the others)."""
-    postures = np.radians([(5.0, 175.0), (10.0, 170.0), (20.0, 160.0), (20.0, 100.0),
-                           (60.0, 120.0)])
+    postures = np.radians(
+        [(5.0, 175.0), (10.0, 170.0), (20.0, 160.0), (20.0, 100.0), (60.0, 120.0)]
+    )
     loads = np.array([(0.0, -9.8), (0.0, -2.0), (3.0, -5.0), (-20.0, 0.0), (0.0, 0.0)])
     ga = 10e-6
     batch = deform_nonlinear(PROTO, postures[:, 0], postures[:, 1], loads, ga)
@@ -376,6 +426,7 @@ def test_batch_equals_single_postures():
 
 # ---- 7. the bearing pass against the gap continuation ------------------------------------------
 
+
 def _continuation(design, q1, q2, load, ga, load_steps, gap_steps):
     """The displacement path alone (load ramp at Ga = 0, then the gap opened step by step):
     ``(closed, holding torque, u)``, closed meaning an equilibrium with every segment short of
@@ -391,8 +442,9 @@ def _continuation(design, q1, q2, load, ga, load_steps, gap_steps):
     return closed, sol.holding_torque, sol.u
 
 
-@pytest.mark.parametrize("load,ga", [((0.0, 0.0), 10e-6), ((0.0, -9.8), 5e-6),
-                                     ((0.0, -19.6), 10e-6)])
+@pytest.mark.parametrize(
+    "load,ga", [((0.0, 0.0), 10e-6), ((0.0, -9.8), 5e-6), ((0.0, -19.6), 10e-6)]
+)
 def test_bearing_pass_finds_the_continuations_equilibria(load, ga):
     """On the prototype's extension path the fast path (pin forces as unknowns, the whole gap
     at once) closes exactly where following the gap open in 32 steps does, with the same
@@ -421,15 +473,24 @@ def test_bearing_pass_solves_a_posture_that_needs_a_fine_continuation():
 
 # ---- 8. one solver shared by threads -----------------------------------------------------------
 
+
 def _shared_solver_jobs():
     """Eight different solves (batch sizes 3 to 10, loads, clearances 0 to 50 um), among them
     contracted loaded postures that go down the retry and the continuation rescue (a solve
     nested in the solve)."""
     jobs = []
-    for k, (load, ga) in enumerate([((0.0, 0.0), 0.0), ((0.0, -9.8), 10e-6),
-                                    ((3.0, -19.6), 50e-6), ((0.0, -40.0), 20e-6),
-                                    ((-5.0, 0.0), 5e-6), ((0.0, -9.8), 0.0),
-                                    ((0.0, -30.0), 50e-6), ((2.0, -2.0), 1e-6)]):
+    for k, (load, ga) in enumerate(
+        [
+            ((0.0, 0.0), 0.0),
+            ((0.0, -9.8), 10e-6),
+            ((3.0, -19.6), 50e-6),
+            ((0.0, -40.0), 20e-6),
+            ((-5.0, 0.0), 5e-6),
+            ((0.0, -9.8), 0.0),
+            ((0.0, -30.0), 50e-6),
+            ((2.0, -2.0), 1e-6),
+        ]
+    ):
         q1, q2 = extension_path(PROTO, 3 + k, tilt=np.radians(70.0 + 5 * k), cluster=True)
         jobs.append((q1, q2, np.tile(load, (len(q1), 1)), ga))
     return jobs
@@ -438,7 +499,8 @@ def _shared_solver_jobs():
 def _same_solution(a, b) -> bool:
     return a.iterations == b.iterations and all(
         np.array_equal(getattr(a, name), getattr(b, name), equal_nan=True)
-        for name in ("X", "u", "holding_torque", "pin_displacement", "converged", "load_factor"))
+        for name in ("X", "u", "holding_torque", "pin_displacement", "converged", "load_factor")
+    )
 
 
 def test_shared_solver_is_reentrant_across_threads():
@@ -480,8 +542,10 @@ def test_shared_solver_critical_values_across_threads():
     from mera.deformation.nonlinear import FrameSolver
 
     q1, q2 = np.radians([60.0, 45.0, 80.0]), np.radians([120.0, 140.0, 100.0])
-    tasks = [(critical_clearance, (q1, q2, (0.0, -9.8)), {}),
-             (limit_payload, (q1, q2, (0.0, -9.8)), {"clearance": 10e-6})]
+    tasks = [
+        (critical_clearance, (q1, q2, (0.0, -9.8)), {}),
+        (limit_payload, (q1, q2, (0.0, -9.8)), {"clearance": 10e-6}),
+    ]
 
     def run(task, solver):
         values = task[0](PROTO, *task[1], solver=solver, **task[2])

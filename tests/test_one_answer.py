@@ -30,14 +30,55 @@ def run_json(capsys, *argv):
 
 
 def test_the_issue_case_gives_one_answer(capsys):
-    single = run_json(capsys, "singularity", "-d", "iros2019", "--load", "0", "-9.80665",
-                      "--clearance", "10um", "--json")
-    sweep = run_json(capsys, "sweep", "-d", "iros2019", "--angles", "170", "--clearances",
-                     "10um", "--payloads", "1", "--json")["cells"][0]
-    sols = run_json(capsys, "solutions", "-d", "iros2019", "--load", "0", "-9.80665",
-                    "--clearance", "10um", "--json")["solutions"]
-    extend = run_json(capsys, "extend", "-d", "iros2019", "--load", "0", "-9.80665",
-                      "--clearance", "10um", "--json")
+    single = run_json(
+        capsys,
+        "singularity",
+        "-d",
+        "iros2019",
+        "--load",
+        "0",
+        "-9.80665",
+        "--clearance",
+        "10um",
+        "--json",
+    )
+    sweep = run_json(
+        capsys,
+        "sweep",
+        "-d",
+        "iros2019",
+        "--angles",
+        "170",
+        "--clearances",
+        "10um",
+        "--payloads",
+        "1",
+        "--json",
+    )["cells"][0]
+    sols = run_json(
+        capsys,
+        "solutions",
+        "-d",
+        "iros2019",
+        "--load",
+        "0",
+        "-9.80665",
+        "--clearance",
+        "10um",
+        "--json",
+    )["solutions"]
+    extend = run_json(
+        capsys,
+        "extend",
+        "-d",
+        "iros2019",
+        "--load",
+        "0",
+        "-9.80665",
+        "--clearance",
+        "10um",
+        "--json",
+    )
     base = sols[0]
     for where in (single, sweep, base, extend):
         assert where["verdict"] == "no_equilibrium"
@@ -46,13 +87,27 @@ def test_the_issue_case_gives_one_answer(capsys):
     # the same located values: the verdict's explanation, the sweep's boundary, the solutions'
     # columns and the stopper, and `mera critical`
     crit = single["critical"]
-    assert sweep["critical_clearance"] == pytest.approx(crit["clearance_under_load"]["critical"],
-                                                        rel=1e-9)
-    assert base["critical_clearance"] == pytest.approx(crit["clearance_under_load"]["critical"],
-                                                       rel=1e-9)
+    assert sweep["critical_clearance"] == pytest.approx(
+        crit["clearance_under_load"]["critical"], rel=1e-9
+    )
+    assert base["critical_clearance"] == pytest.approx(
+        crit["clearance_under_load"]["critical"], rel=1e-9
+    )
     assert base["limit_payload"] == pytest.approx(crit["payload"]["critical"], rel=1e-9)
-    angle = run_json(capsys, "critical", "-d", "iros2019", "--vary", "angle", "--load", "0",
-                     "-9.80665", "--clearance", "10um", "--json")
+    angle = run_json(
+        capsys,
+        "critical",
+        "-d",
+        "iros2019",
+        "--vary",
+        "angle",
+        "--load",
+        "0",
+        "-9.80665",
+        "--clearance",
+        "10um",
+        "--json",
+    )
     assert angle["critical"] == pytest.approx(crit["angle"]["critical"], rel=1e-12)
     stopper = sols[1]["change"]
     assert f"{math.floor(angle['critical'] * 100) / 100:g}°" in stopper
@@ -60,8 +115,7 @@ def test_the_issue_case_gives_one_answer(capsys):
     assert crit["clearance_under_load"]["critical"] < 10e-6
 
 
-@pytest.mark.parametrize("load, ga", [((0.0, 0.0), 10e-6), ((0.0, -9.8), 0.0),
-                                      ((4.0, -3.0), 5e-6)])
+@pytest.mark.parametrize("load, ga", [((0.0, 0.0), 10e-6), ((0.0, -9.8), 0.0), ((4.0, -3.0), 5e-6)])
 def test_numbers_converge_with_points(proto, load, ga):
     """Doubling the resolution moves the peak by < 0.5 % and the margin by < 0.05 deg."""
     coarse = assess(proto, load, ga, points=25)

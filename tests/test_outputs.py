@@ -19,8 +19,14 @@ import pytest
 
 from conftest import assert_user_error, run_cli
 from mera.present import output
-from mera.present.output import (MARKER, atomic_path, check_directory_target, check_file_target,
-                         staged_directory, write_text_atomic)
+from mera.present.output import (
+    MARKER,
+    atomic_path,
+    check_directory_target,
+    check_file_target,
+    staged_directory,
+    write_text_atomic,
+)
 
 
 # ---- the atomic writer -------------------------------------------------------------------------
@@ -42,13 +48,18 @@ def test_a_symlink_target_is_refused_and_left_alone(tmp_path, capsys):
     fd_link.symlink_to("/proc/self/fd/1")
     line = assert_user_error(*run_cli(capsys, "arm", "urdf", "--out", str(fd_link)))
     assert "symbolic link" in line and fd_link.is_symlink()
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["dangling.urdf", "link.urdf",
-                                                          "real.urdf", "stdout.urdf"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == [
+        "dangling.urdf",
+        "link.urdf",
+        "real.urdf",
+        "stdout.urdf",
+    ]
 
 
 def test_a_fifo_target_is_refused_without_opening_it(tmp_path, capsys):
     fifo = tmp_path / "pipe.urdf"
     os.mkfifo(fifo)
+
     # a FIFO without a reader blocks whoever opens it for writing: the alarm turns a block
     # into a failure instead of a hung suite (a guard, not a timing claim)
     def blocked(signum, frame):
@@ -129,9 +140,22 @@ def test_out_dash_writes_the_urdf_to_stdout(tmp_path, capsys, monkeypatch):
 
 
 def test_csv_dash_replaces_the_sweep_table(capsys):
-    code, out, err = run_cli(capsys, "sweep", "-d", "iros2019", "--angles", "170",
-                             "--clearances", "0", "--payloads", "0", "--points", "5",
-                             "--csv", "-")
+    code, out, err = run_cli(
+        capsys,
+        "sweep",
+        "-d",
+        "iros2019",
+        "--angles",
+        "170",
+        "--clearances",
+        "0",
+        "--payloads",
+        "0",
+        "--points",
+        "5",
+        "--csv",
+        "-",
+    )
     assert code == 0, err
     lines = out.strip().splitlines()
     assert lines[0].startswith("max_base_angle_deg,") and len(lines) == 2
@@ -139,8 +163,7 @@ def test_csv_dash_replaces_the_sweep_table(capsys):
 
 
 # ---- output directories --------------------------------------------------------------------------
-def test_report_and_analyze_refuse_a_foreign_non_empty_directory(tmp_path, capsys,
-                                                                 monkeypatch):
+def test_report_and_analyze_refuse_a_foreign_non_empty_directory(tmp_path, capsys, monkeypatch):
     import mera.analysis.summary
     import mera.present.report
     import mera.analysis.sweeps
@@ -155,8 +178,11 @@ def test_report_and_analyze_refuse_a_foreign_non_empty_directory(tmp_path, capsy
     foreign = tmp_path / "home"
     foreign.mkdir()
     (foreign / "thesis.tex").write_text("mine")
-    for argv in (["analyze", "--out", str(foreign)], ["report", "--quick", "--out", str(foreign)],
-                 ["sweep", "-d", "iros2019", "--plot-dir", str(foreign)]):
+    for argv in (
+        ["analyze", "--out", str(foreign)],
+        ["report", "--quick", "--out", str(foreign)],
+        ["sweep", "-d", "iros2019", "--plot-dir", str(foreign)],
+    ):
         line = assert_user_error(*run_cli(capsys, *argv))
         assert "no earlier mera output" in line and str(foreign) in line
     assert [p.name for p in foreign.iterdir()] == ["thesis.tex"]
@@ -164,8 +190,7 @@ def test_report_and_analyze_refuse_a_foreign_non_empty_directory(tmp_path, capsy
     assert "no earlier mera output" in line
 
 
-def test_analyze_writes_into_a_new_or_empty_directory_and_again_over_its_output(tmp_path,
-                                                                                capsys):
+def test_analyze_writes_into_a_new_or_empty_directory_and_again_over_its_output(tmp_path, capsys):
     empty = tmp_path / "empty"
     empty.mkdir()
     code, _, err = run_cli(capsys, "analyze", "--out", str(empty))
@@ -223,15 +248,26 @@ SLOW_ANALYZE = textwrap.dedent("""
 """)
 
 
-@pytest.mark.parametrize(("sig", "code", "words"), [(signal.SIGTERM, 143, "terminated"),
-                                                    (signal.SIGINT, 130, "interrupted")])
+@pytest.mark.parametrize(
+    ("sig", "code", "words"),
+    [(signal.SIGTERM, 143, "terminated"), (signal.SIGINT, 130, "interrupted")],
+)
 def test_a_signal_removes_the_scratch_and_prints_one_error_line(tmp_path, sig, code, words):
     out = tmp_path / "out1"
-    env = dict(os.environ, MPLBACKEND="Agg",
-               PYTHONPATH=os.pathsep.join([str(Path(output.__file__).parents[2]),
-                                           os.environ.get("PYTHONPATH", "")]))
-    proc = subprocess.Popen([sys.executable, "-c", SLOW_ANALYZE, str(out)], env=env,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    env = dict(
+        os.environ,
+        MPLBACKEND="Agg",
+        PYTHONPATH=os.pathsep.join(
+            [str(Path(output.__file__).parents[2]), os.environ.get("PYTHONPATH", "")]
+        ),
+    )
+    proc = subprocess.Popen(
+        [sys.executable, "-c", SLOW_ANALYZE, str(out)],
+        env=env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     try:
         assert proc.stdout.readline().strip() == "scratch written"
         scratch = [p for p in tmp_path.iterdir() if p.name.startswith(".out1-")]
@@ -255,12 +291,30 @@ def test_animate_to_an_unwritable_path_prints_only_the_error_line(tmp_path):
     from mera.examples import example_path
 
     scene = example_path("pipe_inspection.toml")
-    env = dict(os.environ, MPLBACKEND="Agg",
-               PYTHONPATH=os.pathsep.join([str(Path(mera.__file__).parents[1]),
-                                           os.environ.get("PYTHONPATH", "")]))
-    r = subprocess.run([sys.executable, "-m", "mera", "arm", "plan", "--scene", str(scene),
-                        "--animate", "/proc/mera-cannot-write-here.gif"],
-                       capture_output=True, text=True, timeout=120, env=env)
+    env = dict(
+        os.environ,
+        MPLBACKEND="Agg",
+        PYTHONPATH=os.pathsep.join(
+            [str(Path(mera.__file__).parents[1]), os.environ.get("PYTHONPATH", "")]
+        ),
+    )
+    r = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "mera",
+            "arm",
+            "plan",
+            "--scene",
+            str(scene),
+            "--animate",
+            "/proc/mera-cannot-write-here.gif",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        env=env,
+    )
     assert r.returncode == 2, r.stderr
     assert r.stderr.startswith("error: /proc/mera-cannot-write-here.gif: ")
     assert r.stderr.count("\n") == 1 and "Warning" not in r.stderr, r.stderr

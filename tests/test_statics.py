@@ -23,11 +23,14 @@ def potential_energy(design, q1, q2):
     u1, u2 = unit(q1), unit(q2)
     half_lengths = design.half_lengths
     c = np.concatenate([[0.0], np.cumsum(half_lengths)])
+
     def y(a, b):  # height of a u1 + b u2
         return a * u1[..., 1] + b * u2[..., 1]
 
     mu, j = design.mass_per_length, design.joints
-    pe = mu * half_lengths[0] * (y(half_lengths[0] / 2, 0) + y(0, half_lengths[0] / 2))  # base links, centroids at mid-length
+    pe = (
+        mu * half_lengths[0] * (y(half_lengths[0] / 2, 0) + y(0, half_lengths[0] / 2))
+    )  # base links, centroids at mid-length
     n = design.n
     for k in range(1, n + 1):
         upper = half_lengths[k] if k < n else 0.0
@@ -104,8 +107,11 @@ def link_equilibrium_residuals(design, st, load):
             (pos.E[k - 1], st.force_E[k - 1], up_b, None if tip_pin else st.force_D[k], +1),
         ):
             weight = np.array([0, -mu_g * np.linalg.norm(upper - lower)])
-            forces = [(lower, F_low), (0.5 * (lower + upper), weight),
-                      (pos.C[k], sign * st.force_C[k - 1])]
+            forces = [
+                (lower, F_low),
+                (0.5 * (lower + upper), weight),
+                (pos.C[k], sign * st.force_C[k - 1]),
+            ]
             if F_up is not None:
                 forces.append((upper, w_outer - F_up))
             if sign < 0:  # a_k carries its crossing pin (and at C_n the payload)
@@ -130,7 +136,9 @@ def test_paper_published_torques(proto):
     q1, q2 = math.radians(5), math.radians(175)
     tau = solve_statics(proto, q1, q2, [[0.0, 0.0], [0.0, -9.8]]).motor_torque
     assert tau[0, 0] == pytest.approx(9.2, rel=0.01) and tau[0, 1] == pytest.approx(-9.2, rel=0.01)
-    assert tau[1, 0] == pytest.approx(19.0, rel=0.01) and tau[1, 1] == pytest.approx(-19.0, rel=0.01)
+    assert tau[1, 0] == pytest.approx(19.0, rel=0.01) and tau[1, 1] == pytest.approx(
+        -19.0, rel=0.01
+    )
 
 
 def test_batch_equals_single_postures(proto):
@@ -152,7 +160,9 @@ def test_singular_amplification_near_180(proto):
     deltas = np.radians([150.0, 170.0, 178.0, 179.5])
     st = solve_statics(proto, np.pi / 2 - deltas / 2, np.pi / 2 + deltas / 2)
     peak = np.abs(st.force_C).max(axis=(-1, -2))
-    np.testing.assert_allclose(peak / np.tan(deltas / 2), peak[0] / np.tan(deltas[0] / 2), rtol=1e-9)
+    np.testing.assert_allclose(
+        peak / np.tan(deltas / 2), peak[0] / np.tan(deltas[0] / 2), rtol=1e-9
+    )
     assert np.all(np.abs(st.motor_torque) < 10)
 
 
@@ -193,7 +203,8 @@ def test_chunks_give_the_single_chunk_answer(monkeypatch):
         np.testing.assert_allclose(chunked.motor_torque[i], expected, rtol=1e-9, atol=1e-9)
         st_i = StaticsResult(
             positions=JointPositions(*(getattr(chunked.positions, f)[i] for f in "DEC")),
-            **{f: getattr(chunked, f)[i] for f in FIELDS})
+            **{f: getattr(chunked, f)[i] for f in FIELDS},
+        )
         scale = max(1.0, np.abs(one.force_C).max(), np.abs(one.force_D).max())
         assert link_equilibrium_residuals(design, st_i, W[i]).max() < 1e-10 * scale
 
@@ -206,16 +217,25 @@ def test_broadcast_inputs_across_chunks(monkeypatch):
     q2 = np.radians([100.0, 120.0, 150.0, 170.0])  # (4,)
     W = np.array([[0.0, -9.8], [3.0, -1.0], [-2.0, 4.0], [0.0, 0.0]])  # (4, 2)
     monkeypatch.setattr("mera.statics._CHUNK", 5)  # 12 postures: chunks of 5, 5, 2
-    cases = [((q1, q2, W), (3, 4)), ((q1, q2, (1.0, -9.8)), (3, 4)),
-             ((0.3, q2, W), (4,)), ((q1[:, 0], 2.9, (0.0, -9.8)), (3,))]
+    cases = [
+        ((q1, q2, W), (3, 4)),
+        ((q1, q2, (1.0, -9.8)), (3, 4)),
+        ((0.3, q2, W), (4,)),
+        ((q1[:, 0], 2.9, (0.0, -9.8)), (3,)),
+    ]
     for (a, b, w), batch in cases:
         st = solve_statics(design, a, b, w)
         assert st.motor_torque.shape == batch + (2,)
         assert st.force_C.shape == batch + (3, 2) and st.positions.C.shape == batch + (4, 2)
         assert st.reaction_O.shape == batch + (2, 2)
-        full = [np.ascontiguousarray(np.broadcast_to(v, batch + tail)).reshape((-1,) + tail)
-                for v, tail in ((np.asarray(a, float), ()), (np.asarray(b, float), ()),
-                                (np.asarray(w, float), (2,)))]
+        full = [
+            np.ascontiguousarray(np.broadcast_to(v, batch + tail)).reshape((-1,) + tail)
+            for v, tail in (
+                (np.asarray(a, float), ()),
+                (np.asarray(b, float), ()),
+                (np.asarray(w, float), (2,)),
+            )
+        ]
         monkeypatch.setattr("mera.statics._CHUNK", 1000)
         explicit = solve_statics(design, *full)
         monkeypatch.setattr("mera.statics._CHUNK", 5)

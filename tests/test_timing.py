@@ -11,11 +11,18 @@ import pytest
 from mera.dynamics import ScissorDynamics
 from mera.errors import MeraError
 from mera.motors import torque_bounds
-from mera.analysis.timing import (LIMIT_SHARE, fastest_timing, fixed_duration, motion_endpoints,
-                         motor_run, toppra_available)
+from mera.analysis.timing import (
+    LIMIT_SHARE,
+    fastest_timing,
+    fixed_duration,
+    motion_endpoints,
+    motor_run,
+    toppra_available,
+)
 
-needs_toppra = pytest.mark.skipif(not toppra_available(),
-                                  reason="toppra not installed (pip install 'mera-arm[dynamics]')")
+needs_toppra = pytest.mark.skipif(
+    not toppra_available(), reason="toppra not installed (pip install 'mera-arm[dynamics]')"
+)
 
 
 def test_minimum_jerk_profile_starts_and_ends_at_rest(proto):
@@ -26,8 +33,9 @@ def test_minimum_jerk_profile_starts_and_ends_at_rest(proto):
     # rates and accelerations are the derivatives of the positions (central differences)
     dt = m.time[1] - m.time[0]
     np.testing.assert_allclose(np.gradient(m.joints, dt, axis=0)[1:-1], m.rates[1:-1], atol=1e-5)
-    np.testing.assert_allclose(np.gradient(m.rates, dt, axis=0)[1:-1], m.accelerations[1:-1],
-                               atol=1e-4)
+    np.testing.assert_allclose(
+        np.gradient(m.rates, dt, axis=0)[1:-1], m.accelerations[1:-1], atol=1e-4
+    )
     assert np.abs(m.rates).max(axis=0) == pytest.approx(1.875 * np.abs(end - start) / 2.0, rel=1e-6)
 
 
@@ -40,8 +48,9 @@ def test_motions_stay_inside_the_design_limits(proto, motion):
     assert not limit_violations(proto, m.joints[:, 0], m.joints[:, 1]).any()
 
 
-@pytest.mark.parametrize("limits, tilt", [({"max_tilt_deg": 80.0}, 80.0),
-                                           ({"min_tilt_deg": 100.0}, 100.0)])
+@pytest.mark.parametrize(
+    "limits, tilt", [({"max_tilt_deg": 80.0}, 80.0), ({"min_tilt_deg": 100.0}, 100.0)]
+)
 @pytest.mark.parametrize("motion", ["extend", "contract", "tilt"])
 def test_motions_keep_a_tilt_range_that_excludes_upright(proto, limits, tilt, motion):
     """[limits] that forbid the upright posture: extend/contract run at the allowed tilt
@@ -120,8 +129,10 @@ def _phase_plane_duration(dyn, start, end, points=20001):
     # output torque bounds: the current limit through the gear, efficiency against the motor
     # when it drives (torque along its motion), for it when it brakes; then the peak torque
     at_output = m.current_limit * m.torque_constant * m.gear_ratio
-    drive, brake = min(at_output * m.efficiency, m.peak_torque), min(
-        at_output / m.efficiency, m.peak_torque)
+    drive, brake = (
+        min(at_output * m.efficiency, m.peak_torque),
+        min(at_output / m.efficiency, m.peak_torque),
+    )
     way = np.sign(end - start)
     upper = np.where(way > 0, drive, brake)
     lower = np.where(way > 0, -brake, -drive)
@@ -146,11 +157,11 @@ def _phase_plane_duration(dyn, start, end, points=20001):
     mvc = np.where(done, x_speed, low_x)
     forward = np.zeros(points)
     for k in range(points - 1):
-        u = accel_range(np.array([k]), forward[k:k + 1])[1][0]
+        u = accel_range(np.array([k]), forward[k : k + 1])[1][0]
         forward[k + 1] = min(max(forward[k] + 2 * ds * u, 0.0), mvc[k + 1])
     backward = np.zeros(points)
     for k in range(points - 1, 0, -1):
-        u = accel_range(np.array([k]), backward[k:k + 1])[0][0]
+        u = accel_range(np.array([k]), backward[k : k + 1])[0][0]
         backward[k - 1] = min(max(backward[k] - 2 * ds * u, 0.0), mvc[k - 1])
     sd = np.sqrt(np.minimum(forward, backward))
     return float(np.sum(2 * ds / (sd[:-1] + sd[1:])))
@@ -213,8 +224,9 @@ def test_payload_slows_the_fastest_extension(proto):
 def test_speed_limit_alone_gives_the_bang_free_floor(proto):
     """Only max_speed, no inertia bound: the optimum cruises at max speed all the way (toppra
     allows any acceleration), so the time is |dq| / max_speed."""
-    only_speed = proto.with_changes(motors={"peak_torque": None, "torque_constant": None,
-                                            "current_limit": None})
+    only_speed = proto.with_changes(
+        motors={"peak_torque": None, "torque_constant": None, "current_limit": None}
+    )
     start, end = motion_endpoints(only_speed, "extend")
     t = fastest_timing(ScissorDynamics.of(only_speed), start, end, gridpoints=400).duration
     floor = np.abs(end - start).max() / (only_speed.motors.max_speed * LIMIT_SHARE)
@@ -229,8 +241,14 @@ def test_motors_too_weak_to_hold_have_no_timing(proto):
 
 
 def test_no_limit_at_all_is_an_error(proto):
-    bare = proto.with_changes(motors={"peak_torque": None, "torque_constant": None,
-                                      "current_limit": None, "max_speed": None})
+    bare = proto.with_changes(
+        motors={
+            "peak_torque": None,
+            "torque_constant": None,
+            "current_limit": None,
+            "max_speed": None,
+        }
+    )
     if not toppra_available():
         pytest.skip("toppra not installed")
     with pytest.raises(MeraError, match="nothing bounds the fastest motion"):
@@ -239,5 +257,7 @@ def test_no_limit_at_all_is_an_error(proto):
 
 def test_without_toppra_the_optimal_timing_says_what_to_install(proto, monkeypatch):
     monkeypatch.setitem(sys.modules, "toppra", None)  # import toppra now raises ImportError
-    with pytest.raises(MeraError, match=r"optional 'dynamics' .*pip install 'mera-arm\[dynamics\]'"):
+    with pytest.raises(
+        MeraError, match=r"optional 'dynamics' .*pip install 'mera-arm\[dynamics\]'"
+    ):
         fastest_timing(ScissorDynamics.of(proto), *motion_endpoints(proto, "extend"))

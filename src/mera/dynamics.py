@@ -360,8 +360,12 @@ class ScissorDynamics:
         """The dynamics of ``design`` with ``payload`` (kg at C_n) and a tip force ``load``
         (N, (2,))."""
         w = np.asarray(load, dtype=float).reshape(2)
-        return cls(design=design, constants=inertia_constants(design, payload),
-                   payload=float(payload), load=w)
+        return cls(
+            design=design,
+            constants=inertia_constants(design, payload),
+            payload=float(payload),
+            load=w,
+        )
 
     @property
     def static_load(self) -> np.ndarray:
@@ -406,8 +410,11 @@ class ScissorDynamics:
         """
         k = self.constants
         qdd = np.asarray(qdd, dtype=float)
-        tau = (np.einsum("...ij,...j->...i", mass_matrix(k, q), qdd)
-               + velocity_terms(k, q, qd) + self.holding_torques(q))
+        tau = (
+            np.einsum("...ij,...j->...i", mass_matrix(k, q), qdd)
+            + velocity_terms(k, q, qd)
+            + self.holding_torques(q)
+        )
         if friction and self.design.joints.friction_coefficient > 0:
             tau = tau + self.friction_torques(q, qd)
         return tau
@@ -442,8 +449,11 @@ class ScissorDynamics:
         >>> [round(float(a), 9) + 0.0 for a in qdd]
         [0.0, 0.0]
         """
-        rhs = (np.asarray(tau, dtype=float) - velocity_terms(self.constants, q, qd)
-               - self.holding_torques(q))
+        rhs = (
+            np.asarray(tau, dtype=float)
+            - velocity_terms(self.constants, q, qd)
+            - self.holding_torques(q)
+        )
         return np.linalg.solve(mass_matrix(self.constants, q), rhs[..., None])[..., 0]
 
     def kinetic_energy(self, q, qd) -> np.ndarray:

@@ -22,8 +22,10 @@ class MissingExtra(MeraError):
     """An optional dependency of a feature is not installed."""
 
     def __init__(self, feature: str, extra: str):
-        super().__init__(f"{feature} needs the optional '{extra}' dependencies: "
-                         f"pip install '{DISTRIBUTION}[{extra}]'")
+        super().__init__(
+            f"{feature} needs the optional '{extra}' dependencies: "
+            f"pip install '{DISTRIBUTION}[{extra}]'"
+        )
         self.feature = feature
         self.extra = extra
 

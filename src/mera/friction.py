@@ -65,14 +65,22 @@ def joint_force_magnitudes(statics: StaticsResult) -> tuple[np.ndarray, np.ndarr
     >>> round(float(pins), 1), [round(float(b), 2) for b in bearings]
     (8221.5, [742.46, 742.46])
     """
-    pins = (np.linalg.norm(statics.force_D, axis=-1).sum(axis=-1)
-            + np.linalg.norm(statics.force_E, axis=-1).sum(axis=-1)
-            + np.linalg.norm(statics.force_C, axis=-1).sum(axis=-1))
+    pins = (
+        np.linalg.norm(statics.force_D, axis=-1).sum(axis=-1)
+        + np.linalg.norm(statics.force_E, axis=-1).sum(axis=-1)
+        + np.linalg.norm(statics.force_C, axis=-1).sum(axis=-1)
+    )
     return pins, np.linalg.norm(statics.reaction_O, axis=-1)
 
 
-def friction_torques(design: ScissorDesign, q1, q2, load=(0.0, 0.0), rates=EXTENDING,
-                     statics: StaticsResult | None = None) -> np.ndarray:
+def friction_torques(
+    design: ScissorDesign,
+    q1,
+    q2,
+    load=(0.0, 0.0),
+    rates=EXTENDING,
+    statics: StaticsResult | None = None,
+) -> np.ndarray:
     """Coulomb friction torques that the motors add to the holding torque to move the arm.
 
     ``tau_f1 = -s S + sign(w1) mu r |R_O1|``, ``tau_f2 = +s S + sign(w2) mu r |R_O2|`` with
@@ -124,8 +132,7 @@ def friction_torques(design: ScissorDesign, q1, q2, load=(0.0, 0.0), rates=EXTEN
     mu_r = design.joints.friction_coefficient * design.joints.pin_radius
     w = np.asarray(rates, dtype=float)
     if mu_r == 0:  # the paper's frictionless joints: no statics needed
-        shape = np.broadcast_shapes(np.shape(q1), np.shape(q2), np.shape(load)[:-1],
-                                    w.shape[:-1])
+        shape = np.broadcast_shapes(np.shape(q1), np.shape(q2), np.shape(load)[:-1], w.shape[:-1])
         return np.zeros(shape + (2,))
     statics = solve_statics(design, q1, q2, load) if statics is None else statics
     pins, bearings = joint_force_magnitudes(statics)

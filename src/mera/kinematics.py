@@ -656,7 +656,9 @@ def describe_limit_violations(design: ScissorDesign, q1: float, q2: float) -> li
     []
     """
     flags = limit_violations(design, q1, q2)
-    return [name for name, bad in zip(LIMIT_NAMES, np.atleast_1d(flags).ravel(), strict=True) if bad]
+    return [
+        name for name, bad in zip(LIMIT_NAMES, np.atleast_1d(flags).ravel(), strict=True) if bad
+    ]
 
 
 def solve_ik(design: ScissorDesign, x, y) -> tuple[np.ndarray, np.ndarray]:
@@ -712,6 +714,10 @@ def solve_ik(design: ScissorDesign, x, y) -> tuple[np.ndarray, np.ndarray]:
         raise ReachError("target needs a base link outside 0..180 deg (below the base shaft)")
     flags = limit_violations(design, q1, q2)
     if np.any(flags):
-        names = [n for n, bad in zip(LIMIT_NAMES, np.any(flags.reshape(-1, 4), axis=0), strict=True) if bad]
+        names = [
+            n
+            for n, bad in zip(LIMIT_NAMES, np.any(flags.reshape(-1, 4), axis=0), strict=True)
+            if bad
+        ]
         raise ReachError("target is outside the design's limits: " + "; ".join(names))
     return q1, q2

@@ -220,8 +220,10 @@ class Exceedance:
     def describe(self) -> str:
         """One line: the limit, the motor, value and bound with units, and the time."""
         what, unit = next((w, u) for k, w, u in LIMITS if k == self.limit)
-        return (f"{self.limit} exceeded: motor {self.motor} {what} {self.value:.4g} {unit} > "
-                f"{self.bound:.4g} {unit} at t = {self.time:.3f} s")
+        return (
+            f"{self.limit} exceeded: motor {self.motor} {what} {self.value:.4g} {unit} > "
+            f"{self.bound:.4g} {unit} at t = {self.time:.3f} s"
+        )
 
 
 @dataclass(frozen=True)
@@ -319,10 +321,16 @@ class MotorRun:
         if self.exceedances:
             return self.exceedances[0].describe()
         m = self.motors
-        if (m.peak_torque is None and m.max_speed is None and m.continuous_torque is None
-                and (m.current_limit is None or m.torque_constant is None)):
-            return ("nothing checked: [motors] gives no peak_torque, max_speed, "
-                    "continuous_torque or current_limit with torque_constant")
+        if (
+            m.peak_torque is None
+            and m.max_speed is None
+            and m.continuous_torque is None
+            and (m.current_limit is None or m.torque_constant is None)
+        ):
+            return (
+                "nothing checked: [motors] gives no peak_torque, max_speed, "
+                "continuous_torque or current_limit with torque_constant"
+            )
         return "within every limit checked"
 
     def to_dict(self) -> dict:
@@ -339,13 +347,22 @@ class MotorRun:
             "work_j": self.work,
             "verdict": self.verdict,
             "exceeded": self.exceeded,
-            "first_exceeded": None if not self.exceedances else {
-                "limit": self.exceedances[0].limit, "motor": self.exceedances[0].motor,
-                "time_s": self.exceedances[0].time, "value": self.exceedances[0].value,
-                "bound": self.exceedances[0].bound},
+            "first_exceeded": None
+            if not self.exceedances
+            else {
+                "limit": self.exceedances[0].limit,
+                "motor": self.exceedances[0].motor,
+                "time_s": self.exceedances[0].time,
+                "value": self.exceedances[0].value,
+                "bound": self.exceedances[0].bound,
+            },
             "not_checked": list(self.not_checked),
-            "limits": {"peak_torque": m.peak_torque, "continuous_torque": m.continuous_torque,
-                       "max_speed": m.max_speed, "current_limit": m.current_limit},
+            "limits": {
+                "peak_torque": m.peak_torque,
+                "continuous_torque": m.continuous_torque,
+                "max_speed": m.max_speed,
+                "current_limit": m.current_limit,
+            },
         }
 
 
@@ -361,8 +378,7 @@ def _first_crossing(key: str, values: np.ndarray, bound: float, time) -> Exceeda
     return Exceedance(key, int(motor) + 1, float(time[i]), float(abs(values[i, motor])), bound)
 
 
-def check_motors(time, joints, torque, speed, motors: Motors, travel=None,
-                 fine=None) -> MotorRun:
+def check_motors(time, joints, torque, speed, motors: Motors, travel=None, fine=None) -> MotorRun:
     """Currents, power and every check of a sampled motion.
 
     Parameters
@@ -416,13 +432,20 @@ def check_motors(time, joints, torque, speed, motors: Motors, travel=None,
         rest = np.abs(speed) <= 1e-9 * max(float(np.abs(speed).max(initial=0.0)), 1e-300)
         direction = np.where(rest, np.broadcast_to(travel, speed.shape), speed)
     current = motor_current(motors, torque, direction)
-    run = MotorRun(time=time, joints=np.asarray(joints, dtype=float), torque=torque,
-                   speed=speed, current=current, power=torque * speed,
-                   direction=np.sign(direction), motors=motors,
-                   not_checked=tuple(missing_checks(motors)), fine=fine)
+    run = MotorRun(
+        time=time,
+        joints=np.asarray(joints, dtype=float),
+        torque=torque,
+        speed=speed,
+        current=current,
+        power=torque * speed,
+        direction=np.sign(direction),
+        motors=motors,
+        not_checked=tuple(missing_checks(motors)),
+        fine=fine,
+    )
     found = []
-    for key, values in (("peak_torque", torque), ("max_speed", speed),
-                        ("current_limit", current)):
+    for key, values in (("peak_torque", torque), ("max_speed", speed), ("current_limit", current)):
         bound = getattr(motors, key)
         if bound is not None and values is not None:
             found.append(_first_crossing(key, values, bound, time))
@@ -430,7 +453,14 @@ def check_motors(time, joints, torque, speed, motors: Motors, travel=None,
         rms = run.rms_torque
         worst = int(np.argmax(rms))
         if rms[worst] > motors.continuous_torque * (1 + TOLERANCE):
-            found.append(Exceedance("continuous_torque", worst + 1, float(time[-1]),
-                                    float(rms[worst]), motors.continuous_torque))
+            found.append(
+                Exceedance(
+                    "continuous_torque",
+                    worst + 1,
+                    float(time[-1]),
+                    float(rms[worst]),
+                    motors.continuous_torque,
+                )
+            )
     found = sorted((e for e in found if e is not None), key=lambda e: e.time)
     return replace(run, exceedances=tuple(found))

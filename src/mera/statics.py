@@ -229,8 +229,9 @@ def segment_lower_forces(
     """
     u_a, u_b, known_sum = (np.asarray(v, dtype=float) for v in (u_a, u_b, known_sum))
     moment_a, moment_b = np.asarray(moment_a, dtype=float), np.asarray(moment_b, dtype=float)
-    batch = np.broadcast_shapes(u_a.shape[:-1], u_b.shape[:-1], moment_a.shape,
-                                moment_b.shape, known_sum.shape[:-1])
+    batch = np.broadcast_shapes(
+        u_a.shape[:-1], u_b.shape[:-1], moment_a.shape, moment_b.shape, known_sum.shape[:-1]
+    )
     u_a, u_b, known_sum = (np.broadcast_to(v, batch + (2,)) for v in (u_a, u_b, known_sum))
     moment = np.stack([np.broadcast_to(moment_a, batch), np.broadcast_to(moment_b, batch)])
     axes = _SegmentAxes.of(u_a[..., 0], u_a[..., 1], u_b[..., 0], u_b[..., 1])
@@ -253,9 +254,13 @@ class _SegmentAxes:
     @classmethod
     def of(cls, uax, uay, ubx, uby) -> _SegmentAxes:
         uax, uay, ubx, uby = np.broadcast_arrays(uax, uay, ubx, uby)
-        return cls(u=_pairs(uax, uay, ubx, uby), u_swapped=_pairs(uay, uax, uby, ubx),
-                   normal=_pairs(-uay, uax, -uby, ubx), crossing=_pairs(uby, ubx, uay, uax),
-                   det=np.stack([uax * uby - uay * ubx, ubx * uay - uby * uax]))
+        return cls(
+            u=_pairs(uax, uay, ubx, uby),
+            u_swapped=_pairs(uay, uax, uby, ubx),
+            normal=_pairs(-uay, uax, -uby, ubx),
+            crossing=_pairs(uby, ubx, uay, uax),
+            det=np.stack([uax * uby - uay * ubx, ubx * uay - uby * uax]),
+        )
 
 
 def _pairs(a, b, c, d) -> np.ndarray:
@@ -333,8 +338,16 @@ _CHUNK = 8192
 
 def _output_shapes(n: int) -> dict[str, tuple[int, ...]]:
     """Trailing shape of each per-posture output of :func:`solve_statics`, n segments."""
-    return {"D": (n, 2), "E": (n, 2), "C": (n + 1, 2), "motor_torque": (2,),
-            "force_D": (n, 2), "force_E": (n, 2), "force_C": (n, 2), "reaction_O": (2, 2)}
+    return {
+        "D": (n, 2),
+        "E": (n, 2),
+        "C": (n + 1, 2),
+        "motor_torque": (2,),
+        "force_D": (n, 2),
+        "force_E": (n, 2),
+        "force_C": (n, 2),
+        "reaction_O": (2, 2),
+    }
 
 
 def solve_statics(design: ScissorDesign, q1, q2, load=(0.0, 0.0)) -> StaticsResult:
@@ -390,15 +403,23 @@ def solve_statics(design: ScissorDesign, q1, q2, load=(0.0, 0.0)) -> StaticsResu
     total = math.prod(batch)
     n = design.n
     out = {name: np.empty((total,) + shape) for name, shape in _output_shapes(n).items()}
-    sources = [_chunk_source(q1, batch, ()), _chunk_source(q2, batch, ()),
-               _chunk_source(load, batch, (2,))]
+    sources = [
+        _chunk_source(q1, batch, ()),
+        _chunk_source(q2, batch, ()),
+        _chunk_source(load, batch, (2,)),
+    ]
     constants = _Constants.of(design)
 
     def run(start: int) -> None:
         stop = min(start + _CHUNK, total)
         q1_part, q2_part, load_part = (part(start, stop) for part in sources)
-        _solve_chunk(constants, q1_part, q2_part, load_part,
-                     {name: value[start:stop] for name, value in out.items()})
+        _solve_chunk(
+            constants,
+            q1_part,
+            q2_part,
+            load_part,
+            {name: value[start:stop] for name, value in out.items()},
+        )
 
     starts = range(0, total, _CHUNK)
     if len(starts) <= 1:
@@ -448,9 +469,13 @@ class _Constants:
     @classmethod
     def of(cls, design: ScissorDesign) -> _Constants:
         half = design.half_lengths
-        return cls(n=design.n, half_lengths=half,
-                   cumulative=np.concatenate([[0.0], np.cumsum(half)]),
-                   lengths=np.append(half, 0.0), weights=LoadCase.of(design))
+        return cls(
+            n=design.n,
+            half_lengths=half,
+            cumulative=np.concatenate([[0.0], np.cumsum(half)]),
+            lengths=np.append(half, 0.0),
+            weights=LoadCase.of(design),
+        )
 
 
 class _Products:
@@ -543,9 +568,16 @@ def _solve_chunk(c: _Constants, q1, q2, load, out: dict[str, np.ndarray]) -> Non
     rows_torque = -((products[:, 1] - products[:, 0]) + weight_moment)  # (2, m)
     rows_reaction = -(on + np.array([0.0, wb])[:, None])  # (2, 2, m)
 
-    for name, rows in (("C", rows_C), ("D", rows_D), ("E", rows_E), ("force_D", rows_F[0]),
-                       ("force_E", rows_F[1]), ("force_C", rows_fC),
-                       ("motor_torque", rows_torque), ("reaction_O", rows_reaction)):
+    for name, rows in (
+        ("C", rows_C),
+        ("D", rows_D),
+        ("E", rows_E),
+        ("force_D", rows_F[0]),
+        ("force_E", rows_F[1]),
+        ("force_C", rows_fC),
+        ("motor_torque", rows_torque),
+        ("reaction_O", rows_reaction),
+    ):
         np.copyto(out[name].reshape(m, -1), rows.reshape(-1, m).T)
 
 

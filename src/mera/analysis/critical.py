@@ -41,8 +41,9 @@ KIND_WORDS = {
     "bifurcation": "a bifurcation: the frame loses stability without the parameter turning back",
     "singular": "a segment reaches 180 deg",
     "torque": "a motor reaches its torque limit",
-    "contact": ("a pin unloads and crosses its clearance, and no stable equilibrium is found "
-                "past it"),
+    "contact": (
+        "a pin unloads and crosses its clearance, and no stable equilibrium is found past it"
+    ),
 }
 
 
@@ -126,11 +127,19 @@ class CriticalValue:
     def to_dict(self) -> dict[str, Any]:
         """The value as plain data: the JSON of ``mera critical`` (no frame arrays)."""
         out = {
-            "vary": self.vary, "critical": self.critical, "unit": UNITS[self.vary],
-            "kind": self.kind, "reason": self.reason, "mode_segment": self.mode_segment,
-            "torque": self.torque, "tip_displacement": self.tip_displacement,
-            "opening_angles_deg": self.opening_angles_deg, "all_pins_bear": self.all_pins_bear,
-            "load": self.load, "clearance": self.clearance, "posture_deg": self.posture_deg,
+            "vary": self.vary,
+            "critical": self.critical,
+            "unit": UNITS[self.vary],
+            "kind": self.kind,
+            "reason": self.reason,
+            "mode_segment": self.mode_segment,
+            "torque": self.torque,
+            "tip_displacement": self.tip_displacement,
+            "opening_angles_deg": self.opening_angles_deg,
+            "all_pins_bear": self.all_pins_bear,
+            "load": self.load,
+            "clearance": self.clearance,
+            "posture_deg": self.posture_deg,
         }
         if self.vary == "payload":
             out["critical_load"] = self.critical_load
@@ -144,8 +153,9 @@ def _batch(q1, q2, load):
     return q1, q2, load
 
 
-def _values(design, solver, path, event: PathEvent, vary, load, clearance, q1, q2, reasons,
-            scale=1.0) -> list[CriticalValue]:
+def _values(
+    design, solver, path, event: PathEvent, vary, load, clearance, q1, q2, reasons, scale=1.0
+) -> list[CriticalValue]:
     """One :class:`CriticalValue` per problem of a finished continuation ``event``."""
     B = len(event.kind)
     idx = np.arange(B)
@@ -161,36 +171,51 @@ def _values(design, solver, path, event: PathEvent, vary, load, clearance, q1, q
         has_state = kind in KIND_WORDS or kind == "unstable_start"
         # nothing extends at all: no angle to give (clearance and payload then give 0)
         nothing = vary == "angle" and kind == "unstable_start"
-        critical = (None if kind in ("bound", "stalled", "contact") or nothing
-                    else float(value) * scale)
-        out.append(CriticalValue(
-            vary=vary, critical=critical, kind=kind, reason=reasons[b],
-            mode_segment=int(seg[b]) if kind in ("fold", "bifurcation") else None,
-            torque=[float(v) for v in event.torque[b]] if has_state and kind != "unstable_start"
-            else None,
-            tip_displacement=[float(v) for v in tip[b]]
-            if has_state and kind != "unstable_start" else None,
-            opening_angles_deg=[float(v) for v in np.degrees(event.opening[b])]
-            if has_state and kind != "unstable_start" else None,
-            all_pins_bear=bool(event.all_pins_bear[b]) if has_state else None,
-            load=[float(v) for v in load[b]],
-            clearance=None if clearance is None else float(np.ravel(clearance)[b]
-                                                           if np.ndim(clearance) else clearance),
-            posture_deg=None if q1 is None else [float(np.degrees(q1[b])),
-                                                 float(np.degrees(q2[b]))],
-            nodes=nodes[b] if has_state else None, mode_nodes=mode_xy[b] if has_state else None,
-            node_link=solver.frame.node_link,
-        ))
+        critical = (
+            None if kind in ("bound", "stalled", "contact") or nothing else float(value) * scale
+        )
+        out.append(
+            CriticalValue(
+                vary=vary,
+                critical=critical,
+                kind=kind,
+                reason=reasons[b],
+                mode_segment=int(seg[b]) if kind in ("fold", "bifurcation") else None,
+                torque=[float(v) for v in event.torque[b]]
+                if has_state and kind != "unstable_start"
+                else None,
+                tip_displacement=[float(v) for v in tip[b]]
+                if has_state and kind != "unstable_start"
+                else None,
+                opening_angles_deg=[float(v) for v in np.degrees(event.opening[b])]
+                if has_state and kind != "unstable_start"
+                else None,
+                all_pins_bear=bool(event.all_pins_bear[b]) if has_state else None,
+                load=[float(v) for v in load[b]],
+                clearance=None
+                if clearance is None
+                else float(np.ravel(clearance)[b] if np.ndim(clearance) else clearance),
+                posture_deg=None
+                if q1 is None
+                else [float(np.degrees(q1[b])), float(np.degrees(q2[b]))],
+                nodes=nodes[b] if has_state else None,
+                mode_nodes=mode_xy[b] if has_state else None,
+                node_link=solver.frame.node_link,
+            )
+        )
     return out
 
 
-def _reason(kind: str, what: str, bound_text: str, start_text: str,
-            where: str | None = None) -> str | None:
+def _reason(
+    kind: str, what: str, bound_text: str, start_text: str, where: str | None = None
+) -> str | None:
     """The words for how a search in ``what`` ended (``kind``)."""
     if kind == "contact":
-        return (f"{what}: at {where} a pin unloads; the continuation follows every pin bearing "
-                "and stops there, so the limit past it is not located (the sampled verdict of "
-                "`mera singularity` still applies)")
+        return (
+            f"{what}: at {where} a pin unloads; the continuation follows every pin bearing "
+            "and stops there, so the limit past it is not located (the sampled verdict of "
+            "`mera singularity` still applies)"
+        )
     if kind == "bound":
         return f"stable up to {bound_text}"
     if kind == "unstable_start":
@@ -200,9 +225,15 @@ def _reason(kind: str, what: str, bound_text: str, start_text: str,
     return f"{what}: {KIND_WORDS[kind]}"
 
 
-def critical_clearance(design: ScissorDesign, q1, q2, load=(0.0, 0.0), *,
-                       bound: float = CLEARANCE_BOUND,
-                       solver: FrameSolver | None = None) -> list[CriticalValue]:
+def critical_clearance(
+    design: ScissorDesign,
+    q1,
+    q2,
+    load=(0.0, 0.0),
+    *,
+    bound: float = CLEARANCE_BOUND,
+    solver: FrameSolver | None = None,
+) -> list[CriticalValue]:
     """The largest clearance Ga with a stable equilibrium at each posture under its load.
 
     The stable branch of the large-deflection frame is followed from Ga = 0 until it folds,
@@ -253,16 +284,29 @@ def critical_clearance(design: ScissorDesign, q1, q2, load=(0.0, 0.0), *,
     start = solver.solve(q1, q2, load, 0.0, load_steps=1, retry_steps=8)
     path = ParameterPath(solver, "clearance", q1, q2, load, np.zeros(len(q1)))
     event = Continuation(path, np.zeros(len(q1)), start.u, bound).run()
-    reasons = [_reason(k, "clearance", f"Ga = {bound * 1e3:g} mm",
-                       "no stable equilibrium even without clearance: the critical clearance "
-                       "is 0", f"Ga = {v * 1e6:.4g} um") for k, v in zip(event.kind,
-                                                                          event.parameter, strict=True)]
+    reasons = [
+        _reason(
+            k,
+            "clearance",
+            f"Ga = {bound * 1e3:g} mm",
+            "no stable equilibrium even without clearance: the critical clearance is 0",
+            f"Ga = {v * 1e6:.4g} um",
+        )
+        for k, v in zip(event.kind, event.parameter, strict=True)
+    ]
     return _values(design, solver, path, event, "clearance", load, None, q1, q2, reasons)
 
 
-def limit_payload(design: ScissorDesign, q1, q2, load, clearance: float | None = None, *,
-                  bound: float = PAYLOAD_BOUND,
-                  solver: FrameSolver | None = None) -> list[CriticalValue]:
+def limit_payload(
+    design: ScissorDesign,
+    q1,
+    q2,
+    load,
+    clearance: float | None = None,
+    *,
+    bound: float = PAYLOAD_BOUND,
+    solver: FrameSolver | None = None,
+) -> list[CriticalValue]:
     """The largest multiplier λ* of a tip load with a stable equilibrium at each posture.
 
     The stable branch is followed from λ = 0 (self-weight alone, held at 1) at a fixed
@@ -322,17 +366,30 @@ def limit_payload(design: ScissorDesign, q1, q2, load, clearance: float | None =
     start = solver.solve(q1, q2, np.zeros_like(load), ga, load_steps=1, retry_steps=8)
     path = ParameterPath(solver, "payload", q1, q2, load, np.full(len(q1), ga))
     event = Continuation(path, np.zeros(len(q1)), start.u, bound).run()
-    reasons = [_reason(k, "payload", f"{bound:g} x the load",
-                       "no stable equilibrium under self-weight alone at this clearance: the "
-                       "limit payload is 0", f"{v:.4g} x the load")
-               for k, v in zip(event.kind, event.parameter, strict=True)]
+    reasons = [
+        _reason(
+            k,
+            "payload",
+            f"{bound:g} x the load",
+            "no stable equilibrium under self-weight alone at this clearance: the "
+            "limit payload is 0",
+            f"{v:.4g} x the load",
+        )
+        for k, v in zip(event.kind, event.parameter, strict=True)
+    ]
     return _values(design, solver, path, event, "payload", load, ga, q1, q2, reasons)
 
 
-def critical_angle(design: ScissorDesign, load=(0.0, 0.0), clearance: float | None = None, *,
-                   reserve: float = 0.0, tilt: float = np.pi / 2,
-                   bound_deg: float = ANGLE_BOUND_DEG,
-                   solver: FrameSolver | None = None) -> list[CriticalValue]:
+def critical_angle(
+    design: ScissorDesign,
+    load=(0.0, 0.0),
+    clearance: float | None = None,
+    *,
+    reserve: float = 0.0,
+    tilt: float = np.pi / 2,
+    bound_deg: float = ANGLE_BOUND_DEG,
+    solver: FrameSolver | None = None,
+) -> list[CriticalValue]:
     """The largest contracted base-link angle from which the design extends, per load.
 
     Along the vertical extension: the smaller of ``stability_limit`` (the first fold,
@@ -405,14 +462,22 @@ def critical_angle(design: ScissorDesign, load=(0.0, 0.0), clearance: float | No
     start = solver.solve(q1s, q2s, loads2, ga, load_steps=1, retry_steps=8)
     path = ParameterPath(solver, "angle", q1s, q2s, loads2, np.full(2 * B, ga), friction=True)
     limits = np.r_[np.full(B, allowed), np.full(B, np.inf)]
-    event = Continuation(path, np.full(2 * B, start_delta), start.u,
-                         np.radians(bound_deg), torque_limit=limits).run()
-    reasons = [_reason(k, "contracted angle", f"{bound_deg:g} deg",
-                       "no stable equilibrium (or torque over the limit) even at the extended "
-                       "limit", f"{np.degrees(v):.4g} deg")
-               for k, v in zip(event.kind, event.parameter, strict=True)]
-    both = _values(design, solver, path, event, "angle", loads2, ga, None, None, reasons,
-                   scale=np.degrees(1.0))
+    event = Continuation(
+        path, np.full(2 * B, start_delta), start.u, np.radians(bound_deg), torque_limit=limits
+    ).run()
+    reasons = [
+        _reason(
+            k,
+            "contracted angle",
+            f"{bound_deg:g} deg",
+            "no stable equilibrium (or torque over the limit) even at the extended limit",
+            f"{np.degrees(v):.4g} deg",
+        )
+        for k, v in zip(event.kind, event.parameter, strict=True)
+    ]
+    both = _values(
+        design, solver, path, event, "angle", loads2, ga, None, None, reasons, scale=np.degrees(1.0)
+    )
     out = []
     for b in range(B):
         judged, stable = both[b], both[B + b]
@@ -422,8 +487,12 @@ def critical_angle(design: ScissorDesign, load=(0.0, 0.0), clearance: float | No
             limited = "stability"
         else:
             limited = None
-        extra = {"stability_limit": stable.critical, "stability_kind": stable.kind,
-                 "limited_by": limited, "allowed_torque": None if limit is None else allowed,
-                 "stability_mode_segment": stable.mode_segment}
+        extra = {
+            "stability_limit": stable.critical,
+            "stability_kind": stable.kind,
+            "limited_by": limited,
+            "allowed_torque": None if limit is None else allowed,
+            "stability_mode_segment": stable.mode_segment,
+        }
         out.append(CriticalValue(**{**judged.__dict__, "extra": extra}))
     return out

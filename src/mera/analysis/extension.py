@@ -11,8 +11,9 @@ from ..kinematics import tilt_and_length
 from ..statics import motor_torques
 
 
-def extension_path(design: ScissorDesign, points: int = 101, tilt: float = np.pi / 2,
-                   cluster: bool = False):
+def extension_path(
+    design: ScissorDesign, points: int = 101, tilt: float = np.pi / 2, cluster: bool = False
+):
     """Postures of the symmetric extension, from fully contracted to fully extended.
 
     The base-link angle Δ = q2 − q1 runs from the design's contracted limit
@@ -65,7 +66,9 @@ def extension_path(design: ScissorDesign, points: int = 101, tilt: float = np.pi
     t = np.linspace(0.0, 1.0, points)
     if cluster:
         t = t**2
-    delta = np.radians(lim.max_base_angle_deg + t * (lim.min_base_angle_deg - lim.max_base_angle_deg))
+    delta = np.radians(
+        lim.max_base_angle_deg + t * (lim.min_base_angle_deg - lim.max_base_angle_deg)
+    )
     return tilt - 0.5 * delta, tilt + 0.5 * delta
 
 

@@ -37,8 +37,14 @@ PERCENTILES = (1, 5, 50, 95, 99)
 _WHAT = ("tip_displacement", "min_margin", "closed")
 
 
-def clearance_draws(design: ScissorDesign, start: int, stop: int, low: float = 5e-6,
-                    high: float = 10e-6, seed: int = 0) -> dict[str, np.ndarray]:
+def clearance_draws(
+    design: ScissorDesign,
+    start: int,
+    stop: int,
+    low: float = 5e-6,
+    high: float = 10e-6,
+    seed: int = 0,
+) -> dict[str, np.ndarray]:
     """Per-joint gaps of draws ``start .. stop - 1``, uniform in [low, high).
 
     Draw i comes from block ``i // DRAW_BLOCK`` of the stream seeded ``[seed, block]``
@@ -97,13 +103,26 @@ def clearance_draws(design: ScissorDesign, start: int, stop: int, low: float = 5
         hi = min(stop - block * DRAW_BLOCK, DRAW_BLOCK)
         parts.append(values[lo:hi])
     gaps = np.concatenate(parts) if parts else np.empty((0, width))
-    return {"O": gaps[:, :2], "D": gaps[:, 2 : 2 + n], "E": gaps[:, 2 + n : 2 + 2 * n],
-            "C": gaps[:, 2 + 2 * n :]}
+    return {
+        "O": gaps[:, :2],
+        "D": gaps[:, 2 : 2 + n],
+        "E": gaps[:, 2 + n : 2 + 2 * n],
+        "C": gaps[:, 2 + 2 * n :],
+    }
 
 
-def monte_carlo_chunk(design_data: dict[str, Any], start: int, stop: int, low: float,
-                      high: float, seed: int, q1: float, q2: float, load,
-                      threads: int | None = 1) -> dict[str, np.ndarray]:
+def monte_carlo_chunk(
+    design_data: dict[str, Any],
+    start: int,
+    stop: int,
+    low: float,
+    high: float,
+    seed: int,
+    q1: float,
+    q2: float,
+    load,
+    threads: int | None = 1,
+) -> dict[str, np.ndarray]:
     """Draws ``start .. stop - 1`` evaluated with the paper model (plain data in and out).
 
     Parameters
@@ -145,8 +164,16 @@ def monte_carlo_chunk(design_data: dict[str, Any], start: int, stop: int, low: f
     design = design_from_dict(design_data)
     gaps = clearance_draws(design, start, stop, low, high, seed)
     m = stop - start
-    return evaluate_chunk(design_data, "paper", _WHAT, np.full(m, q1), np.full(m, q2),
-                          np.broadcast_to(np.asarray(load, dtype=float), (m, 2)), gaps, threads)
+    return evaluate_chunk(
+        design_data,
+        "paper",
+        _WHAT,
+        np.full(m, q1),
+        np.full(m, q2),
+        np.broadcast_to(np.asarray(load, dtype=float), (m, 2)),
+        gaps,
+        threads,
+    )
 
 
 @dataclass(frozen=True)
@@ -221,11 +248,15 @@ class MonteCarloResult:
             "lost_motion_norm": np.linalg.norm(self.lost_motion[ok], axis=-1),
             "min_margin": self.min_margin[ok],
         }
-        out: dict[str, Any] = {"draws": self.draws, "closed_fraction": float(ok.mean()) if
-                               self.draws else float("nan")}
+        out: dict[str, Any] = {
+            "draws": self.draws,
+            "closed_fraction": float(ok.mean()) if self.draws else float("nan"),
+        }
         for name, values in series.items():
-            stats = {f"p{p}": float(np.percentile(values, p)) if values.size else float("nan")
-                     for p in PERCENTILES}
+            stats = {
+                f"p{p}": float(np.percentile(values, p)) if values.size else float("nan")
+                for p in PERCENTILES
+            }
             stats["mean"] = float(values.mean()) if values.size else float("nan")
             stats["std"] = float(values.std()) if values.size else float("nan")
             out[name] = stats
@@ -244,19 +275,36 @@ class MonteCarloResult:
         Path
             The file written.
         """
-        return save_npz(path, design=np.array(self.design), q1=np.array(self.q1),
-                        q2=np.array(self.q2), load=self.load, low=np.array(self.low),
-                        high=np.array(self.high), seed=np.array(self.seed),
-                        tip_displacement=self.tip_displacement, min_margin=self.min_margin,
-                        closed=self.closed,
-                        no_clearance_tip_displacement=self.no_clearance_tip_displacement)
+        return save_npz(
+            path,
+            design=np.array(self.design),
+            q1=np.array(self.q1),
+            q2=np.array(self.q2),
+            load=self.load,
+            low=np.array(self.low),
+            high=np.array(self.high),
+            seed=np.array(self.seed),
+            tip_displacement=self.tip_displacement,
+            min_margin=self.min_margin,
+            closed=self.closed,
+            no_clearance_tip_displacement=self.no_clearance_tip_displacement,
+        )
 
 
-def clearance_monte_carlo(design: ScissorDesign, draws: int, low: float = 5e-6,
-                          high: float = 10e-6, load=(0.0, 0.0), seed: int = 0, *,
-                          posture: tuple[float, float] | None = None, chunk: int = 200_000,
-                          progress: bool = False, scheduler=None,
-                          threads: int | None = None) -> MonteCarloResult:
+def clearance_monte_carlo(
+    design: ScissorDesign,
+    draws: int,
+    low: float = 5e-6,
+    high: float = 10e-6,
+    load=(0.0, 0.0),
+    seed: int = 0,
+    *,
+    posture: tuple[float, float] | None = None,
+    chunk: int = 200_000,
+    progress: bool = False,
+    scheduler=None,
+    threads: int | None = None,
+) -> MonteCarloResult:
     """Monte Carlo of per-joint clearances with the paper's deformation model.
 
     Tip displacement and smallest opening-angle margin for ``draws`` random per-joint
@@ -346,8 +394,18 @@ def clearance_monte_carlo(design: ScissorDesign, draws: int, low: float = 5e-6,
     }
 
     def chunk_args(start: int) -> tuple:
-        return (data, start, min(start + chunk, draws), float(low), float(high), int(seed),
-                q1, q2, load, threads)
+        return (
+            data,
+            start,
+            min(start + chunk, draws),
+            float(low),
+            float(high),
+            int(seed),
+            q1,
+            q2,
+            load,
+            threads,
+        )
 
     with progress_bar(draws, progress, "monte carlo", unit="draw") as bar:
         mapper = chunk_mapper(scheduler)
@@ -357,6 +415,14 @@ def clearance_monte_carlo(design: ScissorDesign, draws: int, low: float = 5e-6,
                 out[name][start:stop] = value
             bar.update(stop - start)
     reference = deform_paper(design, q1, q2, load, clearance=0.0)
-    return MonteCarloResult(design=design.name, q1=q1, q2=q2, load=load, low=float(low),
-                            high=float(high), seed=int(seed),
-                            no_clearance_tip_displacement=reference.tip_displacement, **out)
+    return MonteCarloResult(
+        design=design.name,
+        q1=q1,
+        q2=q2,
+        load=load,
+        low=float(low),
+        high=float(high),
+        seed=int(seed),
+        no_clearance_tip_displacement=reference.tip_displacement,
+        **out,
+    )

@@ -160,15 +160,18 @@ def candidates(base: ScissorDesign, bounds: Bounds) -> list[ScissorDesign]:
     iros2019-n8-l125mm-25x25x2-160deg 2.3158 kg
     """
     out = []
-    grid = itertools.product(bounds.segments, bounds.half_link_length, bounds.tubes,
-                             bounds.max_base_angle_deg)
+    grid = itertools.product(
+        bounds.segments, bounds.half_link_length, bounds.tubes, bounds.max_base_angle_deg
+    )
     for n, half_length, tube, angle in grid:
-        out.append(base.with_changes(
-            name=f"{base.name}-n{n}-l{half_length * 1e3:g}mm-{tube}-{angle:g}deg",
-            scissor={"segments": n, "half_link_length": half_length},
-            section=tube_section(tube),
-            limits={"max_base_angle_deg": angle},
-        ))
+        out.append(
+            base.with_changes(
+                name=f"{base.name}-n{n}-l{half_length * 1e3:g}mm-{tube}-{angle:g}deg",
+                scissor={"segments": n, "half_link_length": half_length},
+                section=tube_section(tube),
+                limits={"max_base_angle_deg": angle},
+            )
+        )
     # lightest first; at equal mass the longest stroke (largest contracted angle) first
     return sorted(out, key=lambda d: (round(d.total_mass, 9), -d.limits.max_base_angle_deg))
 
@@ -205,8 +208,12 @@ def check(design: ScissorDesign, req: Requirements, points: int = 9) -> dict[str
     (True, False, 'no_equilibrium')
     """
     _, extended, _ = stroke(design)
-    result = {"design": design.name, "mass": design.total_mass, "reach": extended,
-              "reach_ok": extended >= req.reach}
+    result = {
+        "design": design.name,
+        "mass": design.total_mass,
+        "reach": extended,
+        "reach_ok": extended >= req.reach,
+    }
     if not result["reach_ok"]:
         result.update(feasible=False, failed="reach")
         return result
@@ -214,8 +221,12 @@ def check(design: ScissorDesign, req: Requirements, points: int = 9) -> dict[str
     run = simulate_extensions(design, [load], req.clearance, points)[0]
     v = judge(run, req.reserve)
     margin = None if v.min_margin is None else float(np.degrees(v.min_margin))
-    result.update(verdict=v.verdict, peak_torque=v.peak_torque, allowed_torque=v.allowed_torque,
-                  min_margin_deg=margin)
+    result.update(
+        verdict=v.verdict,
+        peak_torque=v.peak_torque,
+        allowed_torque=v.allowed_torque,
+        min_margin_deg=margin,
+    )
     if v.verdict != "extends":
         result.update(feasible=False, failed=v.verdict)
     elif margin is None or margin < req.margin_deg:
@@ -225,8 +236,14 @@ def check(design: ScissorDesign, req: Requirements, points: int = 9) -> dict[str
     return result
 
 
-def search(base: ScissorDesign, req: Requirements, bounds: Bounds = Bounds(),
-           points: int = 9, confirm_points: int = 25, progress: bool = False) -> dict[str, Any]:
+def search(
+    base: ScissorDesign,
+    req: Requirements,
+    bounds: Bounds = Bounds(),
+    points: int = 9,
+    confirm_points: int = 25,
+    progress: bool = False,
+) -> dict[str, Any]:
     """The lightest feasible design (or None), with every lighter candidate's failed check.
 
     Candidates are screened on a ``points``-posture extension path; a candidate that passes is
@@ -256,8 +273,8 @@ def search(base: ScissorDesign, req: Requirements, bounds: Bounds = Bounds(),
     Examples
     --------
     0.5 kg is just over the prototype's limit payload at 170° (0.499 kg, located by
-    continuation, :func:`mera.analysis.critical.limit_payload`), so the lightest design that carries it
-    is the same arm with a stopper at 160°:
+    continuation, :func:`mera.analysis.critical.limit_payload`), so the lightest design that
+    carries it is the same arm with a stopper at 160°:
 
     >>> from mera import resolve_design
     >>> from mera.analysis.search import Bounds, Requirements, search
@@ -284,5 +301,9 @@ def search(base: ScissorDesign, req: Requirements, bounds: Bounds = Bounds(),
         if result["feasible"]:
             best = design
             break
-    return {"best": best, "best_check": tried[-1] if best else None, "tried": tried,
-            "candidates": len(pool)}
+    return {
+        "best": best,
+        "best_check": tried[-1] if best else None,
+        "tried": tried,
+        "candidates": len(pool),
+    }

@@ -177,8 +177,14 @@ def size_assist_spring(design: ScissorDesign, load=(0.0, 0.0)) -> AssistSpring:
     return AssistSpring(stiffness=tau1 / (delta_max - delta_min), free_angle=delta_min)
 
 
-def extends(design: ScissorDesign, load=(0.0, 0.0), clearance: float | None = None,
-            points: int = DEFAULT_POINTS, reserve: float = 0.0, tilt: float = np.pi / 2) -> bool:
+def extends(
+    design: ScissorDesign,
+    load=(0.0, 0.0),
+    clearance: float | None = None,
+    points: int = DEFAULT_POINTS,
+    reserve: float = 0.0,
+    tilt: float = np.pi / 2,
+) -> bool:
     """Whether the design extends from its contracted limit (``mera singularity``'s verdict).
 
     Parameters
@@ -217,9 +223,14 @@ def extends(design: ScissorDesign, load=(0.0, 0.0), clearance: float | None = No
 STOPPER_RESOLUTION_DEG = 0.01  # the located critical angle is rounded down to this
 
 
-def largest_stopper(design: ScissorDesign, load=(0.0, 0.0), clearance: float | None = None,
-                    points: int = DEFAULT_POINTS, reserve: float = 0.0,
-                    lowest_deg: float = 120.0) -> float | None:
+def largest_stopper(
+    design: ScissorDesign,
+    load=(0.0, 0.0),
+    clearance: float | None = None,
+    points: int = DEFAULT_POINTS,
+    reserve: float = 0.0,
+    lowest_deg: float = 120.0,
+) -> float | None:
     """The largest stopper angle from which the design extends, deg, or None.
 
     The largest contracted base angle (a stopper), deg, from which the design extends under
@@ -283,8 +294,9 @@ def largest_stopper(design: ScissorDesign, load=(0.0, 0.0), clearance: float | N
     elif value.critical is None:  # the continuation stopped short (a pin unloads): bisect
         return _bisect_stopper(design, load, clearance, points, reserve, floor)
     else:
-        angle = min(top, math.floor(value.critical / STOPPER_RESOLUTION_DEG)
-                    * STOPPER_RESOLUTION_DEG)
+        angle = min(
+            top, math.floor(value.critical / STOPPER_RESOLUTION_DEG) * STOPPER_RESOLUTION_DEG
+        )
     angle = round(angle, 6)
     if angle < floor:
         return None
@@ -295,6 +307,7 @@ def largest_stopper(design: ScissorDesign, load=(0.0, 0.0), clearance: float | N
 def _bisect_stopper(design, load, clearance, points, reserve, floor: float) -> float | None:
     """The largest stopper on the 0.01 deg grid from ``floor`` to the design's limit that the
     verdict engine says extends, by bisection (for cases the continuation cannot follow)."""
+
     def ok(angle: float) -> bool:
         stopped = design.with_changes(limits={"max_base_angle_deg": angle})
         return extends(stopped, load, clearance, points, reserve)
@@ -303,7 +316,8 @@ def _bisect_stopper(design, load, clearance, points, reserve, floor: float) -> f
     if ok(top):
         return top
     grid = floor + STOPPER_RESOLUTION_DEG * np.arange(
-        max(0, math.ceil((top - floor) / STOPPER_RESOLUTION_DEG)))
+        max(0, math.ceil((top - floor) / STOPPER_RESOLUTION_DEG))
+    )
     if len(grid) == 0 or not ok(float(grid[0])):
         return None
     good, bad = 0, len(grid)  # invariant: grid[good] extends; grid[bad] (or top) does not
@@ -313,9 +327,14 @@ def _bisect_stopper(design, load, clearance, points, reserve, floor: float) -> f
     return round(float(grid[good]), 6)
 
 
-def largest_tilt(design: ScissorDesign, load=(0.0, 0.0), clearance: float | None = None,
-                 points: int = DEFAULT_POINTS, reserve: float = 0.0,
-                 step_deg: float = 5.0) -> float | None:
+def largest_tilt(
+    design: ScissorDesign,
+    load=(0.0, 0.0),
+    clearance: float | None = None,
+    points: int = DEFAULT_POINTS,
+    reserve: float = 0.0,
+    step_deg: float = 5.0,
+) -> float | None:
     """The steepest tilt along which the design extends from fully contracted, deg, or None.
 
     The steepest tilt (deg, at most 90, on a ``step_deg`` grid) along which the design
@@ -412,12 +431,18 @@ def _search_floor(design: ScissorDesign, lowest_deg: float, resolution_deg: floa
     return max(floor, min(lowest_deg, design.limits.max_base_angle_deg))
 
 
-def standard_solutions(design: ScissorDesign, load=(0.0, 0.0), stopper_deg: float | None = None,
-                       stiffer_section: dict[str, float] | None = None,
-                       preloaded_clearance: float = 1e-6,
-                       taper: float = 0.2, clearance: float | None = None,
-                       points: int = DEFAULT_POINTS, reserve: float = 0.0,
-                       tilted: bool = True) -> list[Solution]:
+def standard_solutions(
+    design: ScissorDesign,
+    load=(0.0, 0.0),
+    stopper_deg: float | None = None,
+    stiffer_section: dict[str, float] | None = None,
+    preloaded_clearance: float = 1e-6,
+    taper: float = 0.2,
+    clearance: float | None = None,
+    points: int = DEFAULT_POINTS,
+    reserve: float = 0.0,
+    tilted: bool = True,
+) -> list[Solution]:
     """The baseline and the standard fixes of the lock, each a :class:`Solution`.
 
     The baseline and six fixes: (a) a stopper at ``stopper_deg``, by default the largest
@@ -480,58 +505,110 @@ def standard_solutions(design: ScissorDesign, load=(0.0, 0.0), stopper_deg: floa
         best = largest_stopper(design, load, clearance, points, reserve)
         if best is None:  # shown at the lowest angle tried: no stopper down to it helps
             stopper_deg = _search_floor(design, 120.0, 0.5)
-            stopper_change = (f"a stopper at {stopper_deg:g}°: no contracted angle down to "
-                              f"{stopper_deg:g}° extends")
+            stopper_change = (
+                f"a stopper at {stopper_deg:g}°: no contracted angle down to "
+                f"{stopper_deg:g}° extends"
+            )
         else:
             stopper_deg = best
-            stopper_change = (f"a stopper at {best:g}°, the largest contracted angle that "
-                              "extends (located by continuation, rounded down to 0.01°; bisected on the "
-                              "verdict where the continuation stops short)")
+            stopper_change = (
+                f"a stopper at {best:g}°, the largest contracted angle that "
+                "extends (located by continuation, rounded down to 0.01°; bisected on the "
+                "verdict where the continuation stops short)"
+            )
     else:
         stopper_change = f"a stopper keeps the base angle below {stopper_deg:g}°"
-    section = stiffer_section or {"outer_width": 0.025, "outer_height": 0.025,
-                                  "inner_width": 0.021, "inner_height": 0.021}
+    section = stiffer_section or {
+        "outer_width": 0.025,
+        "outer_height": 0.025,
+        "inner_width": 0.021,
+        "inner_height": 0.021,
+    }
     n = design.n
     mean = design.half_lengths.mean()
     tapered = mean * (1 + taper / 2 - taper * np.arange(n) / max(n - 1, 1))
     tapered *= design.half_lengths.sum() / tapered.sum()
     out = [
         Solution("baseline", "the design as it is", "-", design),
-        Solution("stopper", stopper_change,
-                 "stroke", design.with_changes(limits={"max_base_angle_deg": stopper_deg})),
-        Solution("stiffer section",
-                 f"{section['outer_width'] * 1e3:g}×{section['outer_height'] * 1e3:g} mm tube",
-                 "mass", design.with_changes(section=section)),
-        Solution("preloaded bearings", f"joint clearance {preloaded_clearance * 1e6:g} µm",
-                 "bearing cost, friction",
-                 design.with_changes(joints={"clearance": preloaded_clearance})),
-        Solution("assist spring", "torsion spring on the base shaft cancelling the gravity "
-                 "torque at the contracted posture", "spring, its torque at full extension",
-                 design, size_assist_spring(design, load)),
-        Solution("tapered segments", f"half-links taper {taper:.0%} from base to tip",
-                 "longer base links", design.with_changes(
-                     scissor={"segments": n, "half_link_length": [float(v) for v in tapered]})),
+        Solution(
+            "stopper",
+            stopper_change,
+            "stroke",
+            design.with_changes(limits={"max_base_angle_deg": stopper_deg}),
+        ),
+        Solution(
+            "stiffer section",
+            f"{section['outer_width'] * 1e3:g}×{section['outer_height'] * 1e3:g} mm tube",
+            "mass",
+            design.with_changes(section=section),
+        ),
+        Solution(
+            "preloaded bearings",
+            f"joint clearance {preloaded_clearance * 1e6:g} µm",
+            "bearing cost, friction",
+            design.with_changes(joints={"clearance": preloaded_clearance}),
+        ),
+        Solution(
+            "assist spring",
+            "torsion spring on the base shaft cancelling the gravity "
+            "torque at the contracted posture",
+            "spring, its torque at full extension",
+            design,
+            size_assist_spring(design, load),
+        ),
+        Solution(
+            "tapered segments",
+            f"half-links taper {taper:.0%} from base to tip",
+            "longer base links",
+            design.with_changes(
+                scissor={"segments": n, "half_link_length": [float(v) for v in tapered]}
+            ),
+        ),
     ]
     if tilted:
         tilt = largest_tilt(design, load, clearance, points, reserve)
         if tilt is None:
             low = lowest_tilt_deg(design)
-            out.append(Solution(
-                "tilted extension", f"no tilt extends: fully contracted, the tilt must stay "
-                f"above {low:g}° (0 < q1 < q2 < 180°); shown at {low:g}°", "-", design,
-                tilt=np.radians(low)))
+            out.append(
+                Solution(
+                    "tilted extension",
+                    f"no tilt extends: fully contracted, the tilt must stay "
+                    f"above {low:g}° (0 < q1 < q2 < 180°); shown at {low:g}°",
+                    "-",
+                    design,
+                    tilt=np.radians(low),
+                )
+            )
         elif tilt == 90.0:
-            out.append(Solution("tilted extension", "none needed: the vertical extension "
-                                "extends", "-", design, tilt=np.radians(tilt)))
+            out.append(
+                Solution(
+                    "tilted extension",
+                    "none needed: the vertical extension extends",
+                    "-",
+                    design,
+                    tilt=np.radians(tilt),
+                )
+            )
         else:
-            out.append(Solution("tilted extension", f"extend along a {tilt:g}° tilt, then raise",
-                                "the raise is at full length", design, tilt=np.radians(tilt)))
+            out.append(
+                Solution(
+                    "tilted extension",
+                    f"extend along a {tilt:g}° tilt, then raise",
+                    "the raise is at full length",
+                    design,
+                    tilt=np.radians(tilt),
+                )
+            )
     return out
 
 
-def evaluate_solutions(solutions: list[Solution], load=(0.0, 0.0), clearance: float | None = None,
-                       points: int = DEFAULT_POINTS, reserve: float = 0.0
-                       ) -> list[dict[str, Any]]:
+def evaluate_solutions(
+    solutions: list[Solution],
+    load=(0.0, 0.0),
+    clearance: float | None = None,
+    points: int = DEFAULT_POINTS,
+    reserve: float = 0.0,
+) -> list[dict[str, Any]]:
     """Judge every solution under one load and clearance: one row per solution.
 
     One row per solution, all under the same load and clearance (default: the baseline's;
@@ -589,30 +666,35 @@ def evaluate_solutions(solutions: list[Solution], load=(0.0, 0.0), clearance: fl
     for sol in solutions:
         own = sol.design.joints.clearance
         ga = own if own != base.joints.clearance else ga_base
-        v = assess(sol.design, load, ga, points, reserve=reserve, assist=sol.assist,
-                   tilt=sol.tilt)
+        v = assess(sol.design, load, ga, points, reserve=reserve, assist=sol.assist, tilt=sol.tilt)
         q1c, q2c = sol.design.contracted_posture
         half = 0.5 * (q2c - q1c)
         posture = (sol.tilt - half, sol.tilt + half)
         ga_star = critical_clearance(sol.design, *posture, load)[0]
         lam = limit_payload(sol.design, *posture, load, ga)[0] if np.any(load) else None
         rho_c, rho_e, travel = stroke(sol.design)
-        rows.append({
-            "name": sol.name, "change": sol.change, "cost": sol.cost,
-            "verdict": v.verdict,
-            "peak_torque": v.peak_torque,
-            "peak_rigid_torque": v.peak_rigid_torque,
-            "min_margin_deg": None if v.min_margin is None else float(np.degrees(v.min_margin)),
-            "contracted_length": rho_c, "extended_length": rho_e, "stroke": travel,
-            "extension_ratio": rho_e / rho_c,
-            "mass": sol.design.total_mass,
-            # + 0.0: a mass equal to the baseline's to round-off reads 0, never -0
-            "added_mass": round(sol.design.total_mass - base_mass, 12) + 0.0,
-            "clearance": ga,
-            "spring_stiffness": None if sol.assist is None else sol.assist.stiffness,
-            "tilt_deg": float(np.degrees(sol.tilt)),
-            "critical_clearance": ga_star.critical,
-            "critical_clearance_reason": ga_star.reason,
-            "limit_payload": None if lam is None else lam.critical,
-        })
+        rows.append(
+            {
+                "name": sol.name,
+                "change": sol.change,
+                "cost": sol.cost,
+                "verdict": v.verdict,
+                "peak_torque": v.peak_torque,
+                "peak_rigid_torque": v.peak_rigid_torque,
+                "min_margin_deg": None if v.min_margin is None else float(np.degrees(v.min_margin)),
+                "contracted_length": rho_c,
+                "extended_length": rho_e,
+                "stroke": travel,
+                "extension_ratio": rho_e / rho_c,
+                "mass": sol.design.total_mass,
+                # + 0.0: a mass equal to the baseline's to round-off reads 0, never -0
+                "added_mass": round(sol.design.total_mass - base_mass, 12) + 0.0,
+                "clearance": ga,
+                "spring_stiffness": None if sol.assist is None else sol.assist.stiffness,
+                "tilt_deg": float(np.degrees(sol.tilt)),
+                "critical_clearance": ga_star.critical,
+                "critical_clearance_reason": ga_star.reason,
+                "limit_payload": None if lam is None else lam.critical,
+            }
+        )
     return rows

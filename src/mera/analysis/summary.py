@@ -77,7 +77,11 @@ def joint_placement_torques(design: ScissorDesign, mass: float) -> list[dict[str
         )
         tau = motor_torques(variant, q1, q2, loads)
         rows.append(
-            {"placement": name, "torque_no_payload": float(tau[0, 0]), "torque_1kg": float(tau[1, 0])}
+            {
+                "placement": name,
+                "torque_no_payload": float(tau[0, 0]),
+                "torque_1kg": float(tau[1, 0]),
+            }
         )
     return rows
 
@@ -163,7 +167,8 @@ def summarize(design: ScissorDesign, load=(0.0, -PAYLOAD_N)) -> dict[str, Any]:
                     "verdict": verdict.verdict,
                     "peak_torque": verdict.peak_torque,
                     "allowed_torque": verdict.allowed_torque,
-                    "min_margin_deg": None if verdict.min_margin is None
+                    "min_margin_deg": None
+                    if verdict.min_margin is None
                     else math.degrees(verdict.min_margin),
                 },
             }
@@ -175,8 +180,16 @@ def summarize(design: ScissorDesign, load=(0.0, -PAYLOAD_N)) -> dict[str, Any]:
         "mass": design.total_mass,
         "clearance": design.joints.clearance,
         "motor_limit": limit,
-        "contracted": {"q1_deg": math.degrees(q1), "q2_deg": math.degrees(q2), "length": float(rho_c)},
-        "extended": {"q1_deg": math.degrees(qe1), "q2_deg": math.degrees(qe2), "length": float(rho_e)},
+        "contracted": {
+            "q1_deg": math.degrees(q1),
+            "q2_deg": math.degrees(q2),
+            "length": float(rho_c),
+        },
+        "extended": {
+            "q1_deg": math.degrees(qe1),
+            "q2_deg": math.degrees(qe2),
+            "length": float(rho_e),
+        },
         "stroke": float(rho_e - rho_c),
         "extension_ratio": float(rho_e / rho_c),
         "cases": cases,
@@ -226,19 +239,24 @@ def format_summary(s: dict[str, Any]) -> str:
         lines.append("")
         lines.append(f"load ({w[0]:g}, {w[1]:g}) N:")
         used = "" if limit is None else f" of {limit:g} N·m ({100 * abs(tau[0]) / limit:.0f} %)"
-        lines.append(f"  rigid torque to start extending: τ1 = {tau[0]:.3f}, τ2 = {tau[1]:.3f} "
-                     f"N·m{used}")
-        lines.append(f"  peak rigid torque along the extension: "
-                     f"{case['peak_torque_extension']:.3f} N·m")
+        lines.append(
+            f"  rigid torque to start extending: τ1 = {tau[0]:.3f}, τ2 = {tau[1]:.3f} N·m{used}"
+        )
+        lines.append(
+            f"  peak rigid torque along the extension: {case['peak_torque_extension']:.3f} N·m"
+        )
         pm = case["paper_model"]
         tip = np.asarray(pm["tip_displacement"], dtype=float) * 1e3
         if pm["closed"]:
             lines.append(
-                f"  paper deformation model (linear: it cannot show a lock): tip moves ({tip[0]:.3g}, {tip[1]:.3g}) mm; "
+                "  paper deformation model (linear: it cannot show a lock): "
+                f"tip moves ({tip[0]:.3g}, {tip[1]:.3g}) mm; "
                 f"smallest margin to 180°: {pm['min_margin_deg']:.3f}°"
             )
         else:
-            lines.append("  paper deformation model: the frame does not close (a segment passes 180°)")
+            lines.append(
+                "  paper deformation model: the frame does not close (a segment passes 180°)"
+            )
         angles = ", ".join(f"{a:.2f}" for a in pm["opening_angle_deg"])
         lines.append(f"  opening angles of segments 1..n-1 (deg): {angles}")
         if "verdict" in case:
@@ -259,17 +277,23 @@ _VERDICT_WORDS = {
 
 def _verdict_line(v: dict[str, Any]) -> str:
     """One line: the nonlinear verdict of a case, worded as ``mera singularity`` words it."""
-    head = (f"verdict ({v['model']} model, clearance {v['clearance'] * 1e6:g} µm, "
-            f"{v['points']} postures; why: `mera singularity`): {_VERDICT_WORDS[v['verdict']]}")
+    head = (
+        f"verdict ({v['model']} model, clearance {v['clearance'] * 1e6:g} µm, "
+        f"{v['points']} postures; why: `mera singularity`): {_VERDICT_WORDS[v['verdict']]}"
+    )
     if v["peak_torque"] is None:
         return head + "; no stable branch from the contracted posture"
-    margin = ("" if v["min_margin_deg"] is None
-              else f", smallest margin to 180° {v['min_margin_deg']:.3f}°")
+    margin = (
+        ""
+        if v["min_margin_deg"] is None
+        else f", smallest margin to 180° {v['min_margin_deg']:.3f}°"
+    )
     return head + f"; peak torque {v['peak_torque']:.3f} N·m{margin} on the stable branch"
 
 
-def write_figures(design: ScissorDesign, load, out: str | Path,
-                  summary: dict[str, Any] | None = None) -> list[Path]:
+def write_figures(
+    design: ScissorDesign, load, out: str | Path, summary: dict[str, Any] | None = None
+) -> list[Path]:
     """Write the figures of ``mera analyze`` into a folder, all or nothing.
 
     Mechanism (undeformed/deformed at the contracted posture) and torque-curve figures,

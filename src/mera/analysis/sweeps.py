@@ -54,11 +54,20 @@ class SweepSpec:
 
     def cells(self) -> list[tuple[int, int]]:
         """Index pairs (angle, clearance) of every cell, angle-major."""
-        return [(a, c) for a in range(len(self.max_base_angle_deg)) for c in range(len(self.clearance))]
+        return [
+            (a, c) for a in range(len(self.max_base_angle_deg)) for c in range(len(self.clearance))
+        ]
 
 
-def sweep_cell(design_data: dict[str, Any], angle_deg: float, clearance: float,
-               payloads: tuple[float, ...], points: int, model: str, reserve: float):
+def sweep_cell(
+    design_data: dict[str, Any],
+    angle_deg: float,
+    clearance: float,
+    payloads: tuple[float, ...],
+    points: int,
+    model: str,
+    reserve: float,
+):
     """The verdict of each payload of one (contracted angle, clearance) cell.
 
     Takes and returns plain data (picklable), so that a cell can run anywhere.
@@ -167,14 +176,19 @@ class SweepResult:
         for a, angle in enumerate(s.max_base_angle_deg):
             for c, ga in enumerate(s.clearance):
                 for k, kg in enumerate(s.payload):
-                    out.append({
-                        "max_base_angle_deg": angle, "clearance": ga, "payload_kg": kg,
-                        "verdict": VERDICTS[self.verdict[a, c, k]],
-                        "peak_torque": self.peak_torque[a, c, k],
-                        "min_margin_deg": self.min_margin_deg[a, c, k],
-                        "critical_clearance": None if self.critical_clearance is None
-                        else self.critical_clearance[a, k],
-                    })
+                    out.append(
+                        {
+                            "max_base_angle_deg": angle,
+                            "clearance": ga,
+                            "payload_kg": kg,
+                            "verdict": VERDICTS[self.verdict[a, c, k]],
+                            "peak_torque": self.peak_torque[a, c, k],
+                            "min_margin_deg": self.min_margin_deg[a, c, k],
+                            "critical_clearance": None
+                            if self.critical_clearance is None
+                            else self.critical_clearance[a, k],
+                        }
+                    )
         return out
 
 
@@ -184,8 +198,8 @@ Mapper = Callable[[Callable, Iterable[tuple]], Iterable]
 def lock_boundary(design: ScissorDesign, angles_deg, payloads_kg) -> np.ndarray:
     """The lock boundary: the critical clearance at each contracted angle and payload.
 
-    All A x K continuations run as one batch (:func:`mera.analysis.critical.critical_clearance`) at the
-    vertical contracted postures.
+    All A x K continuations run as one batch
+    (:func:`mera.analysis.critical.critical_clearance`) at the vertical contracted postures.
 
     Parameters
     ----------
@@ -215,16 +229,23 @@ def lock_boundary(design: ScissorDesign, angles_deg, payloads_kg) -> np.ndarray:
     from .critical import critical_clearance
 
     delta = np.radians(np.asarray(angles_deg, dtype=float))[:, None]
-    loads = np.stack(np.broadcast_arrays(0.0, -np.asarray(payloads_kg, float)[None, :] * GRAVITY),
-                     axis=-1)
+    loads = np.stack(
+        np.broadcast_arrays(0.0, -np.asarray(payloads_kg, float)[None, :] * GRAVITY), axis=-1
+    )
     q1, q2 = np.pi / 2 - delta / 2, np.pi / 2 + delta / 2
     values = critical_clearance(design, q1, q2, loads)
     ga = np.array([np.inf if v.critical is None else v.critical for v in values])
     return ga.reshape(len(delta), -1)
 
 
-def run_sweep(design: ScissorDesign, spec: SweepSpec, *, progress: bool = False,
-              mapper: Mapper | None = None, boundary: bool = True) -> SweepResult:
+def run_sweep(
+    design: ScissorDesign,
+    spec: SweepSpec,
+    *,
+    progress: bool = False,
+    mapper: Mapper | None = None,
+    boundary: bool = True,
+) -> SweepResult:
     """Evaluate every cell of a sweep, and its lock boundary.
 
     Evaluate every cell of ``spec``; ``mapper(fn, argument_tuples)`` yields the cells' results
@@ -277,8 +298,15 @@ def run_sweep(design: ScissorDesign, spec: SweepSpec, *, progress: bool = False,
     data = design.to_dict()
     cells = spec.cells()
     args = [
-        (data, spec.max_base_angle_deg[a], spec.clearance[c], spec.payload, spec.points,
-         spec.model, spec.reserve)
+        (
+            data,
+            spec.max_base_angle_deg[a],
+            spec.clearance[c],
+            spec.payload,
+            spec.points,
+            spec.model,
+            spec.reserve,
+        )
         for a, c in cells
     ]
     if mapper is None:
@@ -289,14 +317,24 @@ def run_sweep(design: ScissorDesign, spec: SweepSpec, *, progress: bool = False,
     margin = np.full(shape, np.nan)
     for (a, c), (codes, peaks, margins) in zip(cells, mapper(sweep_cell, args), strict=True):
         verdict[a, c], peak[a, c], margin[a, c] = codes, peaks, margins
-    critical = (lock_boundary(design, spec.max_base_angle_deg, spec.payload)
-                if boundary and spec.model == "nonlinear" else None)
-    return SweepResult(design=design.name, spec=spec, verdict=verdict, peak_torque=peak,
-                       min_margin_deg=margin, critical_clearance=critical)
+    critical = (
+        lock_boundary(design, spec.max_base_angle_deg, spec.payload)
+        if boundary and spec.model == "nonlinear"
+        else None
+    )
+    return SweepResult(
+        design=design.name,
+        spec=spec,
+        verdict=verdict,
+        peak_torque=peak,
+        min_margin_deg=margin,
+        critical_clearance=critical,
+    )
 
 
 def _local_mapper(progress: bool) -> Mapper:
     """A mapper that runs the cells here, one after another (optionally with a tqdm bar)."""
+
     def mapper(fn, args):
         from tqdm import tqdm
 

@@ -97,7 +97,8 @@ def motion_endpoints(design: ScissorDesign, motion: str) -> tuple[np.ndarray, np
         raise MeraError(
             f"--motion tilt: [limits] min_tilt_deg = {lim.min_tilt_deg:g} leaves no tilt to "
             f"swing down to from {math.degrees(tilt):g} deg (the tilt nearest upright within "
-            f"max_tilt_deg = {lim.max_tilt_deg:g})")
+            f"max_tilt_deg = {lim.max_tilt_deg:g})"
+        )
     return _inside(design, motion, extended, extended + (lowest - tilt))
 
 
@@ -307,16 +308,18 @@ def _torque_constraint(dyn: PathDynamics, dof: int, share: float):
             lower, upper = dyn.torque_bounds(qs)
             finite = np.isfinite(upper[0]) | np.isfinite(lower[0])  # bounded motors only
             eye = np.eye(dof)[finite]
-            F = np.broadcast_to(np.concatenate([eye, -eye]), (len(gridpoints),) + (
-                2 * len(eye), dof)).copy()
+            F = np.broadcast_to(
+                np.concatenate([eye, -eye]), (len(gridpoints),) + (2 * len(eye), dof)
+            ).copy()
             g = np.concatenate([upper[:, finite], -lower[:, finite]], axis=-1) * share
             return canlinear_colloc_to_interpolate(a, b, c, F, g, None, None, gridpoints)
 
     return MotorTorque()
 
 
-def time_optimal(dyn: PathDynamics, start, end, gridpoints: int = 300,
-                 samples: int | None = None) -> TimedMotion:
+def time_optimal(
+    dyn: PathDynamics, start, end, gridpoints: int = 300, samples: int | None = None
+) -> TimedMotion:
     """The time-optimal rest-to-rest motion along a straight joint path, by toppra.
 
     The time-optimal motion from rest to rest along the straight joint path from ``start``
@@ -382,25 +385,34 @@ def time_optimal(dyn: PathDynamics, start, end, gridpoints: int = 300,
     if dyn.max_speed is not None:
         constraints.append(JointVelocityConstraint(np.asarray(dyn.max_speed) * LIMIT_SHARE))
     if dyn.acceleration_limit is not None:
-        constraints.append(JointAccelerationConstraint(
-            np.asarray(dyn.acceleration_limit, dtype=float) * LIMIT_SHARE))
+        constraints.append(
+            JointAccelerationConstraint(
+                np.asarray(dyn.acceleration_limit, dtype=float) * LIMIT_SHARE
+            )
+        )
     lower, upper = dyn.torque_bounds(np.broadcast_to(end - start, (1, dof)))
     if np.isfinite(upper).any() or np.isfinite(lower).any():
         constraints.append(_torque_constraint(dyn, dof, LIMIT_SHARE))
     if not constraints:
-        raise MeraError("no peak_torque, current_limit with torque_constant, or max_speed in "
-                        "[motors]: nothing bounds the fastest motion")
+        raise MeraError(
+            "no peak_torque, current_limit with torque_constant, or max_speed in "
+            "[motors]: nothing bounds the fastest motion"
+        )
     grid = np.linspace(0.0, 1.0, gridpoints + 1)
-    solver = toppra.algorithm.TOPPRA(constraints, path, gridpoints=grid,
-                                     parametrizer="ParametrizeConstAccel")
+    solver = toppra.algorithm.TOPPRA(
+        constraints, path, gridpoints=grid, parametrizer="ParametrizeConstAccel"
+    )
     traj = solver.compute_trajectory(0.0, 0.0)
     if traj is None:
-        raise MeraError("no feasible timing: the motors cannot hold or move the arm along "
-                        "this path within their limits")
+        raise MeraError(
+            "no feasible timing: the motors cannot hold or move the arm along "
+            "this path within their limits"
+        )
     if samples is not None:  # toppra's own constant-acceleration trajectory, resampled
         t = np.linspace(0.0, traj.duration, samples)
-        return TimedMotion(time=t, joints=traj(t), rates=traj(t, 1),
-                           accelerations=traj(t, 2), method="optimal")
+        return TimedMotion(
+            time=t, joints=traj(t), rates=traj(t, 1), accelerations=traj(t, 2), method="optimal"
+        )
     # the states toppra constrained: gridpoint i with the path acceleration u_i of the step
     # that leaves it (the last gridpoint keeps the last step's)
     sd = solver.problem_data.sd_vec
@@ -410,11 +422,17 @@ def time_optimal(dyn: PathDynamics, start, end, gridpoints: int = 300,
     t = np.concatenate([[0.0], np.cumsum(2 * ds / (sd[:-1] + sd[1:]))])
     qs, qss = path(grid, 1), path(grid, 2)
     tf = np.linspace(0.0, traj.duration, FINE_SAMPLES)
-    fine = TimedMotion(time=tf, joints=traj(tf), rates=traj(tf, 1), accelerations=traj(tf, 2),
-                       method="optimal")
-    return TimedMotion(time=t, joints=path(grid), rates=qs * sd[:, None],
-                       accelerations=qs * u[:, None] + qss * x[:, None], method="optimal",
-                       fine=fine)
+    fine = TimedMotion(
+        time=tf, joints=traj(tf), rates=traj(tf, 1), accelerations=traj(tf, 2), method="optimal"
+    )
+    return TimedMotion(
+        time=t,
+        joints=path(grid),
+        rates=qs * sd[:, None],
+        accelerations=qs * u[:, None] + qss * x[:, None],
+        method="optimal",
+        fine=fine,
+    )
 
 
 def scissor_path_dynamics(dyn: ScissorDynamics, acceleration_limit=None) -> PathDynamics:
@@ -461,11 +479,18 @@ def scissor_path_dynamics(dyn: ScissorDynamics, acceleration_limit=None) -> Path
         static=static,
         torque_bounds=lambda qs: torque_bounds(motors, qs),
         max_speed=None if motors.max_speed is None else np.full(2, motors.max_speed),
-        acceleration_limit=acceleration_limit)
+        acceleration_limit=acceleration_limit,
+    )
 
 
-def fastest_timing(dyn: ScissorDynamics, start, end, gridpoints: int = 300,
-                   acceleration_limit=None, samples: int | None = None) -> TimedMotion:
+def fastest_timing(
+    dyn: ScissorDynamics,
+    start,
+    end,
+    gridpoints: int = 300,
+    acceleration_limit=None,
+    samples: int | None = None,
+) -> TimedMotion:
     """The scissor's fastest rest-to-rest motion under its motors' limits.
 
     The scissor's time-optimal motion from rest to rest along the straight joint path
@@ -508,8 +533,9 @@ def fastest_timing(dyn: ScissorDynamics, start, end, gridpoints: int = 300,
     >>> print(f"{motion.duration:.2f} s", np.abs(motion.rates).max(axis=0).round(4))
     0.74 s [2.0923 2.0923]
     """
-    return time_optimal(scissor_path_dynamics(dyn, acceleration_limit), start, end,
-                        gridpoints, samples)
+    return time_optimal(
+        scissor_path_dynamics(dyn, acceleration_limit), start, end, gridpoints, samples
+    )
 
 
 def motor_run(dyn: ScissorDynamics, motion: TimedMotion):
@@ -549,7 +575,13 @@ def motor_run(dyn: ScissorDynamics, motion: TimedMotion):
     fine = None
     if motion.fine is not None:  # the integrals from the fine samples, the peaks from these
         f = motion.fine
-        fine = (f.time, f.joints, dyn.inverse_dynamics(f.joints, f.rates, f.accelerations),
-                f.rates)
-    return check_motors(motion.time, motion.joints, torque, motion.rates, dyn.design.motors,
-                        travel=travel, fine=fine)
+        fine = (f.time, f.joints, dyn.inverse_dynamics(f.joints, f.rates, f.accelerations), f.rates)
+    return check_motors(
+        motion.time,
+        motion.joints,
+        torque,
+        motion.rates,
+        dyn.design.motors,
+        travel=travel,
+        fine=fine,
+    )

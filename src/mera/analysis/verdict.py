@@ -184,11 +184,16 @@ class ExtensionRun:
         return self.result.tip_displacement - self.no_gap.tip_displacement
 
 
-def simulate_extensions(design: ScissorDesign, loads, clearance: float | None = None,
-                        points: int = DEFAULT_POINTS, model: str = "nonlinear",
-                        solver: FrameSolver | None = None,
-                        assist: BaseShaftTorque | None = None,
-                        tilt: float = np.pi / 2) -> list[ExtensionRun]:
+def simulate_extensions(
+    design: ScissorDesign,
+    loads,
+    clearance: float | None = None,
+    points: int = DEFAULT_POINTS,
+    model: str = "nonlinear",
+    solver: FrameSolver | None = None,
+    assist: BaseShaftTorque | None = None,
+    tilt: float = np.pi / 2,
+) -> list[ExtensionRun]:
     """Solve the extension path for several tip loads at once.
 
     The postures of :func:`mera.analysis.extension.extension_path` (clustered at the contracted end)
@@ -252,15 +257,29 @@ def simulate_extensions(design: ScissorDesign, loads, clearance: float | None = 
     no_gap = run(0.0) if ga > 0 else with_gap
     _, length = tilt_and_length(design.total_length, q1, q2)
     return [
-        ExtensionRun(design=design, model=model, load=loads[k], clearance=ga, q1=q1, q2=q2,
-                     length=length, result=with_gap.select(k), no_gap=no_gap.select(k),
-                     assist=assist)
+        ExtensionRun(
+            design=design,
+            model=model,
+            load=loads[k],
+            clearance=ga,
+            q1=q1,
+            q2=q2,
+            length=length,
+            result=with_gap.select(k),
+            no_gap=no_gap.select(k),
+            assist=assist,
+        )
         for k in range(len(loads))
     ]
 
 
-def simulate_extension(design: ScissorDesign, load=(0.0, 0.0), clearance: float | None = None,
-                       points: int = DEFAULT_POINTS, model: str = "nonlinear") -> ExtensionRun:
+def simulate_extension(
+    design: ScissorDesign,
+    load=(0.0, 0.0),
+    clearance: float | None = None,
+    points: int = DEFAULT_POINTS,
+    model: str = "nonlinear",
+) -> ExtensionRun:
     """Solve the extension path under one load, with and without clearance.
 
     The one-load case of :func:`simulate_extensions`.
@@ -373,11 +392,13 @@ class Verdict:
         segments = []
         for k in range(margins.shape[1]):
             along = margins[:, k]
-            segments.append({
-                "k": k + 1,
-                "margin_contracted_deg": _deg(along[0]) if len(along) else None,
-                "min_margin_deg": _deg(along.min()) if along.size else None,
-            })
+            segments.append(
+                {
+                    "k": k + 1,
+                    "margin_contracted_deg": _deg(along[0]) if len(along) else None,
+                    "min_margin_deg": _deg(along.min()) if along.size else None,
+                }
+            )
         return {
             "design": run.design.name,
             "model": run.model,
@@ -390,8 +411,9 @@ class Verdict:
             "peak_rigid_torque": self.peak_rigid_torque,
             "allowed_torque": self.allowed_torque,
             "min_margin_deg": _deg(self.min_margin),
-            "failure_posture": None if i is None else {
-                "q1_deg": float(np.degrees(run.q1[i])), "q2_deg": float(np.degrees(run.q2[i]))},
+            "failure_posture": None
+            if i is None
+            else {"q1_deg": float(np.degrees(run.q1[i])), "q2_deg": float(np.degrees(run.q2[i]))},
             "segments": segments,
             "critical": self.critical,
         }
@@ -522,16 +544,30 @@ def judge(run: ExtensionRun, reserve: float = 0.0, explain: bool = False) -> Ver
     critical = None
     if explain and verdict != "extends" and run.model == "nonlinear":
         critical = explain_lock(run.design, run.load, run.clearance, reserve)
-    return Verdict(verdict=verdict, peak_torque=peak,
-                   peak_rigid_torque=float(np.abs(run.rigid_torque).max()),
-                   allowed_torque=allowed, min_margin=min_margin, failure_index=index, run=run,
-                   branch_end=end, critical=critical)
+    return Verdict(
+        verdict=verdict,
+        peak_torque=peak,
+        peak_rigid_torque=float(np.abs(run.rigid_torque).max()),
+        allowed_torque=allowed,
+        min_margin=min_margin,
+        failure_index=index,
+        run=run,
+        branch_end=end,
+        critical=critical,
+    )
 
 
-def assess(design: ScissorDesign, load=(0.0, 0.0), clearance: float | None = None,
-           points: int = DEFAULT_POINTS, model: str = "nonlinear", reserve: float = 0.0,
-           assist: BaseShaftTorque | None = None, explain: bool = False,
-           tilt: float = np.pi / 2) -> Verdict:
+def assess(
+    design: ScissorDesign,
+    load=(0.0, 0.0),
+    clearance: float | None = None,
+    points: int = DEFAULT_POINTS,
+    model: str = "nonlinear",
+    reserve: float = 0.0,
+    assist: BaseShaftTorque | None = None,
+    explain: bool = False,
+    tilt: float = np.pi / 2,
+) -> Verdict:
     """The one verdict engine: the extension simulated and judged.
 
     :func:`simulate_extensions` then :func:`judge`. Every command and the app call this, with
@@ -580,13 +616,13 @@ def assess(design: ScissorDesign, load=(0.0, 0.0), clearance: float | None = Non
     >>> assess(design, clearance=25e-6, points=5).verdict
     'no_equilibrium'
     """
-    run = simulate_extensions(design, [load], clearance, points, model, assist=assist,
-                              tilt=tilt)[0]
+    run = simulate_extensions(design, [load], clearance, points, model, assist=assist, tilt=tilt)[0]
     return judge(run, reserve, explain)
 
 
-def lock_values(design: ScissorDesign, load, clearance: float | None = None,
-                reserve: float = 0.0) -> dict[str, Any]:
+def lock_values(
+    design: ScissorDesign, load, clearance: float | None = None, reserve: float = 0.0
+) -> dict[str, Any]:
     """How far a design is from its lock, at its contracted posture.
 
     The critical values of :mod:`mera.analysis.critical`, located by continuation of the
@@ -638,19 +674,26 @@ def lock_values(design: ScissorDesign, load, clearance: float | None = None,
     solver = FrameSolver(design)
     q1, q2 = design.contracted_posture
     load = np.asarray(load, dtype=float)
-    ga_sw, ga_load = critical_clearance(design, q1, q2, np.stack([np.zeros(2), load]),
-                                        solver=solver)
+    ga_sw, ga_load = critical_clearance(
+        design, q1, q2, np.stack([np.zeros(2), load]), solver=solver
+    )
     return {
         "clearance_self_weight": ga_sw,
         "clearance_under_load": ga_load,
-        "payload": (limit_payload(design, q1, q2, load, ga, solver=solver)[0]
-                    if np.any(load) else None),
+        "payload": (
+            limit_payload(design, q1, q2, load, ga, solver=solver)[0] if np.any(load) else None
+        ),
         "angle": critical_angle(design, load, ga, reserve=reserve, solver=solver)[0],
     }
 
 
-def explain_lock(design: ScissorDesign, load, clearance: float | None = None,
-                 reserve: float = 0.0, values: dict[str, Any] | None = None) -> dict[str, Any]:
+def explain_lock(
+    design: ScissorDesign,
+    load,
+    clearance: float | None = None,
+    reserve: float = 0.0,
+    values: dict[str, Any] | None = None,
+) -> dict[str, Any]:
     """:func:`lock_values` as plain data (SI; angles in deg), with the segment that leads.
 
     Parameters
@@ -686,7 +729,10 @@ def explain_lock(design: ScissorDesign, load, clearance: float | None = None,
     """
     values = values or lock_values(design, load, clearance, reserve)
     out = {k: None if v is None else v.to_dict() for k, v in values.items()}
-    segs = [v["mode_segment"] for v in (out["clearance_under_load"], out["payload"] or {})
-            if v.get("mode_segment")]
+    segs = [
+        v["mode_segment"]
+        for v in (out["clearance_under_load"], out["payload"] or {})
+        if v.get("mode_segment")
+    ]
     out["mode_segment"] = segs[0] if segs else None
     return out

@@ -46,24 +46,30 @@ def design_of(data: Any, source: str = "design") -> ScissorDesign:
     from .designer.form import MAX_SEGMENTS
 
     if not isinstance(data, dict):
-        raise MeraError(f"{source}: expected a table of design keys (a path or a preset name "
-                        "is not accepted from the page)")
-    segments = data.get("scissor", {}).get("segments") if isinstance(data.get("scissor"),
-                                                                       dict) else None
+        raise MeraError(
+            f"{source}: expected a table of design keys (a path or a preset name "
+            "is not accepted from the page)"
+        )
+    segments = (
+        data.get("scissor", {}).get("segments") if isinstance(data.get("scissor"), dict) else None
+    )
     if _real(segments) and segments > MAX_SEGMENTS:  # before any other work on it
-        raise MeraError(f"{source}: scissor.segments: at most {MAX_SEGMENTS} in the app "
-                        "(the mera CLI takes larger designs)")
+        raise MeraError(
+            f"{source}: scissor.segments: at most {MAX_SEGMENTS} in the app "
+            "(the mera CLI takes larger designs)"
+        )
     design = design_from_dict(data, source=source)
     if design.n > MAX_SEGMENTS:
-        raise MeraError(f"{source}: scissor.segments: at most {MAX_SEGMENTS} in the app "
-                        "(the mera CLI takes larger designs)")
+        raise MeraError(
+            f"{source}: scissor.segments: at most {MAX_SEGMENTS} in the app "
+            "(the mera CLI takes larger designs)"
+        )
     return design
 
 
 def load_of(value: Any) -> np.ndarray:
     """A tip load (WX, WY), N, from a page value: two finite numbers, |W| <= MAX_LOAD."""
-    if (not isinstance(value, (list, tuple)) or len(value) != 2
-            or not all(_real(v) for v in value)):
+    if not isinstance(value, (list, tuple)) or len(value) != 2 or not all(_real(v) for v in value):
         raise MeraError("load: expected two numbers (WX, WY) in N")
     w = np.array([float(v) for v in value])
     if not np.all(np.isfinite(w)):
@@ -82,8 +88,7 @@ def number_of(value: Any, what: str) -> float:
 
 def joints_of(value: Any, what: str = "joints") -> np.ndarray:
     """Five finite joint angles (rad), each within one turn."""
-    if (not isinstance(value, (list, tuple)) or len(value) != 5
-            or not all(_real(v) for v in value)):
+    if not isinstance(value, (list, tuple)) or len(value) != 5 or not all(_real(v) for v in value):
         raise MeraError(f"{what}: expected five joint angles")
     q = np.array([float(v) for v in value])
     if not np.all(np.isfinite(q)) or np.abs(q).max() > 2 * math.pi:
@@ -100,8 +105,7 @@ def joints_list_of(value: Any, most: int, what: str = "joints") -> np.ndarray:
 
 def point_of(value: Any, what: str = "point") -> np.ndarray:
     """A world point (X, Y, Z), m, finite and within MAX_COORDINATE."""
-    if (not isinstance(value, (list, tuple)) or len(value) != 3
-            or not all(_real(v) for v in value)):
+    if not isinstance(value, (list, tuple)) or len(value) != 3 or not all(_real(v) for v in value):
         raise MeraError(f"{what}: expected three coordinates (m)")
     p = np.array([float(v) for v in value])
     if not np.all(np.isfinite(p)) or np.abs(p).max() > MAX_COORDINATE:
@@ -113,14 +117,20 @@ def solutions_of(value: Any, most: int) -> dict[str, Any]:
     """The arm tab's IK store: {"target": point, "joints": at most ``most`` joint vectors}."""
     if not isinstance(value, dict):
         raise MeraError("IK solutions: expected a table")
-    return {"target": point_of(value.get("target"), "target"),
-            "joints": joints_list_of(value.get("joints"), most, "IK solutions")}
+    return {
+        "target": point_of(value.get("target"), "target"),
+        "joints": joints_list_of(value.get("joints"), most, "IK solutions"),
+    }
 
 
 def index_of(value: Any, count: int, what: str = "solution") -> int:
     """An index into ``count`` items (a whole number, not a bool)."""
-    if (not _real(value) or not math.isfinite(float(value)) or float(value) != int(value)
-            or not 0 <= int(value) < count):
+    if (
+        not _real(value)
+        or not math.isfinite(float(value))
+        or float(value) != int(value)
+        or not 0 <= int(value) < count
+    ):
         raise MeraError(f"{what}: pick one of the {count} listed")
     return int(value)
 
@@ -131,14 +141,20 @@ def plan_of(value: Any, most_frames: int, most_path: int) -> dict[str, Any]:
         raise MeraError("motion: expected a table")
     joints = joints_list_of(value.get("joints"), most_frames, "motion")
     times = value.get("time")
-    if (not isinstance(times, (list, tuple)) or len(times) != len(joints)
-            or not all(_real(t) and math.isfinite(t) for t in times)):
+    if (
+        not isinstance(times, (list, tuple))
+        or len(times) != len(joints)
+        or not all(_real(t) and math.isfinite(t) for t in times)
+    ):
         raise MeraError("motion: one finite time per frame expected")
     path = value.get("tool_path")
     if not isinstance(path, (list, tuple)) or not 1 <= len(path) <= most_path:
         raise MeraError(f"motion: expected 1 to {most_path} tool-path points")
-    return {"joints": joints, "time": [float(t) for t in times],
-            "tool_path": np.array([point_of(p, "tool path") for p in path]),
-            "duration": number_of(value.get("duration"), "motion duration"),
-            "speed": number_of(value.get("speed"), "motion speed"),
-            "target": point_of(value.get("target"), "target")}
+    return {
+        "joints": joints,
+        "time": [float(t) for t in times],
+        "tool_path": np.array([point_of(p, "tool path") for p in path]),
+        "duration": number_of(value.get("duration"), "motion duration"),
+        "speed": number_of(value.get("speed"), "motion speed"),
+        "target": point_of(value.get("target"), "target"),
+    }

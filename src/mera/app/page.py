@@ -45,27 +45,47 @@ button { font-size: 12px; padding: 4px 10px; cursor: pointer; }
 .status:empty { display: none; }
 """
 
-INDEX = """<!DOCTYPE html>
+INDEX = (
+    """<!DOCTYPE html>
 <html>
-<head>{%metas%}<title>{%title%}</title>{%favicon%}{%css%}<style>""" + CSS + """</style></head>
+<head>{%metas%}<title>{%title%}</title>{%favicon%}{%css%}<style>"""
+    + CSS
+    + """</style></head>
 <body>{%app_entry%}<footer>{%config%}{%scripts%}{%renderer%}</footer></body>
 </html>"""
+)
 
 
 def page(design: ScissorDesign, arm_tab) -> html.Div:
-    return html.Div([
-        html.Div(className="header", children=[
-            html.H1("mera"),
-            html.Span("2-DOF scissor arms (Teshigawara & Asada, IROS 2019): design and "
-                      "the MERA arm. All values SI unless a unit is shown."),
-        ]),
-        dcc.Store(id="loaded", data={"design": design.to_dict(), "source": design.name,
-                                     "nonce": 0}),
-        dcc.Store(id="design", data=design.to_dict()),
-        dcc.Store(id="load", data=[0.0, 0.0]),
-        dcc.Tabs(id="tabs", value="designer", children=[
-            dcc.Tab(label="Scissor designer", value="designer", id="tab-designer",
-                    children=designer_tab(design)),
-            dcc.Tab(label="MERA arm", value="arm", id="tab-arm", children=arm_tab),
-        ]),
-    ])
+    return html.Div(
+        [
+            html.Div(
+                className="header",
+                children=[
+                    html.H1("mera"),
+                    html.Span(
+                        "2-DOF scissor arms (Teshigawara & Asada, IROS 2019): design and "
+                        "the MERA arm. All values SI unless a unit is shown."
+                    ),
+                ],
+            ),
+            dcc.Store(
+                id="loaded", data={"design": design.to_dict(), "source": design.name, "nonce": 0}
+            ),
+            dcc.Store(id="design", data=design.to_dict()),
+            dcc.Store(id="load", data=[0.0, 0.0]),
+            dcc.Tabs(
+                id="tabs",
+                value="designer",
+                children=[
+                    dcc.Tab(
+                        label="Scissor designer",
+                        value="designer",
+                        id="tab-designer",
+                        children=designer_tab(design),
+                    ),
+                    dcc.Tab(label="MERA arm", value="arm", id="tab-arm", children=arm_tab),
+                ],
+            ),
+        ]
+    )

@@ -45,11 +45,18 @@ def create_app(design: str | ScissorDesign = "iros2019", scene: str | None = Non
 
     d = resolve_design(design)
     if d.n > MAX_SEGMENTS:
-        raise MeraError(f"--design: {d.n} segments is more than the app's {MAX_SEGMENTS} "
-                        "(the mera CLI takes larger designs)")
-    app = Dash(__name__, title="mera", update_title=None, serve_locally=True,
-               suppress_callback_exceptions=False,
-               index_string=INDEX)
+        raise MeraError(
+            f"--design: {d.n} segments is more than the app's {MAX_SEGMENTS} "
+            "(the mera CLI takes larger designs)"
+        )
+    app = Dash(
+        __name__,
+        title="mera",
+        update_title=None,
+        serve_locally=True,
+        suppress_callback_exceptions=False,
+        index_string=INDEX,
+    )
     app.server.config["MAX_CONTENT_LENGTH"] = MAX_REQUEST
     app.server.config["MERA_ALLOWED_HOSTS"] = allowed_hosts("127.0.0.1")
     _check_requests(app.server)
@@ -122,7 +129,7 @@ def host_name(header: str) -> str:
     """The host name of a ``Host`` header (no port, no brackets, lower case)."""
     header = header.strip().lower()
     if header.startswith("["):
-        return header[1:header.find("]")] if "]" in header else header
+        return header[1 : header.find("]")] if "]" in header else header
     if header.count(":") == 1:
         header = header.split(":", 1)[0]
     return header.rstrip(".")
@@ -141,20 +148,23 @@ def _check_requests(server) -> None:
     @server.before_request
     def _check_request():
         if not host_allowed(request.host or "", server.config["MERA_ALLOWED_HOSTS"]):
-            return ("mera app: this server answers only requests addressed to it (Host "
-                    "header not allowed); see docs/limits.md\n", 400,
-                    {"Content-Type": "text/plain; charset=utf-8"})
+            return (
+                "mera app: this server answers only requests addressed to it (Host "
+                "header not allowed); see docs/limits.md\n",
+                400,
+                {"Content-Type": "text/plain; charset=utf-8"},
+            )
         if ".." in request.path.split("/") or "\\" in request.path:
             return "not found\n", 404, {"Content-Type": "text/plain; charset=utf-8"}
         return None
 
     server.register_error_handler(
         DependencyException,
-        lambda err: ("not found\n", 404, {"Content-Type": "text/plain; charset=utf-8"}))
+        lambda err: ("not found\n", 404, {"Content-Type": "text/plain; charset=utf-8"}),
+    )
 
 
-def make_server(app, host: str = "127.0.0.1", port: int = 8050,
-                allow_hosts: tuple[str, ...] = ()):
+def make_server(app, host: str = "127.0.0.1", port: int = 8050, allow_hosts: tuple[str, ...] = ()):
     """A threaded WSGI server for the app, bound now (``port`` 0: a free port).
 
     The socket is bound here, so that a port in use is one ``MeraError`` line rather than
@@ -191,8 +201,13 @@ def make_server(app, host: str = "127.0.0.1", port: int = 8050,
     return server
 
 
-def serve(app, host: str = "127.0.0.1", port: int = 8050, out: TextIO | None = None,
-          allow_hosts: tuple[str, ...] = ()) -> None:
+def serve(
+    app,
+    host: str = "127.0.0.1",
+    port: int = 8050,
+    out: TextIO | None = None,
+    allow_hosts: tuple[str, ...] = (),
+) -> None:
     """Serve until Ctrl-C (then return normally)."""
     out = out or sys.stdout
     server = make_server(app, host, port, allow_hosts)
@@ -201,8 +216,10 @@ def serve(app, host: str = "127.0.0.1", port: int = 8050, out: TextIO | None = N
     if is_loopback(host):
         scope = "listening on the loopback interface only: reachable from this computer alone"
     else:
-        scope = (f"WARNING: listening on {host}, not loopback: other computers on the network "
-                 "can reach this page (it has no login)")
+        scope = (
+            f"WARNING: listening on {host}, not loopback: other computers on the network "
+            "can reach this page (it has no login)"
+        )
     print(f"mera app: {address}", file=out)
     print(f"  {scope}", file=out)
     print("  press Ctrl-C to stop", file=out, flush=True)

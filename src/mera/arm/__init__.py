@@ -9,5 +9,14 @@ from .design import ARM_PRESETS, ArmDesign, arm_from_dict, load_arm, resolve_arm
 from .kinematics import JOINT_NAMES, arm_fk, planar_fk
 from .statics import arm_statics
 
-__all__ = ["ARM_PRESETS", "ArmDesign", "JOINT_NAMES", "arm_fk", "arm_from_dict", "arm_statics",
-           "load_arm", "planar_fk", "resolve_arm"]
+__all__ = [
+    "ARM_PRESETS",
+    "ArmDesign",
+    "JOINT_NAMES",
+    "arm_fk",
+    "arm_from_dict",
+    "arm_statics",
+    "load_arm",
+    "planar_fk",
+    "resolve_arm",
+]

@@ -62,7 +62,9 @@ def _deform_layer(design, q1, q2, load, solver):
     r = deform_nonlinear(design, q1, q2, load, solver=solver)
     ideal = r.ideal
     n = design.n
-    dirs = [np.arctan2(*(ideal.C[:, n] - b).T[::-1]) for b in (ideal.D[:, n - 1], ideal.E[:, n - 1])]
+    dirs = [
+        np.arctan2(*(ideal.C[:, n] - b).T[::-1]) for b in (ideal.D[:, n - 1], ideal.E[:, n - 1])
+    ]
     return r, _tip_turn(r, dirs)
 
 
@@ -84,8 +86,9 @@ class _Solvers:
         self.layer2 = FrameSolver(arm.layer2.scissor)
 
 
-def deformed_tool(arm: ArmDesign, joints, payload: float | None = None, solvers=None
-                  ) -> DeformedArm:
+def deformed_tool(
+    arm: ArmDesign, joints, payload: float | None = None, solvers=None
+) -> DeformedArm:
     """Deformed FK of the tool in the arm plane for a flat batch of joints (B, 5) (module
     notes). ``payload``: kg at the tool point (default the design's)."""
     q = np.atleast_2d(np.asarray(joints, dtype=float))
@@ -106,11 +109,18 @@ def deformed_tool(arm: ArmDesign, joints, payload: float | None = None, solvers=
     r2, turn2 = _deform_layer(d2, Q1, Q2, w_tool, solvers.layer2)
     axis = 0.5 * (Q1 + Q2) + turn2
     ee = arm.end_effector
-    tool = (o2 + r2.positions.tip + ee.offset_axial * unit(axis)
-            + ee.offset_normal * unit(axis + np.pi / 2))
+    tool = (
+        o2
+        + r2.positions.tip
+        + ee.offset_axial * unit(axis)
+        + ee.offset_normal * unit(axis + np.pi / 2)
+    )
     closed = np.asarray(r1.closed) & np.asarray(r2.closed)
-    return DeformedArm(tool=np.where(closed[:, None], tool, np.nan),
-                       approach=np.where(closed, axis, np.nan), closed=closed)
+    return DeformedArm(
+        tool=np.where(closed[:, None], tool, np.nan),
+        approach=np.where(closed, axis, np.nan),
+        closed=closed,
+    )
 
 
 @dataclass(frozen=True)
@@ -135,12 +145,16 @@ class CompensatedArm:
     def explain(self, i: int) -> str:
         s = self.status[i]
         if s == "outside_limits":
-            return "the compensated posture leaves the joint limits: " + "; ".join(self.violations[i])
+            return "the compensated posture leaves the joint limits: " + "; ".join(
+                self.violations[i]
+            )
         if s == "locks":
             return "the compensated posture locks: a layer's deformed frame has no equilibrium"
         if s == "not_converged":
-            return (f"the compensated IK did not converge (tool still "
-                    f"{self.residual[i] * 1e3:.3g} mm off)")
+            return (
+                f"the compensated IK did not converge (tool still "
+                f"{self.residual[i] * 1e3:.3g} mm off)"
+            )
         return "ok"
 
 
@@ -152,9 +166,13 @@ def _unknowns_to_joints(base: np.ndarray, x: np.ndarray) -> np.ndarray:
     return j
 
 
-def compensate_joints(arm: ArmDesign, rigid_joints, payload: float | None = None,
-                      tolerance: float = TOLERANCE, max_iterations: int = 12
-                      ) -> CompensatedArm:
+def compensate_joints(
+    arm: ArmDesign,
+    rigid_joints,
+    payload: float | None = None,
+    tolerance: float = TOLERANCE,
+    max_iterations: int = 12,
+) -> CompensatedArm:
     """Compensated joints for rigid IK solutions (B, 5) (module notes)."""
     base = np.atleast_2d(np.asarray(rigid_joints, dtype=float))
     B = len(base)
@@ -167,10 +185,16 @@ def compensate_joints(arm: ArmDesign, rigid_joints, payload: float | None = None
         """Deformed tool minus target, and approach error, (len(xs), 3); ``xs`` holds
         ``len(xs) // len(rows)`` variants of the solutions ``rows``, one model call."""
         reps = len(xs) // len(rows)
-        d = deformed_tool(arm, _unknowns_to_joints(np.tile(base[rows], (reps, 1)), xs),
-                          payload, solvers)
-        return np.concatenate([d.tool - np.tile(target[rows], (reps, 1)),
-                               (d.approach - np.tile(approach[rows], reps))[:, None]], axis=1)
+        d = deformed_tool(
+            arm, _unknowns_to_joints(np.tile(base[rows], (reps, 1)), xs), payload, solvers
+        )
+        return np.concatenate(
+            [
+                d.tool - np.tile(target[rows], (reps, 1)),
+                (d.approach - np.tile(approach[rows], reps))[:, None],
+            ],
+            axis=1,
+        )
 
     def converged(g):
         return (np.linalg.norm(g[:, :2], axis=1) < tolerance) & (np.abs(g[:, 2]) < _ANGLE_TOLERANCE)
@@ -188,14 +212,14 @@ def compensate_joints(arm: ArmDesign, rigid_joints, payload: float | None = None
         iterations += 1
         k = len(idx)
         # the solution and its three forward-difference variants in one batched call
-        gg = miss(idx, np.concatenate([x[idx]] + [x[idx] + _STEP * np.eye(3)[c]
-                                                  for c in range(3)]))
+        gg = miss(idx, np.concatenate([x[idx]] + [x[idx] + _STEP * np.eye(3)[c] for c in range(3)]))
         g0, gk = gg[:k], gg[k:].reshape(3, k, 3)
         J = np.stack([(gk[c] - g0) / _STEP for c in range(3)], axis=-1)  # (k, 3, 3)
         ok = np.isfinite(J).all(axis=(1, 2)) & np.isfinite(g0).all(axis=1)
         with np.errstate(all="ignore"):
-            step = -np.linalg.solve(np.where(ok[:, None, None], J, np.eye(3)),
-                                    np.where(ok[:, None], g0, 0.0)[..., None])[..., 0]
+            step = -np.linalg.solve(
+                np.where(ok[:, None, None], J, np.eye(3)), np.where(ok[:, None], g0, 0.0)[..., None]
+            )[..., 0]
         step = np.clip(np.where(np.isfinite(step), step, 0.0), -0.1, 0.1)
         trial = x[idx] + step
         g_new = miss(idx, trial)
@@ -205,10 +229,20 @@ def compensate_joints(arm: ArmDesign, rigid_joints, payload: float | None = None
         done |= alive & converged(g)
     joints = _unknowns_to_joints(base, x)
     flags = limit_violations(arm, joints)
-    violations = tuple(tuple(n for n, bad in zip(LIMIT_NAMES, row, strict=True) if bad) for row in flags)
+    violations = tuple(
+        tuple(n for n, bad in zip(LIMIT_NAMES, row, strict=True) if bad) for row in flags
+    )
     status = np.where(done, "ok", np.where(alive, "not_converged", "locks")).astype(object)
     status[done & flags.any(axis=1)] = "outside_limits"
     residual = np.where(alive | done, np.linalg.norm(g[:, :2], axis=1), np.nan)
-    return CompensatedArm(rigid=base, joints=joints, target=target, tool_error=rigid_error,
-                          residual=residual, approach_error=np.abs(g[:, 2]), status=status,
-                          violations=violations, iterations=iterations)
+    return CompensatedArm(
+        rigid=base,
+        joints=joints,
+        target=target,
+        tool_error=rigid_error,
+        residual=residual,
+        approach_error=np.abs(g[:, 2]),
+        status=status,
+        violations=violations,
+        iterations=iterations,
+    )

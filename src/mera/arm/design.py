@@ -152,7 +152,9 @@ class Layer(_Table):
     @model_validator(mode="after")
     def _has_torque(self) -> Layer:
         if self.torque_limit is None:
-            raise ValueError("continuous_torque is missing (neither the layer nor its design has one)")
+            raise ValueError(
+                "continuous_torque is missing (neither the layer nor its design has one)"
+            )
         return self
 
     @property
@@ -230,8 +232,9 @@ class Tool(_Table):
         if isinstance(value, list):
             value = tuple(value)
         if isinstance(value, tuple):
-            return tuple(float(v) if isinstance(v, int) and not isinstance(v, bool) else v
-                         for v in value)
+            return tuple(
+                float(v) if isinstance(v, int) and not isinstance(v, bool) else v for v in value
+            )
         return value
 
     @model_validator(mode="after")
@@ -277,8 +280,10 @@ class ArmDesign(_Table):
     @model_validator(mode="after")
     def _table_above_vehicle(self) -> ArmDesign:
         if self.table.shaft_height < self.vehicle.height + self.table.thickness:
-            raise ValueError("table.shaft_height must be at or above the table top "
-                             "(vehicle.height + table.thickness)")
+            raise ValueError(
+                "table.shaft_height must be at or above the table top "
+                "(vehicle.height + table.thickness)"
+            )
         return self
 
     @property
@@ -295,7 +300,8 @@ class ArmDesign(_Table):
         """The stowed posture: yaw 0, both layers fully contracted at their stowed tilts, rad."""
         out = {"yaw": 0.0}
         for i, (layer, tilt) in enumerate(
-            zip(self.layers, (self.stowed.l1_tilt_deg, self.stowed.l2_tilt_deg), strict=True), start=1
+            zip(self.layers, (self.stowed.l1_tilt_deg, self.stowed.l2_tilt_deg), strict=True),
+            start=1,
         ):
             half = math.radians(layer.scissor.limits.max_base_angle_deg) / 2
             out[f"l{i}q1"] = math.radians(tilt) - half
@@ -327,13 +333,21 @@ class ArmDesign(_Table):
 LAYER2_MERA: dict[str, Any] = {
     "name": "mera-layer2",
     "scissor": {"segments": 5, "half_link_length": 0.07},
-    "section": {"outer_width": 0.012, "outer_height": 0.012,
-                "inner_width": 0.010, "inner_height": 0.010},
+    "section": {
+        "outer_width": 0.012,
+        "outer_height": 0.012,
+        "inner_width": 0.010,
+        "inner_height": 0.010,
+    },
     "material": {"density": 2690.0, "youngs_modulus": 68.6e9},
     "joints": {"mass_outer": 0.008, "mass_center": 0.0, "mass_tip": 0.0, "clearance": 10e-6},
     "motors": {"continuous_torque": 4.0},
-    "limits": {"max_base_angle_deg": 170.0, "min_base_angle_deg": 20.0,
-               "min_tilt_deg": 0.0, "max_tilt_deg": 180.0},
+    "limits": {
+        "max_base_angle_deg": 170.0,
+        "min_base_angle_deg": 20.0,
+        "min_tilt_deg": 0.0,
+        "max_tilt_deg": 180.0,
+    },
 }
 
 #: Layer 1 of the ``mera`` preset: the IROS 2019 prototype with a stopper at 165 deg, the
@@ -356,9 +370,16 @@ LAYER1_MERA: dict[str, Any] = {
 MERA: dict[str, Any] = {
     "name": "mera",
     "vehicle": {"length": 0.6, "width": 0.5, "height": 0.4},
-    "table": {"radius": 0.2, "thickness": 0.05, "shaft_height": 0.5,
-              "yaw_min_deg": -180.0, "yaw_max_deg": 180.0,
-              "continuous_torque": 10.0, "max_speed_rpm": 10.0, "accel_time_s": 0.5},
+    "table": {
+        "radius": 0.2,
+        "thickness": 0.05,
+        "shaft_height": 0.5,
+        "yaw_min_deg": -180.0,
+        "yaw_max_deg": 180.0,
+        "continuous_torque": 10.0,
+        "max_speed_rpm": 10.0,
+        "accel_time_s": 0.5,
+    },
     "layer1": {"design": LAYER1_MERA, "max_speed_rpm": 20.0, "accel_time_s": 0.5},
     "layer2": {"design": LAYER2_MERA, "max_speed_rpm": 30.0, "accel_time_s": 0.3},
     "mount": {"offset": 0.20, "mass": 0.4, "mid_direction_deg": -135.0},
@@ -389,8 +410,10 @@ def arm_from_dict(data: dict[str, Any], source: str = "arm", base: Path | None =
 
             if spec not in PRESETS:
                 if not path.exists():
-                    raise DesignError(f"{source}: {key}.design: unknown design {spec!r} "
-                                      f"(not a preset: {', '.join(sorted(PRESETS))}, nor a file)")
+                    raise DesignError(
+                        f"{source}: {key}.design: unknown design {spec!r} "
+                        f"(not a preset: {', '.join(sorted(PRESETS))}, nor a file)"
+                    )
                 data[key] = dict(layer, design=resolve_design(path))
     try:
         return ArmDesign.model_validate(data)
@@ -406,5 +429,4 @@ def load_arm(path: str | Path) -> ArmDesign:
 
 def resolve_arm(spec: str | Path | ArmDesign) -> ArmDesign:
     """A preset name, a TOML path, or an arm object -> an arm."""
-    return resolve_named(spec, ArmDesign, ARM_PRESETS, arm_from_dict, load_arm, "arm",
-                         "arm preset")
+    return resolve_named(spec, ArmDesign, ARM_PRESETS, arm_from_dict, load_arm, "arm", "arm preset")

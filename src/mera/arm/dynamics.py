@@ -45,15 +45,18 @@ _GAUSS = (0.5 - 0.5 / np.sqrt(3.0), 0.5 + 0.5 / np.sqrt(3.0))  # two points on [
 def _angle_basis(arm: ArmDesign) -> tuple[np.ndarray, np.ndarray]:
     """(w (7, 5), b (7,)) of the seven angles theta_t = w_t . q + b_t (module notes)."""
     mid = arm.mid_direction - np.pi / 2
-    w = np.array([
-        [0, 1, 0, 0, 0],  # q1 of layer 1
-        [0, 0, 1, 0, 0],  # q2 of layer 1
-        [0, 0.5, 0.5, 0, 0],  # phi1: the bracket
-        [0, 0.5, 0.5, 1, 0],  # Q1 of layer 2
-        [0, 0.5, 0.5, 0, 1],  # Q2 of layer 2
-        [0, 0.5, 0.5, 0.5, 0.5],  # phi2: layer 2's axis
-        [0, 0.5, 0.5, 0.5, 0.5],  # phi2 + 90 deg: the tool's normal
-    ], dtype=float)
+    w = np.array(
+        [
+            [0, 1, 0, 0, 0],  # q1 of layer 1
+            [0, 0, 1, 0, 0],  # q2 of layer 1
+            [0, 0.5, 0.5, 0, 0],  # phi1: the bracket
+            [0, 0.5, 0.5, 1, 0],  # Q1 of layer 2
+            [0, 0.5, 0.5, 0, 1],  # Q2 of layer 2
+            [0, 0.5, 0.5, 0.5, 0.5],  # phi2: layer 2's axis
+            [0, 0.5, 0.5, 0.5, 0.5],  # phi2 + 90 deg: the tool's normal
+        ],
+        dtype=float,
+    )
     b = np.array([0, 0, 0, mid, mid, mid, mid + np.pi / 2])
     return w, b
 
@@ -106,17 +109,33 @@ class ArmDynamics:
         m2, c2, spin2 = _layer_points(d2, 3, o2)
         tool = o2.copy()
         half2 = 0.5 * d2.total_length
-        tool[[3, 4, 5, 6]] = half2, half2, arm.end_effector.offset_axial, \
-            arm.end_effector.offset_normal
+        tool[[3, 4, 5, 6]] = (
+            half2,
+            half2,
+            arm.end_effector.offset_axial,
+            arm.end_effector.offset_normal,
+        )
         tool_mass = arm.end_effector.mass + (arm.payload.mass if payload is None else payload)
         masses = np.array(m1 + m2 + [arm.mount.mass, tool_mass])
         C = np.array(c1 + c2 + [o2, tool])
         w, b = _angle_basis(arm)
-        rotor = np.array([arm.table.inertia,
-                          *[d1.motors.rotor_inertia or 0.0] * 2,
-                          *[d2.motors.rotor_inertia or 0.0] * 2])
-        return cls(arm=arm, w=w, b=b, K=C.T @ (masses[:, None] * C), S=C.T @ masses,
-                   spin=spin1 + spin2, rotor=rotor, mass=float(masses.sum()))
+        rotor = np.array(
+            [
+                arm.table.inertia,
+                *[d1.motors.rotor_inertia or 0.0] * 2,
+                *[d2.motors.rotor_inertia or 0.0] * 2,
+            ]
+        )
+        return cls(
+            arm=arm,
+            w=w,
+            b=b,
+            K=C.T @ (masses[:, None] * C),
+            S=C.T @ masses,
+            spin=spin1 + spin2,
+            rotor=rotor,
+            mass=float(masses.sum()),
+        )
 
     def angles(self, q) -> np.ndarray:
         """theta_t, batch + (7,)."""
@@ -158,8 +177,11 @@ class ArmDynamics:
     def inverse_dynamics(self, q, qd, qdd) -> np.ndarray:
         """Motor torques (table, l1m1, l1m2, l2m1, l2m2), N m, batch + (5,)."""
         qdd = np.asarray(qdd, dtype=float)
-        return (np.einsum("...ij,...j->...i", self.mass_matrix(q), qdd) + self.bias(q, qd)
-                + self.gravity(q))
+        return (
+            np.einsum("...ij,...j->...i", self.mass_matrix(q), qdd)
+            + self.bias(q, qd)
+            + self.gravity(q)
+        )
 
     def forward_dynamics(self, q, qd, tau) -> np.ndarray:
         rhs = np.asarray(tau, dtype=float) - self.bias(q, qd) - self.gravity(q)

@@ -56,10 +56,10 @@ def box_polytope(center, size, rotation) -> Polytope:
     axes = np.swapaxes(R, -1, -2)  # rows: box axes
     normals = np.concatenate([axes, -axes], axis=-2)
     offsets = np.einsum("...fi,...i->...f", normals, center) + np.concatenate([half, half])
-    edges = [(a, b) for a in range(8) for b in range(a + 1, 8)
-             if np.sum(signs[a] != signs[b]) == 1]
-    return Polytope(vertices=verts, edges=np.array(edges), normals=normals, offsets=offsets,
-                    edge_dirs=axes)
+    edges = [(a, b) for a in range(8) for b in range(a + 1, 8) if np.sum(signs[a] != signs[b]) == 1]
+    return Polytope(
+        vertices=verts, edges=np.array(edges), normals=normals, offsets=offsets, edge_dirs=axes
+    )
 
 
 def prism_polytope(polygon, origin, e1, e2, e3, half_thickness: float, radius: float) -> Polytope:
@@ -84,14 +84,24 @@ def prism_polytope(polygon, origin, e1, e2, e3, half_thickness: float, radius: f
     bottom = -np.einsum("...i,...i->...", c[..., 0, :], o[..., 0, :]) + half_thickness
     offsets = np.concatenate([side_off, top[..., None], bottom[..., None]], axis=-1)
     idx = np.arange(P)
-    edges = np.concatenate([
-        np.stack([idx, (idx + 1) % P], -1), np.stack([idx + P, (idx + 1) % P + P], -1),
-        np.stack([idx, idx + P], -1)])
+    edges = np.concatenate(
+        [
+            np.stack([idx, (idx + 1) % P], -1),
+            np.stack([idx + P, (idx + 1) % P + P], -1),
+            np.stack([idx, idx + P], -1),
+        ]
+    )
     dirs = edge2[..., :1] * a + edge2[..., 1:2] * b
     dirs, _ = _normalize(dirs)
     edge_dirs = np.concatenate([dirs, c], axis=-2)
-    return Polytope(vertices=verts, edges=edges, normals=normals, offsets=offsets,
-                    edge_dirs=edge_dirs, radius=radius)
+    return Polytope(
+        vertices=verts,
+        edges=edges,
+        normals=normals,
+        offsets=offsets,
+        edge_dirs=edge_dirs,
+        radius=radius,
+    )
 
 
 def segment_polytope(a, b, radius: float) -> Polytope:
@@ -101,8 +111,14 @@ def segment_polytope(a, b, radius: float) -> Polytope:
     verts = np.stack([a, b], axis=-2)
     d, _ = _normalize(b - a)
     batch = a.shape[:-1]
-    return Polytope(vertices=verts, edges=np.array([[0, 1]]), normals=np.zeros(batch + (0, 3)),
-                    offsets=np.zeros(batch + (0,)), edge_dirs=d[..., None, :], radius=radius)
+    return Polytope(
+        vertices=verts,
+        edges=np.array([[0, 1]]),
+        normals=np.zeros(batch + (0, 3)),
+        offsets=np.zeros(batch + (0,)),
+        edge_dirs=d[..., None, :],
+        radius=radius,
+    )
 
 
 # ---- distances ---------------------------------------------------------------------------------
@@ -187,7 +203,9 @@ def polygon_clearance(P, Q, radius: float = 0.0) -> np.ndarray:
         e = np.roll(poly, -1, axis=-2)[..., None, :, :] - a
         w = pts[..., :, None, :] - a
         ee = np.sum(e * e, -1)
-        t = np.clip(np.where(ee > _EPS, np.sum(w * e, -1) / np.where(ee > _EPS, ee, 1.0), 0.0), 0, 1)
+        t = np.clip(
+            np.where(ee > _EPS, np.sum(w * e, -1) / np.where(ee > _EPS, ee, 1.0), 0.0), 0, 1
+        )
         return np.linalg.norm(w - t[..., None] * e, axis=-1).min(axis=(-1, -2))
 
     def axes_of(poly):
@@ -196,12 +214,21 @@ def polygon_clearance(P, Q, radius: float = 0.0) -> np.ndarray:
 
     (aP, okP), (aQ, okQ) = axes_of(P), axes_of(Q)
     batch = np.broadcast_shapes(P.shape[:-2], Q.shape[:-2])
-    axes = np.concatenate([np.broadcast_to(aP, batch + aP.shape[-2:]),
-                           np.broadcast_to(aQ, batch + aQ.shape[-2:])], axis=-2)
-    ok = np.concatenate([np.broadcast_to(okP, batch + okP.shape[-1:]),
-                         np.broadcast_to(okQ, batch + okQ.shape[-1:])], axis=-1)
+    axes = np.concatenate(
+        [np.broadcast_to(aP, batch + aP.shape[-2:]), np.broadcast_to(aQ, batch + aQ.shape[-2:])],
+        axis=-2,
+    )
+    ok = np.concatenate(
+        [
+            np.broadcast_to(okP, batch + okP.shape[-1:]),
+            np.broadcast_to(okQ, batch + okQ.shape[-1:]),
+        ],
+        axis=-1,
+    )
     pp = np.einsum("...ki,...vi->...kv", axes, P)
     pq = np.einsum("...ki,...vi->...kv", axes, Q)
-    sep = np.where(ok, np.maximum(pq.min(-1) - pp.max(-1), pp.min(-1) - pq.max(-1)), -np.inf).max(-1)
+    sep = np.where(ok, np.maximum(pq.min(-1) - pp.max(-1), pp.min(-1) - pq.max(-1)), -np.inf).max(
+        -1
+    )
     dist = np.minimum(point_edges(P, Q), point_edges(Q, P))
     return np.where(sep > 0, dist, sep) - radius

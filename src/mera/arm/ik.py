@@ -52,7 +52,9 @@ def parse_approach(spec) -> str | np.ndarray:
         try:
             vec = np.array([float(p) for p in parts if p], dtype=float)
         except ValueError:
-            raise MeraError(f"approach {spec!r}: use down, up, horizontal, any, or a vector x,y,z") from None
+            raise MeraError(
+                f"approach {spec!r}: use down, up, horizontal, any, or a vector x,y,z"
+            ) from None
     else:
         vec = np.asarray(spec, dtype=float)
     if vec.shape != (3,) or not np.all(np.isfinite(vec)) or np.linalg.norm(vec) < 1e-12:
@@ -115,8 +117,15 @@ def _alphas(approach, psi: float, n_any: int) -> np.ndarray:
     return np.linspace(-math.pi, math.pi, n_any, endpoint=False)
 
 
-def ik_candidates(arm: ArmDesign, target, approach, pose=None, samples: int = 200,
-                  any_samples: int = 48, yaw_limits: bool = True):
+def ik_candidates(
+    arm: ArmDesign,
+    target,
+    approach,
+    pose=None,
+    samples: int = 200,
+    any_samples: int = 48,
+    yaw_limits: bool = True,
+):
     """Every sampled solution of the closed form (before filtering): joints C x 5 (rad),
     plus a mask of those whose layer-1 length is in reach. ``yaw_limits=False`` keeps every
     yaw (wrapped to [-pi, pi), one turn) whatever the table's range."""
@@ -124,8 +133,12 @@ def ik_candidates(arm: ArmDesign, target, approach, pose=None, samples: int = 20
     target = np.asarray(target, dtype=float)
     l2 = arm.layer2.scissor
     L2, lim2 = l2.total_length, l2.limits
-    n_rho = samples if not (isinstance(approach, str) and approach == "any") else max(samples // 4, 20)
-    delta2 = np.linspace(math.radians(lim2.min_base_angle_deg), math.radians(lim2.max_base_angle_deg), n_rho)
+    n_rho = (
+        samples if not (isinstance(approach, str) and approach == "any") else max(samples // 4, 20)
+    )
+    delta2 = np.linspace(
+        math.radians(lim2.min_base_angle_deg), math.radians(lim2.max_base_angle_deg), n_rho
+    )
     rho2_all = L2 * np.cos(0.5 * delta2)
     ee = arm.end_effector
     h = target[2] - arm.table.shaft_height
@@ -179,7 +192,7 @@ def check_target(arm: ArmDesign, scene: Scene, target, pose, where: str = "targe
     naming the body."""
     values = point_clearances(arm, scene, target, pose)
     if pose is None:
-        values = values[:len(scene.obstacle_names)]
+        values = values[: len(scene.obstacle_names)]
     if not values:
         return
     worst = min(values, key=lambda nv: nv[1])
@@ -187,14 +200,26 @@ def check_target(arm: ArmDesign, scene: Scene, target, pose, where: str = "targe
     if value < 0:
         raise ReachError(f"{where}: the target is inside {name!r} ({-value * 1e3:.1f} mm deep)")
     if name not in ("vehicle", "table") and value < scene.margin:
-        raise ReachError(f"{where}: the target is {value * 1e3:.1f} mm from {name!r}, less than "
-                         f"the scene's margin ({scene.margin * 1e3:g} mm): the tool cannot "
-                         "reach it without touching")
+        raise ReachError(
+            f"{where}: the target is {value * 1e3:.1f} mm from {name!r}, less than "
+            f"the scene's margin ({scene.margin * 1e3:g} mm): the tool cannot "
+            "reach it without touching"
+        )
 
 
-def solve_arm_ik(arm: ArmDesign, target, approach="any", scene: Scene | None = None,
-                 pose=None, samples: int = 200, any_samples: int = 48, count: int = 5,
-                 deformation: str = "rigid", start=None, include_colliding: bool = False) -> IKSolutions:
+def solve_arm_ik(
+    arm: ArmDesign,
+    target,
+    approach="any",
+    scene: Scene | None = None,
+    pose=None,
+    samples: int = 200,
+    any_samples: int = 48,
+    count: int = 5,
+    deformation: str = "rigid",
+    start=None,
+    include_colliding: bool = False,
+) -> IKSolutions:
     """Ranked solutions of the redundant IK (module notes); raise ReachError naming the
     constraint that excluded the target when none is left."""
     scene = EMPTY_SCENE if scene is None else scene
@@ -204,20 +229,27 @@ def solve_arm_ik(arm: ArmDesign, target, approach="any", scene: Scene | None = N
         raise MeraError("target needs 3 finite coordinates X Y Z (m)")
     approach = parse_approach(approach) if not isinstance(approach, np.ndarray) else approach
     where = f"target ({target[0]:.4g}, {target[1]:.4g}, {target[2]:.4g}) m, approach " + (
-        approach if isinstance(approach, str) else "(" + ", ".join(f"{v:.3g}" for v in approach) + ")")
+        approach
+        if isinstance(approach, str)
+        else "(" + ", ".join(f"{v:.3g}" for v in approach) + ")"
+    )
     check_target(arm, scene, target, pose, f"no IK solution for {where}")
     joints, reach = ik_candidates(arm, target, approach, pose, samples, any_samples)
     stages = {"sampled": int(len(joints))}
     if len(joints) == 0:
         if isinstance(approach, np.ndarray):
-            raise ReachError(f"no IK solution for {where}: the approach direction is not in a "
-                             "vertical plane through the table axis and the target")
+            raise ReachError(
+                f"no IK solution for {where}: the approach direction is not in a "
+                "vertical plane through the table axis and the target"
+            )
         raise ReachError(f"no IK solution for {where}: outside the table's yaw limits")
     stages["reach"] = int(reach.sum())
     if not reach.any():
         L1 = arm.layer1.scissor.total_length
-        raise ReachError(f"no IK solution for {where}: out of reach (layer 1 would need a "
-                         f"length outside 0..{L1:.3g} m for every layer-2 length)")
+        raise ReachError(
+            f"no IK solution for {where}: out of reach (layer 1 would need a "
+            f"length outside 0..{L1:.3g} m for every layer-2 length)"
+        )
     joints = joints[reach]
     flags = limit_violations(arm, joints)
     ok = ~flags.any(-1)
@@ -226,11 +258,16 @@ def solve_arm_ik(arm: ArmDesign, target, approach="any", scene: Scene | None = N
         # the constraint that excludes the fewest candidates on its own is the one to name
         alone = flags.sum(0)
         names = [LIMIT_NAMES[i] for i in np.argsort(alone)[::-1] if alone[i]]
-        only = [LIMIT_NAMES[i] for i in range(len(LIMIT_NAMES))
-                if flags[:, i].any() and not (flags[~flags[:, i]].any(-1)).all()]
+        only = [
+            LIMIT_NAMES[i]
+            for i in range(len(LIMIT_NAMES))
+            if flags[:, i].any() and not (flags[~flags[:, i]].any(-1)).all()
+        ]
         detail = "; ".join(only or names[:2])
-        raise ReachError(f"no IK solution for {where}: every posture that reaches it is "
-                         f"outside the joint limits ({detail})")
+        raise ReachError(
+            f"no IK solution for {where}: every posture that reaches it is "
+            f"outside the joint limits ({detail})"
+        )
     joints = joints[ok]
     st = arm_statics(arm, joints, deformation="rigid")
     ok = st.within_torque
@@ -238,28 +275,41 @@ def solve_arm_ik(arm: ArmDesign, target, approach="any", scene: Scene | None = N
     if not ok.any():
         i = int(np.argmax(st.min_torque_margin))
         m = int(np.argmin(st.torque_margin[i]))
-        raise ReachError(f"no IK solution for {where}: every posture that reaches it exceeds "
-                         f"a motor's continuous torque (best: {MOTOR_NAMES[m]} needs "
-                         f"{abs(st.motor_torque[i, m]):.3g} N·m > {st.torque_limit[m]:.3g})")
+        raise ReachError(
+            f"no IK solution for {where}: every posture that reaches it exceeds "
+            f"a motor's continuous torque (best: {MOTOR_NAMES[m]} needs "
+            f"{abs(st.motor_torque[i, m]):.3g} N·m > {st.torque_limit[m]:.3g})"
+        )
     joints = joints[ok]
     cl = clearances(arm, scene, joints, pose, include_static=False)
     free = cl.collision_free
     stages["collision"] = int(free.sum())
     if not free.any() and not include_colliding:
         i = int(np.argmax((cl.values - cl.required).min(-1)))
-        raise ReachError(f"no IK solution for {where}: every posture that reaches it collides "
-                         f"(least bad one: {', '.join(cl.colliding(i)) or 'margin'})")
+        raise ReachError(
+            f"no IK solution for {where}: every posture that reaches it collides "
+            f"(least bad one: {', '.join(cl.colliding(i)) or 'margin'})"
+        )
     if not include_colliding:
         joints, cl_vals, free = joints[free], cl.values[free], free[free]
     else:
         cl_vals = cl.values
     stf = arm_statics(arm, joints, deformation=deformation)
     clearance = cl_vals[:, cl.ranked].min(-1)  # layer 1 / vehicle is not ranked (mera.arm.scene)
-    ref = np.array([arm.stowed_joints[k] for k in JOINT_NAMES]) if start is None else np.asarray(start)
+    ref = (
+        np.array([arm.stowed_joints[k] for k in JOINT_NAMES])
+        if start is None
+        else np.asarray(start)
+    )
     travel = np.abs(_wrap(joints - ref)).sum(-1)
     sing = stf.singularity_margin.min(-1)
-    score = (np.clip(clearance / 0.1, 0, 1) + np.clip(stf.min_torque_margin, 0, 1)
-             + np.clip(sing / math.radians(30), 0, 1) - travel / math.pi + 2.0 * free)
+    score = (
+        np.clip(clearance / 0.1, 0, 1)
+        + np.clip(stf.min_torque_margin, 0, 1)
+        + np.clip(sing / math.radians(30), 0, 1)
+        - travel / math.pi
+        + 2.0 * free
+    )
     order = np.argsort(-score, kind="stable")
     picked: list[int] = []
     for i in order:
@@ -269,8 +319,17 @@ def solve_arm_ik(arm: ArmDesign, target, approach="any", scene: Scene | None = N
             break
     idx = np.array(picked, dtype=int)
     fk = arm_fk(arm, joints[idx], pose)
-    return IKSolutions(joints=joints[idx], tool=fk.tool, approach=fk.approach,
-                       clearance=clearance[idx], collision_free=free[idx],
-                       torque_margin=stf.min_torque_margin[idx], motor_torque=stf.motor_torque[idx],
-                       singularity_margin=stf.singularity_margin[idx], travel=travel[idx],
-                       score=score[idx], candidates=int(stages["sampled"]), stages=stages)
+    return IKSolutions(
+        joints=joints[idx],
+        tool=fk.tool,
+        approach=fk.approach,
+        clearance=clearance[idx],
+        collision_free=free[idx],
+        torque_margin=stf.min_torque_margin[idx],
+        motor_torque=stf.motor_torque[idx],
+        singularity_margin=stf.singularity_margin[idx],
+        travel=travel[idx],
+        score=score[idx],
+        candidates=int(stages["sampled"]),
+        stages=stages,
+    )

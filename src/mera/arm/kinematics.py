@@ -92,8 +92,19 @@ def planar_fk(arm: ArmDesign, joints) -> PlanarState:
     tip2 = O2 + rho2[..., None] * axis2
     ee = arm.end_effector
     tool = tip2 + ee.offset_axial * axis2 + ee.offset_normal * unit(phi2 + np.pi / 2)
-    return PlanarState(phi1=phi1, rho1=rho1, tip1=tip1, O2=O2, frame2=frame2, Q1=Q1, Q2=Q2,
-                       phi2=phi2, rho2=rho2, tip2=tip2, tool=tool)
+    return PlanarState(
+        phi1=phi1,
+        rho1=rho1,
+        tip1=tip1,
+        O2=O2,
+        frame2=frame2,
+        Q1=Q1,
+        Q2=Q2,
+        phi2=phi2,
+        rho2=rho2,
+        tip2=tip2,
+        tool=tool,
+    )
 
 
 @dataclass(frozen=True)
@@ -167,8 +178,9 @@ class ArmState:
     def world(self, layer: int) -> JointPositions:
         """Every joint of layer 1 or 2 in the world (D, E: B + (n, 3); C: B + (n + 1, 3))."""
         jp = self.layer1 if layer == 1 else self.layer2
-        return JointPositions(D=self.frame.to_world(jp.D), E=self.frame.to_world(jp.E),
-                              C=self.frame.to_world(jp.C))
+        return JointPositions(
+            D=self.frame.to_world(jp.D), E=self.frame.to_world(jp.E), C=self.frame.to_world(jp.C)
+        )
 
 
 def arm_fk(arm: ArmDesign, joints, pose=None) -> ArmState:
@@ -209,17 +221,22 @@ def limit_violations(arm: ArmDesign, joints) -> np.ndarray:
     q = np.asarray(joints, dtype=float)
     eps = 1e-9
     t = arm.table
-    cols = [q[..., 0] < np.radians(t.yaw_min_deg) - eps, q[..., 0] > np.radians(t.yaw_max_deg) + eps]
+    cols = [
+        q[..., 0] < np.radians(t.yaw_min_deg) - eps,
+        q[..., 0] > np.radians(t.yaw_max_deg) + eps,
+    ]
     for k, layer in enumerate(arm.layers):
         a, b = q[..., 1 + 2 * k], q[..., 2 + 2 * k]
         lim = layer.scissor.limits
         delta = b - a
         tilt = 0.5 * (a + b)
         cols += [
-            a <= 0, b >= np.pi,
+            a <= 0,
+            b >= np.pi,
             delta > np.radians(lim.max_base_angle_deg) + eps,
             delta < np.radians(lim.min_base_angle_deg) - eps,
-            (tilt < np.radians(lim.min_tilt_deg) - eps) | (tilt > np.radians(lim.max_tilt_deg) + eps),
+            (tilt < np.radians(lim.min_tilt_deg) - eps)
+            | (tilt > np.radians(lim.max_tilt_deg) + eps),
         ]
     return np.stack(cols, axis=-1)
 

@@ -26,11 +26,13 @@ GROUPS = (("table", (0,)), ("layer1", (1, 2)), ("layer2", (3, 4)))
 def motor_groups(arm: ArmDesign) -> dict[str, Motors]:
     """The motor data of each group (module notes)."""
     speed, _ = motor_limits(arm)
-    out = {"table": Motors(continuous_torque=arm.table.continuous_torque,
-                           max_speed=float(speed[0]))}
+    out = {
+        "table": Motors(continuous_torque=arm.table.continuous_torque, max_speed=float(speed[0]))
+    }
     for k, layer in enumerate(arm.layers, start=1):
-        out[f"layer{k}"] = layer.scissor.motors.model_copy(update={
-            "continuous_torque": layer.torque_limit, "max_speed": layer.max_speed})
+        out[f"layer{k}"] = layer.scissor.motors.model_copy(
+            update={"continuous_torque": layer.torque_limit, "max_speed": layer.max_speed}
+        )
     return out
 
 
@@ -43,16 +45,25 @@ def _travel(rates: np.ndarray) -> np.ndarray:
     return np.take_along_axis(rates, last, axis=0)
 
 
-def arm_motor_runs(arm: ArmDesign, traj: Trajectory, payload: float | None = None
-                   ) -> dict[str, MotorRun]:
+def arm_motor_runs(
+    arm: ArmDesign, traj: Trajectory, payload: float | None = None
+) -> dict[str, MotorRun]:
     """The motors of each group along a trajectory (torques by the arm's dynamics)."""
     dyn = ArmDynamics.of(arm, payload)
     torque = dyn.inverse_dynamics(traj.joints, traj.rates, traj.accelerations)
     travel = _travel(traj.rates)
     groups = motor_groups(arm)
-    return {name: check_motors(traj.time, traj.joints[:, cols], torque[:, cols],
-                               traj.rates[:, cols], groups[name], travel=travel[:, cols])
-            for name, cols in GROUPS}
+    return {
+        name: check_motors(
+            traj.time,
+            traj.joints[:, cols],
+            torque[:, cols],
+            traj.rates[:, cols],
+            groups[name],
+            travel=travel[:, cols],
+        )
+        for name, cols in GROUPS
+    }
 
 
 def dynamics_summary(runs: dict[str, MotorRun]) -> dict:
@@ -64,8 +75,9 @@ def dynamics_summary(runs: dict[str, MotorRun]) -> dict:
             first = (name, run.exceedances[0])
     return {
         "groups": {name: run.to_dict() for name, run in runs.items()},
-        "verdict": ("within every limit checked" if first is None
-                    else f"{first[0]}: {first[1].describe()}"),
+        "verdict": (
+            "within every limit checked" if first is None else f"{first[0]}: {first[1].describe()}"
+        ),
         "exceeded": [f"{name}.{key}" for name, run in runs.items() for key in run.exceeded],
     }
 
@@ -85,13 +97,19 @@ def arm_path_dynamics(arm: ArmDesign, payload: float | None = None):
             lower[:, cols], upper[:, cols] = torque_bounds(groups[name], qs[:, cols])
         return lower, upper
 
-    return PathDynamics(mass_matrix=dyn.mass_matrix, bias=dyn.bias,
-                        static=lambda q, qs: dyn.gravity(q), torque_bounds=bounds,
-                        max_speed=speed, acceleration_limit=accel)
+    return PathDynamics(
+        mass_matrix=dyn.mass_matrix,
+        bias=dyn.bias,
+        static=lambda q, qs: dyn.gravity(q),
+        torque_bounds=bounds,
+        max_speed=speed,
+        acceleration_limit=accel,
+    )
 
 
-def optimal_trajectory(arm: ArmDesign, waypoints, payload: float | None = None,
-                       gridpoints: int = 200) -> Trajectory:
+def optimal_trajectory(
+    arm: ArmDesign, waypoints, payload: float | None = None, gridpoints: int = 200
+) -> Trajectory:
     """The fastest motion through the waypoints, stopping at each (as the trapezoids do):
     toppra on every straight segment under the torque, current, speed and acceleration
     limits."""
@@ -99,8 +117,13 @@ def optimal_trajectory(arm: ArmDesign, waypoints, payload: float | None = None,
 
     W = np.asarray(waypoints, dtype=float)
     dyn = arm_path_dynamics(arm, payload)
-    times, qs, rates, accels, seg_T = [np.zeros(1)], [W[:1]], [np.zeros((1, 5))], \
-        [np.zeros((1, 5))], []
+    times, qs, rates, accels, seg_T = (
+        [np.zeros(1)],
+        [W[:1]],
+        [np.zeros((1, 5))],
+        [np.zeros((1, 5))],
+        [],
+    )
     t0 = 0.0
     for p, q in zip(W[:-1], W[1:], strict=True):
         if np.abs(q - p).max() < 1e-15:
@@ -115,8 +138,13 @@ def optimal_trajectory(arm: ArmDesign, waypoints, payload: float | None = None,
         t0 += m.duration
     seg = np.array(seg_T)
     speed, accel = motor_limits(arm)
-    return Trajectory(time=np.concatenate(times), joints=np.concatenate(qs),
-                      rates=np.concatenate(rates), segment_times=seg,
-                      waypoint_times=np.concatenate([[0.0], np.cumsum(seg)]),
-                      speed_limit=speed, accel_limit=accel,
-                      accelerations=np.concatenate(accels))
+    return Trajectory(
+        time=np.concatenate(times),
+        joints=np.concatenate(qs),
+        rates=np.concatenate(rates),
+        segment_times=seg,
+        waypoint_times=np.concatenate([[0.0], np.cumsum(seg)]),
+        speed_limit=speed,
+        accel_limit=accel,
+        accelerations=np.concatenate(accels),
+    )

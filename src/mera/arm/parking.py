@@ -117,8 +117,9 @@ def _distinct(joints: np.ndarray, order: np.ndarray, count: int, apart: float) -
     return np.array(picked, dtype=int)
 
 
-def _plane_candidates(arm, target, approach, bearing, d, samples, any_samples,
-                      min_torque_margin, per_distance, stages):
+def _plane_candidates(
+    arm, target, approach, bearing, d, samples, any_samples, min_torque_margin, per_distance, stages
+):
     """Stage 1 at one distance: pose-independent candidates (module notes) with the table axis
     at ``d`` from the target along ``bearing``, the vehicle heading along the bearing (so a
     candidate's yaw is its arm plane's angle to that direction). Returns (joints (C, 5), their
@@ -142,18 +143,39 @@ def _plane_candidates(arm, target, approach, bearing, d, samples, any_samples,
     # the best of each approach angle (one for a named approach): the obstacles near the
     # target decide which angles are free, and that depends on the pose
     alpha = np.round(planar_fk(arm, q).phi2 / math.radians(1.0))
-    best = np.concatenate([
-        (idx := np.flatnonzero(alpha == a))[_distinct(q[idx], np.argsort(-rough[idx], kind="stable"),
-                                                      per_distance, math.radians(5))]
-        for a in np.unique(alpha)])
+    best = np.concatenate(
+        [
+            (idx := np.flatnonzero(alpha == a))[
+                _distinct(
+                    q[idx], np.argsort(-rough[idx], kind="stable"), per_distance, math.radians(5)
+                )
+            ]
+            for a in np.unique(alpha)
+        ]
+    )
     return q[best], rough[best]
 
 
-def find_parking(arm: ArmDesign, scene: Scene, target, approach="any", start_pose=None, *,
-                 rank: str = "distance", count: int = 5, distances: int = 8, bearings: int = 16,
-                 headings: int = 8, per_distance: int = 16, per_heading: int = 4,
-                 samples: int = 100, any_samples: int = 36, min_torque_margin: float = 0.05,
-                 lock_model: str = "nonlinear", min_lock_margin: float = math.radians(2.0)) -> Parking:
+def find_parking(
+    arm: ArmDesign,
+    scene: Scene,
+    target,
+    approach="any",
+    start_pose=None,
+    *,
+    rank: str = "distance",
+    count: int = 5,
+    distances: int = 8,
+    bearings: int = 16,
+    headings: int = 8,
+    per_distance: int = 16,
+    per_heading: int = 4,
+    samples: int = 100,
+    any_samples: int = 36,
+    min_torque_margin: float = 0.05,
+    lock_model: str = "nonlinear",
+    min_lock_margin: float = math.radians(2.0),
+) -> Parking:
     """Admissible vehicle poses for a target and an approach, ranked (module notes).
 
     ``start_pose``: the vehicle's present pose (x, y, heading rad; default the scene's);
@@ -170,32 +192,60 @@ def find_parking(arm: ArmDesign, scene: Scene, target, approach="any", start_pos
         raise MeraError("target needs 3 finite coordinates X Y Z (m)")
     start_pose = scene.pose if start_pose is None else np.asarray(start_pose, dtype=float)
     approach = parse_approach(approach) if not isinstance(approach, np.ndarray) else approach
-    check_target(arm, scene, target, None, "no parking pose for target ("
-                 + ", ".join(f"{v:.4g}" for v in target) + ") m")
+    check_target(
+        arm,
+        scene,
+        target,
+        None,
+        "no parking pose for target (" + ", ".join(f"{v:.4g}" for v in target) + ") m",
+    )
     if isinstance(approach, str) and approach == "any":
         per_distance = max(2, per_distance // 4)  # per approach angle
     l1, l2 = arm.layer1.scissor, arm.layer2.scissor
-    reach = l1.total_length + arm.mount.offset + l2.total_length + math.hypot(
-        arm.end_effector.offset_axial, arm.end_effector.offset_normal)
+    reach = (
+        l1.total_length
+        + arm.mount.offset
+        + l2.total_length
+        + math.hypot(arm.end_effector.offset_axial, arm.end_effector.offset_normal)
+    )
     stages = {"distances": 0, "reach": 0, "limits": 0, "torque": 0}
     sets = []  # (bearing of the canonical plane, d, joints, score, lock)
-    canon = _bearings(approach, 1)  # named approaches: the plane's geometry is the same at any bearing
+    canon = _bearings(
+        approach, 1
+    )  # named approaches: the plane's geometry is the same at any bearing
     for bearing in canon:
         for d in np.linspace(0.02, reach, distances + 2)[1:-1]:
             stages["distances"] += 1
-            q, sc = _plane_candidates(arm, target, approach, bearing, d, samples, any_samples,
-                                      min_torque_margin, per_distance, stages)
+            q, sc = _plane_candidates(
+                arm,
+                target,
+                approach,
+                bearing,
+                d,
+                samples,
+                any_samples,
+                min_torque_margin,
+                per_distance,
+                stages,
+            )
             if len(q):
                 sets.append((bearing, d, q, sc))
     if not sets:
-        last = max((k for k in ("reach", "limits", "torque") if stages[k]),
-                   key=list(stages).index, default=None)
-        why = {None: "out of reach from every distance (layer 1 too short)",
-               "reach": "every posture that reaches it is outside the joint limits",
-               "limits": f"every posture that reaches it leaves a motor less than "
-                         f"{min_torque_margin:.0%} of torque margin",
-               "torque": "no posture left"}[last]
-        raise ReachError(f"no parking pose for target ({', '.join(f'{v:.4g}' for v in target)}) m: {why}")
+        last = max(
+            (k for k in ("reach", "limits", "torque") if stages[k]),
+            key=list(stages).index,
+            default=None,
+        )
+        why = {
+            None: "out of reach from every distance (layer 1 too short)",
+            "reach": "every posture that reaches it is outside the joint limits",
+            "limits": f"every posture that reaches it leaves a motor less than "
+            f"{min_torque_margin:.0%} of torque margin",
+            "torque": "no posture left",
+        }[last]
+        raise ReachError(
+            f"no parking pose for target ({', '.join(f'{v:.4g}' for v in target)}) m: {why}"
+        )
 
     # stage 2: the arm placed around the target. Where the table axis stands and the arm
     # plane's azimuth fix every arm body in the world: the vehicle's heading moves only the
@@ -211,8 +261,9 @@ def find_parking(arm: ArmDesign, scene: Scene, target, approach="any", start_pos
             pre.append(sc)
     owner = np.concatenate([np.full(len(q), i) for i, q in enumerate(cands)])
     joints = np.concatenate(cands)
-    cl = clearances(arm, scene, joints, np.array(placements)[owner], include_static=False,
-                    with_vehicle=False)
+    cl = clearances(
+        arm, scene, joints, np.array(placements)[owner], include_static=False, with_vehicle=False
+    )
     own = np.ones(len(cl.pairs), dtype=bool)
     free = cl.ok.all(-1)
     stages["placements"] = len(placements)
@@ -220,8 +271,10 @@ def find_parking(arm: ArmDesign, scene: Scene, target, approach="any", start_pos
     if not free.any():
         i = int(np.argmax((cl.values - cl.required)[:, own].min(-1)))
         bad = [p for p, ok in zip(np.array(cl.pairs)[own], cl.ok[i, own], strict=True) if not ok]
-        raise ReachError("no parking pose: from every place within reach the arm collides "
-                         f"(least bad: {', '.join(bad)})")
+        raise ReachError(
+            "no parking pose: from every place within reach the arm collides "
+            f"(least bad: {', '.join(bad)})"
+        )
     arm_score = np.clip(cl.values[:, own & cl.ranked].min(-1) / 0.1, 0, 1) + np.concatenate(pre)
 
     # stage 3: headings (and the yaw that follows) for the best free candidates of each place
@@ -237,21 +290,29 @@ def find_parking(arm: ArmDesign, scene: Scene, target, approach="any", start_pos
             yaw = np.where(yaw > tmax + 1e-12, yaw - 2 * math.pi, yaw)
             ok = (yaw >= tmin - 1e-12) & (yaw <= tmax + 1e-12)
             if ok.any():
-                pose_rows.append(pose_for_axis(arm, table_axis(arm, place), _wrap(place[2] + delta)))
+                pose_rows.append(
+                    pose_for_axis(arm, table_axis(arm, place), _wrap(place[2] + delta))
+                )
                 pick.append((mine[ok], yaw[ok]))
     stages["poses"] = len(pose_rows)
     if not pose_rows:
-        raise ReachError("no parking pose: the table's yaw range admits no arm plane through the target")
+        raise ReachError(
+            "no parking pose: the table's yaw range admits no arm plane through the target"
+        )
     poses = np.array(pose_rows)
     floor_ok, why = floor_admissible(arm, scene, poses)
     stages["floor"] = int(floor_ok.sum())
     if not floor_ok.any():
         common = max(set(why), key=why.count)
-        raise ReachError(f"no parking pose: every pose within reach of the target is excluded "
-                         f"({common}, and so on)")
+        raise ReachError(
+            f"no parking pose: every pose within reach of the target is excluded "
+            f"({common}, and so on)"
+        )
 
     # stage 4: the vehicle against the arm, every kept candidate at every admissible pose
-    rows = [(k, idx, yaw) for k, ((idx, yaw), ok) in enumerate(zip(pick, floor_ok, strict=True)) if ok]
+    rows = [
+        (k, idx, yaw) for k, ((idx, yaw), ok) in enumerate(zip(pick, floor_ok, strict=True)) if ok
+    ]
     pose_of = np.concatenate([np.full(len(idx), k) for k, idx, _ in rows])
     cidx = np.concatenate([idx for _, idx, _ in rows])
     q = joints[cidx].copy()
@@ -261,8 +322,10 @@ def find_parking(arm: ArmDesign, scene: Scene, target, approach="any", start_pos
     stages["collision"] = int(len(np.unique(pose_of[free])))
     if not free.any():
         i = int(np.argmax((cl.values - cl.required).min(-1)))
-        raise ReachError("no parking pose: at every pose within reach the arm collides "
-                         f"(least bad: {', '.join(cl.colliding(i))})")
+        raise ReachError(
+            "no parking pose: at every pose within reach the arm collides "
+            f"(least bad: {', '.join(cl.colliding(i))})"
+        )
     q, pose_of, cidx = q[free], pose_of[free], cidx[free]
     clearance = cl.min_clearance[free]
     # stage 5: the lock (milliseconds a posture in the nonlinear model) on the distinct
@@ -274,12 +337,17 @@ def find_parking(arm: ArmDesign, scene: Scene, target, approach="any", start_pos
     keep = lock[cidx] >= min_lock_margin
     stages["lock"] = int(len(np.unique(pose_of[keep])))
     if not keep.any():
-        raise ReachError(f"no parking pose: every collision-free posture leaves a layer less "
-                         f"than {math.degrees(min_lock_margin):g}° from the lock ({lock_model} "
-                         "model with the designs' clearance)")
+        raise ReachError(
+            f"no parking pose: every collision-free posture leaves a layer less "
+            f"than {math.degrees(min_lock_margin):g}° from the lock ({lock_model} "
+            "model with the designs' clearance)"
+        )
     q, pose_of, cidx, clearance = q[keep], pose_of[keep], cidx[keep], clearance[keep]
-    score = (np.clip(clearance / 0.1, 0, 1) + np.concatenate(pre)[cidx]
-             + np.clip(lock[cidx] / math.radians(30), 0, 1))
+    score = (
+        np.clip(clearance / 0.1, 0, 1)
+        + np.concatenate(pre)[cidx]
+        + np.clip(lock[cidx] / math.radians(30), 0, 1)
+    )
     st = arm_statics(arm, q)
     # each admissible pose's best candidate
     order = np.lexsort((-score, pose_of))
@@ -287,12 +355,20 @@ def find_parking(arm: ArmDesign, scene: Scene, target, approach="any", start_pos
     P = poses[pose_of[first]]
     dxy = table_axis(arm, P) - table_axis(arm, start_pose)
     drive = np.hypot(dxy[:, 0], dxy[:, 1]) + 0.5 * arm.vehicle.length * np.abs(
-        _wrap(P[:, 2] - start_pose[2]))
+        _wrap(P[:, 2] - start_pose[2])
+    )
     s_best = score[first]
     ranking = np.lexsort((-s_best, drive)) if rank == "distance" else np.lexsort((drive, -s_best))
     top = first[ranking][:count]
     sel = ranking[:count]
-    return Parking(poses=P[sel], joints=q[top], score=s_best[sel], clearance=clearance[top],
-                   torque_margin=st.min_torque_margin[top], lock_margin=lock[cidx[top]],
-                   drive=drive[sel], rank=rank, stages=stages)
-
+    return Parking(
+        poses=P[sel],
+        joints=q[top],
+        score=s_best[sel],
+        clearance=clearance[top],
+        torque_margin=st.min_torque_margin[top],
+        lock_margin=lock[cidx[top]],
+        drive=drive[sel],
+        rank=rank,
+        stages=stages,
+    )

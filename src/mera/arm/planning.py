@@ -50,9 +50,16 @@ def reach_radii(arm: ArmDesign) -> tuple[float, float]:
     """Lever arms (m/rad) of the motion bound (module notes): (R0, R2)."""
     ee = math.hypot(arm.end_effector.offset_axial, arm.end_effector.offset_normal)
     ee += arm.tool.body_radius * math.sqrt(2)  # the tool body's farthest point from its axis end
-    depth = 0.5 * max(arm.layer1.depth, arm.layer2.depth) + max(arm.layer1.link_depth, arm.layer2.link_depth)
+    depth = 0.5 * max(arm.layer1.depth, arm.layer2.depth) + max(
+        arm.layer1.link_depth, arm.layer2.link_depth
+    )
     r2 = arm.layer2.scissor.total_length + ee + depth
-    r0 = arm.layer1.scissor.total_length + arm.mount.offset + r2 + math.hypot(arm.table.offset_x, arm.table.offset_y)
+    r0 = (
+        arm.layer1.scissor.total_length
+        + arm.mount.offset
+        + r2
+        + math.hypot(arm.table.offset_x, arm.table.offset_y)
+    )
     return r0, r2
 
 
@@ -128,10 +135,16 @@ def lock_margins(arm: ArmDesign, joints, model: str = "nonlinear") -> np.ndarray
 
 def describe_lock(arm: ArmDesign, margins: np.ndarray, model: str) -> str:
     """Which layers of one posture lock, from its :func:`lock_margins` (2,)."""
-    layers = [f"layer {k + 1} ({(arm.layer1, arm.layer2)[k].scissor.joints.clearance * 1e6:g} "
-              "um clearance)" for k in range(2) if not margins[k] > 0]
-    return (" and ".join(layers) + f" has no equilibrium short of the singular posture under "
-            f"its load ({model} model): the scissor locks")
+    layers = [
+        f"layer {k + 1} ({(arm.layer1, arm.layer2)[k].scissor.joints.clearance * 1e6:g} "
+        "um clearance)"
+        for k in range(2)
+        if not margins[k] > 0
+    ]
+    return (
+        " and ".join(layers) + f" has no equilibrium short of the singular posture under "
+        f"its load ({model} model): the scissor locks"
+    )
 
 
 @dataclass(frozen=True)
@@ -220,8 +233,9 @@ def _ompl_plan(arm, scene, start, goal, resolution, time_limit, seed):
     return np.array([to_array(s) for s in path.getStates()])
 
 
-def check_endpoint(arm: ArmDesign, scene: Scene, q, label: str,
-                   lock_model: str = "nonlinear") -> None:
+def check_endpoint(
+    arm: ArmDesign, scene: Scene, q, label: str, lock_model: str = "nonlinear"
+) -> None:
     """Raise MeraError naming the problem if the posture ``q`` (the ``label`` of a motion:
     start or goal) is invalid, or locks under ``lock_model`` (nonlinear, paper or none)."""
     if lock_model not in LOCK_MODELS:
@@ -235,10 +249,20 @@ def check_endpoint(arm: ArmDesign, scene: Scene, q, label: str,
             raise MeraError(f"the {label} posture locks: {describe_lock(arm, margins, lock_model)}")
 
 
-def plan_motion(arm: ArmDesign, scene: Scene, start, goal, *, time_limit: float = 10.0,
-                seed: int = 1, plan_resolution: float = 0.03,
-                check_resolution: float | None = None, attempts: int = 3,
-                lock_model: str = "nonlinear", lock_resolution: float = 0.05) -> Plan:
+def plan_motion(
+    arm: ArmDesign,
+    scene: Scene,
+    start,
+    goal,
+    *,
+    time_limit: float = 10.0,
+    seed: int = 1,
+    plan_resolution: float = 0.03,
+    check_resolution: float | None = None,
+    attempts: int = 3,
+    lock_model: str = "nonlinear",
+    lock_resolution: float = 0.05,
+) -> Plan:
     """A collision-free path from ``start`` to ``goal`` (joints, rad) that no layer locks on
     (``lock_model``: nonlinear, paper or none); raise MeraError if the start or the goal is
     invalid or locks (:func:`check_endpoint`), or no path is found within ``time_limit`` (s)
@@ -272,15 +296,27 @@ def plan_motion(arm: ArmDesign, scene: Scene, start, goal, *, time_limit: float 
                         res = max(0.5 * res, fine)
                         continue
                     margin = margins.min(axis=0)
-                return Plan(waypoints=waypoints, checked=dense, check_resolution=fine,
-                            plan_resolution=res, collision_free=True, planner=planner,
-                            attempts=attempt, lock_model=lock_model, lock_margin=margin)
+                return Plan(
+                    waypoints=waypoints,
+                    checked=dense,
+                    check_resolution=fine,
+                    plan_resolution=res,
+                    collision_free=True,
+                    planner=planner,
+                    attempts=attempt,
+                    lock_model=lock_model,
+                    lock_margin=margin,
+                )
         res = max(0.5 * res, fine)
     if locked is not None:
         q, margins = locked
         raise MeraError(
             f"every motion found in {attempts} attempts passes a posture that locks ("
-            + ", ".join(f"{np.degrees(v):.1f}" for v in q) + " deg): "
-            + describe_lock(arm, margins, lock_model))
-    raise MeraError(f"no collision-free motion found in {attempts} attempts of {time_limit:g} s "
-                    "(RRT-Connect); try a longer --time-limit or another IK solution")
+            + ", ".join(f"{np.degrees(v):.1f}" for v in q)
+            + " deg): "
+            + describe_lock(arm, margins, lock_model)
+        )
+    raise MeraError(
+        f"no collision-free motion found in {attempts} attempts of {time_limit:g} s "
+        "(RRT-Connect); try a longer --time-limit or another IK solution"
+    )

@@ -58,17 +58,26 @@ def _draw_side(ax, arm: ArmDesign, scene: Scene, state: ArmState, index=(), ghos
     if not ghost:
         q = state.joints[index]
         pl = state.planar
-        hulls = [layer_hull(arm.layer1.scissor, q[1], q[2]),
-                 layer_hull(arm.layer2.scissor, pl.Q1[index], pl.Q2[index], pl.O2[index])]
+        hulls = [
+            layer_hull(arm.layer1.scissor, q[1], q[2]),
+            layer_hull(arm.layer2.scissor, pl.Q1[index], pl.Q2[index], pl.O2[index]),
+        ]
         for k, h in enumerate(hulls):
-            ax.fill(h[:, 0], h[:, 1], color=_LAYER_COLORS[k], alpha=0.12,
-                    label=f"layer {k + 1} envelope")
+            ax.fill(
+                h[:, 0],
+                h[:, 1],
+                color=_LAYER_COLORS[k],
+                alpha=0.12,
+                label=f"layer {k + 1} envelope",
+            )
         b = np.array([pl.tip1[index], pl.O2[index]])
         ax.plot(b[:, 0], b[:, 1], color="k", lw=3, label="bracket")
         from .scene import tool_outline
 
         body = tool_outline(arm, state, index)
-        ax.fill(body[:, 0], body[:, 1], color="tab:red", alpha=0.3, label=f"tool ({arm.tool.shape})")
+        ax.fill(
+            body[:, 0], body[:, 1], color="tab:red", alpha=0.3, label=f"tool ({arm.tool.shape})"
+        )
         tool = pl.tool[index]
         ax.plot(*tool, marker="*", color="tab:red", ms=10, label="tool point")
 
@@ -78,13 +87,19 @@ def _draw_scene_side(ax, arm, scene, state, index=()):
     # vehicle and table as their side silhouettes (projected on the plane)
     from .scene import table_body, vehicle_body
 
-    for body, color, label in ((vehicle_body(arm, scene.pose), "0.6", "vehicle"),
-                               (table_body(arm, scene.pose), "0.3", "table")):
+    for body, color, label in (
+        (vehicle_body(arm, scene.pose), "0.6", "vehicle"),
+        (table_body(arm, scene.pose), "0.3", "table"),
+    ):
         p = _plane_coords(state, body.vertices, index)
         p[:, 1] -= shaft
-        ax.fill([p[:, 0].min(), p[:, 0].max(), p[:, 0].max(), p[:, 0].min()],
-                [p[:, 1].min(), p[:, 1].min(), p[:, 1].max(), p[:, 1].max()],
-                color=color, alpha=0.4, label=label)
+        ax.fill(
+            [p[:, 0].min(), p[:, 0].max(), p[:, 0].max(), p[:, 0].min()],
+            [p[:, 1].min(), p[:, 1].min(), p[:, 1].max(), p[:, 1].max()],
+            color=color,
+            alpha=0.4,
+            label=label,
+        )
     for plane in scene.planes:
         nrm = np.asarray(plane.normal, float)
         pt = np.asarray(plane.point, float)
@@ -104,11 +119,17 @@ def _draw_scene_side(ax, arm, scene, state, index=()):
         from .scene import _yaw_rotation
         from . import geometry as geo
 
-        poly = geo.box_polytope(np.asarray(box.center, float), box.size, _yaw_rotation(np.radians(box.yaw_deg)))
+        poly = geo.box_polytope(
+            np.asarray(box.center, float), box.size, _yaw_rotation(np.radians(box.yaw_deg))
+        )
         p = _plane_coords(state, poly.vertices, index)
-        ax.fill([p[:, 0].min(), p[:, 0].max(), p[:, 0].max(), p[:, 0].min()],
-                [p[:, 1].min() - shaft] * 2 + [p[:, 1].max() - shaft] * 2,
-                color="tab:brown", alpha=0.3, label=f"{box.name} (projected)")
+        ax.fill(
+            [p[:, 0].min(), p[:, 0].max(), p[:, 0].max(), p[:, 0].min()],
+            [p[:, 1].min() - shaft] * 2 + [p[:, 1].max() - shaft] * 2,
+            color="tab:brown",
+            alpha=0.3,
+            label=f"{box.name} (projected)",
+        )
 
 
 def _side_axes(ax, arm, scene, state, index=(), target=None):
@@ -136,7 +157,10 @@ def _draw_3d(ax, arm: ArmDesign, scene: Scene, state: ArmState, index=()):
             ax.plot(line[:, 0], line[:, 1], line[:, 2], color=_LAYER_COLORS[k - 1], lw=1.0)
     from .scene import table_body, vehicle_body
 
-    for body, color in ((vehicle_body(arm, scene.pose), "0.4"), (table_body(arm, scene.pose), "0.2")):
+    for body, color in (
+        (vehicle_body(arm, scene.pose), "0.4"),
+        (table_body(arm, scene.pose), "0.2"),
+    ):
         v = body.vertices
         for a, b in body.edges:
             ax.plot(*np.stack([v[a], v[b]]).T, color=color, lw=0.8)
@@ -147,13 +171,20 @@ def _draw_3d(ax, arm: ArmDesign, scene: Scene, state: ArmState, index=()):
         v1 /= np.linalg.norm(v1)
         v2 = np.cross(u, v1)
         th, t = np.meshgrid(np.linspace(0, 2 * np.pi, 24), np.linspace(-1.5, 1.5, 2))
-        pts = c + t[..., None] * u + cyl.radius * (np.cos(th)[..., None] * v1 + np.sin(th)[..., None] * v2)
+        pts = (
+            c
+            + t[..., None] * u
+            + cyl.radius * (np.cos(th)[..., None] * v1 + np.sin(th)[..., None] * v2)
+        )
         ax.plot_surface(pts[..., 0], pts[..., 1], pts[..., 2], color="tab:green", alpha=0.4)
     for plane in scene.planes:
         nrm = np.asarray(plane.normal, float)
         if abs(nrm[2]) > 0.9:
             xx, yy = np.meshgrid([-1.5, 3.0], [-1.5, 1.5])
-            zz = plane.point[2] - (nrm[0] * (xx - plane.point[0]) + nrm[1] * (yy - plane.point[1])) / nrm[2]
+            zz = (
+                plane.point[2]
+                - (nrm[0] * (xx - plane.point[0]) + nrm[1] * (yy - plane.point[1])) / nrm[2]
+            )
             ax.plot_surface(xx, yy, zz, color="0.5", alpha=0.15)
     tool = state.tool[index]
     ax.scatter(*tool, color="tab:red", marker="*", s=60)
@@ -177,9 +208,18 @@ def arm_figure(arm: ArmDesign, joints, scene: Scene | None = None, target=None, 
     _draw_3d(ax3, arm, scene, state)
     ax3.set_title("3D view", fontsize=9)
     qd = np.degrees(q)
-    fig.suptitle(_title(arm, scene, note or (
-        f"yaw {qd[0]:.1f}°, layer 1 q = ({qd[1]:.1f}°, {qd[2]:.1f}°), "
-        f"layer 2 q = ({qd[3]:.1f}°, {qd[4]:.1f}°)")), fontsize=10)
+    fig.suptitle(
+        _title(
+            arm,
+            scene,
+            note
+            or (
+                f"yaw {qd[0]:.1f}°, layer 1 q = ({qd[1]:.1f}°, {qd[2]:.1f}°), "
+                f"layer 2 q = ({qd[3]:.1f}°, {qd[4]:.1f}°)"
+            ),
+        ),
+        fontsize=10,
+    )
     return fig
 
 
@@ -195,25 +235,42 @@ def arm_figure_3d(arm: ArmDesign, joints, scene: Scene | None = None, target=Non
     ax = fig.add_subplot(1, 1, 1, projection="3d")
     _draw_3d(ax, arm, scene, state)
     pts = tool_points(arm, state)
-    ax.scatter(pts[:, 0], pts[:, 1], pts[:, 2], color="tab:red", s=2, alpha=0.4,
-               label=f"tool ({arm.tool.shape})")
+    ax.scatter(
+        pts[:, 0],
+        pts[:, 1],
+        pts[:, 2],
+        color="tab:red",
+        s=2,
+        alpha=0.4,
+        label=f"tool ({arm.tool.shape})",
+    )
     if target is not None:
         ax.scatter(*np.asarray(target, float), color="tab:purple", marker="x", s=60, label="target")
     ax.legend(loc="upper left", fontsize=7)
     qd = np.degrees(q)
-    fig.suptitle(_title(arm, scene, f"3D view: yaw {qd[0]:.1f}°, layer 1 q = ({qd[1]:.1f}°, "
-                                    f"{qd[2]:.1f}°), layer 2 q = ({qd[3]:.1f}°, {qd[4]:.1f}°)"),
-                 fontsize=10)
+    fig.suptitle(
+        _title(
+            arm,
+            scene,
+            f"3D view: yaw {qd[0]:.1f}°, layer 1 q = ({qd[1]:.1f}°, "
+            f"{qd[2]:.1f}°), layer 2 q = ({qd[3]:.1f}°, {qd[4]:.1f}°)",
+        ),
+        fontsize=10,
+    )
     return fig
 
 
-def save_animation(arm: ArmDesign, scene: Scene, time, joints, path, target=None, fps: int = 10) -> Path:
+def save_animation(
+    arm: ArmDesign, scene: Scene, time, joints, path, target=None, fps: int = 10
+) -> Path:
     """A GIF of a trajectory in the side view (frames at ``fps`` from the sampled trajectory)."""
     from matplotlib.animation import FuncAnimation, PillowWriter
 
     time = np.asarray(time, dtype=float)
     joints = np.asarray(joints, dtype=float)
-    frames = np.unique(np.searchsorted(time, np.arange(0.0, time[-1] + 1e-9, 1.0 / fps)).clip(0, len(time) - 1))
+    frames = np.unique(
+        np.searchsorted(time, np.arange(0.0, time[-1] + 1e-9, 1.0 / fps)).clip(0, len(time) - 1)
+    )
     frames = np.append(frames, len(time) - 1) if frames[-1] != len(time) - 1 else frames
     state = arm_fk(arm, joints[frames], scene.pose)
     fig, ax = plt.subplots(figsize=(7, 6))
@@ -222,7 +279,9 @@ def save_animation(arm: ArmDesign, scene: Scene, time, joints, path, target=None
         ax.clear()
         _side_axes(ax, arm, scene, state, (i,), target)
         _set_side_limits(ax, arm, state)
-        ax.set_title(_title(arm, scene, f"t = {time[frames[i]]:.2f} s of {time[-1]:.2f} s"), fontsize=9)
+        ax.set_title(
+            _title(arm, scene, f"t = {time[frames[i]]:.2f} s of {time[-1]:.2f} s"), fontsize=9
+        )
         return []
 
     try:

@@ -94,13 +94,11 @@ class PlaneObstacle(_Item):
     normal: _Direction
 
 
-
 class CylinderObstacle(_Item):
     name: str = "pipe"
     point: _Vec
     axis: _Direction
     radius: _Positive
-
 
 
 class BoxObstacle(_Item):
@@ -215,7 +213,9 @@ def layer_hull(design, q1, q2, origin=(0.0, 0.0)) -> np.ndarray:
 def _yaw_rotation(yaw) -> np.ndarray:
     yaw = np.asarray(yaw, dtype=float)
     c, s, z, o = np.cos(yaw), np.sin(yaw), np.zeros_like(yaw), np.ones_like(yaw)
-    return np.stack([np.stack([c, -s, z], -1), np.stack([s, c, z], -1), np.stack([z, z, o], -1)], -2)
+    return np.stack(
+        [np.stack([c, -s, z], -1), np.stack([s, c, z], -1), np.stack([z, z, o], -1)], -2
+    )
 
 
 def vehicle_body(arm: ArmDesign, pose) -> geo.Polytope:
@@ -241,8 +241,9 @@ def table_body(arm: ArmDesign, pose) -> geo.Polytope:
     ex = np.broadcast_to([1.0, 0, 0], shape + (3,))
     ey = np.broadcast_to([0, 1.0, 0], shape + (3,))
     ez = np.broadcast_to([0, 0, 1.0], shape + (3,))
-    return geo.prism_polytope(np.broadcast_to(poly, shape + poly.shape), origin, ex, ey, ez,
-                              0.5 * t.thickness, 0.0)
+    return geo.prism_polytope(
+        np.broadcast_to(poly, shape + poly.shape), origin, ex, ey, ez, 0.5 * t.thickness, 0.0
+    )
 
 
 def tool_length(arm: ArmDesign) -> float:
@@ -287,8 +288,15 @@ def tool_body(arm: ArmDesign, st: ArmState) -> geo.Polytope:
     r = tool.body_radius / math.cos(math.pi / _CYL_SIDES)
     ang = 2 * math.pi * (np.arange(_CYL_SIDES) + 0.5) / _CYL_SIDES
     poly = np.stack([r * np.cos(ang), r * np.sin(ang)], -1)
-    return geo.prism_polytope(np.broadcast_to(poly, mid.shape[:-1] + poly.shape), mid, v,
-                              np.cross(u, v), u, 0.5 * length, 0.0)
+    return geo.prism_polytope(
+        np.broadcast_to(poly, mid.shape[:-1] + poly.shape),
+        mid,
+        v,
+        np.cross(u, v),
+        u,
+        0.5 * length,
+        0.0,
+    )
 
 
 def tool_outline(arm: ArmDesign, st: ArmState, index=()) -> np.ndarray:
@@ -332,15 +340,19 @@ def arm_bodies(arm: ArmDesign, joints, pose=None) -> ArmBodies:
     bodies: dict[str, geo.Polytope] = {}
     hulls, radii = {}, {}
     for k, (layer, (a, b), origin) in enumerate(
-        zip(arm.layers, ((q[..., 1], q[..., 2]), (pl.Q1, pl.Q2)), (0.0 * pl.O2, pl.O2), strict=True), start=1
+        zip(
+            arm.layers, ((q[..., 1], q[..., 2]), (pl.Q1, pl.Q2)), (0.0 * pl.O2, pl.O2), strict=True
+        ),
+        start=1,
     ):
         hull = layer_hull(layer.scissor, a, b, origin)
         r = 0.5 * layer.link_depth
         t = max(0.5 * layer.depth - r, 0.0)
         bodies[f"layer{k}"] = geo.prism_polytope(hull, fr.origin, fr.r, fr.z, fr.n, t, r)
         hulls[f"layer{k}"], radii[f"layer{k}"] = hull, r
-    bodies["bracket"] = geo.segment_polytope(fr.to_world(pl.tip1), fr.to_world(pl.O2),
-                                             0.5 * arm.layer2.depth)
+    bodies["bracket"] = geo.segment_polytope(
+        fr.to_world(pl.tip1), fr.to_world(pl.O2), 0.5 * arm.layer2.depth
+    )
     bodies["tool"] = tool_body(arm, st)
     return ArmBodies(state=st, bodies=bodies, hulls=hulls, radii=radii)
 
@@ -385,17 +397,27 @@ class Clearances:
 
 
 def _obstacle_clearance(body: geo.Polytope, scene: Scene) -> list[np.ndarray]:
-    out = [geo.halfspace_clearance(body, o.point, geo._normalize(np.asarray(o.normal, float))[0])
-           for o in scene.planes]
+    out = [
+        geo.halfspace_clearance(body, o.point, geo._normalize(np.asarray(o.normal, float))[0])
+        for o in scene.planes
+    ]
     out += [geo.cylinder_clearance(body, o.point, o.axis, o.radius) for o in scene.cylinders]
     for o in scene.boxes:
-        box = geo.box_polytope(np.asarray(o.center, float), o.size, _yaw_rotation(math.radians(o.yaw_deg)))
+        box = geo.box_polytope(
+            np.asarray(o.center, float), o.size, _yaw_rotation(math.radians(o.yaw_deg))
+        )
         out.append(geo.sat_clearance(body, box))
     return out
 
 
-def clearances(arm: ArmDesign, scene: Scene, joints, pose=None, include_static: bool = True,
-               with_vehicle: bool = True) -> Clearances:
+def clearances(
+    arm: ArmDesign,
+    scene: Scene,
+    joints,
+    pose=None,
+    include_static: bool = True,
+    with_vehicle: bool = True,
+) -> Clearances:
     """Clearances of every checked pair (module notes) for a batch of joints; without the
     pairs of the arm with the vehicle and the table if ``with_vehicle`` is False (the pairs
     that a vehicle's heading changes, for mera.arm.parking)."""
@@ -409,22 +431,37 @@ def clearances(arm: ArmDesign, scene: Scene, joints, pose=None, include_static: 
     if include_static:
         for label, body in (("vehicle", vehicle), ("table", table)):
             for name, v in zip(names, _obstacle_clearance(body, scene), strict=True):
-                values.append(np.broadcast_to(v, batch)); pairs.append(f"{label}/{name}"); required.append(tol)
+                values.append(np.broadcast_to(v, batch))
+                pairs.append(f"{label}/{name}")
+                required.append(tol)
     for label in ("layer1", "bracket", "layer2", "tool"):
         body = ab.bodies[label]
         for name, v in zip(names, _obstacle_clearance(body, scene), strict=True):
-            values.append(v); pairs.append(f"{label}/{name}"); required.append(scene.margin)
-    for label, other, body in (("layer1", "vehicle", vehicle), ("layer2", "vehicle", vehicle),
-                               ("bracket", "vehicle", vehicle), ("tool", "vehicle", vehicle),
-                               ("layer2", "table", table), ("bracket", "table", table),
-                               ("tool", "table", table))[:7 if with_vehicle else 0]:
-        values.append(geo.sat_clearance(ab.bodies[label], body)); pairs.append(f"{label}/{other}")
+            values.append(v)
+            pairs.append(f"{label}/{name}")
+            required.append(scene.margin)
+    for label, other, body in (
+        ("layer1", "vehicle", vehicle),
+        ("layer2", "vehicle", vehicle),
+        ("bracket", "vehicle", vehicle),
+        ("tool", "vehicle", vehicle),
+        ("layer2", "table", table),
+        ("bracket", "table", table),
+        ("tool", "table", table),
+    )[: 7 if with_vehicle else 0]:
+        values.append(geo.sat_clearance(ab.bodies[label], body))
+        pairs.append(f"{label}/{other}")
         required.append(scene.margin)
-    values.append(geo.polygon_clearance(ab.hulls["layer2"], ab.hulls["layer1"],
-                                        ab.radii["layer1"] + ab.radii["layer2"]))
-    pairs.append("layer2/layer1"); required.append(0.0)
+    values.append(
+        geo.polygon_clearance(
+            ab.hulls["layer2"], ab.hulls["layer1"], ab.radii["layer1"] + ab.radii["layer2"]
+        )
+    )
+    pairs.append("layer2/layer1")
+    required.append(0.0)
     values.append(geo.sat_clearance(ab.bodies["tool"], ab.bodies["layer1"]))
-    pairs.append("tool/layer1"); required.append(0.0)
+    pairs.append("tool/layer1")
+    required.append(0.0)
     vals = np.stack([np.broadcast_to(v, batch) for v in values], axis=-1)
     ranked = np.array([p != "layer1/vehicle" for p in pairs])
     return Clearances(pairs=tuple(pairs), values=vals, required=np.array(required), ranked=ranked)
@@ -436,7 +473,10 @@ def point_clearances(arm: ArmDesign, scene: Scene, point, pose=None) -> list[tup
     pose = scene.pose if pose is None else pose  # (the obstacles need none)
     p = np.asarray(point, dtype=float)
     dot = geo.segment_polytope(p, p, 0.0)
-    out = [(name, float(v)) for name, v in zip(scene.obstacle_names, _obstacle_clearance(dot, scene), strict=True)]
+    out = [
+        (name, float(v))
+        for name, v in zip(scene.obstacle_names, _obstacle_clearance(dot, scene), strict=True)
+    ]
     for label, body in (("vehicle", vehicle_body(arm, pose)), ("table", table_body(arm, pose))):
         out.append((label, float(geo.sat_clearance(dot, body))))
     return out
@@ -444,8 +484,13 @@ def point_clearances(arm: ArmDesign, scene: Scene, point, pose=None) -> list[tup
 
 def check_scene(arm: ArmDesign, scene: Scene) -> None:
     """Refuse a scene whose vehicle or table already cuts an obstacle (raise MeraError)."""
-    for label, body in (("vehicle", vehicle_body(arm, scene.pose)), ("table", table_body(arm, scene.pose))):
+    for label, body in (
+        ("vehicle", vehicle_body(arm, scene.pose)),
+        ("table", table_body(arm, scene.pose)),
+    ):
         for name, v in zip(scene.obstacle_names, _obstacle_clearance(body, scene), strict=True):
             if float(v) < -1e-9:
-                raise MeraError(f"scene {scene.name}: the {label} at the given pose cuts "
-                                f"obstacle {name!r} (by {-float(v):.3g} m)")
+                raise MeraError(
+                    f"scene {scene.name}: the {label} at the given pose cuts "
+                    f"obstacle {name!r} (by {-float(v):.3g} m)"
+                )

@@ -51,16 +51,28 @@ def scissor_mass_points(design: ScissorDesign, q1, q2, origin=(0.0, 0.0)):
     upper_a = np.concatenate([E[..., 1:, :], C[..., n:, :]], axis=-2)  # E_1..E_{n-1}, C_n
     upper_b = np.concatenate([D[..., 1:, :], C[..., n:, :]], axis=-2)
     pos = [
-        0.5 * (C[..., :1, :] + D[..., :1, :]), 0.5 * (C[..., :1, :] + E[..., :1, :]),
-        0.5 * (D + upper_a), 0.5 * (E + upper_b), D, E, C[..., 1:n, :], C[..., n:, :],
+        0.5 * (C[..., :1, :] + D[..., :1, :]),
+        0.5 * (C[..., :1, :] + E[..., :1, :]),
+        0.5 * (D + upper_a),
+        0.5 * (E + upper_b),
+        D,
+        E,
+        C[..., 1:n, :],
+        C[..., n:, :],
     ]
     lengths = design.link_lengths
     j = design.joints
-    mass = np.concatenate([
-        [mpl * design.half_lengths[0]] * 2, mpl * lengths, mpl * lengths,
-        np.full(n, j.mass_outer), np.full(n, j.mass_outer), np.full(n - 1, j.mass_center),
-        [j.mass_tip],
-    ])
+    mass = np.concatenate(
+        [
+            [mpl * design.half_lengths[0]] * 2,
+            mpl * lengths,
+            mpl * lengths,
+            np.full(n, j.mass_outer),
+            np.full(n, j.mass_outer),
+            np.full(n - 1, j.mass_center),
+            [j.mass_tip],
+        ]
+    )
     return mass, np.concatenate(pos, axis=-2) + np.asarray(origin, dtype=float)[..., None, :]
 
 
@@ -74,7 +86,9 @@ class ArmStatics:
     mount_moment: np.ndarray  # B, N m: moment of the bracket on layer 1 (about C_n, ccw +)
     tool_force: np.ndarray  # B + (2,), N: tool load on layer 2's tip
     tool_moment: np.ndarray  # B, N m
-    singularity_margin: np.ndarray  # B + (2,), rad: per layer, 180 deg minus its largest opening angle
+    singularity_margin: (
+        np.ndarray
+    )  # B + (2,), rad: per layer, 180 deg minus its largest opening angle
     deformation: str  # "rigid", "paper" or "nonlinear"
 
     @property
@@ -97,7 +111,9 @@ def torque_limits(arm: ArmDesign) -> np.ndarray:
     return np.array([arm.table.continuous_torque, l1, l1, l2, l2])
 
 
-def arm_statics(arm: ArmDesign, joints, deformation: str = "rigid", payload: float | None = None) -> ArmStatics:
+def arm_statics(
+    arm: ArmDesign, joints, deformation: str = "rigid", payload: float | None = None
+) -> ArmStatics:
     """Holding torques, torque margins and singularity margins of a batch of postures.
 
     ``joints``: batch + (5,), rad; ``payload``: kg at the tool point (default the design's);
@@ -134,15 +150,25 @@ def arm_statics(arm: ArmDesign, joints, deformation: str = "rigid", payload: flo
     if deformation == "rigid":
         margin = np.stack([np.pi - (q[..., 2] - q[..., 1]), np.pi - (q[..., 4] - q[..., 3])], -1)
     elif deformation in ("paper", "nonlinear"):
-        margin = np.stack([
-            _deformed_margin(d1, q[..., 1], q[..., 2], force, deformation),
-            _deformed_margin(d2, pl.Q1, pl.Q2, w_tool, deformation),
-        ], axis=-1)
+        margin = np.stack(
+            [
+                _deformed_margin(d1, q[..., 1], q[..., 2], force, deformation),
+                _deformed_margin(d2, pl.Q1, pl.Q2, w_tool, deformation),
+            ],
+            axis=-1,
+        )
     else:
         raise ValueError(f"unknown deformation model {deformation!r}")
-    return ArmStatics(motor_torque=tau, torque_limit=torque_limits(arm), mount_force=force,
-                      mount_moment=moment, tool_force=w_tool, tool_moment=moment_tool,
-                      singularity_margin=margin, deformation=deformation)
+    return ArmStatics(
+        motor_torque=tau,
+        torque_limit=torque_limits(arm),
+        mount_force=force,
+        mount_moment=moment,
+        tool_force=w_tool,
+        tool_moment=moment_tool,
+        singularity_margin=margin,
+        deformation=deformation,
+    )
 
 
 def _deformed_margin(design: ScissorDesign, q1, q2, load, model: str) -> np.ndarray:

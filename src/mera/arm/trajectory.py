@@ -29,10 +29,24 @@ def motor_limits(arm: ArmDesign) -> tuple[np.ndarray, np.ndarray]:
     """(speed rad/s, acceleration rad/s^2) of the five motors (table, l1m1, l1m2, l2m1, l2m2)."""
     t = arm.table
     w_t = t.max_speed_rpm * 2 * math.pi / 60
-    speeds = np.array([w_t, arm.layer1.max_speed, arm.layer1.max_speed,
-                       arm.layer2.max_speed, arm.layer2.max_speed])
-    times = np.array([t.accel_time_s, arm.layer1.accel_time_s, arm.layer1.accel_time_s,
-                      arm.layer2.accel_time_s, arm.layer2.accel_time_s])
+    speeds = np.array(
+        [
+            w_t,
+            arm.layer1.max_speed,
+            arm.layer1.max_speed,
+            arm.layer2.max_speed,
+            arm.layer2.max_speed,
+        ]
+    )
+    times = np.array(
+        [
+            t.accel_time_s,
+            arm.layer1.accel_time_s,
+            arm.layer1.accel_time_s,
+            arm.layer2.accel_time_s,
+            arm.layer2.accel_time_s,
+        ]
+    )
     return speeds, speeds / times
 
 
@@ -50,8 +64,9 @@ def _s_of_t(t, T, v, ramp, A):
     t = np.clip(t, 0.0, T)
     s1 = 0.5 * A * ramp**2
     up, down = t < ramp, t > T - ramp
-    s = np.where(up, 0.5 * A * t**2,
-                 np.where(down, 1.0 - 0.5 * A * (T - t) ** 2, s1 + v * (t - ramp)))
+    s = np.where(
+        up, 0.5 * A * t**2, np.where(down, 1.0 - 0.5 * A * (T - t) ** 2, s1 + v * (t - ramp))
+    )
     rate = np.where(up, A * t, np.where(down, A * (T - t), v))
     accel = np.where(up, A, np.where(down, -A, 0.0))
     return s, rate, accel
@@ -84,8 +99,13 @@ def time_parametrize(arm: ArmDesign, waypoints, sample_dt: float = 0.02) -> Traj
     """Synchronised trapezoidal profiles along a joint path (module notes)."""
     W = np.asarray(waypoints, dtype=float)
     w, a = motor_limits(arm)
-    times, qs, rates, accels, seg_T = [np.zeros(1)], [W[:1]], [np.zeros((1, 5))], \
-        [np.zeros((1, 5))], []
+    times, qs, rates, accels, seg_T = (
+        [np.zeros(1)],
+        [W[:1]],
+        [np.zeros((1, 5))],
+        [np.zeros((1, 5))],
+        [],
+    )
     t0 = 0.0
     for p, q in zip(W[:-1], W[1:], strict=True):
         d = np.abs(q - p)
@@ -106,10 +126,16 @@ def time_parametrize(arm: ArmDesign, waypoints, sample_dt: float = 0.02) -> Traj
         seg_T.append(T)
         t0 += T
     seg = np.array(seg_T)
-    return Trajectory(time=np.concatenate(times), joints=np.concatenate(qs),
-                      rates=np.concatenate(rates), segment_times=seg,
-                      waypoint_times=np.concatenate([[0.0], np.cumsum(seg)]),
-                      speed_limit=w, accel_limit=a, accelerations=np.concatenate(accels))
+    return Trajectory(
+        time=np.concatenate(times),
+        joints=np.concatenate(qs),
+        rates=np.concatenate(rates),
+        segment_times=seg,
+        waypoint_times=np.concatenate([[0.0], np.cumsum(seg)]),
+        speed_limit=w,
+        accel_limit=a,
+        accelerations=np.concatenate(accels),
+    )
 
 
 def layer_rates(arm: ArmDesign, traj: Trajectory) -> dict[str, np.ndarray]:
@@ -117,9 +143,12 @@ def layer_rates(arm: ArmDesign, traj: Trajectory) -> dict[str, np.ndarray]:
     out = {}
     for k, layer in enumerate(arm.layers, start=1):
         i = 2 * k - 1
-        tilt, _, ext = coupled_drive_rates(traj.rates[:, i], traj.rates[:, i + 1],
-                                           traj.joints[:, i + 1] - traj.joints[:, i],
-                                           layer.scissor.total_length)
+        tilt, _, ext = coupled_drive_rates(
+            traj.rates[:, i],
+            traj.rates[:, i + 1],
+            traj.joints[:, i + 1] - traj.joints[:, i],
+            layer.scissor.total_length,
+        )
         out[f"layer{k}_tilt_rate"] = tilt
         out[f"layer{k}_extension_rate"] = ext
     return out

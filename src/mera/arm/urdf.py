@@ -63,15 +63,23 @@ def urdf_joint_values(arm: ArmDesign, joints) -> np.ndarray:
     """The URDF's actuated joint values (rad) for arm joints batch + (5,): yaw, and per layer
     q1 and Delta = q2 - q1 (layer 2's relative to the bracket)."""
     q = np.asarray(joints, dtype=float)
-    return np.stack([q[..., 0], q[..., 1], q[..., 2] - q[..., 1], q[..., 3], q[..., 4] - q[..., 3]], -1)
+    return np.stack(
+        [q[..., 0], q[..., 1], q[..., 2] - q[..., 1], q[..., 3], q[..., 4] - q[..., 3]], -1
+    )
 
 
 def arm_mass(arm: ArmDesign) -> float:
     """Everything the URDF weighs, kg: vehicle, table, both layers (links and joint parts), the
     bracket with layer 2's motors, the end effector and the payload."""
-    return (arm.vehicle.mass + arm.table.mass + arm.layer1.scissor.total_mass
-            + arm.layer2.scissor.total_mass + arm.mount.mass + arm.end_effector.mass
-            + arm.payload.mass)
+    return (
+        arm.vehicle.mass
+        + arm.table.mass
+        + arm.layer1.scissor.total_mass
+        + arm.layer2.scissor.total_mass
+        + arm.mount.mass
+        + arm.end_effector.mass
+        + arm.payload.mass
+    )
 
 
 # ---- XML pieces ---------------------------------------------------------------------------------
@@ -96,9 +104,11 @@ def _material(name: str, rgba: str) -> str:
 def _inertial(mass: float, com=(0.0, 0.0, 0.0), inertia=None) -> str:
     """``inertia`` is the (3, 3) tensor about the COM (kg m^2); None is a point mass."""
     J = np.zeros((3, 3)) if inertia is None else np.asarray(inertia, dtype=float)
-    return (f"<inertial>{_origin(com)}<mass value=\"{_f(mass)}\"/>"
-            f'<inertia ixx="{_f(J[0, 0])}" ixy="{_f(J[0, 1])}" ixz="{_f(J[0, 2])}" '
-            f'iyy="{_f(J[1, 1])}" iyz="{_f(J[1, 2])}" izz="{_f(J[2, 2])}"/></inertial>')
+    return (
+        f'<inertial>{_origin(com)}<mass value="{_f(mass)}"/>'
+        f'<inertia ixx="{_f(J[0, 0])}" ixy="{_f(J[0, 1])}" ixz="{_f(J[0, 2])}" '
+        f'iyy="{_f(J[1, 1])}" iyz="{_f(J[1, 2])}" izz="{_f(J[2, 2])}"/></inertial>'
+    )
 
 
 def _link(name: str, *parts: str) -> str:
@@ -106,13 +116,17 @@ def _link(name: str, *parts: str) -> str:
 
 
 def _joint(name, kind, parent, child, origin, axis=None, limit=None, mimic=None) -> str:
-    s = (f'  <joint name="{name}" type="{kind}">'
-         f'<parent link="{parent}"/><child link="{child}"/>{origin}')
+    s = (
+        f'  <joint name="{name}" type="{kind}">'
+        f'<parent link="{parent}"/><child link="{child}"/>{origin}'
+    )
     if axis is not None:
         s += f'<axis xyz="{axis[0]:g} {axis[1]:g} {axis[2]:g}"/>'
     if limit is not None:
         lo, hi, effort, vel = limit
-        s += f'<limit lower="{_f(lo)}" upper="{_f(hi)}" effort="{effort:.6g}" velocity="{vel:.6g}"/>'
+        s += (
+            f'<limit lower="{_f(lo)}" upper="{_f(hi)}" effort="{effort:.6g}" velocity="{vel:.6g}"/>'
+        )
     if mimic is not None:
         s += f'<mimic joint="{mimic[0]}" multiplier="{_f(mimic[1])}" offset="0"/>'
     return s + "</joint>"
@@ -133,7 +147,9 @@ def _tube_inertia(design, length: float) -> np.ndarray:
 
     def box(b, c):  # a full-length box of section b x c, per unit density-length-area
         a = b * c
-        return a * np.diag([(b * b + c * c) / 12, (length**2 + c * c) / 12, (length**2 + b * b) / 12])
+        return a * np.diag(
+            [(b * b + c * c) / 12, (length**2 + c * c) / 12, (length**2 + b * b) / 12]
+        )
 
     shape = box(h, w) - box(hi, wi)
     area = h * w - hi * wi
@@ -170,24 +186,38 @@ def _layer(arm: ArmDesign, k: int, parent: str, rgba: str) -> tuple[list[str], s
     tau, speed = layer.torque_limit, layer.max_speed
     p = f"l{k}_"
     mat = _material(f"layer{k}", rgba)
-    lines = [f"  <!-- layer {k} ({d.name}): actuated {p}q1 = q1 and {p}delta = q2 - q1; coupled "
-             f"limits 0 < q1 < q1 + delta < pi, {_f(dmin)} <= delta <= {_f(dmax)} rad, "
-             f"{_f(math.radians(lim.min_tilt_deg))} <= q1 + delta/2 <= "
-             f"{_f(math.radians(lim.max_tilt_deg))} rad (tilt). Every other movable joint of "
-             f"the layer mimics {p}delta. -->"]
+    lines = [
+        f"  <!-- layer {k} ({d.name}): actuated {p}q1 = q1 and {p}delta = q2 - q1; coupled "
+        f"limits 0 < q1 < q1 + delta < pi, {_f(dmin)} <= delta <= {_f(dmax)} rad, "
+        f"{_f(math.radians(lim.min_tilt_deg))} <= q1 + delta/2 <= "
+        f"{_f(math.radians(lim.max_tilt_deg))} rad (tilt). Every other movable joint of "
+        f"the layer mimics {p}delta. -->"
+    ]
 
     def link(name, x0, x1, side, pins):
         mass, com, inertia = _link_inertial(d, x0, x1, pins)
         box = f'<box size="{_f(x1 - x0)} {_f(h)} {_f(w)}"/>'
-        return _link(name, _inertial(mass, (com, 0, 0), inertia),
-                     _shape(box, (0.5 * (x0 + x1), 0, side * 0.5 * w), material=mat))
+        return _link(
+            name,
+            _inertial(mass, (com, 0, 0), inertia),
+            _shape(box, (0.5 * (x0 + x1), 0, side * 0.5 * w), material=mat),
+        )
 
     delta = f"{p}delta"
     half_o, half_c, half_t = 0.5 * j.mass_outer, 0.5 * j.mass_center, 0.5 * j.mass_tip
     # base links: base 1 (O-D0) carries half of D0's part, base 2 half of E0's
     lines.append(link(f"{p}base1", 0.0, half_lengths[0], -1, [(half_lengths[0], half_o)]))
-    lines.append(_joint(f"{p}q1", "revolute", parent, f"{p}base1", _origin(), (0, 0, 1),
-                        (0.0, math.pi - dmin, 2 * tau, speed)))
+    lines.append(
+        _joint(
+            f"{p}q1",
+            "revolute",
+            parent,
+            f"{p}base1",
+            _origin(),
+            (0, 0, 1),
+            (0.0, math.pi - dmin, 2 * tau, speed),
+        )
+    )
     prev, prev_x = f"{p}base1", half_lengths[0]  # the u1 link before a_k and where D_{k-1} is on it
     for i in range(1, n + 1):
         tip = i == n
@@ -199,21 +229,59 @@ def _layer(arm: ArmDesign, k: int, parent: str, rgba: str) -> tuple[list[str], s
         lines.append(link(f"{p}a{i}", 0.0, lk + lk1, +1, pins_a))
         lines.append(link(f"{p}b{i}", -lk, lk1, -1, pins_b))
         if i == 1:  # a_1 turns by Delta from base link 1 at D0: the actuated joint
-            lines.append(_joint(delta, "revolute", prev, f"{p}a1", _origin((prev_x, 0, 0)),
-                                (0, 0, 1), (dmin, dmax, tau, 2 * speed)))
+            lines.append(
+                _joint(
+                    delta,
+                    "revolute",
+                    prev,
+                    f"{p}a1",
+                    _origin((prev_x, 0, 0)),
+                    (0, 0, 1),
+                    (dmin, dmax, tau, 2 * speed),
+                )
+            )
         else:
-            lines.append(_joint(f"{p}a{i}_pin", "revolute", prev, f"{p}a{i}",
-                                _origin((prev_x, 0, 0)), (0, 0, 1), (-math.pi, math.pi, 0, 0),
-                                (delta, 1.0)))
-        lines.append(_joint(f"{p}b{i}_pin", "revolute", f"{p}a{i}", f"{p}b{i}", _origin((lk, 0, 0)),
-                            (0, 0, 1), (-math.pi, math.pi, 0, 0), (delta, -1.0)))
+            lines.append(
+                _joint(
+                    f"{p}a{i}_pin",
+                    "revolute",
+                    prev,
+                    f"{p}a{i}",
+                    _origin((prev_x, 0, 0)),
+                    (0, 0, 1),
+                    (-math.pi, math.pi, 0, 0),
+                    (delta, 1.0),
+                )
+            )
+        lines.append(
+            _joint(
+                f"{p}b{i}_pin",
+                "revolute",
+                f"{p}a{i}",
+                f"{p}b{i}",
+                _origin((lk, 0, 0)),
+                (0, 0, 1),
+                (-math.pi, math.pi, 0, 0),
+                (delta, -1.0),
+            )
+        )
         prev, prev_x = f"{p}b{i}", lk1
     # base link 2 on base link 1 at O, turned by Delta. Pinocchio reads a link's children in
     # the order of their joints' names and needs a mimicked joint first: "lK_o_pin" sorts
     # after "lK_delta"
     lines.append(link(f"{p}base2", 0.0, half_lengths[0], +1, [(half_lengths[0], half_o)]))
-    lines.append(_joint(f"{p}o_pin", "revolute", f"{p}base1", f"{p}base2", _origin(),
-                        (0, 0, 1), (-math.pi, math.pi, 0, 0), (delta, 1.0)))
+    lines.append(
+        _joint(
+            f"{p}o_pin",
+            "revolute",
+            f"{p}base1",
+            f"{p}base2",
+            _origin(),
+            (0, 0, 1),
+            (-math.pi, math.pi, 0, 0),
+            (delta, 1.0),
+        )
+    )
     return lines, prev, delta
 
 
@@ -228,17 +296,28 @@ def _tool_shapes(arm: ArmDesign, ea: float, en: float) -> str:
     mat = _material("tool", "0.9 0.1 0.1 1")
     along_z = (0.0, math.pi / 2, theta)  # a URDF cylinder's axis is its z: turn it onto u
     if t.shape == "box":
-        return _shape(f'<box size="{_f(length)} {_f(t.size[0])} {_f(t.size[1])}"/>',
-                      a + 0.5 * length * u, (0, 0, theta), mat)
+        return _shape(
+            f'<box size="{_f(length)} {_f(t.size[0])} {_f(t.size[1])}"/>',
+            a + 0.5 * length * u,
+            (0, 0, theta),
+            mat,
+        )
     r = t.body_radius
     if t.shape == "cylinder":
-        return _shape(f'<cylinder radius="{_f(r)}" length="{_f(length)}"/>', a + 0.5 * length * u,
-                      along_z, mat)
+        return _shape(
+            f'<cylinder radius="{_f(r)}" length="{_f(length)}"/>',
+            a + 0.5 * length * u,
+            along_z,
+            mat,
+        )
     seg = max(length - r, 0.0)
     parts = [_shape(f'<sphere radius="{_f(r)}"/>', a, material=mat)]
     if seg > 1e-12:
-        parts.append(_shape(f'<cylinder radius="{_f(r)}" length="{_f(seg)}"/>', a + 0.5 * seg * u,
-                            along_z, mat))
+        parts.append(
+            _shape(
+                f'<cylinder radius="{_f(r)}" length="{_f(seg)}"/>', a + 0.5 * seg * u, along_z, mat
+            )
+        )
         parts.append(_shape(f'<sphere radius="{_f(r)}"/>', a + seg * u, material=mat))
     return "".join(parts)
 
@@ -246,52 +325,135 @@ def _tool_shapes(arm: ArmDesign, ea: float, en: float) -> str:
 def arm_urdf(arm: ArmDesign) -> str:
     """The URDF text of the arm with every scissor link (module notes)."""
     v, t = arm.vehicle, arm.table
-    out = ['<?xml version="1.0"?>', f"<robot name={quoteattr(arm.name)}>",
-           "  <!-- written by mera (mera.arm.urdf). Actuated joints: " + ", ".join(URDF_JOINTS)
-           + "; every other movable joint is a mimic. -->"]
+    out = [
+        '<?xml version="1.0"?>',
+        f"<robot name={quoteattr(arm.name)}>",
+        "  <!-- written by mera (mera.arm.urdf). Actuated joints: "
+        + ", ".join(URDF_JOINTS)
+        + "; every other movable joint is a mimic. -->",
+    ]
     box = np.diag([v.width**2 + v.height**2, v.length**2 + v.height**2, v.length**2 + v.width**2])
-    out.append(_link("vehicle", _inertial(v.mass, (0, 0, v.height / 2), v.mass * box / 12),
-                     _shape(f'<box size="{_f(v.length)} {_f(v.width)} {_f(v.height)}"/>',
-                            (0, 0, v.height / 2), material=_material("vehicle", "0.6 0.6 0.6 1"))))
+    out.append(
+        _link(
+            "vehicle",
+            _inertial(v.mass, (0, 0, v.height / 2), v.mass * box / 12),
+            _shape(
+                f'<box size="{_f(v.length)} {_f(v.width)} {_f(v.height)}"/>',
+                (0, 0, v.height / 2),
+                material=_material("vehicle", "0.6 0.6 0.6 1"),
+            ),
+        )
+    )
     out.append(_link("table_base", _inertial(0.0)))
-    out.append(_joint("table_base_fixed", "fixed", "vehicle", "table_base",
-                      _origin((t.offset_x, t.offset_y, t.shaft_height))))
+    out.append(
+        _joint(
+            "table_base_fixed",
+            "fixed",
+            "vehicle",
+            "table_base",
+            _origin((t.offset_x, t.offset_y, t.shaft_height)),
+        )
+    )
     table_z = v.height + 0.5 * t.thickness - t.shaft_height
     disc = t.mass * np.diag([3 * t.radius**2 + t.thickness**2] * 2 + [6 * t.radius**2]) / 12
-    out.append(_link("table", _inertial(t.mass, (0, 0, table_z), disc),
-                     _shape(f'<cylinder radius="{_f(t.radius)}" length="{_f(t.thickness)}"/>',
-                            (0, 0, table_z), material=_material("table", "0.3 0.3 0.3 1"))))
-    out.append(_joint("table_yaw", "revolute", "table_base", "table", _origin(), (0, 0, 1),
-                      (math.radians(t.yaw_min_deg), math.radians(t.yaw_max_deg),
-                       t.continuous_torque, t.max_speed_rpm * 2 * math.pi / 60)))
+    out.append(
+        _link(
+            "table",
+            _inertial(t.mass, (0, 0, table_z), disc),
+            _shape(
+                f'<cylinder radius="{_f(t.radius)}" length="{_f(t.thickness)}"/>',
+                (0, 0, table_z),
+                material=_material("table", "0.3 0.3 0.3 1"),
+            ),
+        )
+    )
+    out.append(
+        _joint(
+            "table_yaw",
+            "revolute",
+            "table_base",
+            "table",
+            _origin(),
+            (0, 0, 1),
+            (
+                math.radians(t.yaw_min_deg),
+                math.radians(t.yaw_max_deg),
+                t.continuous_torque,
+                t.max_speed_rpm * 2 * math.pi / 60,
+            ),
+        )
+    )
     # layer 1's scissor frame: x radial, y up, z = x cross y (out of the arm plane)
     out.append(_link("l1_frame", _inertial(0.0)))
-    out.append(_joint("l1_frame_fixed", "fixed", "table", "l1_frame", _origin(rpy=(math.pi / 2, 0, 0))))
+    out.append(
+        _joint("l1_frame_fixed", "fixed", "table", "l1_frame", _origin(rpy=(math.pi / 2, 0, 0)))
+    )
     lines, tip1, delta1 = _layer(arm, 1, "l1_frame", "0.1 0.4 0.8 1")
     out += lines
     r2 = 0.5 * arm.layer2.depth
     off = arm.mount.offset
     bracket = [_inertial(arm.mount.mass, (off, 0, 0), _ball_inertia(arm.mount.mass, r2))]
     if off > 1e-12:
-        bracket.append(_shape(f'<cylinder radius="{_f(r2)}" length="{_f(off)}"/>', (off / 2, 0, 0),
-                              (0, math.pi / 2, 0), _material("bracket", "0.1 0.1 0.1 1")))
+        bracket.append(
+            _shape(
+                f'<cylinder radius="{_f(r2)}" length="{_f(off)}"/>',
+                (off / 2, 0, 0),
+                (0, math.pi / 2, 0),
+                _material("bracket", "0.1 0.1 0.1 1"),
+            )
+        )
     out.append(_link("bracket", *bracket))
-    out.append(_joint("bracket_differential", "revolute", tip1, "bracket", _origin(), (0, 0, 1),
-                      (-math.pi, math.pi, 0, 0), (delta1, 0.5)))
+    out.append(
+        _joint(
+            "bracket_differential",
+            "revolute",
+            tip1,
+            "bracket",
+            _origin(),
+            (0, 0, 1),
+            (-math.pi, math.pi, 0, 0),
+            (delta1, 0.5),
+        )
+    )
     out.append(_link("l2_frame", _inertial(0.0)))
-    out.append(_joint("mount", "fixed", "bracket", "l2_frame",
-                      _origin((off, 0, 0), (0, 0, arm.mid_direction - math.pi / 2))))
+    out.append(
+        _joint(
+            "mount",
+            "fixed",
+            "bracket",
+            "l2_frame",
+            _origin((off, 0, 0), (0, 0, arm.mid_direction - math.pi / 2)),
+        )
+    )
     lines, tip2, delta2 = _layer(arm, 2, "l2_frame", "1.0 0.5 0.1 1")
     out += lines
     out.append(_link("l2_tip", _inertial(0.0)))
-    out.append(_joint("tool_differential", "revolute", tip2, "l2_tip", _origin(), (0, 0, 1),
-                      (-math.pi, math.pi, 0, 0), (delta2, 0.5)))
+    out.append(
+        _joint(
+            "tool_differential",
+            "revolute",
+            tip2,
+            "l2_tip",
+            _origin(),
+            (0, 0, 1),
+            (-math.pi, math.pi, 0, 0),
+            (delta2, 0.5),
+        )
+    )
     ee = arm.end_effector
     m_tool = ee.mass + arm.payload.mass
-    out.append(_link("tool", _inertial(m_tool, inertia=_ball_inertia(m_tool, arm.tool.body_radius)),
-                     _tool_shapes(arm, ee.offset_axial, ee.offset_normal)))
-    out.append(_joint("tool_fixed", "fixed", "l2_tip", "tool",
-                      _origin((ee.offset_axial, ee.offset_normal, 0))))
+    out.append(
+        _link(
+            "tool",
+            _inertial(m_tool, inertia=_ball_inertia(m_tool, arm.tool.body_radius)),
+            _tool_shapes(arm, ee.offset_axial, ee.offset_normal),
+        )
+    )
+    out.append(
+        _joint(
+            "tool_fixed", "fixed", "l2_tip", "tool", _origin((ee.offset_axial, ee.offset_normal, 0))
+        )
+    )
     out.append("</robot>")
     return "\n".join(out) + "\n"
 

@@ -5,7 +5,16 @@ from .measurements import Measurements, format_measurements, load_measurements, 
 from .parameters import PARAMETERS, apply_parameters, parse_fit, read_parameter
 
 __all__ = [
-    "PARAMETERS", "CalibrationResult", "FittedParameter", "Measurements", "apply_parameters",
-    "calibrate", "format_measurements", "load_measurements", "parse_fit", "parse_measurements",
-    "predict", "read_parameter",
+    "PARAMETERS",
+    "CalibrationResult",
+    "FittedParameter",
+    "Measurements",
+    "apply_parameters",
+    "calibrate",
+    "format_measurements",
+    "load_measurements",
+    "parse_fit",
+    "parse_measurements",
+    "predict",
+    "read_parameter",
 ]

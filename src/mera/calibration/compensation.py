@@ -28,8 +28,7 @@ import numpy as np
 
 from ..design import ScissorDesign
 from ..errors import ReachError
-from ..kinematics import (LIMIT_NAMES, inverse_kinematics, limit_violations,
-                         tip_jacobian)
+from ..kinematics import LIMIT_NAMES, inverse_kinematics, limit_violations, tip_jacobian
 
 #: Tip tolerance of the compensated IK, m: the promise is 0.1 mm; the iteration goes to 1 µm.
 TOLERANCE = 1e-6
@@ -114,16 +113,24 @@ class CompensatedIK:
             The reason, or "ok".
         """
         status = self.status[index]
-        where = f"q1 = {np.degrees(self.q1[index]):.4g} deg, q2 = {np.degrees(self.q2[index]):.4g} deg"
+        where = (
+            f"q1 = {np.degrees(self.q1[index]):.4g} deg, q2 = {np.degrees(self.q2[index]):.4g} deg"
+        )
         if status == "outside_limits":
-            return ("the compensated posture leaves the design's limits "
-                    f"({where}): {'; '.join(self.violations[index])}")
+            return (
+                "the compensated posture leaves the design's limits "
+                f"({where}): {'; '.join(self.violations[index])}"
+            )
         if status == "locks":
-            return ("the compensated posture locks: the nonlinear model finds no equilibrium "
-                    f"that holds the tip on the target (last tried {where})")
+            return (
+                "the compensated posture locks: the nonlinear model finds no equilibrium "
+                f"that holds the tip on the target (last tried {where})"
+            )
         if status == "not_converged":
-            return (f"the compensated IK did not converge (tip still "
-                    f"{self.residual[index] * 1e3:.3g} mm off at {where})")
+            return (
+                f"the compensated IK did not converge (tip still "
+                f"{self.residual[index] * 1e3:.3g} mm off at {where})"
+            )
         return "ok"
 
 
@@ -135,9 +142,15 @@ def _tips(design, q1, q2, load, clearance, solver):
     return np.where(r.closed[:, None], r.positions.tip, np.nan)
 
 
-def compensated_ik(design: ScissorDesign, target, load=(0.0, 0.0), clearance: float | None = None,
-                   tolerance: float = TOLERANCE, max_iterations: int = 40,
-                   solver=None) -> CompensatedIK:
+def compensated_ik(
+    design: ScissorDesign,
+    target,
+    load=(0.0, 0.0),
+    clearance: float | None = None,
+    tolerance: float = TOLERANCE,
+    max_iterations: int = 40,
+    solver=None,
+) -> CompensatedIK:
     """Motor commands whose deformed tip (nonlinear model) lands on ``target`` (module notes).
 
     ``target``: (B, 2) or (2,) m; ``load``: the tip load, broadcast against the targets, N;
@@ -211,8 +224,10 @@ def compensated_ik(design: ScissorDesign, target, load=(0.0, 0.0), clearance: fl
     q1, q2, reachable = inverse_kinematics(L, target[:, 0], target[:, 1])
     if not reachable.all():
         i = int(np.flatnonzero(~reachable)[0])
-        raise ReachError(f"target {i + 1} ({target[i, 0]:.4g}, {target[i, 1]:.4g}) m is outside "
-                         f"the reachable set (0 < r < L = {L:.4g} m)")
+        raise ReachError(
+            f"target {i + 1} ({target[i, 0]:.4g}, {target[i, 1]:.4g}) m is outside "
+            f"the reachable set (0 < r < L = {L:.4g} m)"
+        )
     offsets = design.motors.zero_offsets
     rigid = (q1.copy(), q2.copy())
     q = np.stack([q1, q2], axis=-1)
@@ -276,16 +291,27 @@ def compensated_ik(design: ScissorDesign, target, load=(0.0, 0.0), clearance: fl
     residual = np.where(locked & ~done, np.nan, residual)
     tip = np.where((locked & ~done)[:, None], np.nan, tip)
     flags = limit_violations(design, q[:, 0], q[:, 1])
-    violations = tuple(tuple(n for n, bad in zip(LIMIT_NAMES, row, strict=True) if bad) for row in flags)
+    violations = tuple(
+        tuple(n for n, bad in zip(LIMIT_NAMES, row, strict=True) if bad) for row in flags
+    )
     status = np.where(done, "ok", np.where(last_bad | locked, "locks", "not_converged"))
     status = np.where(done & flags.any(axis=1), "outside_limits", status).astype(object)
     return CompensatedIK(
-        target=target, q1=q[:, 0] - offsets[0], q2=q[:, 1] - offsets[1],
-        base_q1=q[:, 0], base_q2=q[:, 1],
-        rigid_q1=rigid[0] - offsets[0], rigid_q2=rigid[1] - offsets[1],
-        deformed_tip=tip, rigid_tip=rigid_tip, residual=residual,
-        rigid_error=np.linalg.norm(rigid_tip - target, axis=1), status=status,
-        violations=violations, iterations=iterations, tolerance=tolerance,
+        target=target,
+        q1=q[:, 0] - offsets[0],
+        q2=q[:, 1] - offsets[1],
+        base_q1=q[:, 0],
+        base_q2=q[:, 1],
+        rigid_q1=rigid[0] - offsets[0],
+        rigid_q2=rigid[1] - offsets[1],
+        deformed_tip=tip,
+        rigid_tip=rigid_tip,
+        residual=residual,
+        rigid_error=np.linalg.norm(rigid_tip - target, axis=1),
+        status=status,
+        violations=violations,
+        iterations=iterations,
+        tolerance=tolerance,
     )
 
 

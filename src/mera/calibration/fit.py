@@ -210,8 +210,15 @@ class CalibrationResult:
         names = [p.name for p in self.parameters]
         params = {}
         for p in self.parameters:
-            entry = {"value": p.value, "low": p.low, "high": p.high, "unit": p.unit,
-                     "initial": p.initial, "std": p.std, "at_bound": p.at_bound}
+            entry = {
+                "value": p.value,
+                "low": p.low,
+                "high": p.high,
+                "unit": p.unit,
+                "initial": p.initial,
+                "std": p.std,
+                "at_bound": p.at_bound,
+            }
             if self.bootstrap:
                 entry["bootstrap_low"], entry["bootstrap_high"] = p.bootstrap_low, p.bootstrap_high
             params[p.name] = entry
@@ -222,8 +229,10 @@ class CalibrationResult:
             "rows": len(self.data),
             "points": list(self.data.points),
             "parameters": params,
-            "correlation": {a: {b: float(self.correlation[i, j]) for j, b in enumerate(names)}
-                            for i, a in enumerate(names)},
+            "correlation": {
+                a: {b: float(self.correlation[i, j]) for j, b in enumerate(names)}
+                for i, a in enumerate(names)
+            },
             "rms_before_m": self.rms_before,
             "rms_after_m": self.rms_after,
             "max_residual_before_m": self.max_before,
@@ -243,19 +252,34 @@ class CalibrationResult:
             "separation": self.separation,
             "warnings": list(self.warnings),
             "residuals_m": [
-                {"row": r + 1, "line": int(self.data.lines[r]),
-                 **{p: {"before": self.residuals_before[r, k], "after": self.residuals_after[r, k]}
-                    for k, p in enumerate(self.data.points)}}
+                {
+                    "row": r + 1,
+                    "line": int(self.data.lines[r]),
+                    **{
+                        p: {
+                            "before": self.residuals_before[r, k],
+                            "after": self.residuals_after[r, k],
+                        }
+                        for k, p in enumerate(self.data.points)
+                    },
+                }
                 for r in range(len(self.data))
             ],
         }
 
 
 # ---- the fit --------------------------------------------------------------------------------
-def calibrate(design: ScissorDesign, data: Measurements, fit: Sequence[str],
-              model: str = "nonlinear", sigma: float | None = None, bootstrap: int = 0,
-              seed: int = 0, max_evaluations: int = 60, check_separation: bool = True
-              ) -> CalibrationResult:
+def calibrate(
+    design: ScissorDesign,
+    data: Measurements,
+    fit: Sequence[str],
+    model: str = "nonlinear",
+    sigma: float | None = None,
+    bootstrap: int = 0,
+    seed: int = 0,
+    max_evaluations: int = 60,
+    check_separation: bool = True,
+) -> CalibrationResult:
     """Fit the parameters ``fit`` (names of :data:`PARAMETERS`) of ``design`` to ``data``.
 
     ``sigma`` (m) is used where the data have no ``sigma_m``; with neither, the noise is
@@ -266,8 +290,10 @@ def calibrate(design: ScissorDesign, data: Measurements, fit: Sequence[str],
     t0 = time.perf_counter()
     names = tuple(fit)
     if len(data) < len(names):
-        raise MeraError(f"{data.source}: {len(data)} rows for {len(names)} parameters: a fit "
-                        "needs at least as many rows as parameters")
+        raise MeraError(
+            f"{data.source}: {len(data)} rows for {len(names)} parameters: a fit "
+            "needs at least as many rows as parameters"
+        )
     if data.sigma is not None:
         row_sigma, known = data.sigma, True
     elif sigma is not None:
@@ -282,13 +308,24 @@ def calibrate(design: ScissorDesign, data: Measurements, fit: Sequence[str],
     bad = np.flatnonzero(~np.isfinite(before).all(axis=(1, 2)))
     if len(bad):
         rows = ", ".join(str(r + 1) for r in bad[:5]) + (" ..." if len(bad) > 5 else "")
-        raise MeraError(f"{data.where(bad[0])}: the {model} model finds no equilibrium at this "
-                        f"posture and load with the starting design (it locks); rows {rows}: "
-                        "drop them or start from closer parameters")
-    res = optimize.least_squares(prob, prob.inside(x0), jac="2-point", bounds=prob.bounds,
-                                 method="trf",
-                                 diff_step=_STEP, x_scale=1.0, max_nfev=max_evaluations,
-                                 xtol=1e-10, ftol=1e-10, gtol=1e-10)
+        raise MeraError(
+            f"{data.where(bad[0])}: the {model} model finds no equilibrium at this "
+            f"posture and load with the starting design (it locks); rows {rows}: "
+            "drop them or start from closer parameters"
+        )
+    res = optimize.least_squares(
+        prob,
+        prob.inside(x0),
+        jac="2-point",
+        bounds=prob.bounds,
+        method="trf",
+        diff_step=_STEP,
+        x_scale=1.0,
+        max_nfev=max_evaluations,
+        xtol=1e-10,
+        ftol=1e-10,
+        gtol=1e-10,
+    )
     x = res.x
     after = prob.miss(x)
     r = prob.weighted(after)
@@ -299,8 +336,10 @@ def calibrate(design: ScissorDesign, data: Measurements, fit: Sequence[str],
     warnings: list[str] = []
     converged = bool(res.status > 0) and bool(np.isfinite(after).all())
     if not converged:
-        warnings.append(f"the fit did not converge ({res.message.rstrip('.')}, "
-                        f"{res.nfev} evaluations): the values are the best found")
+        warnings.append(
+            f"the fit did not converge ({res.message.rstrip('.')}, "
+            f"{res.nfev} evaluations): the values are the best found"
+        )
     if not np.isfinite(after).all():
         warnings.append("the model finds no equilibrium for some rows at the fitted parameters")
     cov_x, singular = _covariance(J)
@@ -316,36 +355,59 @@ def calibrate(design: ScissorDesign, data: Measurements, fit: Sequence[str],
     np.fill_diagonal(corr, 1.0)
     lower = np.array([PARAMETERS[nm].lower for nm in names])
     upper = np.array([PARAMETERS[nm].upper for nm in names])
-    at_bound = (np.isclose(values, lower, rtol=0, atol=1e-6 * prob.scale)
-                | np.isclose(values, upper, rtol=0, atol=1e-6 * prob.scale))
+    at_bound = np.isclose(values, lower, rtol=0, atol=1e-6 * prob.scale) | np.isclose(
+        values, upper, rtol=0, atol=1e-6 * prob.scale
+    )
     boot = _bootstrap(prob, x, bootstrap, seed) if bootstrap else None
     params = []
     for i, nm in enumerate(names):
         half = quantile * std[i]
-        params.append(FittedParameter(
-            name=nm, unit=PARAMETERS[nm].unit, initial=float(prob.start[i]),
-            value=float(values[i]), std=float(std[i]),
-            low=float(max(values[i] - half, lower[i])), high=float(min(values[i] + half, upper[i])),
-            at_bound=bool(at_bound[i]),
-            bootstrap_low=None if boot is None else float(boot[0][i]),
-            bootstrap_high=None if boot is None else float(boot[1][i]),
-        ))
+        params.append(
+            FittedParameter(
+                name=nm,
+                unit=PARAMETERS[nm].unit,
+                initial=float(prob.start[i]),
+                value=float(values[i]),
+                std=float(std[i]),
+                low=float(max(values[i] - half, lower[i])),
+                high=float(min(values[i] + half, upper[i])),
+                at_bound=bool(at_bound[i]),
+                bootstrap_low=None if boot is None else float(boot[0][i]),
+                bootstrap_high=None if boot is None else float(boot[1][i]),
+            )
+        )
     p_value = float(stats.chi2.sf(chi2, dof)) if known and dof > 0 else None
     separation: dict = {}
     warnings += _identifiability(prob, x, J, corr, singular, check_separation, separation)
-    warnings += [f"{nm} ended at its bound ({values[i]:.4g} {PARAMETERS[nm].unit}): its "
-                 "interval is one-sided" for i, nm in enumerate(names) if at_bound[i]]
+    warnings += [
+        f"{nm} ended at its bound ({values[i]:.4g} {PARAMETERS[nm].unit}): its "
+        "interval is one-sided"
+        for i, nm in enumerate(names)
+        if at_bound[i]
+    ]
     warnings += _misfit(prob, J, r, known, chi2, dof, p_value, after)
     return CalibrationResult(
         design=prob.design_at(x).with_changes(name=f"{design.name}-calibrated"),
-        initial_design=design, model=model, data=data, parameters=tuple(params),
-        correlation=corr, residuals_before=before, residuals_after=after,
+        initial_design=design,
+        model=model,
+        data=data,
+        parameters=tuple(params),
+        correlation=corr,
+        residuals_before=before,
+        residuals_after=after,
         sigma=row_sigma if known else None,
         sigma_estimated=None if known else math.sqrt(chi2 / max(dof, 1)),
-        chi2=chi2, dof=dof, p_value=p_value, converged=converged, message=res.message,
-        evaluations=prob.evaluations, seconds=time.perf_counter() - t0,
-        warnings=tuple(warnings), bootstrap=bootstrap,
-        bootstrap_converged=0 if boot is None else boot[2], separation=separation,
+        chi2=chi2,
+        dof=dof,
+        p_value=p_value,
+        converged=converged,
+        message=res.message,
+        evaluations=prob.evaluations,
+        seconds=time.perf_counter() - t0,
+        warnings=tuple(warnings),
+        bootstrap=bootstrap,
+        bootstrap_converged=0 if boot is None else boot[2],
+        separation=separation,
     )
 
 
@@ -368,12 +430,19 @@ def _bootstrap(prob: _Problem, x_hat, count: int, seed: int):
     samples = []
     for _ in range(count):
         pick = rng.integers(0, rows, rows)
-        sub = _Problem(prob.design, prob.data.subset(pick), prob.names, prob.model,
-                       prob.sigma[pick])
+        sub = _Problem(
+            prob.design, prob.data.subset(pick), prob.names, prob.model, prob.sigma[pick]
+        )
         try:
-            res = optimize.least_squares(sub, prob.inside(x_hat), jac="2-point",
-                                         bounds=prob.bounds,
-                                         method="trf", diff_step=_STEP, max_nfev=20)
+            res = optimize.least_squares(
+                sub,
+                prob.inside(x_hat),
+                jac="2-point",
+                bounds=prob.bounds,
+                method="trf",
+                diff_step=_STEP,
+                max_nfev=20,
+            )
         except ValueError:
             continue
         prob.evaluations += sub.evaluations
@@ -398,17 +467,33 @@ def _candidates(prob: _Problem) -> list[tuple[str, Measurements]]:
         other = np.array([0.0, -9.80665]) if np.hypot(*w) < 1e-9 else np.zeros(2)
         if np.hypot(*w) >= 1e-9 and np.hypot(*w) < 5.0:
             other = 2 * w
-        which = ("without the payload" if np.hypot(*other) == 0
-                 else f"e.g. with a tip load of ({other[0]:g}, {other[1]:.3g}) N")
-        out.append((f"the same postures under another tip load ({which})",
-                     _concat(data, _with(data, load=np.broadcast_to(other, loads.shape)))))
+        which = (
+            "without the payload"
+            if np.hypot(*other) == 0
+            else f"e.g. with a tip load of ({other[0]:g}, {other[1]:.3g}) N"
+        )
+        out.append(
+            (
+                f"the same postures under another tip load ({which})",
+                _concat(data, _with(data, load=np.broadcast_to(other, loads.shape))),
+            )
+        )
     else:
         heavier = loads + loads[np.argmax(np.hypot(*loads.T))]
-        out.append(("the same postures under a heavier tip load (the largest one added)",
-                    _concat(data, _with(data, load=heavier))))
+        out.append(
+            (
+                "the same postures under a heavier tip load (the largest one added)",
+                _concat(data, _with(data, load=heavier)),
+            )
+        )
     lim = design.limits
-    deltas = np.radians(np.linspace(lim.min_base_angle_deg + 0.1 * (lim.max_base_angle_deg - lim.min_base_angle_deg),
-                                    lim.max_base_angle_deg - 2.0, 6))
+    deltas = np.radians(
+        np.linspace(
+            lim.min_base_angle_deg + 0.1 * (lim.max_base_angle_deg - lim.min_base_angle_deg),
+            lim.max_base_angle_deg - 2.0,
+            6,
+        )
+    )
     tilts = np.radians(np.clip([60.0, 90.0, 120.0], lim.min_tilt_deg + 1, lim.max_tilt_deg - 1))
     dd, tt = np.meshgrid(deltas, tilts)
     dd, tt = dd.ravel(), tt.ravel()
@@ -417,37 +502,64 @@ def _candidates(prob: _Problem) -> list[tuple[str, Measurements]]:
     dd, tt = dd[keep], tt[keep]
     k = len(dd)
     wide = Measurements(
-        q1=tt - dd / 2 - offs[0], q2=tt + dd / 2 - offs[1],
+        q1=tt - dd / 2 - offs[0],
+        q2=tt + dd / 2 - offs[1],
         load=np.broadcast_to(loads[np.argmax(np.hypot(*loads.T))], (k, 2)).copy(),
-        points=data.points, measured=np.zeros((k, len(data.points), 2)),
-        sigma=None, lines=np.zeros(k, dtype=int), source="candidate")
-    out.append((f"postures over the design's range (base angle "
-                f"{math.degrees(deltas[0]):.0f}-{math.degrees(deltas[-1]):.0f} deg, tilt "
-                f"{math.degrees(tilts[0]):.0f}-{math.degrees(tilts[-1]):.0f} deg)",
-                _concat(data, wide)))
+        points=data.points,
+        measured=np.zeros((k, len(data.points), 2)),
+        sigma=None,
+        lines=np.zeros(k, dtype=int),
+        source="candidate",
+    )
+    out.append(
+        (
+            f"postures over the design's range (base angle "
+            f"{math.degrees(deltas[0]):.0f}-{math.degrees(deltas[-1]):.0f} deg, tilt "
+            f"{math.degrees(tilts[0]):.0f}-{math.degrees(tilts[-1]):.0f} deg)",
+            _concat(data, wide),
+        )
+    )
     n = design.n
-    joints = tuple(p for p in (f"C{max(n // 2, 1)}", f"D{max(n // 2 - 1, 0)}")
-                   if p not in data.points)
+    joints = tuple(
+        p for p in (f"C{max(n // 2, 1)}", f"D{max(n // 2 - 1, 0)}") if p not in data.points
+    )
     if joints:
-        out.append((f"joint positions at the same postures (e.g. {' and '.join(joints)}, by "
-                    "camera or laser tracker)", _with(data, points=data.points + joints)))
+        out.append(
+            (
+                f"joint positions at the same postures (e.g. {' and '.join(joints)}, by "
+                "camera or laser tracker)",
+                _with(data, points=data.points + joints),
+            )
+        )
     return out
 
 
 def _with(data: Measurements, load=None, points=None) -> Measurements:
     points = data.points if points is None else points
-    return Measurements(q1=data.q1, q2=data.q2,
-                        load=data.load if load is None else np.asarray(load, dtype=float),
-                        points=points, measured=np.zeros((len(data), len(points), 2)),
-                        sigma=None, lines=data.lines, source="candidate")
+    return Measurements(
+        q1=data.q1,
+        q2=data.q2,
+        load=data.load if load is None else np.asarray(load, dtype=float),
+        points=points,
+        measured=np.zeros((len(data), len(points), 2)),
+        sigma=None,
+        lines=data.lines,
+        source="candidate",
+    )
 
 
 def _concat(a: Measurements, b: Measurements) -> Measurements:
     a = _with(a)
-    return Measurements(q1=np.r_[a.q1, b.q1], q2=np.r_[a.q2, b.q2],
-                        load=np.concatenate([a.load, b.load]), points=a.points,
-                        measured=np.zeros((len(a) + len(b), len(a.points), 2)), sigma=None,
-                        lines=np.r_[a.lines, b.lines], source="candidate")
+    return Measurements(
+        q1=np.r_[a.q1, b.q1],
+        q2=np.r_[a.q2, b.q2],
+        load=np.concatenate([a.load, b.load]),
+        points=a.points,
+        measured=np.zeros((len(a) + len(b), len(a.points), 2)),
+        sigma=None,
+        lines=np.r_[a.lines, b.lines],
+        source="candidate",
+    )
 
 
 def _correlation_of(J: np.ndarray) -> np.ndarray:
@@ -462,16 +574,25 @@ def _identifiability(prob: _Problem, x, J, corr, singular, check_separation, sep
     norms = np.linalg.norm(J, axis=0)
     dead = norms <= 1e-9 * max(norms.max(initial=0.0), 1e-300)
     for i in np.flatnonzero(dead):
-        out.append(f"{names[i]} does not move any measured point: it cannot be fitted from "
-                   "these measurements (drop it from --fit)")
-    pairs = [(i, j) for i in range(len(names)) for j in range(i + 1, len(names))
-             if not (dead[i] or dead[j]) and np.isfinite(corr[i, j])
-             and abs(corr[i, j]) >= CORRELATION_WARN]
+        out.append(
+            f"{names[i]} does not move any measured point: it cannot be fitted from "
+            "these measurements (drop it from --fit)"
+        )
+    pairs = [
+        (i, j)
+        for i in range(len(names))
+        for j in range(i + 1, len(names))
+        if not (dead[i] or dead[j])
+        and np.isfinite(corr[i, j])
+        and abs(corr[i, j]) >= CORRELATION_WARN
+    ]
     flagged = {i for p in pairs for i in p} | set(np.flatnonzero(dead))
     lone = [i for i in np.flatnonzero(singular) if i not in flagged]
     if lone:
-        out.append("the measurements do not determine a combination of "
-                   f"{', '.join(names[i] for i in lone)}: their intervals are unbounded")
+        out.append(
+            "the measurements do not determine a combination of "
+            f"{', '.join(names[i] for i in lone)}: their intervals are unbounded"
+        )
     if not pairs:
         return out
     tried = []
@@ -483,16 +604,21 @@ def _identifiability(prob: _Problem, x, J, corr, singular, check_separation, sep
             tried.append((text, _correlation_of(Jc)))
     for i, j in pairs:
         key = f"{names[i]}/{names[j]}"
-        line = (f"{names[i]} and {names[j]} cannot be separated by these measurements "
-                f"(correlation {corr[i, j]:+.3f})")
-        helps = sorted((abs(c[i, j]), text) for text, c in tried
-                       if abs(c[i, j]) < CORRELATION_WARN)[:2]
+        line = (
+            f"{names[i]} and {names[j]} cannot be separated by these measurements "
+            f"(correlation {corr[i, j]:+.3f})"
+        )
+        helps = sorted(
+            (abs(c[i, j]), text) for text, c in tried if abs(c[i, j]) < CORRELATION_WARN
+        )[:2]
         separation[key] = {text: float(c[i, j]) for text, c in tried}
         if helps:
             line += ": measure " + "; or ".join(f"{t} (correlation {v:.2f})" for v, t in helps)
         elif tried:
-            line += (": none of another load, a wider posture range or joint positions "
-                     "separates them; fix one of them (leave it out of --fit)")
+            line += (
+                ": none of another load, a wider posture range or joint positions "
+                "separates them; fix one of them (leave it out of --fit)"
+            )
         out.append(line)
     return out
 
@@ -543,13 +669,17 @@ def _misfit(prob: _Problem, J, r, known, chi2, dof, p_value, after) -> list[str]
     rms = float(np.sqrt(np.nanmean(np.sum(after**2, axis=-1))))
     if known and p_value is not None and p_value < MISFIT_P:
         ratio = math.sqrt(chi2 / max(dof, 1))
-        out.append(f"the model does not fit the data: the residuals (RMS {rms * 1e3:.3g} mm) are "
-                   f"{ratio:.3g} times the measurement noise sigma_m (chi2/dof = "
-                   f"{chi2 / max(dof, 1):.3g}, p = {p_value:.2g}); another deformation model, "
-                   "an unfitted parameter, or a sigma_m that is too small")
+        out.append(
+            f"the model does not fit the data: the residuals (RMS {rms * 1e3:.3g} mm) are "
+            f"{ratio:.3g} times the measurement noise sigma_m (chi2/dof = "
+            f"{chi2 / max(dof, 1):.3g}, p = {p_value:.2g}); another deformation model, "
+            "an unfitted parameter, or a sigma_m that is too small"
+        )
     test = structure_test(prob, J, r)
     if test is not None and test[1] < MISFIT_P:
-        out.append(f"the model does not fit the data: the residuals follow the posture and load "
-                   f"(F test p = {test[1]:.2g}), a systematic error that the fitted parameters "
-                   "cannot absorb (another deformation model or an unfitted parameter)")
+        out.append(
+            f"the model does not fit the data: the residuals follow the posture and load "
+            f"(F test p = {test[1]:.2g}), a systematic error that the fitted parameters "
+            "cannot absorb (another deformation model or an unfitted parameter)"
+        )
     return out

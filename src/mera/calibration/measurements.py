@@ -60,10 +60,14 @@ class Measurements:
         """The measurements of some rows (an index array, repeats allowed: the bootstrap)."""
         rows = np.asarray(rows)
         return Measurements(
-            q1=self.q1[rows], q2=self.q2[rows], load=self.load[rows], points=self.points,
+            q1=self.q1[rows],
+            q2=self.q2[rows],
+            load=self.load[rows],
+            points=self.points,
             measured=self.measured[rows],
             sigma=None if self.sigma is None else self.sigma[rows],
-            lines=self.lines[rows], source=self.source,
+            lines=self.lines[rows],
+            source=self.source,
         )
 
     def where(self, row: int) -> str:
@@ -93,9 +97,11 @@ def _joint_columns(header: list[str], design: ScissorDesign | None, source: str)
             continue
         m = _JOINT.match(col)
         if not m:
-            raise MeraError(f"{source}: column {col!r} is not a measurement column (expected "
-                            f"{', '.join(REQUIRED)}, optional sigma_m and joint pairs like D3_x, "
-                            "D3_y)")
+            raise MeraError(
+                f"{source}: column {col!r} is not a measurement column (expected "
+                f"{', '.join(REQUIRED)}, optional sigma_m and joint pairs like D3_x, "
+                "D3_y)"
+            )
         name = f"{m.group(1)}{int(m.group(2))}"
         k = int(m.group(2))
         if design is not None:
@@ -103,8 +109,9 @@ def _joint_columns(header: list[str], design: ScissorDesign | None, source: str)
             ok = (0 <= k < n) if m.group(1) in "DE" else (1 <= k <= n)
             if not ok:
                 span = f"0..{n - 1}" if m.group(1) in "DE" else f"1..{n}"
-                raise MeraError(f"{source}: column {col!r}: the design has joints "
-                                f"{m.group(1)}{span}")
+                raise MeraError(
+                    f"{source}: column {col!r}: the design has joints {m.group(1)}{span}"
+                )
         if name not in axes:
             joints.append(name)
             axes[name] = set()
@@ -112,19 +119,24 @@ def _joint_columns(header: list[str], design: ScissorDesign | None, source: str)
     for name, have in axes.items():
         if have != {"x", "y"}:
             missing = ({"x", "y"} - have).pop()
-            raise MeraError(f"{source}: column {name}_{missing} is missing (joint columns come "
-                            "in x/y pairs)")
+            raise MeraError(
+                f"{source}: column {name}_{missing} is missing (joint columns come in x/y pairs)"
+            )
     return joints
 
 
-def parse_measurements(text: str, design: ScissorDesign | None = None,
-                       source: str = "measurements") -> Measurements:
+def parse_measurements(
+    text: str, design: ScissorDesign | None = None, source: str = "measurements"
+) -> Measurements:
     """Read a measurement CSV (module notes). With a ``design``, joint names and the angles
     are checked against it (its joints and its limits). Raises :class:`MeraError` naming the
     row and the column of the first problem."""
     lines = text.splitlines()
-    numbered = [(i + 1, line) for i, line in enumerate(lines)
-                if line.strip() and not line.lstrip().startswith("#")]
+    numbered = [
+        (i + 1, line)
+        for i, line in enumerate(lines)
+        if line.strip() and not line.lstrip().startswith("#")
+    ]
     if not numbered:
         raise MeraError(f"{source}: no header row (the file is empty or only comments)")
     reader = csv.reader(io.StringIO("\n".join(line for _, line in numbered)))
@@ -135,8 +147,10 @@ def parse_measurements(text: str, design: ScissorDesign | None = None,
         raise MeraError(f"{source}: column {dup!r} appears twice in the header")
     missing = [c for c in REQUIRED if c not in header]
     if missing:
-        raise MeraError(f"{source}: missing column{'s' if len(missing) > 1 else ''} "
-                        f"{', '.join(missing)} (line {numbered[0][0]} is the header)")
+        raise MeraError(
+            f"{source}: missing column{'s' if len(missing) > 1 else ''} "
+            f"{', '.join(missing)} (line {numbered[0][0]} is the header)"
+        )
     joints = _joint_columns(header, design, source)
     body = rows[1:]
     if not body:
@@ -145,27 +159,37 @@ def parse_measurements(text: str, design: ScissorDesign | None = None,
     for r, row in enumerate(body):
         line = numbered[r + 1][0]
         if len(row) != len(header):
-            raise MeraError(f"{source} row {r + 1} (line {line}): {len(row)} cells, the header "
-                            f"has {len(header)} columns")
+            raise MeraError(
+                f"{source} row {r + 1} (line {line}): {len(row)} cells, the header "
+                f"has {len(header)} columns"
+            )
         for c, cell in enumerate(row):
             try:
                 v = float(cell)
             except ValueError:
-                raise MeraError(f"{source} row {r + 1} (line {line}), column {header[c]}: "
-                                f"{cell.strip()!r} is not a number") from None
+                raise MeraError(
+                    f"{source} row {r + 1} (line {line}), column {header[c]}: "
+                    f"{cell.strip()!r} is not a number"
+                ) from None
             if not math.isfinite(v):
-                raise MeraError(f"{source} row {r + 1} (line {line}), column {header[c]}: "
-                                f"{cell.strip()!r} is not finite")
+                raise MeraError(
+                    f"{source} row {r + 1} (line {line}), column {header[c]}: "
+                    f"{cell.strip()!r} is not finite"
+                )
             values[r, c] = v
     col = {name: values[:, i] for i, name in enumerate(header)}
     line_of = np.array([numbered[r + 1][0] for r in range(len(body))])
     data = Measurements(
-        q1=np.radians(col["q1_deg"]), q2=np.radians(col["q2_deg"]),
+        q1=np.radians(col["q1_deg"]),
+        q2=np.radians(col["q2_deg"]),
         load=np.stack([col["load_x"], col["load_y"]], axis=-1),
         points=("tip", *joints),
-        measured=np.stack([np.stack([col[f"{p}_x"], col[f"{p}_y"]], axis=-1)
-                           for p in ("tip", *joints)], axis=1),
-        sigma=col.get("sigma_m"), lines=line_of, source=source,
+        measured=np.stack(
+            [np.stack([col[f"{p}_x"], col[f"{p}_y"]], axis=-1) for p in ("tip", *joints)], axis=1
+        ),
+        sigma=col.get("sigma_m"),
+        lines=line_of,
+        source=source,
     )
     if data.sigma is not None:
         bad = np.flatnonzero(data.sigma <= 0)
@@ -185,8 +209,10 @@ def check_angles(data: Measurements, design: ScissorDesign | None) -> None:
         if not 0 < q2 < 180:
             raise MeraError(f"{data.where(r)}, column q2_deg: {q2:g} is outside 0..180 deg")
         if q1 >= q2:
-            raise MeraError(f"{data.where(r)}, columns q1_deg, q2_deg: q1 must be smaller than "
-                            "q2 (base link 1 is the lower one)")
+            raise MeraError(
+                f"{data.where(r)}, columns q1_deg, q2_deg: q1 must be smaller than "
+                "q2 (base link 1 is the lower one)"
+            )
     if design is None:
         return
     offsets = design.motors.zero_offsets
@@ -197,9 +223,11 @@ def check_angles(data: Measurements, design: ScissorDesign | None) -> None:
         names = [n for n, f in zip(LIMIT_NAMES, flags[r], strict=True) if f]
         delta = math.degrees(data.q2[r] - data.q1[r])
         tilt = math.degrees(0.5 * (data.q1[r] + data.q2[r]))
-        raise MeraError(f"{data.where(r)}, columns q1_deg, q2_deg: the posture (base angle "
-                        f"{delta:.4g} deg, tilt {tilt:.4g} deg) is outside the design's limits: "
-                        + "; ".join(names))
+        raise MeraError(
+            f"{data.where(r)}, columns q1_deg, q2_deg: the posture (base angle "
+            f"{delta:.4g} deg, tilt {tilt:.4g} deg) is outside the design's limits: "
+            + "; ".join(names)
+        )
 
 
 def load_measurements(path: str | Path, design: ScissorDesign | None = None) -> Measurements:
@@ -221,8 +249,12 @@ def format_measurements(data: Measurements, comments: list[str] = ()) -> str:
     writer = csv.writer(out, lineterminator="\n")
     writer.writerow(header)
     for r in range(len(data)):
-        row = [math.degrees(data.q1[r]), math.degrees(data.q2[r]), *data.load[r],
-               *data.measured[r].reshape(-1)]
+        row = [
+            math.degrees(data.q1[r]),
+            math.degrees(data.q2[r]),
+            *data.load[r],
+            *data.measured[r].reshape(-1),
+        ]
         if data.sigma is not None:
             row.append(data.sigma[r])
         writer.writerow([repr(float(v) + 0.0) for v in row])  # + 0.0: no "-0.0"

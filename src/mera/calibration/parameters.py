@@ -34,28 +34,81 @@ def _rel(fraction: float, floor: float) -> Callable[[float], float]:
     return lambda start: max(abs(start) * fraction, floor)
 
 
-PARAMETERS: dict[str, Parameter] = {p.name: p for p in (
-    Parameter("clearance", "m", _rel(0.2, 2e-6), 0.0, 1e-3,
-              "joint clearance Ga of every pin and base bearing"),
-    Parameter("youngs_modulus", "Pa", _rel(0.05, 1e8), 1e8, 1e13,
-              "Young's modulus E of the links (E I and E A)"),
-    Parameter("ei_scale", "1", _rel(0.05, 0.05), 1e-3, 1e3,
-              "factor on the links' bending stiffness E I (the section's second moment)"),
-    Parameter("density", "kg/m^3", _rel(0.05, 50.0), 1.0, 1e5,
-              "density of the links (their self-weight)"),
-    Parameter("mass_outer", "kg", _rel(0.2, 0.005), 0.0, 10.0,
-              "mass of each joint part at an outer hinge D_k, E_k"),
-    Parameter("mass_center", "kg", _rel(0.2, 0.005), 0.0, 10.0,
-              "mass of each joint part at a crossing pin C_1..C_{n-1}"),
-    Parameter("mass_tip", "kg", _rel(0.2, 0.005), 0.0, 100.0,
-              "mass at the tip pin C_n (end effector)"),
-    Parameter("q1_offset", "deg", _rel(0.0, 0.05), -30.0, 30.0,
-              "encoder zero offset of motor 1: base link 1 stands at reading + offset"),
-    Parameter("q2_offset", "deg", _rel(0.0, 0.05), -30.0, 30.0,
-              "encoder zero offset of motor 2"),
-    Parameter("length_scale", "1", _rel(0.0, 1e-3), 0.5, 2.0,
-              "factor on every half-link length (tape-measure error of the links)"),
-)}
+PARAMETERS: dict[str, Parameter] = {
+    p.name: p
+    for p in (
+        Parameter(
+            "clearance",
+            "m",
+            _rel(0.2, 2e-6),
+            0.0,
+            1e-3,
+            "joint clearance Ga of every pin and base bearing",
+        ),
+        Parameter(
+            "youngs_modulus",
+            "Pa",
+            _rel(0.05, 1e8),
+            1e8,
+            1e13,
+            "Young's modulus E of the links (E I and E A)",
+        ),
+        Parameter(
+            "ei_scale",
+            "1",
+            _rel(0.05, 0.05),
+            1e-3,
+            1e3,
+            "factor on the links' bending stiffness E I (the section's second moment)",
+        ),
+        Parameter(
+            "density",
+            "kg/m^3",
+            _rel(0.05, 50.0),
+            1.0,
+            1e5,
+            "density of the links (their self-weight)",
+        ),
+        Parameter(
+            "mass_outer",
+            "kg",
+            _rel(0.2, 0.005),
+            0.0,
+            10.0,
+            "mass of each joint part at an outer hinge D_k, E_k",
+        ),
+        Parameter(
+            "mass_center",
+            "kg",
+            _rel(0.2, 0.005),
+            0.0,
+            10.0,
+            "mass of each joint part at a crossing pin C_1..C_{n-1}",
+        ),
+        Parameter(
+            "mass_tip", "kg", _rel(0.2, 0.005), 0.0, 100.0, "mass at the tip pin C_n (end effector)"
+        ),
+        Parameter(
+            "q1_offset",
+            "deg",
+            _rel(0.0, 0.05),
+            -30.0,
+            30.0,
+            "encoder zero offset of motor 1: base link 1 stands at reading + offset",
+        ),
+        Parameter(
+            "q2_offset", "deg", _rel(0.0, 0.05), -30.0, 30.0, "encoder zero offset of motor 2"
+        ),
+        Parameter(
+            "length_scale",
+            "1",
+            _rel(0.0, 1e-3),
+            0.5,
+            2.0,
+            "factor on every half-link length (tape-measure error of the links)",
+        ),
+    )
+}
 
 
 def parse_fit(text: str | Sequence[str]) -> tuple[str, ...]:
@@ -63,21 +116,22 @@ def parse_fit(text: str | Sequence[str]) -> tuple[str, ...]:
     names = [t.strip() for t in (text.split(",") if isinstance(text, str) else text)]
     names = [n for n in names if n]
     if not names:
-        raise MeraError("--fit: name at least one parameter "
-                        f"({', '.join(PARAMETERS)})")
+        raise MeraError(f"--fit: name at least one parameter ({', '.join(PARAMETERS)})")
     for name in names:
         if name not in PARAMETERS:
             raise MeraError(f"--fit: unknown parameter {name!r} (use {', '.join(PARAMETERS)})")
     if len(set(names)) != len(names):
         raise MeraError("--fit: a parameter is named twice")
     if "youngs_modulus" in names and "ei_scale" in names:
-        raise MeraError("--fit: youngs_modulus and ei_scale both scale the bending stiffness: "
-                        "fit one of them")
+        raise MeraError(
+            "--fit: youngs_modulus and ei_scale both scale the bending stiffness: fit one of them"
+        )
     return tuple(names)
 
 
-def read_parameter(design: ScissorDesign, name: str, reference: ScissorDesign | None = None
-                   ) -> float:
+def read_parameter(
+    design: ScissorDesign, name: str, reference: ScissorDesign | None = None
+) -> float:
     """The value of parameter ``name`` in ``design`` (scales relative to ``reference``,
     default the design itself, i.e. 1)."""
     ref = reference or design
@@ -122,7 +176,8 @@ def apply_parameters(design: ScissorDesign, values: Mapping[str, float]) -> Scis
         elif name == "length_scale":
             lengths = design.scissor.half_link_length
             data["scissor"]["half_link_length"] = (
-                [v * value for v in lengths] if isinstance(lengths, tuple) else lengths * value)
+                [v * value for v in lengths] if isinstance(lengths, tuple) else lengths * value
+            )
         else:
             raise KeyError(name)
     return design_from_dict(data, source="calibrated design")

@@ -9,9 +9,14 @@ from .fit import predict
 from .measurements import Measurements
 
 
-def random_postures(design: ScissorDesign, count: int, rng: np.random.Generator,
-                    base_angle_deg=(40.0, 150.0), tilt_deg=(60.0, 120.0),
-                    payloads_kg=(0.0, 0.5, 1.0)):
+def random_postures(
+    design: ScissorDesign,
+    count: int,
+    rng: np.random.Generator,
+    base_angle_deg=(40.0, 150.0),
+    tilt_deg=(60.0, 120.0),
+    payloads_kg=(0.0, 0.5, 1.0),
+):
     """``count`` motor readings (q1, q2), rad, and tip loads (count, 2), N: base angle and
     tilt uniform in the given ranges (within the design's limits; the tilt range narrowed
     where a base link would leave 0..180 deg), each row's payload drawn
@@ -33,20 +38,42 @@ def random_postures(design: ScissorDesign, count: int, rng: np.random.Generator,
     return q1, q2, load
 
 
-def synthesize(true_design: ScissorDesign, q1, q2, load, sigma: float,
-               rng: np.random.Generator, points=("tip",), model: str = "nonlinear"
-               ) -> Measurements:
+def synthesize(
+    true_design: ScissorDesign,
+    q1,
+    q2,
+    load,
+    sigma: float,
+    rng: np.random.Generator,
+    points=("tip",),
+    model: str = "nonlinear",
+) -> Measurements:
     """Measurements of ``true_design`` (its zero offsets included) at the readings ``q1``,
     ``q2`` (rad) under ``load``: the model's points plus Gaussian noise of ``sigma`` m on
     every coordinate, ``sigma_m`` = sigma on every row."""
     q1, q2 = np.asarray(q1, dtype=float), np.asarray(q2, dtype=float)
     rows = len(q1)
-    blank = Measurements(q1=q1, q2=q2, load=np.asarray(load, dtype=float), points=tuple(points),
-                         measured=np.zeros((rows, len(points), 2)), sigma=np.full(rows, sigma),
-                         lines=np.arange(rows) + 2, source="synthetic")
+    blank = Measurements(
+        q1=q1,
+        q2=q2,
+        load=np.asarray(load, dtype=float),
+        points=tuple(points),
+        measured=np.zeros((rows, len(points), 2)),
+        sigma=np.full(rows, sigma),
+        lines=np.arange(rows) + 2,
+        source="synthetic",
+    )
     pred, closed = predict(true_design, blank, model)
     if not closed.all():
         raise ValueError(f"the true design locks at {int((~closed).sum())} of the postures")
     noisy = pred + rng.normal(0.0, sigma, pred.shape)
-    return Measurements(q1=q1, q2=q2, load=blank.load, points=blank.points, measured=noisy,
-                        sigma=blank.sigma, lines=blank.lines, source="synthetic")
+    return Measurements(
+        q1=q1,
+        q2=q2,
+        load=blank.load,
+        points=blank.points,
+        measured=noisy,
+        sigma=blank.sigma,
+        lines=blank.lines,
+        source="synthetic",
+    )

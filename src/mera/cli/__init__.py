@@ -31,8 +31,8 @@ def build_app() -> typer.Typer:
     root = typer.Typer(
         name="mera",
         help="Design, analyse and plan 2-DOF scissor robot arms (MERA, IROS 2019). "
-             "The main job: `mera report` (every analysis of a design, with figures, in one "
-             "folder). " + LOAD_HELP,
+        "The main job: `mera report` (every analysis of a design, with figures, in one "
+        "folder). " + LOAD_HELP,
         no_args_is_help=True,
         add_completion=False,
         pretty_exceptions_enable=False,
@@ -114,8 +114,9 @@ def _print_design_warnings() -> None:
     from ..design.limits import DesignWarning
 
     warnings.simplefilter("always", DesignWarning)
-    warnings.showwarning = (lambda message, *args, **kwargs:
-                            typer.echo(f"warning: {message}", err=True))
+    warnings.showwarning = lambda message, *args, **kwargs: typer.echo(
+        f"warning: {message}", err=True
+    )
 
 
 def _main(argv: list[str] | None) -> None:
@@ -140,8 +141,10 @@ def _main(argv: list[str] | None) -> None:
     except typer.Exit as err:
         sys.exit(err.exit_code)
     except MemoryError:
-        typer.echo("error: not enough memory for this request: ask for fewer points, draws "
-                   "or samples", err=True)
+        typer.echo(
+            "error: not enough memory for this request: ask for fewer points, draws or samples",
+            err=True,
+        )
         sys.exit(2)
     except typer.Abort:
         typer.echo("error: interrupted", err=True)

@@ -25,17 +25,32 @@ from ..errors import MeraError
 from .options import Commands, JsonOpt
 from ..present.output import dumps, table, vector_text
 
-HELP = ("The whole MERA arm: two scissor layers on a rotation table and a vehicle (FK, statics, "
-        "IK, planning, URDF).")
+HELP = (
+    "The whole MERA arm: two scissor layers on a rotation table and a vehicle (FK, statics, "
+    "IK, planning, URDF)."
+)
 commands = Commands()
 
-ArmOpt = Annotated[Optional[str], typer.Option("--arm", "-a", help="Arm preset or TOML file "
-                                               "(default: the scene's arm, else 'mera').")]
+ArmOpt = Annotated[
+    Optional[str],
+    typer.Option(
+        "--arm", "-a", help="Arm preset or TOML file (default: the scene's arm, else 'mera')."
+    ),
+]
 SceneOpt = Annotated[Optional[Path], typer.Option("--scene", help="Scene TOML file.")]
-JointsOpt = Annotated[str, typer.Option("--joints", help="Joints, e.g. 'yaw=30 l1q1=40 l1q2=100 "
-                                        "l2q1=20 l2q2=120' (deg) or a JSON object.")]
-VehicleOpt = Annotated[Optional[tuple[float, float, float]], typer.Option(
-    "--vehicle", help="Vehicle pose X Y (m) HEADING (deg); default the scene's, else 0 0 0.")]
+JointsOpt = Annotated[
+    str,
+    typer.Option(
+        "--joints",
+        help="Joints, e.g. 'yaw=30 l1q1=40 l1q2=100 l2q1=20 l2q2=120' (deg) or a JSON object.",
+    ),
+]
+VehicleOpt = Annotated[
+    Optional[tuple[float, float, float]],
+    typer.Option(
+        "--vehicle", help="Vehicle pose X Y (m) HEADING (deg); default the scene's, else 0 0 0."
+    ),
+]
 
 
 def _context(arm: str | None, scene_path: Path | None, vehicle=None):
@@ -55,8 +70,9 @@ def _context(arm: str | None, scene_path: Path | None, vehicle=None):
         try:  # validated as a scene file's [vehicle] (model_copy would not check it)
             pose = VehiclePose(x=vehicle[0], y=vehicle[1], heading_deg=vehicle[2])
         except ValidationError:
-            raise MeraError(f"--vehicle: X and Y finite within {SCENE_EXTENT:g} m, HEADING "
-                            "within 360 deg") from None
+            raise MeraError(
+                f"--vehicle: X and Y finite within {SCENE_EXTENT:g} m, HEADING within 360 deg"
+            ) from None
         scene = scene.model_copy(update={"vehicle": pose})
     check_scene(a, scene)
     return a, scene
@@ -100,14 +116,18 @@ def parse_joints(text: str, arm) -> np.ndarray:
     known = {"yaw", "l1q1", "l1q2", "l2q1", "l2q2", "l1tilt", "l1length", "l2tilt", "l2length"}
     unknown = sorted(set(values) - known)
     if unknown:
-        raise MeraError(f"--joints: unknown joint {unknown[0]!r} (use yaw, l1q1, l1q2, l2q1, l2q2, "
-                        "or l1tilt/l1length, l2tilt/l2length)")
+        raise MeraError(
+            f"--joints: unknown joint {unknown[0]!r} (use yaw, l1q1, l1q2, l2q1, l2q2, "
+            "or l1tilt/l1length, l2tilt/l2length)"
+        )
     q = [math.radians(values.get("yaw", 0.0))]
     for k, layer in enumerate(arm.layers, start=1):
         angles = f"l{k}q1" in values or f"l{k}q2" in values
         tl = f"l{k}tilt" in values or f"l{k}length" in values
         if angles and tl:
-            raise MeraError(f"--joints: give layer {k} as l{k}q1/l{k}q2 or as l{k}tilt/l{k}length, not both")
+            raise MeraError(
+                f"--joints: give layer {k} as l{k}q1/l{k}q2 or as l{k}tilt/l{k}length, not both"
+            )
         if angles:
             if f"l{k}q1" not in values or f"l{k}q2" not in values:
                 raise MeraError(f"--joints: layer {k} needs both l{k}q1 and l{k}q2")
@@ -161,7 +181,8 @@ def fk_data(arm, scene, q) -> dict:
         jp = st.world(k)
         entry = {
             "design": layer.scissor.name,
-            "q1_deg": math.degrees(a), "q2_deg": math.degrees(b),
+            "q1_deg": math.degrees(a),
+            "q2_deg": math.degrees(b),
             "tilt_deg": math.degrees(0.5 * (a + b)),
             "length": float(layer.scissor.total_length * math.cos(0.5 * (b - a))),
             "base_angle_deg": math.degrees(b - a),
@@ -180,21 +201,33 @@ def fk_data(arm, scene, q) -> dict:
         "approach": _v(st.approach),
         "within_limits": not viol,
         "limit_violations": viol,
-        "vehicle": {"pose": [float(pose[0]), float(pose[1]), math.degrees(pose[2])],
-                    "corners": vehicle_body(arm, pose).vertices.tolist()},
-        "table": {"axis": [float(axis[0]), float(axis[1])], "shaft": _v(st.frame.origin),
-                  "yaw_deg": math.degrees(q[0]),
-                  "azimuth_deg": math.degrees(pose[2] + q[0])},
+        "vehicle": {
+            "pose": [float(pose[0]), float(pose[1]), math.degrees(pose[2])],
+            "corners": vehicle_body(arm, pose).vertices.tolist(),
+        },
+        "table": {
+            "axis": [float(axis[0]), float(axis[1])],
+            "shaft": _v(st.frame.origin),
+            "yaw_deg": math.degrees(q[0]),
+            "azimuth_deg": math.degrees(pose[2] + q[0]),
+        },
         **layers,
-        "bracket": {"layer1_tip": _v(st.frame.to_world(pl.tip1)),
-                    "layer2_base": _v(st.frame.to_world(pl.O2))},
+        "bracket": {
+            "layer1_tip": _v(st.frame.to_world(pl.tip1)),
+            "layer2_base": _v(st.frame.to_world(pl.O2)),
+        },
         "urdf_joints": dict(zip(URDF_JOINTS, _v(urdf_joint_values(arm, q)), strict=True)),
     }
 
 
 @commands.command("fk")
-def fk_cmd(joints: JointsOpt, arm: ArmOpt = None, scene: SceneOpt = None,
-           vehicle: VehicleOpt = None, json_out: JsonOpt = False) -> None:
+def fk_cmd(
+    joints: JointsOpt,
+    arm: ArmOpt = None,
+    scene: SceneOpt = None,
+    vehicle: VehicleOpt = None,
+    json_out: JsonOpt = False,
+) -> None:
     """Forward kinematics: every joint of both layers, the table and the vehicle, in 3D."""
     a, sc = _context(arm, scene, vehicle)
     q = parse_joints(joints, a)
@@ -205,18 +238,34 @@ def fk_cmd(joints: JointsOpt, arm: ArmOpt = None, scene: SceneOpt = None,
         typer.echo(dumps(data))
         return
     typer.echo(f"{a.name}: {joints_text(q)}")
-    typer.echo(f"tool = ({', '.join(f'{v:.6g}' for v in data['tip'])}) m, approach = "
-               f"{vector_text(data['approach'])}")
-    rows = [[f"layer {k}", data[f'layer{k}']['tilt_deg'], data[f'layer{k}']['length'],
-             data[f'layer{k}']['base_angle_deg']] for k in (1, 2)]
+    typer.echo(
+        f"tool = ({', '.join(f'{v:.6g}' for v in data['tip'])}) m, approach = "
+        f"{vector_text(data['approach'])}"
+    )
+    rows = [
+        [
+            f"layer {k}",
+            data[f"layer{k}"]["tilt_deg"],
+            data[f"layer{k}"]["length"],
+            data[f"layer{k}"]["base_angle_deg"],
+        ]
+        for k in (1, 2)
+    ]
     typer.echo(table(rows, ["", "tilt (deg)", "length (m)", "base angle (deg)"]))
 
 
 @commands.command("statics")
-def statics_cmd(joints: JointsOpt, arm: ArmOpt = None,
-                payload: Annotated[Optional[float], typer.Option(help="Payload at the tool, kg (default: the arm's).")] = None,
-                deformation: Annotated[str, typer.Option(help="Singularity margins: rigid, paper or nonlinear.")] = "rigid",
-                json_out: JsonOpt = False) -> None:
+def statics_cmd(
+    joints: JointsOpt,
+    arm: ArmOpt = None,
+    payload: Annotated[
+        Optional[float], typer.Option(help="Payload at the tool, kg (default: the arm's).")
+    ] = None,
+    deformation: Annotated[
+        str, typer.Option(help="Singularity margins: rigid, paper or nonlinear.")
+    ] = "rigid",
+    json_out: JsonOpt = False,
+) -> None:
     """Holding torques of the five motors, their margins, each layer's singularity margin."""
     from ..arm.design import resolve_arm
     from ..arm.statics import MOTOR_NAMES, arm_statics
@@ -229,12 +278,20 @@ def statics_cmd(joints: JointsOpt, arm: ArmOpt = None,
         raise MeraError("--payload: must be a finite mass >= 0 kg")
     st = arm_statics(a, q, deformation, payload)
     data = {
-        "arm": a.name, "joints": joints_dict(q), "deformation": deformation,
+        "arm": a.name,
+        "joints": joints_dict(q),
+        "deformation": deformation,
         "payload_kg": a.payload.mass if payload is None else payload,
-        "motors": {n: {"torque": float(t), "limit": float(lim), "margin": float(m)}
-                   for n, t, lim, m in zip(MOTOR_NAMES, st.motor_torque, st.torque_limit, st.torque_margin, strict=True)},
-        "mount_force": _v(st.mount_force), "mount_moment": float(st.mount_moment),
-        "tool_force": _v(st.tool_force), "tool_moment": float(st.tool_moment),
+        "motors": {
+            n: {"torque": float(t), "limit": float(lim), "margin": float(m)}
+            for n, t, lim, m in zip(
+                MOTOR_NAMES, st.motor_torque, st.torque_limit, st.torque_margin, strict=True
+            )
+        },
+        "mount_force": _v(st.mount_force),
+        "mount_moment": float(st.mount_moment),
+        "tool_force": _v(st.tool_force),
+        "tool_moment": float(st.tool_moment),
         "singularity_margin_deg": _v(np.degrees(st.singularity_margin)),
         "within_torque": bool(st.within_torque),
     }
@@ -242,12 +299,20 @@ def statics_cmd(joints: JointsOpt, arm: ArmOpt = None,
         typer.echo(dumps(data))
         return
     typer.echo(f"{a.name}: {joints_text(q)}, payload {data['payload_kg']:g} kg")
-    typer.echo(table([[n, m["torque"], m["limit"], 100 * m["margin"]] for n, m in data["motors"].items()],
-                     ["motor", "torque (N·m)", "limit (N·m)", "margin (%)"]))
-    typer.echo(f"mount on layer 1: force ({data['mount_force'][0]:.4g}, {data['mount_force'][1]:.4g}) N, "
-               f"moment {data['mount_moment']:.4g} N·m")
-    typer.echo(f"singularity margin ({deformation}): layer 1 {data['singularity_margin_deg'][0]:.3g}°, "
-               f"layer 2 {data['singularity_margin_deg'][1]:.3g}°")
+    typer.echo(
+        table(
+            [[n, m["torque"], m["limit"], 100 * m["margin"]] for n, m in data["motors"].items()],
+            ["motor", "torque (N·m)", "limit (N·m)", "margin (%)"],
+        )
+    )
+    typer.echo(
+        f"mount on layer 1: force ({data['mount_force'][0]:.4g}, {data['mount_force'][1]:.4g}) N, "
+        f"moment {data['mount_moment']:.4g} N·m"
+    )
+    typer.echo(
+        f"singularity margin ({deformation}): layer 1 {data['singularity_margin_deg'][0]:.3g}°, "
+        f"layer 2 {data['singularity_margin_deg'][1]:.3g}°"
+    )
 
 
 def _solution_dict(sol, i: int) -> dict:
@@ -277,16 +342,22 @@ def _compensated_solutions(a, sol, solutions: list[dict]):
     kept, dropped, joints = [], [], []
     for i, s in enumerate(solutions):
         if comp.status[i] != "ok":
-            dropped.append({"rank": i + 1, "status": str(comp.status[i]),
-                            "reason": comp.explain(i)})
+            dropped.append(
+                {"rank": i + 1, "status": str(comp.status[i]), "reason": comp.explain(i)}
+            )
             continue
-        kept.append(s | {
-            "rigid_joints": s["joints"], "rigid_joints_text": s["joints_text"],
-            "joints": joints_dict(comp.joints[i]), "joints_text": joints_text(comp.joints[i]),
-            "rigid_tool_error_m": float(comp.tool_error[i]),
-            "residual_m": float(comp.residual[i]),
-            "approach_error_deg": float(np.degrees(comp.approach_error[i])),
-        })
+        kept.append(
+            s
+            | {
+                "rigid_joints": s["joints"],
+                "rigid_joints_text": s["joints_text"],
+                "joints": joints_dict(comp.joints[i]),
+                "joints_text": joints_text(comp.joints[i]),
+                "rigid_tool_error_m": float(comp.tool_error[i]),
+                "residual_m": float(comp.residual[i]),
+                "approach_error_deg": float(np.degrees(comp.approach_error[i])),
+            }
+        )
         joints.append(comp.joints[i])
     if not kept:
         raise ReachError(f"no compensated IK solution: {dropped[0]['reason']}")
@@ -308,20 +379,41 @@ def _target(target, scene, approach):
     return t, approach
 
 
-TargetOpt = Annotated[Optional[tuple[float, float, float]], typer.Option("--target", help="Target X Y Z, m (world).")]
-ApproachOpt = Annotated[Optional[str], typer.Option("--approach", help="down, up, horizontal, any, or a vector x,y,z.")]
+TargetOpt = Annotated[
+    Optional[tuple[float, float, float]], typer.Option("--target", help="Target X Y Z, m (world).")
+]
+ApproachOpt = Annotated[
+    Optional[str], typer.Option("--approach", help="down, up, horizontal, any, or a vector x,y,z.")
+]
 
 
 @commands.command("ik")
-def ik_cmd(target: TargetOpt = None, approach: ApproachOpt = None, arm: ArmOpt = None,
-           scene: SceneOpt = None, vehicle: VehicleOpt = None,
-           count: Annotated[int, typer.Option(min=1, help="Solutions to print.")] = 5,
-           samples: Annotated[int, typer.Option(min=4, max=20_000, help="Samples of layer 2's length (at most 20000, docs/limits.md).")] = 200,
-           deformation: Annotated[str, typer.Option(help="Singularity margins: rigid, paper or nonlinear.")] = "rigid",
-           compensate: Annotated[bool, typer.Option(
-               "--compensate", help="Correct each solution so that the deformed arm's tool "
-               "(nonlinear layers under the loads of the arm statics) lands on the target.")] = False,
-           json_out: JsonOpt = False) -> None:
+def ik_cmd(
+    target: TargetOpt = None,
+    approach: ApproachOpt = None,
+    arm: ArmOpt = None,
+    scene: SceneOpt = None,
+    vehicle: VehicleOpt = None,
+    count: Annotated[int, typer.Option(min=1, help="Solutions to print.")] = 5,
+    samples: Annotated[
+        int,
+        typer.Option(
+            min=4, max=20_000, help="Samples of layer 2's length (at most 20000, docs/limits.md)."
+        ),
+    ] = 200,
+    deformation: Annotated[
+        str, typer.Option(help="Singularity margins: rigid, paper or nonlinear.")
+    ] = "rigid",
+    compensate: Annotated[
+        bool,
+        typer.Option(
+            "--compensate",
+            help="Correct each solution so that the deformed arm's tool "
+            "(nonlinear layers under the loads of the arm statics) lands on the target.",
+        ),
+    ] = False,
+    json_out: JsonOpt = False,
+) -> None:
     """Redundant IK: solutions over the two redundant DOF, ranked."""
     from ..arm.ik import solve_arm_ik
 
@@ -334,52 +426,92 @@ def ik_cmd(target: TargetOpt = None, approach: ApproachOpt = None, arm: ArmOpt =
     dropped = []
     if compensate:
         solutions, dropped, _ = _compensated_solutions(a, sol, solutions)
-    data = {"arm": a.name, "scene": sc.name, "target": _v(t),
-            "approach_spec": app if isinstance(app, str) else _v(app),
-            "candidates": sol.candidates, "stages": sol.stages, "compensated": compensate,
-            "solutions": solutions}
+    data = {
+        "arm": a.name,
+        "scene": sc.name,
+        "target": _v(t),
+        "approach_spec": app if isinstance(app, str) else _v(app),
+        "candidates": sol.candidates,
+        "stages": sol.stages,
+        "compensated": compensate,
+        "solutions": solutions,
+    }
     if compensate:
         data["not_compensated"] = dropped
     if json_out:
         typer.echo(dumps(data))
         return
-    typer.echo(f"{a.name}: {len(solutions)} solutions for target ({', '.join(f'{v:.4g}' for v in t)}) m, "
-               f"approach {data['approach_spec']} ({sol.candidates} sampled)"
-               + (", compensated for the layers' deformation" if compensate else ""))
+    typer.echo(
+        f"{a.name}: {len(solutions)} solutions for target ({', '.join(f'{v:.4g}' for v in t)}) m, "
+        f"approach {data['approach_spec']} ({sol.candidates} sampled)"
+        + (", compensated for the layers' deformation" if compensate else "")
+    )
     for d in dropped:
         typer.echo(f"note: rigid solution {d['rank']} dropped: {d['reason']}")
     for i, s in enumerate(data["solutions"], start=1):
         typer.echo(f"{i}. {s['joints_text']}")
         if compensate:
-            typer.echo(f"   rigid {s['rigid_joints_text']}: its deformed tool misses by "
-                       f"{s['rigid_tool_error_m'] * 1e3:.3g} mm; compensated residual "
-                       f"{s['residual_m'] * 1e3:.2g} mm")
-        typer.echo(f"   clearance {s['clearance_m']:.3g} m, "
-                   f"torque margin {100 * s['torque_margin']:.1f} %, "
-                   f"singularity margin {min(s['singularity_margin_deg']):.3g}°, travel "
-                   f"{s['joint_travel_deg']:.1f}°, approach {vector_text(s['approach'])}")
+            typer.echo(
+                f"   rigid {s['rigid_joints_text']}: its deformed tool misses by "
+                f"{s['rigid_tool_error_m'] * 1e3:.3g} mm; compensated residual "
+                f"{s['residual_m'] * 1e3:.2g} mm"
+            )
+        typer.echo(
+            f"   clearance {s['clearance_m']:.3g} m, "
+            f"torque margin {100 * s['torque_margin']:.1f} %, "
+            f"singularity margin {min(s['singularity_margin_deg']):.3g}°, travel "
+            f"{s['joint_travel_deg']:.1f}°, approach {vector_text(s['approach'])}"
+        )
 
 
 @commands.command("plan")
-def plan_cmd(scene: Annotated[Path, typer.Option("--scene", help="Scene TOML file.")],
-             target: TargetOpt = None, approach: ApproachOpt = None, arm: ArmOpt = None,
-             vehicle: VehicleOpt = None,
-             animate: Annotated[Optional[Path], typer.Option("--animate", help="Write a GIF of the motion.")] = None,
-             time_limit: Annotated[float, typer.Option("--time-limit", help="Planner time per attempt, s.")] = 10.0,
-             seed: Annotated[int, typer.Option(min=0, help="Random seed of the planner.")] = 1,
-             lock_check: Annotated[str, typer.Option(
-                 "--lock-check", help="Reject postures where a layer's deformed frame locks: "
-                 "nonlinear (default), paper or none.")] = "nonlinear",
-             dynamics: Annotated[bool, typer.Option(
-                 "--dynamics", help="Check the motors along the motion with the arm's "
-                 "dynamics: torque, speed, current, RMS (docs/dynamics.md).")] = False,
-             timing: Annotated[str, typer.Option(
-                 "--timing", help="trapezoid (default) or optimal: the fastest timing within "
-                 "the torque, current, speed and acceleration limits (needs toppra).")] = "trapezoid",
-             compensate: Annotated[bool, typer.Option(
-                 "--compensate", help="Plan to compensated goals: IK solutions corrected so "
-                 "that the deformed arm's tool lands on the target.")] = False,
-             json_out: JsonOpt = False) -> None:
+def plan_cmd(
+    scene: Annotated[Path, typer.Option("--scene", help="Scene TOML file.")],
+    target: TargetOpt = None,
+    approach: ApproachOpt = None,
+    arm: ArmOpt = None,
+    vehicle: VehicleOpt = None,
+    animate: Annotated[
+        Optional[Path], typer.Option("--animate", help="Write a GIF of the motion.")
+    ] = None,
+    time_limit: Annotated[
+        float, typer.Option("--time-limit", help="Planner time per attempt, s.")
+    ] = 10.0,
+    seed: Annotated[int, typer.Option(min=0, help="Random seed of the planner.")] = 1,
+    lock_check: Annotated[
+        str,
+        typer.Option(
+            "--lock-check",
+            help="Reject postures where a layer's deformed frame locks: "
+            "nonlinear (default), paper or none.",
+        ),
+    ] = "nonlinear",
+    dynamics: Annotated[
+        bool,
+        typer.Option(
+            "--dynamics",
+            help="Check the motors along the motion with the arm's "
+            "dynamics: torque, speed, current, RMS (docs/dynamics.md).",
+        ),
+    ] = False,
+    timing: Annotated[
+        str,
+        typer.Option(
+            "--timing",
+            help="trapezoid (default) or optimal: the fastest timing within "
+            "the torque, current, speed and acceleration limits (needs toppra).",
+        ),
+    ] = "trapezoid",
+    compensate: Annotated[
+        bool,
+        typer.Option(
+            "--compensate",
+            help="Plan to compensated goals: IK solutions corrected so "
+            "that the deformed arm's tool lands on the target.",
+        ),
+    ] = False,
+    json_out: JsonOpt = False,
+) -> None:
     """Plan a collision-free motion from the stowed posture to the best reachable IK solution
     that no layer locks on (the deformed frame with clearance, under the load it carries)."""
     from ..arm.ik import solve_arm_ik
@@ -414,8 +546,9 @@ def plan_cmd(scene: Annotated[Path, typer.Option("--scene", help="Scene TOML fil
     plan, goal, errors = None, None, []
     for i, q_goal in enumerate(goal_joints):  # the best-ranked one the planner can reach
         try:
-            plan = plan_motion(a, sc, start, q_goal, time_limit=time_limit, seed=seed,
-                               lock_model=lock_check)
+            plan = plan_motion(
+                a, sc, start, q_goal, time_limit=time_limit, seed=seed, lock_model=lock_check
+            )
             goal = goals[i]
             break
         except MeraError as err:
@@ -432,24 +565,33 @@ def plan_cmd(scene: Annotated[Path, typer.Option("--scene", help="Scene TOML fil
     rates = layer_rates(a, traj)
     accel = np.abs(np.diff(traj.rates, axis=0) / np.diff(traj.time)[:, None]).max(axis=0)
     data = {
-        "arm": a.name, "scene": sc.name, "target": _v(t),
+        "arm": a.name,
+        "scene": sc.name,
+        "target": _v(t),
         "approach_spec": app if isinstance(app, str) else _v(app),
         "goal": goal,
         "compensated": compensate,
         "collision_free": plan.collision_free,
         "duration_s": traj.duration,
-        "waypoints": [{"joints": joints_dict(w), "time_s": float(tw)}
-                      for w, tw in zip(plan.waypoints, traj.waypoint_times, strict=True)],
+        "waypoints": [
+            {"joints": joints_dict(w), "time_s": float(tw)}
+            for w, tw in zip(plan.waypoints, traj.waypoint_times, strict=True)
+        ],
         "planner": plan.planner,
         "checked_postures": int(len(plan.checked)),
         "check_resolution_m": plan.check_resolution,
-        "peak_motor_speed": _v(traj.peak_rates), "motor_speed_limit": _v(traj.speed_limit),
-        "peak_motor_accel": _v(accel), "motor_accel_limit": _v(traj.accel_limit),
+        "peak_motor_speed": _v(traj.peak_rates),
+        "motor_speed_limit": _v(traj.speed_limit),
+        "peak_motor_accel": _v(accel),
+        "motor_accel_limit": _v(traj.accel_limit),
         "peak_holding_torque": _v(np.abs(st.motor_torque).max(axis=0)),
         "motor_torque_limit": _v(st.torque_limit),
-        "peak_extension_rate": [float(np.abs(rates[f"layer{k}_extension_rate"]).max()) for k in (1, 2)],
+        "peak_extension_rate": [
+            float(np.abs(rates[f"layer{k}_extension_rate"]).max()) for k in (1, 2)
+        ],
         "lock_check": plan.lock_model,
-        "min_deformed_margin_deg": None if plan.lock_margin is None
+        "min_deformed_margin_deg": None
+        if plan.lock_margin is None
         else [float(np.degrees(v)) for v in plan.lock_margin],
         "timing": timing,
     }
@@ -465,30 +607,43 @@ def plan_cmd(scene: Annotated[Path, typer.Option("--scene", help="Scene TOML fil
     if json_out:
         typer.echo(dumps(data))
         return
-    typer.echo(f"{a.name} in {sc.name}: collision-free motion, motion duration {traj.duration:.2f} s, "
-               f"{len(plan.waypoints)} waypoints, {len(plan.checked)} postures checked every "
-               f"{1e3 * plan.check_resolution:.0f} mm")
+    typer.echo(
+        f"{a.name} in {sc.name}: collision-free motion, motion duration {traj.duration:.2f} s, "
+        f"{len(plan.waypoints)} waypoints, {len(plan.checked)} postures checked every "
+        f"{1e3 * plan.check_resolution:.0f} mm"
+    )
     typer.echo(f"goal: {data['goal']['joints_text']}")
     if plan.lock_margin is not None:
         m1, m2 = data["min_deformed_margin_deg"]
-        typer.echo(f"no layer locks ({plan.lock_model} model with the designs' clearance): "
-                   f"smallest deformed margin {m1:.1f}° on layer 1, {m2:.1f}° on layer 2")
+        typer.echo(
+            f"no layer locks ({plan.lock_model} model with the designs' clearance): "
+            f"smallest deformed margin {m1:.1f}° on layer 1, {m2:.1f}° on layer 2"
+        )
     for w in data["waypoints"]:
-        typer.echo(f"  t = {w['time_s']:7.3f} s  " + " ".join(f"{k}={v:.3f}" for k, v in w["joints"].items()))
+        typer.echo(
+            f"  t = {w['time_s']:7.3f} s  "
+            + " ".join(f"{k}={v:.3f}" for k, v in w["joints"].items())
+        )
     if dynamics:
         for name, g in data["dynamics"]["groups"].items():
-            current = "" if g["peak_current"] is None else \
-                f", peak current {max(g['peak_current']):.3g} A"
-            typer.echo(f"{name}: peak torque {max(g['peak_torque']):.4g} N·m, RMS "
-                       f"{max(g['rms_torque']):.4g} N·m, peak speed {max(g['peak_speed']):.3g} "
-                       f"rad/s{current}")
+            current = (
+                ""
+                if g["peak_current"] is None
+                else f", peak current {max(g['peak_current']):.3g} A"
+            )
+            typer.echo(
+                f"{name}: peak torque {max(g['peak_torque']):.4g} N·m, RMS "
+                f"{max(g['rms_torque']):.4g} N·m, peak speed {max(g['peak_speed']):.3g} "
+                f"rad/s{current}"
+            )
         typer.echo(f"dynamics verdict: {data['dynamics']['verdict']}")
 
 
 @commands.command("urdf")
-def urdf_cmd(out: Annotated[Path, typer.Option("--out", help="URDF file to write ('-': "
-                                                 "standard output).")],
-             arm: ArmOpt = None) -> None:
+def urdf_cmd(
+    out: Annotated[Path, typer.Option("--out", help="URDF file to write ('-': standard output).")],
+    arm: ArmOpt = None,
+) -> None:
     """Export the arm as URDF: every scissor link its own link (box of the tube, inertial),
     placed by mimic joints of each layer's q1 and delta = q2 - q1."""
     from ..arm.design import resolve_arm
@@ -502,12 +657,23 @@ def urdf_cmd(out: Annotated[Path, typer.Option("--out", help="URDF file to write
 
 
 @commands.command("show")
-def show_cmd(out: Annotated[Path, typer.Option("--out", help="Figure file (.png, .svg, .pdf; "
-                                               ".html with --3d).")],
-             joints: Annotated[Optional[str], typer.Option("--joints", help="Joints (default: stowed).")] = None,
-             arm: ArmOpt = None, scene: SceneOpt = None, vehicle: VehicleOpt = None,
-             three_d: Annotated[bool, typer.Option("--3d", help="The 3D view alone: an interactive "
-                                                   "page (.html, plotly) or a figure.")] = False) -> None:
+def show_cmd(
+    out: Annotated[
+        Path, typer.Option("--out", help="Figure file (.png, .svg, .pdf; .html with --3d).")
+    ],
+    joints: Annotated[
+        Optional[str], typer.Option("--joints", help="Joints (default: stowed).")
+    ] = None,
+    arm: ArmOpt = None,
+    scene: SceneOpt = None,
+    vehicle: VehicleOpt = None,
+    three_d: Annotated[
+        bool,
+        typer.Option(
+            "--3d", help="The 3D view alone: an interactive page (.html, plotly) or a figure."
+        ),
+    ] = False,
+) -> None:
     """Figure of the arm in a posture: side view in the arm plane and 3D view (--3d: the 3D
     view of the scene and every scissor link, interactive as .html)."""
     from ..arm.kinematics import JOINT_NAMES
@@ -516,8 +682,10 @@ def show_cmd(out: Annotated[Path, typer.Option("--out", help="Figure file (.png,
 
     kinds = (".png", ".svg", ".pdf") + ((".html",) if three_d else ())
     if out.suffix.lower() not in kinds:
-        raise MeraError(f"--out: {out} must end in {', '.join(kinds)}"
-                        + ("" if three_d else " (.html needs --3d)"))
+        raise MeraError(
+            f"--out: {out} must end in {', '.join(kinds)}"
+            + ("" if three_d else " (.html needs --3d)")
+        )
     a, sc = _context(arm, scene, vehicle)
     q = parse_joints(joints, a) if joints else np.array([a.stowed_joints[k] for k in JOINT_NAMES])
     from ..present.output import check_file_target
@@ -545,34 +713,71 @@ def _plan_to_best(a, sc, t, app, start, time_limit, seed, lock_check):
     errors = []
     for i in range(len(sol.joints)):
         try:
-            return sol, i, plan_motion(a, sc, start, sol.joints[i], time_limit=time_limit,
-                                       seed=seed, lock_model=lock_check)
+            return (
+                sol,
+                i,
+                plan_motion(
+                    a,
+                    sc,
+                    start,
+                    sol.joints[i],
+                    time_limit=time_limit,
+                    seed=seed,
+                    lock_model=lock_check,
+                ),
+            )
         except MeraError as err:
             errors.append(str(err))
     raise MeraError(f"no motion to any of the {len(sol.joints)} IK solutions: {errors[-1]}")
 
 
 @commands.command("park")
-def park_cmd(scene: Annotated[Path, typer.Option("--scene", help="Scene TOML file.")],
-             target: TargetOpt = None, approach: ApproachOpt = None, arm: ArmOpt = None,
-             start: Annotated[Optional[tuple[float, float, float]], typer.Option(
-                 "--from", help="The vehicle's present pose X Y (m) HEADING (deg); default the "
-                 "scene's.")] = None,
-             rank: Annotated[str, typer.Option(help="Rank poses by distance (from --from) or score.")] = "distance",
-             count: Annotated[int, typer.Option(min=1, max=100, help="Poses to print.")] = 5,
-             distances: Annotated[int, typer.Option(min=1, max=200, help="Table-axis distances from the target tried.")] = 8,
-             bearings: Annotated[int, typer.Option(min=1, max=360, help="Directions around the target tried.")] = 16,
-             headings: Annotated[int, typer.Option(min=1, max=360, help="Vehicle headings tried at each place.")] = 8,
-             min_torque_margin: Annotated[float, typer.Option(
-                 "--min-torque-margin", help="Least torque margin of every motor (0.05: 5 %).")] = 0.05,
-             min_lock_margin: Annotated[float, typer.Option(
-                 "--min-lock-margin", help="Least deformed margin to the lock of each layer, deg.")] = 2.0,
-             lock_check: Annotated[str, typer.Option(
-                 "--lock-check", help="Lock model: nonlinear (default), paper or none.")] = "nonlinear",
-             plan: Annotated[bool, typer.Option("--plan/--no-plan", help="Plan the motion at the best pose.")] = True,
-             time_limit: Annotated[float, typer.Option("--time-limit", help="Planner time per attempt, s.")] = 10.0,
-             seed: Annotated[int, typer.Option(min=0, help="Random seed of the planner.")] = 1,
-             json_out: JsonOpt = False) -> None:
+def park_cmd(
+    scene: Annotated[Path, typer.Option("--scene", help="Scene TOML file.")],
+    target: TargetOpt = None,
+    approach: ApproachOpt = None,
+    arm: ArmOpt = None,
+    start: Annotated[
+        Optional[tuple[float, float, float]],
+        typer.Option(
+            "--from", help="The vehicle's present pose X Y (m) HEADING (deg); default the scene's."
+        ),
+    ] = None,
+    rank: Annotated[
+        str, typer.Option(help="Rank poses by distance (from --from) or score.")
+    ] = "distance",
+    count: Annotated[int, typer.Option(min=1, max=100, help="Poses to print.")] = 5,
+    distances: Annotated[
+        int, typer.Option(min=1, max=200, help="Table-axis distances from the target tried.")
+    ] = 8,
+    bearings: Annotated[
+        int, typer.Option(min=1, max=360, help="Directions around the target tried.")
+    ] = 16,
+    headings: Annotated[
+        int, typer.Option(min=1, max=360, help="Vehicle headings tried at each place.")
+    ] = 8,
+    min_torque_margin: Annotated[
+        float,
+        typer.Option("--min-torque-margin", help="Least torque margin of every motor (0.05: 5 %)."),
+    ] = 0.05,
+    min_lock_margin: Annotated[
+        float,
+        typer.Option(
+            "--min-lock-margin", help="Least deformed margin to the lock of each layer, deg."
+        ),
+    ] = 2.0,
+    lock_check: Annotated[
+        str, typer.Option("--lock-check", help="Lock model: nonlinear (default), paper or none.")
+    ] = "nonlinear",
+    plan: Annotated[
+        bool, typer.Option("--plan/--no-plan", help="Plan the motion at the best pose.")
+    ] = True,
+    time_limit: Annotated[
+        float, typer.Option("--time-limit", help="Planner time per attempt, s.")
+    ] = 10.0,
+    seed: Annotated[int, typer.Option(min=0, help="Random seed of the planner.")] = 1,
+    json_out: JsonOpt = False,
+) -> None:
     """Where to park: vehicle poses (x, y, heading) from which the target is reachable from
     the approach, collision-free, with torque and lock margins, ranked; for the best one the
     IK solution and the planned motion."""
@@ -599,24 +804,60 @@ def park_cmd(scene: Annotated[Path, typer.Option("--scene", help="Scene TOML fil
     a, sc = _context(arm, scene, start)
     t, app = _target(target, sc, approach)
     t0 = time.perf_counter()
-    found = find_parking(a, sc, t, app, sc.pose, rank=rank, count=count, distances=distances,
-                         bearings=bearings, headings=headings, min_torque_margin=min_torque_margin,
-                         lock_model=lock_check, min_lock_margin=math.radians(min_lock_margin))
+    found = find_parking(
+        a,
+        sc,
+        t,
+        app,
+        sc.pose,
+        rank=rank,
+        count=count,
+        distances=distances,
+        bearings=bearings,
+        headings=headings,
+        min_torque_margin=min_torque_margin,
+        lock_model=lock_check,
+        min_lock_margin=math.radians(min_lock_margin),
+    )
     search_s = time.perf_counter() - t0
 
     def pose_dict(p) -> dict:
         return {"x": float(p[0]), "y": float(p[1]), "heading_deg": math.degrees(float(p[2]))}
 
-    poses = [{**pose_dict(p), "drive_m": float(dr), "score": float(s), "clearance_m": float(c),
-              "torque_margin": float(tm), "lock_margin_deg": math.degrees(float(lm)),
-              "joints": joints_dict(q), "joints_text": joints_text(q)}
-             for p, dr, s, c, tm, lm, q in zip(found.poses, found.drive, found.score,
-                                                found.clearance, found.torque_margin,
-                                                found.lock_margin, found.joints, strict=True)]
-    data = {"arm": a.name, "scene": sc.name, "target": _v(t),
-            "approach_spec": app if isinstance(app, str) else _v(app),
-            "from": pose_dict(sc.pose), "rank": rank, "search_time_s": search_s,
-            "stages": found.stages, "poses": poses, "best": None}
+    poses = [
+        {
+            **pose_dict(p),
+            "drive_m": float(dr),
+            "score": float(s),
+            "clearance_m": float(c),
+            "torque_margin": float(tm),
+            "lock_margin_deg": math.degrees(float(lm)),
+            "joints": joints_dict(q),
+            "joints_text": joints_text(q),
+        }
+        for p, dr, s, c, tm, lm, q in zip(
+            found.poses,
+            found.drive,
+            found.score,
+            found.clearance,
+            found.torque_margin,
+            found.lock_margin,
+            found.joints,
+            strict=True,
+        )
+    ]
+    data = {
+        "arm": a.name,
+        "scene": sc.name,
+        "target": _v(t),
+        "approach_spec": app if isinstance(app, str) else _v(app),
+        "from": pose_dict(sc.pose),
+        "rank": rank,
+        "search_time_s": search_s,
+        "stages": found.stages,
+        "poses": poses,
+        "best": None,
+    }
     if plan:
         stowed = np.array([a.stowed_joints[k] for k in JOINT_NAMES])
         errors = []
@@ -628,31 +869,70 @@ def park_cmd(scene: Annotated[Path, typer.Option("--scene", help="Scene TOML fil
                 errors.append(str(err))
                 continue
             traj = time_parametrize(a, mp.waypoints)
-            data["best"] = {"rank": k + 1, "pose": pose_dict(p), "goal": _solution_dict(sol, i),
-                            "plan": {"planner": mp.planner, "duration_s": traj.duration,
-                                     "waypoints": [{"joints": joints_dict(w), "time_s": float(tw)}
-                                                   for w, tw in zip(mp.waypoints, traj.waypoint_times, strict=True)],
-                                     "checked_postures": int(len(mp.checked)),
-                                     "check_resolution_m": mp.check_resolution}}
+            data["best"] = {
+                "rank": k + 1,
+                "pose": pose_dict(p),
+                "goal": _solution_dict(sol, i),
+                "plan": {
+                    "planner": mp.planner,
+                    "duration_s": traj.duration,
+                    "waypoints": [
+                        {"joints": joints_dict(w), "time_s": float(tw)}
+                        for w, tw in zip(mp.waypoints, traj.waypoint_times, strict=True)
+                    ],
+                    "checked_postures": int(len(mp.checked)),
+                    "check_resolution_m": mp.check_resolution,
+                },
+            }
             break
         if data["best"] is None:
-            raise MeraError(f"no motion could be planned at any of the {len(found.poses)} "
-                            f"parking poses: {errors[-1]}")
+            raise MeraError(
+                f"no motion could be planned at any of the {len(found.poses)} "
+                f"parking poses: {errors[-1]}"
+            )
     if json_out:
         typer.echo(dumps(data))
         return
-    typer.echo(f"{a.name} in {sc.name}: {len(poses)} parking poses for target "
-               f"({', '.join(f'{v:.4g}' for v in t)}) m, approach {data['approach_spec']} "
-               f"(found in {search_s:.2f} s; ranked by {rank} from "
-               f"{sc.pose[0]:g} {sc.pose[1]:g} {math.degrees(sc.pose[2]):g}°)")
-    typer.echo(table([[k + 1, p["x"], p["y"], p["heading_deg"], p["drive_m"], p["score"],
-                       1e3 * p["clearance_m"], 100 * p["torque_margin"], p["lock_margin_deg"]]
-                      for k, p in enumerate(poses)],
-                     ["#", "x (m)", "y (m)", "heading (deg)", "drive (m)", "score",
-                      "clearance (mm)", "torque margin (%)", "lock margin (deg)"]))
+    typer.echo(
+        f"{a.name} in {sc.name}: {len(poses)} parking poses for target "
+        f"({', '.join(f'{v:.4g}' for v in t)}) m, approach {data['approach_spec']} "
+        f"(found in {search_s:.2f} s; ranked by {rank} from "
+        f"{sc.pose[0]:g} {sc.pose[1]:g} {math.degrees(sc.pose[2]):g}°)"
+    )
+    typer.echo(
+        table(
+            [
+                [
+                    k + 1,
+                    p["x"],
+                    p["y"],
+                    p["heading_deg"],
+                    p["drive_m"],
+                    p["score"],
+                    1e3 * p["clearance_m"],
+                    100 * p["torque_margin"],
+                    p["lock_margin_deg"],
+                ]
+                for k, p in enumerate(poses)
+            ],
+            [
+                "#",
+                "x (m)",
+                "y (m)",
+                "heading (deg)",
+                "drive (m)",
+                "score",
+                "clearance (mm)",
+                "torque margin (%)",
+                "lock margin (deg)",
+            ],
+        )
+    )
     best = data["best"]
     if best is not None:
         typer.echo(f"at pose #{best['rank']}: goal {best['goal']['joints_text']}")
-        typer.echo(f"  motion duration {best['plan']['duration_s']:.2f} s, "
-                   f"{len(best['plan']['waypoints'])} waypoints ({best['plan']['planner']}), "
-                   f"goal clearance {1e3 * best['goal']['clearance_m']:.0f} mm")
+        typer.echo(
+            f"  motion duration {best['plan']['duration_s']:.2f} s, "
+            f"{len(best['plan']['waypoints'])} waypoints ({best['plan']['planner']}), "
+            f"goal clearance {1e3 * best['goal']['clearance_m']:.0f} mm"
+        )

@@ -9,20 +9,36 @@ import typer
 from .options import Commands
 
 commands = Commands()
+
+
 @commands.command("app")
 def app_cmd(
-    design: Annotated[str, typer.Option(
-        "--design", "-d", help="Preset name or TOML file to start from.")] = "iros2019",
-    host: Annotated[str, typer.Option("--host", help="Address to listen on (default: loopback "
-                                      "only; anything else exposes the page to the network).")]
-    = "127.0.0.1",
+    design: Annotated[
+        str, typer.Option("--design", "-d", help="Preset name or TOML file to start from.")
+    ] = "iros2019",
+    host: Annotated[
+        str,
+        typer.Option(
+            "--host",
+            help="Address to listen on (default: loopback "
+            "only; anything else exposes the page to the network).",
+        ),
+    ] = "127.0.0.1",
     port: Annotated[int, typer.Option("--port", help="TCP port (0: any free port).")] = 8050,
-    scene: Annotated[Optional[str], typer.Option("--scene", help="Arm scene TOML for the arm "
-                                                  "tab (default: the pipe-inspection example).")]
-    = None,
-    allow_host: Annotated[Optional[List[str]], typer.Option(
-        "--allow-host", help="A further host name the page may be reached by (repeatable; "
-        "by default only loopback names and the --host address are answered).")] = None,
+    scene: Annotated[
+        Optional[str],
+        typer.Option(
+            "--scene", help="Arm scene TOML for the arm tab (default: the pipe-inspection example)."
+        ),
+    ] = None,
+    allow_host: Annotated[
+        Optional[List[str]],
+        typer.Option(
+            "--allow-host",
+            help="A further host name the page may be reached by (repeatable; "
+            "by default only loopback names and the --host address are answered).",
+        ),
+    ] = None,
 ) -> None:
     """Start the local web page: scissor designer and MERA arm. Prints its address; Ctrl-C
     stops it."""

@@ -1,5 +1,5 @@
 """``mera critical``: the critical clearance, limit payload or largest contracted angle, located
-by continuation (:mod:`mera.analysis.critical`). """
+by continuation (:mod:`mera.analysis.critical`)."""
 
 from __future__ import annotations
 
@@ -9,7 +9,16 @@ from typing import Annotated, Optional
 
 import typer
 
-from .options import ClearanceOpt, Commands, DesignOpt, JsonOpt, LoadOpt, parse_clearance, parse_load, posture
+from .options import (
+    ClearanceOpt,
+    Commands,
+    DesignOpt,
+    JsonOpt,
+    LoadOpt,
+    parse_clearance,
+    parse_load,
+    posture,
+)
 from ..analysis.critical import ANGLE_BOUND_DEG
 from ..design import resolve_design
 from ..errors import MeraError
@@ -28,16 +37,24 @@ class Vary(str, Enum):
 def critical(
     design: DesignOpt,
     vary: Annotated[Vary, typer.Option("--vary", help="The parameter to follow to its limit.")],
-    q1: Annotated[Optional[float], typer.Option("--q1", help="Base link 1 angle, deg "
-                                                "(clearance, payload).")] = None,
+    q1: Annotated[
+        Optional[float], typer.Option("--q1", help="Base link 1 angle, deg (clearance, payload).")
+    ] = None,
     q2: Annotated[Optional[float], typer.Option("--q2", help="Base link 2 angle, deg.")] = None,
     load: LoadOpt = (0.0, 0.0),
     clearance: ClearanceOpt = None,
-    reserve: Annotated[float, typer.Option(
-        "--reserve", help="Torque reserve for --vary angle, fraction of the continuous torque "
-        "kept free.")] = 0.0,
-    model: Annotated[str, typer.Option(
-        "--model", help="Deformation model to follow: nonlinear (the only one with folds).")
+    reserve: Annotated[
+        float,
+        typer.Option(
+            "--reserve",
+            help="Torque reserve for --vary angle, fraction of the continuous torque kept free.",
+        ),
+    ] = 0.0,
+    model: Annotated[
+        str,
+        typer.Option(
+            "--model", help="Deformation model to follow: nonlinear (the only one with folds)."
+        ),
     ] = "nonlinear",
     json_out: JsonOpt = False,
 ) -> None:
@@ -51,8 +68,10 @@ def critical(
 
     entry = get_model(model)
     if not entry.follows_folds:
-        raise ModelError(f"--model {model}: the {entry.name} model has no equilibrium branch to "
-                         "follow to a fold (use nonlinear)")
+        raise ModelError(
+            f"--model {model}: the {entry.name} model has no equilibrium branch to "
+            "follow to a fold (use nonlinear)"
+        )
     d = resolve_design(design)
     w = parse_load(load)
     if not (0.0 <= reserve < 1.0) or not math.isfinite(reserve):
@@ -90,8 +109,7 @@ def format_critical(data: dict) -> str:
         head = f"{data['design']}: critical clearance {value * 1e6:.4f} µm"
     elif vary == "payload":
         cl = data["critical_load"]
-        head = (f"{data['design']}: limit load {value:.4f} × the load = "
-                f"({cl[0]:.4g}, {cl[1]:.4g}) N")
+        head = f"{data['design']}: limit load {value:.4f} × the load = ({cl[0]:.4g}, {cl[1]:.4g}) N"
     else:
         head = f"{data['design']}: largest contracted angle that extends {value:.3f}°"
     lines = [head]
@@ -99,16 +117,23 @@ def format_critical(data: dict) -> str:
         lines.append(f"  {data['reason']}")
     if vary == "angle":
         stab = data.get("stability_limit")
-        words = {"bound": f"no limit up to {ANGLE_BOUND_DEG:g}°", "stalled": "the continuation stalled: "
-                 "no answer", "unstable_start": "no stable equilibrium even fully extended"}
-        lines.append(f"  limited by: {data.get('limited_by')}; stable up to "
-                     + (words.get(data.get("stability_kind"), "–") if stab is None
-                        else f"{stab:.3f}°"))
+        words = {
+            "bound": f"no limit up to {ANGLE_BOUND_DEG:g}°",
+            "stalled": "the continuation stalled: no answer",
+            "unstable_start": "no stable equilibrium even fully extended",
+        }
+        lines.append(
+            f"  limited by: {data.get('limited_by')}; stable up to "
+            + (words.get(data.get("stability_kind"), "–") if stab is None else f"{stab:.3f}°")
+        )
     if data["mode_segment"]:
         lines.append(f"  the critical mode is led by segment {data['mode_segment']}")
     if data["torque"] is not None:
         t, tip = data["torque"], data["tip_displacement"]
-        lines.append(table([[t[0], t[1], tip[0] * 1e3, tip[1] * 1e3]],
-                           ["τ1 (N·m)", "τ2 (N·m)", "tip displacement x (mm)",
-                            "tip displacement y (mm)"]))
+        lines.append(
+            table(
+                [[t[0], t[1], tip[0] * 1e3, tip[1] * 1e3]],
+                ["τ1 (N·m)", "τ2 (N·m)", "tip displacement x (mm)", "tip displacement y (mm)"],
+            )
+        )
     return "\n".join(lines)

@@ -52,8 +52,13 @@ def design_show(
     if json_out:
         typer.echo(dumps(summary | {"design": d.to_dict()}))
         return
-    typer.echo(table([[_LABELS.get(k, k), v] for k, v in summary.items()],
-                     missing="not given in the design", quantity_per_row=True))
+    typer.echo(
+        table(
+            [[_LABELS.get(k, k), v] for k, v in summary.items()],
+            missing="not given in the design",
+            quantity_per_row=True,
+        )
+    )
 
 
 #: The table's names of the JSON keys whose unit suffix would read badly ("Nm" for N·m).

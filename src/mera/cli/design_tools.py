@@ -1,5 +1,5 @@
 """``mera sweep``, ``mera solutions``, ``mera search`` and ``mera report`` (issue: sweeps, design
-solutions, design search and the analysis report). """
+solutions, design search and the analysis report)."""
 
 from __future__ import annotations
 
@@ -10,10 +10,26 @@ from typing import Annotated, Optional
 
 import typer
 
-from .options import ClearanceOpt, Commands, DesignOpt, JsonOpt, LoadOpt, check_extension_points, parse_clearance, parse_load
+from .options import (
+    ClearanceOpt,
+    Commands,
+    DesignOpt,
+    JsonOpt,
+    LoadOpt,
+    check_extension_points,
+    parse_clearance,
+    parse_load,
+)
 from ..design import GRAVITY, PAYLOAD_N, resolve_design
-from ..design.limits import (MAX_DRAWS, MAX_LOAD, MAX_SEARCH_CANDIDATES, MAX_SEGMENTS,
-                     MAX_SWEEP_CELLS, REPORT_SLOW_SEGMENTS, check_clearance)
+from ..design.limits import (
+    MAX_DRAWS,
+    MAX_LOAD,
+    MAX_SEARCH_CANDIDATES,
+    MAX_SEGMENTS,
+    MAX_SWEEP_CELLS,
+    REPORT_SLOW_SEGMENTS,
+    check_clearance,
+)
 from ..present.output import STDOUT, check_directory_target, check_file_target
 from ..errors import MeraError
 from ..present.output import dumps, table, write_text_atomic
@@ -45,7 +61,9 @@ def _number_list(text: str, name: str, kind: str | None = None) -> tuple[float, 
     except MeraError:
         raise
     except ValueError:
-        raise MeraError(f"{name}: {text!r} is not a list (a,b,c) or a range (start:stop:step)") from None
+        raise MeraError(
+            f"{name}: {text!r} is not a list (a,b,c) or a range (start:stop:step)"
+        ) from None
     if not all(math.isfinite(v) for v in out):
         raise MeraError(f"{name}: values must be finite")
     return out
@@ -72,13 +90,28 @@ SchedulerOpt = Annotated[
 @commands.command()
 def sweep(
     design: DesignOpt,
-    angles: Annotated[str, typer.Option("--angles", help="Contracted base angles, deg: a,b,c or start:stop:step.")] = "140:175:5",
-    clearances: Annotated[str, typer.Option("--clearances", help="Joint clearances (m or with unit): a,b,c.")] = "0,5um,10um,15um,20um",
-    payloads: Annotated[str, typer.Option("--payloads", help="Payloads, kg: a,b,c or a range.")] = "0,1,2",
-    points: Annotated[int, typer.Option("--points", help="Postures per extension path.")] = DEFAULT_POINTS,
+    angles: Annotated[
+        str, typer.Option("--angles", help="Contracted base angles, deg: a,b,c or start:stop:step.")
+    ] = "140:175:5",
+    clearances: Annotated[
+        str, typer.Option("--clearances", help="Joint clearances (m or with unit): a,b,c.")
+    ] = "0,5um,10um,15um,20um",
+    payloads: Annotated[
+        str, typer.Option("--payloads", help="Payloads, kg: a,b,c or a range.")
+    ] = "0,1,2",
+    points: Annotated[
+        int, typer.Option("--points", help="Postures per extension path.")
+    ] = DEFAULT_POINTS,
     reserve: Annotated[float, typer.Option("--reserve", help="Torque reserve fraction.")] = 0.0,
-    plot_dir: Annotated[Optional[Path], typer.Option("--plot-dir", help="Write the heat maps here.")] = None,
-    csv: Annotated[Optional[Path], typer.Option("--csv", help="Write the table as CSV ('-': to standard output, instead of the table).")] = None,
+    plot_dir: Annotated[
+        Optional[Path], typer.Option("--plot-dir", help="Write the heat maps here.")
+    ] = None,
+    csv: Annotated[
+        Optional[Path],
+        typer.Option(
+            "--csv", help="Write the table as CSV ('-': to standard output, instead of the table)."
+        ),
+    ] = None,
     scheduler: SchedulerOpt = None,
     json_out: JsonOpt = False,
 ) -> None:
@@ -90,13 +123,16 @@ def sweep(
         max_base_angle_deg=_number_list(angles, "--angles"),
         clearance=_number_list(clearances, "--clearances", "length"),
         payload=_number_list(payloads, "--payloads"),
-        points=points, reserve=reserve,
+        points=points,
+        reserve=reserve,
     )
     check_extension_points(points)
     cells = len(spec.max_base_angle_deg) * len(spec.clearance) * len(spec.payload)
     if cells > MAX_SWEEP_CELLS:
-        raise MeraError(f"{cells} sweep cells (angles x clearances x payloads) is more than "
-                        f"{MAX_SWEEP_CELLS}: sweep in parts (docs/limits.md)")
+        raise MeraError(
+            f"{cells} sweep cells (angles x clearances x payloads) is more than "
+            f"{MAX_SWEEP_CELLS}: sweep in parts (docs/limits.md)"
+        )
     if plot_dir is not None:
         check_directory_target(plot_dir)  # before the sweep, not after it
     if csv is not None and str(csv) == STDOUT and json_out:
@@ -113,12 +149,16 @@ def sweep(
         raise MeraError("--reserve: must be a fraction in [0, 1)")
     for a in spec.max_base_angle_deg:
         if not d.limits.min_base_angle_deg < a < 180:
-            raise MeraError(f"--angles: {a:g} is outside ({d.limits.min_base_angle_deg:g}, 180) deg")
+            raise MeraError(
+                f"--angles: {a:g} is outside ({d.limits.min_base_angle_deg:g}, 180) deg"
+            )
     result = run_sweep(d, spec, progress=_progress_wanted(), mapper=_mapper(scheduler))
     rows = result.rows()
     if csv is not None:
         header = list(rows[0])
-        lines = [",".join(header)] + [",".join("" if r[h] is None else str(r[h]) for h in header) for r in rows]
+        lines = [",".join(header)] + [
+            ",".join("" if r[h] is None else str(r[h]) for h in header) for r in rows
+        ]
         write_text_atomic(csv, "\n".join(lines) + "\n")
         if str(csv) == STDOUT:
             return
@@ -132,17 +172,37 @@ def sweep(
     if json_out:
         typer.echo(dumps({"design": d.name, "cells": rows}))
         return
-    typer.echo(table(
-        [[r["max_base_angle_deg"], r["clearance"] * 1e6, r["payload_kg"], r["verdict"],
-          r["peak_torque"], r["min_margin_deg"]] for r in rows],
-        ["contracted (deg)", "Ga (µm)", "payload (kg)", "verdict", "peak torque (N·m)", "min margin (deg)"],
-        missing=_NO_BRANCH,
-    ))
+    typer.echo(
+        table(
+            [
+                [
+                    r["max_base_angle_deg"],
+                    r["clearance"] * 1e6,
+                    r["payload_kg"],
+                    r["verdict"],
+                    r["peak_torque"],
+                    r["min_margin_deg"],
+                ]
+                for r in rows
+            ],
+            [
+                "contracted (deg)",
+                "Ga (µm)",
+                "payload (kg)",
+                "verdict",
+                "peak torque (N·m)",
+                "min margin (deg)",
+            ],
+            missing=_NO_BRANCH,
+        )
+    )
 
 
 #: Why a verdict row has no peak torque or margin.
-_NO_BRANCH = ("no stable branch from the contracted posture to take a peak torque or margin on "
-              "(it locks there, or a segment reaches 180°)")
+_NO_BRANCH = (
+    "no stable branch from the contracted posture to take a peak torque or margin on "
+    "(it locks there, or a segment reaches 180°)"
+)
 
 
 def _solutions_missing(rows: list[dict]) -> str | None:
@@ -161,9 +221,13 @@ def solutions(
     design: DesignOpt,
     load: LoadOpt = (0.0, -PAYLOAD_N),
     clearance: ClearanceOpt = None,
-    points: Annotated[int, typer.Option("--points", help="Postures per extension path.")] = DEFAULT_POINTS,
-    stopper: Annotated[Optional[float], typer.Option(
-        "--stopper", help="Stopper angle, deg (default: the largest that extends).")] = None,
+    points: Annotated[
+        int, typer.Option("--points", help="Postures per extension path.")
+    ] = DEFAULT_POINTS,
+    stopper: Annotated[
+        Optional[float],
+        typer.Option("--stopper", help="Stopper angle, deg (default: the largest that extends)."),
+    ] = None,
     json_out: JsonOpt = False,
 ) -> None:
     """Design changes that fix the lock, side by side under the same load and clearance."""
@@ -172,26 +236,51 @@ def solutions(
     d = resolve_design(design)
     w = parse_load(load)
     check_extension_points(points)
-    if stopper is not None and not (d.limits.min_base_angle_deg < stopper
-                                    <= d.limits.max_base_angle_deg):
-        raise MeraError(f"--stopper: {stopper:g} is outside ({d.limits.min_base_angle_deg:g}, "
-                        f"{d.limits.max_base_angle_deg:g}] deg (a stopper can only narrow the "
-                        "design's range)")
+    if stopper is not None and not (
+        d.limits.min_base_angle_deg < stopper <= d.limits.max_base_angle_deg
+    ):
+        raise MeraError(
+            f"--stopper: {stopper:g} is outside ({d.limits.min_base_angle_deg:g}, "
+            f"{d.limits.max_base_angle_deg:g}] deg (a stopper can only narrow the "
+            "design's range)"
+        )
     ga = parse_clearance(d, clearance)
     rows = evaluate_solutions(
-        standard_solutions(d, w, stopper_deg=stopper, clearance=ga, points=points), w, ga, points)
+        standard_solutions(d, w, stopper_deg=stopper, clearance=ga, points=points), w, ga, points
+    )
     if json_out:
         typer.echo(dumps({"design": d.name, "load": w, "solutions": rows}))
         return
-    typer.echo(table(
-        [[r["name"], r["verdict"], r["peak_torque"], r["min_margin_deg"], r["stroke"],
-          r["extension_ratio"], r["added_mass"],
-          None if r["critical_clearance"] is None else r["critical_clearance"] * 1e6,
-          r["limit_payload"]] for r in rows],
-        ["solution", "verdict", "peak motor torque (N·m)", "min margin (deg)", "stroke (m)",
-         "extension ratio", "added mass (kg)", "critical Ga (µm)", "limit payload (× load)"],
-        missing=_solutions_missing(rows),
-    ))
+    typer.echo(
+        table(
+            [
+                [
+                    r["name"],
+                    r["verdict"],
+                    r["peak_torque"],
+                    r["min_margin_deg"],
+                    r["stroke"],
+                    r["extension_ratio"],
+                    r["added_mass"],
+                    None if r["critical_clearance"] is None else r["critical_clearance"] * 1e6,
+                    r["limit_payload"],
+                ]
+                for r in rows
+            ],
+            [
+                "solution",
+                "verdict",
+                "peak motor torque (N·m)",
+                "min margin (deg)",
+                "stroke (m)",
+                "extension ratio",
+                "added mass (kg)",
+                "critical Ga (µm)",
+                "limit payload (× load)",
+            ],
+            missing=_solutions_missing(rows),
+        )
+    )
     typer.echo(f"stopper: {rows[1]['change']}")
 
 
@@ -202,12 +291,27 @@ def search(
     payload: Annotated[float, typer.Option("--payload", help="Payload, kg.")] = ...,
     reserve: Annotated[float, typer.Option("--reserve", help="Torque reserve fraction.")] = 0.2,
     margin: Annotated[float, typer.Option("--margin", help="Required margin to 180°, deg.")] = 5.0,
-    segments: Annotated[str, typer.Option("--segments", help="Segment counts: a,b or start:stop:step.")] = "6:12:1",
-    lengths: Annotated[str, typer.Option("--lengths", help="Half-link lengths (m or with unit).")] = "100mm,110mm,120mm,125mm,130mm,140mm,150mm",
-    angles: Annotated[str, typer.Option("--angles", help="Contracted angles (stoppers), deg.")] = "150,155,160,165,170",
-    tubes: Annotated[Optional[str], typer.Option("--tubes", help="Tube names from the catalogue, comma separated.")] = None,
+    segments: Annotated[
+        str, typer.Option("--segments", help="Segment counts: a,b or start:stop:step.")
+    ] = "6:12:1",
+    lengths: Annotated[
+        str, typer.Option("--lengths", help="Half-link lengths (m or with unit).")
+    ] = "100mm,110mm,120mm,125mm,130mm,140mm,150mm",
+    angles: Annotated[
+        str, typer.Option("--angles", help="Contracted angles (stoppers), deg.")
+    ] = "150,155,160,165,170",
+    tubes: Annotated[
+        Optional[str],
+        typer.Option("--tubes", help="Tube names from the catalogue, comma separated."),
+    ] = None,
     clearance: ClearanceOpt = None,
-    toml: Annotated[Optional[Path], typer.Option("--toml", help="Write the best design as TOML ('-': to standard output, instead of the summary).")] = None,
+    toml: Annotated[
+        Optional[Path],
+        typer.Option(
+            "--toml",
+            help="Write the best design as TOML ('-': to standard output, instead of the summary).",
+        ),
+    ] = None,
     json_out: JsonOpt = False,
 ) -> None:
     """The lightest design in the bounds that reaches, carries the payload and extends."""
@@ -233,18 +337,28 @@ def search(
         raise MeraError("--reach, --payload, --reserve and --margin must be finite")
     if reach <= 0 or payload < 0 or not 0 <= reserve < 1 or margin < 0:
         raise MeraError("--reach > 0, --payload >= 0, --reserve in [0, 1), --margin >= 0")
-    bounds = Bounds(segments=n_values, half_link_length=l_values, tubes=names,
-                    max_base_angle_deg=_number_list(angles, "--angles"))
+    bounds = Bounds(
+        segments=n_values,
+        half_link_length=l_values,
+        tubes=names,
+        max_base_angle_deg=_number_list(angles, "--angles"),
+    )
     if max(n_values) > MAX_SEGMENTS:
         raise MeraError(f"--segments: at most {MAX_SEGMENTS} (docs/limits.md)")
-    combos = (len(n_values) * len(l_values) * len(names)
-              * len(bounds.max_base_angle_deg))
+    combos = len(n_values) * len(l_values) * len(names) * len(bounds.max_base_angle_deg)
     if combos > MAX_SEARCH_CANDIDATES:
-        raise MeraError(f"{combos} candidate designs (segments x lengths x tubes x angles) is "
-                        f"more than {MAX_SEARCH_CANDIDATES}: narrow the bounds "
-                        "(docs/limits.md)")
-    req = Requirements(reach=reach, payload=payload, reserve=reserve, margin_deg=margin,
-                       clearance=parse_clearance(d, clearance))
+        raise MeraError(
+            f"{combos} candidate designs (segments x lengths x tubes x angles) is "
+            f"more than {MAX_SEARCH_CANDIDATES}: narrow the bounds "
+            "(docs/limits.md)"
+        )
+    req = Requirements(
+        reach=reach,
+        payload=payload,
+        reserve=reserve,
+        margin_deg=margin,
+        clearance=parse_clearance(d, clearance),
+    )
     result = run_search(d, req, bounds, progress=_progress_wanted())
     best = result["best"]
     if toml is not None:
@@ -253,9 +367,13 @@ def search(
         write_text_atomic(toml, best.to_toml())
         if str(toml) == STDOUT:
             return
-    data = {"best": None if best is None else best.to_dict(), "best_check": result["best_check"],
-            "checked": len(result["tried"]), "candidates": result["candidates"],
-            "lighter_failures": [t for t in result["tried"] if not t["feasible"]][-5:]}
+    data = {
+        "best": None if best is None else best.to_dict(),
+        "best_check": result["best_check"],
+        "checked": len(result["tried"]),
+        "candidates": result["candidates"],
+        "lighter_failures": [t for t in result["tried"] if not t["feasible"]][-5:],
+    }
     if json_out:
         typer.echo(dumps(data))
         return
@@ -263,24 +381,38 @@ def search(
         typer.echo(f"no feasible design among {result['candidates']} candidates")
         return
     c = result["best_check"]
-    typer.echo(f"lightest feasible design: {best.name}, {best.total_mass:.3f} kg, "
-               f"reach {c['reach']:.3f} m, "
-               f"peak torque {c['peak_torque']:.2f} of {c['allowed_torque']:.2f} N·m allowed, "
-               f"margin {c['min_margin_deg']:.2f}°")
+    typer.echo(
+        f"lightest feasible design: {best.name}, {best.total_mass:.3f} kg, "
+        f"reach {c['reach']:.3f} m, "
+        f"peak torque {c['peak_torque']:.2f} of {c['allowed_torque']:.2f} N·m allowed, "
+        f"margin {c['min_margin_deg']:.2f}°"
+    )
     typer.echo(f"({len(result['tried']) - 1} lighter candidates checked and rejected)")
 
 
 @commands.command()
 def montecarlo(
     design: DesignOpt,
-    draws: Annotated[int, typer.Option("--draws", help="Number of random clearance sets.")] = 100_000,
-    low: Annotated[str, typer.Option("--low", help="Smallest joint clearance (m or with unit).")] = "5um",
-    high: Annotated[str, typer.Option("--high", help="Largest joint clearance (m or with unit).")] = "10um",
+    draws: Annotated[
+        int, typer.Option("--draws", help="Number of random clearance sets.")
+    ] = 100_000,
+    low: Annotated[
+        str, typer.Option("--low", help="Smallest joint clearance (m or with unit).")
+    ] = "5um",
+    high: Annotated[
+        str, typer.Option("--high", help="Largest joint clearance (m or with unit).")
+    ] = "10um",
     load: LoadOpt = (0.0, 0.0),
-    q1: Annotated[Optional[float], typer.Option("--q1", help="Base link 1 angle, deg (default: contracted).")] = None,
-    q2: Annotated[Optional[float], typer.Option("--q2", help="Base link 2 angle, deg (default: contracted).")] = None,
+    q1: Annotated[
+        Optional[float], typer.Option("--q1", help="Base link 1 angle, deg (default: contracted).")
+    ] = None,
+    q2: Annotated[
+        Optional[float], typer.Option("--q2", help="Base link 2 angle, deg (default: contracted).")
+    ] = None,
     seed: Annotated[int, typer.Option("--seed", help="Random seed.")] = 0,
-    out: Annotated[Optional[Path], typer.Option("--out", help="Write every draw to this .npz file.")] = None,
+    out: Annotated[
+        Optional[Path], typer.Option("--out", help="Write every draw to this .npz file.")
+    ] = None,
     scheduler: SchedulerOpt = None,
     json_out: JsonOpt = False,
 ) -> None:
@@ -293,8 +425,9 @@ def montecarlo(
     if seed < 0:
         raise MeraError("--seed: must not be negative")
     if not 1 <= draws <= MAX_DRAWS:
-        raise MeraError(f"--draws: need 1 to {MAX_DRAWS} draws (use the Python API, chunked, "
-                        "for more)")
+        raise MeraError(
+            f"--draws: need 1 to {MAX_DRAWS} draws (use the Python API, chunked, for more)"
+        )
     lo = check_clearance(parse_quantity(low, "length", "--low"), "--low")
     hi = check_clearance(parse_quantity(high, "length", "--high"), "--high")
     if (q1 is None) != (q2 is None):
@@ -306,35 +439,65 @@ def montecarlo(
         raise MeraError(f"--out: {out} must end in .npz")
     if out is not None:
         check_file_target(out)
-    result = clearance_monte_carlo(d, draws, lo, hi, parse_load(load), seed, posture=posture,
-                                   progress=_progress_wanted(), scheduler=scheduler)
+    result = clearance_monte_carlo(
+        d,
+        draws,
+        lo,
+        hi,
+        parse_load(load),
+        seed,
+        posture=posture,
+        progress=_progress_wanted(),
+        scheduler=scheduler,
+    )
     if out is not None:
         result.save(out)
     summary = result.summary()
     if json_out:
-        typer.echo(dumps({"design": d.name, "low": lo, "high": hi, "load": result.load,
-                          "q1_deg": math.degrees(result.q1), "q2_deg": math.degrees(result.q2),
-                          "summary": summary}))
+        typer.echo(
+            dumps(
+                {
+                    "design": d.name,
+                    "low": lo,
+                    "high": hi,
+                    "load": result.load,
+                    "q1_deg": math.degrees(result.q1),
+                    "q2_deg": math.degrees(result.q2),
+                    "summary": summary,
+                }
+            )
+        )
         return
-    typer.echo(f"{d.name}: {summary['draws']} draws of per-joint clearance in "
-               f"[{lo * 1e6:g}, {hi * 1e6:g}) µm at q1 = {math.degrees(result.q1):.2f}°, "
-               f"q2 = {math.degrees(result.q2):.2f}°; frame closes in "
-               f"{100 * summary['closed_fraction']:.2f} % of draws")
+    typer.echo(
+        f"{d.name}: {summary['draws']} draws of per-joint clearance in "
+        f"[{lo * 1e6:g}, {hi * 1e6:g}) µm at q1 = {math.degrees(result.q1):.2f}°, "
+        f"q2 = {math.degrees(result.q2):.2f}°; frame closes in "
+        f"{100 * summary['closed_fraction']:.2f} % of draws"
+    )
     rows = []
-    for name, scale, unit in (("tip_dy", 1e3, "mm"), ("lost_motion_norm", 1e3, "mm"),
-                              ("min_margin", 180 / math.pi, "deg")):
+    for name, scale, unit in (
+        ("tip_dy", 1e3, "mm"),
+        ("lost_motion_norm", 1e3, "mm"),
+        ("min_margin", 180 / math.pi, "deg"),
+    ):
         st = summary[name]
-        rows.append([f"{name} ({unit})"] + [st[k] * scale for k in ("p1", "p5", "p50", "p95", "p99")])
+        rows.append(
+            [f"{name} ({unit})"] + [st[k] * scale for k in ("p1", "p5", "p50", "p95", "p99")]
+        )
     typer.echo(table(rows, ["quantity", "p1", "p5", "p50", "p95", "p99"]))
 
 
 @commands.command()
 def report(
     design: DesignOpt = "iros2019",
-    out: Annotated[Path, typer.Option("--out", help="Directory for report.html and its figures.")] = Path("mera-report"),
+    out: Annotated[
+        Path, typer.Option("--out", help="Directory for report.html and its figures.")
+    ] = Path("mera-report"),
     load: LoadOpt = (0.0, -PAYLOAD_N),
     clearance: ClearanceOpt = None,
-    quick: Annotated[bool, typer.Option("--quick", help="A coarse sweep (seconds instead of tens of seconds).")] = False,
+    quick: Annotated[
+        bool, typer.Option("--quick", help="A coarse sweep (seconds instead of tens of seconds).")
+    ] = False,
     scheduler: SchedulerOpt = None,
 ) -> None:
     """The analysis report: one HTML page with the design, torque curves, deformed shape,
@@ -345,8 +508,18 @@ def report(
     w = parse_load(load)
     check_directory_target(out)  # before the analysis, not after it
     if d.n > REPORT_SLOW_SEGMENTS:  # said up front (the progress bars show on a terminal)
-        typer.echo(f"note: {d.n} segments: the report takes minutes, not seconds (--quick "
-                   f"took 53 s at 40 segments; about {d.n * 53 / 40:.0f} s here)", err=True)
-    page = build_report(d, out, w, parse_clearance(d, clearance), QUICK_SWEEP if quick else FULL_SWEEP,
-                        progress=_progress_wanted(), mapper=_mapper(scheduler))
+        typer.echo(
+            f"note: {d.n} segments: the report takes minutes, not seconds (--quick "
+            f"took 53 s at 40 segments; about {d.n * 53 / 40:.0f} s here)",
+            err=True,
+        )
+    page = build_report(
+        d,
+        out,
+        w,
+        parse_clearance(d, clearance),
+        QUICK_SWEEP if quick else FULL_SWEEP,
+        progress=_progress_wanted(),
+        mapper=_mapper(scheduler),
+    )
     typer.echo(f"report written: {page}")

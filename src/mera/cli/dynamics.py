@@ -71,17 +71,34 @@ def dynamics_data(run, design, motion: str, timing: str, payload: float, load) -
 @commands.command()
 def dynamics(
     design: DesignOpt,
-    motion: Annotated[Motion, typer.Option("--motion", help="extend, contract or tilt.")] = Motion.extend,
-    duration: Annotated[Optional[float], typer.Option(
-        "--duration", help=f"Duration of the motion, s (default {DEFAULT_DURATION:g}; "
-        f"{DURATION_RANGE[0]:g} to {DURATION_RANGE[1]:g}; minimum-jerk profile).")] = None,
-    timing: Annotated[Timing, typer.Option(
-        "--timing", help="fixed (--duration) or optimal: the fastest motion within the "
-        "torque, current and speed limits (needs toppra).")] = Timing.fixed,
+    motion: Annotated[
+        Motion, typer.Option("--motion", help="extend, contract or tilt.")
+    ] = Motion.extend,
+    duration: Annotated[
+        Optional[float],
+        typer.Option(
+            "--duration",
+            help=f"Duration of the motion, s (default {DEFAULT_DURATION:g}; "
+            f"{DURATION_RANGE[0]:g} to {DURATION_RANGE[1]:g}; minimum-jerk profile).",
+        ),
+    ] = None,
+    timing: Annotated[
+        Timing,
+        typer.Option(
+            "--timing",
+            help="fixed (--duration) or optimal: the fastest motion within the "
+            "torque, current and speed limits (needs toppra).",
+        ),
+    ] = Timing.fixed,
     load: LoadOpt = (0.0, 0.0),
-    payload: Annotated[float, typer.Option(
-        "--payload", help="Mass carried at the tip pin, kg (weight and inertia; --load is a "
-        "force without inertia).")] = 0.0,
+    payload: Annotated[
+        float,
+        typer.Option(
+            "--payload",
+            help="Mass carried at the tip pin, kg (weight and inertia; --load is a "
+            "force without inertia).",
+        ),
+    ] = 0.0,
     plot: PlotOpt = None,
     json_out: JsonOpt = False,
 ) -> None:
@@ -110,30 +127,60 @@ def dynamics(
     if plot is not None:
         from ..present.motor_plot import motor_run_figure
 
-        title = (f"{d.name}: {motion.value}, motion duration {run.duration:.3g} s ({timing.value} timing), "
-                 f"payload {mass:g} kg, load ({w[0]:g}, {w[1]:g}) N")
+        title = (
+            f"{d.name}: {motion.value}, motion duration {run.duration:.3g} s "
+            f"({timing.value} timing), "
+            f"payload {mass:g} kg, load ({w[0]:g}, {w[1]:g}) N"
+        )
         write_outputs([(plot, figure_bytes(motor_run_figure(run, title), plot))])
     if json_out:
         typer.echo(dumps(data))
         return
     m = d.motors
-    typer.echo(f"{d.name}: {motion.value}, motion duration {run.duration:.4g} s ({timing.value} timing), "
-               f"payload {mass:g} kg, load ({w[0]:g}, {w[1]:g}) N")
+    typer.echo(
+        f"{d.name}: {motion.value}, motion duration {run.duration:.4g} s ({timing.value} timing), "
+        f"payload {mass:g} kg, load ({w[0]:g}, {w[1]:g}) N"
+    )
     current = run.peak_current
     rows = []
     for i in range(2):
-        rows.append([f"motor {i + 1}", float(run.peak_torque[i]), m.peak_torque,
-                     float(run.rms_torque[i]), m.continuous_torque, float(run.peak_speed[i]),
-                     m.max_speed, None if current is None else float(current[i]),
-                     m.current_limit])
-    typer.echo(table(rows, ["", "peak τ (N·m)", "peak_torque", "RMS τ (N·m)", "continuous",
-                            "peak ω (rad/s)", "max_speed", "peak i (A)", "current_limit"],
-                     missing="not given in the design's [motors] (not checked)"))
+        rows.append(
+            [
+                f"motor {i + 1}",
+                float(run.peak_torque[i]),
+                m.peak_torque,
+                float(run.rms_torque[i]),
+                m.continuous_torque,
+                float(run.peak_speed[i]),
+                m.max_speed,
+                None if current is None else float(current[i]),
+                m.current_limit,
+            ]
+        )
+    typer.echo(
+        table(
+            rows,
+            [
+                "",
+                "peak τ (N·m)",
+                "peak_torque",
+                "RMS τ (N·m)",
+                "continuous",
+                "peak ω (rad/s)",
+                "max_speed",
+                "peak i (A)",
+                "current_limit",
+            ],
+            missing="not given in the design's [motors] (not checked)",
+        )
+    )
     typer.echo(f"energy {run.energy:.4g} J into the gearboxes (net work {run.work:.4g} J)")
     tilts = np.degrees([start.sum(), end.sum()]) / 2  # (start tilt, end tilt)
     if motion is not Motion.tilt and abs(tilts[0] - 90) > 1e-9:
-        typer.echo(f"note: at tilt {tilts[0]:g} deg, the nearest upright that [limits] "
-                   "min_tilt_deg .. max_tilt_deg allow")
+        typer.echo(
+            f"note: at tilt {tilts[0]:g} deg, the nearest upright that [limits] "
+            "min_tilt_deg .. max_tilt_deg allow"
+        )
     elif motion is Motion.tilt:
         typer.echo(f"note: tilt from {tilts[0]:g} to {tilts[1]:g} deg")
     for note in run.not_checked:

@@ -23,8 +23,10 @@ from ..design import PAYLOAD_N, ScissorDesign
 from ..design.units import parse_quantity
 from ..errors import MeraError
 
-LOAD_HELP = ("Loads are forces in N (the default payload is the paper's 9.8 N); a mass in kg "
-             "weighs with g = 9.80665 m/s².")
+LOAD_HELP = (
+    "Loads are forces in N (the default payload is the paper's 9.8 N); a mass in kg "
+    "weighs with g = 9.80665 m/s²."
+)
 
 
 class Commands:
@@ -34,11 +36,15 @@ class Commands:
     def __init__(self) -> None:
         self._entries: list[tuple[tuple, dict, Callable[..., Any]]] = []
 
-    def command(self, *args: Any, **kwargs: Any) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
+    def command(
+        self, *args: Any, **kwargs: Any
+    ) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
         """Decorator with the arguments of :meth:`typer.Typer.command`."""
+
         def record(func: Callable[..., Any]) -> Callable[..., Any]:
             self._entries.append((args, kwargs, func))
             return func
+
         return record
 
     def register(self, app: typer.Typer) -> None:
@@ -58,16 +64,14 @@ def _model_names() -> tuple[str, ...]:
     return tuple(MODELS)
 
 
-LoadOpt = Annotated[
-    tuple[float, float], typer.Option("--load", help="Tip load WX WY at C_n, N.")
-]
+LoadOpt = Annotated[tuple[float, float], typer.Option("--load", help="Tip load WX WY at C_n, N.")]
 
 
 # the deformation models of the registry (mera.deformation.models): one name set everywhere
 Model = Enum("Model", {name: name for name in _model_names()}, type=str)
 ClearanceOpt = Annotated[
-    Optional[str], typer.Option("--clearance", help="Joint clearance Ga (m, or e.g. 10um); "
-                                "default the design's.")
+    Optional[str],
+    typer.Option("--clearance", help="Joint clearance Ga (m, or e.g. 10um); default the design's."),
 ]
 ModelOpt = Annotated[Model, typer.Option("--model", help="Deformation model.")]
 PlotOpt = Annotated[Optional[Path], typer.Option("--plot", help="Figure file (.png/.svg/.pdf).")]
@@ -128,8 +132,13 @@ def check_figure_path(path: Path | None) -> None:
         check_file_target(path)  # before the work, not after it
 
 
-LOADS_HELP = ("--load WX WY", ("Tip load at C_n, N; repeat for several loads (default: "
-                              f"self-weight only, and the paper's {PAYLOAD_N:g} N payload)."))
+LOADS_HELP = (
+    "--load WX WY",
+    (
+        "Tip load at C_n, N; repeat for several loads (default: "
+        f"self-weight only, and the paper's {PAYLOAD_N:g} N payload)."
+    ),
+)
 
 
 def listing_extra_options(*records: tuple[str, str]) -> type:
@@ -140,10 +149,14 @@ def listing_extra_options(*records: tuple[str, str]) -> type:
 
     class ExtraOptionsCommand(TyperCommand):
         def format_options(self, ctx, formatter) -> None:
-            opts = [rv for p in self.get_params(ctx) if p.param_type_name == "option"
-                    and (rv := p.get_help_record(ctx)) is not None]
-            at = next((i for i, (name, _) in enumerate(opts) if name.startswith("--help")),
-                      len(opts))
+            opts = [
+                rv
+                for p in self.get_params(ctx)
+                if p.param_type_name == "option" and (rv := p.get_help_record(ctx)) is not None
+            ]
+            at = next(
+                (i for i, (name, _) in enumerate(opts) if name.startswith("--help")), len(opts)
+            )
             opts[at:at] = list(records)
             with formatter.section("Options"):
                 formatter.write_dl(opts)

@@ -15,14 +15,35 @@ from ..analysis.verdict import DEFAULT_POINTS
 from ..design import PAYLOAD_N, ScissorDesign, resolve_design
 from ..errors import MeraError
 from ..present.output import dumps, table
-from .options import (LOADS_HELP, ClearanceOpt, Commands, DesignOpt, JsonOpt, LoadOpt, Model,
-                      ModelOpt, PlotOpt, Q1Opt, Q2Opt, check_extension_points, check_figure_path,
-                      limits_note, parse_clearance, parse_load, point, posture, repeated_loads,
-                      status_word, listing_extra_options)
+from .options import (
+    LOADS_HELP,
+    ClearanceOpt,
+    Commands,
+    DesignOpt,
+    JsonOpt,
+    LoadOpt,
+    Model,
+    ModelOpt,
+    PlotOpt,
+    Q1Opt,
+    Q2Opt,
+    check_extension_points,
+    check_figure_path,
+    limits_note,
+    parse_clearance,
+    parse_load,
+    point,
+    posture,
+    repeated_loads,
+    status_word,
+    listing_extra_options,
+)
 
 commands = Commands()
 
-PointsOpt = Annotated[int, typer.Option("--points", help="Postures along the extension (2 to 1000).")]
+PointsOpt = Annotated[
+    int, typer.Option("--points", help="Postures along the extension (2 to 1000).")
+]
 
 
 @commands.command()
@@ -33,11 +54,18 @@ def kinematics(
     ik: Annotated[
         Optional[tuple[float, float]], typer.Option("--ik", help="Target tip X Y, m.")
     ] = None,
-    compensate: Annotated[bool, typer.Option(
-        "--compensate", help="With --ik: the motor commands whose deformed tip (nonlinear "
-        "model, clearance seated by the load) lands on the target.")] = False,
-    load: Annotated[Optional[tuple[float, float]], typer.Option(
-        "--load", help="With --compensate: tip load WX WY at C_n, N.")] = None,
+    compensate: Annotated[
+        bool,
+        typer.Option(
+            "--compensate",
+            help="With --ik: the motor commands whose deformed tip (nonlinear "
+            "model, clearance seated by the load) lands on the target.",
+        ),
+    ] = False,
+    load: Annotated[
+        Optional[tuple[float, float]],
+        typer.Option("--load", help="With --compensate: tip load WX WY at C_n, N."),
+    ] = None,
     clearance: ClearanceOpt = None,
     json_out: JsonOpt = False,
 ) -> None:
@@ -90,22 +118,31 @@ def kinematics(
         typer.echo(
             f"{d.name}: compensated IK of ({x:g}, {y:g}) m under load ({extra['load'][0]:g}, "
             f"{extra['load'][1]:g}) N, clearance {extra['clearance'] * 1e6:g} µm "
-            "(nonlinear model)")
+            "(nonlinear model)"
+        )
         typer.echo(
             f"command q1 = {extra['q1_deg']:.4f}°, q2 = {extra['q2_deg']:.4f}°: deformed tip "
-            f"{extra['residual_m'] * 1e3:.3g} mm from the target")
+            f"{extra['residual_m'] * 1e3:.3g} mm from the target"
+        )
         miss = extra["rigid_ik_error_m"]
-        rigid = ("the rigid command locks under this load" if miss is None or not
-                 math.isfinite(miss) else f"its deformed tip misses by {miss * 1e3:.4g} mm")
-        typer.echo(f"rigid IK  q1 = {extra['rigid_q1_deg']:.4f}°, q2 = "
-                   f"{extra['rigid_q2_deg']:.4f}°: {rigid}")
+        rigid = (
+            "the rigid command locks under this load"
+            if miss is None or not math.isfinite(miss)
+            else f"its deformed tip misses by {miss * 1e3:.4g} mm"
+        )
+        typer.echo(
+            f"rigid IK  q1 = {extra['rigid_q1_deg']:.4f}°, q2 = "
+            f"{extra['rigid_q2_deg']:.4f}°: {rigid}"
+        )
         return
     typer.echo(
         f"{d.name}: q1 = {data['q1_deg']:.4f}°, q2 = {data['q2_deg']:.4f}°, "
         f"tilt = {data['tilt_deg']:.4f}°, length = {data['length']:.6g} m"
     )
     typer.echo(f"tip = ({tip[0]:.6g}, {tip[1]:.6g}) m, det J = {data['jacobian_det']:.6g} m²")
-    typer.echo(table([[n, p["position"]] for n, p in data["joints"].items()], ["joint", "position (m)"]))
+    typer.echo(
+        table([[n, p["position"]] for n, p in data["joints"].items()], ["joint", "position (m)"])
+    )
 
 
 def _compensated(d: ScissorDesign, x: float, y: float, load, clearance) -> dict:
@@ -156,10 +193,14 @@ def statics(
     w = parse_load(load)
     outside = limits_note(d, q1r, q2r)
     st = solve_statics(d, q1r, q2r, w)
-    friction = {name: friction_torques(d, q1r, q2r, w, rates, statics=st)
-                for name, rates in (("extending", EXTENDING), ("contracting", CONTRACTING))}
+    friction = {
+        name: friction_torques(d, q1r, q2r, w, rates, statics=st)
+        for name, rates in (("extending", EXTENDING), ("contracting", CONTRACTING))
+    }
     pos = st.positions.named()
-    forces = kin.named_joints(st.force_D, st.force_E, np.concatenate([st.reaction_O.sum(0)[None], st.force_C]))
+    forces = kin.named_joints(
+        st.force_D, st.force_E, np.concatenate([st.reaction_O.sum(0)[None], st.force_C])
+    )
     tau = st.motor_torque
     limit = d.motors.continuous_torque
     data = {
@@ -186,16 +227,25 @@ def statics(
         f"{d.name}: q1 = {data['q1_deg']:.4f}°, q2 = {data['q2_deg']:.4f}°, "
         f"load = ({w[0]:g}, {w[1]:g}) N"
     )
-    lim = "" if limit is None else f"   (motor limit {limit:g} N·m, {100 * data['torque_ratio']:.1f} % used)"
+    lim = (
+        ""
+        if limit is None
+        else f"   (motor limit {limit:g} N·m, {100 * data['torque_ratio']:.1f} % used)"
+    )
     typer.echo(f"motor torque: τ1 = {tau[0]:.6g} N·m, τ2 = {tau[1]:.6g} N·m{lim}")
     if d.joints.friction_coefficient > 0:
         f = friction["extending"]
-        typer.echo(f"joint friction (mu = {d.joints.friction_coefficient:g} at r = "
-                   f"{d.joints.pin_radius * 1e3:g} mm): extending adds {f[0]:+.4g} / "
-                   f"{f[1]:+.4g} N·m, contracting the opposite")
+        typer.echo(
+            f"joint friction (mu = {d.joints.friction_coefficient:g} at r = "
+            f"{d.joints.pin_radius * 1e3:g} mm): extending adds {f[0]:+.4g} / "
+            f"{f[1]:+.4g} N·m, contracting the opposite"
+        )
     typer.echo(
         table(
-            [[n, j["position"], j["force"], float(np.hypot(*j["force"]))] for n, j in data["joints"].items()],
+            [
+                [n, j["position"], j["force"], float(np.hypot(*j["force"]))]
+                for n, j in data["joints"].items()
+            ],
             ["joint", "position (m)", "force (N)", "|force| (N)"],
         )
     )
@@ -266,18 +316,23 @@ def deform(
     )
     if data["status"] == "no_equilibrium":
         # every displacement and torque is undefined (NaN in the result, null in the JSON)
-        typer.echo("no equilibrium: the frame has no stable equilibrium at this posture (it "
-                   "snaps through: it locks); where the lock starts: `mera critical --vary "
-                   "clearance` or `--vary payload` at this posture")
+        typer.echo(
+            "no equilibrium: the frame has no stable equilibrium at this posture (it "
+            "snaps through: it locks); where the lock starts: `mera critical --vary "
+            "clearance` or `--vary payload` at this posture"
+        )
         return
     if data["status"] == "singular":
-        typer.echo(f"the frame does not close: segment {data['failed_segment']} is driven past 180°")
+        typer.echo(
+            f"the frame does not close: segment {data['failed_segment']} is driven past 180°"
+        )
     tip = r.tip_displacement * 1e3
     if np.all(np.isfinite(tip)):
         typer.echo(f"tip displacement = ({tip[0]:.4g}, {tip[1]:.4g}) mm")
     if np.all(np.isfinite(r.motor_torque)):
-        typer.echo(f"motor torque: τ1 = {r.motor_torque[0]:.4g} N·m, "
-                   f"τ2 = {r.motor_torque[1]:.4g} N·m")
+        typer.echo(
+            f"motor torque: τ1 = {r.motor_torque[0]:.4g} N·m, τ2 = {r.motor_torque[1]:.4g} N·m"
+        )
     typer.echo(
         table(
             [[s["k"], s["opening_angle_deg"], s["margin_deg"]] for s in data["segments"]],
@@ -353,7 +408,9 @@ def _run_extension(design: str, load, clearance: str | None, points: int, model:
 
     d = resolve_design(design)
     check_extension_points(points)
-    return simulate_extension(d, parse_load(load), parse_clearance(d, clearance), points, model.value)
+    return simulate_extension(
+        d, parse_load(load), parse_clearance(d, clearance), points, model.value
+    )
 
 
 @commands.command()
@@ -379,20 +436,22 @@ def extend(
     with_friction = run.design.joints.friction_coefficient > 0
     steps = []
     for i in range(points):
-        steps.append({
-            "q1_deg": math.degrees(run.q1[i]),
-            "q2_deg": math.degrees(run.q2[i]),
-            "base_angle_deg": math.degrees(run.base_angle[i]),
-            "length": run.length[i],
-            "solved": bool(run.solved[i]),
-            "rigid_motor_torque": run.rigid_torque[i],
-            "motor_torque": run.torque[i],
-            "friction_torque": friction[i],
-            "extending_torque": run.torque[i] + friction[i],
-            "opening_angle_deg": np.degrees(run.result.opening_angle[i]),
-            "tip_displacement": run.result.tip_displacement[i],
-            "lost_motion": run.lost_motion[i],
-        })
+        steps.append(
+            {
+                "q1_deg": math.degrees(run.q1[i]),
+                "q2_deg": math.degrees(run.q2[i]),
+                "base_angle_deg": math.degrees(run.base_angle[i]),
+                "length": run.length[i],
+                "solved": bool(run.solved[i]),
+                "rigid_motor_torque": run.rigid_torque[i],
+                "motor_torque": run.torque[i],
+                "friction_torque": friction[i],
+                "extending_torque": run.torque[i] + friction[i],
+                "opening_angle_deg": np.degrees(run.result.opening_angle[i]),
+                "tip_displacement": run.result.tip_displacement[i],
+                "lost_motion": run.lost_motion[i],
+            }
+        )
     from ..analysis.verdict import judge
 
     verdict = judge(run)  # the verdict engine of `mera singularity`: the same numbers
@@ -416,21 +475,41 @@ def extend(
     )
     rows = []
     for st in steps:
-        rows.append([
-            st["base_angle_deg"], st["length"], float(st["rigid_motor_torque"][0]),
-            float(st["motor_torque"][0]),
-            *([float(st["extending_torque"][0])] if with_friction else []),
-            # a one-segment scissor has no crossing segment, hence no opening angle
-            float(np.nanmax(st["opening_angle_deg"]))
-            if st["solved"] and np.size(st["opening_angle_deg"]) else math.nan,
-            float(st["lost_motion"][1] * 1e3), "yes" if st["solved"] else "no",
-        ])
-    why = [*(["no stable equilibrium at this posture"] if not np.all(run.solved) else []),
-           *(["one segment: no crossing segment, no opening angle"] if run.design.n == 1 else [])]
-    typer.echo(table(rows, ["Δ = q2 − q1 (deg)", "length (m)", "τ1 rigid (N·m)", "τ1 deformed (N·m)",
-                            *(["τ1 extending, + friction (N·m)"] if with_friction else []),
-                            "max opening (deg)", "lost motion y (mm)", "equilibrium"],
-                     missing="; ".join(why) or None))
+        rows.append(
+            [
+                st["base_angle_deg"],
+                st["length"],
+                float(st["rigid_motor_torque"][0]),
+                float(st["motor_torque"][0]),
+                *([float(st["extending_torque"][0])] if with_friction else []),
+                # a one-segment scissor has no crossing segment, hence no opening angle
+                float(np.nanmax(st["opening_angle_deg"]))
+                if st["solved"] and np.size(st["opening_angle_deg"])
+                else math.nan,
+                float(st["lost_motion"][1] * 1e3),
+                "yes" if st["solved"] else "no",
+            ]
+        )
+    why = [
+        *(["no stable equilibrium at this posture"] if not np.all(run.solved) else []),
+        *(["one segment: no crossing segment, no opening angle"] if run.design.n == 1 else []),
+    ]
+    typer.echo(
+        table(
+            rows,
+            [
+                "Δ = q2 − q1 (deg)",
+                "length (m)",
+                "τ1 rigid (N·m)",
+                "τ1 deformed (N·m)",
+                *(["τ1 extending, + friction (N·m)"] if with_friction else []),
+                "max opening (deg)",
+                "lost motion y (mm)",
+                "equilibrium",
+            ],
+            missing="; ".join(why) or None,
+        )
+    )
     typer.echo(f"verdict: {data['verdict']}; " + _branch_summary(data))
 
 
@@ -439,10 +518,14 @@ def _branch_summary(data: dict) -> str:
     if data["peak_torque"] is None:
         return "no stable branch from the contracted posture (it locks there: `mera critical`)"
     if data["min_margin_deg"] is None:  # one segment: no crossing segment, no margin
-        return (f"peak torque {data['peak_torque']:.3f} N·m on the stable branch (no crossing "
-                "segment to take a margin on)")
-    return (f"peak torque {data['peak_torque']:.3f} N·m, smallest margin to 180° "
-            f"{data['min_margin_deg']:.3f}° on the stable branch")
+        return (
+            f"peak torque {data['peak_torque']:.3f} N·m on the stable branch (no crossing "
+            "segment to take a margin on)"
+        )
+    return (
+        f"peak torque {data['peak_torque']:.3f} N·m, smallest margin to 180° "
+        f"{data['min_margin_deg']:.3f}° on the stable branch"
+    )
 
 
 @commands.command()
@@ -450,7 +533,12 @@ def singularity(
     design: DesignOpt,
     load: LoadOpt = (0.0, 0.0),
     clearance: ClearanceOpt = None,
-    reserve: Annotated[float, typer.Option("--reserve", help="Torque reserve, fraction of the motor's continuous torque kept free.")] = 0.0,
+    reserve: Annotated[
+        float,
+        typer.Option(
+            "--reserve", help="Torque reserve, fraction of the motor's continuous torque kept free."
+        ),
+    ] = 0.0,
     points: PointsOpt = DEFAULT_POINTS,
     model: ModelOpt = Model.nonlinear,
     json_out: JsonOpt = False,
@@ -480,10 +568,15 @@ def singularity(
         typer.echo(f"  allowed torque {data['allowed_torque']:.3f} N·m")
     typer.echo(f"  {_branch_summary(data)}")
     if data["peak_torque"] is not None and data["segments"]:
-        typer.echo(table(
-            [[s["k"], s["margin_contracted_deg"], s["min_margin_deg"]] for s in data["segments"]],
-            ["segment", "margin contracted (deg)", "min margin along (deg)"],
-        ))
+        typer.echo(
+            table(
+                [
+                    [s["k"], s["margin_contracted_deg"], s["min_margin_deg"]]
+                    for s in data["segments"]
+                ],
+                ["segment", "margin contracted (deg)", "min margin along (deg)"],
+            )
+        )
     if data["critical"]:
         typer.echo(format_lock(data["critical"]))
 
@@ -491,20 +584,29 @@ def singularity(
 def format_lock(critical: dict) -> str:
     """The critical values of a design that does not extend
     (:func:`mera.analysis.verdict.explain_lock`)."""
+
     def value(entry, fmt):
         return entry["reason"] if entry["critical"] is None else fmt(entry["critical"])
 
     lines = ["why, at the contracted posture (located by continuation, `mera critical`):"]
-    lines.append("  critical clearance, self-weight only: "
-                 + value(critical["clearance_self_weight"], lambda v: f"{v * 1e6:.3f} µm"))
-    lines.append("  critical clearance under the load: "
-                 + value(critical["clearance_under_load"], lambda v: f"{v * 1e6:.3f} µm"))
+    lines.append(
+        "  critical clearance, self-weight only: "
+        + value(critical["clearance_self_weight"], lambda v: f"{v * 1e6:.3f} µm")
+    )
+    lines.append(
+        "  critical clearance under the load: "
+        + value(critical["clearance_under_load"], lambda v: f"{v * 1e6:.3f} µm")
+    )
     if critical["payload"] is not None:
-        lines.append("  limit payload at this clearance: " + value(
-            critical["payload"], lambda v: f"{v:.4f} × the load"))
+        lines.append(
+            "  limit payload at this clearance: "
+            + value(critical["payload"], lambda v: f"{v:.4f} × the load")
+        )
     ang = critical["angle"]
-    lines.append("  largest contracted angle that extends: " + value(
-        ang, lambda v: f"{v:.2f}° (limited by {ang['limited_by']})"))
+    lines.append(
+        "  largest contracted angle that extends: "
+        + value(ang, lambda v: f"{v:.2f}° (limited by {ang['limited_by']})")
+    )
     if critical["mode_segment"]:
         lines.append(f"  the snap is led by segment {critical['mode_segment']}")
     return "\n".join(lines)

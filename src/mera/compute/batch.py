@@ -47,8 +47,10 @@ QUANTITIES: dict[str, tuple[tuple[int, ...], type, str]] = {
     "max_pin_force": ((), float, "N"),  # largest |pin force| over every joint (statics)
 }
 MODELS = ("statics", "paper")
-DEFAULT_WHAT = {"statics": ("torque", "min_margin", "max_pin_force"),
-                "paper": ("torque", "tip_displacement", "min_margin", "closed")}
+DEFAULT_WHAT = {
+    "statics": ("torque", "min_margin", "max_pin_force"),
+    "paper": ("torque", "tip_displacement", "min_margin", "closed"),
+}
 
 #: Postures per block inside a chunk: cache-sized (see :mod:`mera.deformation.paper`).
 _BLOCK = 8192
@@ -71,21 +73,34 @@ class BatchResult:
 
 
 # ---- one chunk (runs anywhere: plain data in, plain data out) --------------------------------
-def evaluate_chunk(design_data: dict[str, Any], model: str, what: tuple[str, ...], q1, q2,
-                   load, clearance=None, threads: int | None = 1) -> dict[str, np.ndarray]:
+def evaluate_chunk(
+    design_data: dict[str, Any],
+    model: str,
+    what: tuple[str, ...],
+    q1,
+    q2,
+    load,
+    clearance=None,
+    threads: int | None = 1,
+) -> dict[str, np.ndarray]:
     """Results of one flat chunk (q1, q2 (B,), load (B, 2), clearance scalar or a per-joint
     mapping of (B, size) arrays): ``{name: (B,) + trailing shape}``. Picklable in and out."""
     design = design_from_dict(design_data)
     total = len(q1)
-    out = {name: np.empty((total,) + QUANTITIES[name][0], dtype=QUANTITIES[name][1])
-           for name in what}
+    out = {
+        name: np.empty((total,) + QUANTITIES[name][0], dtype=QUANTITIES[name][1]) for name in what
+    }
 
     def run(start: int) -> None:
         part = slice(start, min(start + _BLOCK, total))
-        gap = (clearance if not isinstance(clearance, Mapping)
-               else {k: v[part] for k, v in clearance.items()})
-        for name, value in _quantities(design, model, what, q1[part], q2[part], load[part],
-                                       gap).items():
+        gap = (
+            clearance
+            if not isinstance(clearance, Mapping)
+            else {k: v[part] for k, v in clearance.items()}
+        )
+        for name, value in _quantities(
+            design, model, what, q1[part], q2[part], load[part], gap
+        ).items():
             out[name][part] = value
 
     _run_blocks(run, range(0, total, _BLOCK), threads)
@@ -147,9 +162,20 @@ def _run_blocks(run: Callable[[int], None], starts: Iterable[int], threads: int 
             pass
 
 
-def evaluate(design: ScissorDesign, q1, q2, load=None, *, what: Iterable[str] | None = None,
-             model: str = "statics", clearance=None, chunk: int = 200_000,
-             progress: bool = False, scheduler=None, threads: int | None = None) -> BatchResult:
+def evaluate(
+    design: ScissorDesign,
+    q1,
+    q2,
+    load=None,
+    *,
+    what: Iterable[str] | None = None,
+    model: str = "statics",
+    clearance=None,
+    chunk: int = 200_000,
+    progress: bool = False,
+    scheduler=None,
+    threads: int | None = None,
+) -> BatchResult:
     """Evaluate ``model`` at every posture, ``chunk`` postures at a time.
 
     ``q1``, ``q2`` rad and ``load`` (tip load W, N, batch + (2,); default no load) broadcast
@@ -169,8 +195,10 @@ def evaluate(design: ScissorDesign, q1, q2, load=None, *, what: Iterable[str] | 
     what = tuple(DEFAULT_WHAT[model] if what is None else what)
     unknown = [w for w in what if w not in QUANTITIES]
     if unknown:
-        raise MeraError(f"unknown quantities {', '.join(map(repr, unknown))}: "
-                        f"choose from {', '.join(QUANTITIES)}")
+        raise MeraError(
+            f"unknown quantities {', '.join(map(repr, unknown))}: "
+            f"choose from {', '.join(QUANTITIES)}"
+        )
     if int(chunk) < 1:
         raise MeraError("chunk must be at least 1 posture")
     chunk = int(chunk)
@@ -187,8 +215,11 @@ def evaluate(design: ScissorDesign, q1, q2, load=None, *, what: Iterable[str] | 
     shapes = [q1.shape, q2.shape, load.shape[:-1]] + [g.shape[:-1] for g, _ in gaps.values()]
     try:
         batch = np.broadcast_shapes(*shapes)
-        views = {"q1": (np.broadcast_to(q1, batch), ()), "q2": (np.broadcast_to(q2, batch), ()),
-                 "load": (np.broadcast_to(load, batch + (2,)), (2,))}
+        views = {
+            "q1": (np.broadcast_to(q1, batch), ()),
+            "q2": (np.broadcast_to(q2, batch), ()),
+            "load": (np.broadcast_to(load, batch + (2,)), (2,)),
+        }
         for key, (g, size) in gaps.items():
             views[f"gap_{key}"] = (np.broadcast_to(g, batch + (size,)), (size,))
     except ValueError:
@@ -204,8 +235,9 @@ def evaluate(design: ScissorDesign, q1, q2, load=None, *, what: Iterable[str] | 
         gap = scalar_gap if not gaps else {k: part[f"gap_{k}"] for k in gaps}
         return (data, model, what, part["q1"], part["q2"], part["load"], gap, threads)
 
-    out = {name: np.empty((total,) + QUANTITIES[name][0], dtype=QUANTITIES[name][1])
-           for name in what}
+    out = {
+        name: np.empty((total,) + QUANTITIES[name][0], dtype=QUANTITIES[name][1]) for name in what
+    }
     starts = list(range(0, total, chunk))
     with progress_bar(total, progress, model) as bar:
         for start, result in chunk_mapper(scheduler)(evaluate_chunk, starts, chunk_args):
@@ -225,8 +257,10 @@ def _gaps(design: ScissorDesign, clearance) -> dict[str, tuple[np.ndarray, int]]
         return {}
     from ..deformation.paper import checked_joint_clearance
 
-    return {key: (g if g.ndim else g[None], 2 if key == "O" else design.n)
-            for key, g in checked_joint_clearance(clearance).items()}
+    return {
+        key: (g if g.ndim else g[None], 2 if key == "O" else design.n)
+        for key, g in checked_joint_clearance(clearance).items()
+    }
 
 
 def _flat_slice(view: np.ndarray, tail: tuple[int, ...], start: int, stop: int) -> np.ndarray:
@@ -287,7 +321,9 @@ def _dask_map(scheduler):
 
         starts = list(starts)
         with client_for(scheduler) as client:
-            yield from zip(starts, map_ordered(client, fn, (make_args(s) for s in starts)), strict=True)
+            yield from zip(
+                starts, map_ordered(client, fn, (make_args(s) for s in starts)), strict=True
+            )
 
     return mapper
 

@@ -31,14 +31,20 @@ def client_for(scheduler: Any) -> Iterator:
     Client, LocalCluster = distributed.Client, distributed.LocalCluster
     if scheduler == "local":
         # threads would share the GIL-bound Python parts of the solver: use processes
-        with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                          dashboard_address=None) as cluster, Client(cluster) as client:
+        with (
+            LocalCluster(
+                n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+            ) as cluster,
+            Client(cluster) as client,
+        ):
             yield client
         return
     try:
         client = Client(scheduler, timeout="10s")
     except (OSError, TimeoutError, ValueError, TypeError) as err:  # ValueError: a bad address
-        raise MeraError(f"--scheduler: cannot reach a Dask scheduler at {scheduler}: {err}") from None
+        raise MeraError(
+            f"--scheduler: cannot reach a Dask scheduler at {scheduler}: {err}"
+        ) from None
     with client:
         yield client
 

@@ -55,8 +55,10 @@ class BlockTridiagonal:
         if np.any(np.diff(block_of_dof) < 0):
             raise ValueError("blocks must be contiguous and ordered")
         edges = np.flatnonzero(np.diff(block_of_dof)) + 1
-        self.slices = tuple(slice(a, b) for a, b in
-                            zip(np.r_[0, edges], np.r_[edges, len(block_of_dof)], strict=True))
+        self.slices = tuple(
+            slice(a, b)
+            for a, b in zip(np.r_[0, edges], np.r_[edges, len(block_of_dof)], strict=True)
+        )
         # coupled[i]: the DOFs of block i + 1 (local indices) that couple to block i
         coupled = []
         for si, sj in zip(self.slices[:-1], self.slices[1:], strict=True):

@@ -178,8 +178,9 @@ class ParameterPath:
     (10.0, 170.0)
     """
 
-    def __init__(self, solver: FrameSolver, kind: str, q1, q2, load, clearance,
-                 friction: bool = False):
+    def __init__(
+        self, solver: FrameSolver, kind: str, q1, q2, load, clearance, friction: bool = False
+    ):
         if kind not in PARAMETERS:
             raise ValueError(f"unknown continuation parameter {kind!r}")
         self.solver, self.kind = solver, kind
@@ -256,9 +257,9 @@ class ParameterPath:
 
             q1, q2 = self.posture(idx, p)
             lam = p if self.kind == "payload" else 1.0
-            torque = torque + friction_torques(self.solver.design, q1, q2,
-                                               np.asarray(lam)[..., None] * self.load[idx],
-                                               EXTENDING)
+            torque = torque + friction_torques(
+                self.solver.design, q1, q2, np.asarray(lam)[..., None] * self.load[idx], EXTENDING
+            )
         return torque
 
     def fresh(self, idx, p):
@@ -271,9 +272,15 @@ class ParameterPath:
         out = np.full((len(idx), self.solver.frame.n_dof), np.nan)
         for g in np.unique(gap):  # one clearance per solve
             rows = np.flatnonzero(gap == g)
-            sol = self.solver.solve(np.atleast_1d(q1)[rows], np.atleast_1d(q2)[rows], load[rows],
-                                    float(g), load_steps=LOAD_STEPS, retry_steps=RETRY_STEPS,
-                                    rescue=False)
+            sol = self.solver.solve(
+                np.atleast_1d(q1)[rows],
+                np.atleast_1d(q2)[rows],
+                load[rows],
+                float(g),
+                load_steps=LOAD_STEPS,
+                retry_steps=RETRY_STEPS,
+                rescue=False,
+            )
             out[rows] = sol.u
         return out
 
@@ -345,18 +352,30 @@ class Continuation:
     ('fold', 1.94)
     """
 
-    def __init__(self, path: ParameterPath, p_start, u_start, p_max, torque_limit=None,
-                 first_step: float = FIRST_STEP, max_step: float = MAX_STEP,
-                 max_steps: int = MAX_STEPS,
-                 land_on_bound: bool = False, locate: bool = True):
+    def __init__(
+        self,
+        path: ParameterPath,
+        p_start,
+        u_start,
+        p_max,
+        torque_limit=None,
+        first_step: float = FIRST_STEP,
+        max_step: float = MAX_STEP,
+        max_steps: int = MAX_STEPS,
+        land_on_bound: bool = False,
+        locate: bool = True,
+    ):
         self.path = path
         self.solver = path.solver
         self.p_start = np.asarray(p_start, dtype=float)
         self.u_start = np.asarray(u_start, dtype=float)
         self.p_max = np.broadcast_to(np.asarray(p_max, dtype=float), self.p_start.shape)
         # per problem, N m (inf: none); judged on holding torque plus the path's friction
-        self.torque_limit = (None if torque_limit is None else
-                             np.broadcast_to(np.asarray(torque_limit, float), self.p_start.shape))
+        self.torque_limit = (
+            None
+            if torque_limit is None
+            else np.broadcast_to(np.asarray(torque_limit, float), self.p_start.shape)
+        )
         self.first_step, self.max_step, self.max_steps = first_step, max_step, max_steps
         # land exactly on p_max (the state there is wanted, not only "stable up to it")
         self.land_on_bound = land_on_bound
@@ -388,16 +407,17 @@ class Continuation:
             rows = idx[todo]
             with np.errstate(all="ignore"):
                 R, K, F_ext, magnitude = self.path.residual(rows, u[todo], pt[todo] * scale)
-                g = (np.sum(t0[todo, :M] * (u[todo][:, free] / u_ref[todo, None]
-                                            - target_v[todo]), axis=1)
-                     + t0[todo, M] * (pt[todo] - target_p[todo]))
+                g = np.sum(
+                    t0[todo, :M] * (u[todo][:, free] / u_ref[todo, None] - target_v[todo]), axis=1
+                ) + t0[todo, M] * (pt[todo] - target_p[todo])
             norm = np.abs(R).max(axis=1)
             tol = self.solver._tolerance(F_ext, magnitude)
             # converged; or stalled at round-off (a residual within FLOOR_FACTOR of the
             # tolerance that no longer halves: as FrameSolver._newton accepts it)
             at_floor = (norm < FLOOR_FACTOR * tol) & (norm > SUFFICIENT_DECREASE * previous[todo])
-            done = (((norm < tol) | at_floor)
-                    & (np.abs(g) < HYPERPLANE_TOLERANCE * np.maximum(1.0, np.abs(h[todo]))))
+            done = ((norm < tol) | at_floor) & (
+                np.abs(g) < HYPERPLANE_TOLERANCE * np.maximum(1.0, np.abs(h[todo]))
+            )
             previous[todo] = norm
             ok[todo[done]] = True
             iterations[todo[done]] = it
@@ -495,8 +515,9 @@ class Continuation:
             if len(active) == 0:
                 break
             hh = np.minimum(h[active], self.max_step)
-            un, pn, ok, its = self.correct(active, u[active], p[active], t[active], hh,
-                                           u_ref[active])
+            un, pn, ok, its = self.correct(
+                active, u[active], p[active], t[active], hh, u_ref[active]
+            )
             if np.any(ok):
                 a = active[ok]
                 tn, low_n, op_n, tq_n = self.point_data(a, un[ok], pn[ok], t[a], u_ref[a])
@@ -530,8 +551,14 @@ class Continuation:
                         where = np.where(f0 > f1, f0 / np.where(f0 > f1, f0 - f1, 1.0), 0.0)
                         where = np.where(cols == 0, where - FOLD_PRECEDENCE, where)
                         col = int(cols[np.argmin(where)])
-                        event_at[k] = (u[k].copy(), p[k], t[k].copy(), tests[k].copy(),
-                                       float(hh_ok[j]), col)
+                        event_at[k] = (
+                            u[k].copy(),
+                            p[k],
+                            t[k].copy(),
+                            tests[k].copy(),
+                            float(hh_ok[j]),
+                            col,
+                        )
                         kind[k] = ("fold", "bifurcation", "singular", "torque")[col]
                         if col == 1 and min(tests[k, 4], tests_n[j, 4]) < CONTACT_RATIO:
                             # K turns indefinite while a pin is all but unloaded: the ring law
@@ -551,8 +578,9 @@ class Continuation:
                             switches[k] += 1
                             steps[k] += 1
                             hist_p[k].append(float(p[k]))
-                            hist_t[k].append(path.torque(np.array([k]), u[k:k + 1],
-                                                         p[k:k + 1])[0])
+                            hist_t[k].append(
+                                path.torque(np.array([k]), u[k : k + 1], p[k : k + 1])[0]
+                            )
                         continue
                     u[k], p[k], t[k], tests[k] = un_ok[j], pn_ok[j], tn[j], tests_n[j]
                     steps[k] += 1
@@ -575,9 +603,19 @@ class Continuation:
         torque = path.torque(idx_all, u, np.nan_to_num(parameter))
         opening = path.opening(idx_all, u, np.nan_to_num(parameter))
         d = _pin_gap_ratio(path, idx_all, u, np.nan_to_num(parameter))
-        return PathEvent(kind=kind, parameter=parameter, u=u, mode=mode, torque=torque,
-                         opening=opening, all_pins_bear=d, steps=steps, switches=switches,
-                         history_parameter=hist_p, history_torque=hist_t)
+        return PathEvent(
+            kind=kind,
+            parameter=parameter,
+            u=u,
+            mode=mode,
+            torque=torque,
+            opening=opening,
+            all_pins_bear=d,
+            steps=steps,
+            switches=switches,
+            history_parameter=hist_p,
+            history_torque=hist_t,
+        )
 
     def _land(self, k, u, p, u_ref, t):
         """Correct problem k from its last accepted point onto p = p_max exactly (a corrector
@@ -642,14 +680,21 @@ class Continuation:
             if len(todo) == 0:
                 break
             denom = f_lo[todo] - f_hi[todo]
-            s = np.where(denom != 0, s_lo[todo] + f_lo[todo] * (s_hi[todo] - s_lo[todo]) / denom,
-                         0.5 * (s_lo[todo] + s_hi[todo]))
-            s = np.clip(s, s_lo[todo] + SECANT_SAFEGUARD * (s_hi[todo] - s_lo[todo]),
-                        s_hi[todo] - SECANT_SAFEGUARD * (s_hi[todo] - s_lo[todo]))
+            s = np.where(
+                denom != 0,
+                s_lo[todo] + f_lo[todo] * (s_hi[todo] - s_lo[todo]) / denom,
+                0.5 * (s_lo[todo] + s_hi[todo]),
+            )
+            s = np.clip(
+                s,
+                s_lo[todo] + SECANT_SAFEGUARD * (s_hi[todo] - s_lo[todo]),
+                s_hi[todo] - SECANT_SAFEGUARD * (s_hi[todo] - s_lo[todo]),
+            )
             us, ps, oks, _ = self.correct(keys[todo], u0[todo], p0[todo], t0[todo], s, ref[todo])
             ts, lows, ops, tqs = self.point_data(keys[todo], us, ps, t0[todo], ref[todo])
-            fs = self._tests(keys[todo], us, ps, ts, lows, ops, tqs)[np.arange(len(todo)),
-                                                                  col[todo]]
+            fs = self._tests(keys[todo], us, ps, ts, lows, ops, tqs)[
+                np.arange(len(todo)), col[todo]
+            ]
             for j, i in enumerate(todo):
                 if not oks[j] or not np.isfinite(fs[j]):
                     s_hi[i] = s[j]  # a failed correction: shorten the bracket from above
@@ -668,8 +713,13 @@ class Continuation:
                 moved = abs(ps[j] - last_p[i]) / self.path.scale
                 last_p[i] = ps[j]
                 # the payload's tolerance is relative (0.02 % of the multiplier)
-                tolerance = (PARAMETER_TOLERANCE["payload"] * max(abs(ps[j]), MIN_MULTIPLIER)
-                             / self.path.scale if self.path.kind == "payload" else self.tol_p)
+                tolerance = (
+                    PARAMETER_TOLERANCE["payload"]
+                    * max(abs(ps[j]), MIN_MULTIPLIER)
+                    / self.path.scale
+                    if self.path.kind == "payload"
+                    else self.tol_p
+                )
                 if moved < tolerance or (s_hi[i] - s_lo[i]) < MIN_BRACKET:
                     done[i] = True
                     if col[i] == 0:  # at a fold either side has the same parameter
@@ -681,8 +731,7 @@ class Continuation:
             if kind[k] == "fold":
                 vec[self.solver.free] = best_t[j, :M] * ref[j]
             elif kind[k] in ("bifurcation", "contact"):
-                _, K, _, _ = self.path.residual(np.array([k]), best_u[j:j + 1],
-                                                best_p[j:j + 1])
+                _, K, _, _ = self.path.residual(np.array([k]), best_u[j : j + 1], best_p[j : j + 1])
                 w, V = np.linalg.eigh(0.5 * (K[0] + K[0].T))
                 vec[self.solver.free] = V[:, 0]
             norm = np.linalg.norm(vec)
@@ -789,8 +838,8 @@ def equilibria_by_clearance(solver: FrameSolver, q1, q2, load, clearance: float)
     B = len(q1)
     start = solver.solve(q1, q2, load, 0.0, load_steps=LOAD_STEPS, retry_steps=RETRY_STEPS)
     path = ParameterPath(solver, "clearance", q1, q2, load, np.zeros(B))
-    event = Continuation(path, np.zeros(B), start.u, clearance, land_on_bound=True,
-                         locate=False).run()
-    ok = (event.kind == "bound") & np.isclose(event.parameter, clearance,
-                                                  rtol=LANDED_RTOL, atol=0)
+    event = Continuation(
+        path, np.zeros(B), start.u, clearance, land_on_bound=True, locate=False
+    ).run()
+    ok = (event.kind == "bound") & np.isclose(event.parameter, clearance, rtol=LANDED_RTOL, atol=0)
     return event.u, ok

@@ -216,8 +216,12 @@ def build_frame(design: ScissorDesign, elements_per_half: int = 1) -> Frame:
     base2 = link((0.0, 0.0), e2, [portion[0]])
     a_nodes, b_nodes = [], []
     for k in range(1, n + 1):
-        a_nodes.append(link((c[k - 1] + portion[k - 1], c[k - 1]), e2, [portion[k - 1], portion[k]]))
-        b_nodes.append(link((c[k - 1], c[k - 1] + portion[k - 1]), e1, [portion[k - 1], portion[k]]))
+        a_nodes.append(
+            link((c[k - 1] + portion[k - 1], c[k - 1]), e2, [portion[k - 1], portion[k]])
+        )
+        b_nodes.append(
+            link((c[k - 1], c[k - 1] + portion[k - 1]), e1, [portion[k - 1], portion[k]])
+        )
 
     j = design.joints
     pins, names = [(-1, base1[0]), (-1, base2[0])], ["O1", "O2"]
@@ -236,18 +240,36 @@ def build_frame(design: ScissorDesign, elements_per_half: int = 1) -> Frame:
         names.append(f"C{k}")
         joint_nodes[f"C{k}"] = a_nodes[k - 1][1]
         weights[a_nodes[k - 1][1]] += (j.mass_center if k < n else j.mass_tip) * GRAVITY
-        chords.append((a_nodes[k - 1][0], a_nodes[k - 1][-1], b_nodes[k - 1][0], b_nodes[k - 1][-1]))
+        chords.append(
+            (a_nodes[k - 1][0], a_nodes[k - 1][-1], b_nodes[k - 1][0], b_nodes[k - 1][-1])
+        )
 
     coeffs_arr = np.array(coeffs)
     elements_arr = np.array(elements)
     pins_arr = np.array(pins)
     n_dof = 3 * len(coeffs_arr)
     el = elements_arr
-    el_dofs = np.stack([3 * el[:, 0], 3 * el[:, 0] + 1, 3 * el[:, 0] + 2,
-                        3 * el[:, 1], 3 * el[:, 1] + 1, 3 * el[:, 1] + 2], axis=1)
+    el_dofs = np.stack(
+        [
+            3 * el[:, 0],
+            3 * el[:, 0] + 1,
+            3 * el[:, 0] + 2,
+            3 * el[:, 1],
+            3 * el[:, 1] + 1,
+            3 * el[:, 1] + 2,
+        ],
+        axis=1,
+    )
     back, fwd = pins_arr[:, 0], pins_arr[:, 1]
-    pin_dofs = np.stack([np.where(back >= 0, 3 * back, -1), np.where(back >= 0, 3 * back + 1, -1),
-                         3 * fwd, 3 * fwd + 1], axis=1)
+    pin_dofs = np.stack(
+        [
+            np.where(back >= 0, 3 * back, -1),
+            np.where(back >= 0, 3 * back + 1, -1),
+            3 * fwd,
+            3 * fwd + 1,
+        ],
+        axis=1,
+    )
     force, tangent = _scatter([el_dofs, pin_dofs], n_dof)
     return Frame(
         coeffs=_read_only(coeffs_arr),

@@ -84,8 +84,9 @@ def status_of(closed, failed_segment) -> np.ndarray:
     """
     closed = np.asarray(closed, dtype=bool)
     failed = np.asarray(failed_segment)
-    return np.where(closed, Status.SOLVED,
-                    np.where(failed == 0, Status.NO_EQUILIBRIUM, Status.PAST_180)).astype(int)
+    return np.where(
+        closed, Status.SOLVED, np.where(failed == 0, Status.NO_EQUILIBRIUM, Status.PAST_180)
+    ).astype(int)
 
 
 @dataclass(frozen=True)
@@ -164,9 +165,15 @@ def deform_rigid(design, q1, q2, load=(0.0, 0.0), clearance=None):
     base = np.broadcast_to(np.asarray(q2, float) - np.asarray(q1, float), delta)
     opening = np.broadcast_to(base[..., None], delta + (design.n - 1,))
     return DeformationResult(
-        model="rigid", ideal=st.positions, positions=st.positions, opening_angle=opening,
-        motor_torque=st.motor_torque, rigid_motor_torque=st.motor_torque,
-        closed=np.ones(delta, dtype=bool), failed_segment=np.full(delta, -1))
+        model="rigid",
+        ideal=st.positions,
+        positions=st.positions,
+        opening_angle=opening,
+        motor_torque=st.motor_torque,
+        rigid_motor_torque=st.motor_torque,
+        closed=np.ones(delta, dtype=bool),
+        failed_segment=np.full(delta, -1),
+    )
 
 
 _rigid = deform_rigid
@@ -185,14 +192,27 @@ def _nonlinear(design, q1, q2, load=(0.0, 0.0), clearance=None, **kw):
 
 
 MODELS: dict[str, DeformationModel] = {
-    "rigid": DeformationModel("rigid", "rigid links and pins: the ideal scissor (eqs. 1-15)",
-                              _rigid, deformed_torque=False, follows_folds=False),
-    "paper": DeformationModel("paper", "the paper's linear deformation and clearance model "
-                              "(eqs. 16-23)", _paper, deformed_torque=False,
-                              follows_folds=False),
-    "nonlinear": DeformationModel("nonlinear", "mera's large-deflection frame with joint "
-                                  "clearance", _nonlinear, deformed_torque=True,
-                                  follows_folds=True),
+    "rigid": DeformationModel(
+        "rigid",
+        "rigid links and pins: the ideal scissor (eqs. 1-15)",
+        _rigid,
+        deformed_torque=False,
+        follows_folds=False,
+    ),
+    "paper": DeformationModel(
+        "paper",
+        "the paper's linear deformation and clearance model (eqs. 16-23)",
+        _paper,
+        deformed_torque=False,
+        follows_folds=False,
+    ),
+    "nonlinear": DeformationModel(
+        "nonlinear",
+        "mera's large-deflection frame with joint clearance",
+        _nonlinear,
+        deformed_torque=True,
+        follows_folds=True,
+    ),
 }
 ALIASES = {"statics": "rigid", "none": "rigid"}
 

@@ -233,8 +233,10 @@ def opening_angles(frame: Frame, nodes: np.ndarray) -> np.ndarray:
     chord_a = nodes[:, ch[:, 1]] - nodes[:, ch[:, 0]]
     chord_b = nodes[:, ch[:, 3]] - nodes[:, ch[:, 2]]
     return np.mod(
-        np.arctan2(chord_b[..., 0] * chord_a[..., 1] - chord_b[..., 1] * chord_a[..., 0],
-                   np.sum(chord_a * chord_b, axis=-1)),
+        np.arctan2(
+            chord_b[..., 0] * chord_a[..., 1] - chord_b[..., 1] * chord_a[..., 0],
+            np.sum(chord_a * chord_b, axis=-1),
+        ),
         2 * np.pi,
     )
 
@@ -327,8 +329,14 @@ def _pin_block(H: np.ndarray) -> np.ndarray:
     )
 
 
-def clearance_pin(u: np.ndarray, frame: Frame, stiffness: float, gap: float,
-                  need_tangent: bool = True, bilateral: bool = False):
+def clearance_pin(
+    u: np.ndarray,
+    frame: Frame,
+    stiffness: float,
+    gap: float,
+    need_tangent: bool = True,
+    bilateral: bool = False,
+):
     """Forces (and tangents) of every pin with radial clearance ``gap`` (m).
 
     Unilateral law (the physics): energy ``k/2 (|d| - gap)_+^2 + k_free/2 |d|^2`` in the
@@ -416,8 +424,9 @@ def clearance_pin(u: np.ndarray, frame: Frame, stiffness: float, gap: float,
     return f, _pin_block(H), d, energy
 
 
-def ring_pin(u: np.ndarray, frame: Frame, stiffness: float, gap: np.ndarray,
-             need_tangent: bool = True):
+def ring_pin(
+    u: np.ndarray, frame: Frame, stiffness: float, gap: np.ndarray, need_tangent: bool = True
+):
     """The bilateral ring law of :func:`clearance_pin` with one clearance per posture.
 
     ``gap``: (B,) m, each row's clearance (0 gives the linear pin ``k d``, the limit of the
@@ -554,10 +563,14 @@ class FrameSolver:
     (True, (1, 150))
     """
 
-    def __init__(self, design: ScissorDesign, elements_per_half: int = 1,
-                 pin_stiffness: float = PIN_STIFFNESS_RATIO,
-                 tolerance: float = RESIDUAL_TOLERANCE,
-                 max_iterations: int = MAX_NEWTON_ITERATIONS):
+    def __init__(
+        self,
+        design: ScissorDesign,
+        elements_per_half: int = 1,
+        pin_stiffness: float = PIN_STIFFNESS_RATIO,
+        tolerance: float = RESIDUAL_TOLERANCE,
+        max_iterations: int = MAX_NEWTON_ITERATIONS,
+    ):
         self.design = design
         self.frame = build_frame(design, elements_per_half)
         l_min = float(np.min(design.half_lengths)) / elements_per_half
@@ -571,7 +584,7 @@ class FrameSolver:
         free_pairs = (self.free[:, None] * n + self.free[None, :]).reshape(-1)
         # scatter straight into the reduced (free x free) tangent: no copies per iteration
         self._assemble_free = self.frame.assemble_tangent.tocsc()[:, free_pairs].tocsr()
-        segment_of_node = (self.frame.node_link // 2)
+        segment_of_node = self.frame.node_link // 2
         m = len(self.free)
         pattern = (np.asarray(abs(self._assemble_free).sum(axis=0)).ravel() > 0).reshape(m, m)
         self.blocks = BlockTridiagonal(np.repeat(segment_of_node, 3)[self.free], pattern)
@@ -651,8 +664,9 @@ class FrameSolver:
             forces near the singular posture are thousands of times the external load.
         """
         f_el, K_el, e_el = corotational_beam(X, u, self.frame, need_tangent)
-        f_pin, K_pin, _, e_pin = clearance_pin(u, self.frame, self.k_pin, gap, need_tangent,
-                                               bilateral)
+        f_pin, K_pin, _, e_pin = clearance_pin(
+            u, self.frame, self.k_pin, gap, need_tangent, bilateral
+        )
         energy = e_el.sum(axis=-1) + e_pin.sum(axis=-1)
         F, K, magnitude = self.assemble(f_el, K_el, f_pin, K_pin)
         return F, K, energy, magnitude
@@ -725,8 +739,7 @@ class FrameSolver:
 
         def iteration(todo):
             Fa = F_ext[todo]
-            F_int, K, energy0, magnitude = self.internal(X[todo], u[todo], gap,
-                                                         bilateral=bilateral)
+            F_int, K, energy0, magnitude = self.internal(X[todo], u[todo], gap, bilateral=bilateral)
             residual = (F_int - Fa)[:, free]
             norm = np.abs(residual).max(axis=1)
             done = norm < self._tolerance(Fa, magnitude)
@@ -754,10 +767,11 @@ class FrameSolver:
                 F_trial, _, energy, _ = self.internal(X[todo], trial, gap, False, bilateral)
                 potential = energy - np.sum(Fa * trial, axis=1)
                 tolerance = ENERGY_RELATIVE * np.abs(potential0) + ENERGY_ABSOLUTE
-                armijo = (potential
-                          <= potential0 + ARMIJO_SLOPE * alpha * np.minimum(slope, 0) + tolerance)
-                halved = (np.abs((F_trial - Fa)[:, free]).max(axis=1)
-                          < SUFFICIENT_DECREASE * norm)
+                armijo = (
+                    potential
+                    <= potential0 + ARMIJO_SLOPE * alpha * np.minimum(slope, 0) + tolerance
+                )
+                halved = np.abs((F_trial - Fa)[:, free]).max(axis=1) < SUFFICIENT_DECREASE * norm
                 ok = (armijo | halved) & ~accepted
                 u[todo[ok]] = trial[ok]
                 accepted |= ok
@@ -815,7 +829,6 @@ class FrameSolver:
             by_name[f"C{k + 1}"] = st.force_C[:, k]
         return -np.stack([by_name[name] for name in self.frame.pin_names], axis=1)
 
-
     def bearing_residual(self, X, u, force, F_ext, gap):
         """Residuals and tangent of the frame whose pins all bear, with the pin forces ``force``
         (B, P, 2) as unknowns beside ``u`` (see :func:`bearing_pin_compliance`).
@@ -838,8 +851,13 @@ class FrameSolver:
         m = len(self.free)
         K = (self._assemble_free.T @ mat.T).T.reshape(batch, m, m)
         Hr2 = np.einsum("bpij,bpj->bpi", H, r2)
-        hr_vec = np.concatenate([np.zeros_like(f_el.reshape(batch, -1)),
-                                 np.concatenate([-Hr2, Hr2], axis=-1).reshape(batch, -1)], axis=1)
+        hr_vec = np.concatenate(
+            [
+                np.zeros_like(f_el.reshape(batch, -1)),
+                np.concatenate([-Hr2, Hr2], axis=-1).reshape(batch, -1),
+            ],
+            axis=1,
+        )
         rhs = -r1 - (self.frame.assemble_force.T @ hr_vec.T).T[:, self.free]
         return r1, r2, K, rhs, H, np.abs(vec).max(axis=1)
 
@@ -852,7 +870,8 @@ class FrameSolver:
         def iteration(todo):
             with np.errstate(all="ignore"):
                 r1, r2, K, rhs, H, magnitude = self.bearing_residual(
-                    X[todo], u[todo], force[todo], F_ext[todo], gap)
+                    X[todo], u[todo], force[todo], F_ext[todo], gap
+                )
             norm = np.maximum(np.abs(r1).max(axis=1), self.k_pin * np.abs(r2).max(axis=(1, 2)))
             done = norm < self._tolerance(F_ext[todo], magnitude)
             # a posture whose pin force vanished or whose iterates blew up leaves this path
@@ -872,9 +891,17 @@ class FrameSolver:
         return self._iterate(active, iteration)
 
     # ---- the whole solution ---------------------------------------------------------------
-    def solve(self, q1, q2, load, clearance: float, load_steps: int = LOAD_STEPS,
-              gap_steps: int = GAP_STEPS, retry_steps: int = RETRY_STEPS,
-              rescue: bool = True) -> FrameSolution:
+    def solve(
+        self,
+        q1,
+        q2,
+        load,
+        clearance: float,
+        load_steps: int = LOAD_STEPS,
+        gap_steps: int = GAP_STEPS,
+        retry_steps: int = RETRY_STEPS,
+        rescue: bool = True,
+    ) -> FrameSolution:
         """Equilibria of a flat batch of postures.
 
         Without clearance the whole batch takes the displacement path (``load_steps`` load
@@ -951,8 +978,15 @@ class FrameSolver:
         idx = failed[ok]
         X = result.X[idx]
         u = u[ok]
-        found = self._finish(X, u, self.external(load[idx]), clearance,
-                             np.ones(len(idx), dtype=bool), np.ones(len(idx)), 0)
+        found = self._finish(
+            X,
+            u,
+            self.external(load[idx]),
+            clearance,
+            np.ones(len(idx), dtype=bool),
+            np.ones(len(idx)),
+            0,
+        )
         return _merged(result, idx, found)
 
     def _solve_bearing(self, q1, q2, load, clearance: float) -> FrameSolution:
@@ -1018,8 +1052,7 @@ class FrameSolver:
             # back to the physical (unilateral) law: where every pin bears this is already
             # converged; a pin that would need to pull is released and the rest re-balance
             d = pin_displacement(u, self.frame)
-            bearing = (np.linalg.norm(d, axis=-1)
-                       >= clearance * (1 - BEARING_SLACK)).all(axis=-1)
+            bearing = (np.linalg.norm(d, axis=-1) >= clearance * (1 - BEARING_SLACK)).all(axis=-1)
             polish = alive & ~bearing
             if np.any(polish):
                 ok, it = self._newton(X, u, F_full, clearance, polish)
@@ -1031,8 +1064,7 @@ class FrameSolver:
             _, K, _, _ = self.internal(X[idx], u[idx], clearance)
             free = self.free
             with np.errstate(all="ignore"):
-                _, lowest = self._solve(K, np.zeros((len(idx), len(free))),
-                                        want_inertia=True)
+                _, lowest = self._solve(K, np.zeros((len(idx), len(free))), want_inertia=True)
             unstable = ~(lowest > -STABILITY_ROUND_OFF)
             alive[idx[unstable]] = False
         F_int, _, _, _ = self.internal(X, u, clearance, need_tangent=False)
@@ -1041,9 +1073,15 @@ class FrameSolver:
         d = pin_displacement(u, self.frame)
         u = np.where(alive[:, None], u, np.nan)
         torque = np.where(alive[:, None], torque, np.nan)
-        return FrameSolution(X=X, u=u, holding_torque=torque, pin_displacement=d,
-                             converged=alive, load_factor=np.where(alive, 1.0, reached),
-                             iterations=iterations)
+        return FrameSolution(
+            X=X,
+            u=u,
+            holding_torque=torque,
+            pin_displacement=d,
+            converged=alive,
+            load_factor=np.where(alive, 1.0, reached),
+            iterations=iterations,
+        )
 
 
 def flat_postures(q1, q2, load):
@@ -1086,16 +1124,27 @@ def flat_postures(q1, q2, load):
     q2f = np.broadcast_to(q2, batch).reshape(-1)
     loadf = np.broadcast_to(load, batch + (2,)).reshape(-1, 2)
     delta = q2f - q1f
-    if not (np.all(np.isfinite(q1f)) and np.all(np.isfinite(q2f))
-            and np.all((delta > 0) & (delta < np.pi))):
+    if not (
+        np.all(np.isfinite(q1f))
+        and np.all(np.isfinite(q2f))
+        and np.all((delta > 0) & (delta < np.pi))
+    ):
         raise PostureError("postures need finite angles with 0 < q2 - q1 < 180 deg")
     return batch, q1f, q2f, loadf
 
 
-def deform_nonlinear(design: ScissorDesign, q1, q2, load=(0.0, 0.0), clearance=None, *,
-                     elements_per_half: int = 1, load_steps: int = LOAD_STEPS,
-                     gap_steps: int = GAP_STEPS,
-                     solver: FrameSolver | None = None) -> DeformationResult:
+def deform_nonlinear(
+    design: ScissorDesign,
+    q1,
+    q2,
+    load=(0.0, 0.0),
+    clearance=None,
+    *,
+    elements_per_half: int = 1,
+    load_steps: int = LOAD_STEPS,
+    gap_steps: int = GAP_STEPS,
+    solver: FrameSolver | None = None,
+) -> DeformationResult:
     """Large-deflection deformation with clearance for a batch of postures (module notes).
 
     The paper's model (eqs. 16-23 [1]_) linearised; this one solves the frame's equilibrium
@@ -1156,8 +1205,10 @@ def deform_nonlinear(design: ScissorDesign, q1, q2, load=(0.0, 0.0), clearance=N
     D = np.stack([nodes[:, frame.joint_nodes[f"D{k}"]] for k in range(n)], axis=1)
     E = np.stack([nodes[:, frame.joint_nodes[f"E{k}"]] for k in range(n)], axis=1)
     C = np.concatenate(
-        [np.zeros((len(q1f), 1, 2)),
-         np.stack([nodes[:, frame.joint_nodes[f"C{k}"]] for k in range(1, n + 1)], axis=1)],
+        [
+            np.zeros((len(q1f), 1, 2)),
+            np.stack([nodes[:, frame.joint_nodes[f"C{k}"]] for k in range(1, n + 1)], axis=1),
+        ],
         axis=1,
     )
     angle = opening_angles(frame, nodes)
@@ -1173,8 +1224,9 @@ def deform_nonlinear(design: ScissorDesign, q1, q2, load=(0.0, 0.0), clearance=N
 
     return DeformationResult(
         model="nonlinear",
-        ideal=JointPositions(D=shape(rigid.positions.D), E=shape(rigid.positions.E),
-                             C=shape(rigid.positions.C)),
+        ideal=JointPositions(
+            D=shape(rigid.positions.D), E=shape(rigid.positions.E), C=shape(rigid.positions.C)
+        ),
         positions=JointPositions(D=shape(D), E=shape(E), C=shape(C)),
         opening_angle=shape(angle[:, : n - 1]),
         motor_torque=shape(sol.holding_torque),

@@ -307,8 +307,16 @@ def close_crossing(
     lower_a, lower_b = np.asarray(lower_a), np.asarray(lower_b)
     shift_c, forward = np.asarray(shift_c), np.asarray(forward)
     c, closes = _close_crossing_xy(
-        lower_a[..., 0], lower_a[..., 1], lower_b[..., 0], lower_b[..., 1], half_length,
-        shift_c[..., 0], shift_c[..., 1], forward[..., 0], forward[..., 1])
+        lower_a[..., 0],
+        lower_a[..., 1],
+        lower_b[..., 0],
+        lower_b[..., 1],
+        half_length,
+        shift_c[..., 0],
+        shift_c[..., 1],
+        forward[..., 0],
+        forward[..., 1],
+    )
     return np.stack(c, axis=-1), closes
 
 
@@ -408,8 +416,10 @@ def joint_gaps(clearance, batch: tuple[int, ...], n: int):
         try:
             out.append(np.broadcast_to(gap, batch + (size,)))
         except ValueError:
-            raise MeraError(f"clearance {key}: shape {gap.shape} does not broadcast to the batch "
-                            f"{batch} + ({size},)") from None
+            raise MeraError(
+                f"clearance {key}: shape {gap.shape} does not broadcast to the batch "
+                f"{batch} + ({size},)"
+            ) from None
     return tuple(out)
 
 
@@ -447,9 +457,11 @@ def checked_joint_clearance(clearance: Mapping) -> dict[str, np.ndarray]:
     if given != set(CLEARANCE_KEYS):
         missing = sorted(set(CLEARANCE_KEYS) - given)
         unknown = sorted(map(str, given - set(CLEARANCE_KEYS)))
-        raise MeraError("per-joint clearance needs the keys O, D, E, C"
-                        + (f"; missing {', '.join(missing)}" if missing else "")
-                        + (f"; unknown {', '.join(unknown)}" if unknown else ""))
+        raise MeraError(
+            "per-joint clearance needs the keys O, D, E, C"
+            + (f"; missing {', '.join(missing)}" if missing else "")
+            + (f"; unknown {', '.join(unknown)}" if unknown else "")
+        )
     out = {}
     for key in CLEARANCE_KEYS:
         gap = np.asarray(clearance[key], dtype=float)
@@ -499,8 +511,12 @@ def uniform_clearance(design: ScissorDesign, gap: float) -> dict[str, np.ndarray
     True
     """
     n = design.n
-    return {"O": np.full(2, float(gap)), "D": np.full(n, float(gap)),
-            "E": np.full(n, float(gap)), "C": np.full(n, float(gap))}
+    return {
+        "O": np.full(2, float(gap)),
+        "D": np.full(n, float(gap)),
+        "E": np.full(n, float(gap)),
+        "C": np.full(n, float(gap)),
+    }
 
 
 # ---- the redraw ------------------------------------------------------------------------------
@@ -586,8 +602,12 @@ def redraw(design: ScissorDesign, st, clearance, bending: bool = True) -> Redraw
     n = design.n
     lengths = np.append(design.half_lengths, 0.0)
     ei = design.bending_stiffness if bending else np.inf
-    q1 = np.arctan2(ideal.D[..., 0, 1] - ideal.C[..., 0, 1], ideal.D[..., 0, 0] - ideal.C[..., 0, 0])
-    q2 = np.arctan2(ideal.E[..., 0, 1] - ideal.C[..., 0, 1], ideal.E[..., 0, 0] - ideal.C[..., 0, 0])
+    q1 = np.arctan2(
+        ideal.D[..., 0, 1] - ideal.C[..., 0, 1], ideal.D[..., 0, 0] - ideal.C[..., 0, 0]
+    )
+    q2 = np.arctan2(
+        ideal.E[..., 0, 1] - ideal.C[..., 0, 1], ideal.E[..., 0, 0] - ideal.C[..., 0, 0]
+    )
     u1, u2 = unit(q1), unit(q2)
     forward = (u1 + u2).reshape(count, 2)
     fwd_x, fwd_y = forward[:, 0].copy(), forward[:, 1].copy()
@@ -607,10 +627,12 @@ def redraw(design: ScissorDesign, st, clearance, bending: bool = True) -> Redraw
     pivot = ideal.C[..., 0, None, :] + shift_O
     end = np.stack(
         [
-            pivot[..., 0, :] + l1 * u1 + deflection_vector(
-                cantilever_deflection(load_D[..., 0], l1, ei), u1),
-            pivot[..., 1, :] + l1 * u2 + deflection_vector(
-                cantilever_deflection(load_E[..., 0], l1, ei), u2),
+            pivot[..., 0, :]
+            + l1 * u1
+            + deflection_vector(cantilever_deflection(load_D[..., 0], l1, ei), u1),
+            pivot[..., 1, :]
+            + l1 * u2
+            + deflection_vector(cantilever_deflection(load_E[..., 0], l1, ei), u2),
         ],
         axis=-2,
     )
@@ -633,8 +655,9 @@ def redraw(design: ScissorDesign, st, clearance, bending: bool = True) -> Redraw
         span = lengths[j]
         lo_ax, lo_ay = top_Dx + sD[j, 0], top_Dy + sD[j, 1]
         lo_bx, lo_by = top_Ex + sE[j, 0], top_Ey + sE[j, 1]
-        (cx, cy), closes = _close_crossing_xy(lo_ax, lo_ay, lo_bx, lo_by, span,
-                                              sC[j, 0], sC[j, 1], fwd_x, fwd_y)
+        (cx, cy), closes = _close_crossing_xy(
+            lo_ax, lo_ay, lo_bx, lo_by, span, sC[j, 0], sC[j, 1], fwd_x, fwd_y
+        )
         failed = np.where(closed & ~closes, k, failed)
         closed = closed & closes
         cx = np.where(closed, cx, np.nan)
@@ -659,9 +682,18 @@ def redraw(design: ScissorDesign, st, clearance, bending: bool = True) -> Redraw
         out[2, j, 0], out[2, j, 1] = top_Ex, top_Ey
         out[5, j, 0], out[5, j, 1] = top_Dx, top_Dy
     links = np.ascontiguousarray(out.transpose(0, 3, 1, 2)).reshape((6,) + batch + (n, 2))
-    return Redraw(base_pivot=pivot, base_end=end, a_lower=links[0], a_c=links[1],
-                  a_upper=links[2], b_lower=links[3], b_c=links[4], b_upper=links[5],
-                  closed=closed.reshape(batch), failed_segment=failed.reshape(batch))
+    return Redraw(
+        base_pivot=pivot,
+        base_end=end,
+        a_lower=links[0],
+        a_c=links[1],
+        a_upper=links[2],
+        b_lower=links[3],
+        b_c=links[4],
+        b_upper=links[5],
+        closed=closed.reshape(batch),
+        failed_segment=failed.reshape(batch),
+    )
 
 
 # ---- the model -------------------------------------------------------------------------------
@@ -673,13 +705,18 @@ def _deform_chunk(design: ScissorDesign, q1, q2, load, clearance):
     D = np.concatenate([r.base_end[..., :1, :], r.b_upper[..., :-1, :]], axis=-2)
     E = np.concatenate([r.base_end[..., 1:, :], r.a_upper[..., :-1, :]], axis=-2)
     C = np.concatenate([st.positions.C[..., :1, :], r.a_c], axis=-2)
-    opening = opening_angle(r.a_lower[..., : n - 1, :], r.a_upper[..., : n - 1, :],
-                            r.b_lower[..., : n - 1, :], r.b_upper[..., : n - 1, :])
+    opening = opening_angle(
+        r.a_lower[..., : n - 1, :],
+        r.a_upper[..., : n - 1, :],
+        r.b_lower[..., : n - 1, :],
+        r.b_upper[..., : n - 1, :],
+    )
     return st, D, E, C, opening, r.closed, r.failed_segment
 
 
-def deform_paper(design: ScissorDesign, q1, q2, load=(0.0, 0.0), clearance=None, *,
-                 threads: int | None = None):
+def deform_paper(
+    design: ScissorDesign, q1, q2, load=(0.0, 0.0), clearance=None, *, threads: int | None = None
+):
     """The paper's deformation model for a batch of postures, eqs. (16)-(23) [1]_.
 
     Rigid-body joint forces (eqs. 5-15), link bending (eqs. 16-19), pin clearances (eqs.
@@ -746,7 +783,8 @@ def deform_paper(design: ScissorDesign, q1, q2, load=(0.0, 0.0), clearance=None,
         ideal, torque = st.positions, st.motor_torque
     else:
         ideal, torque, D, E, C, opening, closed, failed = _deform_in_chunks(
-            design, q1, q2, load, ga, batch, total, worker_threads(threads))
+            design, q1, q2, load, ga, batch, total, worker_threads(threads)
+        )
     return DeformationResult(
         model="paper",
         ideal=ideal,
@@ -772,8 +810,16 @@ def _deform_in_chunks(design, q1, q2, load, ga, batch, total, threads):
 
     q1f, q2f, loadf = flat(q1), flat(q2), flat(load, (2,))
     gaps = ga if not isinstance(ga, Mapping) else {k: flat(v, v.shape[-1:]) for k, v in ga.items()}
-    shapes = {"iD": (n, 2), "iE": (n, 2), "iC": (n + 1, 2), "D": (n, 2), "E": (n, 2),
-              "C": (n + 1, 2), "opening": (n - 1,), "torque": (2,)}
+    shapes = {
+        "iD": (n, 2),
+        "iE": (n, 2),
+        "iC": (n + 1, 2),
+        "D": (n, 2),
+        "E": (n, 2),
+        "C": (n + 1, 2),
+        "opening": (n - 1,),
+        "torque": (2,),
+    }
     out = {k: np.empty((total,) + s) for k, s in shapes.items()}
     closed = np.empty(total, dtype=bool)
     failed = np.empty(total, dtype=int)
@@ -781,11 +827,17 @@ def _deform_in_chunks(design, q1, q2, load, ga, batch, total, threads):
     def run(start: int) -> None:
         part = slice(start, min(start + _CHUNK, total))
         g = gaps if not isinstance(gaps, Mapping) else {k: v[part] for k, v in gaps.items()}
-        st, D, E, C, opening, ok, fail = _deform_chunk(design, q1f[part], q2f[part],
-                                                       loadf[part], g)
-        for key, value in (("iD", st.positions.D), ("iE", st.positions.E),
-                           ("iC", st.positions.C), ("D", D), ("E", E), ("C", C),
-                           ("opening", opening), ("torque", st.motor_torque)):
+        st, D, E, C, opening, ok, fail = _deform_chunk(design, q1f[part], q2f[part], loadf[part], g)
+        for key, value in (
+            ("iD", st.positions.D),
+            ("iE", st.positions.E),
+            ("iC", st.positions.C),
+            ("D", D),
+            ("E", E),
+            ("C", C),
+            ("opening", opening),
+            ("torque", st.motor_torque),
+        ):
             out[key][part] = value
         closed[part], failed[part] = ok, fail
 
@@ -802,5 +854,13 @@ def _deform_in_chunks(design, q1, q2, load, ga, batch, total, threads):
         return a.reshape(batch + a.shape[1:])
 
     ideal = JointPositions(D=shape(out["iD"]), E=shape(out["iE"]), C=shape(out["iC"]))
-    return (ideal, shape(out["torque"]), shape(out["D"]), shape(out["E"]), shape(out["C"]),
-            shape(out["opening"]), shape(closed), shape(failed))
+    return (
+        ideal,
+        shape(out["torque"]),
+        shape(out["D"]),
+        shape(out["E"]),
+        shape(out["C"]),
+        shape(out["opening"]),
+        shape(closed),
+        shape(failed),
+    )

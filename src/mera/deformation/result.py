@@ -78,9 +78,13 @@ class DeformationResult:
             return JointPositions(D=p.D[index], E=p.E[index], C=p.C[index])
 
         return DeformationResult(
-            model=self.model, ideal=pick(self.ideal), positions=pick(self.positions),
-            opening_angle=self.opening_angle[index], motor_torque=self.motor_torque[index],
-            rigid_motor_torque=self.rigid_motor_torque[index], closed=self.closed[index],
+            model=self.model,
+            ideal=pick(self.ideal),
+            positions=pick(self.positions),
+            opening_angle=self.opening_angle[index],
+            motor_torque=self.motor_torque[index],
+            rigid_motor_torque=self.rigid_motor_torque[index],
+            closed=self.closed[index],
             failed_segment=self.failed_segment[index],
         )
 

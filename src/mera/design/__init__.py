@@ -28,7 +28,18 @@ from .schema import (
 )
 
 __all__ = [
-    "GRAVITY", "Joints", "Limits", "Material", "Motors", "PAYLOAD_N", "ScissorDesign", "ScissorGeometry",
-    "Section", "design_from_dict", "load_design", "read_text_file", "read_toml",
+    "GRAVITY",
+    "Joints",
+    "Limits",
+    "Material",
+    "Motors",
+    "PAYLOAD_N",
+    "ScissorDesign",
+    "ScissorGeometry",
+    "Section",
+    "design_from_dict",
+    "load_design",
+    "read_text_file",
+    "read_toml",
     "resolve_design",
 ]

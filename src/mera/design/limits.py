@@ -97,8 +97,10 @@ def check_ranges(data: dict[str, Any], source: str) -> None:
         for i, v in enumerate(values):
             if not (math.isfinite(v) and low <= v <= high):
                 where = f"{key}[{i}]" if isinstance(value, (list, tuple)) else key
-                raise DesignError(f"{source}: {where}: {v:g} is outside the plausible range "
-                                  f"{describe_range(key)} (docs/limits.md)")
+                raise DesignError(
+                    f"{source}: {where}: {v:g} is outside the plausible range "
+                    f"{describe_range(key)} (docs/limits.md)"
+                )
 
 
 def in_ranges(data: dict[str, Any]) -> bool:
@@ -116,8 +118,10 @@ def check_segment_count(data: Any, source: str) -> None:
     scissor = data.get("scissor") if isinstance(data, dict) else None
     n = scissor.get("segments") if isinstance(scissor, dict) else None
     if isinstance(n, int) and not isinstance(n, bool) and n > MAX_SEGMENTS:
-        raise DesignError(f"{source}: scissor.segments: {n} is more than the {MAX_SEGMENTS} "
-                          "segments mera evaluates (docs/limits.md)")
+        raise DesignError(
+            f"{source}: scissor.segments: {n} is more than the {MAX_SEGMENTS} "
+            "segments mera evaluates (docs/limits.md)"
+        )
 
 
 def design_warnings(design) -> list[str]:
@@ -126,14 +130,18 @@ def design_warnings(design) -> list[str]:
     shortest = float(design.link_lengths.min())
     ga = design.joints.clearance
     if ga > CLEARANCE_FRACTION * shortest:
-        out.append(f"{design.name}: joints.clearance {ga:g} m is more than "
-                   f"{CLEARANCE_FRACTION:.0%} of the shortest link ({shortest:g} m): beyond "
-                   "the small-clearance regime of the models")
+        out.append(
+            f"{design.name}: joints.clearance {ga:g} m is more than "
+            f"{CLEARANCE_FRACTION:.0%} of the shortest link ({shortest:g} m): beyond "
+            "the small-clearance regime of the models"
+        )
     depth = design.section.outer_height
     if depth is not None and depth > DEPTH_FRACTION * shortest:
-        out.append(f"{design.name}: section.outer_height {depth:g} m is more than "
-                   f"{DEPTH_FRACTION:.0%} of the shortest link ({shortest:g} m): the links are "
-                   "no longer slender beams")
+        out.append(
+            f"{design.name}: section.outer_height {depth:g} m is more than "
+            f"{DEPTH_FRACTION:.0%} of the shortest link ({shortest:g} m): the links are "
+            "no longer slender beams"
+        )
     return out
 
 
@@ -149,8 +157,10 @@ def check_clearance(value: float, name: str) -> float:
 
     low, high, _ = RANGES["joints.clearance"]
     if not (math.isfinite(value) and low <= value <= high):
-        raise MeraError(f"{name}: {value:g} m is outside the plausible range "
-                        f"{describe_range('joints.clearance')} (docs/limits.md)")
+        raise MeraError(
+            f"{name}: {value:g} m is outside the plausible range "
+            f"{describe_range('joints.clearance')} (docs/limits.md)"
+        )
     return value + 0.0  # -0.0 is 0 (numpy's uniform(0, -0.0) refuses the interval)
 
 
@@ -173,5 +183,6 @@ def check_input_file(path, what: str) -> None:
         kind = "a directory" if stat.S_ISDIR(st.st_mode) else "not a regular file"
         raise DesignError(f"cannot read {what} file {path}: {kind}")
     if st.st_size > MAX_FILE_BYTES:
-        raise DesignError(f"cannot read {what} file {path}: larger than "
-                          f"{MAX_FILE_BYTES // 1024} kB")
+        raise DesignError(
+            f"cannot read {what} file {path}: larger than {MAX_FILE_BYTES // 1024} kB"
+        )

@@ -250,8 +250,11 @@ class Motors(_Table):
 
     @model_validator(mode="after")
     def _peak_above_continuous(self) -> Motors:
-        if (self.peak_torque is not None and self.continuous_torque is not None
-                and self.peak_torque < self.continuous_torque):
+        if (
+            self.peak_torque is not None
+            and self.continuous_torque is not None
+            and self.peak_torque < self.continuous_torque
+        ):
             raise ValueError("peak_torque must not be below continuous_torque")
         return self
 
@@ -443,8 +446,9 @@ class ScissorDesign(_Table):
         return math.pi / 2 - half, math.pi / 2 + half
 
     # ---- construction and serialisation ----------------------------------------------------
-    def with_changes(self, *, idealised: bool | None = None,
-                     **tables: dict[str, Any]) -> ScissorDesign:
+    def with_changes(
+        self, *, idealised: bool | None = None, **tables: dict[str, Any]
+    ) -> ScissorDesign:
         """A new design with some keys of some tables replaced, validated again.
 
         Parameters
@@ -545,8 +549,9 @@ def _format_validation_error(err: ValidationError, source: str) -> str:
     return " ".join(f"{source}: {loc}: {msg}{more}".splitlines())
 
 
-def design_from_dict(data: dict[str, Any], source: str = "design", *,
-                     idealised: bool = False) -> ScissorDesign:
+def design_from_dict(
+    data: dict[str, Any], source: str = "design", *, idealised: bool = False
+) -> ScissorDesign:
     """Validate a dict with the TOML layout into a design.
 
     Every value must also lie in its plausible range (:data:`mera.design.limits.RANGES`,
@@ -709,8 +714,7 @@ def load_design(path: str | Path) -> ScissorDesign:
     return design_from_dict(read_toml(path), source=str(path))
 
 
-def resolve_named(spec, kind: type, presets: dict, from_dict, load, what: str,
-                  preset_source: str):
+def resolve_named(spec, kind: type, presets: dict, from_dict, load, what: str, preset_source: str):
     """A ``kind`` object from itself, a preset name or a TOML path.
 
     The one rule for designs and arms.
@@ -759,8 +763,9 @@ def resolve_named(spec, kind: type, presets: dict, from_dict, load, what: str,
     path = Path(text)
     if path.suffix == ".toml" or path.exists():
         return load(path)
-    raise DesignError(f"unknown {what} {text!r}: not a preset ({', '.join(sorted(presets))}) "
-                      "nor a TOML file")
+    raise DesignError(
+        f"unknown {what} {text!r}: not a preset ({', '.join(sorted(presets))}) nor a TOML file"
+    )
 
 
 def resolve_design(spec: str | Path | ScissorDesign) -> ScissorDesign:
@@ -802,8 +807,9 @@ def resolve_design(spec: str | Path | ScissorDesign) -> ScissorDesign:
     from .limits import warn_design
     from .presets import PRESETS
 
-    design = resolve_named(spec, ScissorDesign, PRESETS, design_from_dict, load_design,
-                           "design", "preset")
+    design = resolve_named(
+        spec, ScissorDesign, PRESETS, design_from_dict, load_design, "design", "preset"
+    )
     if design is not spec:
         warn_design(design)
     return design

@@ -105,21 +105,25 @@ def mjcf_text(design: ScissorDesign, payload: float = 0.0, reference=None) -> st
     def point(name: str, x: float, mass: float) -> str:
         if mass <= 0:
             return ""
-        return (f'<body name="{name}" pos="{_f(x)} 0 0"><inertial pos="0 0 0" '
-                f'mass="{_f(mass)}" diaginertia="{POINT_INERTIA} {POINT_INERTIA} '
-                f'{POINT_INERTIA}"/></body>')
+        return (
+            f'<body name="{name}" pos="{_f(x)} 0 0"><inertial pos="0 0 0" '
+            f'mass="{_f(mass)}" diaginertia="{POINT_INERTIA} {POINT_INERTIA} '
+            f'{POINT_INERTIA}"/></body>'
+        )
 
     def body(name: str) -> str:
         _, parent, axis, length, at = rows[name]
         angle = q_ref[axis] - (0.0 if parent is None else q_ref[rows[parent][2]])
         m = mu * length
         izz = m * length**2 / 12 + rho_i * length
-        parts = [f'<body name="{name}" pos="{_f(at)} 0 0" axisangle="0 0 1 {_f(angle)}">',
-                 f'<joint name="{name}_hinge" type="hinge" axis="0 0 1"'
-                 + (f' armature="{_f(design.motors.rotor_inertia or 0.0)}"'
-                    if parent is None else "") + "/>",
-                 f'<inertial pos="{_f(length / 2)} 0 0" mass="{_f(m)}" '
-                 f'diaginertia="{_f(2 * rho_i * length)} {_f(izz)} {_f(izz)}"/>']
+        parts = [
+            f'<body name="{name}" pos="{_f(at)} 0 0" axisangle="0 0 1 {_f(angle)}">',
+            f'<joint name="{name}_hinge" type="hinge" axis="0 0 1"'
+            + (f' armature="{_f(design.motors.rotor_inertia or 0.0)}"' if parent is None else "")
+            + "/>",
+            f'<inertial pos="{_f(length / 2)} 0 0" mass="{_f(m)}" '
+            f'diaginertia="{_f(2 * rho_i * length)} {_f(izz)} {_f(izz)}"/>',
+        ]
         k = 0 if parent is None else int(name[1:])
         # the joint part at this link's upper outer hinge (D_k on b_k / base1, E_k on a_k /
         # base2), the crossing pin's part on a_k, the tip's part and the payload on a_n
@@ -137,20 +141,30 @@ def mjcf_text(design: ScissorDesign, payload: float = 0.0, reference=None) -> st
     # k >= 1 sit on b_k, at E_k on a_k: every outer hinge once
     connects = "".join(
         f'<connect body1="a{k}" body2="b{k}" anchor="{_f(lengths[k - 1])} 0 0" solref="{SOLREF}"/>'
-        for k in range(1, n + 1))
+        for k in range(1, n + 1)
+    )
     lower, upper = torque_bounds(design.motors, np.array([1.0]))  # driving up, braking down
     limit, braking = sorted([abs(float(lower[0])), abs(float(upper[0]))])  # driving first
-    force = (f' forcelimited="true" forcerange="{_f(-limit)} {_f(limit)}"'
-             if math.isfinite(limit) else "")
-    note = (f"<!-- motor forcerange: the driving bound {limit:.4g} N·m both ways; braking, "
-            f"the current limit allows {braking:.4g} N·m, which a forcerange cannot follow "
-            "(it depends on the way the motor turns) -->" if math.isfinite(limit)
-            and braking > limit else "")
-    actuators = "".join(f'<motor name="motor{i}" joint="base{i}_hinge" gear="1"{force}/>'
-                        for i in (1, 2))
-    text = (f'<mujoco model={quoteattr(design.name)}>'
-            f'<compiler angle="radian" autolimits="true"/>'
-            f'<option gravity="0 {_f(-GRAVITY)} 0" timestep="0.0005"/>'
-            f'<worldbody>{body("base1")}{body("base2")}</worldbody>'
-            f'<equality>{connects}</equality><actuator>{note}{actuators}</actuator></mujoco>')
+    force = (
+        f' forcelimited="true" forcerange="{_f(-limit)} {_f(limit)}"'
+        if math.isfinite(limit)
+        else ""
+    )
+    note = (
+        f"<!-- motor forcerange: the driving bound {limit:.4g} N·m both ways; braking, "
+        f"the current limit allows {braking:.4g} N·m, which a forcerange cannot follow "
+        "(it depends on the way the motor turns) -->"
+        if math.isfinite(limit) and braking > limit
+        else ""
+    )
+    actuators = "".join(
+        f'<motor name="motor{i}" joint="base{i}_hinge" gear="1"{force}/>' for i in (1, 2)
+    )
+    text = (
+        f"<mujoco model={quoteattr(design.name)}>"
+        f'<compiler angle="radian" autolimits="true"/>'
+        f'<option gravity="0 {_f(-GRAVITY)} 0" timestep="0.0005"/>'
+        f"<worldbody>{body('base1')}{body('base2')}</worldbody>"
+        f"<equality>{connects}</equality><actuator>{note}{actuators}</actuator></mujoco>"
+    )
     return minidom.parseString(text).toprettyxml(indent="  ")

@@ -47,8 +47,12 @@ ZERO_FRACTION = 1e-9
 TABLE_DIGITS = 4
 
 
-def table(rows: list[list[Any]], header: list[str] | None = None,
-          missing: str | None = None, quantity_per_row: bool = False) -> str:
+def table(
+    rows: list[list[Any]],
+    header: list[str] | None = None,
+    missing: str | None = None,
+    quantity_per_row: bool = False,
+) -> str:
     """A plain left-aligned text table: every number to :data:`TABLE_DIGITS` significant digits;
     a value that is round-off of zero (an exact -0.0, or below :data:`ZERO_FRACTION` of its
     column's largest magnitude, e.g. 4.9e-14 beside 2868) shows ``0``; a missing value (None,
@@ -56,7 +60,9 @@ def table(rows: list[list[Any]], header: list[str] | None = None,
     ``quantity_per_row``: each row is one quantity (a name-value table), so round-off is judged
     within a row, not against the column's unrelated values."""
     if quantity_per_row:
-        body = [[_fmt(c, s) for c, s in zip(row, _column_scales([row]))] for row in rows]
+        body = [
+            [_fmt(c, s) for c, s in zip(row, _column_scales([row]), strict=True)] for row in rows
+        ]
     else:
         scales = _column_scales(rows)
         body = [[_fmt(c, scales[i]) for i, c in enumerate(row)] for row in rows]
@@ -64,7 +70,9 @@ def table(rows: list[list[Any]], header: list[str] | None = None,
     if not cells:
         return ""
     widths = [max(len(row[i]) for row in cells) for i in range(len(cells[0]))]
-    lines = ["  ".join(c.ljust(w) for c, w in zip(row, widths, strict=True)).rstrip() for row in cells]
+    lines = [
+        "  ".join(c.ljust(w) for c, w in zip(row, widths, strict=True)).rstrip() for row in cells
+    ]
     if header:
         lines.insert(1, "  ".join("-" * w for w in widths))
     if missing is not None and any(MISSING in c for row in body for c in row):
@@ -91,8 +99,10 @@ def _numbers(value: Any) -> Iterator[float]:
 def _column_scales(rows: list[list[Any]]) -> list[float]:
     """The largest magnitude of each column (0 for a column without numbers)."""
     width = max((len(r) for r in rows), default=0)
-    return [max((v for r in rows if i < len(r) for v in _numbers(r[i])), default=0.0)
-            for i in range(width)]
+    return [
+        max((v for r in rows if i < len(r) for v in _numbers(r[i])), default=0.0)
+        for i in range(width)
+    ]
 
 
 def _fmt(value: Any, scale: float = 0.0) -> str:
@@ -112,7 +122,9 @@ def _fmt(value: Any, scale: float = 0.0) -> str:
             return str(int(round(value, TABLE_DIGITS - 1 - math.floor(math.log10(abs(value))))))
         return f"{value:.{TABLE_DIGITS}g}"
     if isinstance(value, (list, tuple, np.ndarray)):
-        return "(" + ", ".join(_fmt(v, scale) for v in np.ravel(np.asarray(value, dtype=object))) + ")"
+        return (
+            "(" + ", ".join(_fmt(v, scale) for v in np.ravel(np.asarray(value, dtype=object))) + ")"
+        )
     return str(value)
 
 
@@ -139,8 +151,12 @@ def _unlinked_status(path: Path, what: str) -> os.stat_result | None:
     except OSError as err:
         raise _refuse(path, err.errno or errno.EIO, err.strerror or str(err)) from None
     if stat.S_ISLNK(st.st_mode):
-        raise _refuse(path, errno.EEXIST, "is a symbolic link: mera does not write through "
-                      f"or replace links (give the {what} itself)")
+        raise _refuse(
+            path,
+            errno.EEXIST,
+            "is a symbolic link: mera does not write through "
+            f"or replace links (give the {what} itself)",
+        )
     return st
 
 
@@ -155,10 +171,13 @@ def check_file_target(path: str | Path) -> None:
     if stat.S_ISDIR(st.st_mode):
         raise _refuse(path, errno.EISDIR, "is a directory")
     if not stat.S_ISREG(st.st_mode):
-        raise _refuse(path, errno.EEXIST, "exists and is not a regular file (a device, FIFO "
-                      "or socket): mera writes only regular files"
-                      + (f" (use '{STDOUT}' for standard output)" if path.is_char_device()
-                         else ""))
+        raise _refuse(
+            path,
+            errno.EEXIST,
+            "exists and is not a regular file (a device, FIFO "
+            "or socket): mera writes only regular files"
+            + (f" (use '{STDOUT}' for standard output)" if path.is_char_device() else ""),
+        )
 
 
 @contextmanager
@@ -170,8 +189,11 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
     just before the rename (:func:`check_file_target`)."""
     path = Path(path)
     if str(path) == STDOUT:
-        raise _refuse(path, errno.EINVAL, "standard output ('-') is accepted only for text "
-                      "output: give a file name")
+        raise _refuse(
+            path,
+            errno.EINVAL,
+            "standard output ('-') is accepted only for text output: give a file name",
+        )
     check_file_target(path)
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
@@ -226,8 +248,12 @@ def check_directory_target(out: str | Path) -> None:
     except OSError as err:
         raise _refuse(out, err.errno or errno.EIO, err.strerror or str(err)) from None
     if entries and MARKER not in entries and not entries & set(_EARLIER_OUTPUT):
-        raise _refuse(out, errno.EEXIST, "is a non-empty directory that holds no earlier mera "
-                      f"output (no {MARKER} file): give a new or empty directory")
+        raise _refuse(
+            out,
+            errno.EEXIST,
+            "is a non-empty directory that holds no earlier mera "
+            f"output (no {MARKER} file): give a new or empty directory",
+        )
 
 
 @contextmanager
@@ -246,8 +272,9 @@ def staged_directory(out: str | Path) -> Iterator[Path]:
     scratch = Path(tempfile.mkdtemp(prefix=f".{out.name}-", dir=out.parent))
     try:
         yield scratch
-        (scratch / MARKER).write_text("written by mera (a later run may replace these "
-                                      "files)\n", encoding="utf-8")
+        (scratch / MARKER).write_text(
+            "written by mera (a later run may replace these files)\n", encoding="utf-8"
+        )
         check_directory_target(out)
         if not out.exists():
             os.chmod(scratch, 0o777 & ~_umask())  # mkdtemp makes 0700
@@ -258,8 +285,9 @@ def staged_directory(out: str | Path) -> Iterator[Path]:
             target = out / item.relative_to(scratch)
             if item.is_dir():
                 if target.is_symlink() or (target.exists() and not target.is_dir()):
-                    raise OSError(errno.EEXIST, "is in the way of a directory (a file or a "
-                                  "link)", str(target))
+                    raise OSError(
+                        errno.EEXIST, "is in the way of a directory (a file or a link)", str(target)
+                    )
             else:
                 check_file_target(target)
         for item in items:

@@ -66,7 +66,9 @@ def mechanism_figure(
     disp = result.displacements()
     if exaggeration is None:
         biggest = np.nanmax(np.abs(disp.C[index])) if np.any(np.isfinite(disp.C[index])) else 0
-        exaggeration = 1.0 if biggest <= 0 else float(max(1.0, 0.05 * design.total_length / biggest))
+        exaggeration = (
+            1.0 if biggest <= 0 else float(max(1.0, 0.05 * design.total_length / biggest))
+        )
         exaggeration = float(10 ** np.floor(np.log10(exaggeration))) if exaggeration > 1 else 1.0
     shown = JointPositions(
         D=ideal.D + exaggeration * disp.D,
@@ -77,8 +79,15 @@ def mechanism_figure(
     for line in link_polylines(ideal, index):
         ax.plot(line[:, 0], line[:, 1], color="0.7", lw=2.5, solid_capstyle="round")
     for i, line in enumerate(link_polylines(shown, index)):
-        ax.plot(line[:, 0], line[:, 1], color="tab:blue", lw=1.4, marker="o", ms=2.5,
-                label="deformed" if i == 0 else None)
+        ax.plot(
+            line[:, 0],
+            line[:, 1],
+            color="tab:blue",
+            lw=1.4,
+            marker="o",
+            ms=2.5,
+            label="deformed" if i == 0 else None,
+        )
     ax.plot([], [], color="0.7", lw=2.5, label="undeformed")
     ax.plot(0, 0, marker="s", color="k", ms=7, label="base shaft O")
     q1 = float(np.arctan2(ideal.D[index][0, 1], ideal.D[index][0, 0]))
@@ -87,11 +96,15 @@ def mechanism_figure(
     status = ""
     if not bool(np.asarray(result.closed)[index]):
         failed = int(np.asarray(result.failed_segment)[index])
-        status = ("\nno stable equilibrium: the frame snaps through" if failed == 0
-                  else f"\nthe frame does not close: segment {failed} passes 180°")
+        status = (
+            "\nno stable equilibrium: the frame snaps through"
+            if failed == 0
+            else f"\nthe frame does not close: segment {failed} passes 180°"
+        )
     # Δ is the base angle q2 - q1 only (docs/conventions.md): the tip's move is spelled out
-    moved = (f"; tip displacement ({tip[0]:.3g}, {tip[1]:.3g}) mm"
-             if np.all(np.isfinite(tip)) else "")
+    moved = (
+        f"; tip displacement ({tip[0]:.3g}, {tip[1]:.3g}) mm" if np.all(np.isfinite(tip)) else ""
+    )
     ax.set_title(
         f"{design.name}: q1 = {np.degrees(q1):.1f}°, q2 = {np.degrees(q2):.1f}°, "
         f"{describe_load(load)}\n{result.model} model, displacements ×{exaggeration:g}"
@@ -113,20 +126,33 @@ def torque_curve_figure(design: ScissorDesign, curve: TorqueCurve):
     for k, load in enumerate(curve.loads):
         label = with_self_weight(load)
         (line,) = ax.plot(delta, curve.torque[k, :, 0], lw=1.8, label=f"τ1, {label}")
-        ax.plot(delta, curve.torque[k, :, 1], lw=1.2, ls="--", color=line.get_color(),
-                label=f"τ2, {label}")
+        ax.plot(
+            delta,
+            curve.torque[k, :, 1],
+            lw=1.2,
+            ls="--",
+            color=line.get_color(),
+            label=f"τ2, {label}",
+        )
     limit = design.motors.continuous_torque
     if limit is not None:
         for sign in (1, -1):
-            ax.axhline(sign * limit, color="tab:red", lw=1, ls=":",
-                       label="motor continuous torque" if sign == 1 else None)
+            ax.axhline(
+                sign * limit,
+                color="tab:red",
+                lw=1,
+                ls=":",
+                label="motor continuous torque" if sign == 1 else None,
+            )
     ax.invert_xaxis()  # contracted on the left, as the arm extends
     ax.set_xlabel("base-link angle Δ = q2 − q1 (deg)  — contracted → extended")
     ax.set_ylabel("holding torque (N·m)")
     loads = "; ".join(with_self_weight(w) for w in curve.loads)
-    ax.set_title(f"{design.name}: motor torque along the vertical extension, {delta.size} "
-                 f"postures\n{len(curve.loads)} load{'s' if len(curve.loads) > 1 else ''}: {loads}",
-                 fontsize=9)
+    ax.set_title(
+        f"{design.name}: motor torque along the vertical extension, {delta.size} "
+        f"postures\n{len(curve.loads)} load{'s' if len(curve.loads) > 1 else ''}: {loads}",
+        fontsize=9,
+    )
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7, ncols=2)
     return fig
@@ -159,10 +185,20 @@ def extension_figure(run):
     ax.set_ylabel("holding torque (N·m)")
     ax.legend(fontsize=7)
     ax = axes[2]
-    ax.plot(delta, run.lost_motion[:, 1] * 1e3, color="tab:purple", lw=1.5,
-            label="lost motion from clearance, vertical")
-    ax.plot(delta, run.result.tip_displacement[:, 1] * 1e3, color="tab:green", lw=1.2,
-            label="total tip displacement, vertical")
+    ax.plot(
+        delta,
+        run.lost_motion[:, 1] * 1e3,
+        color="tab:purple",
+        lw=1.5,
+        label="lost motion from clearance, vertical",
+    )
+    ax.plot(
+        delta,
+        run.result.tip_displacement[:, 1] * 1e3,
+        color="tab:green",
+        lw=1.2,
+        label="total tip displacement, vertical",
+    )
     ax.set_ylabel("tip displacement (mm)")
     ax.set_xlabel("base-link angle Δ = q2 − q1 (deg)  — contracted → extended")
     ax.legend(fontsize=7)
@@ -182,8 +218,9 @@ def margins_figure(verdict_data: dict, design: ScissorDesign):
     """Per-segment margin to 180°: at the contracted posture and the smallest along the path."""
     segs = verdict_data["segments"]
     k = np.array([s["k"] for s in segs])
-    at_c = np.array([np.nan if s["margin_contracted_deg"] is None else s["margin_contracted_deg"]
-                     for s in segs])
+    at_c = np.array(
+        [np.nan if s["margin_contracted_deg"] is None else s["margin_contracted_deg"] for s in segs]
+    )
     along = np.array([np.nan if s["min_margin_deg"] is None else s["min_margin_deg"] for s in segs])
     fig, ax = plt.subplots(figsize=(7, 3.8))
     ax.bar(k - 0.2, at_c, width=0.4, label="at the contracted posture")
@@ -193,8 +230,11 @@ def margins_figure(verdict_data: dict, design: ScissorDesign):
     ax.set_ylabel("margin to 180° (deg)")
     ax.set_xticks(k)
     load = verdict_data["load"]
-    ax.set_title(f"{design.name}: segment margins, {describe_load(load)}, clearance "
-                 f"{verdict_data['clearance'] * 1e6:g} µm ({verdict_data['model']} model)", fontsize=9)
+    ax.set_title(
+        f"{design.name}: segment margins, {describe_load(load)}, clearance "
+        f"{verdict_data['clearance'] * 1e6:g} µm ({verdict_data['model']} model)",
+        fontsize=9,
+    )
     ax.grid(alpha=0.3, axis="y")
     ax.legend(fontsize=8)
     return fig
@@ -223,7 +263,11 @@ def sweep_figure(sweep, quantity: str):
         cmap = "viridis" if quantity == "peak_torque" else "magma"
         finite = data[np.isfinite(data)]
         norm = plt.Normalize(finite.min(), finite.max()) if finite.size else None
-        label = "peak holding torque (N·m)" if quantity == "peak_torque" else "smallest margin to 180° (deg)"
+        label = (
+            "peak holding torque (N·m)"
+            if quantity == "peak_torque"
+            else "smallest margin to 180° (deg)"
+        )
     image = None
     for k in range(K):
         ax = axes[0, k]
@@ -236,10 +280,20 @@ def sweep_figure(sweep, quantity: str):
             for c in range(len(gaps)):
                 v = data[a, c, k]
                 locked = VERDICTS[int(sweep.verdict[a, c, k])] in ("no_equilibrium", "singular")
-                text = VERDICTS[int(v)].replace("_", "\n") if quantity == "verdict" else (
-                    "locked" if locked else "-" if not np.isfinite(v) else f"{v:.1f}")
-                ax.text(c, a, text, ha="center", va="center", fontsize=6,
-                        color="#b71c1c" if locked and quantity != "verdict" else "white")
+                text = (
+                    VERDICTS[int(v)].replace("_", "\n")
+                    if quantity == "verdict"
+                    else ("locked" if locked else "-" if not np.isfinite(v) else f"{v:.1f}")
+                )
+                ax.text(
+                    c,
+                    a,
+                    text,
+                    ha="center",
+                    va="center",
+                    fontsize=6,
+                    color="#b71c1c" if locked and quantity != "verdict" else "white",
+                )
         _draw_lock_boundary(ax, sweep, k, gaps)
     axes[0, 0].set_ylabel("contracted base-link angle (deg)")
     if quantity == "verdict":
@@ -248,8 +302,10 @@ def sweep_figure(sweep, quantity: str):
     else:
         cbar = fig.colorbar(image, ax=axes.ravel().tolist())
         cbar.set_label(label, fontsize=8)
-    fig.suptitle(f"{sweep.design}: {label} over contracted angle × clearance × payload "
-                 f"({s.model} model)", fontsize=10)
+    fig.suptitle(
+        f"{sweep.design}: {label} over contracted angle × clearance × payload ({s.model} model)",
+        fontsize=10,
+    )
     return fig
 
 
@@ -264,8 +320,7 @@ def _draw_lock_boundary(ax, sweep, k: int, gaps_um: np.ndarray) -> None:
     # clearance (um) -> the map's column coordinate, linear between the swept clearances
     x = np.interp(um, gaps_um, np.arange(len(gaps_um)), left=-0.5, right=len(gaps_um) - 0.5)
     y = np.arange(len(um))
-    ax.plot(x, y, color="#00e5ff", lw=1.6, marker="o", ms=3,
-            label="lock boundary (critical Ga)")
+    ax.plot(x, y, color="#00e5ff", lw=1.6, marker="o", ms=3, label="lock boundary (critical Ga)")
     if k == 0:
         ax.legend(fontsize=6, loc="lower left")
 
@@ -276,22 +331,37 @@ def critical_mode_figure(design: ScissorDesign, value, title: str | None = None)
     frame's height there): the shape in which the frame snaps, and the segment that leads it."""
     nodes, mode, link = value.nodes, value.mode_nodes, value.node_link
     extent = np.ptp(nodes, axis=0)
-    fig, ax = plt.subplots(figsize=(6.5, max(3.0, min(8.0, 6.5 * extent[1] / max(extent[0], 1e-9)
-                                                       + 1.5))))
+    fig, ax = plt.subplots(
+        figsize=(6.5, max(3.0, min(8.0, 6.5 * extent[1] / max(extent[0], 1e-9) + 1.5)))
+    )
     size = float(np.abs(mode).max()) if mode is not None else 0.0
     scale = 0.2 * extent[1] / size if size > 0 else 0.0
     for k in np.unique(link):
         on = np.flatnonzero(link == k)  # a link's nodes are stored in order along it
-        ax.plot(nodes[on, 0], nodes[on, 1], color="0.6", lw=2.2, solid_capstyle="round",
-                label="at the critical state" if k == 0 else None)
+        ax.plot(
+            nodes[on, 0],
+            nodes[on, 1],
+            color="0.6",
+            lw=2.2,
+            solid_capstyle="round",
+            label="at the critical state" if k == 0 else None,
+        )
         moved = nodes[on] + scale * mode[on]
         if scale > 0:
-            ax.plot(moved[:, 0], moved[:, 1], color="tab:red", lw=1.2,
-                    label="+ critical mode (scaled)" if k == 0 else None)
+            ax.plot(
+                moved[:, 0],
+                moved[:, 1],
+                color="tab:red",
+                lw=1.2,
+                label="+ critical mode (scaled)" if k == 0 else None,
+            )
     ax.plot(0, 0, marker="s", color="k", ms=7, label="base shaft O")
     seg = value.mode_segment
-    ax.set_title(title or (f"critical {value.vary}: {value.kind}"
-                           + (f", led by segment {seg}" if seg else "")), fontsize=10)
+    ax.set_title(
+        title
+        or (f"critical {value.vary}: {value.kind}" + (f", led by segment {seg}" if seg else "")),
+        fontsize=10,
+    )
     ax.set_aspect("equal")
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
@@ -310,8 +380,9 @@ def calibration_figure(result):
     rows = np.arange(1, len(data) + 1)
     fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 4.2))
     for k, name in enumerate(data.points):
-        ax1.plot(rows, before[:, k], "o", mfc="none", color=f"C{k}",
-                 label=f"{name}, starting design")
+        ax1.plot(
+            rows, before[:, k], "o", mfc="none", color=f"C{k}", label=f"{name}, starting design"
+        )
         ax1.plot(rows, after[:, k], "o", color=f"C{k}", label=f"{name}, calibrated")
     ax1.set_yscale("log")
     ax1.set_xlabel("measurement row")
@@ -321,19 +392,32 @@ def calibration_figure(result):
     delta = np.degrees(data.q2 - data.q1)
     for k, name in enumerate(data.points):
         for axis, marker in ((0, "o"), (1, "s")):
-            ax2.plot(delta, result.residuals_after[:, k, axis] * 1e3, marker, ms=4,
-                     color=f"C{k}", alpha=0.8 if axis else 0.5,
-                     label=f"{name} {'xy'[axis]}")
+            ax2.plot(
+                delta,
+                result.residuals_after[:, k, axis] * 1e3,
+                marker,
+                ms=4,
+                color=f"C{k}",
+                alpha=0.8 if axis else 0.5,
+                label=f"{name} {'xy'[axis]}",
+            )
     sigma = result.sigma_estimated if result.sigma is None else float(np.median(result.sigma))
-    ax2.axhspan(-2e3 * sigma, 2e3 * sigma, color="0.9", zorder=0,
-                label=f"±2σ ({'estimated' if result.sigma is None else 'sigma_m'})")
+    ax2.axhspan(
+        -2e3 * sigma,
+        2e3 * sigma,
+        color="0.9",
+        zorder=0,
+        label=f"±2σ ({'estimated' if result.sigma is None else 'sigma_m'})",
+    )
     ax2.axhline(0, color="0.5", lw=0.8)
     ax2.set_xlabel("base angle Δ = q2 − q1 (deg, readings)")
     ax2.set_ylabel("calibrated residual (mm)")
     ax2.set_title("residuals after the fit")
     ax2.legend(fontsize=7)
     fitted = ", ".join(p.name for p in result.parameters)
-    fig.suptitle(f"{result.initial_design.name}: calibration of {fitted} "
-                 f"({result.model} model, {len(data)} rows)")
+    fig.suptitle(
+        f"{result.initial_design.name}: calibration of {fitted} "
+        f"({result.model} model, {len(data)} rows)"
+    )
     fig.tight_layout()
     return fig

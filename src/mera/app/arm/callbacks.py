@@ -8,14 +8,24 @@ from dash import Input, Output, State, ctx, no_update
 from dash.exceptions import PreventUpdate
 
 from ...errors import MeraError
-from ..guard import (design_of, index_of, joints_of, number_of, plan_of, point_of,
-                    solutions_of)
+from ..guard import design_of, index_of, joints_of, number_of, plan_of, point_of, solutions_of
 from ...arm.view3d import arm_view3d
-from .context import APPROACHES, FRAME_MS, MAX_FRAMES, MAX_PATH, PLAN_ATTEMPTS, PLAN_LOCK, PLAN_TIME, SOLUTIONS, arm_with_layer1, log, stowed, target_of
+from .context import (
+    APPROACHES,
+    FRAME_MS,
+    MAX_FRAMES,
+    MAX_PATH,
+    PLAN_ATTEMPTS,
+    PLAN_LOCK,
+    PLAN_TIME,
+    SOLUTIONS,
+    arm_with_layer1,
+    log,
+    stowed,
+    target_of,
+)
 from .figures import click_to_world, side_view
 from .layout import solutions_table
-
-
 
 
 def register(app, context) -> None:
@@ -36,8 +46,10 @@ def register(app, context) -> None:
         return a, stowed(a)
 
     @app.callback(
-        Output("arm-layer1", "data"), Output("arm-layer1-note", "children"),
-        Input("in-arm-layer1", "value"), Input("design", "data"),
+        Output("arm-layer1", "data"),
+        Output("arm-layer1-note", "children"),
+        Input("in-arm-layer1", "value"),
+        Input("design", "data"),
     )
     def on_layer1(choice, design):
         if not isinstance(choice, list) or "designer" not in choice or not design:
@@ -49,11 +61,16 @@ def register(app, context) -> None:
         return d.to_dict(), f"layer 1 is the designer's {d.name}"
 
     @app.callback(
-        Output("arm-solutions", "data"), Output("in-solution", "options"),
-        Output("in-solution", "value"), Output("ik-table", "children"),
+        Output("arm-solutions", "data"),
+        Output("in-solution", "options"),
+        Output("in-solution", "value"),
+        Output("ik-table", "children"),
         Output("err-target", "children"),
-        Input("in-tx", "value"), Input("in-ty", "value"), Input("in-tz", "value"),
-        Input("in-approach", "value"), Input("arm-layer1", "data"),
+        Input("in-tx", "value"),
+        Input("in-ty", "value"),
+        Input("in-tz", "value"),
+        Input("in-approach", "value"),
+        Input("arm-layer1", "data"),
     )
     def on_target(tx, ty, tz, approach, layer1):
         from ..designer import compute
@@ -72,14 +89,20 @@ def register(app, context) -> None:
         except Exception as err:  # noqa: BLE001  (never crash the server)
             log.exception("IK")
             return None, [], None, "", f"internal error ({type(err).__name__}): {err}"
-        options = [{"label": f" #{i + 1}: score {s:.2f}, clearance {c * 1e3:.0f} mm",
-                    "value": i} for i, (s, c) in enumerate(zip(sol.score, sol.clearance, strict=True))]
+        options = [
+            {"label": f" #{i + 1}: score {s:.2f}, clearance {c * 1e3:.0f} mm", "value": i}
+            for i, (s, c) in enumerate(zip(sol.score, sol.clearance, strict=True))
+        ]
         data = {"target": t.tolist(), "joints": sol.joints.tolist()}
         return data, options, 0, solutions_table(sol), ""
 
     @app.callback(
-        Output("in-tx", "value"), Output("in-ty", "value"), Output("in-tz", "value"),
-        Input("fig-arm", "clickData"), State("arm-shown", "data"), State("arm-layer1", "data"),
+        Output("in-tx", "value"),
+        Output("in-ty", "value"),
+        Output("in-tz", "value"),
+        Input("fig-arm", "clickData"),
+        State("arm-shown", "data"),
+        State("arm-layer1", "data"),
         prevent_initial_call=True,
     )
     def on_click(click, shown, layer1):
@@ -95,11 +118,16 @@ def register(app, context) -> None:
         return f"{w[0]:.3f}", f"{w[1]:.3f}", f"{w[2]:.3f}"
 
     @app.callback(
-        Output("arm-plan", "data"), Output("arm-interval", "disabled"),
-        Output("arm-interval", "n_intervals"), Output("plan-status", "children"),
+        Output("arm-plan", "data"),
+        Output("arm-interval", "disabled"),
+        Output("arm-interval", "n_intervals"),
+        Output("plan-status", "children"),
         Output("err-plan", "children"),
-        Input("plan-btn", "n_clicks"), State("arm-solutions", "data"),
-        State("in-solution", "value"), State("arm-layer1", "data"), prevent_initial_call=True,
+        Input("plan-btn", "n_clicks"),
+        State("arm-solutions", "data"),
+        State("in-solution", "value"),
+        State("arm-layer1", "data"),
+        prevent_initial_call=True,
         running=[(Output("plan-btn", "disabled"), True, False)],
     )
     def on_plan(n_clicks, solutions, index, layer1):
@@ -120,8 +148,7 @@ def register(app, context) -> None:
             return no_update, no_update, no_update, "", "busy: another motion is being planned"
         try:
             goal = solutions["joints"][index]
-            plan = plan_motion(arm, sc, start, goal, time_limit=PLAN_TIME,
-                               attempts=PLAN_ATTEMPTS)
+            plan = plan_motion(arm, sc, start, goal, time_limit=PLAN_TIME, attempts=PLAN_ATTEMPTS)
             traj = time_parametrize(arm, plan.waypoints)
         except MeraError as err:
             return None, True, 0, "", f"no motion: {err}"
@@ -137,22 +164,30 @@ def register(app, context) -> None:
         from ...arm.kinematics import arm_fk
 
         tool = arm_fk(arm, traj.joints, sc.pose).tool
-        data = {"time": times.tolist(), "joints": traj.joints[idx].tolist(),
-                "tool_path": tool[:: max(1, -(-len(tool) // MAX_PATH))].tolist(),
-                "duration": T, "target": solutions["target"].tolist(),
-                "speed": step / (FRAME_MS / 1000)}
-        status = (f"collision-free motion from stowed to solution #{int(index) + 1}: "
-                  f"{T:.2f} s, {len(plan.waypoints)} waypoints, {len(plan.checked)} postures "
-                  f"checked every {plan.check_resolution * 1e3:.0f} mm ({plan.planner}); no layer "
-                  f"locks (smallest deformed margin "
-                  + " / ".join(f"{np.degrees(m):.1f}°" for m in plan.lock_margin)
-                  + f", {plan.lock_model} model)")
+        data = {
+            "time": times.tolist(),
+            "joints": traj.joints[idx].tolist(),
+            "tool_path": tool[:: max(1, -(-len(tool) // MAX_PATH))].tolist(),
+            "duration": T,
+            "target": solutions["target"].tolist(),
+            "speed": step / (FRAME_MS / 1000),
+        }
+        status = (
+            f"collision-free motion from stowed to solution #{int(index) + 1}: "
+            f"{T:.2f} s, {len(plan.waypoints)} waypoints, {len(plan.checked)} postures "
+            f"checked every {plan.check_resolution * 1e3:.0f} mm ({plan.planner}); no layer "
+            f"locks (smallest deformed margin "
+            + " / ".join(f"{np.degrees(m):.1f}°" for m in plan.lock_margin)
+            + f", {plan.lock_model} model)"
+        )
         return data, False, 0, status, ""
 
     @app.callback(
         Output("arm-interval", "disabled", allow_duplicate=True),
         Output("arm-interval", "n_intervals", allow_duplicate=True),
-        Input("replay-btn", "n_clicks"), State("arm-plan", "data"), prevent_initial_call=True,
+        Input("replay-btn", "n_clicks"),
+        State("arm-plan", "data"),
+        prevent_initial_call=True,
     )
     def on_replay(n_clicks, plan):
         if not n_clicks or not plan:
@@ -160,12 +195,17 @@ def register(app, context) -> None:
         return False, 0
 
     @app.callback(
-        Output("fig-arm", "figure"), Output("fig-arm-3d", "figure"), Output("arm-shown", "data"),
+        Output("fig-arm", "figure"),
+        Output("fig-arm-3d", "figure"),
+        Output("arm-shown", "data"),
         Output("play-status", "children"),
         Output("arm-interval", "disabled", allow_duplicate=True),
-        Input("arm-interval", "n_intervals"), Input("in-solution", "value"),
-        Input("arm-solutions", "data"), State("arm-plan", "data"),
-        State("arm-interval", "disabled"), State("arm-layer1", "data"),
+        Input("arm-interval", "n_intervals"),
+        Input("in-solution", "value"),
+        Input("arm-solutions", "data"),
+        State("arm-plan", "data"),
+        State("arm-interval", "disabled"),
+        State("arm-layer1", "data"),
         prevent_initial_call=True,
     )
     def on_frame(n, index, solutions, plan, disabled, layer1):
@@ -187,17 +227,28 @@ def register(app, context) -> None:
                 i = min(int(n or 0), len(plan["joints"]) - 1)
                 q = plan["joints"][i]
                 done = i >= len(plan["joints"]) - 1
-                note = (f"t = {plan['time'][i]:.2f} s of {plan['duration']:.2f} s"
-                        + (f" (played ×{plan['speed']:.1f})" if plan["speed"] > 1.01 else ""))
+                note = f"t = {plan['time'][i]:.2f} s of {plan['duration']:.2f} s" + (
+                    f" (played ×{plan['speed']:.1f})" if plan["speed"] > 1.01 else ""
+                )
                 fig = side_view(arm, sc, q, plan["target"], plan["tool_path"], note)
                 fig3 = arm_view3d(arm, q, sc, plan["target"], plan["tool_path"], note)
                 return fig, fig3, q, ("motion played" if done else "playing: " + note), done
             if solutions and index is not None:
                 q = solutions["joints"][int(index)]
                 note = f"IK solution #{int(index) + 1}"
-                return (side_view(arm, sc, q, target, note=note),
-                        arm_view3d(arm, q, sc, target, note=note), q, "", no_update)
-            return (side_view(arm, sc, start, target, note="stowed"),
-                    arm_view3d(arm, start, sc, target, note="stowed"), start.tolist(), "", no_update)
+                return (
+                    side_view(arm, sc, q, target, note=note),
+                    arm_view3d(arm, q, sc, target, note=note),
+                    q,
+                    "",
+                    no_update,
+                )
+            return (
+                side_view(arm, sc, start, target, note="stowed"),
+                arm_view3d(arm, start, sc, target, note="stowed"),
+                start.tolist(),
+                "",
+                no_update,
+            )
         except (MeraError, KeyError, IndexError, TypeError, ValueError) as err:
             return no_update, no_update, no_update, f"cannot draw: {err}", True

@@ -21,10 +21,19 @@ from ...errors import MeraError
 from ...analysis.search import TUBES, tube_section
 from . import compute
 from ..guard import design_of, load_of
-from .figures import (empty_figure, margins_figure, mechanism_figure, torque_figure,
-                      verdict_words)
-from .form import (CUSTOM_AI, ERROR_IDS, FIELD_BY_ID, FIELDS, TUBE_DIMS, design_from_form,
-                   form_values, parse_load, parse_posture, show)
+from .figures import empty_figure, margins_figure, mechanism_figure, torque_figure, verdict_words
+from .form import (
+    CUSTOM_AI,
+    ERROR_IDS,
+    FIELD_BY_ID,
+    FIELDS,
+    TUBE_DIMS,
+    design_from_form,
+    form_values,
+    parse_load,
+    parse_posture,
+    show,
+)
 
 log = logging.getLogger("mera.app")
 FIELD_IDS = [f.id for f in FIELDS]
@@ -42,9 +51,12 @@ def register(app) -> None:
 
     # ---- upload: a design file fills the form ----------------------------------------------
     @app.callback(
-        Output("loaded", "data"), Output("upload-status", "children"),
+        Output("loaded", "data"),
+        Output("upload-status", "children"),
         Output("err-upload", "children"),
-        Input("upload", "contents"), State("upload", "filename"), State("loaded", "data"),
+        Input("upload", "contents"),
+        State("upload", "filename"),
+        State("loaded", "data"),
         prevent_initial_call=True,
     )
     def on_upload(contents, filename, loaded):
@@ -71,16 +83,23 @@ def register(app) -> None:
         except Exception as err:  # noqa: BLE001  (never crash the server)
             return no_update, "", _internal(err)
         nonce = loaded.get("nonce") if isinstance(loaded, dict) else 0
-        nonce = (nonce if isinstance(nonce, int) and not isinstance(nonce, bool)
-                 and 0 <= nonce < 2**31 else 0) + 1
-        return ({"design": design.to_dict(), "source": name, "nonce": nonce},
-                f"loaded {design.name} from {name}", "")
+        nonce = (
+            nonce
+            if isinstance(nonce, int) and not isinstance(nonce, bool) and 0 <= nonce < 2**31
+            else 0
+        ) + 1
+        return (
+            {"design": design.to_dict(), "source": name, "nonce": nonce},
+            f"loaded {design.name} from {name}",
+            "",
+        )
 
     # ---- the loaded design fills every control ---------------------------------------------
     @app.callback(
         *[Output(f"in-{fid}", "value", allow_duplicate=True) for fid in FIELD_IDS],
         Output("in-section_kind", "value"),
-        Input("loaded", "data"), prevent_initial_call=True,
+        Input("loaded", "data"),
+        prevent_initial_call=True,
     )
     def on_loaded(loaded):
         try:
@@ -92,7 +111,8 @@ def register(app) -> None:
 
     # ---- section kind: which fields show; a catalogue tube fills its dimensions -------------
     @app.callback(
-        Output("tube-fields", "style"), Output("ai-fields", "style"),
+        Output("tube-fields", "style"),
+        Output("ai-fields", "style"),
         *[Output(f"in-{k}", "disabled") for k in TUBE_DIMS],
         Input("in-section_kind", "value"),
     )
@@ -105,7 +125,8 @@ def register(app) -> None:
 
     @app.callback(
         *[Output(f"in-{k}", "value", allow_duplicate=True) for k in TUBE_DIMS],
-        Input("in-section_kind", "value"), prevent_initial_call=True,
+        Input("in-section_kind", "value"),
+        prevent_initial_call=True,
     )
     def fill_tube(kind):
         if not isinstance(kind, str) or kind not in TUBES:
@@ -115,10 +136,13 @@ def register(app) -> None:
 
     # ---- form -> design --------------------------------------------------------------------
     @app.callback(
-        Output("design", "data"), *[Output(f"err-{fid}", "children") for fid in ERROR_IDS],
-        Output("design-stale", "children"), Output("design-summary", "children"),
+        Output("design", "data"),
+        *[Output(f"err-{fid}", "children") for fid in ERROR_IDS],
+        Output("design-stale", "children"),
+        Output("design-summary", "children"),
         Output("section-note", "children"),
-        *[Input(f"in-{fid}", "value") for fid in FIELD_IDS], Input("in-section_kind", "value"),
+        *[Input(f"in-{fid}", "value") for fid in FIELD_IDS],
+        Input("in-section_kind", "value"),
         State("loaded", "data"),
     )
     def on_form(*args):
@@ -127,8 +151,9 @@ def register(app) -> None:
         values = dict(zip(FIELD_IDS, field_values, strict=True)) | {"section_kind": kind}
         errors: dict[str, str] = {}
         try:
-            base = design_of(loaded["design"] if isinstance(loaded, dict) else None,
-                             "loaded design")
+            base = design_of(
+                loaded["design"] if isinstance(loaded, dict) else None, "loaded design"
+            )
             design, errors = design_from_form(base.to_dict(), values)
         except MeraError as err:
             design, errors = None, {"name": str(err)}
@@ -136,20 +161,26 @@ def register(app) -> None:
             design, errors = None, {"name": _internal(err)}
         messages = [errors.get(fid, "") for fid in ERROR_IDS]
         if design is None:
-            stale = ("Fix the value marked in red: the views show the last valid design.")
+            stale = "Fix the value marked in red: the views show the last valid design."
             return (no_update, *messages, stale, no_update, no_update)
         s = design.section
-        note = (f"A = {s.cross_section_area * 1e6:.4g} mm², I = "
-                f"{s.in_plane_second_moment * 1e12:.4g} mm⁴, "
-                f"EI = {design.bending_stiffness:.4g} N·m²")
-        summary = (f"{design.name}: L = {design.total_length:.4g} m, "
-                   f"mass {design.total_mass:.3f} kg, {design.n} segments")
+        note = (
+            f"A = {s.cross_section_area * 1e6:.4g} mm², I = "
+            f"{s.in_plane_second_moment * 1e12:.4g} mm⁴, "
+            f"EI = {design.bending_stiffness:.4g} N·m²"
+        )
+        summary = (
+            f"{design.name}: L = {design.total_length:.4g} m, "
+            f"mass {design.total_mass:.3f} kg, {design.n} segments"
+        )
         return (design.to_dict(), *messages, "", summary, note)
 
     # ---- load ------------------------------------------------------------------------------
     @app.callback(
-        Output("load", "data"), Output("err-load", "children"),
-        Input("in-payload", "value"), Input("in-direction", "value"),
+        Output("load", "data"),
+        Output("err-load", "children"),
+        Input("in-payload", "value"),
+        Input("in-direction", "value"),
     )
     def on_load(payload, direction):
         try:
@@ -160,7 +191,8 @@ def register(app) -> None:
 
     # ---- posture mode: show one pair, carry the posture over --------------------------------
     @app.callback(
-        Output("angle-fields", "style"), Output("tilt-fields", "style"),
+        Output("angle-fields", "style"),
+        Output("tilt-fields", "style"),
         Input("in-posture_mode", "value"),
     )
     def on_mode(mode):
@@ -168,11 +200,16 @@ def register(app) -> None:
         return (hide, show) if mode == "tilt" else (show, hide)
 
     @app.callback(
-        Output("in-q1", "value"), Output("in-q2", "value"),
-        Output("in-tilt", "value"), Output("in-length", "value"),
+        Output("in-q1", "value"),
+        Output("in-q2", "value"),
+        Output("in-tilt", "value"),
+        Output("in-length", "value"),
         Input("in-posture_mode", "value"),
-        State("in-q1", "value"), State("in-q2", "value"), State("in-tilt", "value"),
-        State("in-length", "value"), State("design", "data"),
+        State("in-q1", "value"),
+        State("in-q2", "value"),
+        State("in-tilt", "value"),
+        State("in-length", "value"),
+        State("design", "data"),
         prevent_initial_call=True,
     )
     def carry_posture(mode, q1, q2, tilt, length, design_data):
@@ -185,15 +222,23 @@ def register(app) -> None:
         except (MeraError, TypeError):
             raise PreventUpdate from None
         phi, rho = tilt_and_length(design.total_length, a, b)
-        return (f"{math.degrees(a):.6g}", f"{math.degrees(b):.6g}",
-                f"{math.degrees(float(phi)):.6g}", f"{float(rho):.6g}")
+        return (
+            f"{math.degrees(a):.6g}",
+            f"{math.degrees(b):.6g}",
+            f"{math.degrees(float(phi)):.6g}",
+            f"{float(rho):.6g}",
+        )
 
     # ---- views: verdict, torque curve, margins (design and load) ----------------------------
     @app.callback(
-        Output("verdict", "children"), Output("verdict", "style"),
-        Output("verdict", "data-verdict"), Output("fig-torque", "figure"),
-        Output("fig-margins", "figure"), Output("timing", "children"),
-        Input("design", "data"), Input("load", "data"),
+        Output("verdict", "children"),
+        Output("verdict", "style"),
+        Output("verdict", "data-verdict"),
+        Output("fig-torque", "figure"),
+        Output("fig-margins", "figure"),
+        Output("timing", "children"),
+        Input("design", "data"),
+        Input("load", "data"),
     )
     def on_extension(design_data, load):
         start = time.perf_counter()
@@ -206,27 +251,55 @@ def register(app) -> None:
             margins = margins_figure(design, ext, load)
         except MeraError as err:
             fig = empty_figure(str(err))
-            return ([html.Div("Not evaluated", className="headline"),
-                     html.Div(str(err), className="detail")],
-                    {"background": "#78909c"}, "error", fig, fig, "")
+            return (
+                [
+                    html.Div("Not evaluated", className="headline"),
+                    html.Div(str(err), className="detail"),
+                ],
+                {"background": "#78909c"},
+                "error",
+                fig,
+                fig,
+                "",
+            )
         except Exception as err:  # noqa: BLE001
             fig = empty_figure("internal error")
-            return ([html.Div("Internal error", className="headline"),
-                     html.Div(_internal(err), className="detail")],
-                    {"background": "#78909c"}, "error", fig, fig, "")
+            return (
+                [
+                    html.Div("Internal error", className="headline"),
+                    html.Div(_internal(err), className="detail"),
+                ],
+                {"background": "#78909c"},
+                "error",
+                fig,
+                fig,
+                "",
+            )
         took = time.perf_counter() - start
-        return ([html.Div(headline, className="headline"), html.Div(text, className="detail")],
-                {"background": colour}, verdict, torque, margins,
-                f"verdict: nonlinear model, {ext['points']} postures along the vertical "
-                f"extension{_preview_note(ext['points'])}, evaluated in {took:.2f} s")
+        return (
+            [html.Div(headline, className="headline"), html.Div(text, className="detail")],
+            {"background": colour},
+            verdict,
+            torque,
+            margins,
+            f"verdict: nonlinear model, {ext['points']} postures along the vertical "
+            f"extension{_preview_note(ext['points'])}, evaluated in {took:.2f} s",
+        )
 
     # ---- views: the mechanism at the posture shown -----------------------------------------
     @app.callback(
-        Output("fig-mechanism", "figure"), Output("posture-readout", "children"),
-        Output("err-posture", "children"), Output("err-exaggeration", "children"),
-        Input("design", "data"), Input("load", "data"), Input("in-posture_mode", "value"),
-        Input("in-q1", "value"), Input("in-q2", "value"), Input("in-tilt", "value"),
-        Input("in-length", "value"), Input("in-model", "value"),
+        Output("fig-mechanism", "figure"),
+        Output("posture-readout", "children"),
+        Output("err-posture", "children"),
+        Output("err-exaggeration", "children"),
+        Input("design", "data"),
+        Input("load", "data"),
+        Input("in-posture_mode", "value"),
+        Input("in-q1", "value"),
+        Input("in-q2", "value"),
+        Input("in-tilt", "value"),
+        Input("in-length", "value"),
+        Input("in-model", "value"),
         Input("in-exaggeration", "value"),
     )
     def on_posture(design_data, load, mode, q1, q2, tilt, length, model, exaggeration):
@@ -249,8 +322,7 @@ def register(app) -> None:
             from .figures import auto_exaggeration
 
             factor = factor or auto_exaggeration(design, result)
-            comp = (compute.compensation(design, a, b, load)
-                    if model == "nonlinear" else None)
+            comp = compute.compensation(design, a, b, load) if model == "nonlinear" else None
             fig = mechanism_figure(design, result, load, factor, comp)
             readout = _readout(design, result, a, b)
         except MeraError as err:
@@ -261,9 +333,12 @@ def register(app) -> None:
 
     # ---- download --------------------------------------------------------------------------
     @app.callback(
-        Output("download", "data"), Output("err-download", "children"),
-        Input("download-btn", "n_clicks"), State("design", "data"),
-        State("design-stale", "children"), prevent_initial_call=True,
+        Output("download", "data"),
+        Output("err-download", "children"),
+        Input("download-btn", "n_clicks"),
+        State("design", "data"),
+        State("design-stale", "children"),
+        prevent_initial_call=True,
     )
     def on_download(n_clicks, design_data, stale):
         if not n_clicks:
@@ -275,8 +350,11 @@ def register(app) -> None:
         except MeraError as err:
             return no_update, str(err)
         safe = "".join(c if c.isalnum() or c in "-_." else "_" for c in design.name) or "design"
-        return {"content": design.to_toml(), "filename": f"{safe}.toml",
-                "type": "application/toml"}, ""
+        return {
+            "content": design.to_toml(),
+            "filename": f"{safe}.toml",
+            "type": "application/toml",
+        }, ""
 
 
 def _readout(design, result, q1: float, q2: float) -> Any:
@@ -293,18 +371,28 @@ def _readout(design, result, q1: float, q2: float) -> Any:
     def fmt(v):
         return "–" if not np.isfinite(v) else f"{v:.3f}"
 
-    rows = [html.Tr([html.Th("segment k")] + [html.Td(str(k + 1)) for k in range(len(margins))]),
-            html.Tr([html.Th("margin to 180° (deg)")] + [html.Td(fmt(m)) for m in margins])]
-    return html.Div([
-        html.Div(f"posture: q1 = {math.degrees(q1):.2f}°, q2 = {math.degrees(q2):.2f}°, "
-                 f"Δ = {math.degrees(q2 - q1):.2f}°, tilt φ = {math.degrees(float(phi)):.2f}°, "
-                 f"length ρ = {float(rho):.4f} m"),
-        html.Div(f"holding torque ({result.model}): τ1 = {fmt(tau[0])} N·m, "
-                 f"τ2 = {fmt(tau[1])} N·m; rigid: τ1 = {fmt(rigid[0])}, τ2 = {fmt(rigid[1])} N·m"),
-        html.Table(rows),
-        html.Div(("outside the design's limits: " + "; ".join(outside)) if outside else "",
-                 className="note"),
-    ])
+    rows = [
+        html.Tr([html.Th("segment k")] + [html.Td(str(k + 1)) for k in range(len(margins))]),
+        html.Tr([html.Th("margin to 180° (deg)")] + [html.Td(fmt(m)) for m in margins]),
+    ]
+    return html.Div(
+        [
+            html.Div(
+                f"posture: q1 = {math.degrees(q1):.2f}°, q2 = {math.degrees(q2):.2f}°, "
+                f"Δ = {math.degrees(q2 - q1):.2f}°, tilt φ = {math.degrees(float(phi)):.2f}°, "
+                f"length ρ = {float(rho):.4f} m"
+            ),
+            html.Div(
+                f"holding torque ({result.model}): τ1 = {fmt(tau[0])} N·m, "
+                f"τ2 = {fmt(tau[1])} N·m; rigid: τ1 = {fmt(rigid[0])}, τ2 = {fmt(rigid[1])} N·m"
+            ),
+            html.Table(rows),
+            html.Div(
+                ("outside the design's limits: " + "; ".join(outside)) if outside else "",
+                className="note",
+            ),
+        ]
+    )
 
 
 def _preview_note(points: int) -> str:
@@ -313,5 +401,6 @@ def _preview_note(points: int) -> str:
 
     if points >= DEFAULT_POINTS:
         return " (as `mera singularity`)"
-    return (f" (a preview: `mera singularity` uses {DEFAULT_POINTS} postures, and its verdict "
-            "is final)")
+    return (
+        f" (a preview: `mera singularity` uses {DEFAULT_POINTS} postures, and its verdict is final)"
+    )

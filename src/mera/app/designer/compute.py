@@ -93,9 +93,15 @@ def path_points(design: ScissorDesign) -> int:
 
 
 def _key(design: ScissorDesign, *rest) -> tuple:
-    return (design.to_toml(), *(tuple(np.round(np.asarray(r, dtype=float), 12).ravel())
-                                if isinstance(r, (list, tuple, np.ndarray)) else r
-                                for r in rest))
+    return (
+        design.to_toml(),
+        *(
+            tuple(np.round(np.asarray(r, dtype=float), 12).ravel())
+            if isinstance(r, (list, tuple, np.ndarray))
+            else r
+            for r in rest
+        ),
+    )
 
 
 def extension(design: ScissorDesign, load) -> dict[str, Any]:
@@ -118,8 +124,13 @@ def extension(design: ScissorDesign, load) -> dict[str, Any]:
             from ...analysis.critical import critical_clearance
 
             lock = critical_clearance(design, *design.contracted_posture, load)[0]
-        return {"run": run, "verdict": verdict, "curve": curve, "points": points,
-                "critical_clearance": lock}
+        return {
+            "run": run,
+            "verdict": verdict,
+            "curve": curve,
+            "points": points,
+            "critical_clearance": lock,
+        }
 
     return _extensions.get(_key(design, load), make)
 
@@ -144,8 +155,7 @@ def posture(design: ScissorDesign, q1: float, q2: float, load, model: str):
         if on_path.size:
             return extension(design, load)["run"].result.select(int(on_path[0]))
     fn = deform_nonlinear if model == "nonlinear" else deform_paper
-    return _postures.get(_key(design, (q1, q2), load, model),
-                         lambda: fn(design, q1, q2, load))
+    return _postures.get(_key(design, (q1, q2), load, model), lambda: fn(design, q1, q2, load))
 
 
 def compensation(design: ScissorDesign, q1: float, q2: float, load):
@@ -156,5 +166,6 @@ def compensation(design: ScissorDesign, q1: float, q2: float, load):
 
     load = np.asarray(load, dtype=float)
     target = forward_kinematics(design.total_length, q1, q2)
-    return _compensations.get(_key(design, (q1, q2), load),
-                              lambda: compensated_ik(design, target, load))
+    return _compensations.get(
+        _key(design, (q1, q2), load), lambda: compensated_ik(design, target, load)
+    )

@@ -64,8 +64,14 @@ FIELDS: tuple[Field, ...] = (
 FIELD_BY_ID = {f.id: f for f in FIELDS}
 TUBE_DIMS = ("outer_width", "outer_height", "inner_width", "inner_height")
 #: Table-level errors (a model validator) go to this control.
-_TABLE_CONTROL = {"scissor": "half_link", "section": "section_kind", "material": "density",
-                  "joints": "clearance", "motors": "torque", "limits": "max_angle"}
+_TABLE_CONTROL = {
+    "scissor": "half_link",
+    "section": "section_kind",
+    "material": "density",
+    "joints": "clearance",
+    "motors": "torque",
+    "limits": "max_angle",
+}
 #: Every control that can show an error: the fields and the section selector.
 ERROR_IDS = (*(f.id for f in FIELDS), "section_kind")
 
@@ -138,8 +144,10 @@ def parse_field(f: Field, text: Any) -> Any:
         except ValueError:
             raise MeraError(f"{f.key}: {text!r} is not a whole number") from None
         if n > MAX_SEGMENTS:
-            raise MeraError(f"{f.key}: at most {MAX_SEGMENTS} in the app (each update stays "
-                            "under about a second); the mera CLI takes larger designs")
+            raise MeraError(
+                f"{f.key}: at most {MAX_SEGMENTS} in the app (each update stays "
+                "under about a second); the mera CLI takes larger designs"
+            )
         return n
     if f.id == "half_link" and "," in text:
         return [_number(part, f) for part in text.split(",") if part.strip()]
@@ -158,15 +166,19 @@ def error_control(message: str) -> str:
         if loc == f.key or loc.startswith(f.key + "["):
             return f.id
     table = loc.split(".")[0]
-    mentioned = [(reason.find(f.key.split(".")[1]), f.id) for f in FIELDS
-                 if f.key.startswith(table + ".") and f.key.split(".")[1] in reason]
+    mentioned = [
+        (reason.find(f.key.split(".")[1]), f.id)
+        for f in FIELDS
+        if f.key.startswith(table + ".") and f.key.split(".")[1] in reason
+    ]
     if mentioned:
         return min(mentioned)[1]
     return _TABLE_CONTROL.get(table, "name")
 
 
-def design_from_form(base: dict[str, Any], values: dict[str, Any]) -> tuple[ScissorDesign | None,
-                                                                          dict[str, str]]:
+def design_from_form(
+    base: dict[str, Any], values: dict[str, Any]
+) -> tuple[ScissorDesign | None, dict[str, str]]:
     """The design of the form (``None`` if invalid) and {control id: error message}.
 
     ``base`` is the loaded design's dict: keys the form does not show (the tilt limits) come
@@ -180,8 +192,14 @@ def design_from_form(base: dict[str, Any], values: dict[str, Any]) -> tuple[Scis
     skip = set()
     if kind in TUBES:
         data["section"] = tube_section(kind)
-        skip = {"outer_width", "outer_height", "inner_width", "inner_height", "area",
-                "second_moment"}
+        skip = {
+            "outer_width",
+            "outer_height",
+            "inner_width",
+            "inner_height",
+            "area",
+            "second_moment",
+        }
     elif kind == CUSTOM_TUBE:
         data["section"] = {}
         skip = {"area", "second_moment"}
@@ -191,8 +209,11 @@ def design_from_form(base: dict[str, Any], values: dict[str, Any]) -> tuple[Scis
     for f in FIELDS:
         if f.id in skip:
             continue
-        if (kind == CUSTOM_AI and f.id in ("outer_width", "outer_height")
-                and not str(values.get(f.id) or "").strip()):
+        if (
+            kind == CUSTOM_AI
+            and f.id in ("outer_width", "outer_height")
+            and not str(values.get(f.id) or "").strip()
+        ):
             continue
         try:
             value = parse_field(f, values.get(f.id))
@@ -234,8 +255,9 @@ def parse_load(payload_kg: Any, direction_deg: Any) -> np.ndarray:
     return out
 
 
-def parse_posture(design: ScissorDesign, mode: str, q1: Any, q2: Any, tilt: Any,
-                  length: Any) -> tuple[float, float]:
+def parse_posture(
+    design: ScissorDesign, mode: str, q1: Any, q2: Any, tilt: Any, length: Any
+) -> tuple[float, float]:
     """(q1, q2), rad, from the posture controls (deg, or tilt deg and length m)."""
     from ...kinematics import angles_from_tilt_length, check_postures
 
@@ -249,8 +271,7 @@ def parse_posture(design: ScissorDesign, mode: str, q1: Any, q2: Any, tilt: Any,
     if mode == "tilt":
         # outside the try: a MeraError is a ValueError, which would be renamed "not a number"
         if not 0 < rho < design.total_length:
-            raise MeraError(f"posture: length must be between 0 and L = "
-                            f"{design.total_length:g} m")
+            raise MeraError(f"posture: length must be between 0 and L = {design.total_length:g} m")
         a, b = angles_from_tilt_length(design.total_length, math.radians(t), rho)
     check_postures(a, b)
     return float(a), float(b)
