@@ -410,3 +410,16 @@ def test_readme_command_lines_agree_with_the_help(capsys):
                 checked.append(" ".join(variant))
     # the table names every command group's commands
     assert {"report", "arm urdf", "arm show", "torque-curve", "analyze"} <= set(checked)
+
+
+def test_the_report_tables_read_like_the_cli_tables():
+    """A number reads the same in the HTML report as in a CLI table: four significant digits,
+    round-off of zero as 0, a missing value as the same dash."""
+    from mera.present.output import MISSING, table
+    from mera.present.report import _table
+
+    rows = [[2868.123, 4.9e-14, None], [-0.0, 1583.25, float("nan")]]
+    html_cells = re.findall(r"<td>(.*?)</td>", _table(["a", "b", "c"], rows))
+    assert html_cells == ["2868", "0", MISSING, "0", "1583", MISSING]
+    text_cells = table(rows).split()
+    assert text_cells == html_cells

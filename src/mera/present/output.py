@@ -59,13 +59,7 @@ def table(
     NaN) shows :data:`MISSING`, and ``missing`` says why, once, in a line under the table.
     ``quantity_per_row``: each row is one quantity (a name-value table), so round-off is judged
     within a row, not against the column's unrelated values."""
-    if quantity_per_row:
-        body = [
-            [_fmt(c, s) for c, s in zip(row, _column_scales([row]), strict=True)] for row in rows
-        ]
-    else:
-        scales = _column_scales(rows)
-        body = [[_fmt(c, scales[i]) for i, c in enumerate(row)] for row in rows]
+    body = format_cells(rows, quantity_per_row)
     cells = ([[str(h) for h in header]] if header else []) + body
     if not cells:
         return ""
@@ -78,6 +72,17 @@ def table(
     if missing is not None and any(MISSING in c for row in body for c in row):
         lines.append(f"{MISSING}: {missing}")
     return "\n".join(lines)
+
+
+def format_cells(rows: list[list[Any]], quantity_per_row: bool = False) -> list[list[str]]:
+    """The cells of a table as text, by the rule of :func:`table` (which the HTML report's tables
+    share, so that a number reads the same in both)."""
+    if quantity_per_row:
+        return [
+            [_fmt(c, s) for c, s in zip(row, _column_scales([row]), strict=True)] for row in rows
+        ]
+    scales = _column_scales(rows)
+    return [[_fmt(c, scales[i]) for i, c in enumerate(row)] for row in rows]
 
 
 def vector_text(values: Any) -> str:

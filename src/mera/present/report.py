@@ -18,7 +18,7 @@ import numpy as np
 
 from .. import __version__
 from ..design import PAYLOAD_N, ScissorDesign
-from .output import dumps, staged_directory
+from .output import dumps, format_cells, staged_directory
 from ..analysis.verdict import DEFAULT_POINTS, explain_lock, judge, lock_values, simulate_extension
 from ..analysis.solutions import evaluate_solutions, standard_solutions, stroke
 from ..analysis.sweeps import SweepResult, SweepSpec, run_sweep
@@ -34,16 +34,17 @@ QUICK_SWEEP = SweepSpec(
 
 
 def _cell(value: Any) -> str:
-    if value is None:
-        return "–"
-    if isinstance(value, (float, np.floating)):
-        return "–" if not math.isfinite(value) else f"{value:.4g}"
-    return html.escape(str(value))
+    """One number in running text, by the tables' rule."""
+    return html.escape(format_cells([[value]])[0][0])
 
 
 def _table(header: list[str], rows: list[list[Any]]) -> str:
+    """An HTML table whose numbers read as in the CLI's tables (:func:`format_cells`)."""
     head = "".join(f"<th>{html.escape(h)}</th>" for h in header)
-    body = "".join("<tr>" + "".join(f"<td>{_cell(c)}</td>" for c in row) + "</tr>" for row in rows)
+    body = "".join(
+        "<tr>" + "".join(f"<td>{html.escape(c)}</td>" for c in row) + "</tr>"
+        for row in format_cells(rows)
+    )
     return f"<table><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>"
 
 
