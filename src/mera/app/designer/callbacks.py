@@ -369,7 +369,10 @@ def _readout(design, result, q1: float, q2: float) -> Any:
     outside = describe_limit_violations(design, q1, q2)
 
     def fmt(v):
-        return "–" if not np.isfinite(v) else f"{v:.3f}"
+        # the CLI tables' rule, so that a number reads the same on the page and in a terminal
+        from ...present.output import format_cells
+
+        return format_cells([[float(v)]])[0][0]
 
     rows = [
         html.Tr([html.Th("segment k")] + [html.Td(str(k + 1)) for k in range(len(margins))]),
