@@ -12,7 +12,6 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
-import tempfile
 import time
 from pathlib import Path
 
@@ -31,7 +30,17 @@ ARGS = [
     "--disable-component-update",
     "--disable-sync",
 ]
-SHOTS = Path(os.environ.get("MERA_SCREENSHOT_DIR") or tempfile.mkdtemp(prefix="mera-shots-"))
+# Screenshots go to MERA_SCREENSHOT_DIR (docs/screenshots to refresh them) or, by default, to
+# pytest's temporary folder of the session (made on first use, cleaned by pytest): the suite
+# writes no tracked file and leaves no folder of its own behind.
+SHOTS_DIR = os.environ.get("MERA_SCREENSHOT_DIR")
+
+
+@pytest.fixture(scope="module")
+def shots(tmp_path_factory) -> Path:
+    return Path(SHOTS_DIR) if SHOTS_DIR else tmp_path_factory.mktemp("mera-shots")
+
+
 REQUIRED = os.environ.get("MERA_REQUIRE_BROWSER") == "1"
 WAIT = 20_000  # ms, bound on any one wait in the page
 
@@ -188,14 +197,14 @@ def test_download_reads_back_as_the_same_design(page, tmp_path):
     assert resolve_design(path) == expected
 
 
-def test_screenshot_of_the_designer(page):
-    SHOTS.mkdir(parents=True, exist_ok=True)
+def test_screenshot_of_the_designer(page, shots):
+    shots.mkdir(parents=True, exist_ok=True)
     page.wait_for_timeout(300)
-    page.screenshot(path=str(SHOTS / "designer.png"), full_page=True)
-    assert (SHOTS / "designer.png").stat().st_size > 10_000
+    page.screenshot(path=str(shots / "designer.png"), full_page=True)
+    assert (shots / "designer.png").stat().st_size > 10_000
 
 
-def test_arm_tab_solves_plans_and_plays(page):
+def test_arm_tab_solves_plans_and_plays(page, shots):
     page.click("#tab-arm")
     page.wait_for_selector("#ik-solutions")  # the pipe scene's target, approached from above
     rows = page.locator("#ik-solutions tr").count() - 1
@@ -219,8 +228,8 @@ def test_arm_tab_solves_plans_and_plays(page):
     for name in ("layer 1", "layer 2", "pipe", "tool (capsule)", "planned tool path"):
         assert name in legend, legend
     page.wait_for_timeout(300)
-    SHOTS.mkdir(parents=True, exist_ok=True)
-    page.screenshot(path=str(SHOTS / "arm.png"), full_page=True)
+    shots.mkdir(parents=True, exist_ok=True)
+    page.screenshot(path=str(shots / "arm.png"), full_page=True)
     print(f"\nplan and play: {took:.2f} s; {status}")
     # a typed target out of reach: the reason, next to the target
     page.fill("#in-tz", "9")

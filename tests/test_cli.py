@@ -356,3 +356,29 @@ def test_executable_success(tmp_path):
     )
     assert proc.returncode == 0, proc.stderr
     assert json.loads(proc.stdout)["motor_torque"][0] == pytest.approx(9.21, abs=0.005)
+
+
+@pytest.mark.parametrize(
+    ("argv", "names"),
+    [
+        (["sweep", "--design", "iros2019", "--angles", "170:140:5"], ["--angles", "upwards"]),
+        (["design", "placements", "--mass", "-1"], ["--mass", "kg"]),
+        (["design", "placements", "--mass", "nan"], ["--mass"]),
+        (["arm", "ik"], ["--target", "--scene"]),
+    ],
+)
+def test_the_error_line_names_the_option(capsys, argv, names):
+    line = assert_user_error(*run_cli(capsys, *argv))
+    assert all(n in line for n in names), line
+
+
+def test_the_rigid_model_claims_no_clearance(capsys):
+    code, out, err = run_cli(
+        capsys, "deform", "--design", "iros2019", "--q1", "5", "--q2", "175", "--model", "rigid"
+    )
+    assert code == 0, err
+    assert "clearance" not in out.splitlines()[0]
+    code, out, err = run_cli(
+        capsys, "deform", "--design", "iros2019", "--q1", "5", "--q2", "175", "--model", "paper"
+    )
+    assert "clearance = 10 µm" in out.splitlines()[0]

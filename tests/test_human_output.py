@@ -276,10 +276,12 @@ def test_delta_means_the_base_angle_only(proto):
     from mera.deformation.nonlinear import deform_nonlinear
     from mera.present.plotting import extension_figure, mechanism_figure
 
+    from mera.analysis.verdict import judge
+
     run = simulate_extension(proto, (0.0, -9.8), proto.joints.clearance, 6)
     q1, q2 = proto.contracted_posture
     figs = [
-        extension_figure(run),
+        extension_figure(run, judge(run).to_dict()),
         mechanism_figure(proto, deform_nonlinear(proto, q1, q2, (0.0, -2.0)), (0.0, -2.0)),
         mechanism_figure(proto, deform_nonlinear(proto, q1, q2, (0.0, -9.8)), (0.0, -9.8)),
     ]
@@ -423,3 +425,27 @@ def test_the_report_tables_read_like_the_cli_tables():
     assert html_cells == ["2868", "0", MISSING, "0", "1583", MISSING]
     text_cells = table(rows).split()
     assert text_cells == html_cells
+
+
+@pytest.mark.parametrize("load", [(0.0, 0.0), (0.0, -9.8)])
+def test_the_extension_figure_shows_the_verdicts_margin(capsys, tmp_path, load):
+    """The figure's margin is `mera singularity`'s (the stable branch from the contracted
+    posture): with 9.8 N at 10 µm the prototype locks there, and the figure says so instead of
+    a margin taken over postures the arm never reaches."""
+    from mera.present.plotting import extension_figure
+    from mera.analysis.verdict import judge, simulate_extension
+
+    code, out, _ = run_cli(
+        capsys, "singularity", "--design", "iros2019", "--load", *map(str, load), "--json"
+    )
+    assert code == 0
+    cli = json.loads(out)
+    proto = __import__("mera").resolve_design("iros2019")
+    run = simulate_extension(proto, load)
+    fig = extension_figure(run, judge(run).to_dict())
+    title = fig.axes[0].get_title()
+    plt.close(fig)
+    if cli["peak_torque"] is None:
+        assert "no stable branch" in title and "margin" not in title
+    else:
+        assert f"{cli['min_margin_deg']:.4g}°" in title

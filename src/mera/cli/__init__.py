@@ -1,4 +1,4 @@
-"""The ``mera`` command line, assembled from one module per command group.
+"""The `mera` command line, assembled from one module per command group.
 
 * :mod:`~mera.cli.options`: the shared options and parsers, and :class:`~mera.cli.options.Commands`;
 * :mod:`~mera.cli.scissor`: kinematics, statics, deform, torque-curve, extend, singularity, analyze;
@@ -6,11 +6,11 @@
 * :mod:`~mera.cli.design` and :mod:`~mera.cli.design_tools`: designs, report, sweep, solutions,
   search, montecarlo;
 * :mod:`~mera.cli.dynamics`, :mod:`~mera.cli.calibrate`, :mod:`~mera.cli.arm`,
-  :mod:`~mera.cli.browser` (``mera app``).
+  :mod:`~mera.cli.browser` (`mera app`).
 
 Every user mistake (bad file, impossible target, out-of-range value, bad option) prints one
-``error: ...`` line on stderr and exits with status 2; output files are written atomically.
-A new command is a function decorated with its module's ``commands.command()``; a new module is
+`error: ...` line on stderr and exits with status 2; output files are written atomically.
+A new command is a function decorated with its module's `commands.command()`; a new module is
 registered in :func:`build_app` (docs/contributing.md).
 """
 
@@ -27,7 +27,7 @@ from .options import LOAD_HELP
 
 
 def build_app() -> typer.Typer:
-    """The ``mera`` app with every command group registered, in the order of ``--help``."""
+    """The `mera` app with every command group registered, in the order of `--help`."""
     root = typer.Typer(
         name="mera",
         help="Design, analyse and plan 2-DOF scissor robot arms (MERA, IROS 2019). "
@@ -65,7 +65,7 @@ def _is_click_error(err: BaseException) -> bool:
 
 def _on_signal(signum, frame) -> None:
     """SIGINT/SIGTERM: raise :class:`~mera.errors.Interrupted` where the program is, so that
-    every ``finally`` (the atomic writers' scratch files) runs; a second signal during that
+    every `finally` (the atomic writers' scratch files) runs; a second signal during that
     cleanup is ignored."""
     import signal
 
@@ -88,8 +88,8 @@ def _signal_handlers():
 
 
 def main(argv: list[str] | None = None) -> None:
-    """Entry point: run the app, turning user mistakes into one ``error:`` line, exit 2;
-    SIGINT and SIGTERM into ``error: interrupted`` / ``error: terminated``, exit 130 / 143,
+    """Entry point: run the app, turning user mistakes into one `error:` line, exit 2;
+    SIGINT and SIGTERM into `error: interrupted` / `error: terminated`, exit 130 / 143,
     after every scratch file is removed."""
     import signal
 
@@ -108,7 +108,7 @@ def main(argv: list[str] | None = None) -> None:
 
 
 def _print_design_warnings() -> None:
-    """Inside ``catch_warnings``: a design that stretches a model prints ``warning: ...``."""
+    """Inside `catch_warnings`: a design that stretches a model prints `warning: ...`."""
     import warnings
 
     from ..design.limits import DesignWarning
@@ -126,7 +126,7 @@ def _main(argv: list[str] | None) -> None:
         # Results say where a model has no answer (NaN, a verdict): numpy's floating-point
         # warnings from such postures (np.errstate) and the RuntimeWarnings numpy and scipy
         # raise for them would only add lines to stderr. Every other warning is printed, as
-        # one ``warning:`` line.
+        # one `warning:` line.
         with warnings.catch_warnings(), np.errstate(all="ignore"):
             warnings.filterwarnings("ignore", category=RuntimeWarning, module=r"(numpy|scipy)\b")
             _print_design_warnings()
@@ -152,7 +152,7 @@ def _main(argv: list[str] | None) -> None:
     except Exception as err:
         if not _is_click_error(err):
             raise
-        if type(err).__name__ == "NoArgsIsHelpError":  # bare ``mera``: show the help
+        if type(err).__name__ == "NoArgsIsHelpError":  # bare `mera`: show the help
             typer.echo(err.format_message())
             sys.exit(2)
         message = " ".join(err.format_message().split())

@@ -1,14 +1,14 @@
-"""``mera arm ...``: the whole MERA arm on the command line (angles in degrees, else SI).
+"""`mera arm ...`: the whole MERA arm on the command line (angles in degrees, else SI).
 
-Joints (``--joints``) are given as ``name=value`` pairs separated by spaces or commas, or as a
-JSON object; ``mera arm ik`` prints each solution's ``joints`` in both forms, so either can be
+Joints (`--joints`) are given as `name=value` pairs separated by spaces or commas, or as a
+JSON object; `mera arm ik` prints each solution's `joints` in both forms, so either can be
 pasted back:
 
     yaw=30 l1q1=40 l1q2=100 l2q1=20 l2q2=120          (degrees)
     '{"yaw": 30, "l1q1": 40, "l1q2": 100, "l2q1": 20, "l2q2": 120}'
 
-A layer may instead be given by its tilt (deg) and length (m): ``l1tilt=70 l1length=1.5``.
-``yaw`` defaults to 0.
+A layer may instead be given by its tilt (deg) and length (m): `l1tilt=70 l1length=1.5`.
+`yaw` defaults to 0.
 """
 
 from __future__ import annotations
@@ -79,7 +79,7 @@ def _context(arm: str | None, scene_path: Path | None, vehicle=None):
 
 
 def parse_joints(text: str, arm) -> np.ndarray:
-    """``--joints`` text -> joints (5,), rad (module notes)."""
+    """`--joints` text -> joints (5,), rad (module notes)."""
     from ..kinematics import angles_from_tilt_length, check_postures
 
     text = text.strip()
@@ -238,10 +238,7 @@ def fk_cmd(
         typer.echo(dumps(data))
         return
     typer.echo(f"{a.name}: {joints_text(q)}")
-    typer.echo(
-        f"tool = ({', '.join(f'{v:.6g}' for v in data['tip'])}) m, approach = "
-        f"{vector_text(data['approach'])}"
-    )
+    typer.echo(f"tool = {vector_text(data['tip'])} m, approach = {vector_text(data['approach'])}")
     rows = [
         [
             f"layer {k}",
@@ -367,7 +364,7 @@ def _compensated_solutions(a, sol, solutions: list[dict]):
 def _target(target, scene, approach):
     if target is None:
         if scene.target is None:
-            raise MeraError("give --target X Y Z (the scene has no [target])")
+            raise MeraError("give --target X Y Z (or a --scene that has a [target])")
         target = scene.target.point
         if approach is None:
             approach = scene.target.approach

@@ -1,4 +1,4 @@
-"""``mera app``: the local web page."""
+"""`mera app`: the local web page."""
 
 from __future__ import annotations
 

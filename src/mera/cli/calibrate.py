@@ -1,4 +1,4 @@
-"""``mera calibrate`` (issue 15): fit a design to measured positions."""
+"""`mera calibrate` (issue 15): fit a design to measured positions."""
 
 from __future__ import annotations
 
@@ -35,9 +35,9 @@ def _shown(value: float, unit: str) -> str:
     return f"{value * factor:.{TABLE_DIGITS}g}{' ' + label if label else ''}"
 
 
-#: The most row resamplings ``--bootstrap`` takes: a few minutes of refits at most.
+#: The most row resamplings `--bootstrap` takes: a few minutes of refits at most.
 MAX_BOOTSTRAP = 500
-#: The largest ``--seed`` (numpy's generators take any non-negative integer; 2^32 - 1 is
+#: The largest `--seed` (numpy's generators take any non-negative integer; 2^32 - 1 is
 #: what every seeding convention accepts).
 MAX_SEED = 2**32 - 1
 
@@ -89,7 +89,7 @@ def calibrate(
 ) -> None:
     """Fit design parameters to measured tip (and joint) positions: values with 95 %
     intervals, correlations, residuals before and after, identifiability and misfit
-    warnings, and the calibrated design as TOML (``--out``)."""
+    warnings, and the calibrated design as TOML (`--out`)."""
     from ..calibration import calibrate as run_calibration
     from ..calibration import load_measurements, parse_fit
 

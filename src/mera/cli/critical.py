@@ -1,4 +1,4 @@
-"""``mera critical``: the critical clearance, limit payload or largest contracted angle, located
+"""`mera critical`: the critical clearance, limit payload or largest contracted angle, located
 by continuation (:mod:`mera.analysis.critical`)."""
 
 from __future__ import annotations

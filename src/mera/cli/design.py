@@ -1,12 +1,14 @@
-"""``mera design``: the built-in designs and design files."""
+"""`mera design`: the built-in designs and design files."""
 
 from __future__ import annotations
 
+import math
 from typing import Annotated
 
 import typer
 
 from ..design import PAYLOAD_N, resolve_design
+from ..errors import MeraError
 from ..present.output import dumps, table
 from .options import Commands, DesignOpt, JsonOpt
 
@@ -30,7 +32,7 @@ def design_show(
     toml: Annotated[bool, typer.Option("--toml", help="Print a complete TOML file.")] = False,
     json_out: JsonOpt = False,
 ) -> None:
-    """Show a design (``--toml`` prints a file that ``--design FILE`` reads back)."""
+    """Show a design (`--toml` prints a file that `--design FILE` reads back)."""
     d = resolve_design(name)
     if toml:
         typer.echo(d.to_toml(), nl=False)
@@ -85,6 +87,8 @@ def design_placements(
     """Motor torque at the contracted posture for each placement of the joint parts."""
     from ..analysis.summary import joint_placement_torques
 
+    if not (math.isfinite(mass) and mass >= 0):
+        raise MeraError("--mass: the mass of one joint part must be a finite value >= 0 kg")
     d = resolve_design(design)
     rows = joint_placement_torques(d, mass)
     if json_out:

@@ -1,4 +1,4 @@
-"""``mera sweep``, ``mera solutions``, ``mera search`` and ``mera report`` (issue: sweeps, design
+"""`mera sweep`, `mera solutions`, `mera search` and `mera report` (issue: sweeps, design
 solutions, design search and the analysis report)."""
 
 from __future__ import annotations
@@ -40,7 +40,7 @@ commands = Commands()
 
 
 def _number_list(text: str, name: str, kind: str | None = None) -> tuple[float, ...]:
-    """``"140:170:10"`` (start:stop:step, stop included) or ``"0,5um,10um"``."""
+    """`"140:170:10"` (start:stop:step, stop included) or `"0,5um,10um"`."""
     text = text.strip()
     try:
         if ":" in text:
@@ -48,7 +48,9 @@ def _number_list(text: str, name: str, kind: str | None = None) -> tuple[float, 
             if not all(math.isfinite(v) for v in (start, stop, step)):
                 raise MeraError(f"{name}: values must be finite")
             if step <= 0 or stop < start:
-                raise ValueError
+                raise MeraError(
+                    f"{name}: the range {text!r} must go upwards: start <= stop and step > 0"
+                )
             count = int(math.floor((stop - start) / step + 1e-9)) + 1
             if count > 1000:
                 raise MeraError(f"{name}: more than 1000 values")
@@ -475,15 +477,13 @@ def montecarlo(
         f"{100 * summary['closed_fraction']:.2f} % of draws"
     )
     rows = []
-    for name, scale, unit in (
-        ("tip_dy", 1e3, "mm"),
-        ("lost_motion_norm", 1e3, "mm"),
-        ("min_margin", 180 / math.pi, "deg"),
+    for name, label, scale in (
+        ("tip_dy", "tip displacement y (mm)", 1e3),
+        ("lost_motion_norm", "lost motion |u| (mm)", 1e3),
+        ("min_margin", "smallest margin to 180° (deg)", 180 / math.pi),
     ):
         st = summary[name]
-        rows.append(
-            [f"{name} ({unit})"] + [st[k] * scale for k in ("p1", "p5", "p50", "p95", "p99")]
-        )
+        rows.append([label] + [st[k] * scale for k in ("p1", "p5", "p50", "p95", "p99")])
     typer.echo(table(rows, ["quantity", "p1", "p5", "p50", "p95", "p99"]))
 
 

@@ -1,4 +1,4 @@
-"""``mera dynamics``: the motors along a motion of the scissor (torque, speed, current, power,
+"""`mera dynamics`: the motors along a motion of the scissor (torque, speed, current, power,
 energy) against their limits, with a fixed duration or the fastest timing."""
 
 from __future__ import annotations
@@ -45,7 +45,7 @@ def _payload(value: float) -> float:
 
 
 def dynamics_data(run, design, motion: str, timing: str, payload: float, load) -> dict:
-    """The JSON of ``mera dynamics``: the summary of :class:`mera.motors.MotorRun` and the
+    """The JSON of `mera dynamics`: the summary of :class:`mera.motors.MotorRun` and the
     sampled series."""
     return {
         "design": design.name,
@@ -161,15 +161,15 @@ def dynamics(
         table(
             rows,
             [
-                "",
+                "motor",
                 "peak τ (N·m)",
-                "peak_torque",
+                "limit",
                 "RMS τ (N·m)",
                 "continuous",
                 "peak ω (rad/s)",
-                "max_speed",
+                "limit",
                 "peak i (A)",
-                "current_limit",
+                "limit",
             ],
             missing="not given in the design's [motors] (not checked)",
         )

@@ -1,10 +1,10 @@
 """What the commands share: the common options, the parsers of their values (each refuses a
 bad value with one line, :class:`~mera.errors.MeraError`) and :class:`Commands`, the explicit
-registration of a module's commands on an app (``mera.cli`` assembles the app from them).
+registration of a module's commands on an app (`mera.cli` assembles the app from them).
 
 One rule for loads and masses: a load is a force in N, and the default payload of every command
 that has one is the paper's 9.8 N (:data:`mera.design.PAYLOAD_N`); a mass in kg (links, joint
-parts, ``sweep --payloads``) weighs with standard gravity, :data:`mera.design.GRAVITY` =
+parts, `sweep --payloads`) weighs with standard gravity, :data:`mera.design.GRAVITY` =
 9.80665 m/s², so 1 kg weighs 9.80665 N.
 """
 
@@ -142,9 +142,9 @@ LOADS_HELP = (
 
 
 def listing_extra_options(*records: tuple[str, str]) -> type:
-    """A command class for ``commands.command(cls=...)`` whose ``--help`` lists, beside the
-    declared options, the ``(name, help)`` ``records`` of options it parses from its extra
-    arguments itself (typer has no repeatable two-value option: ``--load WX WY --load ...``)."""
+    """A command class for `commands.command(cls=...)` whose `--help` lists, beside the
+    declared options, the `(name, help)` `records` of options it parses from its extra
+    arguments itself (typer has no repeatable two-value option: `--load WX WY --load ...`)."""
     from typer.core import TyperCommand
 
     class ExtraOptionsCommand(TyperCommand):
@@ -165,7 +165,7 @@ def listing_extra_options(*records: tuple[str, str]) -> type:
 
 
 def repeated_loads(extra: list[str]) -> np.ndarray | None:
-    """Parse ``--load WX WY [--load WX WY ...]`` from a command's extra arguments."""
+    """Parse `--load WX WY [--load WX WY ...]` from a command's extra arguments."""
     if not extra:
         return None
     loads = []

@@ -1,4 +1,4 @@
-"""Output paths of ``mera calibrate``, ``mera dynamics`` and ``mera design mjcf``: checked before
+"""Output paths of `mera calibrate`, `mera dynamics` and `mera design mjcf`: checked before
 any work, written only once every output is produced (the figure rendered in memory first)."""
 
 from __future__ import annotations
@@ -11,7 +11,7 @@ from ..errors import MeraError
 
 
 def check_output_path(path: Path | None, option: str, suffixes: tuple[str, ...]) -> None:
-    """A user mistake (:class:`MeraError` naming the real problem) unless ``path`` can be
+    """A user mistake (:class:`MeraError` naming the real problem) unless `path` can be
     written: the right suffix, not a directory, and every existing ancestor a writable
     directory (missing ones are created when the file is written)."""
     if path is None:
@@ -33,7 +33,7 @@ def check_output_path(path: Path | None, option: str, suffixes: tuple[str, ...])
 
 
 def figure_bytes(fig, path: Path) -> bytes:
-    """The figure rendered in the format of ``path``'s suffix (as :func:`save_figure` would
+    """The figure rendered in the format of `path`'s suffix (as :func:`save_figure` would
     write it), and closed."""
     import matplotlib.pyplot as plt
 

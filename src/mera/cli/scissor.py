@@ -14,7 +14,7 @@ from .. import kinematics as kin
 from ..analysis.verdict import DEFAULT_POINTS
 from ..design import PAYLOAD_N, ScissorDesign, resolve_design
 from ..errors import MeraError
-from ..present.output import dumps, table
+from ..present.output import dumps, table, vector_text
 from .options import (
     LOADS_HELP,
     ClearanceOpt,
@@ -70,7 +70,7 @@ def kinematics(
     json_out: JsonOpt = False,
 ) -> None:
     """Forward kinematics of a posture, or inverse kinematics of a tip target (eqs. 1-4);
-    ``--ik X Y --compensate`` aims the deformed tip instead (docs/calibration.md)."""
+    `--ik X Y --compensate` aims the deformed tip instead (docs/calibration.md)."""
     d = resolve_design(design)
     if not compensate and (load is not None or clearance is not None):
         raise MeraError("--load and --clearance go with --ik X Y --compensate")
@@ -137,16 +137,16 @@ def kinematics(
         return
     typer.echo(
         f"{d.name}: q1 = {data['q1_deg']:.4f}°, q2 = {data['q2_deg']:.4f}°, "
-        f"tilt = {data['tilt_deg']:.4f}°, length = {data['length']:.6g} m"
+        f"tilt = {data['tilt_deg']:.4f}°, length = {data['length']:.4g} m"
     )
-    typer.echo(f"tip = ({tip[0]:.6g}, {tip[1]:.6g}) m, det J = {data['jacobian_det']:.6g} m²")
+    typer.echo(f"tip = {vector_text(tip)} m, det J = {data['jacobian_det']:.4g} m²")
     typer.echo(
         table([[n, p["position"]] for n, p in data["joints"].items()], ["joint", "position (m)"])
     )
 
 
 def _compensated(d: ScissorDesign, x: float, y: float, load, clearance) -> dict:
-    """The ``--compensate`` keys of ``mera kinematics --ik`` (and the base-link angles)."""
+    """The `--compensate` keys of `mera kinematics --ik` (and the base-link angles)."""
     from ..calibration.compensation import compensated_ik, require_ok
 
     w = parse_load((0.0, 0.0) if load is None else load)
@@ -182,7 +182,7 @@ def statics(
 ) -> None:
     """Joint forces and motor torques at a posture (eqs. 5-15).
 
-    ``force`` at D_k/E_k: the pin's force on the forward link; at C_k: on link b_k from a_k;
+    `force` at D_k/E_k: the pin's force on the forward link; at C_k: on link b_k from a_k;
     at O: the shaft's force on both base links together (see docs/model.md).
     """
     from ..friction import CONTRACTING, EXTENDING, friction_torques
@@ -232,7 +232,7 @@ def statics(
         if limit is None
         else f"   (motor limit {limit:g} N·m, {100 * data['torque_ratio']:.1f} % used)"
     )
-    typer.echo(f"motor torque: τ1 = {tau[0]:.6g} N·m, τ2 = {tau[1]:.6g} N·m{lim}")
+    typer.echo(f"motor torque: τ1 = {tau[0]:.4g} N·m, τ2 = {tau[1]:.4g} N·m{lim}")
     if d.joints.friction_coefficient > 0:
         f = friction["extending"]
         typer.echo(
@@ -270,7 +270,7 @@ def deform(
 ) -> None:
     """Deformed joint positions, tip displacement and segment opening angles.
 
-    ``--model paper``: the paper's eqs. 16-23; ``--model nonlinear``: the large-deflection
+    `--model paper`: the paper's eqs. 16-23; `--model nonlinear`: the large-deflection
     frame with pin clearance (holding torques on the deformed frame).
     """
     d = resolve_design(design)
@@ -312,7 +312,8 @@ def deform(
         return
     typer.echo(
         f"{d.name}: {r.model} model, q1 = {data['q1_deg']:.4f}°, q2 = {data['q2_deg']:.4f}°, "
-        f"load = ({w[0]:g}, {w[1]:g}) N, clearance = {ga * 1e6:g} µm"
+        f"load = ({w[0]:g}, {w[1]:g}) N"
+        + ("" if r.model == "rigid" else f", clearance = {ga * 1e6:g} µm")
     )
     if data["status"] == "no_equilibrium":
         # every displacement and torque is undefined (NaN in the result, null in the JSON)
@@ -356,7 +357,7 @@ def torque_curve_cmd(
 ) -> None:
     """Both motor torques along the vertical extension, contracted to extended (Fig. 13).
 
-    Loads: ``--load WX WY`` (N), repeated for several; default self-weight only and the
+    Loads: `--load WX WY` (N), repeated for several; default self-weight only and the
     paper's 9.8 N payload.
     """
     from ..analysis.extension import torque_curve
@@ -393,7 +394,7 @@ def torque_curve_cmd(
         return
     header = ["Δ = q2 − q1 (deg)", "length (m)"]
     for w in c.loads:
-        header += [f"τ1 @({w[0]:g},{w[1]:g}) N", "τ2"]
+        header += [f"τ1 (N·m), load ({w[0]:g}, {w[1]:g}) N", "τ2 (N·m)"]
     rows = []
     for i in range(points):
         row = [float(np.degrees(c.base_angle[i])), float(c.length[i])]
@@ -428,10 +429,6 @@ def extend(
     limit, and the lost motion from clearance."""
     check_figure_path(plot)
     run = _run_extension(design, load, clearance, points, model)
-    if plot is not None:
-        from ..present.plotting import extension_figure, save_figure
-
-        save_figure(extension_figure(run), plot)
     friction = run.friction_torque  # zero without a friction coefficient
     with_friction = run.design.joints.friction_coefficient > 0
     steps = []
@@ -455,6 +452,10 @@ def extend(
     from ..analysis.verdict import judge
 
     verdict = judge(run)  # the verdict engine of `mera singularity`: the same numbers
+    if plot is not None:
+        from ..present.plotting import extension_figure, save_figure
+
+        save_figure(extension_figure(run, verdict.to_dict()), plot)
     data = {
         "design": run.design.name,
         "model": run.model,

@@ -158,8 +158,11 @@ def torque_curve_figure(design: ScissorDesign, curve: TorqueCurve):
     return fig
 
 
-def extension_figure(run):
-    """Opening angles, holding torques and lost motion along the extension (section V)."""
+def extension_figure(run, verdict: dict):
+    """Opening angles, holding torques and lost motion along the extension (section V).
+
+    ``verdict`` is the run's verdict (``judge(run).to_dict()``): its margin, taken on the stable
+    branch from the contracted posture, is the one the title shows, as every command does."""
     design = run.design
     delta = np.degrees(run.base_angle)
     fig, axes = plt.subplots(3, 1, figsize=(7, 9), sharex=True)
@@ -168,8 +171,14 @@ def extension_figure(run):
     for k in range(excess.shape[1]):
         ax.plot(delta, excess[:, k], lw=1.2, marker=".", label=f"segment {k + 1}")
     ax.set_ylabel("opening beyond the ideal (deg)")
-    margin = np.degrees(np.nanmin(run.margin[run.solved])) if run.solved.any() else np.nan
-    ax.set_title(f"smallest margin to 180° along the path: {margin:.2f}°", fontsize=9)
+    margin = verdict["min_margin_deg"]
+    if verdict["peak_torque"] is None:
+        title = "no stable branch from the contracted posture: it locks there (mera critical)"
+    elif margin is None:
+        title = "no crossing segment to take a margin on"
+    else:
+        title = f"smallest margin to 180° on the stable branch: {margin:.4g}°"
+    ax.set_title(title, fontsize=9)
     ax.legend(fontsize=7, ncols=4)
     ax = axes[1]
     ax.plot(delta, run.rigid_torque[:, 0], color="0.5", lw=1.5, label="τ1 rigid (paper statics)")

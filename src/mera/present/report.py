@@ -93,7 +93,7 @@ def build_report(
     rho_c, rho_e, travel = stroke(design)
 
     figures = {
-        "extension.png": extension_figure(run),
+        "extension.png": extension_figure(run, verdict),
         "torque_curve.png": torque_curve_figure(design, curve),
         "deformed_contracted.png": mechanism_figure(design, shape, load),
         "margins.png": margins_figure(verdict, design),
@@ -226,7 +226,7 @@ figure {{ margin: 1.5em 0; }} img {{ max-width: 100%; }}
 .singular {{ background: #f3e5f5; }} .no_equilibrium {{ background: #ffebee; }}
 </style></head><body>
 <h1>mera report: {html.escape(d.name)}</h1>
-<p>Load {html.escape(describe_load(load))}, joint clearance {ga * 1e6:g} µm. Built
+<p>Load: {html.escape(describe_load(load))}; joint clearance {ga * 1e6:g} µm. Built
 {_dt.datetime.now().isoformat(timespec="seconds")} by mera {__version__}. Models: Teshigawara &amp;
 Asada, IROS 2019 (rigid statics, eqs. 5–15), and mera's large-deflection frame with joint
 clearance (docs/model.md).</p>
