@@ -219,7 +219,12 @@ def test_arm_tab_solves_plans_and_plays(page, shots):
     status = page.inner_text("#plan-status")
     assert "collision-free motion" in status, status
     assert "no layer locks" in status, status  # the planner's lock check ran
-    assert "t = " in (page.text_content("#fig-arm .gtitle") or "")
+    # the last frame's figures render after the status says "played": wait for them (bounded)
+    page.wait_for_function(
+        "(document.querySelector('#fig-arm .gtitle')?.textContent || '').includes('t = ') && "
+        "(document.querySelector('#fig-arm-3d .gtitle')?.textContent || '').includes('t = ')",
+        timeout=WAIT,
+    )
     # the 3D view follows the motion too: every link of both layers, the scene, the tool path
     title3 = page.text_content("#fig-arm-3d .gtitle") or ""
     assert "3D view" in title3 and "t = " in title3

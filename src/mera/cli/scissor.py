@@ -120,9 +120,12 @@ def kinematics(
             f"{extra['load'][1]:g}) N, clearance {extra['clearance'] * 1e6:g} µm "
             "(nonlinear model)"
         )
+        residual_mm = extra["residual_m"] * 1e3
+        # below 1 µm the residual is the solver's tolerance, not a distance worth digits
+        residual = "< 0.001 mm" if residual_mm < 1e-3 else f"{residual_mm:.3g} mm"
         typer.echo(
             f"command q1 = {extra['q1_deg']:.4f}°, q2 = {extra['q2_deg']:.4f}°: deformed tip "
-            f"{extra['residual_m'] * 1e3:.3g} mm from the target"
+            f"{residual} from the target"
         )
         miss = extra["rigid_ik_error_m"]
         rigid = (
