@@ -13,67 +13,21 @@ SRC = Path(mera.__file__).resolve().parent
 # What each layer may not import (anywhere in a module, lazily inside a function included).
 # The physics and the design description are the base: the analysis, the arm, the
 # presentation, the CLI and the app are built on them, never the other way round.
+#
+BUILT_ON = ("mera.analysis", "mera.present", "mera.cli", "mera.app", "mera.arm", "mera.calibration")
+PHYSICS = (
+    "mera.kinematics",
+    "mera.statics",
+    "mera.friction",
+    "mera.deformation",
+    "mera.dynamics",
+    "mera.motors",
+)
 FORBIDDEN = {
-    "mera.design": (
-        "mera.analysis",
-        "mera.present",
-        "mera.cli",
-        "mera.app",
-        "mera.arm",
-        "mera.calibration",
-        "mera.compute",
-        "mera.kinematics",
-        "mera.statics",
-        "mera.deformation",
-    ),
-    "mera.kinematics": (
-        "mera.analysis",
-        "mera.present",
-        "mera.cli",
-        "mera.app",
-        "mera.arm",
-        "mera.calibration",
-    ),
-    "mera.statics": (
-        "mera.analysis",
-        "mera.present",
-        "mera.cli",
-        "mera.app",
-        "mera.arm",
-        "mera.calibration",
-    ),
-    "mera.friction": (
-        "mera.analysis",
-        "mera.present",
-        "mera.cli",
-        "mera.app",
-        "mera.arm",
-        "mera.calibration",
-    ),
-    "mera.deformation": (
-        "mera.analysis",
-        "mera.present",
-        "mera.cli",
-        "mera.app",
-        "mera.arm",
-        "mera.calibration",
-    ),
-    "mera.dynamics": (
-        "mera.analysis",
-        "mera.present",
-        "mera.cli",
-        "mera.app",
-        "mera.arm",
-        "mera.calibration",
-    ),
-    "mera.motors": (
-        "mera.analysis",
-        "mera.present",
-        "mera.cli",
-        "mera.app",
-        "mera.arm",
-        "mera.calibration",
-    ),
+    # the design description is below the physics too
+    "mera.design": BUILT_ON
+    + ("mera.compute", "mera.kinematics", "mera.statics", "mera.deformation"),
+    **{module: BUILT_ON for module in PHYSICS},
     "mera.analysis": ("mera.cli", "mera.app"),
     "mera.compute": ("mera.cli", "mera.app", "mera.present.report"),
     "mera.present": ("mera.cli", "mera.app"),

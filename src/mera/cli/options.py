@@ -183,8 +183,14 @@ def repeated_loads(extra: list[str]) -> np.ndarray | None:
     return np.array(loads)
 
 
+def check_points(points: int, maximum: int) -> None:
+    """`--points`: 2 to `maximum` postures (each command's cap, in docs/limits.md)."""
+    if not 2 <= points <= maximum:
+        raise MeraError(f"--points: need 2 to {maximum} postures (docs/limits.md)")
+
+
 def check_extension_points(points: int) -> None:
+    """`--points` of the commands that solve the extension on the deformed frame."""
     from ..design.limits import MAX_EXTENSION_POINTS
 
-    if not 2 <= points <= MAX_EXTENSION_POINTS:
-        raise MeraError(f"--points: need 2 to {MAX_EXTENSION_POINTS} postures (docs/limits.md)")
+    check_points(points, MAX_EXTENSION_POINTS)

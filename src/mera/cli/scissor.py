@@ -28,6 +28,7 @@ from .options import (
     Q1Opt,
     Q2Opt,
     check_extension_points,
+    check_points,
     check_figure_path,
     limits_note,
     parse_clearance,
@@ -369,8 +370,7 @@ def torque_curve_cmd(
     d = resolve_design(design)
     from ..design.limits import MAX_CURVE_POINTS
 
-    if not 2 <= points <= MAX_CURVE_POINTS:
-        raise MeraError(f"--points: need 2 to {MAX_CURVE_POINTS} postures")
+    check_points(points, MAX_CURVE_POINTS)
     if loads is None:
         loads = np.array([(0.0, 0.0), (0.0, -PAYLOAD_N)])
     parse_load(loads)
