@@ -141,13 +141,12 @@ def test_sweep_cells_equal_single_runs(proto, serial):
                     math.degrees(v.min_margin), rel=1e-9, abs=1e-9
                 )
     assert len(seen) >= 2  # the small spec covers more than one verdict
-    # sweep_cell is the same function on plain data
-    codes, peaks, margins = sweep_cell(
-        proto.to_dict(), 170.0, 10e-6, (0.0, 1.0), 7, "nonlinear", 0.0
-    )
-    np.testing.assert_array_equal(codes, serial.verdict[1, 1])
-    np.testing.assert_array_equal(peaks, serial.peak_torque[1, 1])
-    np.testing.assert_array_equal(margins, serial.min_margin_deg[1, 1])
+    # sweep_cell (the sampled route: the cell's whole path) gives the same numbers as the
+    # cells found from the continuation
+    out = sweep_cell(proto.to_dict(), 170.0, 10e-6, (0.0, 1.0), 7, "nonlinear", 0.0)
+    np.testing.assert_array_equal(out["verdict"], serial.verdict[1, 1])
+    np.testing.assert_array_equal(out["peak_torque"], serial.peak_torque[1, 1])
+    np.testing.assert_array_equal(out["min_margin_deg"], serial.min_margin_deg[1, 1])
 
 
 def test_sweep_cli_equals_singularity_cli(proto, capsys, tmp_path):
@@ -165,7 +164,8 @@ def test_sweep_cli_equals_singularity_cli(proto, capsys, tmp_path):
         "--points",
         "7",
     )
-    assert set(data) == {"design", "cells"}
+    assert set(data) == {"design", "safety_factor", "cells"}
+    assert data["safety_factor"] == 1.5  # the strength checks, as `mera singularity`'s
     cells = data["cells"]
     assert len(cells) == 8
     keys = {
@@ -173,8 +173,11 @@ def test_sweep_cli_equals_singularity_cli(proto, capsys, tmp_path):
         "clearance",
         "payload_kg",
         "verdict",
+        "mechanism_verdict",
         "peak_torque",
         "min_margin_deg",
+        "utilization",
+        "limiting",
         "critical_clearance",
     }
     for cell in cells:
@@ -189,10 +192,7 @@ def test_sweep_cli_equals_singularity_cli(proto, capsys, tmp_path):
                     limits={"max_base_angle_deg": cell["max_base_angle_deg"]}
                 ).to_toml()
             )
-        single = run_json(
-            capsys,
-            "singularity",
-            "--no-strength",  # the sweeps map the mechanism; the parts are `mera strength`'s
+        case = (
             "--design",
             str(path),
             "--points",
@@ -203,18 +203,31 @@ def test_sweep_cli_equals_singularity_cli(proto, capsys, tmp_path):
             "0",
             repr(0.0 - cell["payload_kg"] * G),
         )
+        single = run_json(capsys, "singularity", *case)
+        mechanism = run_json(capsys, "singularity", "--no-strength", *case)
         assert single["verdict"] == cell["verdict"], cell
+        assert mechanism["verdict"] == cell["mechanism_verdict"], cell
+        strength = single["strength"]
+        assert cell["limiting"] == strength["limiting"]
+        if strength["utilization"] is None:  # locked: no posture to check the parts at
+            assert cell["utilization"] is None
+        else:
+            assert cell["utilization"] == pytest.approx(strength["utilization"], rel=1e-9)
         if single["peak_torque"] is None:  # locked at the contracted posture: no branch
             assert cell["peak_torque"] is None and cell["min_margin_deg"] is None
             assert single["min_margin_deg"] is None
             continue
         assert cell["peak_torque"] == pytest.approx(single["peak_torque"], rel=1e-9, abs=1e-9)
         assert cell["min_margin_deg"] == pytest.approx(single["min_margin_deg"], rel=1e-9, abs=1e-9)
+    assert {c["verdict"] for c in cells} >= {"overstressed", "no_equilibrium"}
 
 
 # ---- 2. Dask gives identical arrays ------------------------------------------------------------
 def _assert_same(a, b):
+    """Dask samples every cell's path; the serial sweep reads them off the continuation: the
+    same numbers either way."""
     np.testing.assert_array_equal(a.verdict, b.verdict)
+    np.testing.assert_array_equal(a.mechanism_verdict, b.mechanism_verdict)
     np.testing.assert_array_equal(a.peak_torque, b.peak_torque)
     np.testing.assert_array_equal(a.min_margin_deg, b.min_margin_deg)
 

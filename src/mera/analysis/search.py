@@ -275,7 +275,7 @@ def search(
     confirm_points : int, default 25
         Postures of the confirming verdict.
     progress : bool, default False
-        Show a tqdm bar.
+        Say what runs on standard error (:mod:`mera.compute.progress`).
 
     Returns
     -------
@@ -301,12 +301,13 @@ def search(
     [('iros2019-n8-l125mm-20x20x2-170deg', 'no_equilibrium'),
      ('iros2019-n8-l125mm-20x20x2-160deg', None)]
     """
-    from tqdm import tqdm
+    from ..compute.progress import Progress
 
     tried = []
     best = None
     pool = candidates(base, bounds)
-    for design in tqdm(pool, desc="search", unit="design", disable=not progress, leave=False):
+    work = Progress("search", progress)
+    for design in work.iterate(pool, "candidates, lightest first", unit="design"):
         result = check(design, req, points)
         if result["feasible"] and confirm_points > points:
             result = check(design, req, confirm_points)

@@ -113,6 +113,7 @@ def strength_along(
     model: str = "nonlinear",
     safety: float = DEFAULT_SAFETY,
     tilt: float = np.pi / 2,
+    solver=None,
 ) -> PathStrength:
     """The strength of every posture of the verdict engine's extension path.
 
@@ -132,6 +133,10 @@ def strength_along(
         The required safety factor.
     tilt : float, default π/2
         Tilt of the path, rad.
+    solver : FrameSolver, optional
+        A frame solver of ``design`` to reuse (nonlinear model): one that remembers the path's
+        equilibria (:class:`mera.deformation.memo.MemoFrameSolver`, an
+        :attr:`mera.analysis.verdict.ExtensionRun.solver`) answers from its memory.
 
     Returns
     -------
@@ -157,7 +162,7 @@ def strength_along(
     points = DEFAULT_POINTS if points is None else points
     q1, q2 = extension_path(design, points, tilt=tilt, cluster=True)
     load = np.asarray(load, dtype=float)
-    result = evaluate_strength(design, q1, q2, load, model, ga, safety)
+    result = evaluate_strength(design, q1, q2, load, model, ga, safety, solver)
     return PathStrength(design, result.forces.model, load, ga, q1, q2, result)
 
 
@@ -165,9 +170,10 @@ def run_strength(run: ExtensionRun, safety: float = DEFAULT_SAFETY) -> StrengthR
     """The strength of every posture of an extension run, with the run's model, load and
     clearance (the verdict's ``overstressed``).
 
-    Only the postures where the run found an equilibrium, below 180°, are solved again. The
-    others are NaN, since the verdict judges them as locks. The result is None when the
-    design has data for no check at all.
+    Only the postures where the run found an equilibrium, below 180°, are checked, with the
+    run's frame solver (whose memory, :class:`mera.deformation.memo.MemoFrameSolver`, holds
+    their equilibria: they are not solved again). The others are NaN, since the verdict judges
+    them as locks. The result is None when the design has data for no check at all.
 
     Parameters
     ----------
@@ -196,7 +202,7 @@ def run_strength(run: ExtensionRun, safety: float = DEFAULT_SAFETY) -> StrengthR
     ok = np.asarray(run.solved & run.result.closed)
     if ok.any():
         result = evaluate_strength(
-            design, run.q1[ok], run.q2[ok], run.load, run.model, run.clearance, safety
+            design, run.q1[ok], run.q2[ok], run.load, run.model, run.clearance, safety, run.solver
         )
     else:  # nothing to check: a result of the right shape, every posture NaN
         result = evaluate_strength(design, run.q1[:1], run.q2[:1], run.load, "rigid", 0.0, safety)

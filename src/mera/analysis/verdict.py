@@ -30,13 +30,16 @@ and the torque.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import cached_property, partial
+from functools import cached_property
 from typing import Any, Protocol
 
 import numpy as np
 
 from ..deformation import DeformationResult
 from ..deformation.clearance import Clearance, largest, resolve_clearance, to_data
+from ..deformation.clearance import describe as describe_clearance
+from ..deformation.memo import MemoFrameSolver
+from ..reprs import short_repr
 from ..deformation.models import get_model
 from ..deformation.nonlinear import FrameSolver
 from ..design import ScissorDesign
@@ -104,10 +107,12 @@ class ExtensionRun:
         Commanded length ρ = L cos(Δ/2), m (paper eqs. 1–4).
     result : DeformationResult
         The path solved with clearance.
-    no_gap : DeformationResult
-        The same path solved with Ga = 0.
     assist : AssistSpring or None
         A spring on the base shaft that shares the motors' load.
+    solver : FrameSolver or None
+        The frame solver of a nonlinear run (a :class:`mera.deformation.memo.MemoFrameSolver`
+        remembers the path's equilibria, so that the strength checks of the same postures
+        are not solved again); None for the other models.
 
     Examples
     --------
@@ -131,8 +136,27 @@ class ExtensionRun:
     q2: np.ndarray  # (P,), rad
     length: np.ndarray  # (P,), m, commanded rho = L cos(Delta/2)
     result: DeformationResult  # with clearance
-    no_gap: DeformationResult  # the same path with Ga = 0 (for the lost motion)
     assist: BaseShaftTorque | None = None  # a spring on the base shaft sharing the motors' load
+    solver: FrameSolver | None = None  # the nonlinear run's solver (its memo holds the path)
+
+    def __repr__(self) -> str:
+        return short_repr(
+            "ExtensionRun",
+            design=self.design.name,
+            model=self.model,
+            load=self.load,
+            clearance=describe_clearance(self.clearance),
+            postures=len(self.q1),
+            base_angle_deg=np.degrees(self.base_angle[[0, -1]]),
+            solved=int(self.solved.sum()),
+        )
+
+    @cached_property
+    def no_gap(self) -> DeformationResult:
+        """The same path solved with Ga = 0 (for the lost motion), solved when first asked."""
+        if largest(self.clearance) <= 0:
+            return self.result
+        return _solve_postures(self, self.q1, self.q2, clearance=0.0)
 
     @property
     def base_angle(self) -> np.ndarray:
@@ -212,9 +236,10 @@ def simulate_extensions(
     """Solve the extension path for several tip loads at once.
 
     The postures of :func:`mera.analysis.extension.extension_path` (clustered at the contracted end)
-    for all K loads x P postures are solved as one batch by the deformation model, once with
-    the clearance and once without it (for the lost motion): the extension simulation of the
-    paper's section V.
+    for all K loads x P postures are solved as one batch by the deformation model with the
+    clearance: the extension simulation of the paper's section V. The same path without
+    clearance (for the lost motion, :attr:`ExtensionRun.lost_motion`) is solved when first
+    asked for.
 
     Parameters
     ----------
@@ -231,7 +256,8 @@ def simulate_extensions(
         A deformation model of the registry (:func:`mera.deformation.models.get_model`):
         "nonlinear" (large deflection with clearance), "paper" (eqs. 16–23) or "rigid".
     solver : FrameSolver, optional
-        A frame solver of ``design`` to reuse (nonlinear model only).
+        A frame solver of ``design`` to reuse (nonlinear model only; default a new
+        :class:`mera.deformation.memo.MemoFrameSolver`).
     assist : AssistSpring, optional
         A spring on the base shaft that shares the motors' load.
     tilt : float, default π/2
@@ -264,13 +290,12 @@ def simulate_extensions(
     W = np.broadcast_to(loads[:, None, :], (len(loads), points, 2))
     entry = get_model(model)
     model = entry.name
-    if model == "nonlinear":  # one frame solver for both passes
-        solver = solver or FrameSolver(design)
-        run = partial(entry.solve, design, Q1, Q2, W, solver=solver)  # run(clearance)
+    if model == "nonlinear":  # one frame solver that remembers the path's equilibria
+        solver = solver or MemoFrameSolver(design)
+        with_gap = entry.solve(design, Q1, Q2, W, ga, solver=solver)
     else:
-        run = partial(entry.solve, design, Q1, Q2, W)
-    with_gap = run(ga)
-    no_gap = run(0.0) if largest(ga) > 0 else with_gap
+        solver = None
+        with_gap = entry.solve(design, Q1, Q2, W, ga)
     _, length = tilt_and_length(design.total_length, q1, q2)
     return [
         ExtensionRun(
@@ -282,8 +307,8 @@ def simulate_extensions(
             q2=q2,
             length=length,
             result=with_gap.select(k),
-            no_gap=no_gap.select(k),
             assist=assist,
+            solver=solver,
         )
         for k in range(len(loads))
     ]
@@ -401,6 +426,22 @@ class Verdict:
     critical: dict[str, Any] | None = None  # explain_lock's values, when asked for
     strength: dict[str, Any] | None = None  # the strength on the branch (mera.strength)
 
+    def __repr__(self) -> str:
+        strength = self.strength or {}
+        return short_repr(
+            "Verdict",
+            verdict=self.verdict,
+            design=self.run.design.name,
+            load=self.run.load,
+            clearance=describe_clearance(self.run.clearance),
+            peak_torque=self.peak_torque,
+            allowed_torque=self.allowed_torque,
+            min_margin_deg=_deg(self.min_margin),
+            failure_index=self.failure_index,
+            limiting=strength.get("limiting"),
+            utilization=strength.get("utilization"),
+        )
+
     @property
     def locked_at_contracted(self) -> bool:
         """Whether the arm locks (no equilibrium, or a segment at 180°) before it moves."""
@@ -497,9 +538,12 @@ def _refine_extrema(run: ExtensionRun, end: int, peak: float, margin: float):
     return peak, margin
 
 
-def _solve_postures(run: ExtensionRun, q1, q2) -> DeformationResult:
-    """Other postures solved like ``run``'s path (same design, model, load and clearance)."""
-    return get_model(run.model).solve(run.design, q1, q2, run.load, run.clearance)
+def _solve_postures(run: ExtensionRun, q1, q2, clearance: Clearance | None = None):
+    """Other postures solved like ``run``'s path (same design, model, load and, unless
+    given, clearance), with the run's frame solver."""
+    ga = run.clearance if clearance is None else clearance
+    extra = {} if run.solver is None else {"solver": run.solver}
+    return get_model(run.model).solve(run.design, q1, q2, run.load, ga, **extra)
 
 
 def judge(

@@ -4,7 +4,6 @@ solutions, design search and the analysis report)."""
 from __future__ import annotations
 
 import math
-import sys
 from enum import Enum
 from pathlib import Path
 from typing import Annotated, Optional
@@ -18,6 +17,7 @@ from .options import (
     JsonOpt,
     LoadOpt,
     PayloadOpt,
+    QuietOpt,
     check_extension_points,
     parse_clearance,
     parse_payload,
@@ -80,10 +80,6 @@ def _number_list(text: str, name: str, kind: str | None = None) -> tuple[float, 
     return out
 
 
-def _progress_wanted() -> bool:
-    return sys.stderr.isatty()
-
-
 def _mapper(scheduler: str | None):
     if scheduler is None:
         return None
@@ -137,9 +133,14 @@ def sweep(
         ),
     ] = None,
     scheduler: SchedulerOpt = None,
+    safety: SafetyOpt = DEFAULT_SAFETY,
+    strength: StrengthOpt = True,
+    quiet: QuietOpt = False,
     json_out: JsonOpt = False,
 ) -> None:
-    """Maps of verdict, peak torque and margin over contracted angle × clearance × payload."""
+    """Maps of verdict, peak torque and margin over contracted angle × clearance × payload:
+    each cell's verdict is `mera singularity`'s for that case (the strength checks included),
+    with the mechanism's own and the lock boundary (the critical clearance)."""
     from ..analysis.sweeps import SweepSpec, run_sweep
 
     d = resolve_design(design)
@@ -149,6 +150,7 @@ def sweep(
         payload=_number_list(payloads, "--payloads"),
         points=points,
         reserve=reserve,
+        safety=check_safety(safety, strength),
     )
     check_extension_points(points)
     cells = len(spec.max_base_angle_deg) * len(spec.clearance) * len(spec.payload)
@@ -180,7 +182,7 @@ def sweep(
             raise MeraError(
                 f"--angles: {a:g} is outside ({d.limits.min_base_angle_deg:g}, 180) deg"
             )
-    result = run_sweep(d, spec, progress=_progress_wanted(), mapper=_mapper(scheduler))
+    result = run_sweep(d, spec, progress=not quiet, mapper=_mapper(scheduler))
     rows = result.rows()
     header = list(rows[0])
     csv_text = (
@@ -207,32 +209,68 @@ def sweep(
         write_text_atomic(csv, csv_text)
         return
     if json_out:
-        typer.echo(dumps({"design": d.name, "cells": rows}))
+        typer.echo(dumps({"design": d.name, "safety_factor": spec.safety, "cells": rows}))
         return
-    typer.echo(
-        table(
-            [
-                [
-                    r["max_base_angle_deg"],
-                    r["clearance"] * 1e6,
-                    r["payload_kg"],
-                    r["verdict"],
-                    r["peak_torque"],
-                    r["min_margin_deg"],
-                ]
-                for r in rows
-            ],
-            [
-                "contracted (deg)",
-                "Ga (µm)",
-                "payload (kg)",
-                "verdict",
-                "peak torque (N·m)",
-                "min margin (deg)",
-            ],
-            missing=_NO_BRANCH,
+    header = [
+        "contracted (deg)",
+        "Ga (µm)",
+        "payload (kg)",
+        "verdict",
+        "mechanism",
+        "peak torque (N·m)",
+        "min margin (deg)",
+        "critical Ga (µm)",
+    ]
+    if spec.safety is not None:
+        header += ["utilisation", "most loaded part"]
+    body = []
+    for r in rows:
+        row = [
+            r["max_base_angle_deg"],
+            r["clearance"] * 1e6,
+            r["payload_kg"],
+            r["verdict"],
+            r["mechanism_verdict"],
+            r["peak_torque"],
+            r["min_margin_deg"],
+            _critical_um(r["critical_clearance"]),
+        ]
+        if spec.safety is not None:
+            row += [r["utilization"], r["limiting"] or "—"]
+        body.append(row)
+    typer.echo(table(body, header, missing=_sweep_missing(rows)))
+    for line in sweep_notes(result):
+        typer.echo(line)
+
+
+def _critical_um(value: float | None) -> float | None:
+    """A critical clearance in µm for a table (∞: stable up to the search's bound, 1 mm)."""
+    return None if value is None else value * 1e6
+
+
+def _sweep_missing(rows: list[dict]) -> str | None:
+    """Why cells of the sweep table are empty, each reason once."""
+    why = []
+    if any(not math.isfinite(r["peak_torque"]) for r in rows):
+        why.append(_NO_BRANCH)
+    if any(r["critical_clearance"] is None for r in rows):
+        why.append("no lock boundary (the nonlinear model has one)")
+    return "; ".join(why) or None
+
+
+def sweep_notes(result) -> list[str]:
+    """What the table's words mean where a cell locks, and how the cells were found."""
+    from ..analysis.sweeps import VERDICT_NOTES
+
+    seen = set(result.verdict_names().ravel().tolist())
+    lines = [f"{name}: {VERDICT_NOTES[name]}" for name in VERDICT_NOTES if name in seen]
+    if result.critical_clearance is not None:
+        lines.append(
+            "critical Ga: the largest clearance at which the contracted posture keeps a stable "
+            "equilibrium (located by continuation; ∞: stable up to 1 mm); a cell of larger "
+            "clearance locks there"
         )
-    )
+    return lines
 
 
 #: Why a verdict row has no peak torque or margin.
@@ -393,6 +431,7 @@ def search(
             help="Write the best design as TOML ('-': to standard output, instead of the summary).",
         ),
     ] = None,
+    quiet: QuietOpt = False,
     json_out: JsonOpt = False,
 ) -> None:
     """The lightest design in the bounds that reaches, carries the payload, extends and is
@@ -443,7 +482,7 @@ def search(
         clearance=parse_clearance(d, clearance),
         safety=check_safety(safety, strength),
     )
-    result = run_search(d, req, bounds, progress=_progress_wanted())
+    result = run_search(d, req, bounds, progress=not quiet)
     best = result["best"]
     if toml is not None:
         if best is None:
@@ -518,6 +557,7 @@ def montecarlo(
             "16-23: linear, it cannot show a lock).",
         ),
     ] = MonteCarloModel.nonlinear,
+    quiet: QuietOpt = False,
     json_out: JsonOpt = False,
 ) -> None:
     """Monte Carlo of per-joint clearance (uniform in [low, high), the paper's bearing data by
@@ -557,7 +597,7 @@ def montecarlo(
         seed,
         posture=posture,
         model=model.value,
-        progress=_progress_wanted(),
+        progress=not quiet,
         scheduler=scheduler,
     )
     if out is not None:
@@ -627,10 +667,9 @@ def report(
     load: LoadOpt = None,
     payload: PayloadOpt = None,
     clearance: ClearanceOpt = None,
-    quick: Annotated[
-        bool, typer.Option("--quick", help="A coarse sweep (seconds instead of tens of seconds).")
-    ] = False,
+    quick: Annotated[bool, typer.Option("--quick", help="A coarse sweep (a smaller map).")] = False,
     scheduler: SchedulerOpt = None,
+    quiet: QuietOpt = False,
 ) -> None:
     """The analysis report: one HTML page with the design, torque curves, deformed shape,
     margins, sweep maps and design solutions."""
@@ -653,7 +692,7 @@ def report(
         w,
         parse_clearance(d, clearance),
         QUICK_SWEEP if quick else FULL_SWEEP,
-        progress=_progress_wanted(),
+        progress=not quiet,
         mapper=_mapper(scheduler),
     )
     typer.echo(f"report written: {page}")

@@ -57,6 +57,15 @@ class Commands:
 
 DesignOpt = Annotated[str, typer.Option("--design", "-d", help="Preset name or TOML file.")]
 JsonOpt = Annotated[bool, typer.Option("--json", help="Print JSON instead of a table.")]
+QuietOpt = Annotated[
+    bool,
+    typer.Option(
+        "--quiet",
+        "-q",
+        help="No progress on standard error (by default: a bar on a terminal, one line per "
+        "stage otherwise).",
+    ),
+]
 Q1Opt = Annotated[Optional[float], typer.Option("--q1", help="Base link 1 angle, deg.")]
 Q2Opt = Annotated[Optional[float], typer.Option("--q2", help="Base link 2 angle, deg.")]
 

@@ -281,23 +281,12 @@ def _check(q1: np.ndarray, q2: np.ndarray) -> None:
 
 
 def progress_bar(total: int, progress: bool, desc: str, unit: str = "posture"):
-    """A tqdm bar over ``total`` items (a no-op without ``progress``); a context manager."""
-    if not progress:
-        return _NoBar()
-    from tqdm import tqdm
+    """One stage of :mod:`mera.compute.progress` over ``total`` items: a tqdm bar on a
+    terminal, one line when standard error is not one, nothing without ``progress``; a
+    context manager whose value has ``update(n)``."""
+    from .progress import Progress
 
-    return tqdm(total=total, desc=desc, unit=unit, unit_scale=True, leave=False)
-
-
-class _NoBar:
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        return False
-
-    def update(self, _n: int) -> None:
-        pass
+    return Progress(desc, enabled=progress).stage("", total, unit)
 
 
 # ---- where the chunks run -------------------------------------------------------------------
