@@ -20,7 +20,13 @@ from typing import Any
 
 import numpy as np
 
-from ..deformation.clearance import design_clearance, largest, resolve_clearance, to_data
+from ..deformation.clearance import (
+    design_clearance,
+    largest,
+    resolve_clearance,
+    to_data,
+    uniform_value,
+)
 from ..design import ScissorDesign
 from ..kinematics import tilt_and_length
 from .verdict import DEFAULT_POINTS, assess, judge, simulate_extensions
@@ -192,6 +198,7 @@ def extends(
     reserve: float = 0.0,
     tilt: float = np.pi / 2,
     safety: float | None = None,
+    solver=None,
 ) -> bool:
     """Whether the design extends from its contracted limit (``mera singularity``'s verdict).
 
@@ -215,6 +222,8 @@ def extends(
         Tilt of the extension path, rad.
     safety : float, optional
         The required safety factor of the strength checks; None (default): the mechanism.
+    solver : FrameSolver, optional
+        A frame solver of the design's frame to reuse.
 
     Returns
     -------
@@ -231,7 +240,9 @@ def extends(
     >>> extends(design, points=5), extends(design, (0.0, -9.8), points=5)
     (True, False)
     """
-    verdict = assess(design, load, clearance, points, reserve=reserve, tilt=tilt, safety=safety)
+    verdict = assess(
+        design, load, clearance, points, reserve=reserve, tilt=tilt, safety=safety, solver=solver
+    )
     return verdict.verdict == "extends"
 
 
@@ -245,6 +256,9 @@ def largest_stopper(
     points: int = DEFAULT_POINTS,
     reserve: float = 0.0,
     lowest_deg: float = 120.0,
+    *,
+    solver=None,
+    located=None,
 ) -> float | None:
     """The largest stopper angle from which the design extends, deg, or None.
 
@@ -272,6 +286,11 @@ def largest_stopper(
         Fraction of the continuous torque kept free, in [0, 1).
     lowest_deg : float, default 120
         Lowest stopper angle worth having, deg.
+    solver : FrameSolver, optional
+        A frame solver of the design's frame to reuse.
+    located : CriticalValue, optional
+        The critical angle under ``load``, ``clearance`` and ``reserve``, if already located
+        (the report's, :func:`mera.analysis.verdict.lock_values`).
 
     Returns
     -------
@@ -301,13 +320,13 @@ def largest_stopper(
 
     top = design.limits.max_base_angle_deg
     floor = _search_floor(design, lowest_deg, STOPPER_RESOLUTION_DEG)
-    value = critical_angle(design, load, clearance, reserve=reserve)[0]
+    value = located or critical_angle(design, load, clearance, reserve=reserve, solver=solver)[0]
     if value.kind == "bound":
         angle = top
     elif value.kind == "unstable_start":
         return None
     elif value.critical is None:  # the continuation stopped short (a pin unloads): bisect
-        return _bisect_stopper(design, load, clearance, points, reserve, floor)
+        return _bisect_stopper(design, load, clearance, points, reserve, floor, solver)
     else:
         angle = min(
             top, math.floor(value.critical / STOPPER_RESOLUTION_DEG) * STOPPER_RESOLUTION_DEG
@@ -316,16 +335,18 @@ def largest_stopper(
     if angle < floor:
         return None
     stopped = design.with_changes(limits={"max_base_angle_deg": angle})
-    return angle if extends(stopped, load, clearance, points, reserve) else None
+    return angle if extends(stopped, load, clearance, points, reserve, solver=solver) else None
 
 
-def _bisect_stopper(design, load, clearance, points, reserve, floor: float) -> float | None:
+def _bisect_stopper(
+    design, load, clearance, points, reserve, floor: float, solver=None
+) -> float | None:
     """The largest stopper on the 0.01 deg grid from ``floor`` to the design's limit that the
     verdict engine says extends, by bisection (for cases the continuation cannot follow)."""
 
     def ok(angle: float) -> bool:
         stopped = design.with_changes(limits={"max_base_angle_deg": angle})
-        return extends(stopped, load, clearance, points, reserve)
+        return extends(stopped, load, clearance, points, reserve, solver=solver)
 
     top = design.limits.max_base_angle_deg
     if ok(top):
@@ -349,6 +370,7 @@ def largest_tilt(
     points: int = DEFAULT_POINTS,
     reserve: float = 0.0,
     step_deg: float = 5.0,
+    solver=None,
 ) -> float | None:
     """The steepest tilt along which the design extends from fully contracted, deg, or None.
 
@@ -373,6 +395,8 @@ def largest_tilt(
         Fraction of the continuous torque kept free, in [0, 1).
     step_deg : float, default 5
         Grid of the tilts tried, deg, from 90 down (and :func:`lowest_tilt_deg`).
+    solver : FrameSolver, optional
+        A frame solver of the design's frame to reuse.
 
     Returns
     -------
@@ -401,11 +425,13 @@ def largest_tilt(
     tilts = np.arange(90.0, 0.0, -step_deg)
     tilts = np.append(tilts[tilts >= lowest], lowest)
     phi = np.radians(tilts)
-    values = critical_clearance(design, phi - half, phi + half, np.asarray(load, float), pattern=ga)
+    values = critical_clearance(
+        design, phi - half, phi + half, np.asarray(load, float), pattern=ga, solver=solver
+    )
     top = largest(ga)  # the critical value is the largest pin's gap at the lock
     stable = [v.kind == "bound" or (v.critical is not None and v.critical > top) for v in values]
     for tilt, ok in zip(tilts, stable, strict=True):
-        if ok and extends(design, load, ga, points, reserve, np.radians(tilt)):
+        if ok and extends(design, load, ga, points, reserve, np.radians(tilt), solver=solver):
             return float(tilt)
     return None
 
@@ -458,6 +484,9 @@ def standard_solutions(
     points: int = DEFAULT_POINTS,
     reserve: float = 0.0,
     tilted: bool = True,
+    *,
+    pool=None,
+    located_angle=None,
 ) -> list[Solution]:
     """The baseline and the standard fixes of the lock, each a :class:`Solution`.
 
@@ -494,6 +523,10 @@ def standard_solutions(
         Fraction of the continuous torque kept free, in [0, 1).
     tilted : bool, default True
         Add the tilted-extension solution.
+    pool : SolverPool, optional
+        Frame solvers to share (:class:`mera.deformation.memo.SolverPool`).
+    located_angle : CriticalValue, optional
+        The design's critical angle under ``load`` and ``clearance``, if already located.
 
     Returns
     -------
@@ -517,8 +550,13 @@ def standard_solutions(
     >>> print(tapered.half_lengths.round(4), round(tapered.total_length, 9))
     [0.1375 0.1339 0.1304 0.1268 0.1232 0.1196 0.1161 0.1125] 2.0
     """
+    from ..deformation.memo import SolverPool
+
+    solver = (pool or SolverPool()).solver(design)
     if stopper_deg is None:
-        best = largest_stopper(design, load, clearance, points, reserve)
+        best = largest_stopper(
+            design, load, clearance, points, reserve, solver=solver, located=located_angle
+        )
         if best is None:  # shown at the lowest angle tried: no stopper down to it helps
             stopper_deg = _search_floor(design, 120.0, 0.5)
             stopper_change = (
@@ -582,7 +620,7 @@ def standard_solutions(
         ),
     ]
     if tilted:
-        tilt = largest_tilt(design, load, clearance, points, reserve)
+        tilt = largest_tilt(design, load, clearance, points, reserve, solver=solver)
         if tilt is None:
             low = lowest_tilt_deg(design)
             out.append(
@@ -625,6 +663,9 @@ def evaluate_solutions(
     points: int = DEFAULT_POINTS,
     reserve: float = 0.0,
     safety: float | None = None,
+    *,
+    pool=None,
+    progress: bool = False,
 ) -> list[dict[str, Any]]:
     """Judge every solution under one load and clearance: one row per solution.
 
@@ -648,6 +689,12 @@ def evaluate_solutions(
     safety : float, optional
         The required safety factor of the strength checks (``mera solutions`` and the report
         give :data:`mera.strength.DEFAULT_SAFETY`); None (default): the mechanism alone.
+    pool : SolverPool, optional
+        Frame solvers to share (:class:`mera.deformation.memo.SolverPool`): the solutions
+        that keep the baseline's frame (the stopper, the bearings, the spring, the tilt) share
+        one.
+    progress : bool, default False
+        Say what runs on standard error (:mod:`mera.compute.progress`).
 
     Returns
     -------
@@ -684,28 +731,31 @@ def evaluate_solutions(
     >>> print(row["verdict"], round(row["utilization"], 2), row["limiting"])
     overstressed 3.96 C1 bearing rating
     """
-    from .critical import critical_clearance, limit_payload
+    from ..compute.progress import Progress
+    from ..deformation.memo import SolverPool
 
+    pool = pool or SolverPool()
+    load = np.asarray(load, dtype=float)
     base = solutions[0].design
     ga_base = resolve_clearance(base, clearance)
     base_mass = base.total_mass
-    rows = []
+    cases = []
     for sol in solutions:
         # a solution that changes the clearance (preloaded bearings) keeps its own
         own = design_clearance(sol.design)
         ga = own if to_data(own) != to_data(design_clearance(base)) else ga_base
-        run = simulate_extensions(sol.design, [load], ga, points, assist=sol.assist, tilt=sol.tilt)[
-            0
-        ]
-        v = judge(run, reserve, safety=safety)
-        # the mechanism's own verdict (the lock and the torque) of the same run
-        mechanism = v if safety is None else judge(run, reserve)
-        strength = v.strength or {}
         q1c, q2c = sol.design.contracted_posture
         half = 0.5 * (q2c - q1c)
-        posture = (sol.tilt - half, sol.tilt + half)
-        ga_star = critical_clearance(sol.design, *posture, load)[0]
-        lam = limit_payload(sol.design, *posture, load, ga)[0] if np.any(load) else None
+        cases.append((ga, (sol.tilt - half, sol.tilt + half)))
+    work = Progress("solutions", progress, stages=2)
+    with work.stage("critical clearance and limit payload of each", detail="by continuation"):
+        critical, payload = _critical_values(solutions, cases, load, pool)
+    rows = []
+    for sol, (ga, _), ga_star, lam in work.iterate(
+        list(zip(solutions, cases, critical, payload, strict=True)), "verdicts", unit="solution"
+    ):
+        v, mechanism, rigid_peak = _verdicts(sol, ga, ga_star, load, points, reserve, safety, pool)
+        strength = v.strength or {}
         rho_c, rho_e, travel = stroke(sol.design)
         rows.append(
             {
@@ -715,7 +765,7 @@ def evaluate_solutions(
                 "verdict": v.verdict,
                 "mechanism_verdict": mechanism.verdict,
                 "peak_torque": v.peak_torque,
-                "peak_rigid_torque": v.peak_rigid_torque,
+                "peak_rigid_torque": rigid_peak,
                 "min_margin_deg": None if v.min_margin is None else float(np.degrees(v.min_margin)),
                 "contracted_length": rho_c,
                 "extended_length": rho_e,
@@ -735,3 +785,74 @@ def evaluate_solutions(
             }
         )
     return rows
+
+
+def _critical_values(solutions, cases, load, pool):
+    """Each solution's critical clearance under ``load`` and limit payload at its clearance,
+    at its contracted posture: one batch of continuations per frame (and clearance)."""
+    from .critical import critical_clearance, limit_payload
+    from ..deformation.memo import frame_key
+
+    def batched(locate, key_of):
+        groups: dict[str, list[int]] = {}
+        for i, sol in enumerate(solutions):
+            groups.setdefault(key_of(i, sol), []).append(i)
+        out: list = [None] * len(solutions)
+        for members in groups.values():
+            design = solutions[members[0]].design
+            q1 = np.array([cases[i][1][0] for i in members])
+            q2 = np.array([cases[i][1][1] for i in members])
+            for i, value in zip(members, locate(design, q1, q2, members), strict=True):
+                out[i] = value
+        return out
+
+    def pattern(sol):
+        return repr(to_data(design_clearance(sol.design)))
+
+    critical = batched(
+        lambda d, q1, q2, _: critical_clearance(d, q1, q2, load, solver=pool.solver(d)),
+        lambda i, sol: frame_key(sol.design) + pattern(sol),
+    )
+    if not np.any(load):
+        return critical, [None] * len(solutions)
+    payload = batched(
+        lambda d, q1, q2, members: limit_payload(
+            d, q1, q2, load, cases[members[0]][0], solver=pool.solver(d)
+        ),
+        lambda i, sol: frame_key(sol.design) + repr(to_data(cases[i][0])),
+    )
+    return critical, payload
+
+
+def _verdicts(sol, ga, ga_star, load, points, reserve, safety, pool):
+    """The verdict (with the strength checks when ``safety``), the mechanism's, and the peak
+    rigid torque of one solution. A solution whose clearance lies past its critical clearance
+    locks at its contracted posture: that posture alone decides (solved without the rescue,
+    :meth:`mera.deformation.memo.MemoFrameSolver.solve_past_branch_end`), and the rigid torque
+    is the rigid statics' along the path."""
+    from .extension import extension_path
+    from .verdict import past_branch_end, posture_run
+
+    solver = pool.solver(sol.design)
+    # the critical clearance was located along the design's own pattern: comparable with the
+    # case's clearance when both are one Ga for every pin
+    comparable = (
+        uniform_value(ga) is not None and uniform_value(design_clearance(sol.design)) is not None
+    )
+    if comparable and past_branch_end(ga_star.kind, ga_star.critical, largest(ga)):
+        q1, q2 = extension_path(sol.design, 2, tilt=sol.tilt, cluster=True)
+        solver.solve_past_branch_end(q1[:1], q2[:1], load[None], ga)
+        run = posture_run(sol.design, q1[:1], q2[:1], load, ga, solver, sol.assist)
+        v = judge(run, reserve, safety=safety)
+        if v.failure_index == 0 and v.verdict in ("no_equilibrium", "singular"):
+            (rigid,) = simulate_extensions(
+                sol.design, [load], ga, points, "rigid", assist=sol.assist, tilt=sol.tilt
+            )
+            return v, v, float(np.abs(rigid.rigid_torque).max())
+    (run,) = simulate_extensions(
+        sol.design, [load], ga, points, solver=solver, assist=sol.assist, tilt=sol.tilt
+    )
+    v = judge(run, reserve, safety=safety)
+    # the mechanism's own verdict (the lock and the torque) of the same run
+    mechanism = v if safety is None else judge(run, reserve)
+    return v, mechanism, v.peak_rigid_torque

@@ -36,7 +36,7 @@ Two ways give these numbers (:func:`run_sweep`):
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any, Callable, Iterable
 
 import numpy as np
@@ -44,15 +44,16 @@ import numpy as np
 from ..compute.progress import Progress
 from ..design import GRAVITY, ScissorDesign, design_from_dict
 from ..reprs import short_repr
-from .verdict import DEFAULT_POINTS, VERDICTS, ExtensionRun, Verdict, judge, simulate_extensions
-
-#: Half-width of the band around a located critical clearance within which a cell is not
-#: read off the boundary but solved with the solver's rescue, m: ten times the location
-#: tolerance of the continuation (0.001 µm).
-BOUNDARY_BAND = 1e-8
-
-#: The kinds of a located critical clearance past which nothing stable is left on the branch.
-_BRANCH_ENDS = ("fold", "bifurcation", "singular", "unstable_start")
+from .verdict import (
+    DEFAULT_POINTS,
+    VERDICTS,
+    ExtensionRun,
+    Verdict,
+    judge,
+    past_branch_end,
+    posture_run,
+    simulate_extensions,
+)
 
 #: What each verdict of a sweep's map means, in the words a map's reader needs (issue 23: a
 #: cell at 175° reads ``no_equilibrium`` under self-weight and ``singular`` under 1-2 kg).
@@ -249,6 +250,9 @@ class SweepResult:
     decided_by : ndarray of int, shape (A, C, K), or None
         How each cell's numbers were found: an index into :data:`DECIDED_BY` (the
         continuation's way; None when every cell's path was sampled).
+    allowed_torque : float or None
+        The motors' continuous torque less the reserve, N·m, against which ``over_torque``
+        was judged (None without a motor limit).
 
     Examples
     --------
@@ -277,6 +281,7 @@ class SweepResult:
     limiting: np.ndarray | None = None  # (A, C, K) object: the most loaded part, None unchecked
     critical_kind: np.ndarray | None = None  # (A, K) object: what ends each branch
     decided_by: np.ndarray | None = None  # (A, C, K) indices into DECIDED_BY
+    allowed_torque: float | None = None  # N m, the motors' continuous torque less the reserve
 
     def __repr__(self) -> str:
         names, counts = np.unique(self.verdict_names(), return_counts=True)
@@ -401,6 +406,7 @@ def run_sweep(
     progress: bool = False,
     mapper: Mapper | None = None,
     boundary: bool = True,
+    solver=None,
 ) -> SweepResult:
     """Every cell of a sweep, and its lock boundary (module notes).
 
@@ -423,6 +429,9 @@ def run_sweep(
     boundary : bool, default True
         Also locate the lock boundary (:func:`lock_boundary`; nonlinear model only). Without
         it every cell is sampled.
+    solver : MemoFrameSolver, optional
+        A remembering frame solver of ``design`` to share (the report's): the continuation's
+        way only.
 
     Returns
     -------
@@ -455,10 +464,13 @@ def run_sweep(
                 f"({design.limits.min_base_angle_deg:g}) and 180"
             )
     nonlinear = spec.model == "nonlinear"
+    limit = design.motors.continuous_torque
+    allowed = None if limit is None else limit * (1 - spec.reserve)
     if nonlinear and boundary and mapper is None:
-        return _from_continuation(design, spec, Progress("sweep", progress, stages=4))
+        result = _from_continuation(design, spec, Progress("sweep", progress, stages=4), solver)
+        return replace(result, allowed_torque=allowed)
     work = Progress("sweep", progress, stages=2 if nonlinear and boundary else 1)
-    result = _sampled(design, spec, mapper, work)
+    result = replace(_sampled(design, spec, mapper, work), allowed_torque=allowed)
     if nonlinear and boundary:
         A, _, K = spec.shape
         with work.stage("lock boundary", detail=f"{A * K} critical clearances"):
@@ -520,16 +532,18 @@ def _local_map(fn, args):
         yield fn(*a)
 
 
-def _from_continuation(design: ScissorDesign, spec: SweepSpec, work: Progress) -> SweepResult:
+def _from_continuation(
+    design: ScissorDesign, spec: SweepSpec, work: Progress, solver=None
+) -> SweepResult:
     """The cells from the located critical clearances and one path per (angle, payload)
     (module notes)."""
     from ..deformation.memo import MemoFrameSolver
     from ..deformation.nonlinear import deform_nonlinear
     from .extension import extension_path
-    from ..kinematics import tilt_and_length
 
     A, C, K = spec.shape
-    solver = MemoFrameSolver(design)  # the cells' designs differ in their limits only
+    # one solver for every cell: the cells' designs differ in their limits only
+    solver = solver or MemoFrameSolver(design)
     designs = [
         design.with_changes(limits={"max_base_angle_deg": a}) for a in spec.max_base_angle_deg
     ]
@@ -542,25 +556,19 @@ def _from_continuation(design: ScissorDesign, spec: SweepSpec, work: Progress) -
     with work.stage("lock boundary", detail=f"{A * K} critical clearances by continuation"):
         values = boundary_values(design, spec.max_base_angle_deg, spec.payload, solver)
     critical, kinds = _boundary_arrays(values, A, K)
-    ends = np.isin(kinds, _BRANCH_ENDS)[:, None, :]
-    past = ends & (gaps[None, :, None] > critical[:, None, :] + BOUNDARY_BAND)  # (A, C, K)
+    past = np.array(
+        [
+            [[past_branch_end(kinds[a, k], critical[a, k], g) for k in range(K)] for g in gaps]
+            for a in range(A)
+        ],
+        dtype=bool,
+    ).reshape(A, C, K)
 
     maps = _empty(spec)
     decided = np.zeros(spec.shape, dtype=int)
 
     def run_of(a: int, c: int, k: int, result, q1, q2) -> ExtensionRun:
-        _, length = tilt_and_length(design.total_length, q1, q2)
-        return ExtensionRun(
-            design=designs[a],
-            model="nonlinear",
-            load=loads[k],
-            clearance=float(gaps[c]),
-            q1=q1,
-            q2=q2,
-            length=length,
-            result=result,
-            solver=solver,
-        )
+        return posture_run(designs[a], q1, q2, loads[k], float(gaps[c]), solver, result=result)
 
     def store(a: int, c: int, k: int, outcome: tuple) -> None:
         for name, value in zip(maps, outcome, strict=True):

@@ -314,12 +314,113 @@ def simulate_extensions(
     ]
 
 
+#: Half-width of the band around a located critical clearance within which a posture is
+#: not taken to lie past it (:func:`past_branch_end`), m: ten times the location tolerance of
+#: the continuation (0.001 µm).
+BOUNDARY_BAND = 1e-8
+
+#: The kinds of a located critical clearance past which nothing stable is left on the branch.
+BRANCH_ENDS = ("fold", "bifurcation", "singular", "unstable_start")
+
+
+def past_branch_end(kind: str, critical: float | None, clearance: float) -> bool:
+    """Whether a posture at ``clearance`` (one Ga for every pin, m) lies past the end of its
+    stable branch in clearance: its critical clearance (``kind`` and value ``critical``, m,
+    of :func:`mera.analysis.critical.critical_clearance`) ended the branch, by more than
+    :data:`BOUNDARY_BAND`, below it. Such a posture locks before the arm moves.
+
+    Examples
+    --------
+    >>> from mera.analysis.verdict import past_branch_end
+    >>> past_branch_end("fold", 1.93e-6, 10e-6), past_branch_end("fold", 1.93e-6, 1.9e-6)
+    (True, False)
+    >>> past_branch_end("bound", None, 10e-6), past_branch_end("unstable_start", 0.0, 0.0)
+    (False, False)
+    """
+    if kind not in BRANCH_ENDS or critical is None:
+        return False
+    return bool(clearance > critical + BOUNDARY_BAND)
+
+
+def posture_run(
+    design: ScissorDesign,
+    q1,
+    q2,
+    load,
+    clearance: Clearance | None = None,
+    solver: FrameSolver | None = None,
+    assist: BaseShaftTorque | None = None,
+    result: DeformationResult | None = None,
+) -> ExtensionRun:
+    """A run of the nonlinear model over the given postures, a part of an extension path
+    (contracted first): what :func:`judge` needs to judge them as :func:`simulate_extensions`
+    would. The sweep and the solutions judge a contracted posture alone this way where it
+    decides the verdict (it fails there).
+
+    Parameters
+    ----------
+    design : ScissorDesign
+        The scissor.
+    q1, q2 : array_like, shape (P,)
+        Base-link angles, rad.
+    load : array_like, shape (2,)
+        Tip load W at C_n, N.
+    clearance : float or mapping, optional
+        Ga, m; default the design's.
+    solver : FrameSolver, optional
+        A frame solver of ``design`` to reuse (default a new
+        :class:`mera.deformation.memo.MemoFrameSolver`).
+    assist : AssistSpring, optional
+        A spring on the base shaft that shares the motors' load.
+    result : DeformationResult, optional
+        The postures already solved (batch (P,)).
+
+    Returns
+    -------
+    ExtensionRun
+
+    Examples
+    --------
+    The prototype's contracted posture under 1 kg at 10 µm decides its verdict alone:
+
+    >>> from mera import resolve_design
+    >>> from mera.analysis.verdict import judge, posture_run
+    >>> d = resolve_design("iros2019")
+    >>> q1, q2 = d.contracted_posture
+    >>> judge(posture_run(d, [q1], [q2], (0.0, -9.80665))).verdict
+    'no_equilibrium'
+    """
+    q1 = np.asarray(q1, dtype=float)
+    q2 = np.asarray(q2, dtype=float)
+    load = np.asarray(load, dtype=float)
+    ga = resolve_clearance(design, clearance)
+    solver = solver or MemoFrameSolver(design)
+    if result is None:
+        result = get_model("nonlinear").solve(
+            design, q1, q2, np.broadcast_to(load, q1.shape + (2,)), ga, solver=solver
+        )
+    _, length = tilt_and_length(design.total_length, q1, q2)
+    return ExtensionRun(
+        design=design,
+        model="nonlinear",
+        load=load,
+        clearance=ga,
+        q1=q1,
+        q2=q2,
+        length=length,
+        result=result,
+        assist=assist,
+        solver=solver,
+    )
+
+
 def simulate_extension(
     design: ScissorDesign,
     load=(0.0, 0.0),
     clearance: Clearance | None = None,
     points: int = DEFAULT_POINTS,
     model: str = "nonlinear",
+    solver: FrameSolver | None = None,
 ) -> ExtensionRun:
     """Solve the extension path under one load, with and without clearance.
 
@@ -338,6 +439,8 @@ def simulate_extension(
         Postures along the path.
     model : str, default "nonlinear"
         A deformation model of the registry.
+    solver : FrameSolver, optional
+        A frame solver of ``design`` to reuse (nonlinear model).
 
     Returns
     -------
@@ -359,7 +462,7 @@ def simulate_extension(
     >>> bool(run.solved.all())
     True
     """
-    return simulate_extensions(design, [load], clearance, points, model)[0]
+    return simulate_extensions(design, [load], clearance, points, model, solver)[0]
 
 
 @dataclass(frozen=True)
@@ -673,6 +776,7 @@ def assess(
     explain: bool = False,
     tilt: float = np.pi / 2,
     safety: float | None = None,
+    solver: FrameSolver | None = None,
 ) -> Verdict:
     """The one verdict engine: the extension simulated and judged.
 
@@ -703,6 +807,8 @@ def assess(
     safety : float, optional
         The required safety factor of the strength checks (the commands', the report's and
         the app's: :data:`mera.strength.DEFAULT_SAFETY`); None: the mechanism alone.
+    solver : FrameSolver, optional
+        A frame solver of ``design`` to reuse (nonlinear model).
 
     Returns
     -------
@@ -733,12 +839,18 @@ def assess(
     >>> v.verdict, v.strength["limiting"]
     ('overstressed', 'C1 bearing rating')
     """
-    run = simulate_extensions(design, [load], clearance, points, model, assist=assist, tilt=tilt)[0]
+    run = simulate_extensions(
+        design, [load], clearance, points, model, solver, assist=assist, tilt=tilt
+    )[0]
     return judge(run, reserve, explain, safety)
 
 
 def lock_values(
-    design: ScissorDesign, load, clearance: Clearance | None = None, reserve: float = 0.0
+    design: ScissorDesign,
+    load,
+    clearance: Clearance | None = None,
+    reserve: float = 0.0,
+    solver: FrameSolver | None = None,
 ) -> dict[str, Any]:
     """How far a design is from its lock, at its contracted posture.
 
@@ -756,6 +868,8 @@ def lock_values(
         design's.
     reserve : float, default 0
         Fraction of the continuous torque kept free, in [0, 1) (for the angle).
+    solver : FrameSolver, optional
+        A frame solver of ``design`` to reuse.
 
     Returns
     -------
@@ -788,7 +902,7 @@ def lock_values(
     from .critical import critical_angle, critical_clearance, limit_payload
 
     ga = resolve_clearance(design, clearance)
-    solver = FrameSolver(design)
+    solver = solver or FrameSolver(design)
     q1, q2 = design.contracted_posture
     load = np.asarray(load, dtype=float)
     ga_sw, ga_load = critical_clearance(

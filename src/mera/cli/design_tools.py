@@ -308,11 +308,14 @@ def solutions(
     ] = None,
     safety: SafetyOpt = DEFAULT_SAFETY,
     strength: StrengthOpt = True,
+    quiet: QuietOpt = False,
     json_out: JsonOpt = False,
 ) -> None:
     """Design changes that fix the lock, side by side under the same load and clearance,
     each with its most loaded part (`mera strength`)."""
     from ..analysis.solutions import evaluate_solutions, standard_solutions
+    from ..compute.progress import Progress
+    from ..deformation.memo import SolverPool
 
     from ..design.limits import MAX_SOLUTION_POINTS, check_segment_work
 
@@ -331,13 +334,12 @@ def solutions(
             "design's range)"
         )
     ga = parse_clearance(d, clearance)
-    rows = evaluate_solutions(
-        standard_solutions(d, w, stopper_deg=stopper, clearance=ga, points=points),
-        w,
-        ga,
-        points,
-        safety=factor,
-    )
+    pool = SolverPool()
+    with Progress("solutions", not quiet).stage("the stopper and the tilt that extend, located"):
+        fixes = standard_solutions(
+            d, w, stopper_deg=stopper, clearance=ga, points=points, pool=pool
+        )
+    rows = evaluate_solutions(fixes, w, ga, points, safety=factor, pool=pool, progress=not quiet)
     if json_out:
         typer.echo(dumps({"design": d.name, "load": w, "safety_factor": factor, "solutions": rows}))
         return

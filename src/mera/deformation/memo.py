@@ -154,3 +154,65 @@ def _row_keys(q1, q2, load, gaps, options: str) -> list[bytes]:
     )
     tail = options.encode()
     return [row.tobytes() + tail for row in data]
+
+
+#: The design values a frame solver does not use: designs that differ in these alone share one
+#: (a stopper changes the limits, preloaded bearings the clearance, which every solve is given).
+_NOT_IN_THE_FRAME = ("name", "limits", "motors", "payload")
+_CLEARANCE_KEYS = (
+    "clearance",
+    "clearance_base",
+    "clearance_outer",
+    "clearance_crossing",
+    "clearance_tip",
+)
+
+
+def frame_key(design) -> str:
+    """What a frame solver of ``design`` depends on, as text: the design without its name,
+    limits, motors, payload and clearances.
+
+    Examples
+    --------
+    >>> from mera.design import resolve_design
+    >>> from mera.deformation.memo import frame_key
+    >>> d = resolve_design("iros2019")
+    >>> stopped = d.with_changes(limits={"max_base_angle_deg": 160.0})
+    >>> stiffer = d.with_changes(material={"youngs_modulus": 7e10})
+    >>> frame_key(stopped) == frame_key(d), frame_key(stiffer) == frame_key(d)
+    (True, False)
+    """
+    import json
+
+    data = design.to_dict()
+    for name in _NOT_IN_THE_FRAME:
+        data.pop(name, None)
+    for name in _CLEARANCE_KEYS:
+        data.get("joints", {}).pop(name, None)
+    return json.dumps(data, sort_keys=True)
+
+
+class SolverPool:
+    """One :class:`MemoFrameSolver` per frame, shared by every analysis of a run (the report,
+    the solutions): a posture solved for one of them is not solved again for another.
+
+    Examples
+    --------
+    >>> from mera.design import resolve_design
+    >>> from mera.deformation.memo import SolverPool
+    >>> d = resolve_design("iros2019")
+    >>> pool = SolverPool()
+    >>> pool.solver(d) is pool.solver(d.with_changes(joints={"clearance": 1e-6}))
+    True
+    """
+
+    def __init__(self) -> None:
+        self._solvers: dict[str, MemoFrameSolver] = {}
+
+    def solver(self, design) -> MemoFrameSolver:
+        """The pool's solver of ``design``'s frame."""
+        key = frame_key(design)
+        found = self._solvers.get(key)
+        if found is None:
+            found = self._solvers[key] = MemoFrameSolver(design)
+        return found

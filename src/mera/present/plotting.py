@@ -23,13 +23,19 @@ from .output import describe_load, with_self_weight  # noqa: E402, F401  (re-exp
 from ..deformation.clearance import describe as describe_clearance  # noqa: E402
 
 
+#: The label of a figure whose margins are laid out in inches (its text fits): it is saved
+#: as it is, without the extra drawing that fits a tight bounding box.
+FIXED_LAYOUT = "mera: fixed layout"
+
+
 def save_figure(fig, path: str | Path) -> Path:
     """Write a figure atomically (format from the suffix): never a half-written file."""
     from .output import atomic_path
 
+    tight = None if fig.get_label() == FIXED_LAYOUT else "tight"
     try:
         with atomic_path(path) as tmp:
-            fig.savefig(tmp, dpi=130, bbox_inches="tight", format=Path(path).suffix[1:] or "png")
+            fig.savefig(tmp, dpi=130, bbox_inches=tight, format=Path(path).suffix[1:] or "png")
     finally:
         plt.close(fig)
     return Path(path)
@@ -204,8 +210,32 @@ def extension_figure(run, verdict: dict):
     return fig
 
 
+def lock_sentence(verdict_data: dict) -> str:
+    """What locks, in one sentence, for a verdict without a stable branch (the figures that
+    would show the branch's margins or torques show this instead: issue 23)."""
+    words = {
+        "no_equilibrium": "it has no stable equilibrium at its contracted posture: it locks "
+        "before the arm moves",
+        "singular": "a segment is at or past 180° at its contracted posture: it locks before "
+        "the arm moves",
+    }
+    text = words.get(verdict_data["verdict"], f"its verdict is {verdict_data['verdict']}")
+    critical = (verdict_data.get("critical") or {}).get("clearance_under_load") or {}
+    ga = critical.get("critical")
+    if ga is not None:
+        segment = critical.get("mode_segment")
+        text += (
+            f". It keeps a stable equilibrium up to a clearance of {ga * 1e6:.4g} µm under this "
+            "load (mera critical)"
+            + ("" if segment is None else f"; segment {segment} leads the snap")
+        )
+    return text + "."
+
+
 def margins_figure(verdict_data: dict, design: ScissorDesign):
-    """Per-segment margin to 180°: at the contracted posture and the smallest along the path."""
+    """Per-segment margin to 180°: at the contracted posture and the smallest along the path;
+    for a design that locks at its contracted posture (no stable branch, no margin), what
+    locks instead."""
     segs = verdict_data["segments"]
     k = np.array([s["k"] for s in segs])
     at_c = np.array(
@@ -213,107 +243,247 @@ def margins_figure(verdict_data: dict, design: ScissorDesign):
     )
     along = np.array([np.nan if s["min_margin_deg"] is None else s["min_margin_deg"] for s in segs])
     fig, ax = plt.subplots(figsize=(7, 3.8))
-    ax.bar(k - 0.2, at_c, width=0.4, label="at the contracted posture")
-    ax.bar(k + 0.2, along, width=0.4, label="smallest along the extension")
-    ax.axhline(0, color="tab:red", lw=1)
-    ax.set_xlabel("crossing segment k (1 = base)")
-    ax.set_ylabel("margin to 180° (deg)")
-    ax.set_xticks(k)
     load = verdict_data["load"]
     ax.set_title(
         f"{design.name}: segment margins, {describe_load(load)}, clearance "
-        f"{verdict_data['clearance'] * 1e6:g} µm ({verdict_data['model']} model)",
+        f"{describe_clearance(verdict_data['clearance'])} ({verdict_data['model']} model)",
         fontsize=9,
     )
+    if not np.isfinite(along).any():
+        import textwrap
+
+        ax.set_axis_off()
+        ax.text(
+            0.5,
+            0.5,
+            textwrap.fill(f"No margin to show: {lock_sentence(verdict_data)}", 70),
+            ha="center",
+            va="center",
+            fontsize=10,
+            color="#b71c1c",
+            transform=ax.transAxes,
+        )
+        return fig
+    ax.bar(k - 0.2, at_c, width=0.4, label="at the contracted posture")
+    ax.bar(k + 0.2, along, width=0.4, label="smallest along the extension")
+    ax.axhline(0, color="tab:red", lw=1, label="180° (singular)")
+    ax.set_xlabel(f"segment k (1 = base, {design.n} = the tip links)")
+    ax.set_ylabel("margin to 180° (deg)")
+    ax.set_xticks(k)
     ax.grid(alpha=0.3, axis="y")
     ax.legend(fontsize=8)
     return fig
 
 
+#: The word of each verdict inside a sweep map's cell (short, so that it stays in its cell);
+#: the colour bar and the notes under the map give the full names.
+CELL_WORDS = {
+    "extends": "ok",
+    "over_torque": "torque",
+    "singular": "180°",
+    "no_equilibrium": "locks",
+    "overstressed": "part",
+}
+#: One colour per verdict, in the order of VERDICTS (overstressed last).
+VERDICT_COLOURS = ["#4caf50", "#ff9800", "#9c27b0", "#e53935", "#795548"]
+
+
+def _cell_edges(values) -> np.ndarray:
+    """Edges of map cells centred on ``values`` (uneven spacing kept): midpoints between
+    neighbours, and half a neighbour's spacing beyond the ends."""
+    v = np.asarray(values, dtype=float)
+    if len(v) == 1:
+        step = max(abs(v[0]) * 0.1, 1.0)
+        return np.array([v[0] - step / 2, v[0] + step / 2])
+    mid = 0.5 * (v[1:] + v[:-1])
+    return np.concatenate([[v[0] - (mid[0] - v[0])], mid, [v[-1] + (v[-1] - mid[-1])]])
+
+
 def sweep_figure(sweep, quantity: str):
     """Heat maps over contracted angle × clearance, one panel per payload.
 
-    ``quantity``: ``verdict``, ``peak_torque`` or ``min_margin_deg``.
+    Cells sit at their real clearance and angle (uneven spacing shows); the lock boundary is
+    drawn where it lies within the map, and a strip right of the map says how far it lies
+    where it is beyond; the torque map marks the motors' limit; the notes under the map say
+    what each verdict shown means.
+
+    ``quantity``: ``verdict``, ``mechanism_verdict``, ``peak_torque`` or ``min_margin_deg``.
     """
+    import textwrap
+
     from matplotlib.colors import BoundaryNorm, ListedColormap
 
+    from ..analysis.sweeps import VERDICT_NOTES
     from ..analysis.verdict import VERDICTS
 
     s = sweep.spec
-    angles = np.asarray(s.max_base_angle_deg)
-    gaps = np.asarray(s.clearance) * 1e6
+    angles = np.asarray(s.max_base_angle_deg, dtype=float)
+    gaps = np.asarray(s.clearance, dtype=float) * 1e6
     K = len(s.payload)
-    fig, axes = plt.subplots(1, K, figsize=(3.6 * K + 1, 3.6), squeeze=False, sharey=True)
+    verdict_map = quantity in ("verdict", "mechanism_verdict")
     data = getattr(sweep, quantity)
-    if quantity == "verdict":
-        # one colour per verdict, in the order of VERDICTS (overstressed last)
-        cmap = ListedColormap(["#4caf50", "#ff9800", "#9c27b0", "#e53935", "#795548"])
+    if data is None:  # a sweep without the strength checks has one verdict
+        data = sweep.verdict
+    codes = data if verdict_map else sweep.verdict
+    allowed = getattr(sweep, "allowed_torque", None)
+    seen = {VERDICTS[int(v)] for v in np.unique(codes)}
+    notes = [
+        f"{CELL_WORDS[n]} = {n}: {VERDICT_NOTES[n]}" if verdict_map else f"{n}: {VERDICT_NOTES[n]}"
+        for n in VERDICTS
+        if n in seen and (verdict_map or n in ("no_equilibrium", "singular"))
+    ]
+    if quantity == "peak_torque" and allowed is not None:
+        notes.append(f"!: above the motors' {allowed:.4g} N·m: over_torque")
+    width = 1.6 + 2.8 * K + 0.3 * len(gaps) * K  # inches
+    text = "\n".join(textwrap.fill(n, int(17 * width)) for n in notes)
+    note_height = 0.45 + 0.12 * (text.count("\n") + 1 if text else 0)
+    height = 4.2 + note_height  # the maps and their axis labels, then the notes
+    fig, axes = plt.subplots(1, K, figsize=(width, height), squeeze=False, sharey=True)
+    fig.set_label(FIXED_LAYOUT)
+    fig.subplots_adjust(
+        left=0.75 / width,
+        right=1 - 0.3 / width,
+        top=1 - 0.6 / height,
+        bottom=(note_height + 0.55) / height,
+        wspace=0.15,
+    )
+    if verdict_map:
+        cmap = ListedColormap(VERDICT_COLOURS)
         norm = BoundaryNorm(np.arange(len(VERDICTS) + 1) - 0.5, cmap.N)
-        label = "verdict"
+        label = "verdict" if quantity == "verdict" else "verdict of the mechanism"
     else:
         cmap = "viridis" if quantity == "peak_torque" else "magma"
         finite = data[np.isfinite(data)]
-        norm = plt.Normalize(finite.min(), finite.max()) if finite.size else None
+        top = finite.max() if finite.size else 1.0
+        if quantity == "peak_torque" and allowed is not None:
+            top = max(top, allowed)
+        norm = plt.Normalize(finite.min(), top) if finite.size else None
         label = (
             "peak holding torque (N·m)"
             if quantity == "peak_torque"
             else "smallest margin to 180° (deg)"
         )
+    x_edges, y_edges = _cell_edges(gaps), _cell_edges(angles)
     image = None
     for k in range(K):
         ax = axes[0, k]
-        image = ax.imshow(data[:, :, k], origin="lower", aspect="auto", cmap=cmap, norm=norm)
-        ax.set_xticks(range(len(gaps)), [f"{g:g}" for g in gaps])
-        ax.set_yticks(range(len(angles)), [f"{a:g}" for a in angles])
-        ax.set_xlabel("joint clearance Ga (µm)")
+        image = ax.pcolormesh(x_edges, y_edges, data[:, :, k], cmap=cmap, norm=norm)
+        ax.set_xticks(gaps, [f"{g:g}" for g in gaps], fontsize=7)
+        ax.set_yticks(angles, [f"{a:g}" for a in angles], fontsize=7)
+        ax.set_xlabel("joint clearance Ga (µm)", fontsize=8)
         ax.set_title(f"payload {s.payload[k]:g} kg", fontsize=9)
         for a in range(len(angles)):
             for c in range(len(gaps)):
+                name = VERDICTS[int(codes[a, c, k])]
                 v = data[a, c, k]
-                locked = VERDICTS[int(sweep.verdict[a, c, k])] in ("no_equilibrium", "singular")
-                text = (
-                    VERDICTS[int(v)].replace("_", "\n")
-                    if quantity == "verdict"
-                    else ("locked" if locked else "-" if not np.isfinite(v) else f"{v:.1f}")
-                )
+                locked = name in ("no_equilibrium", "singular")
+                if verdict_map:
+                    words = CELL_WORDS[name]
+                else:
+                    words = "locks" if locked else "–" if not np.isfinite(v) else f"{v:.1f}"
+                    if quantity == "peak_torque" and allowed is not None and v > allowed:
+                        words += "!"
                 ax.text(
-                    c,
-                    a,
-                    text,
+                    gaps[c],
+                    angles[a],
+                    words,
                     ha="center",
                     va="center",
                     fontsize=6,
-                    color="#b71c1c" if locked and quantity != "verdict" else "white",
+                    color="#b71c1c" if locked and not verdict_map else _ink(image, v),
+                    clip_on=True,
                 )
-        _draw_lock_boundary(ax, sweep, k, gaps)
-    axes[0, 0].set_ylabel("contracted base-link angle (deg)")
-    if quantity == "verdict":
+        _draw_lock_boundary(ax, sweep, k, x_edges, angles)
+    axes[0, 0].set_ylabel("contracted base-link angle (deg)", fontsize=8)
+    if verdict_map:
         cbar = fig.colorbar(image, ax=axes.ravel().tolist(), ticks=range(len(VERDICTS)))
         cbar.ax.set_yticklabels(VERDICTS, fontsize=7)
     else:
         cbar = fig.colorbar(image, ax=axes.ravel().tolist())
         cbar.set_label(label, fontsize=8)
+        if quantity == "peak_torque" and allowed is not None:
+            cbar.ax.axhline(allowed, color="tab:red", lw=2)
+            cbar.ax.text(
+                -0.1,
+                allowed,
+                f"limit {allowed:.4g} ",
+                color="tab:red",
+                fontsize=6.5,
+                va="center",
+                ha="right",
+                transform=cbar.ax.get_yaxis_transform(),
+            )
+    handles, names = axes[0, 0].get_legend_handles_labels()
+    if handles:  # under the maps, never over a row
+        fig.legend(
+            handles,
+            names,
+            loc="upper left",
+            bbox_to_anchor=(0.5 / width, note_height / height),
+            fontsize=7,
+            frameon=False,
+            borderaxespad=0,
+        )
+    if text:
+        fig.text(0.5 / width, (note_height - 0.28) / height, text, fontsize=6.5, va="top")
+    strength = "strength checks included" if s.safety else "the mechanism alone"
+    if quantity == "mechanism_verdict":
+        strength = "the mechanism alone"
     fig.suptitle(
-        f"{sweep.design}: {label} over contracted angle × clearance × payload ({s.model} model)",
-        fontsize=10,
+        f"{sweep.design}: {label} over contracted angle × clearance × payload ({s.model} model, "
+        f"{s.points} postures a path, {strength})",
+        fontsize=9,
     )
     return fig
 
 
-def _draw_lock_boundary(ax, sweep, k: int, gaps_um: np.ndarray) -> None:
-    """The critical clearance against the contracted angle (payload k) over a sweep map whose
-    columns are the clearances: cells right of the line lock (the boundary is located by
-    continuation, not read off the cells)."""
+def _ink(image, value) -> str:
+    """Black or white, whichever reads on the colour ``image`` gives ``value``."""
+    if not np.isfinite(value):
+        return "black"
+    r, g, b, _ = image.cmap(image.norm(value))
+    return "black" if 0.299 * r + 0.587 * g + 0.114 * b > 0.55 else "white"
+
+
+def _draw_lock_boundary(ax, sweep, k: int, x_edges: np.ndarray, angles: np.ndarray) -> None:
+    """The critical clearance against the contracted angle (payload k), in the map's own
+    units: cells right of the line lock (the boundary is located by continuation, not read off
+    the cells). Where it lies beyond the swept clearances, a blank strip right of the map says
+    how far, instead of a line pinned to the map's edge."""
     ga = getattr(sweep, "critical_clearance", None)
-    if ga is None or len(gaps_um) < 2 or np.any(np.diff(gaps_um) <= 0):
+    if ga is None:
         return
     um = ga[:, k] * 1e6
-    # clearance (um) -> the map's column coordinate, linear between the swept clearances
-    x = np.interp(um, gaps_um, np.arange(len(gaps_um)), left=-0.5, right=len(gaps_um) - 0.5)
-    y = np.arange(len(um))
-    ax.plot(x, y, color="#00e5ff", lw=1.6, marker="o", ms=3, label="lock boundary (critical Ga)")
-    if k == 0:
-        ax.legend(fontsize=6, loc="lower left")
+    low, high = x_edges[0], x_edges[-1]
+    inside = np.isfinite(um) & (um >= low) & (um <= high)
+    ax.plot(
+        np.where(inside, um, np.nan),
+        angles,
+        color="#00e5ff",
+        lw=1.6,
+        marker="o",
+        ms=3,
+        label="lock boundary: the critical clearance, located by continuation (cells to its "
+        "right lock at the contracted posture; → beyond the map: how far, µm)",
+    )
+    beyond = ~inside & ~(um < low)
+    if not beyond.any():
+        ax.set_xlim(low, high)
+        return
+    strip = 0.9 * (x_edges[-1] - x_edges[-2]) if len(x_edges) > 2 else 0.5 * (high - low)
+    for a in np.flatnonzero(beyond):
+        words = "> 1 mm" if not np.isfinite(um[a]) else f"{um[a]:.4g}"
+        ax.text(
+            high + 0.05 * strip,
+            angles[a],
+            "→ " + words,
+            fontsize=5.5,
+            color="#00838f",
+            va="center",
+            ha="left",
+        )
+    ax.axvline(high, color="0.3", lw=0.8)
+    ax.set_xlim(low, high + strip)
 
 
 def critical_mode_figure(design: ScissorDesign, value, title: str | None = None):

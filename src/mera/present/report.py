@@ -11,6 +11,7 @@ from __future__ import annotations
 import datetime as _dt
 import html
 import math
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -20,6 +21,7 @@ from .. import __version__
 from ..design import ScissorDesign
 from .output import dumps, format_cells, staged_directory
 from ..deformation.clearance import describe as describe_clearance, resolve_clearance
+from ..deformation.clearance import uniform_value
 from ..analysis.verdict import DEFAULT_POINTS, explain_lock, judge, lock_values, simulate_extension
 from ..analysis.solutions import evaluate_solutions, standard_solutions, stroke
 from ..analysis.sweeps import SweepResult, SweepSpec, run_sweep
@@ -75,36 +77,61 @@ def build_report(
         frequency_figure,
         margins_figure,
         mechanism_figure,
-        save_figure,
         strength_figure,
         sweep_figure,
         torque_curve_figure,
     )
 
+    from ..compute.progress import Progress
+    from ..deformation.memo import SolverPool
+    from ..analysis.verdict import past_branch_end
+
     load = design.payload_force if load is None else np.asarray(load, dtype=float)
     ga = resolve_clearance(design, clearance)
     q1, q2 = design.contracted_posture
-    run = simulate_extension(design, load, ga, points=DEFAULT_POINTS)
-    lock = lock_values(design, load, ga)
-    verdict = judge(run, safety=DEFAULT_SAFETY).to_dict()
-    verdict["critical"] = explain_lock(design, load, ga, values=lock)
-    strength_paths = [
-        strength_along(design, w, ga, DEFAULT_POINTS, run.model, DEFAULT_SAFETY)
-        for w in ((0.0, 0.0), load)
-    ]
-    curve = torque_curve(design, [(0.0, 0.0), load], points=61)
-    shape = deform_nonlinear(design, q1, q2, load, ga)
-    shape_note = ""
-    if not bool(shape.closed):
-        shape = deform_paper(design, q1, q2, load, ga)
-        shape_note = (
-            "The large-deflection model finds no stable equilibrium at the contracted "
-            "posture under this load; the shape drawn is the paper model's."
-        )
-    sweep: SweepResult = run_sweep(design, sweep_spec, progress=progress, mapper=mapper)
-    solutions = evaluate_solutions(
-        standard_solutions(design, load, clearance=ga), load, ga, safety=DEFAULT_SAFETY
+    # one remembering solver of the design's frame for every part of the report: a posture
+    # solved for one section is not solved again for another
+    pool = SolverPool()
+    solver = pool.solver(design)
+    work = Progress("report", progress, stages=4)
+    with work.stage("verdict and critical values", detail="the extension, by continuation"):
+        lock = lock_values(design, load, ga, solver=solver)
+        under = lock["clearance_under_load"]
+        if uniform_value(ga) is not None and past_branch_end(under.kind, under.critical, ga):
+            solver.solve_past_branch_end([q1], [q2], [load], ga)  # it locks there (verdict.py)
+        run = simulate_extension(design, load, ga, points=DEFAULT_POINTS, solver=solver)
+        verdict = judge(run, safety=DEFAULT_SAFETY).to_dict()
+        verdict["critical"] = explain_lock(design, load, ga, values=lock)
+    with work.stage("strength, torque curves, shape and frequencies"):
+        strength_paths = [
+            strength_along(design, w, ga, DEFAULT_POINTS, run.model, DEFAULT_SAFETY, solver=solver)
+            for w in ((0.0, 0.0), load)
+        ]
+        curve = torque_curve(design, [(0.0, 0.0), load], points=61)
+        shape = deform_nonlinear(design, q1, q2, load, ga, solver=solver)
+        shape_note = ""
+        if not bool(shape.closed):
+            shape = deform_paper(design, q1, q2, load, ga)
+            shape_note = (
+                "The large-deflection model finds no stable equilibrium at the contracted "
+                "posture under this load; the shape drawn is the paper model's."
+            )
+        vibration = _first_frequency(design, load, ga, solver)
+    sweep: SweepResult = run_sweep(
+        design,
+        replace(sweep_spec, safety=DEFAULT_SAFETY),
+        progress=progress,
+        mapper=mapper,
+        solver=solver,
     )
+    with work.stage("design solutions", detail="seven, under the same load and clearance"):
+        solutions = evaluate_solutions(
+            standard_solutions(design, load, clearance=ga, pool=pool, located_angle=lock["angle"]),
+            load,
+            ga,
+            safety=DEFAULT_SAFETY,
+            pool=pool,
+        )
     rho_c, rho_e, travel = stroke(design)
 
     figures = {
@@ -114,6 +141,7 @@ def build_report(
         "margins.png": margins_figure(verdict, design),
         "strength.png": strength_figure(strength_paths),
         "sweep_verdict.png": sweep_figure(sweep, "verdict"),
+        "sweep_mechanism.png": sweep_figure(sweep, "mechanism_verdict"),
         "sweep_peak_torque.png": sweep_figure(sweep, "peak_torque"),
         "sweep_margin.png": sweep_figure(sweep, "min_margin_deg"),
     }
@@ -127,7 +155,6 @@ def build_report(
     )
     if mode_source is not None:
         figures["critical_mode.png"] = critical_mode_figure(design, mode_source)
-    vibration = _first_frequency(design, load, ga)
     figures["first_frequency.png"] = frequency_figure(
         np.degrees(vibration["base_angle"]),
         vibration["curves"],
@@ -191,8 +218,11 @@ def build_report(
             r["clearance"] * 1e6,
             r["payload_kg"],
             r["verdict"],
+            r["mechanism_verdict"],
             r["peak_torque"],
             r["min_margin_deg"],
+            r["utilization"],
+            r["limiting"] or "—",
         ]
         for r in sweep.rows()
     ]
@@ -221,8 +251,11 @@ def build_report(
         "clearance (µm)",
         "payload (kg)",
         "verdict",
+        "mechanism",
         "peak torque (N·m)",
         "min margin (deg)",
+        "utilisation",
+        "most loaded part",
     ]
     solution_header = [
         "solution",
@@ -292,9 +325,13 @@ q1 = {math.degrees(q1):.2f}°, q2 = {math.degrees(q2):.2f}°.</p>
 {_table(STRENGTH_HEADER, strength_rows)}
 </details>
 <h2>Sweeps</h2>
-<p>The sweeps map the mechanism: where it locks and what torque it needs (the strength checks
-are in the section above).</p>
-{fig("sweep_verdict.png", "Verdict of the mechanism over contracted angle, clearance and payload")}
+<p>Each cell's verdict is the one <code>mera singularity</code> gives that case, the strength
+checks included (safety factor {DEFAULT_SAFETY:g}); the second map is the mechanism's own (the
+lock and the torque). The cells follow from the lock boundary (the critical clearance of each
+contracted angle and payload, located by continuation) and one extension path per angle and
+payload (docs/model.md, "Sweeps").</p>
+{fig("sweep_verdict.png", "Verdict over contracted angle, clearance and payload")}
+{fig("sweep_mechanism.png", "Verdict of the mechanism alone (the lock and the torque)")}
 {fig("sweep_peak_torque.png", "Peak holding torque over contracted angle, clearance and payload")}
 {fig("sweep_margin.png", "Smallest margin to 180° over contracted angle, clearance and payload")}
 <details><summary>Sweep table</summary>
@@ -304,31 +341,43 @@ are in the section above).</p>
 {_table(solution_header, solution_rows)}
 </body></html>
 """
-    with staged_directory(out, PAGE_FILES) as scratch:
+    data = {
+        "design": d.to_dict(),
+        "load": load,
+        "clearance": ga,
+        "verdict": verdict,
+        "strength": [path.to_dict() for path in strength_paths],
+        "solutions": solutions,
+        "sweep": sweep.rows(),
+        "first_frequency": {
+            "base_angle_deg": np.degrees(vibration["base_angle"]),
+            "frequencies_hz": vibration["curves"],
+        },
+        "figures": list(figures),
+    }
+    try:
+        _write_page(out, figures, page, data, work)
+    finally:  # an interrupted or failed write leaves no figure open (save_figure closes each)
+        import matplotlib.pyplot as plt
+
+        for figure in figures.values():
+            plt.close(figure)
+    return Path(out) / "report.html"
+
+
+def _write_page(out, figures: dict, page: str, data: dict, work) -> None:
+    """The page, its JSON and its figures, written together (a staged directory)."""
+    from .plotting import save_figure
+
+    with (
+        staged_directory(out, PAGE_FILES) as scratch,
+        work.stage("figures and the page", total=len(figures), unit="figure") as bar,
+    ):
         for name, figure in figures.items():
             save_figure(figure, scratch / name)
+            bar.update()
         (scratch / "report.html").write_text(page, encoding="utf-8")
-        (scratch / "report.json").write_text(
-            dumps(
-                {
-                    "design": d.to_dict(),
-                    "load": load,
-                    "clearance": ga,
-                    "verdict": verdict,
-                    "strength": [path.to_dict() for path in strength_paths],
-                    "solutions": solutions,
-                    "sweep": sweep.rows(),
-                    "first_frequency": {
-                        "base_angle_deg": np.degrees(vibration["base_angle"]),
-                        "frequencies_hz": vibration["curves"],
-                    },
-                    "figures": list(figures),
-                }
-            )
-            + "\n",
-            encoding="utf-8",
-        )
-    return Path(out) / "report.html"
+        (scratch / "report.json").write_text(dumps(data) + "\n", encoding="utf-8")
 
 
 #: Postures of the report's first-frequency curve along the extension.
@@ -348,13 +397,13 @@ def carried_mass(load) -> tuple[np.ndarray, float]:
     return w + np.array([0.0, mass * GRAVITY]), mass
 
 
-def _first_frequency(design, load, ga: float) -> dict:
+def _first_frequency(design, load, ga: float, solver=None) -> dict:
     """The first natural frequency along the extension, self-weight only and with the load
     as a carried mass (:func:`mera.deformation.modes.along_extension`)."""
     from ..deformation.modes import along_extension
     from ..deformation.nonlinear import FrameSolver
 
-    solver = FrameSolver(design)
+    solver = solver or FrameSolver(design)
     force, mass = carried_mass(load)
     delta, bare = along_extension(design, clearance=ga, points=FREQUENCY_POINTS, solver=solver)
     curves = {"self-weight only": bare}
