@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -85,10 +86,16 @@ def run_cli(capsys, *argv: str) -> tuple[int, str, str]:
     return code, out, err
 
 
+#: A progress line of the work done before a mistake was found (mera.compute.progress; not a
+#: terminal: one line per stage, "[task i/n] stage ..."), which `--quiet` turns off.
+PROGRESS_LINE = re.compile(r"^\[[a-z][a-z ()]*( \d+/\d+)?\] ")
+
+
 def assert_user_error(code: int, out: str, err: str) -> str:
-    """A user mistake: exit status 2 and one ``error:`` line, no traceback; returns the line."""
+    """A user mistake: exit status 2 and one ``error:`` line, no traceback; returns the line.
+    Progress lines of the work before it (:data:`PROGRESS_LINE`) are not the error's."""
     assert code == 2, (code, err)
-    lines = [line for line in err.splitlines() if line.strip()]
+    lines = [line for line in err.splitlines() if line.strip() and not PROGRESS_LINE.match(line)]
     assert len(lines) == 1, err
     assert lines[0].startswith("error: ")
     assert "Traceback" not in err and "Traceback" not in out

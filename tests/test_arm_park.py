@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from _arm_reference import tool_and_approach
-from conftest import run_cli
+from conftest import assert_user_error, run_cli
 from mera.arm.ik import solve_arm_ik
 from mera.arm.kinematics import within_limits
 from mera.arm.parking import find_parking
@@ -171,7 +171,26 @@ def test_park_cli_plans_at_the_best_pose(capsys, pipe):
     assert np.allclose(
         [last[k] for k in best["goal"]["joints"]], list(best["goal"]["joints"].values())
     )
-    assert data["search_time_s"] > 0
+    # the JSON is a result, not a stopwatch: the same inputs and seed give the same JSON
+    # (test_park_is_reproducible); the search's time is in the human output only
+    assert "search_time_s" not in data
+
+
+def test_park_is_reproducible():
+    """Issue 23: four runs once gave 3, 4, 4 and 3 waypoints (OMPL's simplification ran for a
+    time budget). Two processes with the same inputs and seed now give identical JSON."""
+    import subprocess
+    import sys
+
+    argv = [sys.executable, "-m", "mera", "arm", "park", "--scene", str(EXAMPLE)]
+    argv += ["--from", "-3", "0", "0", "--seed", "3", "--json", "--quiet"]
+    runs = [subprocess.run(argv, capture_output=True, text=True, timeout=300) for _ in range(2)]
+    for r in runs:
+        assert r.returncode == 0, r.stderr
+        assert r.stderr == ""  # --quiet: no progress lines
+    assert runs[0].stdout == runs[1].stdout
+    data = json.loads(runs[0].stdout)
+    assert data["best"]["plan"]["planner"] == "ompl.RRTConnect"  # the planner's random part ran
 
 
 @pytest.mark.parametrize(
@@ -200,9 +219,7 @@ def test_park_cli_errors(capsys, tmp_path, argv, match):
     if "--scene" not in argv:
         argv = ["--scene", str(EXAMPLE), *argv]
     code, out, err = run_cli(capsys, "arm", "park", "--no-plan", *argv)
-    assert code == 2
-    lines = err.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith("error:") and match in lines[0]
+    assert match in assert_user_error(code, out, err)
 
 
 def test_unknown_rank_is_refused(pipe):

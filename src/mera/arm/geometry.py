@@ -174,22 +174,68 @@ def cylinder_clearance(body: Polytope, point, axis, radius: float) -> np.ndarray
     return dist - radius - body.radius
 
 
-def sat_clearance(A: Polytope, B: Polytope) -> np.ndarray:
+def sat_clearance(A: Polytope, B: Polytope, need: float | None = None) -> np.ndarray:
     """Largest separation of two polytopes over the separating-axis candidates, minus both
     radii: a lower bound of the clearance (exact for the uninflated polytopes when they
-    overlap, or are separated by a face normal or an edge-edge axis)."""
-    dA, dB = A.edge_dirs, B.edge_dirs
+    overlap, or are separated by a face normal or an edge-edge axis).
+
+    With ``need`` (m) the caller only asks whether the value reaches ``need``: the face normals
+    are tried first, and the edge-edge axes (most of the work) only for the postures the faces
+    leave short of it. The value returned is then the faces' alone where they already reach
+    ``need`` (a smaller lower bound, on the same side of ``need``), the full value elsewhere.
+    """
     batch = np.broadcast_shapes(A.vertices.shape[:-2], B.vertices.shape[:-2])
-    cross = np.cross(dA[..., :, None, :], dB[..., None, :, :])
-    cross = cross.reshape(cross.shape[:-3] + (-1, 3))
-    parts = [np.broadcast_to(x, batch + x.shape[-2:]) for x in (A.normals, B.normals, cross)]
-    axes, ok = _normalize(np.concatenate(parts, axis=-2))
+    radii = A.radius + B.radius
+    if need is None:
+        return _axis_separation(A, B, _axes(A, B, batch, faces=True, cross=True)) - radii
+    value = _axis_separation(A, B, _axes(A, B, batch, faces=True, cross=False)) - radii
+    short = value < need
+    if not short.any():
+        return value
+    value = np.array(np.broadcast_to(value, batch))
+    sub = _subset(A, batch, short), _subset(B, batch, short)
+    cross = _axes(*sub, (int(short.sum()),), faces=False, cross=True)
+    value[short] = np.maximum(value[short], _axis_separation(*sub, cross) - radii)
+    return value
+
+
+def _axes(A: Polytope, B: Polytope, batch, faces: bool, cross: bool):
+    """The separating-axis candidates (unit, B + (N, 3)) and which are usable (B + (N,)):
+    both bodies' face normals and/or the cross products of their edge directions."""
+    parts = [A.normals, B.normals] if faces else []
+    if cross:
+        c = np.cross(A.edge_dirs[..., :, None, :], B.edge_dirs[..., None, :, :])
+        parts.append(c.reshape(c.shape[:-3] + (-1, 3)))
+    return _normalize(
+        np.concatenate([np.broadcast_to(x, batch + x.shape[-2:]) for x in parts], axis=-2)
+    )
+
+
+def _axis_separation(A: Polytope, B: Polytope, candidates) -> np.ndarray:
+    """The largest gap between the two vertex sets' projections on the usable axes."""
+    axes, ok = candidates
     # batched matrix products (far faster than einsum over broadcast batch axes)
     pa = axes @ np.swapaxes(A.vertices, -1, -2)
     pb = axes @ np.swapaxes(B.vertices, -1, -2)
     sep = np.maximum(pb.min(-1) - pa.max(-1), pa.min(-1) - pb.max(-1))
-    sep = np.where(ok, sep, -np.inf)
-    return sep.max(axis=-1) - A.radius - B.radius
+    return np.where(ok, sep, -np.inf).max(axis=-1)
+
+
+def _subset(P: Polytope, batch, where: np.ndarray) -> Polytope:
+    """The polytopes of the batch entries ``where`` (bool, ``batch``), as a flat batch."""
+
+    def part(a, tail: int):
+        a = np.asarray(a)
+        return np.broadcast_to(a, batch + a.shape[a.ndim - tail :])[where]
+
+    return Polytope(
+        vertices=part(P.vertices, 2),
+        edges=P.edges,
+        normals=part(P.normals, 2),
+        offsets=part(P.offsets, 1),
+        edge_dirs=part(P.edge_dirs, 2),
+        radius=P.radius,
+    )
 
 
 def polygon_clearance(P, Q, radius: float = 0.0) -> np.ndarray:

@@ -14,7 +14,13 @@ tool offset): a base-link rotation moves every joint of its layer by at most L t
 A straight joint motion from the start to the goal is checked first (as one batch at
 ``check_resolution``) and taken when it is free. RRT-Connect's step is 5 % of the joint box's
 extent (OMPL's default is 20 %: too long to grow out of a goal near an obstacle, such as the
-tool just over a pipe), and the path's simplification gets at most 1 s.
+tool just over a pipe). The path is then shortcut greedily (:func:`shortcut`: from each kept
+waypoint, the farthest later one a straight motion reaches), the same every time: OMPL's own
+simplification ran for a time budget, so its waypoints depended on the machine's speed.
+
+Reproducibility: OMPL seeds its random numbers once per process (``seed``, before its first
+random number generator), so a command run again with the same inputs and seed plans the same
+motion; later plans in the same process continue OMPL's random stream.
 
 The simplified path is then checked again at ``check_resolution`` (default half the smallest
 link width, finer than the links), and planned again with a finer plan resolution if that
@@ -35,6 +41,7 @@ from __future__ import annotations
 
 import gc
 import math
+import weakref
 from dataclasses import dataclass
 
 import numpy as np
@@ -99,7 +106,9 @@ def validity(arm: ArmDesign, scene: Scene, joints) -> np.ndarray:
         sub = q[ok]
         good = arm_statics(arm, sub).within_torque
         if good.any():
-            free = clearances(arm, scene, sub[good], include_static=False).collision_free
+            free = clearances(
+                arm, scene, sub[good], include_static=False, decide_only=True
+            ).collision_free
             good[good] = free
         ok[ok] = good
     return ok
@@ -123,14 +132,33 @@ def explain_invalid(arm: ArmDesign, scene: Scene, q) -> str:
 LOCK_MODELS = ("nonlinear", "paper", "none")
 
 
+#: The postures whose lock margins were already found, per arm and model: a posture checked
+#: as the start of one plan (or of the command) is not solved again for the next.
+_CHECKED: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+#: Postures remembered per arm and model at most.
+CHECKED_CAPACITY = 20_000
+
+
 def lock_margins(arm: ArmDesign, joints, model: str = "nonlinear") -> np.ndarray:
     """Each layer's deformed singularity margin, B + (2,), rad: 180 deg minus the largest
     opening angle of its deformed frame (``model`` ``nonlinear`` or ``paper``, with the
     design's clearance, under the force the layer carries at its tip); 0 where the frame has
-    no equilibrium (it locks)."""
+    no equilibrium (it locks). A posture already checked for this arm is answered from
+    memory (the frame of each posture is solved on its own, so the answer is the same)."""
     if model not in ("nonlinear", "paper"):
         raise MeraError(f"unknown lock model {model!r}: use nonlinear or paper")
-    return arm_statics(arm, joints, model).singularity_margin
+    q = np.asarray(joints, dtype=float)
+    flat = q.reshape(-1, q.shape[-1])
+    memo = _CHECKED.setdefault(arm, {}).setdefault(model, {})
+    keys = [row.tobytes() for row in flat]
+    missing = [i for i, key in enumerate(keys) if key not in memo]
+    if missing:
+        if len(memo) + len(missing) > CHECKED_CAPACITY:
+            memo.clear()
+        found = np.asarray(arm_statics(arm, flat[missing], model).singularity_margin)
+        for i, value in zip(missing, found.reshape(len(missing), -1), strict=True):
+            memo[keys[i]] = value
+    return np.stack([memo[key] for key in keys]).reshape(q.shape[:-1] + (-1,))
 
 
 def describe_lock(arm: ArmDesign, margins: np.ndarray, model: str) -> str:
@@ -169,8 +197,6 @@ _SEEDED = False
 
 #: RRT-Connect's step as a fraction of the joint box's extent (OMPL's default: 0.2).
 RANGE_FRACTION = 0.05
-#: Seconds at most for OMPL's path simplification.
-SIMPLIFY_TIME = 1.0
 
 
 def _seed(seed: int) -> None:
@@ -227,10 +253,46 @@ def _ompl_plan(arm, scene, start, goal, resolution, time_limit, seed):
     solved = setup.solve(float(time_limit))
     if not (solved and setup.haveExactSolutionPath()):
         return None
-    # shortcutting calls the (Python) motion validator many times: give it a budget
-    setup.simplifySolution(min(float(time_limit), SIMPLIFY_TIME))
     path = setup.getSolutionPath()
-    return np.array([to_array(s) for s in path.getStates()])
+    raw = np.array([to_array(s) for s in path.getStates()])
+    # OMPL's own simplification runs for a time budget: its result depended on the machine's
+    # speed (3 or 4 waypoints in four runs). The greedy shortcut below is the same every time.
+    return shortcut(arm, scene, raw, resolution)
+
+
+def shortcut(arm: ArmDesign, scene: Scene, waypoints, resolution: float) -> np.ndarray:
+    """A joint path with every waypoint it can skip skipped: from each kept waypoint, the
+    farthest later one that a straight joint motion reaches collision-free (checked at
+    ``resolution``, m, as the planner's motions), in one batch of candidates per waypoint.
+    Deterministic: the same path gives the same waypoints.
+
+    Parameters
+    ----------
+    arm : ArmDesign
+        The arm.
+    scene : Scene
+        The scene.
+    waypoints : array_like, shape (K, 5)
+        A valid joint path, rad.
+    resolution : float
+        Largest motion of any point of the arm between two checked postures, m.
+
+    Returns
+    -------
+    numpy.ndarray, shape (M, 5)
+        The kept waypoints (the first and the last among them), M <= K.
+    """
+    W = np.asarray(waypoints, dtype=float)
+    keep, i = [0], 0
+    while i < len(W) - 1:
+        later = np.arange(len(W) - 1, i + 1, -1)  # the farthest first
+        motions = [densify(arm, np.stack([W[i], W[j]]), resolution)[1:] for j in later]
+        ok = validity(arm, scene, np.concatenate(motions)) if motions else np.ones(0, bool)
+        ends = np.cumsum([len(m) for m in motions])
+        reach = [bool(ok[e - len(m) : e].all()) for m, e in zip(motions, ends, strict=True)]
+        i = int(later[reach.index(True)]) if any(reach) else i + 1
+        keep.append(i)
+    return W[keep]
 
 
 def check_endpoint(
@@ -269,8 +331,15 @@ def plan_motion(
     per attempt."""
     start, goal = np.asarray(start, dtype=float), np.asarray(goal, dtype=float)
     fine = default_check_resolution(arm) if check_resolution is None else float(check_resolution)
-    check_endpoint(arm, scene, start, "start", lock_model)
-    check_endpoint(arm, scene, goal, "goal", lock_model)
+    check_endpoint(arm, scene, start, "start", "none")
+    check_endpoint(arm, scene, goal, "goal", "none")
+    if lock_model != "none":  # both ends' frames in one batch
+        ends = lock_margins(arm, np.stack([start, goal]), lock_model)
+        for label, margins in zip(("start", "goal"), ends, strict=True):
+            if not (margins > 0).all():
+                raise MeraError(
+                    f"the {label} posture locks: {describe_lock(arm, margins, lock_model)}"
+                )
     res = max(plan_resolution, fine)
     locked = None
     for attempt in range(1, attempts + 1):

@@ -396,7 +396,10 @@ class Clearances:
         return [p for p, b in zip(self.pairs, np.atleast_1d(bad), strict=True) if b]
 
 
-def _obstacle_clearance(body: geo.Polytope, scene: Scene) -> list[np.ndarray]:
+def _obstacle_clearance(
+    body: geo.Polytope, scene: Scene, need: float | None = None
+) -> list[np.ndarray]:
+    """The body's clearance from every obstacle (``need``: :func:`geo.sat_clearance`'s)."""
     out = [
         geo.halfspace_clearance(body, o.point, geo._normalize(np.asarray(o.normal, float))[0])
         for o in scene.planes
@@ -406,7 +409,7 @@ def _obstacle_clearance(body: geo.Polytope, scene: Scene) -> list[np.ndarray]:
         box = geo.box_polytope(
             np.asarray(o.center, float), o.size, _yaw_rotation(math.radians(o.yaw_deg))
         )
-        out.append(geo.sat_clearance(body, box))
+        out.append(geo.sat_clearance(body, box, need))
     return out
 
 
@@ -417,10 +420,14 @@ def clearances(
     pose=None,
     include_static: bool = True,
     with_vehicle: bool = True,
+    decide_only: bool = False,
 ) -> Clearances:
     """Clearances of every checked pair (module notes) for a batch of joints; without the
     pairs of the arm with the vehicle and the table if ``with_vehicle`` is False (the pairs
-    that a vehicle's heading changes, for mera.arm.parking)."""
+    that a vehicle's heading changes, for mera.arm.parking). With ``decide_only`` the values
+    are only good for :attr:`Clearances.ok` and :attr:`Clearances.collision_free` (the
+    planner's question): a separating-axis pair that its bodies' face normals already show
+    clear keeps that smaller value (:func:`mera.arm.geometry.sat_clearance`)."""
     pose = scene.pose if pose is None else pose
     ab = arm_bodies(arm, joints, pose)
     batch = np.asarray(joints).shape[:-1]
@@ -434,9 +441,10 @@ def clearances(
                 values.append(np.broadcast_to(v, batch))
                 pairs.append(f"{label}/{name}")
                 required.append(tol)
+    need = scene.margin if decide_only else None
     for label in ("layer1", "bracket", "layer2", "tool"):
         body = ab.bodies[label]
-        for name, v in zip(names, _obstacle_clearance(body, scene), strict=True):
+        for name, v in zip(names, _obstacle_clearance(body, scene, need), strict=True):
             values.append(v)
             pairs.append(f"{label}/{name}")
             required.append(scene.margin)
@@ -449,7 +457,7 @@ def clearances(
         ("bracket", "table", table),
         ("tool", "table", table),
     )[: 7 if with_vehicle else 0]:
-        values.append(geo.sat_clearance(ab.bodies[label], body))
+        values.append(geo.sat_clearance(ab.bodies[label], body, need))
         pairs.append(f"{label}/{other}")
         required.append(scene.margin)
     values.append(
@@ -459,7 +467,9 @@ def clearances(
     )
     pairs.append("layer2/layer1")
     required.append(0.0)
-    values.append(geo.sat_clearance(ab.bodies["tool"], ab.bodies["layer1"]))
+    values.append(
+        geo.sat_clearance(ab.bodies["tool"], ab.bodies["layer1"], 0.0 if decide_only else None)
+    )
     pairs.append("tool/layer1")
     required.append(0.0)
     vals = np.stack([np.broadcast_to(v, batch) for v in values], axis=-1)

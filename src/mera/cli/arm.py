@@ -23,7 +23,7 @@ import typer
 
 from ..errors import MeraError
 from .dynamics import ExportOpt, RateOpt, export_rate, refuse_exceedance
-from .options import Commands, JsonOpt
+from .options import Commands, JsonOpt, QuietOpt
 from .paths import write_outputs
 from ..present.trajectory_file import trajectory_text
 from ..present.output import dumps, table, vector_text
@@ -528,10 +528,13 @@ def plan_cmd(
     export: ExportOpt = None,
     rate: RateOpt = None,
     settle_within: SettleOpt = None,
+    quiet: QuietOpt = False,
     json_out: JsonOpt = False,
 ) -> None:
     """Plan a collision-free motion from the stowed posture to the best reachable IK solution
     that no layer locks on (the deformed frame with clearance, under the load it carries)."""
+    from ..compute.progress import Progress
+
     from ..arm.ik import solve_arm_ik
     from ..arm.kinematics import JOINT_NAMES
     from ..arm.planning import LOCK_MODELS, check_endpoint, plan_motion
@@ -557,22 +560,25 @@ def plan_cmd(
     a, sc = _context(arm, scene, vehicle)
     t, app = _target(target, sc, approach)
     start = np.array([a.stowed_joints[k] for k in JOINT_NAMES])
-    check_endpoint(a, sc, start, "start", lock_check)  # no goal helps a start that fails
-    sol = solve_arm_ik(a, t, app, sc, count=5, start=start)
+    work = Progress("arm plan", not quiet, stages=3)
+    with work.stage("the goal", detail="IK solutions of the target"):
+        check_endpoint(a, sc, start, "start", lock_check)  # no goal helps a start that fails
+        sol = solve_arm_ik(a, t, app, sc, count=5, start=start)
     goals = [_solution_dict(sol, i) for i in range(len(sol.joints))]
     goal_joints = list(sol.joints)
     if compensate:
         goals, _, goal_joints = _compensated_solutions(a, sol, goals)
     plan, goal, errors = None, None, []
-    for i, q_goal in enumerate(goal_joints):  # the best-ranked one the planner can reach
-        try:
-            plan = plan_motion(
-                a, sc, start, q_goal, time_limit=time_limit, seed=seed, lock_model=lock_check
-            )
-            goal = goals[i]
-            break
-        except MeraError as err:
-            errors.append(str(err))
+    with work.stage("the motion", detail=f"straight if free, else RRT-Connect (seed {seed})"):
+        for i, q_goal in enumerate(goal_joints):  # the best-ranked one the planner can reach
+            try:
+                plan = plan_motion(
+                    a, sc, start, q_goal, time_limit=time_limit, seed=seed, lock_model=lock_check
+                )
+                goal = goals[i]
+                break
+            except MeraError as err:
+                errors.append(str(err))
     if plan is None:
         raise MeraError(f"no motion to any of the {len(goals)} IK solutions: {errors[-1]}")
     if timing == "optimal":
@@ -619,7 +625,8 @@ def plan_cmd(
         else [float(np.degrees(v)) for v in plan.lock_margin],
         "timing": timing,
     }
-    data["settle"] = settle_data(a, traj, within)
+    with work.stage("the wait before a picture", detail="the arm's first frequency at the goal"):
+        data["settle"] = settle_data(a, traj, within)
     if dynamics:
         from ..arm.motors import arm_motor_runs, dynamics_summary
 
@@ -985,7 +992,11 @@ def park_cmd(
     time_limit: Annotated[
         float, typer.Option("--time-limit", help="Planner time per attempt, s.")
     ] = 10.0,
-    seed: Annotated[int, typer.Option(min=0, help="Random seed of the planner.")] = 1,
+    seed: Annotated[
+        int,
+        typer.Option(min=0, help="Random seed of the planner (the same seed, the same motion)."),
+    ] = 1,
+    quiet: QuietOpt = False,
     json_out: JsonOpt = False,
 ) -> None:
     """Where to park: vehicle poses (x, y, heading) from which the target is reachable from
@@ -993,6 +1004,7 @@ def park_cmd(
     IK solution and the planned motion."""
     import time
 
+    from ..compute.progress import Progress
     from ..arm.kinematics import JOINT_NAMES
     from ..arm.parking import RANKS, find_parking
     from ..arm.planning import LOCK_MODELS
@@ -1014,22 +1026,26 @@ def park_cmd(
         raise MeraError("--time-limit must be positive")
     a, sc = _context(arm, scene, start)
     t, app = _target(target, sc, approach)
+    work = Progress("arm park", not quiet, stages=2 if plan else 1)
     t0 = time.perf_counter()
-    found = find_parking(
-        a,
-        sc,
-        t,
-        app,
-        sc.pose,
-        rank=rank,
-        count=count,
-        distances=distances,
-        bearings=bearings,
-        headings=headings,
-        min_torque_margin=min_torque_margin,
-        lock_model=lock_check,
-        min_lock_margin=math.radians(min_lock_margin),
-    )
+    with work.stage(
+        "parking poses", detail=f"{distances} distances x {bearings} bearings x {headings} headings"
+    ):
+        found = find_parking(
+            a,
+            sc,
+            t,
+            app,
+            sc.pose,
+            rank=rank,
+            count=count,
+            distances=distances,
+            bearings=bearings,
+            headings=headings,
+            min_torque_margin=min_torque_margin,
+            lock_model=lock_check,
+            min_lock_margin=math.radians(min_lock_margin),
+        )
     search_s = time.perf_counter() - t0
 
     def pose_dict(p) -> dict:
@@ -1064,7 +1080,6 @@ def park_cmd(
         "approach_spec": app if isinstance(app, str) else _v(app),
         "from": pose_dict(sc.pose),
         "rank": rank,
-        "search_time_s": search_s,
         "stages": found.stages,
         "poses": poses,
         "best": None,
@@ -1072,30 +1087,35 @@ def park_cmd(
     if plan:
         stowed = np.array([a.stowed_joints[k] for k in JOINT_NAMES])
         errors = []
-        for k, p in enumerate(found.poses):  # the best pose whose motion can be planned
-            parked = sc.model_copy(update={"vehicle": sc.vehicle.model_copy(update=pose_dict(p))})
-            try:
-                sol, i, mp = _plan_to_best(a, parked, t, app, stowed, time_limit, seed, lock_check)
-            except MeraError as err:
-                errors.append(str(err))
-                continue
-            traj = time_parametrize(a, mp.waypoints)
-            data["best"] = {
-                "rank": k + 1,
-                "pose": pose_dict(p),
-                "goal": _solution_dict(sol, i),
-                "plan": {
-                    "planner": mp.planner,
-                    "duration_s": traj.duration,
-                    "waypoints": [
-                        {"joints": joints_dict(w), "time_s": float(tw)}
-                        for w, tw in zip(mp.waypoints, traj.waypoint_times, strict=True)
-                    ],
-                    "checked_postures": int(len(mp.checked)),
-                    "check_resolution_m": mp.check_resolution,
-                },
-            }
-            break
+        with work.stage("the motion at the best pose", detail=f"RRT-Connect, seed {seed}"):
+            for k, p in enumerate(found.poses):  # the best pose whose motion can be planned
+                parked = sc.model_copy(
+                    update={"vehicle": sc.vehicle.model_copy(update=pose_dict(p))}
+                )
+                try:
+                    sol, i, mp = _plan_to_best(
+                        a, parked, t, app, stowed, time_limit, seed, lock_check
+                    )
+                except MeraError as err:
+                    errors.append(str(err))
+                    continue
+                traj = time_parametrize(a, mp.waypoints)
+                data["best"] = {
+                    "rank": k + 1,
+                    "pose": pose_dict(p),
+                    "goal": _solution_dict(sol, i),
+                    "plan": {
+                        "planner": mp.planner,
+                        "duration_s": traj.duration,
+                        "waypoints": [
+                            {"joints": joints_dict(w), "time_s": float(tw)}
+                            for w, tw in zip(mp.waypoints, traj.waypoint_times, strict=True)
+                        ],
+                        "checked_postures": int(len(mp.checked)),
+                        "check_resolution_m": mp.check_resolution,
+                    },
+                }
+                break
         if data["best"] is None:
             raise MeraError(
                 f"no motion could be planned at any of the {len(found.poses)} "

@@ -9,7 +9,8 @@ library is silent by default (``enabled=False``); the commands turn it on unless
 
 Examples
 --------
-Not on a terminal, each stage is one line:
+Not on a terminal, each stage is one line, in brackets the task and the stage's number (so
+that a log tells the progress lines from a result or an ``error:`` line):
 
 >>> import io
 >>> from mera.compute.progress import Progress
@@ -21,8 +22,8 @@ Not on a terminal, each stage is one line:
 ...     for _ in range(3):
 ...         bar.update()
 >>> print(log.getvalue(), end="")
-sweep [1/2]: lock boundary (24 critical clearances)
-sweep [2/2]: cells (3 cells)
+[sweep 1/2] lock boundary (24 critical clearances)
+[sweep 2/2] cells (3 cells)
 """
 
 from __future__ import annotations
@@ -102,8 +103,8 @@ class Progress:
         if not self.enabled:
             yield _Silent()
             return
-        label = self.task + (f" [{self._count}/{self.stages}]" if self.stages else "")
-        label += f": {name}" if name else ""
+        label = "[" + self.task + (f" {self._count}/{self.stages}" if self.stages else "") + "]"
+        label += f" {name}" if name else ""
         if not self._terminal():
             note = detail or ("" if total is None else f"{total} {unit}{'' if total == 1 else 's'}")
             print(label + (f" ({note})" if note else ""), file=self.stream, flush=True)
