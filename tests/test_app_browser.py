@@ -327,3 +327,62 @@ def test_a_callback_forged_in_the_page_is_refused(page, server):
     verdict = json.loads(answer["text"])["response"]["verdict"]
     assert verdict["data-verdict"] == "error" and "finite" in json.dumps(verdict)
     assert server.proc.poll() is None
+
+
+# ---- issue 23: nothing cut off at 1280 px -------------------------------------------------------
+FITS = """() => {
+  const out = [];
+  for (const plot of document.querySelectorAll('.js-plotly-plot')) {
+    const box = plot.getBoundingClientRect();
+    for (const t of plot.querySelectorAll('.gtitle, .legendtext, .annotation-text')) {
+      const r = t.getBoundingClientRect();
+      if (r.width === 0) continue;
+      if (r.left < box.left - 1 || r.right > box.right + 1 || r.top < box.top - 1)
+        out.push([plot.parentElement.id || plot.id, t.textContent.slice(0, 60)]);
+    }
+  }
+  const readout = document.querySelector('#posture-readout');
+  const rbox = readout.getBoundingClientRect();
+  for (const s of readout.querySelectorAll('.segment')) {
+    const r = s.getBoundingClientRect();
+    if (r.right > rbox.right + 1 || r.bottom > rbox.bottom + 1) out.push(['readout', s.textContent]);
+  }
+  return out;
+}"""
+
+
+@pytest.mark.parametrize("payload", ["1", "0"])  # locked (no margins), and extending (margins)
+def test_nothing_is_cut_off_at_1280_px(browser, server, payload):
+    """Issue 23: at 1280 px the mechanism title ended "...self-weight o", the legend "(true
+    scale, 3e-06 mm" without its bracket, and the margin table hid segments 6-7. Every title
+    line, legend entry and annotation now lies inside its figure, every segment's margin inside
+    the readout; and the locked design's margins figure says what locks."""
+    context = browser.new_context(viewport={"width": 1280, "height": 900})
+    pg = context.new_page()
+    pg.set_default_timeout(WAIT)
+    try:
+        pg.goto(server.url)
+        pg.wait_for_selector("#verdict[data-verdict]")
+        pg.wait_for_selector("#fig-mechanism .main-svg")
+        if payload != "1":
+            _change(pg, "#in-payload", payload, "#verdict")
+            for graph in ("fig-torque", "fig-margins"):
+                pg.wait_for_function(
+                    f"document.querySelector('#{graph} .gtitle').textContent"
+                    ".includes('self-weight')"
+                )
+            pg.wait_for_function(  # the posture's readout follows
+                "!document.querySelector('#posture-readout').innerText.includes('—')"
+            )
+        assert pg.evaluate(FITS) == []
+        segments = pg.locator("#posture-readout .segment")
+        assert segments.count() == 8
+        notes = pg.locator("#fig-margins .annotation-text")
+        annotation = notes.first.text_content() if notes.count() else ""
+        if payload == "1":  # it locks at the contracted posture: no bars, the reason instead
+            assert "No margin to show" in annotation and "locks" in annotation
+        else:
+            assert annotation == ""
+            assert segments.nth(7).inner_text().startswith("8: 6.")  # 6.465°, as `mera deform`
+    finally:
+        context.close()

@@ -38,6 +38,8 @@ body { font-family: system-ui, -apple-system, "Segoe UI", Roboto, sans-serif; ma
 .readout { font-size: 12.5px; padding: 6px 10px; overflow-x: auto; }
 .readout table { border-collapse: collapse; }
 .readout td, .readout th { padding: 1px 8px; text-align: right; }
+.margins { display: flex; flex-wrap: wrap; gap: 1px 12px; margin-top: 3px; }
+.margins .segment { white-space: nowrap; }
 .upload { border: 1px dashed #90a4ae; border-radius: 4px; padding: 6px; text-align: center;
           cursor: pointer; font-size: 12px; }
 button { font-size: 12px; padding: 4px 10px; cursor: pointer; }

@@ -60,14 +60,35 @@ def _signal_handlers():
     return {sig: signal.signal(sig, _on_signal) for sig in (signal.SIGINT, signal.SIGTERM)}
 
 
+#: The distribution whose version `mera --version` prints (pyproject.toml's ``name``).
+DISTRIBUTION = "mera-arm"
+
+
+def version() -> str:
+    """The installed package's version (importlib.metadata), or the source tree's
+    ``mera.__version__`` when mera runs from a checkout that is not installed."""
+    from importlib import metadata
+
+    try:
+        return metadata.version(DISTRIBUTION)
+    except metadata.PackageNotFoundError:
+        from .. import __version__
+
+        return __version__
+
+
 def main(argv: list[str] | None = None) -> None:
     """Entry point: install the signal handlers, then import and run the app, turning user
     mistakes into one `error:` line, exit 2; SIGINT and SIGTERM (from the first import on)
     into `error: interrupted` / `error: terminated (SIGTERM)`, exit 130 / 143, after every
-    scratch file is removed."""
+    scratch file is removed. `mera --version` answers before the app is imported."""
     import signal
 
     from ..errors import Interrupted
+
+    if (sys.argv[1:] if argv is None else list(argv)) == ["--version"]:
+        print(f"mera {version()}")
+        sys.exit(0)
 
     previous = _signal_handlers()
     try:

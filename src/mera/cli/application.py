@@ -11,6 +11,7 @@ registered in :func:`build_app` (docs/contributing.md).
 from __future__ import annotations
 
 import sys
+from typing import Annotated
 
 import numpy as np
 import typer
@@ -43,6 +44,7 @@ def build_app() -> typer.Typer:
         pretty_exceptions_enable=False,
         rich_markup_mode=None,
     )
+    root.callback()(_root_options)
     design_tools.commands.register(root)  # report first: the main job
     scissor.commands.register(root)
     critical.commands.register(root)
@@ -59,6 +61,28 @@ def build_app() -> typer.Typer:
     arm.commands.register(arm_app)
     root.add_typer(arm_app, name="arm")
     return root
+
+
+def _show_version(value: bool) -> None:
+    if value:
+        from . import version
+
+        typer.echo(f"mera {version()}")
+        raise typer.Exit()
+
+
+def _root_options(
+    version: Annotated[
+        bool,
+        typer.Option(
+            "--version",
+            help="Print mera's version and exit.",
+            is_eager=True,
+            callback=_show_version,
+        ),
+    ] = False,
+) -> None:
+    """The options of `mera` itself, before a command."""
 
 
 app = build_app()

@@ -40,6 +40,11 @@ ArmOpt = Annotated[
         "--arm", "-a", help="Arm preset or TOML file (default: the scene's arm, else 'mera')."
     ),
 ]
+#: The arm of the commands without a scene (statics, modes, urdf, mjcf): no scene to take it
+#: from (issue 23: `arm urdf --help` named a scene default it has no option for).
+ArmOnlyOpt = Annotated[
+    Optional[str], typer.Option("--arm", "-a", help="Arm preset or TOML file (default: 'mera').")
+]
 SceneOpt = Annotated[Optional[Path], typer.Option("--scene", help="Scene TOML file.")]
 JointsOpt = Annotated[
     str,
@@ -263,7 +268,7 @@ def fk_cmd(
 @commands.command("statics")
 def statics_cmd(
     joints: JointsOpt,
-    arm: ArmOpt = None,
+    arm: ArmOnlyOpt = None,
     payload: Annotated[
         Optional[float], typer.Option(help="Payload at the tool, kg (default: the arm's).")
     ] = None,
@@ -757,7 +762,7 @@ def arm_samples(a, traj, rate: float):
 @commands.command("urdf")
 def urdf_cmd(
     out: Annotated[Path, typer.Option("--out", help="URDF file to write ('-': standard output).")],
-    arm: ArmOpt = None,
+    arm: ArmOnlyOpt = None,
 ) -> None:
     """Export the arm as URDF: every scissor link its own link (box of the tube, inertial),
     placed by mimic joints of each layer's q1 and delta = q2 - q1."""
@@ -796,7 +801,7 @@ def parse_settle(text: str | None) -> float:
 @commands.command("modes")
 def modes_cmd(
     joints: JointsOpt,
-    arm: ArmOpt = None,
+    arm: ArmOnlyOpt = None,
     payload: Annotated[
         Optional[float], typer.Option(help="Payload at the tool, kg (default: the arm's).")
     ] = None,
@@ -853,7 +858,7 @@ def modes_cmd(
 @commands.command("mjcf")
 def mjcf_cmd(
     out: Annotated[Path, typer.Option("--out", help="MJCF file to write (.xml).")],
-    arm: ArmOpt = None,
+    arm: ArmOnlyOpt = None,
     payload: Annotated[
         Optional[float], typer.Option(help="Payload at the tool, kg (default: the arm's).")
     ] = None,
@@ -876,8 +881,9 @@ def mjcf_cmd(
 @commands.command("show")
 def show_cmd(
     out: Annotated[
-        Path, typer.Option("--out", help="Figure file (.png, .svg, .pdf; .html with --3d).")
-    ],
+        Optional[Path],
+        typer.Option("--out", help="Figure file (.png, .svg, .pdf; .html with --3d)."),
+    ] = None,
     joints: Annotated[
         Optional[str], typer.Option("--joints", help="Joints (default: stowed).")
     ] = None,
@@ -890,19 +896,37 @@ def show_cmd(
             "--3d", help="The 3D view alone: an interactive page (.html, plotly) or a figure."
         ),
     ] = False,
+    toml: Annotated[
+        bool,
+        typer.Option(
+            "--toml",
+            help="Print the arm (the preset, the file or the scene's) as a complete TOML file, "
+            "which --arm FILE reads back, instead of a figure.",
+        ),
+    ] = False,
 ) -> None:
     """Figure of the arm in a posture: side view in the arm plane and 3D view (--3d: the 3D
-    view of the scene and every scissor link, interactive as .html)."""
-    from ..arm.kinematics import JOINT_NAMES
-    from ..arm.plotting import arm_figure, arm_figure_3d
-    from ..present.plotting import save_figure
-
+    view of the scene and every scissor link, interactive as .html); --toml: the arm as TOML."""
+    if toml:
+        if out is not None or joints is not None or three_d:
+            raise MeraError("--toml prints the arm's design: give no --out, --joints or --3d")
+        a, _ = _context(arm, scene, vehicle)
+        typer.echo(a.to_toml(), nl=False)
+        return
+    if out is None:
+        raise MeraError("--out: give the figure file to write (or --toml for the arm's design)")
+    # the options first: a bad suffix is refused before any import or work (issue 23: after
+    # 9.7 s)
     kinds = (".png", ".svg", ".pdf") + ((".html",) if three_d else ())
     if out.suffix.lower() not in kinds:
         raise MeraError(
             f"--out: {out} must end in {', '.join(kinds)}"
             + ("" if three_d else " (.html needs --3d)")
         )
+    from ..arm.kinematics import JOINT_NAMES
+    from ..arm.plotting import arm_figure, arm_figure_3d
+    from ..present.plotting import save_figure
+
     a, sc = _context(arm, scene, vehicle)
     q = parse_joints(joints, a) if joints else np.array([a.stowed_joints[k] for k in JOINT_NAMES])
     from ..present.output import check_file_target

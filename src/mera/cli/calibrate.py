@@ -8,7 +8,7 @@ from typing import Annotated, Optional
 
 import typer
 
-from .options import Commands, DesignOpt, JsonOpt, Model, ModelOpt
+from .options import Commands, DesignOpt, JsonOpt, Model, ModelOpt, QuietOpt
 from .paths import check_output_path, figure_bytes, write_outputs
 from ..design import resolve_design
 from ..errors import MeraError
@@ -85,6 +85,7 @@ def calibrate(
     seed: Annotated[
         int, typer.Option("--seed", help=f"Seed of the bootstrap, 0 to {MAX_SEED}.")
     ] = 0,
+    quiet: QuietOpt = False,
     json_out: JsonOpt = False,
 ) -> None:
     """Fit design parameters to measured tip (and joint) positions: values with 95 %
@@ -113,9 +114,21 @@ def calibrate(
             f"--sigma: {data} has a sigma_m column, which the fit uses; "
             "--sigma is for files without one"
         )
-    result = run_calibration(
-        d, measurements, names, model=model.value, sigma=sigma_m, bootstrap=bootstrap, seed=seed
-    )
+    from ..compute.progress import Progress
+
+    what = f"{len(names)} parameters to {len(measurements)} rows ({model.value} model)"
+    if bootstrap:  # the bootstrap refits the model once per resampling: minutes at most
+        what += f", then {bootstrap} bootstrap resamplings (seed {seed})"
+    with Progress("calibrate", not quiet).stage("the fit", detail=what):
+        result = run_calibration(
+            d,
+            measurements,
+            names,
+            model=model.value,
+            sigma=sigma_m,
+            bootstrap=bootstrap,
+            seed=seed,
+        )
     outputs = []  # every output produced before any is written
     if plot is not None:
         from ..present.plotting import calibration_figure

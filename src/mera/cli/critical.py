@@ -16,6 +16,7 @@ from .options import (
     JsonOpt,
     LoadOpt,
     PayloadOpt,
+    QuietOpt,
     parse_clearance,
     posture,
     tip_load,
@@ -58,6 +59,7 @@ def critical(
             "--model", help="Deformation model to follow: nonlinear (the only one with folds)."
         ),
     ] = "nonlinear",
+    quiet: QuietOpt = False,
     json_out: JsonOpt = False,
 ) -> None:
     """Where the design locks: the largest clearance (--vary clearance) or load multiplier
@@ -78,11 +80,17 @@ def critical(
     w = tip_load(d, load, payload).force
     if not (0.0 <= reserve < 1.0) or not math.isfinite(reserve):
         raise MeraError("--reserve: must be a fraction in [0, 1)")
+    from ..compute.progress import Progress
+
+    stage = Progress("critical", not quiet).stage(
+        f"the {vary.value} followed to its limit", detail="pseudo-arc-length continuation"
+    )
     if vary is Vary.angle:
         if q1 is not None or q2 is not None:
             raise MeraError("--vary angle follows the vertical extension: give no --q1/--q2")
         ga = parse_clearance(d, clearance)
-        value = crit.critical_angle(d, w, ga, reserve=reserve)[0]
+        with stage:
+            value = crit.critical_angle(d, w, ga, reserve=reserve)[0]
     else:
         qa, qb = posture(d, q1, q2)
         if reserve:
@@ -90,13 +98,16 @@ def critical(
         if vary is Vary.clearance:
             if clearance is not None:
                 raise MeraError("--vary clearance follows the clearance: give no --clearance")
-            value = crit.critical_clearance(d, qa, qb, w)[0]
+            with stage:
+                value = crit.critical_clearance(d, qa, qb, w)[0]
         else:
             if not any(w):
                 raise MeraError(
                     "--vary payload needs a non-zero load to scale (--load or --payload)"
                 )
-            value = crit.limit_payload(d, qa, qb, w, parse_clearance(d, clearance))[0]
+            ga = parse_clearance(d, clearance)
+            with stage:
+                value = crit.limit_payload(d, qa, qb, w, ga)[0]
     data = {"design": d.name, **value.to_dict()}
     if json_out:
         typer.echo(dumps(data))

@@ -190,6 +190,20 @@ def parse_clearance(d: ScissorDesign, text: str | None):
     return check_clearance(value, "--clearance")
 
 
+def check_model_clearance(model: str, clearance: str | None) -> None:
+    """``--clearance`` with ``--model rigid``: refused, not silently ignored (issue 23): the
+    rigid model has no pins to play."""
+    if (
+        clearance is not None
+        and model == "rigid"
+        and parse_quantity(clearance, "length", "--clearance") != 0
+    ):
+        raise MeraError(
+            "--clearance: the rigid model has no joint clearance (it would be ignored); use "
+            "--model paper or nonlinear, or leave out --clearance"
+        )
+
+
 def check_figure_path(path: Path | None) -> None:
     from ..present.output import check_file_target
 

@@ -28,6 +28,7 @@ from .options import (
     Model,
     PayloadOpt,
     ModelOpt,
+    check_model_clearance,
     PlotOpt,
     Q1Opt,
     Q2Opt,
@@ -293,6 +294,7 @@ def deform(
     q1r, q2r = posture(d, q1, q2)
     tl = tip_load(d, load, payload)
     w = tl.force
+    check_model_clearance(model.value, clearance)
     ga = parse_clearance(d, clearance)
     check_figure_path(plot)
     outside = limits_note(d, q1r, q2r)
@@ -345,7 +347,7 @@ def deform(
         )
     tip = r.tip_displacement * 1e3
     if np.all(np.isfinite(tip)):
-        typer.echo(f"tip displacement = ({tip[0]:.4g}, {tip[1]:.4g}) mm")
+        typer.echo(f"tip displacement = {vector_text(tip)} mm")
     if np.all(np.isfinite(r.motor_torque)):
         typer.echo(
             f"motor torque: τ1 = {r.motor_torque[0]:.4g} N·m, τ2 = {r.motor_torque[1]:.4g} N·m"
@@ -425,6 +427,7 @@ def _run_extension(design: str, load, payload, clearance: str | None, points: in
     from ..design.limits import MAX_EXTENSION_POINTS, check_segment_work
 
     d = resolve_design(design)
+    check_model_clearance(model.value, clearance)
     check_extension_points(points)
     check_segment_work(d, points, MAX_EXTENSION_POINTS, "--points")
     return simulate_extension(

@@ -27,6 +27,7 @@ from .options import (
     LoadOpt,
     Model,
     ModelOpt,
+    check_model_clearance,
     PayloadOpt,
     Q1Opt,
     Q2Opt,
@@ -109,6 +110,7 @@ def strength(
     --q1/--q2: the worst along the extension (the verdict's path)."""
     d = resolve_design(design)
     w = strength_load(d, load, payload)
+    check_model_clearance(model.value, clearance)
     ga = parse_clearance(d, clearance)
     factor = check_safety_factor(safety)
     if (q1 is None) != (q2 is None):

@@ -118,7 +118,8 @@ class Progress:
             unit=unit,
             leave=False,
             file=self.stream,
-            dynamic_ncols=True,
+            ncols=_size(self.stream)[0],
+            nrows=_size(self.stream)[1],
         ) as bar:
             bar.refresh()  # shown at once, not at the first item
             yield bar
@@ -133,6 +134,19 @@ class Progress:
             for item in items:
                 yield item
                 bar.update()
+
+
+def _size(stream) -> tuple[int, int]:
+    """The terminal's columns and rows; 80 x 24 where it reports none, as a fresh
+    pseudo-terminal does (tqdm then draws nothing at all)."""
+    import os
+
+    try:
+        size = os.get_terminal_size(stream.fileno())
+        columns, rows = size.columns, size.lines
+    except (AttributeError, OSError, ValueError):
+        columns, rows = 0, 0
+    return (columns if columns > 0 else 80), (rows if rows > 0 else 24)
 
 
 def silent(task: str = "") -> Progress:

@@ -67,6 +67,36 @@ def with_self_weight(load) -> str:
     return words if words == "self-weight only" else f"self-weight + {words}"
 
 
+def lock_sentence(verdict_data: dict) -> str:
+    """What locks, in one sentence, for a verdict without a stable branch (``verdict_data``:
+    :meth:`mera.analysis.verdict.Verdict.to_dict`): the figures that would show the branch's
+    margins show this instead, in the report and in the app (issue 23).
+
+    Examples
+    --------
+    >>> from mera.present.output import lock_sentence
+    >>> lock_sentence({"verdict": "no_equilibrium", "critical": None})
+    'it has no stable equilibrium at its contracted posture: it locks before the arm moves.'
+    """
+    words = {
+        "no_equilibrium": "it has no stable equilibrium at its contracted posture: it locks "
+        "before the arm moves",
+        "singular": "a segment is at or past 180° at its contracted posture: it locks before "
+        "the arm moves",
+    }
+    text = words.get(verdict_data["verdict"], f"its verdict is {verdict_data['verdict']}")
+    critical = (verdict_data.get("critical") or {}).get("clearance_under_load") or {}
+    ga = critical.get("critical")
+    if ga is not None:
+        segment = critical.get("mode_segment")
+        text += (
+            f". It keeps a stable equilibrium up to a clearance of {ga * 1e6:.4g} µm under this "
+            "load (mera critical)"
+            + ("" if segment is None else f"; segment {segment} leads the snap")
+        )
+    return text + "."
+
+
 def dumps(data: dict[str, Any]) -> str:
     return json.dumps(jsonable(data), indent=2)
 
@@ -118,8 +148,26 @@ def format_cells(rows: list[list[Any]], quantity_per_row: bool = False) -> list[
 
 
 def vector_text(values: Any) -> str:
-    """A vector in running text by the table rule: ``(6.12e-17, 0, -1)`` reads ``(0, 0, -1)``."""
-    return _fmt(tuple(values), max(_numbers(values), default=0.0))
+    """A vector in running text, shown to the resolution of its largest component: at
+    :data:`TABLE_DIGITS` significant digits of that one, a component below half its last digit
+    reads ``0`` (issue 23: a symmetric tip's x of -1.937e-08 mm beside -20.1 mm, and of
+    -0.0009696 mm beside -31.2 mm, the solver's tolerance, read as values).
+
+    Examples
+    --------
+    >>> from mera.present.output import vector_text
+    >>> vector_text((6.12e-17, 0, -1)), vector_text((-0.0009696, -31.2)), vector_text((0.02, 31.2))
+    ('(0, 0, -1)', '(0, -31.2)', '(0.02, 31.2)')
+    """
+    largest = max(_numbers(values), default=0.0)
+    if largest == 0:
+        return _fmt(tuple(values), 0.0)
+    last_digit = 10.0 ** (math.floor(math.log10(largest)) - (TABLE_DIGITS - 1))
+    shown = tuple(
+        0.0 if isinstance(v, (int, float, np.number)) and abs(v) < 0.5 * last_digit else v
+        for v in values
+    )
+    return _fmt(shown, largest)
 
 
 def _numbers(value: Any) -> Iterator[float]:

@@ -19,7 +19,7 @@ from ..deformation.result import DeformationResult  # noqa: E402
 from ..design import ScissorDesign  # noqa: E402
 from ..analysis.extension import TorqueCurve  # noqa: E402
 from ..kinematics import JointPositions, link_polylines  # noqa: E402
-from .output import describe_load, with_self_weight  # noqa: E402, F401  (re-exported)
+from .output import describe_load, lock_sentence, with_self_weight  # noqa: E402, F401
 from ..deformation.clearance import describe as describe_clearance  # noqa: E402
 
 
@@ -208,28 +208,6 @@ def extension_figure(run, verdict: dict):
     )
     fig.tight_layout()
     return fig
-
-
-def lock_sentence(verdict_data: dict) -> str:
-    """What locks, in one sentence, for a verdict without a stable branch (the figures that
-    would show the branch's margins or torques show this instead: issue 23)."""
-    words = {
-        "no_equilibrium": "it has no stable equilibrium at its contracted posture: it locks "
-        "before the arm moves",
-        "singular": "a segment is at or past 180° at its contracted posture: it locks before "
-        "the arm moves",
-    }
-    text = words.get(verdict_data["verdict"], f"its verdict is {verdict_data['verdict']}")
-    critical = (verdict_data.get("critical") or {}).get("clearance_under_load") or {}
-    ga = critical.get("critical")
-    if ga is not None:
-        segment = critical.get("mode_segment")
-        text += (
-            f". It keeps a stable equilibrium up to a clearance of {ga * 1e6:.4g} µm under this "
-            "load (mera critical)"
-            + ("" if segment is None else f"; segment {segment} leads the snap")
-        )
-    return text + "."
 
 
 def margins_figure(verdict_data: dict, design: ScissorDesign):

@@ -467,9 +467,14 @@ def _readout(design, result, q1: float, q2: float) -> Any:
 
         return format_cells([[float(v)]])[0][0]
 
-    rows = [
-        html.Tr([html.Th("segment k")] + [html.Td(str(k + 1)) for k in range(len(margins))]),
-        html.Tr([html.Th("margin to 180° (deg)")] + [html.Td(fmt(m)) for m in margins]),
+    # one small block a segment, wrapping onto the next line: a row of n cells was cut off
+    # in a narrow card (issue 23: segments 6-7 hidden at 1280 px)
+    cells = [
+        html.Span(
+            className="segment",
+            children=[html.B(f"{k + 1}: "), fmt(m) + ("°" if np.isfinite(m) else "")],
+        )
+        for k, m in enumerate(margins)
     ]
     return html.Div(
         [
@@ -482,7 +487,10 @@ def _readout(design, result, q1: float, q2: float) -> Any:
                 f"holding torque ({result.model}): τ1 = {fmt(tau[0])} N·m, "
                 f"τ2 = {fmt(tau[1])} N·m; rigid: τ1 = {fmt(rigid[0])}, τ2 = {fmt(rigid[1])} N·m"
             ),
-            html.Table(rows),
+            html.Div(
+                className="margins",
+                children=[html.Span("margin to 180° of segment k (n: the tip links): "), *cells],
+            ),
             html.Div(
                 ("outside the design's limits: " + "; ".join(outside)) if outside else "",
                 className="note",

@@ -28,6 +28,66 @@ _LAYOUT = dict(
 )
 
 
+#: Characters per title line that a figure's card holds at a 1280 px wide window (the
+#: narrower card, the mechanism's, is about 330 px: 13 px text); a title line longer than this
+#: was cut off (issue 23).
+TITLE_CHARACTERS = 46
+#: Likewise for the smaller second lines (<sup>).
+NOTE_CHARACTERS = 62
+#: px from the figure's top edge to its title's first line (plotly anchors a title at the
+#: middle of its first line: less cuts that line).
+TITLE_PAD = 18
+
+
+def figure_title(heading: list[str], notes: list[str] = (), bold: str = "") -> dict:
+    """A title that fits its card: ``heading`` pieces joined into lines of at most
+    :data:`TITLE_CHARACTERS`, then ``notes`` in small type wrapped at
+    :data:`NOTE_CHARACTERS`, then a ``bold`` line (wrapped likewise); plus the top margin
+    those lines need, px. The pieces are plain text (escaped here)."""
+    import textwrap
+
+    def lines(pieces, width):
+        out: list[str] = []
+        for piece in pieces:
+            out += textwrap.wrap(piece, width) or [""]
+        return out
+
+    head = _joined(heading, TITLE_CHARACTERS)
+    small = lines([n for n in notes if n], NOTE_CHARACTERS)
+    strong = lines([bold], TITLE_CHARACTERS) if bold else []
+    text = "<br>".join(html.escape(line) for line in head)
+    if small:
+        text += "<br><sup>" + "<br>".join(html.escape(line) for line in small) + "</sup>"
+    if strong:
+        text += "<br><b>" + "<br>".join(html.escape(line) for line in strong) + "</b>"
+    top = TITLE_PAD + 14 + 18 * len(head) + 14 * len(small) + 18 * len(strong)
+    return {"text": text, "top": top}
+
+
+def _joined(pieces: list[str], width: int) -> list[str]:
+    """Pieces (phrases that should not break) packed into lines of at most ``width``."""
+    import textwrap
+
+    out: list[str] = []
+    for piece in pieces:
+        if out and len(out[-1]) + 2 + len(piece) <= width:
+            out[-1] += ", " + piece
+        else:
+            out += textwrap.wrap(piece, width) or [""]
+    return out
+
+
+def _titled(fig: go.Figure, title: dict, bottom: int = 100) -> None:
+    """The layout with ``title`` (:func:`figure_title`) and room for it."""
+    fig.update_layout(
+        **_LAYOUT | {"margin": dict(l=60, r=20, t=title["top"], b=bottom)},
+        # from the top of the figure down, in the top margin sized for its lines
+        title=dict(
+            text=title["text"], yref="container", y=1.0, yanchor="top", pad=dict(t=TITLE_PAD)
+        ),
+    )
+
+
 def _polyline(lines: list[np.ndarray]) -> tuple[list, list]:
     xs, ys = [], []
     for line in lines:
@@ -95,39 +155,38 @@ def mechanism_figure(
             marker=dict(size=5),
             connectgaps=False,
         )
-    comp_text = ""
+    notes: list[str] = []
     if compensation is not None:
-        comp_text = _compensation_markers(fig, ideal, shown, compensation, exaggeration)
+        notes += _compensation_markers(fig, ideal, shown, compensation, exaggeration)
     if note:
-        comp_text += "<br>" + html.escape(note)
+        notes.append(note)
     tip = result.tip_displacement * 1e3
     q1 = math.atan2(ideal.D[0, 1], ideal.D[0, 0])
     q2 = math.atan2(ideal.E[0, 1], ideal.E[0, 0])
     status = ""
     if not closed:
         status = (
-            "<br><b>no stable equilibrium here: the frame snaps through</b>"
+            "no stable equilibrium here: the frame snaps through"
             if failed == 0
-            else f"<br><b>segment {failed} is driven past 180°</b>"
+            else f"segment {failed} is driven past 180°"
         )
     elif result.model != "nonlinear":  # an answer about the lock only from a model that can lock
-        status = f"<br>(the {result.model} model cannot show a lock: the verdict is nonlinear)"
+        notes.append(f"(the {result.model} model cannot show a lock: the verdict is nonlinear)")
     tip_text = (
         f"tip displacement {vector_text(tip)} mm"
         if np.isfinite(tip).all()
         else "tip displacement: none (no equilibrium)"
     )
-    fig.update_layout(
-        **_LAYOUT,
-        title=dict(
-            text=(
-                f"{design.name}: mechanism at q1 = {math.degrees(q1):.1f}°, "
-                f"q2 = {math.degrees(q2):.1f}°, {describe_load(load)}<br>"
-                f"<sup>{result.model} model, displacements exaggerated "
-                f"×{exaggeration:g}; {tip_text}{comp_text}</sup>{status}"
-            )
-        ),
+    title = figure_title(
+        [
+            f"{design.name}: mechanism at q1 = {math.degrees(q1):.1f}°",
+            f"q2 = {math.degrees(q2):.1f}°",
+            describe_load(load),
+        ],
+        [f"{result.model} model, displacements exaggerated ×{exaggeration:g}", tip_text, *notes],
+        status,
     )
+    _titled(fig, title)
     fig.update_xaxes(title_text="x (m)", zeroline=True)
     fig.update_yaxes(title_text="y (m)", scaleanchor="x", scaleratio=1)
     return fig
@@ -152,15 +211,13 @@ def _compensation_markers(fig, ideal, shown, comp, exaggeration) -> str:
             marker=dict(symbol="circle", size=9, color=BLUE),
         )
     if comp.status[0] != "ok":
-        return "<br>compensated IK: " + comp.explain(0)
+        return ["compensated IK: " + comp.explain(0)]
     landed = comp.deformed_tip[0]
     fig.add_scatter(
         x=[float(landed[0])],
         y=[float(landed[1])],
         mode="markers",
-        name=(
-            f"compensated command's deformed tip (true scale, {comp.residual[0] * 1e3:.1g} mm off)"
-        ),
+        name="compensated command's deformed tip",  # (short: the legend shares the card)
         marker=dict(symbol="circle-open", size=15, color="#2ca02c", line=dict(width=2)),
     )
     miss = comp.rigid_error[0]
@@ -169,10 +226,20 @@ def _compensation_markers(fig, ideal, shown, comp, exaggeration) -> str:
         if np.isfinite(miss)
         else "the rigid command locks"
     )
-    return (
-        f"<br>{rigid}; compensated: q1 = {math.degrees(comp.q1[0]):.2f}°, "
-        f"q2 = {math.degrees(comp.q2[0]):.2f}°"
-    )
+    return [
+        rigid,
+        f"compensated: q1 = {math.degrees(comp.q1[0]):.2f}°, q2 = {math.degrees(comp.q2[0]):.2f}°,"
+        f" its deformed tip (true scale) {_residual_text(comp.residual[0])} from the target",
+    ]
+
+
+def _residual_text(residual_m: float) -> str:
+    """How far the compensated tip lands from the target, to the solver's resolution: below
+    a micrometre (the Newton tolerance's order, far below the 0.1 mm it is solved to) it is
+    "under 1 µm", never a number of nanometres read as a result."""
+    if not np.isfinite(residual_m):
+        return "—"
+    return "under 1 µm" if residual_m < 1e-6 else f"{residual_m * 1e3:.2g} mm"
 
 
 def torque_figure(design: ScissorDesign, ext: dict, load, current_delta: float | None = None):
@@ -222,16 +289,11 @@ def torque_figure(design: ScissorDesign, ext: dict, load, current_delta: float |
         )
     if current_delta is not None:
         fig.add_vline(x=current_delta, line=dict(color=ORANGE, width=1))
-    fig.update_layout(
-        **_LAYOUT | {"margin": dict(l=60, r=20, t=70, b=140)},
-        title=dict(
-            text=(
-                f"{design.name}: holding torque along the vertical extension, {describe_load(load)}"
-                f"<br><sup>rigid statics (grey) and deformed frame (blue, {ext['points']} postures)"
-                "</sup>"
-            )
-        ),
+    title = figure_title(
+        [f"{design.name}: holding torque along the vertical extension", describe_load(load)],
+        [f"rigid statics (grey) and deformed frame (blue, {ext['points']} postures)"],
     )
+    _titled(fig, title, bottom=140)
     fig.update_xaxes(
         title_text="base-link angle Δ = q2 − q1 (deg): contracted → extended", autorange="reversed"
     )
@@ -265,18 +327,35 @@ def margins_figure(design: ScissorDesign, ext: dict, load, posture_margin=None):
     if posture_margin is not None:
         fig.add_bar(x=k, y=list(posture_margin), name="at the posture shown", marker_color=GREY)
     fig.add_hline(y=0, line=dict(color=RED, width=1.5))
-    fig.update_layout(
-        **_LAYOUT,
-        barmode="group",
-        title=dict(
-            text=(
-                f"{design.name}: segment margins to 180°, {describe_load(load)}"
-                f"<br><sup>clearance {data['clearance'] * 1e6:g} µm, {data['model']} model; "
-                "0° is the singular posture</sup>"
-            )
-        ),
+    title = figure_title(
+        [f"{design.name}: segment margins to 180°", describe_load(load)],
+        [
+            f"clearance {describe_clearance(data['clearance'])}, {data['model']} model; "
+            "0° is the singular posture"
+        ],
     )
-    fig.update_xaxes(title_text="crossing segment k (1 = base)", tickmode="linear", dtick=1)
+    _titled(fig, title)
+    fig.update_layout(barmode="group")
+    if all(s["min_margin_deg"] is None for s in segs):  # locked: no branch, no margin
+        from ...present.output import lock_sentence
+
+        import textwrap
+
+        fig.add_annotation(
+            text="<br>".join(
+                html.escape(line)
+                for line in textwrap.wrap(f"No margin to show: {lock_sentence(data)}", 60)
+            ),
+            xref="paper",
+            yref="paper",
+            x=0.5,
+            y=0.5,
+            showarrow=False,
+            font=dict(color=RED, size=12),
+        )
+    fig.update_xaxes(
+        title_text=f"segment k (1 = base, {design.n} = the tip links)", tickmode="linear", dtick=1
+    )
     fig.update_yaxes(title_text="margin to 180° (deg)")
     return fig
 
