@@ -345,7 +345,8 @@ FITS = """() => {
   const rbox = readout.getBoundingClientRect();
   for (const s of readout.querySelectorAll('.segment')) {
     const r = s.getBoundingClientRect();
-    if (r.right > rbox.right + 1 || r.bottom > rbox.bottom + 1) out.push(['readout', s.textContent]);
+    if (r.right > rbox.right + 1 || r.bottom > rbox.bottom + 1)
+      out.push(['readout', s.textContent]);
   }
   return out;
 }"""

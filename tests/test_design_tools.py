@@ -733,7 +733,7 @@ def test_largest_stopper_is_the_edge_of_extending(proto):
     assert largest_stopper(proto, (0.0, 0.0), ga, points=POINTS) == proto.limits.max_base_angle_deg
     heavy = (0.0, -2 * 9.80665)
     assert largest_stopper(proto, heavy, ga, points=POINTS) is None
-    assert "no contracted angle" in standard_solutions(proto, heavy, points=POINTS)[1].change
+    assert "no contracted angle" in standard_solutions(proto, heavy, points=POINTS)[1].note
 
 
 def test_stopper_never_widens_the_design(capsys):
@@ -746,7 +746,7 @@ def test_stopper_never_widens_the_design(capsys):
     sols = standard_solutions(narrow, heavy, points=3)
     stopper = sols[1].design.limits.max_base_angle_deg
     assert stopper <= narrow.limits.max_base_angle_deg
-    assert "no contracted angle" in sols[1].change
+    assert "no contracted angle" in sols[1].note
     assert stroke(sols[1].design)[2] <= stroke(narrow)[2] + 1e-12
     line = assert_user_error(*run_cli(capsys, "solutions", "-d", "iros2019", "--stopper", "175"))
     assert "--stopper" in line

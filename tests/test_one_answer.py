@@ -109,8 +109,9 @@ def test_the_issue_case_gives_one_answer(capsys):
         "--json",
     )
     assert angle["critical"] == pytest.approx(crit["angle"]["critical"], rel=1e-12)
-    stopper = sols[1]["change"]
-    assert f"{math.floor(angle['critical'] * 100) / 100:g}°" in stopper
+    stopper = sols[1]
+    assert stopper["max_base_angle_deg"] == math.floor(angle["critical"] * 100) / 100
+    assert f"{stopper['max_base_angle_deg']:g}°" in stopper["note"]
     # the critical clearance lies below the case's: consistent with the lock
     assert crit["clearance_under_load"]["critical"] < 10e-6
 

@@ -103,6 +103,8 @@ class Solution:
         A spring on the base shaft (the assist-spring solution).
     tilt : float
         Tilt of the extension path, rad (π/2: vertical).
+    note : str
+        How the change was chosen, in words (shown under the table).
 
     Examples
     --------
@@ -123,6 +125,7 @@ class Solution:
     design: ScissorDesign
     assist: AssistSpring | None = None
     tilt: float = np.pi / 2  # rad, the tilt of the extension path
+    note: str = ""  # how the change was chosen, in words
 
 
 def stroke(design: ScissorDesign) -> tuple[float, float, float]:
@@ -557,27 +560,32 @@ def standard_solutions(
         best = largest_stopper(
             design, load, clearance, points, reserve, solver=solver, located=located_angle
         )
+        # (the angle is in the note and the row's max_base_angle_deg: at the 0.01° of its
+        # search it has more digits than a table shows)
         if best is None:  # shown at the lowest angle tried: no stopper down to it helps
             stopper_deg = _search_floor(design, 120.0, 0.5)
-            stopper_change = (
-                f"a stopper at {stopper_deg:g}°: no contracted angle down to "
-                f"{stopper_deg:g}° extends"
-            )
+            stopper_change = "a stopper at the lowest angle tried"
+            stopper_note = f"at {stopper_deg:g}°: no contracted angle down to it extends"
         else:
             stopper_deg = best
-            stopper_change = (
-                f"a stopper at {best:g}°, the largest contracted angle that "
-                "extends (located by continuation, rounded down to 0.01°; bisected on the "
-                "verdict where the continuation stops short)"
+            stopper_change = "a stopper at the largest angle that extends"
+            stopper_note = (
+                f"at {best:g}°, the largest contracted angle that extends (located by "
+                "continuation, rounded down to 0.01°; bisected on the verdict where the "
+                "continuation stops short)"
             )
     else:
-        stopper_change = f"a stopper keeps the base angle below {stopper_deg:g}°"
+        stopper_change = "a stopper at the angle asked for"
+        stopper_note = (
+            f"at {stopper_deg:g}°, the stopper asked for: it keeps the base angle below it"
+        )
     section = stiffer_section or {
         "outer_width": 0.025,
         "outer_height": 0.025,
         "inner_width": 0.021,
         "inner_height": 0.021,
     }
+    spring = size_assist_spring(design, load)
     n = design.n
     mean = design.half_lengths.mean()
     tapered = mean * (1 + taper / 2 - taper * np.arange(n) / max(n - 1, 1))
@@ -589,6 +597,7 @@ def standard_solutions(
             stopper_change,
             "stroke",
             design.with_changes(limits={"max_base_angle_deg": stopper_deg}),
+            note=stopper_note,
         ),
         Solution(
             "stiffer section",
@@ -604,11 +613,11 @@ def standard_solutions(
         ),
         Solution(
             "assist spring",
-            "torsion spring on the base shaft cancelling the gravity "
-            "torque at the contracted posture",
+            f"a torsion spring on the base shaft, {spring.stiffness:.4g} N·m/rad",
             "spring, its torque at full extension",
             design,
-            size_assist_spring(design, load),
+            spring,
+            note="it cancels the gravity torque at the contracted posture",
         ),
         Solution(
             "tapered segments",
@@ -626,11 +635,12 @@ def standard_solutions(
             out.append(
                 Solution(
                     "tilted extension",
-                    f"no tilt extends: fully contracted, the tilt must stay "
-                    f"above {low:g}° (0 < q1 < q2 < 180°); shown at {low:g}°",
+                    f"none extends: shown at the tilt of {low:g}°",
                     "-",
                     design,
                     tilt=np.radians(low),
+                    note=f"fully contracted, the tilt must stay above {low:g}° "
+                    "(0 < q1 < q2 < 180°), and no tilt down to it extends",
                 )
             )
         elif tilt == 90.0:
@@ -762,6 +772,7 @@ def evaluate_solutions(
                 "name": sol.name,
                 "change": sol.change,
                 "cost": sol.cost,
+                "note": sol.note,
                 "verdict": v.verdict,
                 "mechanism_verdict": mechanism.verdict,
                 "peak_torque": v.peak_torque,
@@ -775,6 +786,7 @@ def evaluate_solutions(
                 # + 0.0: a mass equal to the baseline's to round-off reads 0, never -0
                 "added_mass": round(sol.design.total_mass - base_mass, 12) + 0.0,
                 "clearance": ga,
+                "max_base_angle_deg": sol.design.limits.max_base_angle_deg,
                 "spring_stiffness": None if sol.assist is None else sol.assist.stiffness,
                 "tilt_deg": float(np.degrees(sol.tilt)),
                 "critical_clearance": ga_star.critical,

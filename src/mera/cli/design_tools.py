@@ -37,7 +37,7 @@ from ..design.limits import (
 )
 from ..present.output import STDOUT, check_directory_target, check_file_target
 from ..errors import MeraError
-from ..present.output import describe_load, dumps, table, write_text_atomic
+from ..present.output import beside_limit, describe_load, dumps, table, write_text_atomic
 from ..analysis.verdict import DEFAULT_POINTS
 from ..strength import DEFAULT_SAFETY
 from .strength import SafetyOpt, StrengthOpt, check_safety
@@ -231,7 +231,7 @@ def sweep(
             r["payload_kg"],
             r["verdict"],
             r["mechanism_verdict"],
-            r["peak_torque"],
+            beside_limit(r["peak_torque"], result.allowed_torque),
             r["min_margin_deg"],
             _critical_um(r["critical_clearance"]),
         ]
@@ -278,6 +278,15 @@ _NO_BRANCH = (
     "no stable branch from the contracted posture to take a peak torque or margin on "
     "(it locks there, or a segment reaches 180°)"
 )
+
+
+def solutions_table(rows: list[dict], torque_limit: float | None) -> str:
+    """The solutions as the CLI prints them (the report's table, in text)."""
+    from ..present.output import SOLUTION_HEADER, solution_cells
+
+    return table(
+        solution_cells(rows, torque_limit), SOLUTION_HEADER, missing=_solutions_missing(rows)
+    )
 
 
 def _solutions_missing(rows: list[dict]) -> str | None:
@@ -343,41 +352,10 @@ def solutions(
     if json_out:
         typer.echo(dumps({"design": d.name, "load": w, "safety_factor": factor, "solutions": rows}))
         return
-    typer.echo(
-        table(
-            [
-                [
-                    r["name"],
-                    r["verdict"],
-                    r["peak_torque"],
-                    r["min_margin_deg"],
-                    r["stroke"],
-                    r["extension_ratio"],
-                    r["added_mass"],
-                    None if r["critical_clearance"] is None else r["critical_clearance"] * 1e6,
-                    r["limit_payload"],
-                    r["utilization"],
-                    r["limiting"] or "—",
-                ]
-                for r in rows
-            ],
-            [
-                "solution",
-                "verdict",
-                "peak motor torque (N·m)",
-                "min margin (deg)",
-                "stroke (m)",
-                "extension ratio",
-                "added mass (kg)",
-                "critical Ga (µm)",
-                "limit payload (× load)",
-                "utilisation",
-                "most loaded part",
-            ],
-            missing=_solutions_missing(rows),
-        )
-    )
-    typer.echo(f"stopper: {rows[1]['change']}")
+    typer.echo(solutions_table(rows, d.motors.continuous_torque))
+    for r in rows:
+        if r["note"]:
+            typer.echo(f"{r['name']}: {r['note']}")
     if factor is not None:
         typer.echo(
             f"utilisation: the most loaded part's demand over its capacity on the branch "

@@ -147,6 +147,72 @@ def format_cells(rows: list[list[Any]], quantity_per_row: bool = False) -> list[
     return [[_fmt(c, scales[i]) for i, c in enumerate(row)] for row in rows]
 
 
+def beside_limit(value: float | None, limit: float | None) -> float | str | None:
+    """A value to show beside its limit (a peak torque beside the motors' 22 N·m): by the
+        tables' rule, unless that would round it onto the limit; then with as many more digits
+        as keep it on its own side (issue 23: a stopper's peak just under 22 N·m read "22", the
+    motors' limit).
+        Returns the value itself (a table formats it) or the text with more digits.
+
+        Examples
+        --------
+        >>> from mera.present.output import beside_limit
+        >>> beside_limit(21.99998, 22.0), beside_limit(22.00004, 22.0), beside_limit(18.5, 22.0)
+        ('21.99998', '22.00004', 18.5)
+    """
+    if value is None or limit is None or not (math.isfinite(value) and math.isfinite(limit)):
+        return value
+    shown = float(_fmt(float(value)))
+    if (value < limit) == (shown < limit) and (value > limit) == (shown > limit):
+        return value
+    for digits in range(TABLE_DIGITS + 1, 16):
+        text = f"{value:.{digits}g}"
+        if (float(text) < limit) == (value < limit) and (float(text) > limit) == (value > limit):
+            return text
+    return repr(float(value))
+
+
+#: The columns of the solutions table: `mera solutions` and the report show the same.
+SOLUTION_HEADER = [
+    "solution",
+    "change",
+    "cost",
+    "verdict",
+    "peak motor torque (N·m)",
+    "min margin (deg)",
+    "stroke (m)",
+    "extension ratio",
+    "added mass (kg)",
+    "critical Ga (µm)",
+    "limit payload (× load)",
+    "utilisation",
+    "most loaded part",
+]
+
+
+def solution_cells(rows: list[dict], torque_limit: float | None) -> list[list]:
+    """The cells of the solutions table (:data:`SOLUTION_HEADER`), the peak torque shown so
+    that it never reads as the motors' limit (:func:`beside_limit`)."""
+    return [
+        [
+            r["name"],
+            r["change"],
+            r["cost"],
+            r["verdict"],
+            beside_limit(r["peak_torque"], torque_limit),
+            r["min_margin_deg"],
+            r["stroke"],
+            r["extension_ratio"],
+            r["added_mass"],
+            None if r["critical_clearance"] is None else r["critical_clearance"] * 1e6,
+            r["limit_payload"],
+            r["utilization"],
+            r["limiting"] or "—",
+        ]
+        for r in rows
+    ]
+
+
 def vector_text(values: Any) -> str:
     """A vector in running text, shown to the resolution of its largest component: at
     :data:`TABLE_DIGITS` significant digits of that one, a component below half its last digit

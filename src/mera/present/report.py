@@ -19,7 +19,8 @@ import numpy as np
 
 from .. import __version__
 from ..design import ScissorDesign
-from .output import dumps, format_cells, staged_directory
+from .output import SOLUTION_HEADER, beside_limit, dumps, format_cells, solution_cells
+from .output import staged_directory
 from ..deformation.clearance import describe as describe_clearance, resolve_clearance
 from ..deformation.clearance import uniform_value
 from ..analysis.verdict import DEFAULT_POINTS, explain_lock, judge, lock_values, simulate_extension
@@ -193,24 +194,7 @@ def build_report(
     ]
     fp = verdict["failure_posture"]
     where = "" if fp is None else f" (first at q1 = {fp['q1_deg']:.2f}°, q2 = {fp['q2_deg']:.2f}°)"
-    solution_rows = [
-        [
-            r["name"],
-            r["change"],
-            r["cost"],
-            r["verdict"],
-            r["peak_torque"],
-            r["min_margin_deg"],
-            r["stroke"],
-            r["extension_ratio"],
-            r["added_mass"],
-            _um(r["critical_clearance"]),
-            r["limit_payload"],
-            r["utilization"],
-            r["limiting"] or "—",
-        ]
-        for r in solutions
-    ]
+    solution_rows = solution_cells(solutions, d.motors.continuous_torque)
     lock_rows, fix_text = _lock_section(verdict, lock, solutions, d, ga)
     sweep_rows = [
         [
@@ -219,7 +203,7 @@ def build_report(
             r["payload_kg"],
             r["verdict"],
             r["mechanism_verdict"],
-            r["peak_torque"],
+            beside_limit(r["peak_torque"], sweep.allowed_torque),
             r["min_margin_deg"],
             r["utilization"],
             r["limiting"] or "—",
@@ -254,21 +238,6 @@ def build_report(
         "mechanism",
         "peak torque (N·m)",
         "min margin (deg)",
-        "utilisation",
-        "most loaded part",
-    ]
-    solution_header = [
-        "solution",
-        "change",
-        "cost",
-        "verdict",
-        "peak motor torque (N·m)",
-        "min margin (deg)",
-        "stroke (m)",
-        "extension ratio",
-        "added mass (kg)",
-        "critical clearance (µm)",
-        "limit payload (× load)",
         "utilisation",
         "most loaded part",
     ]
@@ -338,7 +307,8 @@ payload (docs/model.md, "Sweeps").</p>
 {_table(sweep_header, sweep_rows)}
 </details>
 <h2>Design solutions under the same load and clearance</h2>
-{_table(solution_header, solution_rows)}
+{_table(SOLUTION_HEADER, solution_rows)}
+{_notes(solutions)}
 </body></html>
 """
     data = {
@@ -541,8 +511,14 @@ def _strength_section(paths, verdict: dict) -> tuple[str, list[list[Any]]]:
     return text, rows
 
 
-def _um(value: float | None) -> float | None:
-    return None if value is None else value * 1e6
+def _notes(solutions: list[dict]) -> str:
+    """How each solution's change was chosen, under the table (as `mera solutions` says)."""
+    items = "".join(
+        f"<li>{html.escape(r['name'])}: {html.escape(r['note'])}</li>"
+        for r in solutions
+        if r["note"]
+    )
+    return f"<ul>{items}</ul>" if items else ""
 
 
 def _branch_text(verdict: dict) -> str:
@@ -619,9 +595,18 @@ def _lock_section(verdict: dict, lock: dict, solutions: list[dict], design, ga: 
         text = "None of the design changes below extends under this load and clearance."
     else:
         best = fixes[0]
-        peak = "" if best["peak_torque"] is None else f", peak {best['peak_torque']:.3f}"
+        peak = (
+            ""
+            if best["peak_torque"] is None
+            else f", peak {_cell(beside_limit(best['peak_torque'], allowed))}"
+        )
         limit = "" if allowed is None else f" of {allowed:g} N·m"
-        text = f"Fix: {best['change']}: it extends{peak}{limit}" + (
+        change = (
+            f"a stopper at {best['max_base_angle_deg']:g}°"
+            if best["name"] == "stopper"
+            else best["change"]
+        )
+        text = f"Fix: {change}: it extends{peak}{limit}" + (
             f" (also extending: {', '.join(r['name'] for r in fixes[1:])})."
             if len(fixes) > 1
             else "."
