@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import math
+import os
+import sys
 import re
 
 import numpy as np
@@ -173,3 +175,32 @@ def unit_load_clearance_displacement(
             work -= np.sum(F_unit * (-gap * F_real / size))
         out.append(work)
     return np.array(out)
+
+
+@pytest.fixture(autouse=True)
+def _no_figure_left_open():
+    """Every pyplot figure a test opens is closed after it (issue 23: the suite left more
+    than 20 open, and pyplot warned); a test's figures are still there while it runs."""
+    yield
+    pyplot = sys.modules.get("matplotlib.pyplot")
+    if pyplot is not None:
+        pyplot.close("all")
+
+
+_SESSION: dict[str, int] = {}
+
+
+def pytest_sessionfinish(session, exitstatus):
+    _SESSION["status"] = int(exitstatus)
+
+
+@pytest.hookimpl(trylast=True)
+def pytest_unconfigure(config):
+    """OpenSeesPy's library says "Process 0 Terminating" on standard error as the
+    interpreter tears it down, after pytest's summary, through a descriptor of its own (issue
+    23: a stray line under every run). With every pytest hook done (this one runs last), the
+    run ends here with pytest's status, before that teardown."""
+    if "openseespylinux.opensees" in sys.modules and "status" in _SESSION:
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(_SESSION["status"])

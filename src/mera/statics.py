@@ -154,6 +154,14 @@ class StaticsResult:
     force_C: np.ndarray  # B + (n, 2), N, C_1..C_n
     reaction_O: np.ndarray  # B + (2, 2), N
 
+    def __repr__(self) -> str:
+        from .reprs import short_repr
+
+        torque = np.asarray(self.motor_torque)
+        if torque.ndim == 1:
+            return short_repr("StaticsResult", motor_torque=torque, segments=self.force_C.shape[-2])
+        return short_repr("StaticsResult", batch=torque.shape[:-1], segments=self.force_C.shape[-2])
+
     def back_link_force_D(self, design: ScissorDesign) -> np.ndarray:
         """Force on the back link (b_k, or base link 1) at each D_k, N, shape B + (n, 2).
 

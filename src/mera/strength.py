@@ -647,6 +647,25 @@ class StrengthResult:
             ("buckling", f.links, self.buckling_ratio),
         )
 
+    def __repr__(self) -> str:
+        from .reprs import short_repr
+
+        u = np.asarray(self.utilization)
+        if u.ndim == 0:
+            return short_repr(
+                "StrengthResult",
+                limiting=self.limiting_name(),
+                utilization=float(u),
+                safety=self.safety,
+                overstressed=bool(np.asarray(self.overstressed)),
+            )
+        return short_repr(
+            "StrengthResult",
+            batch=u.shape,
+            largest_utilization=float(np.nanmax(u)) if np.isfinite(u).any() else None,
+            safety=self.safety,
+        )
+
     @property
     def utilizations(self) -> np.ndarray:
         """Every part's utilisation, B + (K,), in the order of :attr:`parts`."""

@@ -111,6 +111,16 @@ class TorqueCurve:
     loads: np.ndarray  # (K, 2), N
     torque: np.ndarray  # (K, P, 2), N m
 
+    def __repr__(self) -> str:
+        from ..reprs import short_repr
+
+        return short_repr(
+            "TorqueCurve",
+            loads=len(self.loads),
+            postures=len(self.q1),
+            peak_torque=float(np.abs(self.torque).max()),
+        )
+
     @property
     def base_angle(self) -> np.ndarray:
         """Base-link angle Δ = q2 − q1 of each posture, rad, shape (P,)."""

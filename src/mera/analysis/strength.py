@@ -58,6 +58,20 @@ class PathStrength:
     q2: np.ndarray
     result: StrengthResult
 
+    def __repr__(self) -> str:
+        from ..reprs import short_repr
+
+        worst = self.worst()
+        return short_repr(
+            "PathStrength",
+            design=self.design.name,
+            model=self.model,
+            load=self.load,
+            postures=len(self.q1),
+            limiting=worst.limiting_name(),
+            utilization=float(worst.utilization),
+        )
+
     @property
     def base_angle(self) -> np.ndarray:
         """Base-link angle of each posture, rad, (P,)."""

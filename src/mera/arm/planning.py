@@ -163,10 +163,11 @@ def lock_margins(arm: ArmDesign, joints, model: str = "nonlinear") -> np.ndarray
 
 def describe_lock(arm: ArmDesign, margins: np.ndarray, model: str) -> str:
     """Which layers of one posture lock, from its :func:`lock_margins` (2,)."""
+    from ..deformation.clearance import describe, design_clearance
+
     layers = [
-        f"layer {k + 1} ({(arm.layer1, arm.layer2)[k].scissor.joints.clearance * 1e6:g} "
-        "um clearance)"
-        for k in range(2)
+        f"layer {k + 1} ({describe(design_clearance(layer.scissor))} clearance)"
+        for k, layer in enumerate(arm.layers)
         if not margins[k] > 0
     ]
     return (
@@ -191,6 +192,18 @@ class Plan:
     attempts: int
     lock_model: str = "none"
     lock_margin: np.ndarray | None = None
+
+    def __repr__(self) -> str:
+        from ..reprs import short_repr
+
+        return short_repr(
+            "Plan",
+            planner=self.planner,
+            waypoints=len(self.waypoints),
+            checked=len(self.checked),
+            collision_free=self.collision_free,
+            lock_margin_deg=None if self.lock_margin is None else np.degrees(self.lock_margin),
+        )
 
 
 _SEEDED = False

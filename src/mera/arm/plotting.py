@@ -139,7 +139,15 @@ def _side_axes(ax, arm, scene, state, index=(), target=None):
         t = _plane_coords(state, np.asarray(target, float), index)
         ax.plot(t[0], t[1] - arm.table.shaft_height, "x", color="tab:red", ms=9, label="target")
     ax.set_xlabel("r, along the arm plane from the table axis (m)")
-    ax.set_ylabel("height above the layer-1 shaft (m)")
+    # drawn about the layer-1 shaft, read as height above the floor, the scene's Z (as the
+    # app's arm view and every scene file give heights: issue 23)
+    shaft = arm.table.shaft_height
+    height = ax.secondary_yaxis(
+        "left",
+        functions=(lambda y: y + shaft, lambda z: z - shaft),  # shaft -> floor
+    )
+    height.set_ylabel("height above the floor Z (m)")
+    ax.yaxis.set_visible(False)
     ax.set_aspect("equal", adjustable="box")
     ax.grid(alpha=0.3)
 

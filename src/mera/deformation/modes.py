@@ -228,6 +228,17 @@ class Modes:
     converged: np.ndarray
     frame: Frame
 
+    def __repr__(self) -> str:
+        from ..reprs import short_repr
+
+        f = np.asarray(self.frequencies_hz)
+        return short_repr(
+            "Modes",
+            postures=f.shape[0],
+            converged=int(np.asarray(self.converged).sum()),
+            first_hz=f[:, 0] if f.shape[1] else None,
+        )
+
     def joint_shapes(self) -> dict[str, np.ndarray]:
         """Each mode's displacement of every joint (D_k, E_k, C_k), scaled so that the largest
         joint translation of the mode is 1 and the tip moves up or right: name ->

@@ -56,6 +56,25 @@ class DeformationResult:
     closed: np.ndarray
     failed_segment: np.ndarray
 
+    def __repr__(self) -> str:
+        from ..reprs import short_repr
+
+        closed = np.asarray(self.closed)
+        if closed.ndim == 0:
+            return short_repr(
+                "DeformationResult",
+                model=self.model,
+                closed=bool(closed),
+                tip_displacement=self.tip_displacement,
+                motor_torque=self.motor_torque,
+            )
+        return short_repr(
+            "DeformationResult",
+            model=self.model,
+            batch=closed.shape,
+            closed=int(closed.sum()),
+        )
+
     @property
     def status(self) -> np.ndarray:
         """:class:`mera.deformation.models.Status` code of every posture (int array)."""
