@@ -105,6 +105,16 @@ class _Table(BaseModel):
 
 
 class Vehicle(_Table):
+    """The vehicle, ``[vehicle]``: a box standing on the floor, the rotation table on top.
+
+    Attributes
+    ----------
+    length, width, height : float
+        The box, m (length along the heading).
+    mass : float, default 0
+        kg; only the URDF's inertial uses it.
+    """
+
     length: _Positive
     width: _Positive
     height: _Positive
@@ -112,6 +122,34 @@ class Vehicle(_Table):
 
 
 class Table(_Table):
+    """The rotation table, ``[table]``: a disc on the vehicle turning layer 1 about a vertical
+    axis (the yaw), and its motor.
+
+    Attributes
+    ----------
+    radius, thickness : float
+        The disc, m.
+    shaft_height : float
+        Height of layer 1's base shaft above the floor, m (at least the table's top).
+    offset_x, offset_y : float, default 0
+        The table axis in the vehicle's frame, m (x along the heading).
+    mass : float, default 0
+        kg; only the URDF's inertial uses it.
+    yaw_min_deg, yaw_max_deg : float, default -180, 180
+        The yaw's range, deg.
+    continuous_torque : float, default 10
+        The table motor's continuous torque, N·m.
+    max_speed_rpm : float, default 10
+        Its speed limit, rpm.
+    accel_time_s : float, default 0.5
+        Its time to full speed in the trapezoidal timing, s.
+    inertia : float, default 0
+        kg·m² about the table axis: the turntable and its motor's reflected rotor (the arm's
+        dynamics, :mod:`mera.arm.dynamics`).
+    max_jerk : float, optional
+        rad/s³: the table motor's jerk limit (``mera arm plan --timing jerk``).
+    """
+
     radius: _Positive
     thickness: _Positive
     shaft_height: _Positive
@@ -203,18 +241,48 @@ class Layer(_Table):
 
 
 class Mount(_Table):
+    """How layer 2 hangs from layer 1, ``[mount]``: a boom beyond layer 1's tip pin.
+
+    Attributes
+    ----------
+    offset : float
+        Length of the boom beyond layer 1's tip, m.
+    mass : float
+        The bracket and layer 2's motors, kg (at the boom's end, O2).
+    mid_direction_deg : float, default -135
+        Layer 2's mid-range direction relative to layer 1's axis, deg.
+    """
+
     offset: _NonNegative
     mass: _NonNegative
     mid_direction_deg: Annotated[float, Field(ge=-180, le=180, allow_inf_nan=False)] = -135.0
 
 
 class EndEffector(_Table):
+    """The tool point beyond layer 2's tip pin, ``[end_effector]``.
+
+    Attributes
+    ----------
+    offset_axial, offset_normal : float, default 0
+        The tool point along layer 2's axis and normal to it in the arm plane, m.
+    mass : float, default 0
+        The end effector's mass at the tool point, kg.
+    """
+
     offset_axial: _Finite = 0.0
     offset_normal: _Finite = 0.0
     mass: _NonNegative = 0.0
 
 
 class Payload(_Table):
+    """What the tool carries, ``[payload]``.
+
+    Attributes
+    ----------
+    mass : float, default 0
+        kg, at the tool point (the default of ``mera arm statics --payload``).
+    """
+
     mass: _NonNegative = 0.0
 
 
@@ -262,6 +330,15 @@ class Tool(_Table):
 
 
 class Stowed(_Table):
+    """The stowed posture, ``[stowed]``: both layers fully contracted at these tilts (the start
+    of every planned motion).
+
+    Attributes
+    ----------
+    l1_tilt_deg, l2_tilt_deg : float, default 90
+        Each layer's tilt φ = (q1 + q2)/2, deg, in its own frame.
+    """
+
     l1_tilt_deg: Annotated[float, Field(gt=0, lt=180, allow_inf_nan=False)] = 90.0
     l2_tilt_deg: Annotated[float, Field(gt=0, lt=180, allow_inf_nan=False)] = 90.0
 

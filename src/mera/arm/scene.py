@@ -89,12 +89,36 @@ _Direction = Annotated[_Vec, AfterValidator(_nonzero)]
 
 
 class PlaneObstacle(_Item):
+    """A plane, ``[[planes]]``: everything behind it is solid (a floor, a wall, a ceiling).
+
+    Attributes
+    ----------
+    name : str, default "plane"
+    point : tuple of 3 float
+        A point of the plane, world X, Y, Z, m.
+    normal : tuple of 3 float
+        Towards the free side (any length but zero).
+    """
+
     name: str = "plane"
     point: _Vec
     normal: _Direction
 
 
 class CylinderObstacle(_Item):
+    """An infinite cylinder, ``[[cylinders]]``: a pipe or a conduit.
+
+    Attributes
+    ----------
+    name : str, default "pipe"
+    point : tuple of 3 float
+        A point of its axis, m.
+    axis : tuple of 3 float
+        The axis' direction (any length but zero).
+    radius : float
+        m.
+    """
+
     name: str = "pipe"
     point: _Vec
     axis: _Direction
@@ -102,6 +126,19 @@ class CylinderObstacle(_Item):
 
 
 class BoxObstacle(_Item):
+    """A box, ``[[boxes]]``, turned about the vertical.
+
+    Attributes
+    ----------
+    name : str, default "box"
+    center : tuple of 3 float
+        Its centre, m.
+    size : tuple of 3 float
+        Its edges along its own X, Y, Z, m.
+    yaw_deg : float, default 0
+        Its turn about the vertical, deg.
+    """
+
     name: str = "box"
     center: _Vec
     size: tuple[_Positive, _Positive, _Positive]
@@ -129,16 +166,38 @@ class ForbiddenArea(_Item):
 
 
 class VehiclePose(_Item):
+    """Where the vehicle stands, ``[vehicle]`` of a scene (and ``--vehicle X Y HEADING``).
+
+    Attributes
+    ----------
+    x, y : float, default 0
+        The vehicle's centre on the floor, world m.
+    heading_deg : float, default 0
+        Its heading from world +X, deg.
+    """
+
     x: _Coord = 0.0
     y: _Coord = 0.0
     heading_deg: _Angle = 0.0
 
     @property
     def array(self) -> np.ndarray:
+        """(x, y, heading), m and rad."""
         return np.array([self.x, self.y, math.radians(self.heading_deg)])
 
 
 class Target(_Item):
+    """What the tool should reach, ``[target]``.
+
+    Attributes
+    ----------
+    point : tuple of 3 float
+        The tool point's target, world m.
+    approach : str or tuple of 3 float, default "any"
+        The tool's direction there: ``"down"``, ``"up"``, ``"horizontal"``, ``"any"`` or a
+        vector x, y, z (:func:`mera.arm.ik.parse_approach`).
+    """
+
     point: _Vec
     approach: str | _Direction = "any"
 
