@@ -653,6 +653,98 @@ def bench_compensation(plan: Plan, design) -> list[dict]:
     ]
 
 
+# ---- whole commands, side by side with earlier code (issue 23) ---------------------------------
+PIPE_SCENE = (
+    Path(__file__).resolve().parents[1] / "src" / "mera" / "examples" / "pipe_inspection.toml"
+)
+#: The commands the issue timed, as a user runs them (progress off: stderr is not a terminal).
+COMMANDS = {
+    "sweep": ["sweep", "-d", "iros2019"],
+    "report": ["report", "-d", "iros2019", "--out", "{out}"],
+    "solutions": ["solutions", "-d", "iros2019"],
+    "park": ["arm", "park", "--scene", str(PIPE_SCENE), "--from", "-3", "0", "0"],
+    "plan": ["arm", "plan", "--scene", str(PIPE_SCENE)],
+}
+#: Targets of issue 23 on an idle 2-core machine: seconds, and times faster than main.
+COMMAND_TARGETS = {
+    "sweep": (5.0, 10.0),
+    "report": (5.0, 3.0),
+    "solutions": (5.0, None),
+    "park": (3.0, 5.0),
+    "plan": (2.0, None),
+}
+
+
+def _run_command(src: Path, argv: list[str]) -> float:
+    """Wall-clock seconds of ``python -m mera ARGV`` with ``src`` first on the path."""
+    import shutil
+    import subprocess
+    import tempfile
+
+    scratch = Path(tempfile.mkdtemp())
+    args = [a.replace("{out}", str(scratch / "report")) for a in argv]
+    env = dict(os.environ, PYTHONPATH=str(src), MPLBACKEND="Agg")
+    try:
+        t = time.perf_counter()
+        r = subprocess.run(
+            [sys.executable, "-m", "mera", *args],
+            env=env,
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.PIPE,
+            text=True,
+            cwd=scratch,
+        )
+        seconds = time.perf_counter() - t
+    finally:
+        shutil.rmtree(scratch, ignore_errors=True)
+    if r.returncode != 0:
+        raise RuntimeError(f"mera {' '.join(args)} ({src}) failed: {r.stderr.strip()[-300:]}")
+    return seconds
+
+
+def bench_commands(plan: Plan, baselines: list[tuple[str, Path]]) -> list[dict]:
+    """Each command of :data:`COMMANDS` on this tree and on every baseline tree (``label=DIR``
+    of ``--baseline``, a ``src`` directory), alternating, the median of the repeats; the load
+    average before and after each row (the machine is shared)."""
+    here = Path(__file__).resolve().parents[1] / "src"
+    trees = [("this tree", here), *baselines]
+    repeats = 1 if plan is QUICK else 3
+    out = []
+    for name, argv in COMMANDS.items():
+        load_before = os.getloadavg()
+        times: dict[str, list[float]] = {label: [] for label, _ in trees}
+        for _ in range(repeats):
+            for label, src in trees:
+                times[label].append(_run_command(src, argv))
+        load_after = os.getloadavg()
+        median = {label: float(np.median(v)) for label, v in times.items()}
+        seconds = median["this tree"]
+        limit, factor = COMMAND_TARGETS[name]
+        against = baselines[-1][0] if baselines else None  # the last baseline: main
+        ratio = median[against] / seconds if against else None
+        met = seconds <= limit and (factor is None or ratio is None or ratio >= factor)
+        notes = "; ".join(f"{label} {median[label]:.3g} s" for label, _ in trees)
+        notes += (
+            f"; load average {load_before[0]:.2f} before, {load_after[0]:.2f} after; "
+            f"median of {repeats}"
+        )
+        rec = record(
+            f"mera {' '.join(a if a != str(PIPE_SCENE) else 'PIPE' for a in argv)}",
+            1,
+            seconds,
+            against,
+            None if against is None else median[against],
+            target=f"<= {limit:g} s"
+            + (f", >= {factor:g}x {against}" if factor and against else ""),
+            met=bool(met),
+            notes=notes,
+        )
+        rec["all_medians"] = median
+        rec["load_average"] = [load_before[0], load_after[0]]
+        out.append(rec)
+    return out
+
+
 # ---- main ------------------------------------------------------------------------------------
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
@@ -673,10 +765,19 @@ def main(argv=None) -> int:
             "memory",
             "calibration",
             "compensation",
+            "commands",
         ],
-        help="run only these benchmarks",
+        help="run only these benchmarks (commands: not in the full run; needs --baseline)",
     )
     parser.add_argument("--no-fem", action="store_true", help="skip the OpenSeesPy baselines")
+    parser.add_argument(
+        "--baseline",
+        nargs="+",
+        default=[],
+        metavar="LABEL=SRC",
+        help="earlier source trees (their src directory) to time the commands on, side by "
+        "side (`--only commands`); the last one is the target's reference (main)",
+    )
     args = parser.parse_args(argv)
     plan = QUICK if args.quick else FULL
     design = resolve_design("iros2019")
@@ -694,6 +795,12 @@ def main(argv=None) -> int:
         "calibration",
         "compensation",
     ]
+    baselines = []
+    for item in args.baseline:
+        label, _, src = item.partition("=")
+        if not src:
+            parser.error(f"--baseline {item!r}: give LABEL=SRC")
+        baselines.append((label, Path(src)))
     runners = {
         "statics": lambda: bench_statics(plan, design, fem),
         "statics-scale": lambda: bench_statics_scale(plan, design),
@@ -705,6 +812,7 @@ def main(argv=None) -> int:
         "memory": lambda: bench_memory(plan, design),
         "calibration": lambda: bench_calibration(plan, design),
         "compensation": lambda: bench_compensation(plan, design),
+        "commands": lambda: bench_commands(plan, baselines),
     }
     log = sys.stderr if args.json else sys.stdout  # with --json, stdout is the JSON alone
     print(

@@ -207,6 +207,7 @@ def extension_figure(run, verdict: dict):
         fontsize=10,
     )
     fig.tight_layout()
+    fig.set_label(FIXED_LAYOUT)  # laid out: saved without a second drawing
     return fig
 
 
@@ -559,6 +560,7 @@ def calibration_figure(result):
         f"({result.model} model, {len(data)} rows)"
     )
     fig.tight_layout()
+    fig.set_label(FIXED_LAYOUT)  # laid out: saved without a second drawing
     return fig
 
 
@@ -606,6 +608,7 @@ def modes_figure(modes, index: int = 0, count: int = 3, title: str = ""):
     axes[0][0].set_ylabel("y (m)")
     fig.suptitle(title + "\n(equilibrium grey; each mode both ways, largest joint at 10 % of size)")
     fig.tight_layout()
+    fig.set_label(FIXED_LAYOUT)  # laid out: saved without a second drawing
     return fig
 
 
@@ -632,6 +635,7 @@ def frequency_figure(angles_deg, curves: dict, title: str = ""):
     ax.legend()
     ax.set_title(title)
     fig.tight_layout()
+    fig.set_label(FIXED_LAYOUT)  # laid out: saved without a second drawing
     return fig
 
 
@@ -687,4 +691,5 @@ def strength_figure(paths, safety: float | None = None):
         fontsize=10,
     )
     fig.tight_layout()
+    fig.set_label(FIXED_LAYOUT)  # laid out: saved without a second drawing
     return fig
