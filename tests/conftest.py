@@ -3,6 +3,9 @@
 from __future__ import annotations
 
 import math
+import os
+import sys
+import re
 
 import numpy as np
 import pytest
@@ -85,10 +88,21 @@ def run_cli(capsys, *argv: str) -> tuple[int, str, str]:
     return code, out, err
 
 
+#: A progress line of the work done before a mistake was found (mera.compute.progress; not a
+#: terminal: one line per stage, "[task i/n] stage ..."), which `--quiet` turns off.
+PROGRESS_LINE = re.compile(r"^\[[a-z][a-z ()]*( \d+/\d+)?\] ")
+
+
+def without_progress(err: str) -> str:
+    """Standard error without the progress lines of the work (:data:`PROGRESS_LINE`)."""
+    return "".join(line for line in err.splitlines(keepends=True) if not PROGRESS_LINE.match(line))
+
+
 def assert_user_error(code: int, out: str, err: str) -> str:
-    """A user mistake: exit status 2 and one ``error:`` line, no traceback; returns the line."""
+    """A user mistake: exit status 2 and one ``error:`` line, no traceback; returns the line.
+    Progress lines of the work before it (:data:`PROGRESS_LINE`) are not the error's."""
     assert code == 2, (code, err)
-    lines = [line for line in err.splitlines() if line.strip()]
+    lines = [line for line in err.splitlines() if line.strip() and not PROGRESS_LINE.match(line)]
     assert len(lines) == 1, err
     assert lines[0].startswith("error: ")
     assert "Traceback" not in err and "Traceback" not in out
@@ -166,3 +180,32 @@ def unit_load_clearance_displacement(
             work -= np.sum(F_unit * (-gap * F_real / size))
         out.append(work)
     return np.array(out)
+
+
+@pytest.fixture(autouse=True)
+def _no_figure_left_open():
+    """Every pyplot figure a test opens is closed after it (issue 23: the suite left more
+    than 20 open, and pyplot warned); a test's figures are still there while it runs."""
+    yield
+    pyplot = sys.modules.get("matplotlib.pyplot")
+    if pyplot is not None:
+        pyplot.close("all")
+
+
+_SESSION: dict[str, int] = {}
+
+
+def pytest_sessionfinish(session, exitstatus):
+    _SESSION["status"] = int(exitstatus)
+
+
+@pytest.hookimpl(trylast=True)
+def pytest_unconfigure(config):
+    """OpenSeesPy's library says "Process 0 Terminating" on standard error as the
+    interpreter tears it down, after pytest's summary, through a descriptor of its own (issue
+    23: a stray line under every run). With every pytest hook done (this one runs last), the
+    run ends here with pytest's status, before that teardown."""
+    if "openseespylinux.opensees" in sys.modules and "status" in _SESSION:
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(_SESSION["status"])

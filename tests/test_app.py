@@ -115,8 +115,9 @@ def test_load_and_posture_controls(proto):
 
 
 def test_work_per_request_is_bounded(proto, monkeypatch):
-    """What one request solves, counted (its time belongs to benchmarks/run.py): the path once
-    with and once without the clearance, at the CLI's resolution, and the contracted posture's
+    """What one request solves, counted (its time belongs to benchmarks/run.py): the path once,
+    with the clearance, at the CLI's resolution (the path without clearance is solved only for
+    the lost motion, which the page does not show: issue 23), and the contracted posture's
     view taken from that run rather than solved again."""
     from mera.deformation import nonlinear
     from mera.analysis.verdict import DEFAULT_POINTS
@@ -135,7 +136,7 @@ def test_work_per_request_is_bounded(proto, monkeypatch):
     ext = compute.extension(proto, (0.0, -9.80665))
     assert ext["verdict"].verdict == "no_equilibrium"  # the paper's lock, as `mera singularity`
     # a lock at the contracted posture leaves no branch whose extremum would be refined
-    assert solved == [DEFAULT_POINTS, DEFAULT_POINTS]
+    assert solved == [DEFAULT_POINTS]
 
     def solved_again(*args, **kwargs):
         raise AssertionError("the contracted posture was solved a second time")

@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 
 from _arm_reference import planar, tool_and_approach, world
-from conftest import run_cli
+from conftest import assert_user_error, run_cli
 from mera.arm.design import arm_from_dict, resolve_arm
 from mera.arm.ik import solve_arm_ik
 from mera.arm.kinematics import JOINT_NAMES, joint_bounds, within_limits
@@ -197,10 +197,8 @@ def test_target_inside_the_pipe_is_refused(capsys):
             "--approach",
             "down",
         )
-        assert code == 2
-        lines = err.strip().splitlines()
-        assert len(lines) == 1 and lines[0].startswith("error:")
-        assert "inside 'pipe'" in lines[0] and "20.0 mm" in lines[0]
+        line = assert_user_error(code, out, err)  # (after plan's stage line: found in IK)
+        assert "inside 'pipe'" in line and "20.0 mm" in line
 
 
 def test_target_closer_than_the_margin_is_refused():

@@ -17,7 +17,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from conftest import run_cli
+from conftest import run_cli, without_progress
 from mera.arm.design import MERA, arm_from_dict
 from mera.arm.scene import scene_from_dict
 from mera.design import design_from_dict, limits, load_design, resolve_design
@@ -487,7 +487,7 @@ def test_cli_options_give_a_result_or_one_error_line(capsys, argv):
     code, out, err = run_cli(capsys, *argv)
     assert "Traceback" not in err and "Traceback" not in out, (argv, err)
     assert code in (0, 2), (argv, code, err)
-    lines = [line for line in err.splitlines() if line.strip()]
+    lines = [line for line in without_progress(err).splitlines() if line.strip()]
     errors = [line for line in lines if line.startswith("error: ")]
     assert all(line.startswith(("error: ", "note: ", "warning: ")) for line in lines), (argv, err)
     assert len(errors) == (1 if code == 2 else 0), (argv, err)
@@ -639,6 +639,7 @@ def test_a_plausible_design_beyond_the_models_warns(tmp_path, capsys):
 )
 def test_nonsense_options_get_one_error_line(capsys, argv):
     code, out, err = run_cli(capsys, *argv)
+    err = without_progress(err)  # (an unreachable cluster is found once the work starts)
     assert code == 2 and err.startswith("error: ") and err.count("\n") == 1, (code, err)
 
 

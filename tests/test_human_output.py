@@ -394,6 +394,10 @@ def test_readme_command_lines_agree_with_the_help(capsys):
     for span, usage in _readme_command_lines():
         words = shlex.split(span.replace("\\|", "|"))[1:]
         path = _command_path(words, groups)
+        if not path and words and all(w.startswith("-") for w in words):
+            root, _ = _help_options(capsys, [])  # `mera --version`: an option of mera itself
+            assert set(words) <= root, f"README: {span!r} names no option of mera"
+            continue
         assert path, f"README: {span!r} names no command"
         rest = words[len(path) :]
         variants = [path]

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import pytest
 
-from conftest import assert_user_error, run_cli
+from conftest import assert_user_error, run_cli, without_progress
 from mera.present import output
 from mera.present.output import (
     MARKER,
@@ -316,8 +316,9 @@ def test_animate_to_an_unwritable_path_prints_only_the_error_line(tmp_path):
         env=env,
     )
     assert r.returncode == 2, r.stderr
-    assert r.stderr.startswith("error: /proc/mera-cannot-write-here.gif: ")
-    assert r.stderr.count("\n") == 1 and "Warning" not in r.stderr, r.stderr
+    err = without_progress(r.stderr)  # (the file is written at the end, after the work's stages)
+    assert err.startswith("error: /proc/mera-cannot-write-here.gif: ")
+    assert err.count("\n") == 1 and "Warning" not in r.stderr, r.stderr
 
 
 # ---- issue 25: the marker vouches for what mera wrote (item 3) ------------------------------
@@ -470,7 +471,7 @@ def test_an_interrupted_sweep_leaves_neither_its_csv_nor_its_heat_maps(
     code, out, err = run_cli(
         capsys, *SWEEP, "--payloads", "0", "--csv", str(csv), "--plot-dir", str(plots)
     )
-    assert code == 130 and err.strip() == "error: interrupted", (code, err)
+    assert code == 130 and without_progress(err).strip() == "error: interrupted", (code, err)
     assert len(drawn) == 2
     assert list(tmp_path.iterdir()) == []
     monkeypatch.setattr(mera.present.plotting, "save_figure", real)

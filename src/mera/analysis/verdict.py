@@ -30,13 +30,16 @@ and the torque.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import cached_property, partial
+from functools import cached_property
 from typing import Any, Protocol
 
 import numpy as np
 
 from ..deformation import DeformationResult
 from ..deformation.clearance import Clearance, largest, resolve_clearance, to_data
+from ..deformation.clearance import describe as describe_clearance
+from ..deformation.memo import MemoFrameSolver
+from ..reprs import short_repr
 from ..deformation.models import get_model
 from ..deformation.nonlinear import FrameSolver
 from ..design import ScissorDesign
@@ -104,10 +107,12 @@ class ExtensionRun:
         Commanded length ρ = L cos(Δ/2), m (paper eqs. 1–4).
     result : DeformationResult
         The path solved with clearance.
-    no_gap : DeformationResult
-        The same path solved with Ga = 0.
     assist : AssistSpring or None
         A spring on the base shaft that shares the motors' load.
+    solver : FrameSolver or None
+        The frame solver of a nonlinear run (a :class:`mera.deformation.memo.MemoFrameSolver`
+        remembers the path's equilibria, so that the strength checks of the same postures
+        are not solved again); None for the other models.
 
     Examples
     --------
@@ -131,8 +136,27 @@ class ExtensionRun:
     q2: np.ndarray  # (P,), rad
     length: np.ndarray  # (P,), m, commanded rho = L cos(Delta/2)
     result: DeformationResult  # with clearance
-    no_gap: DeformationResult  # the same path with Ga = 0 (for the lost motion)
     assist: BaseShaftTorque | None = None  # a spring on the base shaft sharing the motors' load
+    solver: FrameSolver | None = None  # the nonlinear run's solver (its memo holds the path)
+
+    def __repr__(self) -> str:
+        return short_repr(
+            "ExtensionRun",
+            design=self.design.name,
+            model=self.model,
+            load=self.load,
+            clearance=describe_clearance(self.clearance),
+            postures=len(self.q1),
+            base_angle_deg=np.degrees(self.base_angle[[0, -1]]),
+            solved=int(self.solved.sum()),
+        )
+
+    @cached_property
+    def no_gap(self) -> DeformationResult:
+        """The same path solved with Ga = 0 (for the lost motion), solved when first asked."""
+        if largest(self.clearance) <= 0:
+            return self.result
+        return _solve_postures(self, self.q1, self.q2, clearance=0.0)
 
     @property
     def base_angle(self) -> np.ndarray:
@@ -212,9 +236,10 @@ def simulate_extensions(
     """Solve the extension path for several tip loads at once.
 
     The postures of :func:`mera.analysis.extension.extension_path` (clustered at the contracted end)
-    for all K loads x P postures are solved as one batch by the deformation model, once with
-    the clearance and once without it (for the lost motion): the extension simulation of the
-    paper's section V.
+    for all K loads x P postures are solved as one batch by the deformation model with the
+    clearance: the extension simulation of the paper's section V. The same path without
+    clearance (for the lost motion, :attr:`ExtensionRun.lost_motion`) is solved when first
+    asked for.
 
     Parameters
     ----------
@@ -231,7 +256,8 @@ def simulate_extensions(
         A deformation model of the registry (:func:`mera.deformation.models.get_model`):
         "nonlinear" (large deflection with clearance), "paper" (eqs. 16–23) or "rigid".
     solver : FrameSolver, optional
-        A frame solver of ``design`` to reuse (nonlinear model only).
+        A frame solver of ``design`` to reuse (nonlinear model only; default a new
+        :class:`mera.deformation.memo.MemoFrameSolver`).
     assist : AssistSpring, optional
         A spring on the base shaft that shares the motors' load.
     tilt : float, default π/2
@@ -264,13 +290,12 @@ def simulate_extensions(
     W = np.broadcast_to(loads[:, None, :], (len(loads), points, 2))
     entry = get_model(model)
     model = entry.name
-    if model == "nonlinear":  # one frame solver for both passes
-        solver = solver or FrameSolver(design)
-        run = partial(entry.solve, design, Q1, Q2, W, solver=solver)  # run(clearance)
+    if model == "nonlinear":  # one frame solver that remembers the path's equilibria
+        solver = solver or MemoFrameSolver(design)
+        with_gap = entry.solve(design, Q1, Q2, W, ga, solver=solver)
     else:
-        run = partial(entry.solve, design, Q1, Q2, W)
-    with_gap = run(ga)
-    no_gap = run(0.0) if largest(ga) > 0 else with_gap
+        solver = None
+        with_gap = entry.solve(design, Q1, Q2, W, ga)
     _, length = tilt_and_length(design.total_length, q1, q2)
     return [
         ExtensionRun(
@@ -282,11 +307,111 @@ def simulate_extensions(
             q2=q2,
             length=length,
             result=with_gap.select(k),
-            no_gap=no_gap.select(k),
             assist=assist,
+            solver=solver,
         )
         for k in range(len(loads))
     ]
+
+
+#: Half-width of the band around a located critical clearance within which a posture is
+#: not taken to lie past it (:func:`past_branch_end`), m: ten times the location tolerance of
+#: the continuation (0.001 µm).
+BOUNDARY_BAND = 1e-8
+
+#: The kinds of a located critical clearance past which nothing stable is left on the branch.
+BRANCH_ENDS = ("fold", "bifurcation", "singular", "unstable_start")
+
+
+def past_branch_end(kind: str, critical: float | None, clearance: float) -> bool:
+    """Whether a posture at ``clearance`` (one Ga for every pin, m) lies past the end of its
+    stable branch in clearance: its critical clearance (``kind`` and value ``critical``, m,
+    of :func:`mera.analysis.critical.critical_clearance`) ended the branch, by more than
+    :data:`BOUNDARY_BAND`, below it. Such a posture locks before the arm moves.
+
+    Examples
+    --------
+    >>> from mera.analysis.verdict import past_branch_end
+    >>> past_branch_end("fold", 1.93e-6, 10e-6), past_branch_end("fold", 1.93e-6, 1.9e-6)
+    (True, False)
+    >>> past_branch_end("bound", None, 10e-6), past_branch_end("unstable_start", 0.0, 0.0)
+    (False, False)
+    """
+    if kind not in BRANCH_ENDS or critical is None:
+        return False
+    return bool(clearance > critical + BOUNDARY_BAND)
+
+
+def posture_run(
+    design: ScissorDesign,
+    q1,
+    q2,
+    load,
+    clearance: Clearance | None = None,
+    solver: FrameSolver | None = None,
+    assist: BaseShaftTorque | None = None,
+    result: DeformationResult | None = None,
+) -> ExtensionRun:
+    """A run of the nonlinear model over the given postures, a part of an extension path
+    (contracted first): what :func:`judge` needs to judge them as :func:`simulate_extensions`
+    would. The sweep and the solutions judge a contracted posture alone this way where it
+    decides the verdict (it fails there).
+
+    Parameters
+    ----------
+    design : ScissorDesign
+        The scissor.
+    q1, q2 : array_like, shape (P,)
+        Base-link angles, rad.
+    load : array_like, shape (2,)
+        Tip load W at C_n, N.
+    clearance : float or mapping, optional
+        Ga, m; default the design's.
+    solver : FrameSolver, optional
+        A frame solver of ``design`` to reuse (default a new
+        :class:`mera.deformation.memo.MemoFrameSolver`).
+    assist : AssistSpring, optional
+        A spring on the base shaft that shares the motors' load.
+    result : DeformationResult, optional
+        The postures already solved (batch (P,)).
+
+    Returns
+    -------
+    ExtensionRun
+
+    Examples
+    --------
+    The prototype's contracted posture under 1 kg at 10 µm decides its verdict alone:
+
+    >>> from mera import resolve_design
+    >>> from mera.analysis.verdict import judge, posture_run
+    >>> d = resolve_design("iros2019")
+    >>> q1, q2 = d.contracted_posture
+    >>> judge(posture_run(d, [q1], [q2], (0.0, -9.80665))).verdict
+    'no_equilibrium'
+    """
+    q1 = np.asarray(q1, dtype=float)
+    q2 = np.asarray(q2, dtype=float)
+    load = np.asarray(load, dtype=float)
+    ga = resolve_clearance(design, clearance)
+    solver = solver or MemoFrameSolver(design)
+    if result is None:
+        result = get_model("nonlinear").solve(
+            design, q1, q2, np.broadcast_to(load, q1.shape + (2,)), ga, solver=solver
+        )
+    _, length = tilt_and_length(design.total_length, q1, q2)
+    return ExtensionRun(
+        design=design,
+        model="nonlinear",
+        load=load,
+        clearance=ga,
+        q1=q1,
+        q2=q2,
+        length=length,
+        result=result,
+        assist=assist,
+        solver=solver,
+    )
 
 
 def simulate_extension(
@@ -295,6 +420,7 @@ def simulate_extension(
     clearance: Clearance | None = None,
     points: int = DEFAULT_POINTS,
     model: str = "nonlinear",
+    solver: FrameSolver | None = None,
 ) -> ExtensionRun:
     """Solve the extension path under one load, with and without clearance.
 
@@ -313,6 +439,8 @@ def simulate_extension(
         Postures along the path.
     model : str, default "nonlinear"
         A deformation model of the registry.
+    solver : FrameSolver, optional
+        A frame solver of ``design`` to reuse (nonlinear model).
 
     Returns
     -------
@@ -334,7 +462,7 @@ def simulate_extension(
     >>> bool(run.solved.all())
     True
     """
-    return simulate_extensions(design, [load], clearance, points, model)[0]
+    return simulate_extensions(design, [load], clearance, points, model, solver)[0]
 
 
 @dataclass(frozen=True)
@@ -400,6 +528,22 @@ class Verdict:
     branch_end: int = 0  # postures [0, branch_end) form the stable branch
     critical: dict[str, Any] | None = None  # explain_lock's values, when asked for
     strength: dict[str, Any] | None = None  # the strength on the branch (mera.strength)
+
+    def __repr__(self) -> str:
+        strength = self.strength or {}
+        return short_repr(
+            "Verdict",
+            verdict=self.verdict,
+            design=self.run.design.name,
+            load=self.run.load,
+            clearance=describe_clearance(self.run.clearance),
+            peak_torque=self.peak_torque,
+            allowed_torque=self.allowed_torque,
+            min_margin_deg=_deg(self.min_margin),
+            failure_index=self.failure_index,
+            limiting=strength.get("limiting"),
+            utilization=strength.get("utilization"),
+        )
 
     @property
     def locked_at_contracted(self) -> bool:
@@ -497,9 +641,12 @@ def _refine_extrema(run: ExtensionRun, end: int, peak: float, margin: float):
     return peak, margin
 
 
-def _solve_postures(run: ExtensionRun, q1, q2) -> DeformationResult:
-    """Other postures solved like ``run``'s path (same design, model, load and clearance)."""
-    return get_model(run.model).solve(run.design, q1, q2, run.load, run.clearance)
+def _solve_postures(run: ExtensionRun, q1, q2, clearance: Clearance | None = None):
+    """Other postures solved like ``run``'s path (same design, model, load and, unless
+    given, clearance), with the run's frame solver."""
+    ga = run.clearance if clearance is None else clearance
+    extra = {} if run.solver is None else {"solver": run.solver}
+    return get_model(run.model).solve(run.design, q1, q2, run.load, ga, **extra)
 
 
 def judge(
@@ -629,6 +776,7 @@ def assess(
     explain: bool = False,
     tilt: float = np.pi / 2,
     safety: float | None = None,
+    solver: FrameSolver | None = None,
 ) -> Verdict:
     """The one verdict engine: the extension simulated and judged.
 
@@ -659,6 +807,8 @@ def assess(
     safety : float, optional
         The required safety factor of the strength checks (the commands', the report's and
         the app's: :data:`mera.strength.DEFAULT_SAFETY`); None: the mechanism alone.
+    solver : FrameSolver, optional
+        A frame solver of ``design`` to reuse (nonlinear model).
 
     Returns
     -------
@@ -689,12 +839,18 @@ def assess(
     >>> v.verdict, v.strength["limiting"]
     ('overstressed', 'C1 bearing rating')
     """
-    run = simulate_extensions(design, [load], clearance, points, model, assist=assist, tilt=tilt)[0]
+    run = simulate_extensions(
+        design, [load], clearance, points, model, solver, assist=assist, tilt=tilt
+    )[0]
     return judge(run, reserve, explain, safety)
 
 
 def lock_values(
-    design: ScissorDesign, load, clearance: Clearance | None = None, reserve: float = 0.0
+    design: ScissorDesign,
+    load,
+    clearance: Clearance | None = None,
+    reserve: float = 0.0,
+    solver: FrameSolver | None = None,
 ) -> dict[str, Any]:
     """How far a design is from its lock, at its contracted posture.
 
@@ -712,6 +868,8 @@ def lock_values(
         design's.
     reserve : float, default 0
         Fraction of the continuous torque kept free, in [0, 1) (for the angle).
+    solver : FrameSolver, optional
+        A frame solver of ``design`` to reuse.
 
     Returns
     -------
@@ -744,7 +902,7 @@ def lock_values(
     from .critical import critical_angle, critical_clearance, limit_payload
 
     ga = resolve_clearance(design, clearance)
-    solver = FrameSolver(design)
+    solver = solver or FrameSolver(design)
     q1, q2 = design.contracted_posture
     load = np.asarray(load, dtype=float)
     ga_sw, ga_load = critical_clearance(

@@ -89,12 +89,36 @@ _Direction = Annotated[_Vec, AfterValidator(_nonzero)]
 
 
 class PlaneObstacle(_Item):
+    """A plane, ``[[planes]]``: everything behind it is solid (a floor, a wall, a ceiling).
+
+    Attributes
+    ----------
+    name : str, default "plane"
+    point : tuple of 3 float
+        A point of the plane, world X, Y, Z, m.
+    normal : tuple of 3 float
+        Towards the free side (any length but zero).
+    """
+
     name: str = "plane"
     point: _Vec
     normal: _Direction
 
 
 class CylinderObstacle(_Item):
+    """An infinite cylinder, ``[[cylinders]]``: a pipe or a conduit.
+
+    Attributes
+    ----------
+    name : str, default "pipe"
+    point : tuple of 3 float
+        A point of its axis, m.
+    axis : tuple of 3 float
+        The axis' direction (any length but zero).
+    radius : float
+        m.
+    """
+
     name: str = "pipe"
     point: _Vec
     axis: _Direction
@@ -102,6 +126,19 @@ class CylinderObstacle(_Item):
 
 
 class BoxObstacle(_Item):
+    """A box, ``[[boxes]]``, turned about the vertical.
+
+    Attributes
+    ----------
+    name : str, default "box"
+    center : tuple of 3 float
+        Its centre, m.
+    size : tuple of 3 float
+        Its edges along its own X, Y, Z, m.
+    yaw_deg : float, default 0
+        Its turn about the vertical, deg.
+    """
+
     name: str = "box"
     center: _Vec
     size: tuple[_Positive, _Positive, _Positive]
@@ -129,16 +166,38 @@ class ForbiddenArea(_Item):
 
 
 class VehiclePose(_Item):
+    """Where the vehicle stands, ``[vehicle]`` of a scene (and ``--vehicle X Y HEADING``).
+
+    Attributes
+    ----------
+    x, y : float, default 0
+        The vehicle's centre on the floor, world m.
+    heading_deg : float, default 0
+        Its heading from world +X, deg.
+    """
+
     x: _Coord = 0.0
     y: _Coord = 0.0
     heading_deg: _Angle = 0.0
 
     @property
     def array(self) -> np.ndarray:
+        """(x, y, heading), m and rad."""
         return np.array([self.x, self.y, math.radians(self.heading_deg)])
 
 
 class Target(_Item):
+    """What the tool should reach, ``[target]``.
+
+    Attributes
+    ----------
+    point : tuple of 3 float
+        The tool point's target, world m.
+    approach : str or tuple of 3 float, default "any"
+        The tool's direction there: ``"down"``, ``"up"``, ``"horizontal"``, ``"any"`` or a
+        vector x, y, z (:func:`mera.arm.ik.parse_approach`).
+    """
+
     point: _Vec
     approach: str | _Direction = "any"
 
@@ -396,7 +455,10 @@ class Clearances:
         return [p for p, b in zip(self.pairs, np.atleast_1d(bad), strict=True) if b]
 
 
-def _obstacle_clearance(body: geo.Polytope, scene: Scene) -> list[np.ndarray]:
+def _obstacle_clearance(
+    body: geo.Polytope, scene: Scene, need: float | None = None
+) -> list[np.ndarray]:
+    """The body's clearance from every obstacle (``need``: :func:`geo.sat_clearance`'s)."""
     out = [
         geo.halfspace_clearance(body, o.point, geo._normalize(np.asarray(o.normal, float))[0])
         for o in scene.planes
@@ -406,7 +468,7 @@ def _obstacle_clearance(body: geo.Polytope, scene: Scene) -> list[np.ndarray]:
         box = geo.box_polytope(
             np.asarray(o.center, float), o.size, _yaw_rotation(math.radians(o.yaw_deg))
         )
-        out.append(geo.sat_clearance(body, box))
+        out.append(geo.sat_clearance(body, box, need))
     return out
 
 
@@ -417,10 +479,14 @@ def clearances(
     pose=None,
     include_static: bool = True,
     with_vehicle: bool = True,
+    decide_only: bool = False,
 ) -> Clearances:
     """Clearances of every checked pair (module notes) for a batch of joints; without the
     pairs of the arm with the vehicle and the table if ``with_vehicle`` is False (the pairs
-    that a vehicle's heading changes, for mera.arm.parking)."""
+    that a vehicle's heading changes, for mera.arm.parking). With ``decide_only`` the values
+    are only good for :attr:`Clearances.ok` and :attr:`Clearances.collision_free` (the
+    planner's question): a separating-axis pair that its bodies' face normals already show
+    clear keeps that smaller value (:func:`mera.arm.geometry.sat_clearance`)."""
     pose = scene.pose if pose is None else pose
     ab = arm_bodies(arm, joints, pose)
     batch = np.asarray(joints).shape[:-1]
@@ -434,9 +500,10 @@ def clearances(
                 values.append(np.broadcast_to(v, batch))
                 pairs.append(f"{label}/{name}")
                 required.append(tol)
+    need = scene.margin if decide_only else None
     for label in ("layer1", "bracket", "layer2", "tool"):
         body = ab.bodies[label]
-        for name, v in zip(names, _obstacle_clearance(body, scene), strict=True):
+        for name, v in zip(names, _obstacle_clearance(body, scene, need), strict=True):
             values.append(v)
             pairs.append(f"{label}/{name}")
             required.append(scene.margin)
@@ -449,7 +516,7 @@ def clearances(
         ("bracket", "table", table),
         ("tool", "table", table),
     )[: 7 if with_vehicle else 0]:
-        values.append(geo.sat_clearance(ab.bodies[label], body))
+        values.append(geo.sat_clearance(ab.bodies[label], body, need))
         pairs.append(f"{label}/{other}")
         required.append(scene.margin)
     values.append(
@@ -459,7 +526,9 @@ def clearances(
     )
     pairs.append("layer2/layer1")
     required.append(0.0)
-    values.append(geo.sat_clearance(ab.bodies["tool"], ab.bodies["layer1"]))
+    values.append(
+        geo.sat_clearance(ab.bodies["tool"], ab.bodies["layer1"], 0.0 if decide_only else None)
+    )
     pairs.append("tool/layer1")
     required.append(0.0)
     vals = np.stack([np.broadcast_to(v, batch) for v in values], axis=-1)

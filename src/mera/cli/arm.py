@@ -23,7 +23,7 @@ import typer
 
 from ..errors import MeraError
 from .dynamics import ExportOpt, RateOpt, export_rate, refuse_exceedance
-from .options import Commands, JsonOpt
+from .options import Commands, JsonOpt, QuietOpt
 from .paths import write_outputs
 from ..present.trajectory_file import trajectory_text
 from ..present.output import dumps, table, vector_text
@@ -39,6 +39,11 @@ ArmOpt = Annotated[
     typer.Option(
         "--arm", "-a", help="Arm preset or TOML file (default: the scene's arm, else 'mera')."
     ),
+]
+#: The arm of the commands without a scene (statics, modes, urdf, mjcf): no scene to take it
+#: from (issue 23: `arm urdf --help` named a scene default it has no option for).
+ArmOnlyOpt = Annotated[
+    Optional[str], typer.Option("--arm", "-a", help="Arm preset or TOML file (default: 'mera').")
 ]
 SceneOpt = Annotated[Optional[Path], typer.Option("--scene", help="Scene TOML file.")]
 JointsOpt = Annotated[
@@ -263,7 +268,7 @@ def fk_cmd(
 @commands.command("statics")
 def statics_cmd(
     joints: JointsOpt,
-    arm: ArmOpt = None,
+    arm: ArmOnlyOpt = None,
     payload: Annotated[
         Optional[float], typer.Option(help="Payload at the tool, kg (default: the arm's).")
     ] = None,
@@ -528,10 +533,13 @@ def plan_cmd(
     export: ExportOpt = None,
     rate: RateOpt = None,
     settle_within: SettleOpt = None,
+    quiet: QuietOpt = False,
     json_out: JsonOpt = False,
 ) -> None:
     """Plan a collision-free motion from the stowed posture to the best reachable IK solution
     that no layer locks on (the deformed frame with clearance, under the load it carries)."""
+    from ..compute.progress import Progress
+
     from ..arm.ik import solve_arm_ik
     from ..arm.kinematics import JOINT_NAMES
     from ..arm.planning import LOCK_MODELS, check_endpoint, plan_motion
@@ -557,22 +565,25 @@ def plan_cmd(
     a, sc = _context(arm, scene, vehicle)
     t, app = _target(target, sc, approach)
     start = np.array([a.stowed_joints[k] for k in JOINT_NAMES])
-    check_endpoint(a, sc, start, "start", lock_check)  # no goal helps a start that fails
-    sol = solve_arm_ik(a, t, app, sc, count=5, start=start)
+    work = Progress("arm plan", not quiet, stages=3)
+    with work.stage("the goal", detail="IK solutions of the target"):
+        check_endpoint(a, sc, start, "start", lock_check)  # no goal helps a start that fails
+        sol = solve_arm_ik(a, t, app, sc, count=5, start=start)
     goals = [_solution_dict(sol, i) for i in range(len(sol.joints))]
     goal_joints = list(sol.joints)
     if compensate:
         goals, _, goal_joints = _compensated_solutions(a, sol, goals)
     plan, goal, errors = None, None, []
-    for i, q_goal in enumerate(goal_joints):  # the best-ranked one the planner can reach
-        try:
-            plan = plan_motion(
-                a, sc, start, q_goal, time_limit=time_limit, seed=seed, lock_model=lock_check
-            )
-            goal = goals[i]
-            break
-        except MeraError as err:
-            errors.append(str(err))
+    with work.stage("the motion", detail=f"straight if free, else RRT-Connect (seed {seed})"):
+        for i, q_goal in enumerate(goal_joints):  # the best-ranked one the planner can reach
+            try:
+                plan = plan_motion(
+                    a, sc, start, q_goal, time_limit=time_limit, seed=seed, lock_model=lock_check
+                )
+                goal = goals[i]
+                break
+            except MeraError as err:
+                errors.append(str(err))
     if plan is None:
         raise MeraError(f"no motion to any of the {len(goals)} IK solutions: {errors[-1]}")
     if timing == "optimal":
@@ -619,7 +630,8 @@ def plan_cmd(
         else [float(np.degrees(v)) for v in plan.lock_margin],
         "timing": timing,
     }
-    data["settle"] = settle_data(a, traj, within)
+    with work.stage("the wait before a picture", detail="the arm's first frequency at the goal"):
+        data["settle"] = settle_data(a, traj, within)
     if dynamics:
         from ..arm.motors import arm_lock_along, arm_motor_runs, describe_arm_lock, dynamics_summary
 
@@ -757,7 +769,7 @@ def arm_samples(a, traj, rate: float):
 @commands.command("urdf")
 def urdf_cmd(
     out: Annotated[Path, typer.Option("--out", help="URDF file to write ('-': standard output).")],
-    arm: ArmOpt = None,
+    arm: ArmOnlyOpt = None,
 ) -> None:
     """Export the arm as URDF: every scissor link its own link (box of the tube, inertial),
     placed by mimic joints of each layer's q1 and delta = q2 - q1."""
@@ -796,7 +808,7 @@ def parse_settle(text: str | None) -> float:
 @commands.command("modes")
 def modes_cmd(
     joints: JointsOpt,
-    arm: ArmOpt = None,
+    arm: ArmOnlyOpt = None,
     payload: Annotated[
         Optional[float], typer.Option(help="Payload at the tool, kg (default: the arm's).")
     ] = None,
@@ -853,7 +865,7 @@ def modes_cmd(
 @commands.command("mjcf")
 def mjcf_cmd(
     out: Annotated[Path, typer.Option("--out", help="MJCF file to write (.xml).")],
-    arm: ArmOpt = None,
+    arm: ArmOnlyOpt = None,
     payload: Annotated[
         Optional[float], typer.Option(help="Payload at the tool, kg (default: the arm's).")
     ] = None,
@@ -876,8 +888,9 @@ def mjcf_cmd(
 @commands.command("show")
 def show_cmd(
     out: Annotated[
-        Path, typer.Option("--out", help="Figure file (.png, .svg, .pdf; .html with --3d).")
-    ],
+        Optional[Path],
+        typer.Option("--out", help="Figure file (.png, .svg, .pdf; .html with --3d)."),
+    ] = None,
     joints: Annotated[
         Optional[str], typer.Option("--joints", help="Joints (default: stowed).")
     ] = None,
@@ -890,19 +903,37 @@ def show_cmd(
             "--3d", help="The 3D view alone: an interactive page (.html, plotly) or a figure."
         ),
     ] = False,
+    toml: Annotated[
+        bool,
+        typer.Option(
+            "--toml",
+            help="Print the arm (the preset, the file or the scene's) as a complete TOML file, "
+            "which --arm FILE reads back, instead of a figure.",
+        ),
+    ] = False,
 ) -> None:
     """Figure of the arm in a posture: side view in the arm plane and 3D view (--3d: the 3D
-    view of the scene and every scissor link, interactive as .html)."""
-    from ..arm.kinematics import JOINT_NAMES
-    from ..arm.plotting import arm_figure, arm_figure_3d
-    from ..present.plotting import save_figure
-
+    view of the scene and every scissor link, interactive as .html); --toml: the arm as TOML."""
+    if toml:
+        if out is not None or joints is not None or three_d:
+            raise MeraError("--toml prints the arm's design: give no --out, --joints or --3d")
+        a, _ = _context(arm, scene, vehicle)
+        typer.echo(a.to_toml(), nl=False)
+        return
+    if out is None:
+        raise MeraError("--out: give the figure file to write (or --toml for the arm's design)")
+    # the options first: a bad suffix is refused before any import or work (issue 23: after
+    # 9.7 s)
     kinds = (".png", ".svg", ".pdf") + ((".html",) if three_d else ())
     if out.suffix.lower() not in kinds:
         raise MeraError(
             f"--out: {out} must end in {', '.join(kinds)}"
             + ("" if three_d else " (.html needs --3d)")
         )
+    from ..arm.kinematics import JOINT_NAMES
+    from ..arm.plotting import arm_figure, arm_figure_3d
+    from ..present.plotting import save_figure
+
     a, sc = _context(arm, scene, vehicle)
     q = parse_joints(joints, a) if joints else np.array([a.stowed_joints[k] for k in JOINT_NAMES])
     from ..present.output import check_file_target
@@ -992,7 +1023,11 @@ def park_cmd(
     time_limit: Annotated[
         float, typer.Option("--time-limit", help="Planner time per attempt, s.")
     ] = 10.0,
-    seed: Annotated[int, typer.Option(min=0, help="Random seed of the planner.")] = 1,
+    seed: Annotated[
+        int,
+        typer.Option(min=0, help="Random seed of the planner (the same seed, the same motion)."),
+    ] = 1,
+    quiet: QuietOpt = False,
     json_out: JsonOpt = False,
 ) -> None:
     """Where to park: vehicle poses (x, y, heading) from which the target is reachable from
@@ -1000,6 +1035,7 @@ def park_cmd(
     IK solution and the planned motion."""
     import time
 
+    from ..compute.progress import Progress
     from ..arm.kinematics import JOINT_NAMES
     from ..arm.parking import RANKS, find_parking
     from ..arm.planning import LOCK_MODELS
@@ -1021,22 +1057,26 @@ def park_cmd(
         raise MeraError("--time-limit must be positive")
     a, sc = _context(arm, scene, start)
     t, app = _target(target, sc, approach)
+    work = Progress("arm park", not quiet, stages=2 if plan else 1)
     t0 = time.perf_counter()
-    found = find_parking(
-        a,
-        sc,
-        t,
-        app,
-        sc.pose,
-        rank=rank,
-        count=count,
-        distances=distances,
-        bearings=bearings,
-        headings=headings,
-        min_torque_margin=min_torque_margin,
-        lock_model=lock_check,
-        min_lock_margin=math.radians(min_lock_margin),
-    )
+    with work.stage(
+        "parking poses", detail=f"{distances} distances x {bearings} bearings x {headings} headings"
+    ):
+        found = find_parking(
+            a,
+            sc,
+            t,
+            app,
+            sc.pose,
+            rank=rank,
+            count=count,
+            distances=distances,
+            bearings=bearings,
+            headings=headings,
+            min_torque_margin=min_torque_margin,
+            lock_model=lock_check,
+            min_lock_margin=math.radians(min_lock_margin),
+        )
     search_s = time.perf_counter() - t0
 
     def pose_dict(p) -> dict:
@@ -1071,7 +1111,6 @@ def park_cmd(
         "approach_spec": app if isinstance(app, str) else _v(app),
         "from": pose_dict(sc.pose),
         "rank": rank,
-        "search_time_s": search_s,
         "stages": found.stages,
         "poses": poses,
         "best": None,
@@ -1079,30 +1118,35 @@ def park_cmd(
     if plan:
         stowed = np.array([a.stowed_joints[k] for k in JOINT_NAMES])
         errors = []
-        for k, p in enumerate(found.poses):  # the best pose whose motion can be planned
-            parked = sc.model_copy(update={"vehicle": sc.vehicle.model_copy(update=pose_dict(p))})
-            try:
-                sol, i, mp = _plan_to_best(a, parked, t, app, stowed, time_limit, seed, lock_check)
-            except MeraError as err:
-                errors.append(str(err))
-                continue
-            traj = time_parametrize(a, mp.waypoints)
-            data["best"] = {
-                "rank": k + 1,
-                "pose": pose_dict(p),
-                "goal": _solution_dict(sol, i),
-                "plan": {
-                    "planner": mp.planner,
-                    "duration_s": traj.duration,
-                    "waypoints": [
-                        {"joints": joints_dict(w), "time_s": float(tw)}
-                        for w, tw in zip(mp.waypoints, traj.waypoint_times, strict=True)
-                    ],
-                    "checked_postures": int(len(mp.checked)),
-                    "check_resolution_m": mp.check_resolution,
-                },
-            }
-            break
+        with work.stage("the motion at the best pose", detail=f"RRT-Connect, seed {seed}"):
+            for k, p in enumerate(found.poses):  # the best pose whose motion can be planned
+                parked = sc.model_copy(
+                    update={"vehicle": sc.vehicle.model_copy(update=pose_dict(p))}
+                )
+                try:
+                    sol, i, mp = _plan_to_best(
+                        a, parked, t, app, stowed, time_limit, seed, lock_check
+                    )
+                except MeraError as err:
+                    errors.append(str(err))
+                    continue
+                traj = time_parametrize(a, mp.waypoints)
+                data["best"] = {
+                    "rank": k + 1,
+                    "pose": pose_dict(p),
+                    "goal": _solution_dict(sol, i),
+                    "plan": {
+                        "planner": mp.planner,
+                        "duration_s": traj.duration,
+                        "waypoints": [
+                            {"joints": joints_dict(w), "time_s": float(tw)}
+                            for w, tw in zip(mp.waypoints, traj.waypoint_times, strict=True)
+                        ],
+                        "checked_postures": int(len(mp.checked)),
+                        "check_resolution_m": mp.check_resolution,
+                    },
+                }
+                break
         if data["best"] is None:
             raise MeraError(
                 f"no motion could be planned at any of the {len(found.poses)} "

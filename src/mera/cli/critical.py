@@ -16,6 +16,7 @@ from .options import (
     JsonOpt,
     LoadOpt,
     PayloadOpt,
+    QuietOpt,
     parse_clearance,
     posture,
     tip_load,
@@ -70,6 +71,7 @@ def critical(
             '(the fold\'s null vector; docs/model.md, "Sensitivities").',
         ),
     ] = False,
+    quiet: QuietOpt = False,
     json_out: JsonOpt = False,
 ) -> None:
     """Where the design locks: the largest clearance (--vary clearance) or load multiplier
@@ -90,11 +92,17 @@ def critical(
     w = tip_load(d, load, payload).force
     if not (0.0 <= reserve < 1.0) or not math.isfinite(reserve):
         raise MeraError("--reserve: must be a fraction in [0, 1)")
+    from ..compute.progress import Progress
+
+    stage = Progress("critical", not quiet).stage(
+        f"the {vary.value} followed to its limit", detail="pseudo-arc-length continuation"
+    )
     if vary is Vary.angle:
         if q1 is not None or q2 is not None:
             raise MeraError("--vary angle follows the vertical extension: give no --q1/--q2")
         ga = parse_clearance(d, clearance)
-        value = crit.critical_angle(d, w, ga, reserve=reserve)[0]
+        with stage:
+            value = crit.critical_angle(d, w, ga, reserve=reserve)[0]
     else:
         # no posture given: the design's contracted one, where the lock is feared
         qa, qb = d.contracted_posture if q1 is None and q2 is None else posture(d, q1, q2)
@@ -103,13 +111,16 @@ def critical(
         if vary is Vary.clearance:
             if clearance is not None:
                 raise MeraError("--vary clearance follows the clearance: give no --clearance")
-            value = crit.critical_clearance(d, qa, qb, w)[0]
+            with stage:
+                value = crit.critical_clearance(d, qa, qb, w)[0]
         else:
             if not any(w):
                 raise MeraError(
                     "--vary payload needs a non-zero load to scale (--load or --payload)"
                 )
-            value = crit.limit_payload(d, qa, qb, w, parse_clearance(d, clearance))[0]
+            ga = parse_clearance(d, clearance)
+            with stage:
+                value = crit.limit_payload(d, qa, qb, w, ga)[0]
     data = {"design": d.name, **value.to_dict()}
     if sensitivity:
         data.update(sensitivity_data(d, value))

@@ -57,6 +57,15 @@ class Commands:
 
 DesignOpt = Annotated[str, typer.Option("--design", "-d", help="Preset name or TOML file.")]
 JsonOpt = Annotated[bool, typer.Option("--json", help="Print JSON instead of a table.")]
+QuietOpt = Annotated[
+    bool,
+    typer.Option(
+        "--quiet",
+        "-q",
+        help="No progress on standard error (by default: a bar on a terminal, one line per "
+        "stage otherwise).",
+    ),
+]
 Q1Opt = Annotated[Optional[float], typer.Option("--q1", help="Base link 1 angle, deg.")]
 Q2Opt = Annotated[Optional[float], typer.Option("--q2", help="Base link 2 angle, deg.")]
 
@@ -179,6 +188,20 @@ def parse_clearance(d: ScissorDesign, text: str | None):
     if value < 0:
         raise MeraError("--clearance: must not be negative")
     return check_clearance(value, "--clearance")
+
+
+def check_model_clearance(model: str, clearance: str | None) -> None:
+    """``--clearance`` with ``--model rigid``: refused, not silently ignored (issue 23): the
+    rigid model has no pins to play."""
+    if (
+        clearance is not None
+        and model == "rigid"
+        and parse_quantity(clearance, "length", "--clearance") != 0
+    ):
+        raise MeraError(
+            "--clearance: the rigid model has no joint clearance (it would be ignored); use "
+            "--model paper or nonlinear, or leave out --clearance"
+        )
 
 
 def check_figure_path(path: Path | None) -> None:

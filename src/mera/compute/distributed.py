@@ -76,6 +76,11 @@ def dask_mapper(scheduler: Any) -> Callable[[Callable, Iterable[tuple]], Iterato
     """A mapper ``mapper(fn, calls)`` for :func:`mera.analysis.sweeps.run_sweep`: each call
     on the Dask cluster ``scheduler`` (see :func:`client_for`), results in call order."""
 
+    if not (hasattr(scheduler, "submit") and hasattr(scheduler, "scheduler_info")):
+        from ..extras import require
+
+        require("dask.distributed", "dask", "--scheduler")  # said before any work starts
+
     def mapper(fn, calls):
         with client_for(scheduler) as client:
             yield from map_ordered(client, fn, calls)

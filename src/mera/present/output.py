@@ -67,6 +67,36 @@ def with_self_weight(load) -> str:
     return words if words == "self-weight only" else f"self-weight + {words}"
 
 
+def lock_sentence(verdict_data: dict) -> str:
+    """What locks, in one sentence, for a verdict without a stable branch (``verdict_data``:
+    :meth:`mera.analysis.verdict.Verdict.to_dict`): the figures that would show the branch's
+    margins show this instead, in the report and in the app (issue 23).
+
+    Examples
+    --------
+    >>> from mera.present.output import lock_sentence
+    >>> lock_sentence({"verdict": "no_equilibrium", "critical": None})
+    'it has no stable equilibrium at its contracted posture: it locks before the arm moves.'
+    """
+    words = {
+        "no_equilibrium": "it has no stable equilibrium at its contracted posture: it locks "
+        "before the arm moves",
+        "singular": "a segment is at or past 180° at its contracted posture: it locks before "
+        "the arm moves",
+    }
+    text = words.get(verdict_data["verdict"], f"its verdict is {verdict_data['verdict']}")
+    critical = (verdict_data.get("critical") or {}).get("clearance_under_load") or {}
+    ga = critical.get("critical")
+    if ga is not None:
+        segment = critical.get("mode_segment")
+        text += (
+            f". It keeps a stable equilibrium up to a clearance of {ga * 1e6:.4g} µm under this "
+            "load (mera critical)"
+            + ("" if segment is None else f"; segment {segment} leads the snap")
+        )
+    return text + "."
+
+
 def dumps(data: dict[str, Any]) -> str:
     return json.dumps(jsonable(data), indent=2)
 
@@ -117,9 +147,93 @@ def format_cells(rows: list[list[Any]], quantity_per_row: bool = False) -> list[
     return [[_fmt(c, scales[i]) for i, c in enumerate(row)] for row in rows]
 
 
+def beside_limit(value: float | None, limit: float | None) -> float | str | None:
+    """A value to show beside its limit (a peak torque beside the motors' 22 N·m): by the
+        tables' rule, unless that would round it onto the limit; then with as many more digits
+        as keep it on its own side (issue 23: a stopper's peak just under 22 N·m read "22", the
+    motors' limit).
+        Returns the value itself (a table formats it) or the text with more digits.
+
+        Examples
+        --------
+        >>> from mera.present.output import beside_limit
+        >>> beside_limit(21.99998, 22.0), beside_limit(22.00004, 22.0), beside_limit(18.5, 22.0)
+        ('21.99998', '22.00004', 18.5)
+    """
+    if value is None or limit is None or not (math.isfinite(value) and math.isfinite(limit)):
+        return value
+    shown = float(_fmt(float(value)))
+    if (value < limit) == (shown < limit) and (value > limit) == (shown > limit):
+        return value
+    for digits in range(TABLE_DIGITS + 1, 16):
+        text = f"{value:.{digits}g}"
+        if (float(text) < limit) == (value < limit) and (float(text) > limit) == (value > limit):
+            return text
+    return repr(float(value))
+
+
+#: The columns of the solutions table: `mera solutions` and the report show the same.
+SOLUTION_HEADER = [
+    "solution",
+    "change",
+    "cost",
+    "verdict",
+    "peak motor torque (N·m)",
+    "min margin (deg)",
+    "stroke (m)",
+    "extension ratio",
+    "added mass (kg)",
+    "critical Ga (µm)",
+    "limit payload (× load)",
+    "utilisation",
+    "most loaded part",
+]
+
+
+def solution_cells(rows: list[dict], torque_limit: float | None) -> list[list]:
+    """The cells of the solutions table (:data:`SOLUTION_HEADER`), the peak torque shown so
+    that it never reads as the motors' limit (:func:`beside_limit`)."""
+    return [
+        [
+            r["name"],
+            r["change"],
+            r["cost"],
+            r["verdict"],
+            beside_limit(r["peak_torque"], torque_limit),
+            r["min_margin_deg"],
+            r["stroke"],
+            r["extension_ratio"],
+            r["added_mass"],
+            None if r["critical_clearance"] is None else r["critical_clearance"] * 1e6,
+            r["limit_payload"],
+            r["utilization"],
+            r["limiting"] or "—",
+        ]
+        for r in rows
+    ]
+
+
 def vector_text(values: Any) -> str:
-    """A vector in running text by the table rule: ``(6.12e-17, 0, -1)`` reads ``(0, 0, -1)``."""
-    return _fmt(tuple(values), max(_numbers(values), default=0.0))
+    """A vector in running text, shown to the resolution of its largest component: at
+    :data:`TABLE_DIGITS` significant digits of that one, a component below half its last digit
+    reads ``0`` (issue 23: a symmetric tip's x of -1.937e-08 mm beside -20.1 mm, and of
+    -0.0009696 mm beside -31.2 mm, the solver's tolerance, read as values).
+
+    Examples
+    --------
+    >>> from mera.present.output import vector_text
+    >>> vector_text((6.12e-17, 0, -1)), vector_text((-0.0009696, -31.2)), vector_text((0.02, 31.2))
+    ('(0, 0, -1)', '(0, -31.2)', '(0.02, 31.2)')
+    """
+    largest = max(_numbers(values), default=0.0)
+    if largest == 0:
+        return _fmt(tuple(values), 0.0)
+    last_digit = 10.0 ** (math.floor(math.log10(largest)) - (TABLE_DIGITS - 1))
+    shown = tuple(
+        0.0 if isinstance(v, (int, float, np.number)) and abs(v) < 0.5 * last_digit else v
+        for v in values
+    )
+    return _fmt(shown, largest)
 
 
 def _numbers(value: Any) -> Iterator[float]:
