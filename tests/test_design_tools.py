@@ -13,6 +13,7 @@ import itertools
 import json
 import math
 import re
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -561,16 +562,16 @@ def test_report_interrupted_in_a_figure_leaves_nothing(proto, tmp_path, monkeypa
     calls = []
 
     def failing(sweep, quantity):
-        calls.append(quantity)
+        calls.append(quantity)  # (counted in the figure worker, which draws the sweep maps)
         if len(calls) == 2:
-            raise RuntimeError("boom")
+            raise RuntimeError(f"boom at the map of {quantity}")
         return real(sweep, quantity)
 
     monkeypatch.setattr(mera.present.plotting, "sweep_figure", failing)
     out = tmp_path / "out"
-    with pytest.raises(RuntimeError, match="boom"):
+    # the worker's error is raised here, after the rest of the report
+    with pytest.raises(RuntimeError, match="boom at the map of mechanism_verdict"):
         build_report(_small(proto), out, sweep_spec=TINY)
-    assert len(calls) == 2
     assert not out.exists()
     assert list(tmp_path.iterdir()) == []
 
@@ -589,15 +590,15 @@ def test_report_interrupted_while_writing_keeps_old_report(proto, tmp_path, monk
     calls = []
 
     def failing(fig, path):
-        calls.append(path)
+        calls.append(path)  # (in the figure worker: an interrupt while it writes)
         if len(calls) == 3:
-            raise KeyboardInterrupt
+            raise KeyboardInterrupt(Path(path).name)
         return real(fig, path)
 
     monkeypatch.setattr(mera.present.plotting, "save_figure", failing)
-    with pytest.raises(KeyboardInterrupt):
+    with pytest.raises(KeyboardInterrupt) as raised:
         build_report(_small(proto), out, sweep_spec=TINY)
-    assert len(calls) == 3
+    assert raised.value.args == ("deformed_contracted.png",)  # the third figure of the first batch
     assert sorted(p.name for p in out.iterdir()) == [".mera-output", "report.html"]
     assert (out / "report.html").read_text() == "old report"
     assert (out / ".mera-output").read_text() == marker

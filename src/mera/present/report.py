@@ -66,7 +66,21 @@ def build_report(
     progress: bool = False,
     mapper=None,
 ) -> Path:
-    """Compute everything and write ``out/report.html`` with its figures; returns the page."""
+    """Compute everything and write ``out/report.html`` with its figures; returns the page.
+
+    The page, its JSON and its figures are written together into a staged directory, moved
+    into ``out`` only when complete; each batch of figures is drawn by a worker process as
+    soon as its data exist, beside the rest of the computation
+    (:class:`mera.present.drawing.FigureWorkers`)."""
+    from .drawing import FigureWorkers
+
+    with staged_directory(out, PAGE_FILES) as scratch, FigureWorkers(scratch) as drawing:
+        _build(design, scratch, drawing, load, clearance, sweep_spec, progress, mapper)
+    return Path(out) / "report.html"
+
+
+def _build(design, scratch: Path, drawing, load, clearance, sweep_spec, progress, mapper) -> None:
+    """The report's work (:func:`build_report`), its files written into ``scratch``."""
     from ..deformation import deform_paper
     from ..deformation.nonlinear import deform_nonlinear
     from ..analysis.extension import torque_curve
@@ -96,7 +110,7 @@ def build_report(
     # solved for one section is not solved again for another
     pool = SolverPool()
     solver = pool.solver(design)
-    work = Progress("report", progress, stages=4)
+    work = Progress("report", progress, stages=5)
     with work.stage("verdict and critical values", detail="the extension, by continuation"):
         lock = lock_values(design, load, ga, solver=solver)
         under = lock["clearance_under_load"]
@@ -120,34 +134,12 @@ def build_report(
                 "posture under this load; the shape drawn is the paper model's."
             )
         vibration = _first_frequency(design, load, ga, solver)
-    sweep: SweepResult = run_sweep(
-        design,
-        replace(sweep_spec, safety=DEFAULT_SAFETY),
-        progress=progress,
-        mapper=mapper,
-        solver=solver,
-    )
-    with work.stage("design solutions", detail="seven, under the same load and clearance"):
-        solutions = evaluate_solutions(
-            standard_solutions(design, load, clearance=ga, pool=pool, located_angle=lock["angle"]),
-            load,
-            ga,
-            safety=DEFAULT_SAFETY,
-            pool=pool,
-        )
-    rho_c, rho_e, travel = stroke(design)
-
-    figures = {
-        "extension.png": extension_figure(run, verdict),
-        "torque_curve.png": torque_curve_figure(design, curve),
-        "deformed_contracted.png": mechanism_figure(design, shape, load),
-        "margins.png": margins_figure(verdict, design),
-        "strength.png": strength_figure(strength_paths),
-        "sweep_verdict.png": sweep_figure(sweep, "verdict"),
-        "sweep_mechanism.png": sweep_figure(sweep, "mechanism_verdict"),
-        "sweep_peak_torque.png": sweep_figure(sweep, "peak_torque"),
-        "sweep_margin.png": sweep_figure(sweep, "min_margin_deg"),
-    }
+    # the figures of the extension, drawn while the sweep and the solutions are computed
+    drawing.add("extension.png", extension_figure, run, verdict)
+    drawing.add("torque_curve.png", torque_curve_figure, design, curve)
+    drawing.add("deformed_contracted.png", mechanism_figure, design, shape, load)
+    drawing.add("margins.png", margins_figure, verdict, design)
+    drawing.add("strength.png", strength_figure, strength_paths)
     mode_source = next(
         (
             v
@@ -157,20 +149,49 @@ def build_report(
         None,
     )
     if mode_source is not None:
-        figures["critical_mode.png"] = critical_mode_figure(design, mode_source)
-    with work.stage("sensitivities", detail="of each located critical value"):
-        tornadoes = lock_tornadoes(design, lock)
-    if tornadoes:
-        figures["sensitivity.png"] = tornado_figure(
-            [(label, ranked) for label, ranked, _ in tornadoes],
-            f"{design.name}: the five design values that move each critical value most",
-        )
-    figures["first_frequency.png"] = frequency_figure(
+        drawing.add("critical_mode.png", critical_mode_figure, design, mode_source)
+    drawing.add(
+        "first_frequency.png",
+        frequency_figure,
         np.degrees(vibration["base_angle"]),
         vibration["curves"],
         f"{design.name}: first natural frequency along the upright extension, clearance "
         f"{ga * 1e6:g} µm, {len(vibration['base_angle'])} postures",
     )
+    drawing.start()
+    sweep: SweepResult = run_sweep(
+        design,
+        replace(sweep_spec, safety=DEFAULT_SAFETY),
+        progress=progress,
+        mapper=mapper,
+        solver=solver,
+    )
+    for name, quantity in (
+        ("sweep_verdict.png", "verdict"),
+        ("sweep_mechanism.png", "mechanism_verdict"),
+        ("sweep_peak_torque.png", "peak_torque"),
+        ("sweep_margin.png", "min_margin_deg"),
+    ):
+        drawing.add(name, sweep_figure, sweep, quantity)
+    drawing.start()
+    with work.stage("design solutions", detail="seven, under the same load and clearance"):
+        solutions = evaluate_solutions(
+            standard_solutions(design, load, clearance=ga, pool=pool, located_angle=lock["angle"]),
+            load,
+            ga,
+            safety=DEFAULT_SAFETY,
+            pool=pool,
+        )
+    rho_c, rho_e, travel = stroke(design)
+    with work.stage("sensitivities", detail="of each located critical value"):
+        tornadoes = lock_tornadoes(design, lock)
+    if tornadoes:
+        drawing.add(
+            "sensitivity.png",
+            tornado_figure,
+            [(label, ranked) for label, ranked, _ in tornadoes],
+            f"{design.name}: the five design values that move each critical value most",
+        )
     words = {
         "extends": "extends",
         "over_torque": "exceeds the motor torque",
@@ -337,29 +358,10 @@ payload (docs/model.md, "Sweeps").</p>
         "sensitivity": {
             label: {s.name: s.to_dict() for s in ranked} for label, ranked, _ in tornadoes
         },
-        "figures": list(figures),
+        "figures": list(drawing.names),
     }
-    try:
-        _write_page(out, figures, page, data, work)
-    finally:  # an interrupted or failed write leaves no figure open (save_figure closes each)
-        import matplotlib.pyplot as plt
-
-        for figure in figures.values():
-            plt.close(figure)
-    return Path(out) / "report.html"
-
-
-def _write_page(out, figures: dict, page: str, data: dict, work) -> None:
-    """The page, its JSON and its figures, written together (a staged directory)."""
-    from .plotting import save_figure
-
-    with (
-        staged_directory(out, PAGE_FILES) as scratch,
-        work.stage("figures and the page", total=len(figures), unit="figure") as bar,
-    ):
-        for name, figure in figures.items():
-            save_figure(figure, scratch / name)
-            bar.update()
+    with work.stage("figures and the page", total=len(drawing.names), unit="figure") as bar:
+        drawing.wait(bar.update)
         (scratch / "report.html").write_text(page, encoding="utf-8")
         (scratch / "report.json").write_text(dumps(data) + "\n", encoding="utf-8")
 

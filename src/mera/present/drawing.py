@@ -1,0 +1,168 @@
+"""Figures drawn and saved beside the computation, in forked worker processes.
+
+A report's figures cost about as much as its physics (matplotlib draws and encodes a dozen
+PNGs in 3-4 s on one core), and most of them are known long before the last number is. So
+each batch of figures, as soon as its data exist, is handed to a worker process forked from
+this one: it inherits the data without copying or pickling, makes each figure, saves it into
+the caller's scratch directory (:func:`mera.present.plotting.save_figure`, atomically) and
+exits, while this process computes on with the other core. :meth:`FigureWorkers.wait` joins
+the workers and raises here whatever one of them raised (a bug, or an interrupt while a
+figure was written), so that a failed figure fails the report exactly as it would in series.
+
+Workers are used only where ``os.fork`` is safe for this (Linux); elsewhere, or with
+``parallel=False``, each batch is drawn in this process when it is started. Either way the
+files are the same.
+
+Examples
+--------
+>>> import tempfile, pathlib
+>>> from mera.present.drawing import FigureWorkers
+>>> from matplotlib.figure import Figure
+>>> def square():
+...     fig = Figure()
+...     fig.add_subplot().plot([0, 1], [0, 1])
+...     return fig
+>>> with tempfile.TemporaryDirectory() as tmp:
+...     with FigureWorkers(pathlib.Path(tmp)) as drawing:
+...         drawing.add("line.png", square)
+...         drawing.start()
+...         drawing.wait()
+...     sorted(p.name for p in pathlib.Path(tmp).iterdir())
+['line.png']
+"""
+
+from __future__ import annotations
+
+import os
+import pickle
+import signal
+import sys
+from pathlib import Path
+from typing import Any, Callable
+
+
+def forking_is_safe() -> bool:
+    """Whether figures may be drawn in forked workers here (Linux: fork copies the process
+    as it is; macOS's system frameworks and Windows do not allow it safely)."""
+    return hasattr(os, "fork") and sys.platform.startswith("linux")
+
+
+class FigureWorkers:
+    """Batches of figures made and saved in worker processes (module notes).
+
+    Parameters
+    ----------
+    directory : pathlib.Path
+        Where the figures are saved (the caller's scratch directory).
+    parallel : bool, optional
+        Fork workers; default: where :func:`forking_is_safe`.
+    """
+
+    def __init__(self, directory: Path, parallel: bool | None = None) -> None:
+        self.directory = Path(directory)
+        self.parallel = forking_is_safe() if parallel is None else parallel
+        #: Every figure's file name, in the order added (the page and its JSON list them).
+        self.names: list[str] = []
+        self._queued: list[tuple[str, Callable[..., Any], tuple, dict]] = []
+        self._workers: list[tuple[int, int, int]] = []  # (pid, read end of its pipe, figures)
+
+    def add(self, name: str, make: Callable[..., Any], *args: Any, **kwargs: Any) -> None:
+        """Queue the figure ``make(*args, **kwargs)``, to be saved as ``name``."""
+        if name in self.names:
+            raise ValueError(f"figure {name!r} added twice")
+        self.names.append(name)
+        self._queued.append((name, make, args, kwargs))
+
+    def start(self) -> None:
+        """Draw the queued figures: in a new worker, or here when not parallel."""
+        jobs, self._queued = self._queued, []
+        if not jobs:
+            return
+        if not self.parallel:
+            _draw(jobs, self.directory)
+            return
+        read, write = os.pipe()
+        pid = os.fork()
+        if pid == 0:  # the worker: draw, report, and leave without running the parent's exits
+            os.close(read)
+            _worker(jobs, self.directory, write)
+        os.close(write)
+        self._workers.append((pid, read, len(jobs)))
+
+    def wait(self, done: Callable[[int], None] | None = None) -> None:
+        """Join every worker (``done(n)`` after each, with its number of figures); raise
+        the first error a worker reported, after all have ended."""
+        self.start()  # anything still queued
+        error: BaseException | None = None
+        while self._workers:
+            pid, read, count = self._workers.pop(0)
+            message = _read_all(read)
+            _, status = os.waitpid(pid, 0)
+            if message and error is None:
+                error = pickle.loads(message)
+            elif status != 0 and error is None:
+                error = RuntimeError(f"a figure worker ended with status {status}")
+            if done is not None:
+                done(count)
+        if error is not None:
+            raise error
+
+    def close(self) -> None:
+        """Stop workers still running (the report failed or was interrupted) and reap them."""
+        while self._workers:
+            pid, read, _ = self._workers.pop()
+            try:
+                os.kill(pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
+            os.close(read)
+            os.waitpid(pid, 0)
+
+    def __enter__(self) -> "FigureWorkers":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+def _draw(jobs, directory: Path) -> None:
+    """Make and save each figure (save_figure closes it), looked up at call time so that a
+    replaced ``save_figure`` is the one used."""
+    from . import plotting
+
+    for name, make, args, kwargs in jobs:
+        plotting.save_figure(make(*args, **kwargs), directory / name)
+
+
+def _worker(jobs, directory: Path, write: int) -> None:
+    """The forked worker's whole life: never returns."""
+    # the parent owns the interrupt: it stops its workers (close) and says so once
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    status = 0
+    try:
+        _draw(jobs, directory)
+        message = b""
+    except BaseException as err:  # reported to the parent, which raises it there
+        status = 1
+        try:
+            message = pickle.dumps(err)
+        except Exception:  # an exception that does not pickle: its words
+            message = pickle.dumps(RuntimeError(f"{type(err).__name__}: {err}"))
+    try:
+        view = memoryview(message)
+        while view:
+            view = view[os.write(write, view) :]
+        os.close(write)
+    finally:
+        os._exit(status)
+
+
+def _read_all(read: int) -> bytes:
+    """Everything a worker wrote, until it closed its end."""
+    chunks = []
+    try:
+        while chunk := os.read(read, 1 << 16):
+            chunks.append(chunk)
+    finally:
+        os.close(read)
+    return b"".join(chunks)
