@@ -63,11 +63,15 @@ class FigureWorkers:
         self.parallel = forking_is_safe() if parallel is None else parallel
         #: Every figure's file name, in the order added (the page and its JSON list them).
         self.names: list[str] = []
-        self._queued: list[tuple[str, Callable[..., Any], tuple, dict]] = []
+        self._queued: list[tuple[str, Callable[..., Any] | str, tuple, dict]] = []
         self._workers: list[tuple[int, int, int]] = []  # (pid, read end of its pipe, figures)
 
-    def add(self, name: str, make: Callable[..., Any], *args: Any, **kwargs: Any) -> None:
-        """Queue the figure ``make(*args, **kwargs)``, to be saved as ``name``."""
+    def add(self, name: str, make: Callable[..., Any] | str, *args: Any, **kwargs: Any) -> None:
+        """Queue the figure ``make(*args, **kwargs)``, to be saved as ``name``.
+
+        ``make`` is a function, or the name of a figure function of
+        :mod:`mera.present.plotting`: looked up in the worker, so that a caller that draws
+        nothing itself never imports matplotlib (a third of a second)."""
         if name in self.names:
             raise ValueError(f"figure {name!r} added twice")
         self.names.append(name)
@@ -126,11 +130,12 @@ class FigureWorkers:
 
 
 def _draw(jobs, directory: Path) -> None:
-    """Make and save each figure (save_figure closes it), looked up at call time so that a
-    replaced ``save_figure`` is the one used."""
+    """Make and save each figure (save_figure closes it); names are looked up in
+    :mod:`mera.present.plotting` at call time, so that a replaced function is the one used."""
     from . import plotting
 
     for name, make, args, kwargs in jobs:
+        make = getattr(plotting, make) if isinstance(make, str) else make
         plotting.save_figure(make(*args, **kwargs), directory / name)
 
 

@@ -20,7 +20,7 @@ import numpy as np
 from .. import __version__
 from ..design import ScissorDesign
 from .output import SOLUTION_HEADER, beside_limit, dumps, format_cells, solution_cells
-from .output import staged_directory
+from .output import describe_load, staged_directory
 from ..deformation.clearance import describe as describe_clearance, resolve_clearance
 from ..deformation.clearance import uniform_value
 from ..analysis.verdict import DEFAULT_POINTS, explain_lock, judge, lock_values, simulate_extension
@@ -85,18 +85,6 @@ def _build(design, scratch: Path, drawing, load, clearance, sweep_spec, progress
     from ..deformation.nonlinear import deform_nonlinear
     from ..analysis.extension import torque_curve
     from ..analysis.strength import strength_along
-    from .plotting import (
-        critical_mode_figure,
-        describe_load,
-        extension_figure,
-        frequency_figure,
-        margins_figure,
-        mechanism_figure,
-        strength_figure,
-        sweep_figure,
-        torque_curve_figure,
-        tornado_figure,
-    )
     from ..analysis.sensitivity import lock_tornadoes
 
     from ..compute.progress import Progress
@@ -134,12 +122,15 @@ def _build(design, scratch: Path, drawing, load, clearance, sweep_spec, progress
                 "posture under this load; the shape drawn is the paper model's."
             )
         vibration = _first_frequency(design, load, ga, solver)
-    # the figures of the extension, drawn while the sweep and the solutions are computed
-    drawing.add("extension.png", extension_figure, run, verdict)
-    drawing.add("torque_curve.png", torque_curve_figure, design, curve)
-    drawing.add("deformed_contracted.png", mechanism_figure, design, shape, load)
-    drawing.add("margins.png", margins_figure, verdict, design)
-    drawing.add("strength.png", strength_figure, strength_paths)
+    with work.stage("sensitivities", detail="of each located critical value"):
+        tornadoes = lock_tornadoes(design, lock)
+    # the figures of the extension and the sensitivities, drawn while the sweep and the
+    # solutions are computed
+    drawing.add("extension.png", "extension_figure", run, verdict)
+    drawing.add("torque_curve.png", "torque_curve_figure", design, curve)
+    drawing.add("deformed_contracted.png", "mechanism_figure", design, shape, load)
+    drawing.add("margins.png", "margins_figure", verdict, design)
+    drawing.add("strength.png", "strength_figure", strength_paths)
     mode_source = next(
         (
             v
@@ -149,15 +140,22 @@ def _build(design, scratch: Path, drawing, load, clearance, sweep_spec, progress
         None,
     )
     if mode_source is not None:
-        drawing.add("critical_mode.png", critical_mode_figure, design, mode_source)
+        drawing.add("critical_mode.png", "critical_mode_figure", design, mode_source)
     drawing.add(
         "first_frequency.png",
-        frequency_figure,
+        "frequency_figure",
         np.degrees(vibration["base_angle"]),
         vibration["curves"],
         f"{design.name}: first natural frequency along the upright extension, clearance "
         f"{ga * 1e6:g} µm, {len(vibration['base_angle'])} postures",
     )
+    if tornadoes:
+        drawing.add(
+            "sensitivity.png",
+            "tornado_figure",
+            [(label, ranked) for label, ranked, _ in tornadoes],
+            f"{design.name}: the five design values that move each critical value most",
+        )
     drawing.start()
     sweep: SweepResult = run_sweep(
         design,
@@ -172,7 +170,7 @@ def _build(design, scratch: Path, drawing, load, clearance, sweep_spec, progress
         ("sweep_peak_torque.png", "peak_torque"),
         ("sweep_margin.png", "min_margin_deg"),
     ):
-        drawing.add(name, sweep_figure, sweep, quantity)
+        drawing.add(name, "sweep_figure", sweep, quantity)
     drawing.start()
     with work.stage("design solutions", detail="seven, under the same load and clearance"):
         solutions = evaluate_solutions(
@@ -183,15 +181,6 @@ def _build(design, scratch: Path, drawing, load, clearance, sweep_spec, progress
             pool=pool,
         )
     rho_c, rho_e, travel = stroke(design)
-    with work.stage("sensitivities", detail="of each located critical value"):
-        tornadoes = lock_tornadoes(design, lock)
-    if tornadoes:
-        drawing.add(
-            "sensitivity.png",
-            tornado_figure,
-            [(label, ranked) for label, ranked, _ in tornadoes],
-            f"{design.name}: the five design values that move each critical value most",
-        )
     words = {
         "extends": "extends",
         "over_torque": "exceeds the motor torque",
@@ -436,7 +425,6 @@ def _strength_section(paths, verdict: dict) -> tuple[str, list[list[Any]]]:
     along the extension, for each load."""
     from ..analysis.strength import strength_line
     from ..strength import CHECKS
-    from .plotting import describe_load
 
     first = paths[0]
     design = first.design
