@@ -8,7 +8,8 @@ import time
 
 import pytest
 
-from mera.present.drawing import FigureWorkers, forking_is_safe
+from mera.compute.forked import forking_is_safe
+from mera.present.drawing import FigureWorkers
 
 pytestmark = pytest.mark.skipif(not forking_is_safe(), reason="figure workers fork (Linux)")
 
@@ -70,7 +71,7 @@ def test_a_failing_caller_leaves_no_worker_running(tmp_path):
         with FigureWorkers(tmp_path) as drawing:
             drawing.add("slow.png", _slow)
             drawing.start()
-            pid = drawing._workers[0][0]
+            pid = drawing._workers[0][0].pid
             raise KeyboardInterrupt  # the caller interrupted while the worker draws
     with pytest.raises(ChildProcessError):  # killed and reaped: no such child any more
         os.waitpid(pid, os.WNOHANG)

@@ -196,6 +196,7 @@ def monte_carlo_chunk(
     model: str = "nonlinear",
     distribution: str = "uniform",
     per: str = "pin",
+    processes: int | None = 1,
 ) -> dict[str, np.ndarray]:
     """Draws ``start .. stop - 1`` evaluated with ``model`` (plain data in and out).
 
@@ -219,6 +220,8 @@ def monte_carlo_chunk(
         One of :data:`MC_MODELS`.
     distribution, per : str
         How the gaps are drawn (:func:`clearance_draws`).
+    processes : int or None, default 1
+        Processes for the nonlinear chunk's blocks (:func:`lock_scales`).
 
     Returns
     -------
@@ -247,7 +250,7 @@ def monte_carlo_chunk(
     gaps = clearance_draws(design, start, stop, low, high, seed, distribution, per)
     m = stop - start
     if model == "nonlinear":
-        return _nonlinear_chunk(design, gaps, q1, q2, load, threads)
+        return _nonlinear_chunk(design, gaps, q1, q2, load, threads, processes)
     if model != "paper":
         raise MeraError(f"--model: a Monte Carlo runs {' or '.join(MC_MODELS)}, not {model!r}")
     return evaluate_chunk(
@@ -269,7 +272,14 @@ SCALE_KINDS = ("fold", "bifurcation", "singular", "unstable_start", "bound", "co
 
 
 def lock_scales(
-    design: ScissorDesign, gaps, q1: float, q2: float, load, threads: int | None = 1, solver=None
+    design: ScissorDesign,
+    gaps,
+    q1: float,
+    q2: float,
+    load,
+    threads: int | None = 1,
+    solver=None,
+    processes: int | None = 1,
 ) -> tuple[np.ndarray, np.ndarray]:
     """The factor s* by which each draw's gap vector may grow before the frame locks.
 
@@ -288,9 +298,12 @@ def lock_scales(
     load : array_like, shape (2,)
         Tip load W at C_n, N.
     threads : int or None, default 1
-        Threads over the batches.
+        Threads over the batches (where ``processes`` is 1).
     solver : FrameSolver, optional
         A frame solver of ``design`` to reuse.
+    processes : int or None, default 1
+        Processes over the batches (:func:`mera.compute.forked.fork_map`; None: one per
+        core). The numbers do not depend on it.
 
     Returns
     -------
@@ -329,7 +342,7 @@ def lock_scales(
         np.array([q1]), np.array([q2]), load[None], 0.0, load_steps=1, retry_steps=8
     )
 
-    def run(first: int) -> None:
+    def run(first: int) -> tuple[np.ndarray, np.ndarray]:
         part = slice(first, min(first + SCALE_BLOCK, m))
         b = part.stop - part.start
         pattern = g[part] / np.where(top[part] > 0, top[part], 1.0)[:, None]
@@ -347,18 +360,40 @@ def lock_scales(
         ).run()
         found = event.parameter / np.where(top[part] > 0, top[part], np.nan)
         names = np.asarray(event.kind, dtype=object)
-        kind[part] = [SCALE_KINDS.index(str(k)) for k in names]
-        scale[part] = np.where(
+        return np.array([SCALE_KINDS.index(str(k)) for k in names]), np.where(
             names == "bound",
             np.inf,
             np.where(np.isin(names, ("contact", "stalled")), np.nan, found),
         )
 
-    run_blocks(run, range(0, m, SCALE_BLOCK), threads)
+    starts = range(0, m, SCALE_BLOCK)
+    blocks = map_blocks(run, starts, threads, processes)
+    for first, (kinds, scales) in zip(starts, blocks, strict=True):
+        kind[first : first + SCALE_BLOCK] = kinds
+        scale[first : first + SCALE_BLOCK] = scales
     return scale, kind
 
 
-def _nonlinear_chunk(design: ScissorDesign, gaps, q1, q2, load, threads) -> dict[str, np.ndarray]:
+def map_blocks(run, starts, threads: int | None, processes: int | None) -> list:
+    """``[run(s) for s in starts]``, on ``processes`` forked processes where more than one
+    (:func:`mera.compute.forked.fork_map`), else on ``threads`` threads (``run_blocks``)."""
+    from ..compute.forked import default_processes, fork_map
+
+    starts = list(starts)
+    if (default_processes() if processes is None else processes) > 1:
+        return fork_map(run, starts, processes)
+    results: dict[int, Any] = {}
+
+    def keep(start: int) -> None:
+        results[start] = run(start)
+
+    run_blocks(keep, starts, threads)
+    return [results[s] for s in starts]
+
+
+def _nonlinear_chunk(
+    design: ScissorDesign, gaps, q1, q2, load, threads, processes=1
+) -> dict[str, np.ndarray]:
     """The draws' lock scales (:func:`lock_scales`), and their sag and margins on the
     large-deflection frame where they do not lock, :data:`NONLINEAR_BLOCK` draws per solve
     (one shared solver: it keeps no state between calls)."""
@@ -366,7 +401,7 @@ def _nonlinear_chunk(design: ScissorDesign, gaps, q1, q2, load, threads) -> dict
 
     m = len(gaps["O"])
     solver = FrameSolver(design)
-    scale, kind = lock_scales(design, gaps, q1, q2, load, threads, solver)
+    scale, kind = lock_scales(design, gaps, q1, q2, load, threads, solver, processes)
     # the lock decided by s*; where the path gave no answer, by the direct solve below
     decided = np.isfinite(scale) | (scale == np.inf)
     out = {
@@ -378,16 +413,20 @@ def _nonlinear_chunk(design: ScissorDesign, gaps, q1, q2, load, threads) -> dict
     }
     solve = np.flatnonzero(~decided | (scale >= 1.0))  # the draws that may stand: their sag
 
-    def run(first: int) -> None:
+    def run(first: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         rows = solve[first : first + NONLINEAR_BLOCK]
         block = {k: v[rows] for k, v in gaps.items()}
         r = deform_nonlinear(design, q1, q2, load, block, solver=solver)
-        out["tip_displacement"][rows] = np.where(r.closed[:, None], r.tip_displacement, np.nan)
-        out["min_margin"][rows] = np.where(r.closed, r.margin.min(axis=-1), np.nan)
-        undecided = ~decided[rows]
-        out["closed"][rows[undecided]] = r.closed[undecided]
+        return r.closed, r.tip_displacement, r.margin.min(axis=-1)
 
-    run_blocks(run, range(0, len(solve), NONLINEAR_BLOCK), threads)
+    starts = range(0, len(solve), NONLINEAR_BLOCK)
+    blocks = map_blocks(run, starts, threads, processes)
+    for first, (closed, tip, margin) in zip(starts, blocks, strict=True):
+        rows = solve[first : first + NONLINEAR_BLOCK]
+        out["tip_displacement"][rows] = np.where(closed[:, None], tip, np.nan)
+        out["min_margin"][rows] = np.where(closed, margin, np.nan)
+        undecided = ~decided[rows]
+        out["closed"][rows[undecided]] = closed[undecided]
     return out
 
 
@@ -643,6 +682,7 @@ def clearance_monte_carlo(
     progress: bool = False,
     scheduler=None,
     threads: int | None = None,
+    processes: int | None = None,
 ) -> MonteCarloResult:
     """Monte Carlo of per-joint clearances: the chance of a lock, the sag and the margins.
 
@@ -654,7 +694,9 @@ def clearance_monte_carlo(
     C_n, N. ``chunk`` draws are generated and evaluated at a time (bounded memory); ``progress``
     shows a tqdm bar; ``scheduler`` runs the chunks on Dask (``"local"``, an address or a
     ``distributed.Client``) with identical numbers; ``threads`` per chunk (default one per
-    core, up to 4). The numbers do not depend on ``chunk``, ``scheduler`` or ``threads``.
+    core, up to 4); ``processes`` per chunk of the nonlinear model (forked, default one per
+    core here and 1 on Dask, whose workers are the processes). The numbers do not depend on
+    ``chunk``, ``scheduler``, ``threads`` or ``processes``.
 
     Parameters
     ----------
@@ -683,6 +725,8 @@ def clearance_monte_carlo(
         Run the chunks on Dask.
     threads : int, optional
         Threads per chunk.
+    processes : int, optional
+        Forked processes per chunk (nonlinear model).
 
     Returns
     -------
@@ -767,6 +811,7 @@ def clearance_monte_carlo(
             model,
             distribution,
             per,
+            (1 if scheduler is not None else None) if processes is None else processes,
         )
 
     with progress_bar(draws, progress, f"monte carlo ({model})", unit="draw") as bar:

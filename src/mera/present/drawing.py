@@ -9,9 +9,9 @@ exits, while this process computes on with the other core. :meth:`FigureWorkers.
 the workers and raises here whatever one of them raised (a bug, or an interrupt while a
 figure was written), so that a failed figure fails the report exactly as it would in series.
 
-Workers are used only where ``os.fork`` is safe for this (Linux); elsewhere, or with
-``parallel=False``, each batch is drawn in this process when it is started. Either way the
-files are the same.
+The workers are :class:`mera.compute.forked.Forked` calls, used only where forking is safe
+(Linux); elsewhere, or with ``parallel=False``, each batch is drawn in this process when it
+is started. Either way the files are the same.
 
 Examples
 --------
@@ -33,18 +33,10 @@ Examples
 
 from __future__ import annotations
 
-import os
-import pickle
-import signal
-import sys
 from pathlib import Path
 from typing import Any, Callable
 
-
-def forking_is_safe() -> bool:
-    """Whether figures may be drawn in forked workers here (Linux: fork copies the process
-    as it is; macOS's system frameworks and Windows do not allow it safely)."""
-    return hasattr(os, "fork") and sys.platform.startswith("linux")
+from ..compute.forked import Forked, forking_is_safe
 
 
 class FigureWorkers:
@@ -64,7 +56,7 @@ class FigureWorkers:
         #: Every figure's file name, in the order added (the page and its JSON list them).
         self.names: list[str] = []
         self._queued: list[tuple[str, Callable[..., Any] | str, tuple, dict]] = []
-        self._workers: list[tuple[int, int, int]] = []  # (pid, read end of its pipe, figures)
+        self._workers: list[tuple[Forked, int]] = []  # (the worker, its number of figures)
 
     def add(self, name: str, make: Callable[..., Any] | str, *args: Any, **kwargs: Any) -> None:
         """Queue the figure ``make(*args, **kwargs)``, to be saved as ``name``.
@@ -85,13 +77,7 @@ class FigureWorkers:
         if not self.parallel:
             _draw(jobs, self.directory)
             return
-        read, write = os.pipe()
-        pid = os.fork()
-        if pid == 0:  # the worker: draw, report, and leave without running the parent's exits
-            os.close(read)
-            _worker(jobs, self.directory, write)
-        os.close(write)
-        self._workers.append((pid, read, len(jobs)))
+        self._workers.append((Forked(_draw, jobs, self.directory), len(jobs)))
 
     def wait(self, done: Callable[[int], None] | None = None) -> None:
         """Join every worker (``done(n)`` after each, with its number of figures); raise
@@ -99,13 +85,11 @@ class FigureWorkers:
         self.start()  # anything still queued
         error: BaseException | None = None
         while self._workers:
-            pid, read, count = self._workers.pop(0)
-            message = _read_all(read)
-            _, status = os.waitpid(pid, 0)
-            if message and error is None:
-                error = pickle.loads(message)
-            elif status != 0 and error is None:
-                error = RuntimeError(f"a figure worker ended with status {status}")
+            worker, count = self._workers.pop(0)
+            try:
+                worker.result()
+            except BaseException as err:  # (an interrupt in a worker is the report's too)
+                error = error or err
             if done is not None:
                 done(count)
         if error is not None:
@@ -114,13 +98,7 @@ class FigureWorkers:
     def close(self) -> None:
         """Stop workers still running (the report failed or was interrupted) and reap them."""
         while self._workers:
-            pid, read, _ = self._workers.pop()
-            try:
-                os.kill(pid, signal.SIGKILL)
-            except ProcessLookupError:
-                pass
-            os.close(read)
-            os.waitpid(pid, 0)
+            self._workers.pop()[0].kill()
 
     def __enter__(self) -> "FigureWorkers":
         return self
@@ -137,37 +115,3 @@ def _draw(jobs, directory: Path) -> None:
     for name, make, args, kwargs in jobs:
         make = getattr(plotting, make) if isinstance(make, str) else make
         plotting.save_figure(make(*args, **kwargs), directory / name)
-
-
-def _worker(jobs, directory: Path, write: int) -> None:
-    """The forked worker's whole life: never returns."""
-    # the parent owns the interrupt: it stops its workers (close) and says so once
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    status = 0
-    try:
-        _draw(jobs, directory)
-        message = b""
-    except BaseException as err:  # reported to the parent, which raises it there
-        status = 1
-        try:
-            message = pickle.dumps(err)
-        except Exception:  # an exception that does not pickle: its words
-            message = pickle.dumps(RuntimeError(f"{type(err).__name__}: {err}"))
-    try:
-        view = memoryview(message)
-        while view:
-            view = view[os.write(write, view) :]
-        os.close(write)
-    finally:
-        os._exit(status)
-
-
-def _read_all(read: int) -> bytes:
-    """Everything a worker wrote, until it closed its end."""
-    chunks = []
-    try:
-        while chunk := os.read(read, 1 << 16):
-            chunks.append(chunk)
-    finally:
-        os.close(read)
-    return b"".join(chunks)
