@@ -323,7 +323,11 @@ def arm_equilibrium(
                 pl.tip1, rigid2, node_force2, pl.O2, mount_force, pl.tool, w_tool
             )
             load1[:, 2] = moment1
-        sol1 = s1.solve(q[:, 1], q[:, 2], load1, d1.joints.clearance, extra=extra1)
+        # from the second round on each layer starts from its last equilibrium: the loads
+        # changed by millinewton-metres, so Newton needs a step or two, not the 5-8 from
+        # the rigid statics (the same equilibrium to the Newton tolerance)
+        start1 = None if sol1 is None else sol1.u
+        sol1 = s1.solve(q[:, 1], q[:, 2], load1, d1.joints.clearance, extra=extra1, initial=start1)
         state1 = _layer_state(s1, sol1)
         tip1, turn1 = _placed(state1, pl.tip1)
         phi1 = pl.phi1 + turn1
@@ -331,7 +335,8 @@ def arm_equilibrium(
         frame2 = phi1 + arm.mid_direction - np.pi / 2
         Q1, Q2 = q[:, 3] + frame2, q[:, 4] + frame2
         load2 = np.concatenate([w_tool, moment2[:, None]], axis=1)
-        sol2 = s2.solve(Q1, Q2, load2, d2.joints.clearance, extra=extra2)
+        start2 = None if sol2 is None else sol2.u
+        sol2 = s2.solve(Q1, Q2, load2, d2.joints.clearance, extra=extra2, initial=start2)
         state2 = _layer_state(s2, sol2)
         nodes2, tip2, turn2, _, _ = state2
         axis2 = 0.5 * (Q1 + Q2) + turn2

@@ -917,6 +917,7 @@ class FrameSolver:
         rescue: bool = True,
         retry: bool = True,
         extra: np.ndarray | None = None,
+        initial: np.ndarray | None = None,
     ) -> FrameSolution:
         """Equilibria of a flat batch of postures.
 
@@ -953,6 +954,12 @@ class FrameSolver:
             between the two costs most of the time of a posture that locks).
         extra : numpy.ndarray, shape (B, 3N), optional
             Nodal loads beside the weights and the tip load (:meth:`external`), N.
+        initial : numpy.ndarray, shape (B, 3N), optional
+            With clearance: the displacements of a nearby equilibrium of each posture (the
+            same frame under a slightly different load), where the bearing-pin Newton starts
+            instead of the rigid statics (:meth:`_warm_start`); a NaN row, or one with a pin
+            that does not bear, starts from the rigid statics. The answer is the same
+            equilibrium to the Newton tolerance, in fewer iterations.
 
         Returns
         -------
@@ -961,7 +968,7 @@ class FrameSolver:
         """
         gap = self.pin_gaps(clearance, len(q1))
         if np.any(gap > 0) and retry_steps > gap_steps:
-            result = self._solve_bearing(q1, q2, load, gap, extra)
+            result = self._solve_bearing(q1, q2, load, gap, extra, initial)
             if retry or not rescue:
                 steps = (load_steps, retry_steps)
                 result = self._retry(result, q1, q2, load, gap, steps, extra=extra)
@@ -1023,7 +1030,23 @@ class FrameSolver:
         )
         return _merged(result, idx, found)
 
-    def _solve_bearing(self, q1, q2, load, gap: np.ndarray, extra=None) -> FrameSolution:
+    def _warm_start(self, initial: np.ndarray, gap: np.ndarray):
+        """The bearing-pin Newton's start from the displacements ``initial`` (B, 3N) of nearby
+        equilibria: ``(rows, u (R, 3N), force (R, P, 2))`` for the rows where ``initial`` is
+        finite and every pin bears; each pin's force is the one its bearing law gives at that
+        displacement, ``f = k (|d| - Ga) d / |d|`` (:func:`bearing_pin_compliance`)."""
+        u0 = np.asarray(initial, dtype=float)
+        d = pin_displacement(np.nan_to_num(u0), self.frame)
+        size = np.linalg.norm(d, axis=-1)
+        bearing = (size > gap * (1 + BEARING_SLACK)).all(axis=-1)
+        rows = np.flatnonzero(np.isfinite(u0).all(axis=1) & bearing)
+        size = size[rows]
+        force = (self.k_pin * (size - gap[rows]) / size)[..., None] * d[rows]
+        return rows, u0[rows], force
+
+    def _solve_bearing(
+        self, q1, q2, load, gap: np.ndarray, extra=None, initial=None
+    ) -> FrameSolution:
         """The fast path with clearance: the rigid statics gives every pin's force, then Newton
         on displacements and pin forces together opens all the gaps at once.
 
@@ -1041,9 +1064,22 @@ class FrameSolver:
         gap = self.pin_gaps(gap, B)
         F_full = self.external(load, extra)
         u = np.zeros((B, self.frame.n_dof))
+        cold = np.ones(B, dtype=bool)
+        warm = None
+        if initial is not None:  # nearby equilibria: Newton starts there
+            warm = self._warm_start(initial, gap)
+            cold[warm[0]] = False
         # the start: the undeformed frame carrying the rigid statics' pin forces (eqs. 5-15);
         # the first Newton step is then the linear solution with every gap opened
-        force = self.rigid_pin_forces(q1, q2, load, extra)
+        if warm is None or cold.all():
+            force = self.rigid_pin_forces(q1, q2, load, extra)
+        else:
+            rows, u[rows], start = warm
+            force = np.zeros((B,) + start.shape[1:])
+            force[rows] = start
+            if cold.any():
+                more = None if extra is None else extra[cold]
+                force[cold] = self.rigid_pin_forces(q1[cold], q2[cold], load[cold], more)
         alive = np.all(np.isfinite(force), axis=(1, 2))
         ok, iterations = self._newton_bearing(X, u, force, F_full, gap, alive)
         alive &= ok
