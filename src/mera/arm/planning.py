@@ -49,7 +49,7 @@ import numpy as np
 from ..errors import MeraError
 from .design import ArmDesign
 from .kinematics import joint_bounds, within_limits
-from .scene import Scene, clearances
+from .scene import Scene, clear_of_planes, clearances
 from .statics import arm_statics
 
 
@@ -98,20 +98,39 @@ def densify(arm: ArmDesign, waypoints, resolution: float) -> np.ndarray:
     return np.concatenate(pieces)
 
 
+def _checks(arm: ArmDesign, scene: Scene):
+    """The tests of a valid posture, each a function of a flat batch of joints (B, 5) to a
+    batch of bool, cheapest and most often failing first: the joint limits, the planes (most
+    of the postures a planner tries under a low ceiling hit it; :func:`clear_of_planes`), the
+    motor torques, then every collision pair (the planes' among them, the same values)."""
+    return (
+        lambda q: within_limits(arm, q),
+        lambda q: clear_of_planes(arm, scene, q),
+        lambda q: arm_statics(arm, q).within_torque,
+        lambda q: clearances(arm, scene, q, include_static=False, decide_only=True).collision_free,
+    )
+
+
 def validity(arm: ArmDesign, scene: Scene, joints) -> np.ndarray:
-    """Valid postures (joint limits, motor torques, collisions), batch of bool."""
+    """Valid postures (joint limits, motor torques, collisions), batch of bool.
+
+    Each test runs only on the postures that passed the ones before (:func:`_checks`): the
+    same verdicts as running them all, for the cost of the cheap ones on most rejects."""
     q = np.atleast_2d(np.asarray(joints, dtype=float))
-    ok = within_limits(arm, q)
-    if ok.any():
-        sub = q[ok]
-        good = arm_statics(arm, sub).within_torque
-        if good.any():
-            free = clearances(
-                arm, scene, sub[good], include_static=False, decide_only=True
-            ).collision_free
-            good[good] = free
-        ok[ok] = good
+    ok = np.ones(len(q), dtype=bool)
+    for check in _checks(arm, scene):
+        idx = np.flatnonzero(ok)
+        if len(idx) == 0:
+            break
+        ok[idx] = check(q[idx])
     return ok
+
+
+def all_valid(arm: ArmDesign, scene: Scene, joints) -> bool:
+    """Whether every posture of the batch is valid: ``validity(...).all()``, stopping at the
+    first test that one of them fails (a planner's motion is rejected by any posture)."""
+    q = np.atleast_2d(np.asarray(joints, dtype=float))
+    return all(bool(np.all(check(q))) for check in _checks(arm, scene))
 
 
 def explain_invalid(arm: ArmDesign, scene: Scene, q) -> str:
@@ -244,12 +263,12 @@ def _ompl_plan(arm, scene, start, goal, resolution, time_limit, seed):
         return np.array([state[i] for i in range(5)])
 
     def is_valid(state) -> bool:
-        return bool(validity(arm, scene, to_array(state)[None])[0])
+        return all_valid(arm, scene, to_array(state)[None])
 
     class BatchMotionValidator(ob.MotionValidator):
         def checkMotion(self, s1, s2):  # noqa: N802 (OMPL's name)
             q = densify(arm, np.stack([to_array(s1), to_array(s2)]), resolution)
-            return bool(validity(arm, scene, q[1:]).all())
+            return all_valid(arm, scene, q[1:])
 
     setup.setStateValidityChecker(is_valid)
     validator = BatchMotionValidator(si)
@@ -358,7 +377,7 @@ def plan_motion(
     for attempt in range(1, attempts + 1):
         straight = np.stack([start, goal])
         planner = "ompl.RRTConnect"
-        if attempt == 1 and validity(arm, scene, densify(arm, straight, fine)).all():
+        if attempt == 1 and all_valid(arm, scene, densify(arm, straight, fine)):
             waypoints, planner = straight, "straight"  # the straight motion is free
         else:
             waypoints = _ompl_plan(arm, scene, start, goal, res, time_limit, seed)
@@ -366,7 +385,7 @@ def plan_motion(
         if waypoints is not None:
             waypoints[0], waypoints[-1] = start, goal
             dense = densify(arm, waypoints, fine)
-            if validity(arm, scene, dense).all():
+            if all_valid(arm, scene, dense):
                 margin = None
                 if lock_model != "none":
                     coarse = densify(arm, waypoints, max(lock_resolution, fine))

@@ -455,14 +455,19 @@ class Clearances:
         return [p for p, b in zip(self.pairs, np.atleast_1d(bad), strict=True) if b]
 
 
+def _plane_clearance(body: geo.Polytope, scene: Scene) -> list[np.ndarray]:
+    """The body's clearance from every plane of the scene (floor, ceiling, walls)."""
+    return [
+        geo.halfspace_clearance(body, o.point, geo._normalize(np.asarray(o.normal, float))[0])
+        for o in scene.planes
+    ]
+
+
 def _obstacle_clearance(
     body: geo.Polytope, scene: Scene, need: float | None = None
 ) -> list[np.ndarray]:
     """The body's clearance from every obstacle (``need``: :func:`geo.sat_clearance`'s)."""
-    out = [
-        geo.halfspace_clearance(body, o.point, geo._normalize(np.asarray(o.normal, float))[0])
-        for o in scene.planes
-    ]
+    out = _plane_clearance(body, scene)
     out += [geo.cylinder_clearance(body, o.point, o.axis, o.radius) for o in scene.cylinders]
     for o in scene.boxes:
         box = geo.box_polytope(
@@ -470,6 +475,43 @@ def _obstacle_clearance(
         )
         out.append(geo.sat_clearance(body, box, need))
     return out
+
+
+#: The bodies that move with the joints, checked against every obstacle.
+MOVING_BODIES = ("layer1", "bracket", "layer2", "tool")
+
+
+def clear_of_planes(arm: ArmDesign, scene: Scene, joints, pose=None) -> np.ndarray:
+    """Whether every moving body keeps the scene's margin from every plane, batch of bool.
+
+    These are pairs of :func:`clearances`, with the same values and the same test: a posture
+    that fails here is not :attr:`Clearances.collision_free`. They cost a few microseconds
+    against the milliseconds of all the pairs, and in a room with a low ceiling they reject
+    most of the postures a planner tries, so the planner asks them first
+    (:func:`mera.arm.planning.validity`).
+
+    Parameters
+    ----------
+    arm : ArmDesign
+        The arm.
+    scene : Scene
+        The scene (its planes and margin).
+    joints : array_like, shape B + (5,)
+        Joints, rad.
+    pose : array_like, optional
+        The vehicle's pose (default the scene's).
+
+    Returns
+    -------
+    numpy.ndarray of bool, shape B
+    """
+    pose = scene.pose if pose is None else pose
+    bodies = arm_bodies(arm, joints, pose).bodies
+    ok = np.ones(np.asarray(joints).shape[:-1], dtype=bool)
+    for label in MOVING_BODIES:
+        for value in _plane_clearance(bodies[label], scene):
+            ok &= value >= scene.margin
+    return ok
 
 
 def clearances(
@@ -501,7 +543,7 @@ def clearances(
                 pairs.append(f"{label}/{name}")
                 required.append(tol)
     need = scene.margin if decide_only else None
-    for label in ("layer1", "bracket", "layer2", "tool"):
+    for label in MOVING_BODIES:
         body = ab.bodies[label]
         for name, v in zip(names, _obstacle_clearance(body, scene, need), strict=True):
             values.append(v)
