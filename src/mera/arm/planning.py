@@ -101,10 +101,12 @@ def densify(arm: ArmDesign, waypoints, resolution: float) -> np.ndarray:
 def _checks(arm: ArmDesign, scene: Scene):
     """The tests of a valid posture, each a function of a flat batch of joints (B, 5) to a
     batch of bool, cheapest and most often failing first: the joint limits, the planes (most
-    of the postures a planner tries under a low ceiling hit it; :func:`clear_of_planes`), the
+    of the postures a planner tries under a low ceiling hit it; :func:`clear_of_planes`: the
+    bracket first, the arm's highest part when it reaches up, from the kinematics alone), the
     motor torques, then every collision pair (the planes' among them, the same values)."""
     return (
         lambda q: within_limits(arm, q),
+        lambda q: clear_of_planes(arm, scene, q, labels=("bracket",)),
         lambda q: clear_of_planes(arm, scene, q),
         lambda q: arm_statics(arm, q).within_torque,
         lambda q: clearances(arm, scene, q, include_static=False, decide_only=True).collision_free,

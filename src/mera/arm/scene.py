@@ -391,27 +391,43 @@ class ArmBodies:
     radii: dict[str, float]
 
 
+def _layer_body(arm: ArmDesign, st: ArmState, k: int):
+    """Layer ``k``'s (1 or 2) body, its planar hull (relative to O1) and its inflation."""
+    layer = arm.layers[k - 1]
+    q, pl, fr = st.joints, st.planar, st.frame
+    if k == 1:
+        hull = layer_hull(layer.scissor, q[..., 1], q[..., 2], 0.0 * pl.O2)
+    else:
+        hull = layer_hull(layer.scissor, pl.Q1, pl.Q2, pl.O2)
+    r = 0.5 * layer.link_depth
+    t = max(0.5 * layer.depth - r, 0.0)
+    return geo.prism_polytope(hull, fr.origin, fr.r, fr.z, fr.n, t, r), hull, r
+
+
+def _bracket_body(arm: ArmDesign, st: ArmState) -> geo.Polytope:
+    """The bracket: the capsule from layer 1's tip pin to layer 2's shaft."""
+    fr, pl = st.frame, st.planar
+    return geo.segment_polytope(fr.to_world(pl.tip1), fr.to_world(pl.O2), 0.5 * arm.layer2.depth)
+
+
+def _moving_body(arm: ArmDesign, st: ArmState, label: str) -> geo.Polytope:
+    """One of :data:`MOVING_BODIES` for the postures of ``st``."""
+    if label == "bracket":
+        return _bracket_body(arm, st)
+    if label == "tool":
+        return tool_body(arm, st)
+    return _layer_body(arm, st, int(label[-1]))[0]
+
+
 def arm_bodies(arm: ArmDesign, joints, pose=None) -> ArmBodies:
-    q = np.asarray(joints, dtype=float)
-    st = arm_fk(arm, q, pose)
-    fr = st.frame
-    pl = st.planar
+    """The arm's collision bodies and its layers' planar hulls for a batch of joints."""
+    st = arm_fk(arm, np.asarray(joints, dtype=float), pose)
     bodies: dict[str, geo.Polytope] = {}
     hulls, radii = {}, {}
-    for k, (layer, (a, b), origin) in enumerate(
-        zip(
-            arm.layers, ((q[..., 1], q[..., 2]), (pl.Q1, pl.Q2)), (0.0 * pl.O2, pl.O2), strict=True
-        ),
-        start=1,
-    ):
-        hull = layer_hull(layer.scissor, a, b, origin)
-        r = 0.5 * layer.link_depth
-        t = max(0.5 * layer.depth - r, 0.0)
-        bodies[f"layer{k}"] = geo.prism_polytope(hull, fr.origin, fr.r, fr.z, fr.n, t, r)
-        hulls[f"layer{k}"], radii[f"layer{k}"] = hull, r
-    bodies["bracket"] = geo.segment_polytope(
-        fr.to_world(pl.tip1), fr.to_world(pl.O2), 0.5 * arm.layer2.depth
-    )
+    for k in (1, 2):
+        body, hull, r = _layer_body(arm, st, k)
+        bodies[f"layer{k}"], hulls[f"layer{k}"], radii[f"layer{k}"] = body, hull, r
+    bodies["bracket"] = _bracket_body(arm, st)
     bodies["tool"] = tool_body(arm, st)
     return ArmBodies(state=st, bodies=bodies, hulls=hulls, radii=radii)
 
@@ -481,14 +497,17 @@ def _obstacle_clearance(
 MOVING_BODIES = ("layer1", "bracket", "layer2", "tool")
 
 
-def clear_of_planes(arm: ArmDesign, scene: Scene, joints, pose=None) -> np.ndarray:
-    """Whether every moving body keeps the scene's margin from every plane, batch of bool.
+def clear_of_planes(
+    arm: ArmDesign, scene: Scene, joints, pose=None, labels: tuple[str, ...] = MOVING_BODIES
+) -> np.ndarray:
+    """Whether the moving bodies ``labels`` keep the scene's margin from every plane, batch
+    of bool.
 
     These are pairs of :func:`clearances`, with the same values and the same test: a posture
-    that fails here is not :attr:`Clearances.collision_free`. They cost a few microseconds
-    against the milliseconds of all the pairs, and in a room with a low ceiling they reject
-    most of the postures a planner tries, so the planner asks them first
-    (:func:`mera.arm.planning.validity`).
+    that fails here is not :attr:`Clearances.collision_free`. They cost a fraction of all the
+    pairs, and in a room with a low ceiling they reject most of the postures a planner tries,
+    so the planner asks them first (:func:`mera.arm.planning.validity`); the bracket alone
+    needs only the forward kinematics.
 
     Parameters
     ----------
@@ -500,16 +519,18 @@ def clear_of_planes(arm: ArmDesign, scene: Scene, joints, pose=None) -> np.ndarr
         Joints, rad.
     pose : array_like, optional
         The vehicle's pose (default the scene's).
+    labels : tuple of str, optional
+        The bodies checked (default all of :data:`MOVING_BODIES`).
 
     Returns
     -------
     numpy.ndarray of bool, shape B
     """
     pose = scene.pose if pose is None else pose
-    bodies = arm_bodies(arm, joints, pose).bodies
-    ok = np.ones(np.asarray(joints).shape[:-1], dtype=bool)
-    for label in MOVING_BODIES:
-        for value in _plane_clearance(bodies[label], scene):
+    st = arm_fk(arm, np.asarray(joints, dtype=float), pose)
+    ok = np.ones(st.joints.shape[:-1], dtype=bool)
+    for label in labels:
+        for value in _plane_clearance(_moving_body(arm, st, label), scene):
             ok &= value >= scene.margin
     return ok
 
