@@ -284,7 +284,7 @@ class ParameterPath:
             pins = np.concatenate([kn, -kn], axis=-1).reshape(len(u), -1)
             beams = np.zeros((len(u), 6 * len(self.solver.frame.elements)))
             vec = np.concatenate([beams, pins], axis=1)
-            return (self.solver.frame.assemble_force.T @ vec.T).T[:, free] * self.scale
+            return self.solver.frame.assemble_force.add(vec)[:, free] * self.scale
         eps = FD_STEP * self.scale
         plus, _, _ = self._internal(idx, u, p + eps, False)
         minus, _, _ = self._internal(idx, u, p - eps, False)

@@ -14,10 +14,83 @@ from dataclasses import dataclass, field
 from types import MappingProxyType
 
 import numpy as np
-from scipy import sparse
 
 from ..design import GRAVITY, ScissorDesign
 from ..kinematics import unit
+
+
+@dataclass(frozen=True, eq=False)
+class Scatter:
+    """A 0/1 matrix (S sources -> T targets) with at most one 1 a source: it adds element and
+    pin contributions into the global force vector or tangent matrix.
+
+    :meth:`add` sums each target's sources in increasing source order, starting from 0: the
+    order, so the rounding, of a sparse product ``(A.T @ values.T).T`` with A the S x T
+    matrix in CSR form, which this replaces (scipy.sparse took a fifth of a second to import,
+    more than most commands' arm work). The sources of each target are split into ``slots``,
+    the k-th source of every target in the k-th slot: one vectorised gather and add a slot.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from mera.deformation.frame import Scatter
+    >>> s = Scatter.from_pairs([0, 1, 2], [1, 0, 1], 3, 2)
+    >>> s.add(np.array([[1.0, 2.0, 4.0]])).tolist()
+    [[2.0, 5.0]]
+    """
+
+    n_sources: int
+    n_targets: int
+    source: np.ndarray  # (K,) the source of each 1
+    target: np.ndarray  # (K,) its target
+    slots: tuple[tuple[np.ndarray, np.ndarray], ...]  # (sources, targets) of each slot
+
+    @classmethod
+    def from_pairs(cls, source, target, n_sources: int, n_targets: int) -> Scatter:
+        """The scatter of source ``source[k]`` into target ``target[k]`` (each source once)."""
+        source = np.asarray(source, dtype=np.intp)
+        target = np.asarray(target, dtype=np.intp)
+        order = np.lexsort((source, target))  # by target, then by source
+        src, dst = source[order], target[order]
+        first = np.searchsorted(dst, dst)  # where each entry's target starts
+        rank = np.arange(len(dst)) - first  # the entry's place among its target's sources
+        slots = tuple(
+            (_read_only(src[rank == k]), _read_only(dst[rank == k]))
+            for k in range(int(rank.max()) + 1 if len(rank) else 0)
+        )
+        return cls(n_sources, n_targets, _read_only(source), _read_only(target), slots)
+
+    def add(self, values: np.ndarray) -> np.ndarray:
+        """The targets' sums, ``values`` B + (S,) -> B + (T,)."""
+        values = np.asarray(values, dtype=float)
+        batch = values.shape[:-1]
+        # sources and targets as rows (T, B): each gather and add moves whole rows; the result
+        # is the transposed view, as the sparse product's was
+        rows = np.ascontiguousarray(values.reshape(-1, self.n_sources).T)
+        out = np.zeros((self.n_targets, rows.shape[1]))
+        for k, (src, dst) in enumerate(self.slots):  # a target at most once a slot
+            if k == 0:  # 0 + x, as the sum starts (it turns -0.0 into 0.0)
+                out[dst] = rows[src] + 0.0
+            else:
+                out[dst] += rows[src]
+        return out.T.reshape(batch + (self.n_targets,))
+
+    def restricted(self, columns) -> Scatter:
+        """The scatter into the targets ``columns`` only (their order: target j of the result
+        is ``columns[j]``); sources into other targets are dropped."""
+        columns = np.asarray(columns, dtype=np.intp)
+        where = np.full(self.n_targets, -1, dtype=np.intp)
+        where[columns] = np.arange(len(columns))
+        keep = where[self.target] >= 0
+        return Scatter.from_pairs(
+            self.source[keep], where[self.target[keep]], self.n_sources, len(columns)
+        )
+
+    def reached(self) -> np.ndarray:
+        """Which targets some source adds into, (T,) bool."""
+        hit = np.zeros(self.n_targets, dtype=bool)
+        hit[self.target] = True
+        return hit
 
 
 @dataclass(frozen=True)
@@ -32,8 +105,8 @@ class Frame:
     (n, 4) the end nodes of a_k and b_k (for k = n the tip links D_{n-1}-C_n and
     E_{n-1}-C_n); ``node_link`` and ``node_s`` each node's link and its
     distance from the link's lower end, m. ``assemble_force`` and ``assemble_tangent`` are
-    the 0/1 scatter matrices from element and pin contributions into the global vector and
-    matrix.
+    the 0/1 scatters (:class:`Scatter`) from element and pin contributions into the global
+    vector and (flattened) matrix.
 
     Examples
     --------
@@ -66,8 +139,8 @@ class Frame:
     node_s: np.ndarray  # (N,) distance of each node from its link's lower end, m
     axial_stiffness: float
     bending_stiffness: float
-    assemble_force: sparse.csr_matrix = field(repr=False)  # (E*6 + P*4) -> Ndof
-    assemble_tangent: sparse.csr_matrix = field(repr=False)  # (E*36 + P*16) -> Ndof^2
+    assemble_force: Scatter = field(repr=False)  # (E*6 + P*4) -> Ndof
+    assemble_tangent: Scatter = field(repr=False)  # (E*36 + P*16) -> Ndof^2
 
     @property
     def n_nodes(self) -> int:
@@ -129,7 +202,7 @@ def _read_only(a: np.ndarray) -> np.ndarray:
     return a
 
 
-def _scatter(dofs: list[np.ndarray], n_dof: int) -> tuple[sparse.csr_matrix, sparse.csr_matrix]:
+def _scatter(dofs: list[np.ndarray], n_dof: int) -> tuple[Scatter, Scatter]:
     """0/1 matrices that add element vectors and matrices into the global ones."""
     vec_rows, vec_cols, mat_rows, mat_cols = [], [], [], []
     offset_v = offset_m = 0
@@ -150,8 +223,8 @@ def _scatter(dofs: list[np.ndarray], n_dof: int) -> tuple[sparse.csr_matrix, spa
         offset_m += count * m * m
     vr, vc = np.concatenate(vec_rows), np.concatenate(vec_cols)
     mr, mc = np.concatenate(mat_rows), np.concatenate(mat_cols)
-    force = sparse.csr_matrix((np.ones(len(vr)), (vr, vc)), shape=(offset_v, n_dof))
-    tangent = sparse.csr_matrix((np.ones(len(mr)), (mr, mc)), shape=(offset_m, n_dof * n_dof))
+    force = Scatter.from_pairs(vr, vc, offset_v, n_dof)
+    tangent = Scatter.from_pairs(mr, mc, offset_m, n_dof * n_dof)
     return force, tangent
 
 

@@ -171,7 +171,7 @@ def assembled_mass(solver: FrameSolver, X: np.ndarray, u: np.ndarray, tip_mass: 
     M_el = element_mass(X, u, frame, solver.design.mass_per_length)
     n_pin = len(frame.pins)
     mat = np.concatenate([M_el.reshape(B, -1), np.zeros((B, n_pin * 16))], axis=1)
-    full = (frame.assemble_tangent.T @ mat.T).T.reshape(B, frame.n_dof, frame.n_dof)
+    full = frame.assemble_tangent.add(mat).reshape(B, frame.n_dof, frame.n_dof)
     points = node_masses(frame, solver.design, tip_mass)
     translation = np.stack([3 * np.arange(frame.n_nodes), 3 * np.arange(frame.n_nodes) + 1])
     full[:, translation[0], translation[0]] += points

@@ -527,10 +527,10 @@ class FrameSolver:
         n = self.frame.n_dof
         free_pairs = (self.free[:, None] * n + self.free[None, :]).reshape(-1)
         # scatter straight into the reduced (free x free) tangent: no copies per iteration
-        self._assemble_free = self.frame.assemble_tangent.tocsc()[:, free_pairs].tocsr()
+        self._assemble_free = self.frame.assemble_tangent.restricted(free_pairs)
         segment_of_node = self.frame.node_link // 2
         m = len(self.free)
-        pattern = (np.asarray(abs(self._assemble_free).sum(axis=0)).ravel() > 0).reshape(m, m)
+        pattern = self._assemble_free.reached().reshape(m, m)
         self.blocks = BlockTridiagonal(np.repeat(segment_of_node, 3)[self.free], pattern)
         self.free.flags.writeable = False
         self._frozen = True
@@ -563,13 +563,13 @@ class FrameSolver:
         """
         batch = f_el.shape[0]
         vec = np.concatenate([f_el.reshape(batch, -1), f_pin.reshape(batch, -1)], axis=1)
-        F = (self.frame.assemble_force.T @ vec.T).T
+        F = self.frame.assemble_force.add(vec)
         magnitude = np.abs(vec).max(axis=1)
         if K_el is None:
             return F, None, magnitude
         mat = np.concatenate([K_el.reshape(batch, -1), K_pin.reshape(batch, -1)], axis=1)
         m = len(self.free)
-        K = (self._assemble_free.T @ mat.T).T.reshape(batch, m, m)
+        K = self._assemble_free.add(mat).reshape(batch, m, m)
         return F, K, magnitude
 
     def pin_gaps(self, clearance, batch: int) -> np.ndarray:
@@ -797,7 +797,7 @@ class FrameSolver:
         widen = self.k_pin * (np.asarray(gap_new) - np.asarray(gap_old))[..., None]
         pin_vec = widen * np.concatenate([-normal, normal], axis=-1)
         vec = np.concatenate([np.zeros((B, n_el)), pin_vec.reshape(B, -1)], axis=1)
-        rhs = (self.frame.assemble_force.T @ vec.T).T
+        rhs = self.frame.assemble_force.add(vec)
         free = self.free
         du = np.zeros_like(u)
         with np.errstate(all="ignore"):
@@ -860,10 +860,10 @@ class FrameSolver:
         r2 = pin_displacement(u, self.frame) - (gap + size / self.k_pin)[..., None] * n
         pin_vec = np.concatenate([-force, force], axis=-1).reshape(batch, -1)
         vec = np.concatenate([f_el.reshape(batch, -1), pin_vec], axis=1)
-        r1 = (self.frame.assemble_force.T @ vec.T).T[:, self.free] - F_ext[:, self.free]
+        r1 = self.frame.assemble_force.add(vec)[:, self.free] - F_ext[:, self.free]
         mat = np.concatenate([K_el.reshape(batch, -1), _pin_block(H).reshape(batch, -1)], axis=1)
         m = len(self.free)
-        K = (self._assemble_free.T @ mat.T).T.reshape(batch, m, m)
+        K = self._assemble_free.add(mat).reshape(batch, m, m)
         Hr2 = np.einsum("bpij,bpj->bpi", H, r2)
         hr_vec = np.concatenate(
             [
@@ -872,7 +872,7 @@ class FrameSolver:
             ],
             axis=1,
         )
-        rhs = -r1 - (self.frame.assemble_force.T @ hr_vec.T).T[:, self.free]
+        rhs = -r1 - self.frame.assemble_force.add(hr_vec)[:, self.free]
         return r1, r2, K, rhs, H, np.abs(vec).max(axis=1)
 
     def _newton_bearing(self, X, u, force, F_ext, gap, active):
