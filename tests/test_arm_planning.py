@@ -204,3 +204,31 @@ def test_planned_path_keeps_every_layer_out_of_the_lock(pipe):
     at_start = lock_margins(arm, np.asarray(start)[None])[0]
     assert at_start[0] == pytest.approx(forces_only, abs=1e-4)  # the moment's share is small
     assert plan.lock_margin[0] <= at_start[0] + 1e-9  # the stowed start is on the path
+
+
+def test_staged_validity_is_every_test_at_once(pipe):
+    """The planner runs its tests in stages, each on the postures the cheaper ones passed
+    (planes first, then the torques, the obstacles, the vehicle and the arm itself): the
+    verdicts must be those of every test on every posture, with a box in the scene too."""
+    arm, scene, start, sol = pipe
+    from mera.arm.kinematics import joint_bounds
+    from mera.arm.planning import all_valid
+
+    low, high = joint_bounds(arm)
+    rng = np.random.default_rng(7)
+    random = low + rng.random((3000, 5)) * (high - low)
+    goal = sol.joints[0]
+    line = start + np.linspace(0, 1, 400)[:, None] * (goal - start)
+    q = np.concatenate([random, line])
+    tool_mid, _ = tool_and_approach(arm, 0.5 * (start + goal), scene.vehicle.array)
+    boxes = [{"name": "blocker", "center": list(tool_mid), "size": [0.12, 0.12, 0.12]}]
+    for sc in (scene, scene_from_dict(scene.model_dump() | {"boxes": boxes})):
+        expected = (
+            within_limits(arm, q)
+            & arm_statics(arm, q).within_torque
+            & clearances(arm, sc, q, include_static=False).collision_free
+        )
+        assert 0 < expected.sum() < len(q)  # both kinds
+        assert np.array_equal(validity(arm, sc, q), expected)
+        for chunk in np.array_split(np.arange(len(q)), 40):
+            assert all_valid(arm, sc, q[chunk]) == bool(expected[chunk].all())

@@ -103,13 +103,29 @@ def _checks(arm: ArmDesign, scene: Scene):
     batch of bool, cheapest and most often failing first: the joint limits, the planes (most
     of the postures a planner tries under a low ceiling hit it; :func:`clear_of_planes`: the
     bracket first, the arm's highest part when it reaches up, from the kinematics alone), the
-    motor torques, then every collision pair (the planes' among them, the same values)."""
+    motor torques, the moving bodies against every obstacle (the planes' pairs again, the
+    same values), then against the vehicle, the table and each other: together every pair of
+    :func:`clearances` without the static ones."""
+
+    def free(q, obstacles: bool) -> np.ndarray:
+        return clearances(
+            arm,
+            scene,
+            q,
+            include_static=False,
+            with_vehicle=not obstacles,
+            decide_only=True,
+            with_obstacles=obstacles,
+            with_self=not obstacles,
+        ).collision_free
+
     return (
         lambda q: within_limits(arm, q),
         lambda q: clear_of_planes(arm, scene, q, labels=("bracket",)),
         lambda q: clear_of_planes(arm, scene, q),
         lambda q: arm_statics(arm, q).within_torque,
-        lambda q: clearances(arm, scene, q, include_static=False, decide_only=True).collision_free,
+        lambda q: free(q, obstacles=True),
+        lambda q: free(q, obstacles=False),
     )
 
 

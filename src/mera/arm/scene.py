@@ -543,19 +543,26 @@ def clearances(
     include_static: bool = True,
     with_vehicle: bool = True,
     decide_only: bool = False,
+    with_obstacles: bool = True,
+    with_self: bool = True,
 ) -> Clearances:
     """Clearances of every checked pair (module notes) for a batch of joints; without the
     pairs of the arm with the vehicle and the table if ``with_vehicle`` is False (the pairs
-    that a vehicle's heading changes, for mera.arm.parking). With ``decide_only`` the values
-    are only good for :attr:`Clearances.ok` and :attr:`Clearances.collision_free` (the
-    planner's question): a separating-axis pair that its bodies' face normals already show
-    clear keeps that smaller value (:func:`mera.arm.geometry.sat_clearance`)."""
+    that a vehicle's heading changes, for mera.arm.parking), of the moving bodies with the
+    obstacles if ``with_obstacles`` is False, of the arm with itself (layer 2 and the tool
+    with layer 1) if ``with_self`` is False: the planner asks each group in turn, and stops
+    at the first a posture fails (:func:`mera.arm.planning.validity`). With ``decide_only``
+    the values are only good for :attr:`Clearances.ok` and :attr:`Clearances.collision_free`
+    (the planner's question): a separating-axis pair that its bodies' face normals already
+    show clear keeps that smaller value (:func:`mera.arm.geometry.sat_clearance`)."""
     pose = scene.pose if pose is None else pose
     ab = arm_bodies(arm, joints, pose)
     batch = np.asarray(joints).shape[:-1]
     names = scene.obstacle_names
     values, pairs, required = [], [], []
-    vehicle, table = vehicle_body(arm, pose), table_body(arm, pose)
+    vehicle = table = None  # built only when a pair needs them
+    if include_static or with_vehicle:
+        vehicle, table = vehicle_body(arm, pose), table_body(arm, pose)
     tol = -1e-9
     if include_static:
         for label, body in (("vehicle", vehicle), ("table", table)):
@@ -564,36 +571,39 @@ def clearances(
                 pairs.append(f"{label}/{name}")
                 required.append(tol)
     need = scene.margin if decide_only else None
-    for label in MOVING_BODIES:
+    for label in MOVING_BODIES if with_obstacles else ():
         body = ab.bodies[label]
         for name, v in zip(names, _obstacle_clearance(body, scene, need), strict=True):
             values.append(v)
             pairs.append(f"{label}/{name}")
             required.append(scene.margin)
-    for label, other, body in (
-        ("layer1", "vehicle", vehicle),
-        ("layer2", "vehicle", vehicle),
-        ("bracket", "vehicle", vehicle),
-        ("tool", "vehicle", vehicle),
-        ("layer2", "table", table),
-        ("bracket", "table", table),
-        ("tool", "table", table),
+    for label, other in (
+        ("layer1", "vehicle"),
+        ("layer2", "vehicle"),
+        ("bracket", "vehicle"),
+        ("tool", "vehicle"),
+        ("layer2", "table"),
+        ("bracket", "table"),
+        ("tool", "table"),
     )[: 7 if with_vehicle else 0]:
+        body = vehicle if other == "vehicle" else table
+        assert body is not None
         values.append(geo.sat_clearance(ab.bodies[label], body, need))
         pairs.append(f"{label}/{other}")
         required.append(scene.margin)
-    values.append(
-        geo.polygon_clearance(
-            ab.hulls["layer2"], ab.hulls["layer1"], ab.radii["layer1"] + ab.radii["layer2"]
+    if with_self:
+        values.append(
+            geo.polygon_clearance(
+                ab.hulls["layer2"], ab.hulls["layer1"], ab.radii["layer1"] + ab.radii["layer2"]
+            )
         )
-    )
-    pairs.append("layer2/layer1")
-    required.append(0.0)
-    values.append(
-        geo.sat_clearance(ab.bodies["tool"], ab.bodies["layer1"], 0.0 if decide_only else None)
-    )
-    pairs.append("tool/layer1")
-    required.append(0.0)
+        pairs.append("layer2/layer1")
+        required.append(0.0)
+        values.append(
+            geo.sat_clearance(ab.bodies["tool"], ab.bodies["layer1"], 0.0 if decide_only else None)
+        )
+        pairs.append("tool/layer1")
+        required.append(0.0)
     vals = np.stack([np.broadcast_to(v, batch) for v in values], axis=-1)
     ranked = np.array([p != "layer1/vehicle" for p in pairs])
     return Clearances(pairs=tuple(pairs), values=vals, required=np.array(required), ranked=ranked)
