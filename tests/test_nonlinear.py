@@ -576,3 +576,32 @@ def test_shared_solver_critical_values_across_threads():
         assert kind == expected[0], f"task {k % len(tasks)}"
         assert np.array_equal(critical, expected[1], equal_nan=True), f"task {k % len(tasks)}"
         assert np.array_equal(torque, expected[2], equal_nan=True), f"task {k % len(tasks)}"
+
+
+def test_frame_scatter_sums_as_the_sparse_product():
+    """frame.Scatter replaces the 0/1 sparse matrices of the assembly: it must give the
+    sparse product's sums bit for bit (the same order of additions), NaN and -0.0 included."""
+    from scipy import sparse
+
+    from mera.arm.design import resolve_arm
+    from mera.deformation.nonlinear import FrameSolver
+
+    rng = np.random.default_rng(3)
+    arm = resolve_arm("mera")
+    for design in (resolve_design("iros2019"), arm.layer2.scissor):
+        for per_half in (1, 2):
+            solver = FrameSolver(design, per_half)
+            frame = solver.frame
+            for scatter in (frame.assemble_force, frame.assemble_tangent, solver._assemble_free):
+                A = sparse.csr_matrix(
+                    (np.ones(len(scatter.source)), (scatter.source, scatter.target)),
+                    shape=(scatter.n_sources, scatter.n_targets),
+                )
+                for batch in (1, 17):
+                    X = rng.standard_normal((batch, scatter.n_sources))
+                    X *= 10.0 ** rng.integers(-8, 8, X.shape)
+                    X[X > 1e6] = -0.0
+                    X[0, :2] = np.nan
+                    ref, new = (A.T @ X.T).T, scatter.add(X)
+                    assert np.array_equal(ref, new, equal_nan=True)
+                    assert np.array_equal(np.signbit(ref), np.signbit(new))
