@@ -77,6 +77,28 @@ def version() -> str:
         return __version__
 
 
+#: Command groups that run with one OpenBLAS thread (:func:`_blas_threads`).
+ONE_BLAS_THREAD = ("arm",)
+
+
+def _blas_threads(args: list[str]) -> None:
+    """One OpenBLAS thread for the commands of :data:`ONE_BLAS_THREAD`, unless the user set
+    ``OPENBLAS_NUM_THREADS``; it takes effect only before numpy's first import.
+
+    Why: the arm commands' linear algebra is small matrices in batches (a layer's frame, 90 x
+    90 at most); the first few calls that OpenBLAS splits over its threads wait for them to
+    wake, and on a busy 2-core machine that wait was 50-120 ms a call: the two ``eigh`` and
+    ``cholesky`` calls of `mera arm plan`'s wait before a picture took 0.28 s of its 2.4-2.9 s
+    (1.5-1.9 s with one thread). The sweeps and reports, with larger products, keep the
+    default."""
+    import os
+
+    # (in a process that has numpy already, such as a test calling main, it would only leak
+    # into the subprocesses)
+    if args[:1] and args[0] in ONE_BLAS_THREAD and "numpy" not in sys.modules:
+        os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+
 def main(argv: list[str] | None = None) -> None:
     """Entry point: install the signal handlers, then import and run the app, turning user
     mistakes into one `error:` line, exit 2; SIGINT and SIGTERM (from the first import on)
@@ -86,9 +108,11 @@ def main(argv: list[str] | None = None) -> None:
 
     from ..errors import Interrupted
 
-    if (sys.argv[1:] if argv is None else list(argv)) == ["--version"]:
+    args = sys.argv[1:] if argv is None else list(argv)
+    if args == ["--version"]:
         print(f"mera {version()}")
         sys.exit(0)
+    _blas_threads(args)
 
     previous = _signal_handlers()
     try:
