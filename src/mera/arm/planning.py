@@ -49,7 +49,7 @@ import numpy as np
 from ..errors import MeraError
 from .design import ArmDesign
 from .kinematics import joint_bounds, within_limits
-from .scene import Scene, clear_of_planes, clearances
+from .scene import ArmBodies, Scene, arm_bodies, clear_of_planes, clearances
 from .statics import arm_statics
 
 
@@ -98,34 +98,50 @@ def densify(arm: ArmDesign, waypoints, resolution: float) -> np.ndarray:
     return np.concatenate(pieces)
 
 
+class _Batch:
+    """A flat batch of joints (B, 5) and the arm's bodies for it at the scene's pose, built
+    on first use: the stages of :func:`all_valid` see the same batch, and share them."""
+
+    def __init__(self, arm: ArmDesign, scene: Scene, q: np.ndarray):
+        self.arm, self.scene, self.q = arm, scene, q
+        self._bodies: ArmBodies | None = None
+
+    @property
+    def bodies(self) -> ArmBodies:
+        if self._bodies is None:
+            self._bodies = arm_bodies(self.arm, self.q, self.scene.pose)
+        return self._bodies
+
+
 def _checks(arm: ArmDesign, scene: Scene):
-    """The tests of a valid posture, each a function of a flat batch of joints (B, 5) to a
-    batch of bool, cheapest and most often failing first: the joint limits, the planes (most
-    of the postures a planner tries under a low ceiling hit it; :func:`clear_of_planes`: the
-    bracket first, the arm's highest part when it reaches up, from the kinematics alone), the
-    motor torques, the moving bodies against every obstacle (the planes' pairs again, the
-    same values), then against the vehicle, the table and each other: together every pair of
+    """The tests of a valid posture, each a function of a :class:`_Batch` to a batch of
+    bool, cheapest and most often failing first: the joint limits, the planes (most of the
+    postures a planner tries under a low ceiling hit it; :func:`clear_of_planes`: the bracket
+    first, the arm's highest part when it reaches up, from the kinematics alone), the motor
+    torques, the moving bodies against every obstacle (the planes' pairs again, the same
+    values), then against the vehicle, the table and each other: together every pair of
     :func:`clearances` without the static ones."""
 
-    def free(q, obstacles: bool) -> np.ndarray:
+    def free(b: _Batch, obstacles: bool) -> np.ndarray:
         return clearances(
             arm,
             scene,
-            q,
+            b.q,
             include_static=False,
             with_vehicle=not obstacles,
             decide_only=True,
             with_obstacles=obstacles,
             with_self=not obstacles,
+            bodies=b.bodies,
         ).collision_free
 
     return (
-        lambda q: within_limits(arm, q),
-        lambda q: clear_of_planes(arm, scene, q, labels=("bracket",)),
-        lambda q: clear_of_planes(arm, scene, q),
-        lambda q: arm_statics(arm, q).within_torque,
-        lambda q: free(q, obstacles=True),
-        lambda q: free(q, obstacles=False),
+        lambda b: within_limits(arm, b.q),
+        lambda b: clear_of_planes(arm, scene, b.q, labels=("bracket",)),
+        lambda b: clear_of_planes(arm, scene, b.q, bodies=b.bodies),
+        lambda b: arm_statics(arm, b.q).within_torque,
+        lambda b: free(b, obstacles=True),
+        lambda b: free(b, obstacles=False),
     )
 
 
@@ -140,15 +156,16 @@ def validity(arm: ArmDesign, scene: Scene, joints) -> np.ndarray:
         idx = np.flatnonzero(ok)
         if len(idx) == 0:
             break
-        ok[idx] = check(q[idx])
+        ok[idx] = check(_Batch(arm, scene, q[idx]))
     return ok
 
 
 def all_valid(arm: ArmDesign, scene: Scene, joints) -> bool:
     """Whether every posture of the batch is valid: ``validity(...).all()``, stopping at the
-    first test that one of them fails (a planner's motion is rejected by any posture)."""
-    q = np.atleast_2d(np.asarray(joints, dtype=float))
-    return all(bool(np.all(check(q))) for check in _checks(arm, scene))
+    first test that one of them fails (a planner's motion is rejected by any posture); the
+    tests share the batch's bodies."""
+    batch = _Batch(arm, scene, np.atleast_2d(np.asarray(joints, dtype=float)))
+    return all(bool(np.all(check(batch))) for check in _checks(arm, scene))
 
 
 def explain_invalid(arm: ArmDesign, scene: Scene, q) -> str:

@@ -419,9 +419,10 @@ def _moving_body(arm: ArmDesign, st: ArmState, label: str) -> geo.Polytope:
     return _layer_body(arm, st, int(label[-1]))[0]
 
 
-def arm_bodies(arm: ArmDesign, joints, pose=None) -> ArmBodies:
-    """The arm's collision bodies and its layers' planar hulls for a batch of joints."""
-    st = arm_fk(arm, np.asarray(joints, dtype=float), pose)
+def arm_bodies(arm: ArmDesign, joints, pose=None, state: ArmState | None = None) -> ArmBodies:
+    """The arm's collision bodies and its layers' planar hulls for a batch of joints (from
+    ``state``, their :func:`~mera.arm.kinematics.arm_fk` at ``pose``, if given)."""
+    st = arm_fk(arm, np.asarray(joints, dtype=float), pose) if state is None else state
     bodies: dict[str, geo.Polytope] = {}
     hulls, radii = {}, {}
     for k in (1, 2):
@@ -498,7 +499,12 @@ MOVING_BODIES = ("layer1", "bracket", "layer2", "tool")
 
 
 def clear_of_planes(
-    arm: ArmDesign, scene: Scene, joints, pose=None, labels: tuple[str, ...] = MOVING_BODIES
+    arm: ArmDesign,
+    scene: Scene,
+    joints,
+    pose=None,
+    labels: tuple[str, ...] = MOVING_BODIES,
+    bodies: ArmBodies | None = None,
 ) -> np.ndarray:
     """Whether the moving bodies ``labels`` keep the scene's margin from every plane, batch
     of bool.
@@ -521,16 +527,19 @@ def clear_of_planes(
         The vehicle's pose (default the scene's).
     labels : tuple of str, optional
         The bodies checked (default all of :data:`MOVING_BODIES`).
+    bodies : ArmBodies, optional
+        The bodies of these joints at this pose, already built (:func:`arm_bodies`).
 
     Returns
     -------
     numpy.ndarray of bool, shape B
     """
     pose = scene.pose if pose is None else pose
-    st = arm_fk(arm, np.asarray(joints, dtype=float), pose)
-    ok = np.ones(st.joints.shape[:-1], dtype=bool)
+    ok = np.ones(np.asarray(joints).shape[:-1], dtype=bool)
+    st = arm_fk(arm, np.asarray(joints, dtype=float), pose) if bodies is None else None
     for label in labels:
-        for value in _plane_clearance(_moving_body(arm, st, label), scene):
+        body = _moving_body(arm, st, label) if st is not None else bodies.bodies[label]
+        for value in _plane_clearance(body, scene):
             ok &= value >= scene.margin
     return ok
 
@@ -545,6 +554,7 @@ def clearances(
     decide_only: bool = False,
     with_obstacles: bool = True,
     with_self: bool = True,
+    bodies: ArmBodies | None = None,
 ) -> Clearances:
     """Clearances of every checked pair (module notes) for a batch of joints; without the
     pairs of the arm with the vehicle and the table if ``with_vehicle`` is False (the pairs
@@ -554,9 +564,10 @@ def clearances(
     at the first a posture fails (:func:`mera.arm.planning.validity`). With ``decide_only``
     the values are only good for :attr:`Clearances.ok` and :attr:`Clearances.collision_free`
     (the planner's question): a separating-axis pair that its bodies' face normals already
-    show clear keeps that smaller value (:func:`mera.arm.geometry.sat_clearance`)."""
+    show clear keeps that smaller value (:func:`mera.arm.geometry.sat_clearance`).
+    ``bodies``: the arm's bodies for these joints at this pose, if already built."""
     pose = scene.pose if pose is None else pose
-    ab = arm_bodies(arm, joints, pose)
+    ab = arm_bodies(arm, joints, pose) if bodies is None else bodies
     batch = np.asarray(joints).shape[:-1]
     names = scene.obstacle_names
     values, pairs, required = [], [], []
