@@ -3,6 +3,11 @@
 The configuration space is the box of the five joints (mera.arm.kinematics.joint_bounds). A
 posture is valid when it is within every joint limit, every motor holds it within its
 continuous torque (quasi-static, mera.arm.statics) and it is collision-free (mera.arm.scene).
+The tests run in stages, cheapest and most often failing first (:func:`_checks`: the limits,
+the bracket and then every body against the planes, the torques, the obstacles, the vehicle,
+the table and the arm itself), each on the postures the ones before passed; a motion stops
+at the first stage one of its postures fails (:func:`all_valid`). The verdicts are those of
+every test on every posture; in arm park most postures RRT-Connect tries hit the ceiling.
 
 OMPL plans with its RRT-Connect planner and a motion validator written here: a straight joint
 motion is split so that no point of the arm moves more than ``plan_resolution`` between two
