@@ -113,6 +113,7 @@ class _Batch:
 
     @property
     def bodies(self) -> ArmBodies:
+        """The arm's bodies for the batch (:func:`~mera.arm.scene.arm_bodies`)."""
         if self._bodies is None:
             self._bodies = arm_bodies(self.arm, self.q, self.scene.pose)
         return self._bodies

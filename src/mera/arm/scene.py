@@ -419,10 +419,9 @@ def _moving_body(arm: ArmDesign, st: ArmState, label: str) -> geo.Polytope:
     return _layer_body(arm, st, int(label[-1]))[0]
 
 
-def arm_bodies(arm: ArmDesign, joints, pose=None, state: ArmState | None = None) -> ArmBodies:
-    """The arm's collision bodies and its layers' planar hulls for a batch of joints (from
-    ``state``, their :func:`~mera.arm.kinematics.arm_fk` at ``pose``, if given)."""
-    st = arm_fk(arm, np.asarray(joints, dtype=float), pose) if state is None else state
+def arm_bodies(arm: ArmDesign, joints, pose=None) -> ArmBodies:
+    """The arm's collision bodies and its layers' planar hulls for a batch of joints."""
+    st = arm_fk(arm, np.asarray(joints, dtype=float), pose)
     bodies: dict[str, geo.Polytope] = {}
     hulls, radii = {}, {}
     for k in (1, 2):
