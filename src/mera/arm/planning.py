@@ -3,6 +3,11 @@
 The configuration space is the box of the five joints (mera.arm.kinematics.joint_bounds). A
 posture is valid when it is within every joint limit, every motor holds it within its
 continuous torque (quasi-static, mera.arm.statics) and it is collision-free (mera.arm.scene).
+The tests run in stages, cheapest and most often failing first (:func:`_checks`: the limits,
+the bracket and then every body against the planes, the torques, the obstacles, the vehicle,
+the table and the arm itself), each on the postures the ones before passed; a motion stops
+at the first stage one of its postures fails (:func:`all_valid`). The verdicts are those of
+every test on every posture; in arm park most postures RRT-Connect tries hit the ceiling.
 
 OMPL plans with its RRT-Connect planner and a motion validator written here: a straight joint
 motion is split so that no point of the arm moves more than ``plan_resolution`` between two
@@ -49,7 +54,7 @@ import numpy as np
 from ..errors import MeraError
 from .design import ArmDesign
 from .kinematics import joint_bounds, within_limits
-from .scene import Scene, clearances
+from .scene import ArmBodies, Scene, arm_bodies, clear_of_planes, clearances
 from .statics import arm_statics
 
 
@@ -98,20 +103,75 @@ def densify(arm: ArmDesign, waypoints, resolution: float) -> np.ndarray:
     return np.concatenate(pieces)
 
 
+class _Batch:
+    """A flat batch of joints (B, 5) and the arm's bodies for it at the scene's pose, built
+    on first use: the stages of :func:`all_valid` see the same batch, and share them."""
+
+    def __init__(self, arm: ArmDesign, scene: Scene, q: np.ndarray):
+        self.arm, self.scene, self.q = arm, scene, q
+        self._bodies: ArmBodies | None = None
+
+    @property
+    def bodies(self) -> ArmBodies:
+        """The arm's bodies for the batch (:func:`~mera.arm.scene.arm_bodies`)."""
+        if self._bodies is None:
+            self._bodies = arm_bodies(self.arm, self.q, self.scene.pose)
+        return self._bodies
+
+
+def _checks(arm: ArmDesign, scene: Scene):
+    """The tests of a valid posture, each a function of a :class:`_Batch` to a batch of
+    bool, cheapest and most often failing first: the joint limits, the planes (most of the
+    postures a planner tries under a low ceiling hit it; :func:`clear_of_planes`: the bracket
+    first, the arm's highest part when it reaches up, from the kinematics alone), the motor
+    torques, the moving bodies against every obstacle (the planes' pairs again, the same
+    values), then against the vehicle, the table and each other: together every pair of
+    :func:`clearances` without the static ones."""
+
+    def free(b: _Batch, obstacles: bool) -> np.ndarray:
+        return clearances(
+            arm,
+            scene,
+            b.q,
+            include_static=False,
+            with_vehicle=not obstacles,
+            decide_only=True,
+            with_obstacles=obstacles,
+            with_self=not obstacles,
+            bodies=b.bodies,
+        ).collision_free
+
+    return (
+        lambda b: within_limits(arm, b.q),
+        lambda b: clear_of_planes(arm, scene, b.q, labels=("bracket",)),
+        lambda b: clear_of_planes(arm, scene, b.q, bodies=b.bodies),
+        lambda b: arm_statics(arm, b.q).within_torque,
+        lambda b: free(b, obstacles=True),
+        lambda b: free(b, obstacles=False),
+    )
+
+
 def validity(arm: ArmDesign, scene: Scene, joints) -> np.ndarray:
-    """Valid postures (joint limits, motor torques, collisions), batch of bool."""
+    """Valid postures (joint limits, motor torques, collisions), batch of bool.
+
+    Each test runs only on the postures that passed the ones before (:func:`_checks`): the
+    same verdicts as running them all, for the cost of the cheap ones on most rejects."""
     q = np.atleast_2d(np.asarray(joints, dtype=float))
-    ok = within_limits(arm, q)
-    if ok.any():
-        sub = q[ok]
-        good = arm_statics(arm, sub).within_torque
-        if good.any():
-            free = clearances(
-                arm, scene, sub[good], include_static=False, decide_only=True
-            ).collision_free
-            good[good] = free
-        ok[ok] = good
+    ok = np.ones(len(q), dtype=bool)
+    for check in _checks(arm, scene):
+        idx = np.flatnonzero(ok)
+        if len(idx) == 0:
+            break
+        ok[idx] = check(_Batch(arm, scene, q[idx]))
     return ok
+
+
+def all_valid(arm: ArmDesign, scene: Scene, joints) -> bool:
+    """Whether every posture of the batch is valid: ``validity(...).all()``, stopping at the
+    first test that one of them fails (a planner's motion is rejected by any posture); the
+    tests share the batch's bodies."""
+    batch = _Batch(arm, scene, np.atleast_2d(np.asarray(joints, dtype=float)))
+    return all(bool(np.all(check(batch))) for check in _checks(arm, scene))
 
 
 def explain_invalid(arm: ArmDesign, scene: Scene, q) -> str:
@@ -244,12 +304,12 @@ def _ompl_plan(arm, scene, start, goal, resolution, time_limit, seed):
         return np.array([state[i] for i in range(5)])
 
     def is_valid(state) -> bool:
-        return bool(validity(arm, scene, to_array(state)[None])[0])
+        return all_valid(arm, scene, to_array(state)[None])
 
     class BatchMotionValidator(ob.MotionValidator):
         def checkMotion(self, s1, s2):  # noqa: N802 (OMPL's name)
             q = densify(arm, np.stack([to_array(s1), to_array(s2)]), resolution)
-            return bool(validity(arm, scene, q[1:]).all())
+            return all_valid(arm, scene, q[1:])
 
     setup.setStateValidityChecker(is_valid)
     validator = BatchMotionValidator(si)
@@ -358,7 +418,7 @@ def plan_motion(
     for attempt in range(1, attempts + 1):
         straight = np.stack([start, goal])
         planner = "ompl.RRTConnect"
-        if attempt == 1 and validity(arm, scene, densify(arm, straight, fine)).all():
+        if attempt == 1 and all_valid(arm, scene, densify(arm, straight, fine)):
             waypoints, planner = straight, "straight"  # the straight motion is free
         else:
             waypoints = _ompl_plan(arm, scene, start, goal, res, time_limit, seed)
@@ -366,7 +426,7 @@ def plan_motion(
         if waypoints is not None:
             waypoints[0], waypoints[-1] = start, goal
             dense = densify(arm, waypoints, fine)
-            if validity(arm, scene, dense).all():
+            if all_valid(arm, scene, dense):
                 margin = None
                 if lock_model != "none":
                     coarse = densify(arm, waypoints, max(lock_resolution, fine))

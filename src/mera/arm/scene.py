@@ -391,27 +391,43 @@ class ArmBodies:
     radii: dict[str, float]
 
 
+def _layer_body(arm: ArmDesign, st: ArmState, k: int):
+    """Layer ``k``'s (1 or 2) body, its planar hull (relative to O1) and its inflation."""
+    layer = arm.layers[k - 1]
+    q, pl, fr = st.joints, st.planar, st.frame
+    if k == 1:
+        hull = layer_hull(layer.scissor, q[..., 1], q[..., 2], 0.0 * pl.O2)
+    else:
+        hull = layer_hull(layer.scissor, pl.Q1, pl.Q2, pl.O2)
+    r = 0.5 * layer.link_depth
+    t = max(0.5 * layer.depth - r, 0.0)
+    return geo.prism_polytope(hull, fr.origin, fr.r, fr.z, fr.n, t, r), hull, r
+
+
+def _bracket_body(arm: ArmDesign, st: ArmState) -> geo.Polytope:
+    """The bracket: the capsule from layer 1's tip pin to layer 2's shaft."""
+    fr, pl = st.frame, st.planar
+    return geo.segment_polytope(fr.to_world(pl.tip1), fr.to_world(pl.O2), 0.5 * arm.layer2.depth)
+
+
+def _moving_body(arm: ArmDesign, st: ArmState, label: str) -> geo.Polytope:
+    """One of :data:`MOVING_BODIES` for the postures of ``st``."""
+    if label == "bracket":
+        return _bracket_body(arm, st)
+    if label == "tool":
+        return tool_body(arm, st)
+    return _layer_body(arm, st, int(label[-1]))[0]
+
+
 def arm_bodies(arm: ArmDesign, joints, pose=None) -> ArmBodies:
-    q = np.asarray(joints, dtype=float)
-    st = arm_fk(arm, q, pose)
-    fr = st.frame
-    pl = st.planar
+    """The arm's collision bodies and its layers' planar hulls for a batch of joints."""
+    st = arm_fk(arm, np.asarray(joints, dtype=float), pose)
     bodies: dict[str, geo.Polytope] = {}
     hulls, radii = {}, {}
-    for k, (layer, (a, b), origin) in enumerate(
-        zip(
-            arm.layers, ((q[..., 1], q[..., 2]), (pl.Q1, pl.Q2)), (0.0 * pl.O2, pl.O2), strict=True
-        ),
-        start=1,
-    ):
-        hull = layer_hull(layer.scissor, a, b, origin)
-        r = 0.5 * layer.link_depth
-        t = max(0.5 * layer.depth - r, 0.0)
-        bodies[f"layer{k}"] = geo.prism_polytope(hull, fr.origin, fr.r, fr.z, fr.n, t, r)
-        hulls[f"layer{k}"], radii[f"layer{k}"] = hull, r
-    bodies["bracket"] = geo.segment_polytope(
-        fr.to_world(pl.tip1), fr.to_world(pl.O2), 0.5 * arm.layer2.depth
-    )
+    for k in (1, 2):
+        body, hull, r = _layer_body(arm, st, k)
+        bodies[f"layer{k}"], hulls[f"layer{k}"], radii[f"layer{k}"] = body, hull, r
+    bodies["bracket"] = _bracket_body(arm, st)
     bodies["tool"] = tool_body(arm, st)
     return ArmBodies(state=st, bodies=bodies, hulls=hulls, radii=radii)
 
@@ -455,14 +471,19 @@ class Clearances:
         return [p for p, b in zip(self.pairs, np.atleast_1d(bad), strict=True) if b]
 
 
+def _plane_clearance(body: geo.Polytope, scene: Scene) -> list[np.ndarray]:
+    """The body's clearance from every plane of the scene (floor, ceiling, walls)."""
+    return [
+        geo.halfspace_clearance(body, o.point, geo._normalize(np.asarray(o.normal, float))[0])
+        for o in scene.planes
+    ]
+
+
 def _obstacle_clearance(
     body: geo.Polytope, scene: Scene, need: float | None = None
 ) -> list[np.ndarray]:
     """The body's clearance from every obstacle (``need``: :func:`geo.sat_clearance`'s)."""
-    out = [
-        geo.halfspace_clearance(body, o.point, geo._normalize(np.asarray(o.normal, float))[0])
-        for o in scene.planes
-    ]
+    out = _plane_clearance(body, scene)
     out += [geo.cylinder_clearance(body, o.point, o.axis, o.radius) for o in scene.cylinders]
     for o in scene.boxes:
         box = geo.box_polytope(
@@ -470,6 +491,56 @@ def _obstacle_clearance(
         )
         out.append(geo.sat_clearance(body, box, need))
     return out
+
+
+#: The bodies that move with the joints, checked against every obstacle.
+MOVING_BODIES = ("layer1", "bracket", "layer2", "tool")
+
+
+def clear_of_planes(
+    arm: ArmDesign,
+    scene: Scene,
+    joints,
+    pose=None,
+    labels: tuple[str, ...] = MOVING_BODIES,
+    bodies: ArmBodies | None = None,
+) -> np.ndarray:
+    """Whether the moving bodies ``labels`` keep the scene's margin from every plane, batch
+    of bool.
+
+    These are pairs of :func:`clearances`, with the same values and the same test: a posture
+    that fails here is not :attr:`Clearances.collision_free`. They cost a fraction of all the
+    pairs, and in a room with a low ceiling they reject most of the postures a planner tries,
+    so the planner asks them first (:func:`mera.arm.planning.validity`); the bracket alone
+    needs only the forward kinematics.
+
+    Parameters
+    ----------
+    arm : ArmDesign
+        The arm.
+    scene : Scene
+        The scene (its planes and margin).
+    joints : array_like, shape B + (5,)
+        Joints, rad.
+    pose : array_like, optional
+        The vehicle's pose (default the scene's).
+    labels : tuple of str, optional
+        The bodies checked (default all of :data:`MOVING_BODIES`).
+    bodies : ArmBodies, optional
+        The bodies of these joints at this pose, already built (:func:`arm_bodies`).
+
+    Returns
+    -------
+    numpy.ndarray of bool, shape B
+    """
+    pose = scene.pose if pose is None else pose
+    ok = np.ones(np.asarray(joints).shape[:-1], dtype=bool)
+    st = arm_fk(arm, np.asarray(joints, dtype=float), pose) if bodies is None else None
+    for label in labels:
+        body = _moving_body(arm, st, label) if st is not None else bodies.bodies[label]
+        for value in _plane_clearance(body, scene):
+            ok &= value >= scene.margin
+    return ok
 
 
 def clearances(
@@ -480,19 +551,28 @@ def clearances(
     include_static: bool = True,
     with_vehicle: bool = True,
     decide_only: bool = False,
+    with_obstacles: bool = True,
+    with_self: bool = True,
+    bodies: ArmBodies | None = None,
 ) -> Clearances:
     """Clearances of every checked pair (module notes) for a batch of joints; without the
     pairs of the arm with the vehicle and the table if ``with_vehicle`` is False (the pairs
-    that a vehicle's heading changes, for mera.arm.parking). With ``decide_only`` the values
-    are only good for :attr:`Clearances.ok` and :attr:`Clearances.collision_free` (the
-    planner's question): a separating-axis pair that its bodies' face normals already show
-    clear keeps that smaller value (:func:`mera.arm.geometry.sat_clearance`)."""
+    that a vehicle's heading changes, for mera.arm.parking), of the moving bodies with the
+    obstacles if ``with_obstacles`` is False, of the arm with itself (layer 2 and the tool
+    with layer 1) if ``with_self`` is False: the planner asks each group in turn, and stops
+    at the first a posture fails (:func:`mera.arm.planning.validity`). With ``decide_only``
+    the values are only good for :attr:`Clearances.ok` and :attr:`Clearances.collision_free`
+    (the planner's question): a separating-axis pair that its bodies' face normals already
+    show clear keeps that smaller value (:func:`mera.arm.geometry.sat_clearance`).
+    ``bodies``: the arm's bodies for these joints at this pose, if already built."""
     pose = scene.pose if pose is None else pose
-    ab = arm_bodies(arm, joints, pose)
+    ab = arm_bodies(arm, joints, pose) if bodies is None else bodies
     batch = np.asarray(joints).shape[:-1]
     names = scene.obstacle_names
     values, pairs, required = [], [], []
-    vehicle, table = vehicle_body(arm, pose), table_body(arm, pose)
+    vehicle = table = None  # built only when a pair needs them
+    if include_static or with_vehicle:
+        vehicle, table = vehicle_body(arm, pose), table_body(arm, pose)
     tol = -1e-9
     if include_static:
         for label, body in (("vehicle", vehicle), ("table", table)):
@@ -501,36 +581,39 @@ def clearances(
                 pairs.append(f"{label}/{name}")
                 required.append(tol)
     need = scene.margin if decide_only else None
-    for label in ("layer1", "bracket", "layer2", "tool"):
+    for label in MOVING_BODIES if with_obstacles else ():
         body = ab.bodies[label]
         for name, v in zip(names, _obstacle_clearance(body, scene, need), strict=True):
             values.append(v)
             pairs.append(f"{label}/{name}")
             required.append(scene.margin)
-    for label, other, body in (
-        ("layer1", "vehicle", vehicle),
-        ("layer2", "vehicle", vehicle),
-        ("bracket", "vehicle", vehicle),
-        ("tool", "vehicle", vehicle),
-        ("layer2", "table", table),
-        ("bracket", "table", table),
-        ("tool", "table", table),
+    for label, other in (
+        ("layer1", "vehicle"),
+        ("layer2", "vehicle"),
+        ("bracket", "vehicle"),
+        ("tool", "vehicle"),
+        ("layer2", "table"),
+        ("bracket", "table"),
+        ("tool", "table"),
     )[: 7 if with_vehicle else 0]:
+        body = vehicle if other == "vehicle" else table
+        assert body is not None
         values.append(geo.sat_clearance(ab.bodies[label], body, need))
         pairs.append(f"{label}/{other}")
         required.append(scene.margin)
-    values.append(
-        geo.polygon_clearance(
-            ab.hulls["layer2"], ab.hulls["layer1"], ab.radii["layer1"] + ab.radii["layer2"]
+    if with_self:
+        values.append(
+            geo.polygon_clearance(
+                ab.hulls["layer2"], ab.hulls["layer1"], ab.radii["layer1"] + ab.radii["layer2"]
+            )
         )
-    )
-    pairs.append("layer2/layer1")
-    required.append(0.0)
-    values.append(
-        geo.sat_clearance(ab.bodies["tool"], ab.bodies["layer1"], 0.0 if decide_only else None)
-    )
-    pairs.append("tool/layer1")
-    required.append(0.0)
+        pairs.append("layer2/layer1")
+        required.append(0.0)
+        values.append(
+            geo.sat_clearance(ab.bodies["tool"], ab.bodies["layer1"], 0.0 if decide_only else None)
+        )
+        pairs.append("tool/layer1")
+        required.append(0.0)
     vals = np.stack([np.broadcast_to(v, batch) for v in values], axis=-1)
     ranked = np.array([p != "layer1/vehicle" for p in pairs])
     return Clearances(pairs=tuple(pairs), values=vals, required=np.array(required), ranked=ranked)
