@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import copy
 import math
+import os
 
 import numpy as np
 import pytest
@@ -481,7 +482,12 @@ def command_lines(draw):
     return argv
 
 
-@settings(FUZZ, max_examples=1500)
+#: Command lines a run of the suite tries (each runs a command: ~50 ms); a longer hunt:
+#: MERA_CLI_FUZZ_EXAMPLES=5000 python -m pytest tests/test_fuzz.py -k result_or_one
+CLI_EXAMPLES = int(os.environ.get("MERA_CLI_FUZZ_EXAMPLES", "500"))
+
+
+@settings(FUZZ, max_examples=CLI_EXAMPLES)
 @given(command_lines())
 def test_cli_options_give_a_result_or_one_error_line(capsys, argv):
     code, out, err = run_cli(capsys, *argv)
