@@ -24,6 +24,7 @@ import os
 import pickle
 import signal
 import sys
+import warnings
 from typing import Any, Callable, Iterable, TypeVar
 
 T = TypeVar("T")
@@ -59,7 +60,13 @@ class Forked:
 
     def __init__(self, fn: Callable[..., Any], *args: Any, **kwargs: Any) -> None:
         read, write = os.pipe()
-        pid = os.fork()
+        with warnings.catch_warnings():
+            # Python 3.12+ warns when a process with other threads forks (a lock held by
+            # one of them stays held in the child). The child here runs only mera's numpy
+            # and matplotlib code on the main thread's data and takes none of those locks
+            # (the callers are the CLI's report and Monte Carlo; the app never forks).
+            warnings.filterwarnings("ignore", category=DeprecationWarning, message=".*fork")
+            pid = os.fork()
         if pid == 0:  # the child: compute, report, and leave without the parent's exit code
             os.close(read)
             _child(fn, args, kwargs, write)
