@@ -675,8 +675,17 @@ def strength_figure(paths, safety: float | None = None):
             ax.axhline(
                 1.0 / factor, color="tab:red", ls="--", lw=1, label=f"1 / safety factor {factor:g}"
             )
-            for x in delta[~path.evaluated]:
-                ax.axvline(x, color="tab:red", alpha=0.12, lw=4)
+            # the postures without an equilibrium, shaded: one collection (a line each took
+            # half a second to draw when a whole path locks)
+            ax.vlines(
+                delta[~path.evaluated],
+                0,
+                1,
+                transform=ax.get_xaxis_transform(),
+                color="tab:red",
+                alpha=0.12,
+                lw=4,
+            )
             ax.set_yscale("log")
             ax.set_title(f"{what}, {describe_load(path.load)}", fontsize=9)
             ax.set_xlabel("base-link angle Δ = q2 − q1 (deg), contracted → extended")
