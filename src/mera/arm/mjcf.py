@@ -36,7 +36,8 @@ import numpy as np
 
 from ..design import GRAVITY, ScissorDesign
 from ..motors import torque_bounds
-from ..present.mjcf import POINT_INERTIA, SOLREF, _links, _tree_order, tree_map
+from ..present.mjcf import POINT_INERTIA, SOLREF, _tree_order, layer_bodies, point_body
+from ..present.mjcf import tree_map
 from .design import ArmDesign
 from .dynamics import section_ratio
 from .kinematics import JOINT_NAMES
@@ -44,16 +45,6 @@ from .kinematics import JOINT_NAMES
 
 def _f(x: float) -> str:
     return repr(float(x))
-
-
-def _point(name: str, pos: tuple[float, float], mass: float) -> str:
-    if mass <= 0:
-        return ""
-    p = POINT_INERTIA
-    return (
-        f'<body name="{name}" pos="{_f(pos[0])} {_f(pos[1])} 0"><inertial pos="0 0 0" '
-        f'mass="{_f(mass)}" diaginertia="{p} {p} {p}"/></body>'
-    )
 
 
 def reference_joints(arm: ArmDesign) -> np.ndarray:
@@ -68,52 +59,17 @@ def _layer(
     design: ScissorDesign, prefix: str, q_ref: np.ndarray, tip_child: str
 ) -> tuple[str, str]:
     """A layer's bodies (its two base links with their subtrees, ``tip_child`` inside a_n at
-    C_n) and its ``connect`` constraints."""
-    mu = design.mass_per_length
+    C_n) and its ``connect`` constraints (:func:`mera.present.mjcf.layer_bodies`), each link
+    with its tube's full section inertia (:func:`mera.arm.dynamics.section_ratio`)."""
     rho_i = design.material.density * design.section.in_plane_second_moment
     ratio = section_ratio(design)
-    j = design.joints
-    n = design.n
-    lengths = np.append(design.half_lengths, 0.0)
-    children: dict[str | None, list[str]] = {}
-    rows = {}
-    for row in _links(design):
-        rows[row[0]] = row
-        children.setdefault(row[1], []).append(row[0])
-    rotor = design.motors.rotor_inertia or 0.0
 
-    def body(name: str) -> str:
-        _, parent, axis, length, at = rows[name]
-        angle = q_ref[axis] - (0.0 if parent is None else q_ref[rows[parent][2]])
-        m = mu * length
+    def link_inertia(m: float, length: float) -> tuple[float, float, float]:
         spin = rho_i * length
         bar = m * length**2 / 12
-        parts = [
-            f'<body name="{prefix}{name}" pos="{_f(at)} 0 0" axisangle="0 0 1 {_f(angle)}">',
-            f'<joint name="{prefix}{name}_hinge" type="hinge" axis="0 0 1"'
-            + (f' armature="{_f(rotor)}"' if parent is None else "")
-            + "/>",
-            f'<inertial pos="{_f(length / 2)} 0 0" mass="{_f(m)}" diaginertia="'
-            f'{_f(spin * (1 + ratio))} {_f(bar + ratio * spin)} {_f(bar + spin)}"/>',
-        ]
-        k = 0 if parent is None else int(name[1:])
-        if name in ("base1", "base2") or k < n:
-            parts.append(_point(f"{prefix}{name}_outer", (length, 0.0), j.mass_outer))
-        if name.startswith("a") and k < n:
-            parts.append(_point(f"{prefix}{name}_center", (lengths[k - 1], 0.0), j.mass_center))
-        if name == f"a{n}":
-            parts.append(_point(f"{prefix}{name}_tip", (length, 0.0), j.mass_tip))
-            parts.append(tip_child)
-        parts += [body(c) for c in children.get(name, [])]
-        parts.append("</body>")
-        return "".join(parts)
+        return spin * (1 + ratio), bar + ratio * spin, bar + spin
 
-    connects = "".join(
-        f'<connect body1="{prefix}a{k}" body2="{prefix}b{k}" anchor="{_f(lengths[k - 1])} 0 0" '
-        f'solref="{SOLREF}"/>'
-        for k in range(1, n + 1)
-    )
-    return body("base1") + body("base2"), connects
+    return layer_bodies(design, q_ref, link_inertia, prefix=prefix, tip_child=tip_child)
 
 
 def _differential(name: str, design: ScissorDesign, q_ref: np.ndarray, inside: str) -> str:
@@ -158,14 +114,13 @@ def arm_mjcf_text(arm: ArmDesign, payload: float | None = None) -> str:
     ref = reference_joints(arm)
     ee = arm.end_effector
     tool_mass = ee.mass + (arm.payload.mass if payload is None else float(payload))
-    tool = _differential(
-        "tool", d2, ref[3:5], _point("tool_point", (ee.offset_axial, ee.offset_normal), tool_mass)
-    )
+    tool_point = point_body("tool_point", (ee.offset_axial, ee.offset_normal), tool_mass)
+    tool = _differential("tool", d2, ref[3:5], tool_point)
     layer2, connects2 = _layer(d2, "l2_", ref[3:5], tool)
     frame2 = arm.mid_direction - math.pi / 2
     offset = arm.mount.offset
     bracket_inside = (
-        _point("mount", (offset, 0.0), arm.mount.mass)
+        point_body("mount", (offset, 0.0), arm.mount.mass)
         + f'<body name="l2_frame" pos="{_f(offset)} 0 0" axisangle="0 0 1 {_f(frame2)}">'
         + layer2
         + "</body>"

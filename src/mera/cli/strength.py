@@ -81,12 +81,6 @@ def check_safety(value: float, strength: bool = True) -> float | None:
     return factor if strength else None
 
 
-def strength_load(design: ScissorDesign, load, payload) -> np.ndarray:
-    """The tip load of `mera strength`, N: the one rule of every command
-    (:func:`mera.cli.options.tip_load`)."""
-    return tip_load(design, load, payload).force
-
-
 @commands.command()
 def strength(
     design: DesignOpt,
@@ -109,7 +103,7 @@ def strength(
     design's yield strengths and bearing ratings, with a required safety factor. Without
     --q1/--q2: the worst along the extension (the verdict's path)."""
     d = resolve_design(design)
-    w = strength_load(d, load, payload)
+    w = tip_load(d, load, payload).force  # the one rule of every command
     check_model_clearance(model.value, clearance)
     ga = parse_clearance(d, clearance)
     factor = check_safety_factor(safety)

@@ -88,11 +88,33 @@ def _f(x: float) -> str:
     return repr(float(x))  # the shortest text that reads back to the same float
 
 
-def mjcf_text(design: ScissorDesign, payload: float = 0.0, reference=None) -> str:
-    """The MJCF document of a design (module notes)."""
-    q_ref = np.asarray(design.contracted_posture if reference is None else reference, float)
-    mu = design.mass_per_length
-    rho_i = design.material.density * design.section.in_plane_second_moment
+def point_body(name: str, pos: tuple[float, float], mass: float) -> str:
+    """A joint part as a point mass at ``pos`` (x, y) of its parent body, m (none if
+    massless)."""
+    if mass <= 0:
+        return ""
+    p = POINT_INERTIA
+    return (
+        f'<body name="{name}" pos="{_f(pos[0])} {_f(pos[1])} 0"><inertial pos="0 0 0" '
+        f'mass="{_f(mass)}" diaginertia="{p} {p} {p}"/></body>'
+    )
+
+
+def layer_bodies(
+    design: ScissorDesign,
+    q_ref: np.ndarray,
+    link_inertia,
+    prefix: str = "",
+    tip_mass: float = 0.0,
+    tip_child: str = "",
+) -> tuple[str, str]:
+    """One scissor's bodies (its two base links with their subtrees) and the ``connect``
+    constraints that close its chains: the one tree of :func:`mjcf_text` and of each layer
+    of :func:`mera.arm.mjcf.arm_mjcf_text`.
+
+    ``link_inertia(m, length)`` gives a link's principal moments (x along the link), kg m²;
+    ``prefix`` goes before every name; ``tip_mass`` (kg) is carried at C_n with the tip's
+    joint part, and ``tip_child`` is placed inside a_n there."""
     j = design.joints
     n = design.n
     lengths = np.append(design.half_lengths, 0.0)
@@ -101,38 +123,31 @@ def mjcf_text(design: ScissorDesign, payload: float = 0.0, reference=None) -> st
     for row in _links(design):
         rows[row[0]] = row
         children.setdefault(row[1], []).append(row[0])
-
-    def point(name: str, x: float, mass: float) -> str:
-        if mass <= 0:
-            return ""
-        return (
-            f'<body name="{name}" pos="{_f(x)} 0 0"><inertial pos="0 0 0" '
-            f'mass="{_f(mass)}" diaginertia="{POINT_INERTIA} {POINT_INERTIA} '
-            f'{POINT_INERTIA}"/></body>'
-        )
+    rotor = design.motors.rotor_inertia or 0.0
 
     def body(name: str) -> str:
         _, parent, axis, length, at = rows[name]
         angle = q_ref[axis] - (0.0 if parent is None else q_ref[rows[parent][2]])
-        m = mu * length
-        izz = m * length**2 / 12 + rho_i * length
+        m = design.mass_per_length * length
+        ixx, iyy, izz = link_inertia(m, length)
         parts = [
-            f'<body name="{name}" pos="{_f(at)} 0 0" axisangle="0 0 1 {_f(angle)}">',
-            f'<joint name="{name}_hinge" type="hinge" axis="0 0 1"'
-            + (f' armature="{_f(design.motors.rotor_inertia or 0.0)}"' if parent is None else "")
+            f'<body name="{prefix}{name}" pos="{_f(at)} 0 0" axisangle="0 0 1 {_f(angle)}">',
+            f'<joint name="{prefix}{name}_hinge" type="hinge" axis="0 0 1"'
+            + (f' armature="{_f(rotor)}"' if parent is None else "")
             + "/>",
             f'<inertial pos="{_f(length / 2)} 0 0" mass="{_f(m)}" '
-            f'diaginertia="{_f(2 * rho_i * length)} {_f(izz)} {_f(izz)}"/>',
+            f'diaginertia="{_f(ixx)} {_f(iyy)} {_f(izz)}"/>',
         ]
         k = 0 if parent is None else int(name[1:])
         # the joint part at this link's upper outer hinge (D_k on b_k / base1, E_k on a_k /
         # base2), the crossing pin's part on a_k, the tip's part and the payload on a_n
         if name in ("base1", "base2") or k < n:
-            parts.append(point(f"{name}_outer", length, j.mass_outer))
+            parts.append(point_body(f"{prefix}{name}_outer", (length, 0.0), j.mass_outer))
         if name.startswith("a") and k < n:
-            parts.append(point(f"{name}_center", lengths[k - 1], j.mass_center))
+            parts.append(point_body(f"{prefix}{name}_center", (lengths[k - 1], 0.0), j.mass_center))
         if name == f"a{n}":
-            parts.append(point(f"{name}_tip", length, j.mass_tip + payload))
+            parts.append(point_body(f"{prefix}{name}_tip", (length, 0.0), j.mass_tip + tip_mass))
+            parts.append(tip_child)
         parts += [body(c) for c in children.get(name, [])]
         parts.append("</body>")
         return "".join(parts)
@@ -140,9 +155,24 @@ def mjcf_text(design: ScissorDesign, payload: float = 0.0, reference=None) -> st
     # the first outer hinges D_0, E_0 carry the base links' parts; tree parts at D_k for
     # k >= 1 sit on b_k, at E_k on a_k: every outer hinge once
     connects = "".join(
-        f'<connect body1="a{k}" body2="b{k}" anchor="{_f(lengths[k - 1])} 0 0" solref="{SOLREF}"/>'
+        f'<connect body1="{prefix}a{k}" body2="{prefix}b{k}" anchor="{_f(lengths[k - 1])} 0 0" '
+        f'solref="{SOLREF}"/>'
         for k in range(1, n + 1)
     )
+    return body("base1") + body("base2"), connects
+
+
+def mjcf_text(design: ScissorDesign, payload: float = 0.0, reference=None) -> str:
+    """The MJCF document of a design (module notes)."""
+    q_ref = np.asarray(design.contracted_posture if reference is None else reference, float)
+    rho_i = design.material.density * design.section.in_plane_second_moment
+
+    def link_inertia(m: float, length: float) -> tuple[float, float, float]:
+        # the in-plane section's polar share about the link's axis, the bar about its normals
+        izz = m * length**2 / 12 + rho_i * length
+        return 2 * rho_i * length, izz, izz
+
+    bodies, connects = layer_bodies(design, q_ref, link_inertia, tip_mass=payload)
     lower, upper = torque_bounds(design.motors, np.array([1.0]))  # driving up, braking down
     limit, braking = sorted([abs(float(lower[0])), abs(float(upper[0]))])  # driving first
     force = (
@@ -164,7 +194,7 @@ def mjcf_text(design: ScissorDesign, payload: float = 0.0, reference=None) -> st
         f"<mujoco model={quoteattr(design.name)}>"
         f'<compiler angle="radian" autolimits="true"/>'
         f'<option gravity="0 {_f(-GRAVITY)} 0" timestep="0.0005"/>'
-        f"<worldbody>{body('base1')}{body('base2')}</worldbody>"
+        f"<worldbody>{bodies}</worldbody>"
         f"<equality>{connects}</equality><actuator>{note}{actuators}</actuator></mujoco>"
     )
     return minidom.parseString(text).toprettyxml(indent="  ")
