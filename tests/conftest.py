@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import math
 import os
 import sys
@@ -73,6 +74,38 @@ def postures(draw, min_gap: float = 0.05):
 
 
 loads = st.tuples(st.floats(-50, 50), st.floats(-50, 50))
+
+
+@functools.lru_cache(maxsize=None)
+def opensees_missing() -> str | None:
+    """Why OpenSeesPy (the FEM oracle) cannot be imported here, or None. Its Linux build
+    raises a RuntimeError or OSError, not an ImportError, when Debian's libblas3/liblapack3
+    are missing: every exception counts (``pytest.importorskip`` would let those through)."""
+    try:
+        import openseespy.opensees  # noqa: F401
+    except Exception as err:
+        return f"openseespy is not importable ({type(err).__name__}: {err})"
+    return None
+
+
+def require_opensees(module: bool = False) -> None:
+    """Skip the calling test (``module``: its whole module) where OpenSeesPy is missing, or
+    fail it under ``MERA_REQUIRE_FEM=1`` (CI, where the FEM comparisons must run)."""
+    reason = opensees_missing()
+    if reason is None:
+        return
+    if os.environ.get("MERA_REQUIRE_FEM") == "1":
+        pytest.fail(f"MERA_REQUIRE_FEM=1 but {reason}", pytrace=False)
+    pytest.skip(reason, allow_module_level=module)
+
+
+def requires_fem_mark():
+    """A ``skipif`` mark for tests of a module that needs OpenSeesPy (failing the module at
+    once under ``MERA_REQUIRE_FEM=1``)."""
+    reason = opensees_missing()
+    if reason is not None and os.environ.get("MERA_REQUIRE_FEM") == "1":
+        pytest.fail(f"MERA_REQUIRE_FEM=1 but {reason}", pytrace=False)
+    return pytest.mark.skipif(reason is not None, reason=str(reason))
 
 
 def run_cli(capsys, *argv: str) -> tuple[int, str, str]:

@@ -54,7 +54,10 @@ def _need(ok: bool, reason: str) -> None:
 
 @pytest.fixture(scope="module")
 def server():
-    _need(CHROMIUM.exists(), f"{CHROMIUM} is missing (Debian: apt-get install chromium)")
+    _need(
+        os.access(CHROMIUM, os.X_OK),
+        f"{CHROMIUM} is missing or not executable (Debian: apt-get install chromium)",
+    )
     with running_server() as s:
         yield s
 

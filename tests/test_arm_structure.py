@@ -8,6 +8,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from conftest import require_opensees
 from mera.arm.design import arm_from_dict, resolve_arm
 from mera.arm.kinematics import plane_frame, planar_fk
 from mera.arm.structure import arm_equilibrium
@@ -37,7 +38,7 @@ def without_clearance(arm):
 
 @pytest.fixture(scope="module")
 def frame_oracle():
-    pytest.importorskip("openseespy.opensees", reason="OpenSeesPy (Debian libblas3/liblapack3)")
+    require_opensees()  # (importorskip misses its RuntimeError without libblas3/liblapack3)
     import _arm_frame_oracle
 
     return _arm_frame_oracle

@@ -12,7 +12,6 @@
 from __future__ import annotations
 
 import math
-import os
 
 import numpy as np
 import pytest
@@ -20,7 +19,7 @@ import pytest
 from mera.analysis.critical import critical_angle, critical_clearance, limit_payload
 from mera.deformation.nonlinear import FrameSolver, deform_nonlinear
 
-from conftest import assert_user_error, run_cli
+from conftest import assert_user_error, require_opensees, run_cli
 
 R = math.radians
 KG = (0.0, -9.8)
@@ -196,21 +195,12 @@ def test_cli_critical_user_errors(capsys, argv):
     assert_user_error(*run_cli(capsys, "critical", "-d", "iros2019", *argv))
 
 
-def _opensees():
-    try:
-        import openseespy.opensees  # noqa: F401
-    except Exception as err:
-        if os.environ.get("MERA_REQUIRE_FEM") == "1":
-            pytest.fail(f"MERA_REQUIRE_FEM=1 but openseespy is not importable: {err}")
-        pytest.skip(f"openseespy is not importable: {err}")
-
-
 @pytest.mark.fem
 def test_limit_payload_at_zero_clearance_matches_opensees(proto, solver):
     """OpenSees' corotational frame (4 elements per half, no mera code), all loads ramped
     together in 40 load-control steps: an equilibrium on the same branch exists below the limit
     payload, none on it above (load control cannot pass a fold). Agreement within 1 %."""
-    _opensees()
+    require_opensees()
     from _opensees_oracle import build_and_solve
 
     value = limit_payload(proto, R(5), R(175), KG, 0.0, solver=solver)[0]
@@ -253,7 +243,7 @@ def test_a_stiffer_frame_folds_where_opensees_loses_its_seats():
     OpenSees' corotational frame with every pin seated at Ga along its force (the fixed point
     of tests/_opensees_oracle.solve_with_clearance): it settles at 0.99 Ga* and its seat
     directions swing away (the snap) at 1.01 Ga*."""
-    _opensees()
+    require_opensees()
     from conftest import make_design
     from _opensees_oracle import solve_with_clearance
 

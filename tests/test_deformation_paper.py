@@ -3,13 +3,18 @@
 from __future__ import annotations
 
 import math
-import os
 
 import numpy as np
 import pytest
 
 from _beam_reference import cantilever_tip_compliance, overhang_tip_compliance
-from conftest import assert_paper_clearance_obeys_unit_load, make_design, rigid_linked, weightless
+from conftest import (
+    assert_paper_clearance_obeys_unit_load,
+    make_design,
+    require_opensees,
+    rigid_linked,
+    weightless,
+)
 from mera.deformation import deform_paper
 from mera.deformation.paper import (
     cantilever_deflection,
@@ -91,12 +96,9 @@ def test_beam_reference_against_textbook():
 @pytest.mark.fem
 def test_beam_reference_against_opensees():
     """The reference's overhanging beam against OpenSees' elastic beam elements."""
-    try:
-        import openseespy.opensees as ops
-    except Exception as err:  # ImportError, or OSError when libblas3/liblapack3 are missing
-        if os.environ.get("MERA_REQUIRE_FEM") == "1":
-            pytest.fail(f"MERA_REQUIRE_FEM=1 but openseespy is not importable: {err}")
-        pytest.skip(f"openseespy is not importable ({type(err).__name__}: {err})")
+    require_opensees()
+    import openseespy.opensees as ops
+
     span, overhang, ei = 0.125, 0.1, 68.6e9 * 2.5e-9
     ops.wipe()
     ops.model("basic", "-ndm", 2, "-ndf", 3)

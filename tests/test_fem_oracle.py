@@ -9,22 +9,17 @@ Skipped when openseespy cannot be imported, unless ``MERA_REQUIRE_FEM=1`` (then 
 
 from __future__ import annotations
 
-import os
 
 import numpy as np
 import pytest
 
-try:
-    import openseespy.opensees  # noqa: F401
-except Exception as err:  # ImportError, or OSError when libblas3/liblapack3 are missing
-    reason = f"openseespy is not importable ({type(err).__name__}: {err})"
-    if os.environ.get("MERA_REQUIRE_FEM") == "1":
-        pytest.fail(f"MERA_REQUIRE_FEM=1 but {reason}", pytrace=False)
-    pytest.skip(reason, allow_module_level=True)
+from conftest import require_opensees
 
-from mera.design import resolve_design
-from _opensees_oracle import build_and_solve
-from mera.statics import solve_statics
+require_opensees(module=True)  # before the oracle, which imports OpenSeesPy
+
+from mera.design import resolve_design  # noqa: E402
+from _opensees_oracle import build_and_solve  # noqa: E402
+from mera.statics import solve_statics  # noqa: E402
 
 pytestmark = pytest.mark.fem
 

@@ -10,7 +10,7 @@ import math
 
 import numpy as np
 import pytest
-from conftest import assert_user_error, make_design, run_cli
+from conftest import assert_user_error, make_design, require_opensees, run_cli
 
 from mera.analysis.critical import critical_clearance
 from mera.design import GRAVITY
@@ -32,8 +32,8 @@ def test_frequencies_agree_with_opensees_eigen(proto, q1, q2, payload):
     ends, the motors holding the base links) in OpenSees: static analysis on corotational
     beams, then its eigen analysis with consistent element masses and the joint parts and
     payload as nodal masses. The four lowest frequencies agree within 1 % (in fact 1e-4)."""
+    require_opensees()  # (importorskip misses its RuntimeError without libblas3/liblapack3)
     oracle = pytest.importorskip("_opensees_oracle")
-    pytest.importorskip("openseespy.opensees", reason="OpenSeesPy (Debian libblas3/liblapack3)")
     a, b = math.radians(q1), math.radians(q2)
     fem = oracle.build_and_solve(
         proto, a, b, (0.0, -payload * GRAVITY), corotational=True, steps=4,

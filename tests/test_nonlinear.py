@@ -13,13 +13,12 @@ from __future__ import annotations
 
 import functools
 import math
-import os
 
 import numpy as np
 import pytest
 from scipy.optimize import fsolve
 
-from conftest import make_design, unit_load_clearance_displacement, weightless
+from conftest import make_design, requires_fem_mark, unit_load_clearance_displacement, weightless
 from mera.deformation import deform_paper
 from mera.deformation.nonlinear import deform_nonlinear
 from mera.design import design_from_dict, resolve_design
@@ -28,16 +27,7 @@ from mera.kinematics import unit
 from mera.analysis.verdict import judge, simulate_extension
 from mera.statics import motor_torques, solve_statics
 
-try:
-    import openseespy.opensees  # noqa: F401
-
-    FEM_REASON = None
-except Exception as err:  # ImportError, or OSError when libblas3/liblapack3 are missing
-    FEM_REASON = f"openseespy is not importable ({type(err).__name__}: {err})"
-    if os.environ.get("MERA_REQUIRE_FEM") == "1":
-        pytest.fail(f"MERA_REQUIRE_FEM=1 but {FEM_REASON}", pytrace=False)
-
-requires_fem = pytest.mark.skipif(FEM_REASON is not None, reason=str(FEM_REASON))
+requires_fem = requires_fem_mark()  # (conftest: skip, or fail under MERA_REQUIRE_FEM=1)
 
 PROTO = resolve_design("iros2019")
 

@@ -21,12 +21,11 @@ from __future__ import annotations
 
 import json
 import math
-import os
 
 import numpy as np
 import pytest
 
-from conftest import assert_user_error, run_cli
+from conftest import assert_user_error, requires_fem_mark, run_cli
 from mera.analysis.strength import strength_along
 from mera.analysis.verdict import VERDICTS, judge, simulate_extension
 from mera.design import design_from_dict, resolve_design
@@ -40,16 +39,7 @@ from mera.strength import (
     missing_data,
 )
 
-try:
-    import openseespy.opensees  # noqa: F401
-
-    FEM_REASON = None
-except Exception as err:  # ImportError, or OSError when libblas3/liblapack3 are missing
-    FEM_REASON = f"openseespy is not importable ({type(err).__name__}: {err})"
-    if os.environ.get("MERA_REQUIRE_FEM") == "1":
-        pytest.fail(f"MERA_REQUIRE_FEM=1 but {FEM_REASON}", pytrace=False)
-
-requires_fem = pytest.mark.skipif(FEM_REASON is not None, reason=str(FEM_REASON))
+requires_fem = requires_fem_mark()  # (conftest: skip, or fail under MERA_REQUIRE_FEM=1)
 
 PROTO = resolve_design("iros2019")
 NONUNIFORM = PROTO.with_changes(
