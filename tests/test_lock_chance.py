@@ -15,8 +15,11 @@ from mera.analysis.montecarlo import (
     clearance_monte_carlo,
     lock_scales,
 )
+from mera.analysis.critical import CLEARANCE_BOUND
 from mera.analysis.verdict import judge, simulate_extension
 from mera.deformation.clearance import group_masks, joint_mapping, frame_gaps
+from mera.deformation.continuation import PARAMETER_TOLERANCE, Continuation, ParameterPath
+from mera.deformation.nonlinear import FrameSolver
 
 PROTO = resolve_design("iros2019")
 Q = PROTO.contracted_posture
@@ -27,15 +30,21 @@ def _draw(gaps, i):
     return {k: v[i] for k, v in gaps.items()}
 
 
+#: Two located folds of the same path agree to twice the located tolerance (m), whichever
+#: start and steps led to them.
+LOCATED = 2 * PARAMETER_TOLERANCE["clearance"]
+
+
 def test_uniform_gaps_give_the_scalar_critical_clearance():
-    """Every gap equal to g: s* = Ga* / g, Ga* the scalar critical clearance."""
+    """Every gap equal to g: s* = Ga* / g, Ga* the scalar critical clearance (followed from
+    Ga = 0, where each draw starts near its fold)."""
     located = critical_clearance(PROTO, *Q, SELF_WEIGHT)[0].critical
     g = 12e-6
     for per in ("pin", "group"):
         mc = clearance_monte_carlo(PROTO, 3, low=g, high=g, load=SELF_WEIGHT, per=per)
-        np.testing.assert_allclose(mc.lock_scale, located / g, rtol=1e-9)
+        np.testing.assert_allclose(mc.lock_scale, located / g, rtol=LOCATED / located)
         assert (mc.lock_kind == SCALE_KINDS.index("fold")).all()
-        assert mc.summary()["first_order"]["relative_error"]["max"] < 1e-9
+        assert mc.summary()["first_order"]["relative_error"]["max"] < LOCATED / located
 
 
 def test_each_draw_is_the_critical_clearance_of_its_own_pattern():
@@ -44,8 +53,51 @@ def test_each_draw_is_the_critical_clearance_of_its_own_pattern():
     scale, kind = lock_scales(PROTO, gaps, *Q, SELF_WEIGHT)
     for i in (0, 4):
         alone = critical_clearance(PROTO, *Q, SELF_WEIGHT, pattern=_draw(gaps, i))[0]
-        assert alone.extra["scale"] == pytest.approx(scale[i], rel=1e-8)
+        assert alone.extra["scale"] == pytest.approx(scale[i], abs=LOCATED / alone.critical)
         assert SCALE_KINDS[kind[i]] == alone.kind
+
+
+@pytest.mark.parametrize("load", [SELF_WEIGHT, (0.0, -9.80665)], ids=["self-weight", "1 kg"])
+def test_lock_scales_against_short_steps_from_no_clearance(load):
+    """Each draw's s* (started near its fold, and followed from Ga = 0 with the default
+    steps) against continuations from Ga = 0 whose steps stay short (max_step 1, some 25
+    steps to the fold under self-weight instead of 12). Draws 14, 82, 87 and 123 of seed 0
+    are those whose last default step from Ga = 0 was long enough that the fold was once
+    located 0.7-0.9 % early: the bracket's trials failed to converge and were taken for
+    points past it."""
+    solver = FrameSolver(PROTO)
+    rows = (14, 82, 87, 123)
+    gaps = {
+        k: np.concatenate([clearance_draws(PROTO, i, i + 1)[k] for i in rows])
+        for k in clearance_draws(PROTO, 0, 1)
+    }
+    g = frame_gaps(gaps, PROTO.n, (len(rows),))
+    top = g.max(axis=1)
+    load = np.asarray(load, dtype=float)
+    b = len(rows)
+    path = ParameterPath(
+        solver,
+        "clearance",
+        np.full(b, Q[0]),
+        np.full(b, Q[1]),
+        np.tile(load, (b, 1)),
+        np.zeros(b),
+        gap_pattern=g / top[:, None],
+    )
+    start = solver.solve(np.array([Q[0]]), np.array([Q[1]]), load[None], 0.0)
+    short = Continuation(
+        path,
+        np.zeros(b),
+        np.repeat(start.u, b, axis=0),
+        CLEARANCE_BOUND,
+        max_step=1.0,
+        max_steps=4000,
+    ).run()
+    assert (short.kind == "fold").all()
+    for anchor in ("compute", None):  # near the fold; from Ga = 0 with the default steps
+        scale, kind = lock_scales(PROTO, gaps, *Q, load, solver=solver, anchor=anchor)
+        assert (kind == SCALE_KINDS.index("fold")).all()
+        np.testing.assert_allclose(scale * top, short.parameter, rtol=0, atol=LOCATED)
 
 
 def test_lock_probability_matches_the_verdict_engine_draw_by_draw():
@@ -55,7 +107,7 @@ def test_lock_probability_matches_the_verdict_engine_draw_by_draw():
     gaps = clearance_draws(PROTO, 0, 24, 15e-6, 25e-6, seed=5)
     locks = 0
     for i in range(0, 24, 2):
-        if abs(mc.lock_scale[i] - 1.0) < 0.01:  # within the branch's own 1 % (docs/model.md)
+        if abs(mc.lock_scale[i] - 1.0) < 1e-4:  # at the lock itself to the located tolerance
             continue
         run = simulate_extension(
             PROTO,

@@ -8,8 +8,9 @@ a normal truncated to the band (:func:`clearance_draws`). Each draw is solved at
 
 * ``"nonlinear"`` (the default): the large-deflection frame with each pin's own clearance
   (:mod:`mera.deformation.nonlinear`), the model that can lock. For each draw one
-  continuation follows its gap vector scaled from 0 to the lock: the factor s* by which the
-  drawn clearances may grow before the frame has no stable equilibrium, or a segment reaches
+  continuation follows its gap vector scaled up to the lock (started near it, from the
+  uniform clearance's lock: :class:`LockAnchor`): the factor s* by which the drawn
+  clearances may grow before the frame has no stable equilibrium, or a segment reaches
   180 deg (:func:`lock_scales`; the verdict engine's ``no_equilibrium`` or ``singular`` at
   that posture). The draw *locks* where s* < 1. The run reports the probability of a lock
   with its exact (Clopper-Pearson) 95 % interval, the percentiles of s*, a first-order
@@ -52,9 +53,6 @@ PERCENTILES = (1, 5, 50, 95, 99)
 _WHAT = ("tip_displacement", "min_margin", "closed")
 #: The models a Monte Carlo runs: the one that can lock first (the default).
 MC_MODELS = ("nonlinear", "paper")
-#: Draws the nonlinear frame solves together: each posture's tangent is a dense (M, M) matrix
-#: (0.18 MB for the prototype), so a block of 128 draws stays near 23 MB.
-NONLINEAR_BLOCK = 128
 #: The confidence of the interval around the probability of a lock.
 CONFIDENCE = 0.95
 #: How a gap is drawn in its band (:func:`clearance_draws`).
@@ -63,9 +61,99 @@ DISTRIBUTIONS = ("uniform", "normal")
 PER = ("pin", "group")
 #: A normal band is the mean +- this many standard deviations, and truncated there.
 NORMAL_SIGMAS = 3.0
-#: Draws one batched continuation follows to their lock together (each row's tangent is a
-#: dense (M, M) matrix: 128 rows of the prototype are about 22 MB).
+#: Draws one batched continuation follows to their lock together, and then solves directly
+#: where they stand (each row's tangent is a dense (M, M) matrix: 128 rows of the prototype
+#: are about 22 MB).
 SCALE_BLOCK = 128
+#: A draw's continuation starts at this share of its first-order lock scale
+#: (:class:`LockAnchor`), not at no clearance (dimensionless).
+WARM_START = 0.98
+
+
+@dataclass(frozen=True)
+class LockAnchor:
+    """The uniform clearance's lock at one posture and load: where each draw's continuation
+    to its lock scale starts (:func:`lock_scales`), and the first-order estimate of s*.
+
+    Attributes
+    ----------
+    critical : float
+        The critical clearance Ga* with every gap equal, m (a fold).
+    weights : ndarray, shape (P,)
+        The fold's pin weights (:func:`mera.analysis.sensitivity.pin_weights`), 1/m: a gap
+        vector g locks to first order at the scale ``critical / (g . weights)``.
+    state : ndarray, shape (3N,)
+        The frame's equilibrium with every gap at ``WARM_START * critical``, m and rad.
+    """
+
+    critical: float
+    weights: np.ndarray
+    state: np.ndarray
+
+
+def lock_anchor(design: ScissorDesign, q1: float, q2: float, load, solver=None):
+    """The :class:`LockAnchor` of a posture and load, or None where the uniform clearance's
+    path does not fold (it locks without clearance, reaches 180 deg or the bound first, or
+    no equilibrium is found at the start share): every draw is then followed from no
+    clearance.
+
+    Examples
+    --------
+    >>> from mera import resolve_design
+    >>> from mera.analysis.montecarlo import lock_anchor
+    >>> d = resolve_design("iros2019")
+    >>> anchor = lock_anchor(d, *d.contracted_posture, (0.0, 0.0))
+    >>> round(anchor.critical * 1e6, 2)  # um
+    19.5
+    """
+    from ..deformation.nonlinear import FrameSolver
+    from .critical import critical_clearance
+    from .sensitivity import pin_weights
+
+    solver = solver or FrameSolver(design)
+    load = np.asarray(load, dtype=float).reshape(2)
+    value = critical_clearance(design, q1, q2, load, pattern=1.0, solver=solver)[0]
+    if value.located is None or value.located.event != "fold":
+        return None
+    weights = pin_weights(design, value.located)
+    start = solver.solve(
+        np.array([q1]), np.array([q2]), load[None], WARM_START * float(value.critical)
+    )
+    if not (start.converged[0] and np.all(np.isfinite(start.u))):
+        return None
+    return LockAnchor(float(value.critical), weights, start.u[0])
+
+
+def _warm_starts(solver, anchor: LockAnchor | None, g, q1, q2, load):
+    """Each draw's start on its way to the lock (gap vectors ``g`` (b, P), m): the scale
+    ``WARM_START`` times its first-order s* and the equilibrium there, from the anchor's by
+    one gap predictor and Newton on the ring law. Returns ``(scale, u, warm)``; where no
+    stable start with every pin bearing is found (or no anchor), scale 0, the state NaN
+    and ``warm`` False (that draw is followed from no clearance)."""
+    from ..deformation.continuation import BEARS_SLACK
+    from ..deformation.nonlinear import pin_displacement
+
+    b, P = g.shape
+    scale = np.zeros(b)
+    u = np.full((b, 3 * solver.frame.n_nodes), np.nan)
+    if anchor is None:
+        return scale, u, np.zeros(b, dtype=bool)
+    effective = g @ anchor.weights  # m: where it reaches Ga*, the draw locks to first order
+    warm = effective > 0
+    s0 = np.where(warm, WARM_START * anchor.critical / np.where(warm, effective, 1.0), 0.0)
+    X = solver.frame.positions(np.full(b, q1), np.full(b, q2))
+    start = np.repeat(anchor.state[None], b, axis=0)
+    gap = s0[:, None] * g
+    with np.errstate(all="ignore"):
+        start += solver.gap_predictor(X, start, np.full((b, P), WARM_START * anchor.critical), gap)
+        F_ext = solver.external(np.broadcast_to(np.asarray(load, float), (b, 2)).copy())
+        ok, _ = solver._newton(X, start, F_ext, gap, warm.copy(), bilateral=True)
+    d = np.linalg.norm(pin_displacement(start, solver.frame), axis=-1)
+    bears = np.all(d >= gap * (1 - BEARS_SLACK), axis=1)
+    warm &= ok & bears & np.all(np.isfinite(start), axis=1)
+    scale[warm] = s0[warm]
+    u[warm] = start[warm]
+    return scale, u, warm
 
 
 def clearance_draws(
@@ -197,6 +285,7 @@ def monte_carlo_chunk(
     distribution: str = "uniform",
     per: str = "pin",
     processes: int | None = 1,
+    anchor: LockAnchor | None | str = "compute",
 ) -> dict[str, np.ndarray]:
     """Draws ``start .. stop - 1`` evaluated with ``model`` (plain data in and out).
 
@@ -222,6 +311,8 @@ def monte_carlo_chunk(
         How the gaps are drawn (:func:`clearance_draws`).
     processes : int or None, default 1
         Processes for the nonlinear chunk's blocks (:func:`lock_scales`).
+    anchor : LockAnchor or None, optional
+        The posture's :func:`lock_anchor` for :func:`lock_scales` (computed by default).
 
     Returns
     -------
@@ -250,7 +341,7 @@ def monte_carlo_chunk(
     gaps = clearance_draws(design, start, stop, low, high, seed, distribution, per)
     m = stop - start
     if model == "nonlinear":
-        return _nonlinear_chunk(design, gaps, q1, q2, load, threads, processes)
+        return _nonlinear_chunk(design, gaps, q1, q2, load, threads, processes, anchor)
     if model != "paper":
         raise MeraError(f"--model: a Monte Carlo runs {' or '.join(MC_MODELS)}, not {model!r}")
     return evaluate_chunk(
@@ -280,12 +371,24 @@ def lock_scales(
     threads: int | None = 1,
     solver=None,
     processes: int | None = 1,
+    anchor: LockAnchor | None | str = "compute",
 ) -> tuple[np.ndarray, np.ndarray]:
     """The factor s* by which each draw's gap vector may grow before the frame locks.
 
-    One continuation per draw along its own gap vector scaled from 0, exactly that of
+    One continuation per draw along its own gap vector scaled, that of
     :func:`mera.analysis.critical.critical_clearance` with the draw as ``pattern`` (its
     ``extra["scale"]``), :data:`SCALE_BLOCK` draws per batch; the draw locks where s* < 1.
+
+    Each continuation starts at :data:`WARM_START` (0.98) of the draw's first-order s*
+    (:class:`LockAnchor`), from the uniform clearance's equilibrium there carried to the
+    draw's gaps by one gap predictor and Newton, not at no clearance: the same fold in about
+    half the time, and located more surely (a long path's last step near the fold is long).
+    Assumption: the draw's path below that start is free of events, as the uniform
+    clearance's is up to its fold (the start is checked to be a stable equilibrium with
+    every pin bearing). A draw whose start is not, or whose path then ends without an answer
+    ("unstable_start", "contact", "stalled"), is followed from no clearance instead; so is
+    every draw where the uniform path does not fold. Checked against continuations from no
+    clearance with short steps (tests/test_lock_chance.py).
 
     Parameters
     ----------
@@ -304,6 +407,9 @@ def lock_scales(
     processes : int or None, default 1
         Processes over the batches (:func:`mera.compute.forked.fork_map`; None: one per
         core). The numbers do not depend on it.
+    anchor : LockAnchor or None, optional
+        The posture's :func:`lock_anchor` (computed by default; None: every draw from no
+        clearance).
 
     Returns
     -------
@@ -337,15 +443,24 @@ def lock_scales(
     scale = np.full(m, np.nan)
     kind = np.full(m, SCALE_KINDS.index("stalled"))
     load = np.asarray(load, dtype=float).reshape(2)
-    # every draw starts from the same state: no clearance, the same posture and load
-    start = solver.solve(
-        np.array([q1]), np.array([q2]), load[None], 0.0, load_steps=1, retry_steps=8
-    )
+    if isinstance(anchor, str):
+        anchor = lock_anchor(design, q1, q2, load, solver)
+    cold: list[np.ndarray] = []  # the state at no clearance, solved once if a draw needs it
 
-    def run(first: int) -> tuple[np.ndarray, np.ndarray]:
-        part = slice(first, min(first + SCALE_BLOCK, m))
-        b = part.stop - part.start
-        pattern = g[part] / np.where(top[part] > 0, top[part], 1.0)[:, None]
+    def from_no_clearance(b: int) -> np.ndarray:
+        """b copies of the equilibrium without clearance, where a draw not started warm
+        starts (the same state for every draw)."""
+        if not cold:
+            cold.append(
+                solver.solve(
+                    np.array([q1]), np.array([q2]), load[None], 0.0, load_steps=1, retry_steps=8
+                ).u
+            )
+        return np.repeat(cold[0], b, axis=0)
+
+    def follow(rows: np.ndarray, p0: np.ndarray, u0: np.ndarray):
+        b = len(rows)
+        pattern = g[rows] / np.where(top[rows] > 0, top[rows], 1.0)[:, None]
         path = ParameterPath(
             solver,
             "clearance",
@@ -355,11 +470,23 @@ def lock_scales(
             np.zeros(b),
             gap_pattern=pattern,
         )
-        event = Continuation(
-            path, np.zeros(b), np.repeat(start.u, b, axis=0), CLEARANCE_BOUND
-        ).run()
-        found = event.parameter / np.where(top[part] > 0, top[part], np.nan)
-        names = np.asarray(event.kind, dtype=object)
+        event = Continuation(path, p0, u0, CLEARANCE_BOUND).run()
+        return np.asarray(event.kind, dtype=object), event.parameter
+
+    def run(first: int) -> tuple[np.ndarray, np.ndarray]:
+        rows = np.arange(first, min(first + SCALE_BLOCK, m))
+        s0, u0, warm = _warm_starts(solver, anchor, g[rows], q1, q2, load)
+        if not warm.all():
+            u0[~warm] = from_no_clearance(int((~warm).sum()))
+        names, parameter = follow(rows, s0 * top[rows], u0)
+        # no answer from the warm start: that draw from no clearance after all
+        again = warm & np.isin(names, ("unstable_start", "contact", "stalled"))
+        if again.any():
+            redo = rows[again]
+            names[again], parameter[again] = follow(
+                redo, np.zeros(len(redo)), from_no_clearance(len(redo))
+            )
+        found = parameter / np.where(top[rows] > 0, top[rows], np.nan)
         return np.array([SCALE_KINDS.index(str(k)) for k in names]), np.where(
             names == "bound",
             np.inf,
@@ -392,42 +519,43 @@ def map_blocks(run, starts, threads: int | None, processes: int | None) -> list:
 
 
 def _nonlinear_chunk(
-    design: ScissorDesign, gaps, q1, q2, load, threads, processes=1
+    design: ScissorDesign, gaps, q1, q2, load, threads, processes=1, anchor="compute"
 ) -> dict[str, np.ndarray]:
     """The draws' lock scales (:func:`lock_scales`), and their sag and margins on the
-    large-deflection frame where they do not lock, :data:`NONLINEAR_BLOCK` draws per solve
-    (one shared solver: it keeps no state between calls)."""
+    large-deflection frame where they do not lock: both for each block of
+    :data:`SCALE_BLOCK` draws in one task (one shared solver: it keeps no state between
+    calls), so that the processes share one queue of equal tasks."""
     from ..deformation.nonlinear import FrameSolver, deform_nonlinear
 
     m = len(gaps["O"])
     solver = FrameSolver(design)
-    scale, kind = lock_scales(design, gaps, q1, q2, load, threads, solver, processes)
-    # the lock decided by s*; where the path gave no answer, by the direct solve below
-    decided = np.isfinite(scale) | (scale == np.inf)
-    out = {
-        "tip_displacement": np.full((m, 2), np.nan),
-        "min_margin": np.full(m, np.nan),
-        "closed": decided & (scale >= 1.0),
-        "lock_scale": scale,
-        "lock_kind": kind,
-    }
-    solve = np.flatnonzero(~decided | (scale >= 1.0))  # the draws that may stand: their sag
+    if isinstance(anchor, str):
+        anchor = lock_anchor(design, q1, q2, load, solver)
 
-    def run(first: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        rows = solve[first : first + NONLINEAR_BLOCK]
-        block = {k: v[rows] for k, v in gaps.items()}
-        r = deform_nonlinear(design, q1, q2, load, block, solver=solver)
-        return r.closed, r.tip_displacement, r.margin.min(axis=-1)
+    def run(first: int) -> tuple[np.ndarray, ...]:
+        part = slice(first, min(first + SCALE_BLOCK, m))
+        block = {k: v[part] for k, v in gaps.items()}
+        scale, kind = lock_scales(design, block, q1, q2, load, 1, solver, 1, anchor)
+        # the lock decided by s*; where the path gave no answer, by the direct solve
+        decided = np.isfinite(scale) | (scale == np.inf)
+        closed = decided & (scale >= 1.0)
+        tip = np.full((len(scale), 2), np.nan)
+        margin = np.full(len(scale), np.nan)
+        solve = np.flatnonzero(~decided | (scale >= 1.0))  # the draws that may stand: their sag
+        if len(solve):
+            r = deform_nonlinear(
+                design, q1, q2, load, {k: v[solve] for k, v in block.items()}, solver=solver
+            )
+            tip[solve] = np.where(r.closed[:, None], r.tip_displacement, np.nan)
+            margin[solve] = np.where(r.closed, r.margin.min(axis=-1), np.nan)
+            closed[solve] = np.where(decided[solve], closed[solve], r.closed)
+        return scale, kind, closed, tip, margin
 
-    starts = range(0, len(solve), NONLINEAR_BLOCK)
+    starts = range(0, m, SCALE_BLOCK)
     blocks = map_blocks(run, starts, threads, processes)
-    for first, (closed, tip, margin) in zip(starts, blocks, strict=True):
-        rows = solve[first : first + NONLINEAR_BLOCK]
-        out["tip_displacement"][rows] = np.where(closed[:, None], tip, np.nan)
-        out["min_margin"][rows] = np.where(closed, margin, np.nan)
-        undecided = ~decided[rows]
-        out["closed"][rows[undecided]] = closed[undecided]
-    return out
+    names = ("lock_scale", "lock_kind", "closed", "tip_displacement", "min_margin")
+    columns = zip(*blocks, strict=True)  # each block's five arrays, by name
+    return {name: np.concatenate(parts) for name, parts in zip(names, columns, strict=True)}
 
 
 def lock_interval(locked: int, draws: int, confidence: float = CONFIDENCE) -> tuple[float, float]:
@@ -787,6 +915,9 @@ def clearance_monte_carlo(
     q1, q2 = (float(v) for v in check_postures(q1, q2))
     load = np.asarray(load, dtype=float).reshape(2)
     data = design.to_dict()
+    # the uniform clearance's lock: where every draw's continuation starts, and the first
+    # order of every s* (one for the whole run, wherever its chunks go)
+    anchor = lock_anchor(design, q1, q2, load) if model == "nonlinear" else None
     out = {
         "tip_displacement": np.empty((draws, 2)),
         "min_margin": np.empty(draws),
@@ -812,6 +943,7 @@ def clearance_monte_carlo(
             distribution,
             per,
             (1 if scheduler is not None else None) if processes is None else processes,
+            anchor,
         )
 
     with progress_bar(draws, progress, f"monte carlo ({model})", unit="draw") as bar:
@@ -826,7 +958,9 @@ def clearance_monte_carlo(
         from ..deformation.nonlinear import deform_nonlinear
 
         reference = deform_nonlinear(design, q1, q2, load, clearance=0.0)
-        first = _first_order(design, draws, low, high, seed, distribution, per, q1, q2, load)
+        first = _first_order(
+            design, draws, low, high, seed, distribution, per, q1, q2, load, anchor
+        )
     else:
         reference = deform_paper(design, q1, q2, load, clearance=0.0)
     return MonteCarloResult(
@@ -846,23 +980,28 @@ def clearance_monte_carlo(
     )
 
 
-def _first_order(design, draws, low, high, seed, distribution, per, q1, q2, load) -> dict:
+def _first_order(
+    design, draws, low, high, seed, distribution, per, q1, q2, load, anchor=None
+) -> dict:
     """The first-order estimate of every draw's s*: the critical clearance Ga* with every gap
     equal, over the draw's effective clearance ``v . g`` (the fold's pin weights,
-    :func:`mera.analysis.sensitivity.pin_weights`); a draw locks to first order where its
-    effective clearance reaches Ga*."""
+    :func:`mera.analysis.sensitivity.pin_weights`, those of ``anchor`` where it is given); a
+    draw locks to first order where its effective clearance reaches Ga*."""
     from ..deformation.clearance import frame_gaps
     from .critical import critical_clearance
     from .sensitivity import pin_weights
 
-    value = critical_clearance(design, q1, q2, load, pattern=1.0)[0]
     scale = np.empty(draws)
-    if value.located is None:  # 0: locks without clearance; None (bound): stable to 1 mm
-        scale[:] = 0.0 if value.critical == 0 else np.inf
-        return {"first_order_scale": scale, "uniform_critical_clearance": value.critical}
-    weights = pin_weights(design, value.located)
+    if anchor is not None:
+        critical, weights = anchor.critical, anchor.weights
+    else:
+        value = critical_clearance(design, q1, q2, load, pattern=1.0)[0]
+        if value.located is None:  # 0: locks without clearance; None (bound): stable to 1 mm
+            scale[:] = 0.0 if value.critical == 0 else np.inf
+            return {"first_order_scale": scale, "uniform_critical_clearance": value.critical}
+        critical, weights = float(value.critical), pin_weights(design, value.located)
     for start in range(0, draws, DRAW_BLOCK):
         stop = min(start + DRAW_BLOCK, draws)
         gaps = clearance_draws(design, start, stop, low, high, seed, distribution, per)
-        scale[start:stop] = value.critical / (frame_gaps(gaps, design.n, (stop - start,)) @ weights)
-    return {"first_order_scale": scale, "uniform_critical_clearance": float(value.critical)}
+        scale[start:stop] = critical / (frame_gaps(gaps, design.n, (stop - start,)) @ weights)
+    return {"first_order_scale": scale, "uniform_critical_clearance": float(critical)}

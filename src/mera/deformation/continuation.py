@@ -33,9 +33,12 @@ Events, checked between consecutive accepted points, the first along the path de
 
 Each event is then located on the arc between the two points by a safeguarded secant
 (Illinois) on its test function (``dp/ds``, the inertia's lowest scaled eigenvalue,
-``pi - max opening``, ``limit - |tau|``), each trial a corrector solve from the bracket's
-start, until the parameter moves by less than the problem's tolerance. At a fold ``p(s)`` is
-flat, so the located parameter is accurate to second order in the arc's residual width.
+``pi - max opening``, ``limit - |tau|``), each trial a corrector onto the hyperplane of the
+bracket's start, its Newton started from the bracket's nearer known end (a trial that still
+fails keeps the bracket; the next goes halfway from the lower end), until the parameter moves
+by less than the problem's tolerance. At a fold ``p(s)`` is flat: two trials close in p may
+straddle it well below the top, so a fold also needs the rise of p from the nearer end to the
+top (dp/ds linear between the ends) below the tolerance, and reports that top.
 
 Assumption (the pin law): the path follows the bilateral ring law ``k/2 (|d| - Ga)^2`` with
 every pin bearing, the regime of the paper's eqs. (20)-(21) and of every loaded pin of the
@@ -457,8 +460,14 @@ class Continuation:
         self.tol_p = PARAMETER_TOLERANCE[path.kind] / path.scale  # in scaled units
 
     # ---- one corrector from (u0, p0) along t0 by an arc step h (all rows in idx) ---------------
-    def correct(self, idx, u0, p0, t0, h, u_ref):
+    def correct(self, idx, u0, p0, t0, h, u_ref, near=None):
         """One corrector: Newton on R = 0 and the hyperplane through the predictor.
+
+        ``near``: optionally ``(u, p, t)`` of a point of the branch closer to the hyperplane
+        than ``(u0, p0)`` (in a bracket, its end before the event): Newton then starts from
+        where that point's tangent meets the hyperplane, not from the predictor, which near a
+        fold lies far off the curved branch (a long bracket's trials there failed to converge,
+        and were taken for points past the fold).
 
         Returns ``(u, p, ok, iterations)``: u (b, 3N), p (b,) in the parameter's units, ok
         (b,) bool, iterations (b,) int.
@@ -471,6 +480,15 @@ class Continuation:
         pt = p0 / scale + h * t0[:, M]
         target_v = u[:, free] / u_ref[:, None]
         target_p = pt.copy()
+        if near is not None:
+            un, pn, tn = near
+            gap = np.sum(t0[:, :M] * (target_v - un[:, free] / u_ref[:, None]), axis=1) + t0[
+                :, M
+            ] * (target_p - pn / scale)
+            along = gap / np.sum(t0 * tn, axis=1)
+            u = un.copy()
+            u[:, free] += along[:, None] * tn[:, :M] * u_ref[:, None]
+            pt = pn / scale + along * tn[:, M]
         ok = np.zeros(len(idx), dtype=bool)
         iterations = np.zeros(len(idx), dtype=int)
         todo = np.arange(len(idx))
@@ -519,12 +537,17 @@ class Continuation:
             todo = todo[~bad]
         return u, pt * scale, ok, iterations
 
-    def point_data(self, idx, u, p, t_prev, u_ref):
-        """At converged points: unit tangent, inertia's lowest value, opening angles, torque."""
+    def point_data(self, idx, u, p, t_prev, u_ref, inertia=True):
+        """At converged points: unit tangent, inertia's lowest value, opening angles, torque.
+        Without ``inertia`` the lowest value is not computed (+inf): the pivots' eigenvalues
+        cost twice the solve, and only the bifurcation test reads them."""
         _, K, _, _ = self.path.residual(idx, u, p)
         Rp = self.path.dR_dp(idx, u, p)
         with np.errstate(all="ignore"):
-            b, lowest = self.solver._solve(K, -Rp, want_inertia=True)
+            if inertia:
+                b, lowest = self.solver._solve(K, -Rp, want_inertia=True)
+            else:
+                b, lowest = self.solver._solve(K, -Rp), np.full(len(idx), np.inf)
         t = _unit_tangent(np.where(np.isfinite(b), b, 0.0), t_prev, u_ref)
         return t, lowest, self.path.opening(idx, u, p), self.path.torque(idx, u, p)
 
@@ -840,7 +863,7 @@ class Continuation:
         # the far end's test values (the state there was not kept: recompute by correction)
         best_u, best_p, best_t = u0.copy(), p0.copy(), t0.copy()
         uh, ph, okh, _ = self.correct(keys, u0, p0, t0, s_hi, ref)
-        th, lowh, oph, tqh = self.point_data(keys, uh, ph, t0, ref)
+        th, lowh, oph, tqh = self.point_data(keys, uh, ph, t0, ref, bool(np.any(col == 1)))
         f_hi = self._tests(keys, uh, ph, th, lowh, oph, tqh)[np.arange(len(keys)), col]
         side = np.zeros(len(keys), dtype=int)  # Illinois: halve the end kept twice
         last_p = p0.copy()
@@ -849,6 +872,14 @@ class Continuation:
         # otherwise be reported at the last accepted point, short of it by up to a step:
         # 1 % of Ga* for some non-uniform clearance patterns)
         f_hi = np.where(okh, f_hi, np.nan)
+        # the bracket's far end, where its state is known (trials may start from it)
+        high_u, high_p, high_t, high_known = uh.copy(), ph.copy(), th.copy(), okh.copy()
+        # a trial whose corrector fails past a known far end says nothing of the event: the
+        # bracket is kept, and the next trials stay below it (halfway from the lower end)
+        # until one converges
+        cap = s_hi.copy()
+        # the ends' test values before the Illinois scaling (a fold's rise to its top)
+        true_lo, true_hi = f_lo.copy(), f_hi.copy()
         done = np.zeros(len(keys), dtype=bool)
         for _ in range(LOCATE_ITERATIONS):
             todo = np.flatnonzero(~done)
@@ -866,26 +897,47 @@ class Continuation:
                 s_lo[todo] + SECANT_SAFEGUARD * (s_hi[todo] - s_lo[todo]),
                 s_hi[todo] - SECANT_SAFEGUARD * (s_hi[todo] - s_lo[todo]),
             )
-            us, ps, oks, _ = self.correct(keys[todo], u0[todo], p0[todo], t0[todo], s, ref[todo])
-            ts, lows, ops, tqs = self.point_data(keys[todo], us, ps, t0[todo], ref[todo])
+            capped = cap[todo] < s_hi[todo]
+            s = np.where(capped, np.minimum(s, 0.5 * (s_lo[todo] + cap[todo])), s)
+            # Newton starts from the bracket's nearer end whose state is known
+            upper = high_known[todo] & (s - s_lo[todo] > s_hi[todo] - s)
+            pick = upper[:, None]
+            near = (
+                np.where(pick, high_u[todo], best_u[todo]),
+                np.where(upper, high_p[todo], best_p[todo]),
+                np.where(pick, high_t[todo], best_t[todo]),
+            )
+            us, ps, oks, _ = self.correct(
+                keys[todo], u0[todo], p0[todo], t0[todo], s, ref[todo], near
+            )
+            # only a bifurcation's test reads the inertia
+            ts, lows, ops, tqs = self.point_data(
+                keys[todo], us, ps, t0[todo], ref[todo], inertia=bool(np.any(col[todo] == 1))
+            )
             fs = self._tests(keys[todo], us, ps, ts, lows, ops, tqs)[
                 np.arange(len(todo)), col[todo]
             ]
             for j, i in enumerate(todo):
                 if not oks[j] or not np.isfinite(fs[j]):
-                    s_hi[i] = s[j]  # a failed correction: shorten the bracket from above
+                    if np.isfinite(f_hi[i]):
+                        cap[i] = s[j]  # keep the bracket; try nearer the lower end
+                    else:  # the far end unknown: shorten the bracket from above
+                        s_hi[i] = cap[i] = s[j]
+                        high_known[i] = False
                     continue
                 if fs[j] > 0:
-                    s_lo[i], f_lo[i] = s[j], fs[j]
+                    s_lo[i], f_lo[i], true_lo[i] = s[j], fs[j], fs[j]
                     best_u[i], best_p[i], best_t[i] = us[j], ps[j], ts[j]
                     if side[i] == 1:
                         f_hi[i] *= ILLINOIS_FACTOR
                     side[i] = 1
                 else:
-                    s_hi[i], f_hi[i] = s[j], fs[j]
+                    s_hi[i], f_hi[i], true_hi[i] = s[j], fs[j], fs[j]
+                    high_u[i], high_p[i], high_t[i], high_known[i] = us[j], ps[j], ts[j], True
                     if side[i] == -1:
                         f_lo[i] *= ILLINOIS_FACTOR
                     side[i] = -1
+                cap[i] = s_hi[i]
                 moved = abs(ps[j] - last_p[i]) / self.path.scale
                 last_p[i] = ps[j]
                 # the payload's tolerance is relative (0.02 % of the multiplier)
@@ -896,10 +948,22 @@ class Continuation:
                     if self.path.kind == "payload"
                     else self.tol_p
                 )
-                if moved < tolerance or (s_hi[i] - s_lo[i]) < MIN_BRACKET:
+                if col[i] == 0:
+                    # a fold: p(s) is flat at its top, so two trials close in p may still
+                    # straddle it well below; done when an end is within the tolerance of
+                    # the top, by the rise of p that a linear dp/ds between the ends gives
+                    rise = _fold_rise(s_lo[i], s_hi[i], true_lo[i], true_hi[i])
+                    near_top = moved < tolerance and min(rise) < tolerance
+                    if near_top or (s_hi[i] - s_lo[i]) < MIN_BRACKET:
+                        done[i] = True
+                        if rise[1] < rise[0]:  # the end past the top is nearer it
+                            best_u[i], best_p[i], best_t[i] = high_u[i], high_p[i], high_t[i]
+                        if np.isfinite(min(rise)):
+                            # the top itself, to second order in the bracket (the state is
+                            # the nearer end's, within the tolerance of it)
+                            best_p[i] += min(rise) * self.path.scale
+                elif moved < tolerance or (s_hi[i] - s_lo[i]) < MIN_BRACKET:
                     done[i] = True
-                    if col[i] == 0:  # at a fold either side has the same parameter
-                        best_u[i], best_p[i], best_t[i] = us[j], ps[j], ts[j]
         for j, k in enumerate(keys):
             u[k], parameter[k] = best_u[j], best_p[j]
             hist_p[k].append(float(best_p[j]))
@@ -915,6 +979,15 @@ class Continuation:
         torque = self.path.torque(keys, best_u, best_p)
         for j, k in enumerate(keys):
             hist_t[k].append(torque[j])
+
+
+def _fold_rise(s_lo, s_hi, f_lo, f_hi) -> tuple[float, float]:
+    """How far p (scaled) rises from each end of a fold's bracket to the top, with dp/ds
+    linear between the ends' values ``f_lo`` > 0 > ``f_hi`` (inf where an end is unknown)."""
+    if not (np.isfinite(f_lo) and np.isfinite(f_hi) and f_lo > 0 > f_hi):
+        return np.inf, np.inf
+    top = s_lo + f_lo * (s_hi - s_lo) / (f_lo - f_hi)
+    return 0.5 * f_lo * (top - s_lo), -0.5 * f_hi * (s_hi - top)
 
 
 def _pin_gap_ratio(path: ParameterPath, idx, u, p) -> np.ndarray:
