@@ -648,6 +648,7 @@ def strength_figure(paths, safety: float | None = None):
     1 / the required safety factor: above it a part is overstressed. Postures without an
     equilibrium are shaded and have no value."""
     from matplotlib import colormaps
+    from matplotlib.ticker import LogLocator, NullFormatter
 
     paths = list(paths)
     fig, axes = plt.subplots(
@@ -687,6 +688,10 @@ def strength_figure(paths, safety: float | None = None):
                 lw=4,
             )
             ax.set_yscale("log")
+            # minor ticks at 2 and 5 of each decade only, unlabelled: the parts span five
+            # decades, and matplotlib's eight a decade cost 0.5 s of the figure's 1.4 s
+            ax.yaxis.set_minor_locator(LogLocator(base=10.0, subs=(2.0, 5.0)))
+            ax.yaxis.set_minor_formatter(NullFormatter())
             ax.set_title(f"{what}, {describe_load(path.load)}", fontsize=9)
             ax.set_xlabel("base-link angle Δ = q2 − q1 (deg), contracted → extended")
             ax.invert_xaxis()
