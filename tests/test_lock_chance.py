@@ -143,3 +143,20 @@ def test_group_draws_move_whole_groups_and_normal_stays_in_its_band():
     # the normal's mass sits in the middle: about 68 % within the middle third (+-1 sigma)
     middle = np.mean(np.abs(g[:, 0] - 7.5e-6) < 2.5e-6 / 3)
     assert 0.6 < middle < 0.76
+
+
+def test_percentiles_among_draws_stable_to_the_bound_are_inf_not_nan():
+    """A draw stable up to the search's bound has s* = inf: a percentile that falls among such
+    draws is inf (numpy's interpolation gives NaN there), elsewhere numpy's own value."""
+    from mera.analysis.montecarlo import _percentiles
+
+    mixed = _percentiles(np.array([3.0, np.inf, 1.0, 2.0]))
+    assert mixed["p50"] == pytest.approx(2.5) and mixed["p1"] == pytest.approx(1.03)
+    assert mixed["p95"] == np.inf and mixed["p99"] == np.inf
+    assert all(v == np.inf for k, v in _percentiles(np.full(5, np.inf)).items() if k[0] == "p")
+    # the open posture 30 deg / 150 deg under self-weight: no draw locks below 1 mm
+    mc = clearance_monte_carlo(
+        PROTO, 4, load=SELF_WEIGHT, posture=(np.radians(30), np.radians(150))
+    )
+    assert (mc.lock_kind == SCALE_KINDS.index("bound")).all()
+    assert mc.summary()["lock_scale"]["p50"] == np.inf

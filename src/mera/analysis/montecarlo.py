@@ -589,16 +589,29 @@ def lock_interval(locked: int, draws: int, confidence: float = CONFIDENCE) -> tu
 
 
 def _percentiles(values: np.ndarray) -> dict[str, float]:
-    """:data:`PERCENTILES`, mean and std of finite or infinite values (NaN when empty)."""
-    values = np.asarray(values, dtype=float)
+    """:data:`PERCENTILES`, mean and std of finite or infinite values (NaN when empty).
+
+    A percentile that falls among infinite values (draws stable up to the search's bound)
+    is inf: numpy's linear interpolation would give NaN there (inf - inf)."""
+    values = np.sort(np.asarray(values, dtype=float))
     empty = values.size == 0
-    stats = {
-        f"p{p}": float("nan") if empty else float(np.percentile(values, p)) for p in PERCENTILES
-    }
+    stats = {f"p{p}": float("nan") if empty else _percentile(values, p) for p in PERCENTILES}
     with np.errstate(invalid="ignore"):
         stats["mean"] = float("nan") if empty else float(values.mean())
         stats["std"] = float("nan") if empty else float(values.std())
     return stats
+
+
+def _percentile(ordered: np.ndarray, p: float) -> float:
+    """The p-th percentile of sorted values by linear interpolation (numpy's default); inf
+    where it falls on an inf value or between a value and an inf one."""
+    at = p / 100 * (len(ordered) - 1)
+    low, high = int(np.floor(at)), int(np.ceil(at))
+    if at == low:
+        return float(ordered[low])
+    if np.isinf(ordered[high]):
+        return float(ordered[high])
+    return float(np.percentile(ordered, p))
 
 
 @dataclass(frozen=True)

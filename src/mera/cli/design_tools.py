@@ -721,6 +721,8 @@ def _scale_text(summary: dict) -> str:
         "a draw locks where s* < 1): "
         + ", ".join(f"p{p} {st[f'p{p}']:.4g}" for p in (1, 5, 50, 95, 99))
     ]
+    if st["p1"] == float("inf"):
+        lines.append("  inf: 99 % of the draws or more do not lock up to the search's bound")
     if summary["undecided"]:
         lines.append(
             f"  {summary['undecided']} draws' paths gave no s* (contact or stalled): the "
@@ -728,11 +730,15 @@ def _scale_text(summary: dict) -> str:
         )
     if first is not None:
         err = first["relative_error"]
+        off = (
+            f"s* off by {100 * err['median']:.2g} % (median), {100 * err['max']:.2g} % (largest)"
+            if math.isfinite(err["median"])
+            else "no finite s* to compare it with"
+        )
         lines.append(
             f"first-order estimate (Ga* = {first['uniform_critical_clearance'] * 1e6:.4g} µm with "
             f"every gap equal, over each draw's effective clearance): P(lock) = "
             f"{100 * first['lock_probability']:.4g} %, {first['disagree']} draws judged "
-            f"otherwise; s* off by {100 * err['median']:.2g} % (median), "
-            f"{100 * err['max']:.2g} % (largest)"
+            f"otherwise; {off}"
         )
     return "\n".join(lines)
