@@ -57,7 +57,7 @@ def test_each_draw_is_the_critical_clearance_of_its_own_pattern():
         assert SCALE_KINDS[kind[i]] == alone.kind
 
 
-@pytest.mark.parametrize("load", [SELF_WEIGHT, (0.0, -9.80665)], ids=["self-weight", "1 kg"])
+@pytest.mark.parametrize("load", [SELF_WEIGHT, PROTO.payload_force], ids=["self-weight", "1 kg"])
 def test_lock_scales_against_short_steps_from_no_clearance(load):
     """Each draw's s* (started near its fold, and followed from Ga = 0 with the default
     steps) against continuations from Ga = 0 whose steps stay short (max_step 1, some 25

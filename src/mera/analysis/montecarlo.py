@@ -130,8 +130,7 @@ def _warm_starts(solver, anchor: LockAnchor | None, g, q1, q2, load):
     one gap predictor and Newton on the ring law. Returns ``(scale, u, warm)``; where no
     stable start with every pin bearing is found (or no anchor), scale 0, the state NaN
     and ``warm`` False (that draw is followed from no clearance)."""
-    from ..deformation.continuation import BEARS_SLACK
-    from ..deformation.nonlinear import pin_displacement
+    from ..deformation.continuation import pins_bear
 
     b, P = g.shape
     scale = np.zeros(b)
@@ -148,9 +147,7 @@ def _warm_starts(solver, anchor: LockAnchor | None, g, q1, q2, load):
         start += solver.gap_predictor(X, start, np.full((b, P), WARM_START * anchor.critical), gap)
         F_ext = solver.external(np.broadcast_to(np.asarray(load, float), (b, 2)).copy())
         ok, _ = solver._newton(X, start, F_ext, gap, warm.copy(), bilateral=True)
-    d = np.linalg.norm(pin_displacement(start, solver.frame), axis=-1)
-    bears = np.all(d >= gap * (1 - BEARS_SLACK), axis=1)
-    warm &= ok & bears & np.all(np.isfinite(start), axis=1)
+    warm &= ok & pins_bear(solver.frame, start, gap) & np.all(np.isfinite(start), axis=1)
     scale[warm] = s0[warm]
     u[warm] = start[warm]
     return scale, u, warm

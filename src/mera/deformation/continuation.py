@@ -990,11 +990,16 @@ def _fold_rise(s_lo, s_hi, f_lo, f_hi) -> tuple[float, float]:
     return 0.5 * f_lo * (top - s_lo), -0.5 * f_hi * (s_hi - top)
 
 
-def _pin_gap_ratio(path: ParameterPath, idx, u, p) -> np.ndarray:
-    """Whether every pin bears at the state: |d| >= Ga (within round-off) (B,) bool."""
-    d = np.linalg.norm(pin_displacement(u, path.solver.frame), axis=-1)
-    gap = path.gap(idx, p)
+def pins_bear(frame, u, gap) -> np.ndarray:
+    """Whether every pin bears at the states ``u`` (B, 3N) with the gaps ``gap`` (B, P), m:
+    |d| >= Ga within round-off (:data:`BEARS_SLACK`), (B,) bool."""
+    d = np.linalg.norm(pin_displacement(u, frame), axis=-1)
     return np.all((d >= gap * (1 - BEARS_SLACK)) | (gap <= 0), axis=1)
+
+
+def _pin_gap_ratio(path: ParameterPath, idx, u, p) -> np.ndarray:
+    """Whether every pin bears at the state (:func:`pins_bear`) (B,) bool."""
+    return pins_bear(path.solver.frame, u, path.gap(idx, p))
 
 
 def mode_segment(solver: FrameSolver, path: ParameterPath, idx, u, p, mode) -> np.ndarray:
