@@ -715,6 +715,8 @@ def report(
 
 def _scale_text(summary: dict) -> str:
     """The lock scale s*'s percentiles and the first-order estimate, in words."""
+    from ..analysis.critical import CLEARANCE_BOUND
+
     st, first = summary["lock_scale"], summary.get("first_order")
     lines = [
         "lock scale s* (the factor the drawn clearances may grow by before it locks; "
@@ -722,7 +724,10 @@ def _scale_text(summary: dict) -> str:
         + ", ".join(f"p{p} {st[f'p{p}']:.4g}" for p in (1, 5, 50, 95, 99))
     ]
     if st["p1"] == float("inf"):
-        lines.append("  inf: 99 % of the draws or more do not lock up to the search's bound")
+        lines.append(
+            f"  inf: 99 % of the draws or more are stable up to Ga = {CLEARANCE_BOUND * 1e3:g} mm "
+            "on their largest gap (the search's bound)"
+        )
     if summary["undecided"]:
         lines.append(
             f"  {summary['undecided']} draws' paths gave no s* (contact or stalled): the "
