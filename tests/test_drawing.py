@@ -1,5 +1,6 @@
 """Figures drawn in forked workers (mera.present.drawing): the same files as drawn in series,
-a worker's error raised in the caller, and no worker left behind when the caller fails."""
+from the warm process or from the caller, a worker's error raised in the caller, and no worker
+left behind when the caller fails."""
 
 from __future__ import annotations
 
@@ -66,16 +67,67 @@ def _slow():
     return _curve(1)
 
 
+def _alive_in_group(group: int) -> list[int]:
+    """Processes of a process group that still run (zombies left aside), from /proc."""
+    alive = []
+    for entry in os.listdir("/proc"):
+        if not entry.isdigit():
+            continue
+        try:
+            with open(f"/proc/{entry}/stat") as fh:
+                fields = fh.read().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[2]) == group and fields[0] != "Z":
+            alive.append(int(entry))
+    return alive
+
+
 def test_a_failing_caller_leaves_no_worker_running(tmp_path):
     with pytest.raises(KeyboardInterrupt):
         with FigureWorkers(tmp_path) as drawing:
             drawing.add("slow.png", _slow)
-            drawing.start()
-            pid = drawing._workers[0][0].pid
+            drawing.start()  # to the warm process, which forks a worker for it
+            server = drawing._server.pid
+            assert drawing._tasks and not drawing._workers
+            deadline = time.monotonic() + 10
+            while len(_alive_in_group(server)) < 2 and time.monotonic() < deadline:
+                time.sleep(0.01)  # the server and its worker
+            assert len(_alive_in_group(server)) == 2
             raise KeyboardInterrupt  # the caller interrupted while the worker draws
-    with pytest.raises(ChildProcessError):  # killed and reaped: no such child any more
-        os.waitpid(pid, os.WNOHANG)
+    with pytest.raises(ChildProcessError):  # the server killed and reaped
+        os.waitpid(server, os.WNOHANG)
+    deadline = time.monotonic() + 5
+    while _alive_in_group(server) and time.monotonic() < deadline:
+        time.sleep(0.01)
+    assert _alive_in_group(server) == []  # its worker killed with it
     assert list(tmp_path.iterdir()) == []
+
+
+def test_a_batch_that_does_not_pickle_is_drawn_by_a_worker_forked_here(tmp_path):
+    with FigureWorkers(tmp_path) as drawing:
+        drawing.add("local.png", lambda: _curve(2))  # a lambda does not pickle
+        drawing.start()
+        assert len(drawing._workers) == 1 and not drawing._tasks
+        pid = drawing._workers[0][0].pid
+        drawing.wait()
+    with pytest.raises(ChildProcessError):
+        os.waitpid(pid, os.WNOHANG)
+    series = tmp_path / "series"
+    series.mkdir()
+    with FigureWorkers(series, parallel=False) as drawing:
+        drawing.add("local.png", lambda: _curve(2))
+        drawing.wait()
+    assert (tmp_path / "local.png").read_bytes() == (series / "local.png").read_bytes()
+
+
+def test_outside_a_with_block_batches_go_to_workers_forked_here(tmp_path):
+    drawing = FigureWorkers(tmp_path)
+    drawing.add("a.png", _curve, 1)
+    drawing.start()
+    assert drawing._server is None and len(drawing._workers) == 1
+    drawing.wait()
+    assert [p.name for p in tmp_path.iterdir()] == ["a.png"]
 
 
 def test_a_figure_name_is_added_once(tmp_path):

@@ -760,6 +760,7 @@ def evaluate_solutions(
     work = Progress("solutions", progress, stages=2)
     with work.stage("critical clearance and limit payload of each", detail="by continuation"):
         critical, payload = _critical_values(solutions, cases, load, pool)
+    _solve_locked_starts(solutions, cases, critical, load, pool)
     rows = []
     for sol, (ga, _), ga_star, lam in work.iterate(
         list(zip(solutions, cases, critical, payload, strict=True)), "verdicts", unit="solution"
@@ -836,25 +837,61 @@ def _critical_values(solutions, cases, load, pool):
     return critical, payload
 
 
+def _locks_at_start(sol, ga, ga_star) -> bool:
+    """Whether a solution's clearance lies past its critical clearance, so that it locks at
+    its contracted posture (the critical clearance was located along the design's own
+    pattern: comparable with the case's clearance when both are one Ga for every pin)."""
+    from .verdict import past_branch_end
+
+    comparable = (
+        uniform_value(ga) is not None and uniform_value(design_clearance(sol.design)) is not None
+    )
+    return comparable and past_branch_end(ga_star.kind, ga_star.critical, largest(ga))
+
+
+def _start_posture(sol):
+    """A solution's contracted posture (its tilt included), arrays of one."""
+    from .extension import extension_path
+
+    q1, q2 = extension_path(sol.design, 2, tilt=sol.tilt, cluster=True)
+    return q1[:1], q2[:1]
+
+
+def _solve_locked_starts(solutions, cases, critical, load, pool) -> None:
+    """Solve the contracted postures of the solutions that lock there (:func:`_locks_at_start`)
+    without the rescue, one batch per frame, into the pool's memory, where :func:`_verdicts`
+    finds them. One batch, since a posture that locks takes the solver's longest route (every
+    Newton to its iteration limit), whose cost hardly depends on how many postures share it."""
+    from ..deformation.memo import frame_key
+
+    groups: dict[str, list[int]] = {}
+    for i, (sol, (ga, _), ga_star) in enumerate(zip(solutions, cases, critical, strict=True)):
+        if _locks_at_start(sol, ga, ga_star):
+            groups.setdefault(frame_key(sol.design), []).append(i)
+    for members in groups.values():
+        solver = pool.solver(solutions[members[0]].design)
+        starts = [_start_posture(solutions[i]) for i in members]
+        solver.solve_past_branch_end(
+            np.concatenate([q1 for q1, _ in starts]),
+            np.concatenate([q2 for _, q2 in starts]),
+            np.repeat(load[None], len(members), axis=0),
+            np.concatenate([solver.pin_gaps(cases[i][0], 1) for i in members]),
+        )
+
+
 def _verdicts(sol, ga, ga_star, load, points, reserve, safety, pool):
     """The verdict (with the strength checks when ``safety``), the mechanism's, and the peak
     rigid torque of one solution. A solution whose clearance lies past its critical clearance
     locks at its contracted posture: that posture alone decides (solved without the rescue,
     :meth:`mera.deformation.memo.MemoFrameSolver.solve_past_branch_end`), and the rigid torque
     is the rigid statics' along the path."""
-    from .extension import extension_path
-    from .verdict import past_branch_end, posture_run
+    from .verdict import posture_run
 
     solver = pool.solver(sol.design)
-    # the critical clearance was located along the design's own pattern: comparable with the
-    # case's clearance when both are one Ga for every pin
-    comparable = (
-        uniform_value(ga) is not None and uniform_value(design_clearance(sol.design)) is not None
-    )
-    if comparable and past_branch_end(ga_star.kind, ga_star.critical, largest(ga)):
-        q1, q2 = extension_path(sol.design, 2, tilt=sol.tilt, cluster=True)
-        solver.solve_past_branch_end(q1[:1], q2[:1], load[None], ga)
-        run = posture_run(sol.design, q1[:1], q2[:1], load, ga, solver, sol.assist)
+    if _locks_at_start(sol, ga, ga_star):
+        # solved without the rescue beforehand (_solve_locked_starts): answered from memory
+        q1, q2 = _start_posture(sol)
+        run = posture_run(sol.design, q1, q2, load, ga, solver, sol.assist)
         v = judge(run, reserve, safety=safety)
         if v.failure_index == 0 and v.verdict in ("no_equilibrium", "singular"):
             (rigid,) = simulate_extensions(

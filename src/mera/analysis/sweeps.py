@@ -577,15 +577,22 @@ def _from_continuation(
     # the contracted posture of every cell, one batch per clearance
     needs_path = np.zeros(spec.shape, dtype=bool)
     with work.stage("contracted postures", total=A * C * K, unit="cell") as bar:
+        # the cells past their branch's end, at every clearance in one batch: solved without
+        # the rescue (module notes) and remembered for the batches below. One batch, since a
+        # posture that locks takes the solver's longest route (every Newton to its iteration
+        # limit), whose cost hardly depends on how many postures share it.
+        a_past, c_past, k_past = np.nonzero(past)
+        if len(a_past):
+            solver.solve_past_branch_end(
+                q1c[a_past],
+                q2c[a_past],
+                loads[k_past],
+                np.concatenate([solver.pin_gaps(float(gaps[c]), 1) for c in c_past]),
+            )
         for c, ga in enumerate(gaps):
             cells = [(a, k) for a in range(A) for k in range(K)]
             a_idx = np.array([a for a, _ in cells])
             k_idx = np.array([k for _, k in cells])
-            beyond = past[a_idx, c, k_idx]
-            if beyond.any():  # past the branch's end: solved without the rescue (module notes)
-                solver.solve_past_branch_end(
-                    q1c[a_idx[beyond]], q2c[a_idx[beyond]], loads[k_idx[beyond]], float(ga)
-                )
             result = deform_nonlinear(
                 design, q1c[a_idx], q2c[a_idx], loads[k_idx], float(ga), solver=solver
             )

@@ -151,6 +151,14 @@ class ExtensionRun:
             solved=int(self.solved.sum()),
         )
 
+    def __getstate__(self) -> dict:
+        """Pickled without its frame solver: the solver's memory of equilibria is a cache of
+        the process that made the run, not part of it (a figure worker gets the run without
+        it, :mod:`mera.present.drawing`); what the run has computed (:attr:`no_gap`) stays."""
+        state = dict(self.__dict__)
+        state["solver"] = None
+        return state
+
     @cached_property
     def no_gap(self) -> DeformationResult:
         """The same path solved with Ga = 0 (for the lost motion), solved when first asked."""

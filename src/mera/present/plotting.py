@@ -26,6 +26,8 @@ from ..deformation.clearance import describe as describe_clearance  # noqa: E402
 #: The label of a figure whose margins are laid out in inches (its text fits): it is saved
 #: as it is, without the extra drawing that fits a tight bounding box.
 FIXED_LAYOUT = "mera: fixed layout"
+#: The resolution of every saved figure, dots per inch.
+FIGURE_DPI = 130
 
 
 def save_figure(fig, path: str | Path) -> Path:
@@ -35,7 +37,8 @@ def save_figure(fig, path: str | Path) -> Path:
     tight = None if fig.get_label() == FIXED_LAYOUT else "tight"
     try:
         with atomic_path(path) as tmp:
-            fig.savefig(tmp, dpi=130, bbox_inches=tight, format=Path(path).suffix[1:] or "png")
+            suffix = Path(path).suffix[1:] or "png"
+            fig.savefig(tmp, dpi=FIGURE_DPI, bbox_inches=tight, format=suffix)
     finally:
         plt.close(fig)
     return Path(path)

@@ -164,14 +164,15 @@ def _build(design, scratch: Path, drawing, load, clearance, sweep_spec, progress
         mapper=mapper,
         solver=solver,
     )
-    for name, quantity in (
-        ("sweep_verdict.png", "verdict"),
-        ("sweep_mechanism.png", "mechanism_verdict"),
-        ("sweep_peak_torque.png", "peak_torque"),
-        ("sweep_margin.png", "min_margin_deg"),
+    # the four maps in two workers: once the solutions are done, nothing but the maps is
+    # left, and one worker would leave the other core idle for the last second or two
+    for pair in (
+        (("sweep_verdict.png", "verdict"), ("sweep_mechanism.png", "mechanism_verdict")),
+        (("sweep_peak_torque.png", "peak_torque"), ("sweep_margin.png", "min_margin_deg")),
     ):
-        drawing.add(name, "sweep_figure", sweep, quantity)
-    drawing.start()
+        for name, quantity in pair:
+            drawing.add(name, "sweep_figure", sweep, quantity)
+        drawing.start()
     with work.stage("design solutions", detail="seven, under the same load and clearance"):
         solutions = evaluate_solutions(
             standard_solutions(design, load, clearance=ga, pool=pool, located_angle=lock["angle"]),
