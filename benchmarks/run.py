@@ -800,44 +800,78 @@ def _run_command(src: Path, argv: list[str]) -> float:
     return seconds
 
 
-def bench_commands(plan: Plan, baselines: list[tuple[str, Path]]) -> list[dict]:
+def _calibration_seconds() -> float:
+    """Seconds of a fixed pure-Python loop: how fast this machine runs at this moment.
+
+    This machine's speed changes by up to 2.5x for minutes at a time (other jobs on the same
+    host); the loop, timed before each command, shows in which state each run was."""
+    t = time.perf_counter()
+    total = 0
+    for k in range(2_000_000):
+        total += k
+    return time.perf_counter() - t
+
+
+def bench_commands(plan: Plan, baselines: list[tuple[str, Path]], repeats: int | None = None):
     """Each command of :data:`COMMANDS` on this tree and on every baseline tree (``label=DIR``
-    of ``--baseline``, a ``src`` directory), alternating, the median of the repeats; the load
-    average before and after each row (the machine is shared)."""
+    of ``--baseline``, a ``src`` directory), alternately (the order reversed every other
+    round), ``repeats`` times; the load average before and after each row.
+
+    Figures: the fastest run of each tree (the machine at its own speed: other jobs only ever
+    slow a run down) and the median; the speedup is the median of the ratios of runs made one
+    after the other (the same state of the machine), which holds in a slow spell too. The
+    seconds of a fixed Python loop before each run (:func:`_calibration_seconds`) say how
+    fast the machine was."""
     here = Path(__file__).resolve().parents[1] / "src"
     trees = [("this tree", here), *baselines]
-    repeats = 1 if plan is QUICK else 3
+    repeats = (1 if plan is QUICK else 5) if repeats is None else max(1, repeats)
     out = []
     for name, argv in COMMANDS.items():
         load_before = os.getloadavg()
         times: dict[str, list[float]] = {label: [] for label, _ in trees}
-        for _ in range(repeats):
-            for label, src in trees:
+        calibration: list[float] = []
+        for round_ in range(repeats):
+            order = trees if round_ % 2 == 0 else trees[::-1]
+            for label, src in order:
+                calibration.append(_calibration_seconds())
                 times[label].append(_run_command(src, argv))
         load_after = os.getloadavg()
+        fastest = {label: min(v) for label, v in times.items()}
         median = {label: float(np.median(v)) for label, v in times.items()}
-        seconds = median["this tree"]
+        seconds = fastest["this tree"]
         limit, factor = COMMAND_TARGETS[name]
         against = baselines[-1][0] if baselines else None  # the last baseline: main
-        ratio = median[against] / seconds if against else None
+        ratio = (
+            float(np.median(np.array(times[against]) / np.array(times["this tree"])))
+            if against
+            else None
+        )
         met = seconds <= limit and (factor is None or ratio is None or ratio >= factor)
-        notes = "; ".join(f"{label} {median[label]:.3g} s" for label, _ in trees)
+        notes = "; ".join(
+            f"{label} fastest {fastest[label]:.3g} s, median {median[label]:.3g} s"
+            for label, _ in trees
+        )
         notes += (
-            f"; load average {load_before[0]:.2f} before, {load_after[0]:.2f} after; "
-            f"median of {repeats}"
+            f"; Python loop {min(calibration):.3g}-{max(calibration):.3g} s before the runs "
+            f"(the machine's speed); load average {load_before[0]:.2f} before, "
+            f"{load_after[0]:.2f} after; {repeats} runs each"
         )
         rec = record(
             f"mera {' '.join(a if a != str(PIPE_SCENE) else 'PIPE' for a in argv)}",
             1,
             seconds,
             against,
-            None if against is None else median[against],
+            None if against is None else fastest[against],
             target=f"<= {limit:g} s"
             + (f", >= {factor:g}x {against}" if factor and against else ""),
             met=bool(met),
             notes=notes,
         )
+        rec["speedup"] = ratio  # the paired ratio, not the ratio of the two fastest runs
+        rec["all_fastest"] = fastest
         rec["all_medians"] = median
+        rec["all_runs"] = times
+        rec["calibration_seconds"] = calibration
         rec["load_average"] = [load_before[0], load_after[0]]
         out.append(rec)
     return out
@@ -877,6 +911,12 @@ def main(argv=None) -> int:
         help="earlier source trees (their src directory) to time the commands on, side by "
         "side (`--only commands`); the last one is the target's reference (main)",
     )
+    parser.add_argument(
+        "--repeats",
+        type=int,
+        default=None,
+        help="runs of each command on each tree (`--only commands`; default 5, 1 with --quick)",
+    )
     args = parser.parse_args(argv)
     plan = QUICK if args.quick else FULL
     design = resolve_design("iros2019")
@@ -913,7 +953,7 @@ def main(argv=None) -> int:
         "memory": lambda: bench_memory(plan, design),
         "calibration": lambda: bench_calibration(plan, design),
         "compensation": lambda: bench_compensation(plan, design),
-        "commands": lambda: bench_commands(plan, baselines),
+        "commands": lambda: bench_commands(plan, baselines, args.repeats),
     }
     log = sys.stderr if args.json else sys.stdout  # with --json, stdout is the JSON alone
     print(
