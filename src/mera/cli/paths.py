@@ -45,12 +45,11 @@ def figure_bytes(fig, path: Path) -> bytes:
     write it), and closed."""
     import matplotlib.pyplot as plt
 
-    from ..present.plotting import FIGURE_DPI, FIXED_LAYOUT
+    from ..present.plotting import savefig_options
 
     buf = io.BytesIO()
-    tight = None if fig.get_label() == FIXED_LAYOUT else "tight"
     try:
-        fig.savefig(buf, dpi=FIGURE_DPI, bbox_inches=tight, format=Path(path).suffix[1:].lower())
+        fig.savefig(buf, **savefig_options(fig, Path(path).suffix[1:]))
     finally:
         plt.close(fig)
     return buf.getvalue()

@@ -159,5 +159,5 @@ def _warm_up() -> None:
     ax.semilogy([1, 2], [1, 10], label="µm, N·m, °")
     ax.set_title("warm-up")
     ax.legend()
-    fig.savefig(io.BytesIO(), dpi=plotting.FIGURE_DPI, bbox_inches="tight", format="png")
+    fig.savefig(io.BytesIO(), **plotting.savefig_options(fig, "png"))
     plotting.plt.close(fig)

@@ -28,17 +28,34 @@ from ..deformation.clearance import describe as describe_clearance  # noqa: E402
 FIXED_LAYOUT = "mera: fixed layout"
 #: The resolution of every saved figure, dots per inch.
 FIGURE_DPI = 130
+#: Pillow's options for a PNG: zlib's fastest level. The pixels are the same (PNG is
+#: lossless), the files 9 % larger, and a report's twelve figures take 0.17 s less of a core
+#: to encode (of 3.4 s to draw and encode them).
+PNG_OPTIONS = {"compress_level": 1}
+
+
+def savefig_options(fig, suffix: str) -> dict:
+    """The options of ``fig.savefig`` for a file of this suffix (without its dot), as every
+    figure of mera is saved: the format, the resolution, the tight bounding box unless the
+    figure is laid out already (:data:`FIXED_LAYOUT`), and Pillow's options for a PNG."""
+    suffix = (suffix or "png").lower()
+    options = {
+        "format": suffix,
+        "dpi": FIGURE_DPI,
+        "bbox_inches": None if fig.get_label() == FIXED_LAYOUT else "tight",
+    }
+    if suffix == "png":
+        options["pil_kwargs"] = dict(PNG_OPTIONS)
+    return options
 
 
 def save_figure(fig, path: str | Path) -> Path:
     """Write a figure atomically (format from the suffix): never a half-written file."""
     from .output import atomic_path
 
-    tight = None if fig.get_label() == FIXED_LAYOUT else "tight"
     try:
         with atomic_path(path) as tmp:
-            suffix = Path(path).suffix[1:] or "png"
-            fig.savefig(tmp, dpi=FIGURE_DPI, bbox_inches=tight, format=suffix)
+            fig.savefig(tmp, **savefig_options(fig, Path(path).suffix[1:]))
     finally:
         plt.close(fig)
     return Path(path)
