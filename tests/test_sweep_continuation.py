@@ -150,3 +150,25 @@ def test_past_the_branch_end_the_rescue_changes_nothing(proto, angle, kg, ga):
     for name in ("u", "holding_torque", "converged"):
         np.testing.assert_array_equal(getattr(quick, name), getattr(full, name))
         np.testing.assert_array_equal(getattr(recalled, name), getattr(full, name))
+
+
+def test_postures_of_several_clearances_past_their_branch_end_share_one_batch(proto):
+    """The sweep and the solutions solve every locked posture in one batch, each row with its
+    own clearance: each row is what the full solve (with its rescue) gives that posture alone,
+    and is then recalled for its own clearance given as one number."""
+    cases = [(170.0, 1.0, 5e-6), (175.0, 0.0, 10e-6), (175.0, 1.0, 10e-6), (170.0, 1.0, 15e-6)]
+    half = np.radians([a for a, _, _ in cases]) / 2
+    q1, q2 = math.pi / 2 - half, math.pi / 2 + half
+    load = np.array([[0.0, -kg * G] for _, kg, _ in cases])
+    memo = MemoFrameSolver(proto)
+    gaps = np.concatenate([memo.pin_gaps(ga, 1) for _, _, ga in cases])
+    batch = memo.solve_past_branch_end(q1, q2, load, gaps)
+    alone = FrameSolver(proto)
+    for i, (_, _, ga) in enumerate(cases):
+        row = slice(i, i + 1)
+        full = alone.solve(q1[row], q2[row], load[row], ga)
+        recalled = memo.solve(q1[row], q2[row], load[row], ga)
+        assert recalled.iterations == 0  # remembered under its own clearance
+        for name in ("u", "holding_torque", "converged"):
+            np.testing.assert_array_equal(getattr(batch, name)[row], getattr(full, name))
+            np.testing.assert_array_equal(getattr(recalled, name), getattr(full, name))

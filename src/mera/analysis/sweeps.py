@@ -14,10 +14,11 @@ Two ways give these numbers (:func:`run_sweep`):
   are located first, in one batch. A cell whose clearance lies past its critical clearance
   locks at the contracted posture, before the arm moves: its contracted posture is solved
   without the solver's rescue, which would follow the same branch and stop at the same
-  critical clearance (:meth:`mera.deformation.memo.MemoFrameSolver.solve_past_branch_end`), and
-  judged. Every other cell's contracted posture is solved, all in one batch, and judged: a
-  cell that fails there (it locks, a segment is at 180°, a motor or a part is over its limit)
-  has its verdict and its numbers. For a cell that passes there, the rest of the path decides:
+  critical clearance (:meth:`mera.deformation.memo.MemoFrameSolver.solve_past_branch_end`;
+  every such cell of every clearance in one batch), and judged. Every other cell's contracted
+  posture is solved, all in one batch, and judged: a cell that fails there (it locks, a
+  segment is at 180°, a motor or a part is over its limit) has its verdict and its numbers.
+  For a cell that passes there, the rest of the path decides:
   one extension path per (angle, payload) is solved, at the largest swept clearance whose
   contracted posture passes (the most deformed case). If along it the contracted posture is
   the worst posture of the path (every posture holds, and none needs more torque, has a

@@ -121,6 +121,10 @@ class MemoFrameSolver(FrameSolver):
         Ga = 0 (:func:`mera.deformation.continuation.equilibria_by_clearance`), cannot reach
         the clearance and leaves the result as it was: the solve without it gives the same
         answer, for a fraction of the time. The caller vouches for the critical clearance.
+        ``clearance`` is any form :meth:`pin_gaps` takes, a (B, P) array of each posture's
+        gaps included, so that postures of several clearances share one batch: a posture that
+        locks takes every Newton to its iteration limit, a cost that hardly depends on how
+        many postures share the batch.
         """
         q1 = np.asarray(q1, dtype=float)
         q2 = np.asarray(q2, dtype=float)
