@@ -9,6 +9,7 @@ import time
 
 import pytest
 
+from _processes import alive_in_group
 from mera.compute.forked import forking_is_safe
 from mera.present.drawing import FigureWorkers
 
@@ -67,22 +68,6 @@ def _slow():
     return _curve(1)
 
 
-def _alive_in_group(group: int) -> list[int]:
-    """Processes of a process group that still run (zombies left aside), from /proc."""
-    alive = []
-    for entry in os.listdir("/proc"):
-        if not entry.isdigit():
-            continue
-        try:
-            with open(f"/proc/{entry}/stat") as fh:
-                fields = fh.read().rsplit(")", 1)[1].split()
-        except OSError:
-            continue
-        if int(fields[2]) == group and fields[0] != "Z":
-            alive.append(int(entry))
-    return alive
-
-
 def test_a_failing_caller_leaves_no_worker_running(tmp_path):
     with pytest.raises(KeyboardInterrupt):
         with FigureWorkers(tmp_path) as drawing:
@@ -91,16 +76,16 @@ def test_a_failing_caller_leaves_no_worker_running(tmp_path):
             server = drawing._server.pid
             assert drawing._tasks and not drawing._workers
             deadline = time.monotonic() + 10
-            while len(_alive_in_group(server)) < 2 and time.monotonic() < deadline:
+            while len(alive_in_group(server)) < 2 and time.monotonic() < deadline:
                 time.sleep(0.01)  # the server and its worker
-            assert len(_alive_in_group(server)) == 2
+            assert len(alive_in_group(server)) == 2
             raise KeyboardInterrupt  # the caller interrupted while the worker draws
     with pytest.raises(ChildProcessError):  # the server killed and reaped
         os.waitpid(server, os.WNOHANG)
     deadline = time.monotonic() + 5
-    while _alive_in_group(server) and time.monotonic() < deadline:
+    while alive_in_group(server) and time.monotonic() < deadline:
         time.sleep(0.01)
-    assert _alive_in_group(server) == []  # its worker killed with it
+    assert alive_in_group(server) == []  # its worker killed with it
     assert list(tmp_path.iterdir()) == []
 
 

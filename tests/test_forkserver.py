@@ -10,6 +10,7 @@ import time
 
 import pytest
 
+from _processes import alive_in_group
 from mera.compute.forked import forking_is_safe
 from mera.compute.forkserver import ForkServer
 
@@ -70,35 +71,21 @@ def test_what_does_not_pickle_is_refused_before_anything_is_sent():
         assert [value[0] for _, _, value in server.results()] == [4]
 
 
-def _group_alive(group: int) -> list[int]:
-    alive = []
-    for entry in os.listdir("/proc"):
-        if entry.isdigit():
-            try:
-                with open(f"/proc/{entry}/stat") as fh:
-                    fields = fh.read().rsplit(")", 1)[1].split()
-            except OSError:
-                continue
-            if int(fields[2]) == group and fields[0] != "Z":
-                alive.append(int(entry))
-    return alive
-
-
 def test_close_stops_the_server_and_its_running_tasks():
     server = ForkServer()
     server.submit(time.sleep, 30)
     pid = server.pid
     deadline = time.monotonic() + 10
-    while len(_group_alive(pid)) < 2 and time.monotonic() < deadline:
+    while len(alive_in_group(pid)) < 2 and time.monotonic() < deadline:
         time.sleep(0.01)
-    assert len(_group_alive(pid)) == 2  # the server and the sleeping task
+    assert len(alive_in_group(pid)) == 2  # the server and the sleeping task
     scratch = server._scratch
     server.close()
     with pytest.raises(ChildProcessError):
         os.waitpid(pid, os.WNOHANG)
     deadline = time.monotonic() + 5
-    while _group_alive(pid) and time.monotonic() < deadline:
+    while alive_in_group(pid) and time.monotonic() < deadline:
         time.sleep(0.01)
-    assert _group_alive(pid) == []
+    assert alive_in_group(pid) == []
     assert not os.path.exists(scratch)
     server.close()  # twice is harmless
