@@ -120,3 +120,19 @@ def test_a_figure_name_is_added_once(tmp_path):
     drawing.add("a.png", _curve, 1)
     with pytest.raises(ValueError, match="added twice"):
         drawing.add("a.png", _curve, 2)
+
+
+def test_without_a_warm_process_the_workers_are_forked_here(tmp_path, monkeypatch):
+    import mera.present.drawing as drawing_module
+
+    def refuse(**_):
+        raise OSError(28, "No space left on device")  # no scratch directory for the tasks
+
+    monkeypatch.setattr(drawing_module, "ForkServer", refuse)
+    with FigureWorkers(tmp_path) as drawing:
+        assert drawing._server is None
+        drawing.add("a.png", _curve, 1)
+        drawing.start()
+        assert len(drawing._workers) == 1
+        drawing.wait()
+    assert [p.name for p in tmp_path.iterdir()] == ["a.png"]

@@ -63,12 +63,16 @@ class ForkServer:
 
     def __init__(self, prepare: Callable[[], Any] | None = None) -> None:
         self._scratch = tempfile.mkdtemp(prefix="mera-tasks-")
-        task_read, task_write = os.pipe()
-        ended_read, ended_write = os.pipe()
-        with warnings.catch_warnings():
-            # (as mera.compute.forked.Forked: the server runs only mera's code)
-            warnings.filterwarnings("ignore", category=DeprecationWarning, message=".*fork")
-            pid = os.fork()
+        try:
+            task_read, task_write = os.pipe()
+            ended_read, ended_write = os.pipe()
+            with warnings.catch_warnings():
+                # (as mera.compute.forked.Forked: the server runs only mera's code)
+                warnings.filterwarnings("ignore", category=DeprecationWarning, message=".*fork")
+                pid = os.fork()
+        except OSError:  # (no process or descriptor left): nothing is left behind
+            shutil.rmtree(self._scratch, ignore_errors=True)
+            raise
         if pid == 0:
             os.close(task_write)
             os.close(ended_read)

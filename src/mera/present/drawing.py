@@ -129,7 +129,10 @@ class FigureWorkers:
 
     def __enter__(self) -> "FigureWorkers":
         if self.parallel and self._server is None:
-            self._server = ForkServer(prepare=_warm_up)
+            try:
+                self._server = ForkServer(prepare=_warm_up)
+            except OSError:  # no scratch directory or no fork here: workers forked from here
+                self._server = None
         return self
 
     def __exit__(self, *exc) -> None:
