@@ -559,11 +559,11 @@ def test_report_interrupted_in_a_figure_leaves_nothing(proto, tmp_path, monkeypa
     from mera.present.report import build_report
 
     real = mera.present.plotting.sweep_figure
-    calls = []
 
     def failing(sweep, quantity):
-        calls.append(quantity)  # (counted in the figure worker, which draws the sweep maps)
-        if len(calls) == 2:
+        # the second map of its worker (two workers draw the four maps, two each), after the
+        # first one was written
+        if quantity == "mechanism_verdict":
             raise RuntimeError(f"boom at the map of {quantity}")
         return real(sweep, quantity)
 
