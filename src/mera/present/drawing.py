@@ -91,8 +91,10 @@ class FigureWorkers:
             try:
                 self._tasks[self._server.submit(_draw, jobs, self.directory)] = len(jobs)
                 return
-            except (pickle.PicklingError, TypeError, AttributeError):
-                pass  # a local function or an unpicklable value: a worker forked from here
+            except (pickle.PicklingError, TypeError, AttributeError, OSError):
+                # a local function or an unpicklable value (or a warm process gone): a worker
+                # forked from here
+                pass
         self._workers.append((Forked(_draw, jobs, self.directory), len(jobs)))
 
     def wait(self, done: Callable[[int], None] | None = None) -> None:
