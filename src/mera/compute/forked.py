@@ -147,19 +147,26 @@ def _each(fn: Callable[[Any], T], share: list) -> list[T]:
     return [fn(item) for item in share]
 
 
+def outcome_message(fn: Callable[..., Any], args: tuple, kwargs: dict) -> tuple[int, bytes]:
+    """Run ``fn(*args, **kwargs)`` in a child: ``(exit status, pickled (ok, value))``, the
+    value being the return value, or the exception (raised again by the caller; its words
+    as a RuntimeError when it does not pickle). Also the tasks of
+    :class:`mera.compute.forkserver.ForkServer`."""
+    try:
+        return 0, pickle.dumps((True, fn(*args, **kwargs)))
+    except BaseException as err:  # raised again in the caller
+        try:
+            return 1, pickle.dumps((False, err))
+        except Exception:  # an exception that does not pickle: its words
+            return 1, pickle.dumps((False, RuntimeError(f"{type(err).__name__}: {err}")))
+
+
 def _child(fn, args, kwargs, write: int) -> None:
     """The forked child's whole life: never returns."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent owns the interrupt
-    status = 0
+    status, message = 1, b""
     try:
-        message = pickle.dumps((True, fn(*args, **kwargs)))
-    except BaseException as err:  # raised again in the parent
-        status = 1
-        try:
-            message = pickle.dumps((False, err))
-        except Exception:  # an exception that does not pickle: its words
-            message = pickle.dumps((False, RuntimeError(f"{type(err).__name__}: {err}")))
-    try:
+        status, message = outcome_message(fn, args, kwargs)
         view = memoryview(message)
         while view:
             view = view[os.write(write, view) :]

@@ -42,6 +42,8 @@ import tempfile
 import warnings
 from typing import Any, Callable, Iterator
 
+from .forked import outcome_message
+
 #: A task's number (the caller to the server); a task's number and exit status (the server to
 #: the caller). Both far below PIPE_BUF, so that each write is atomic.
 _TASK = struct.Struct("<q")
@@ -208,20 +210,17 @@ def _serve(prepare, task_read: int, ended_write: int, scratch: str) -> None:
 
 def _run(task: int, scratch: str) -> None:
     """A task's child: load the task, run it, write its outcome; never returns."""
-    status = 0
     path = os.path.join(scratch, str(task))
-    try:
+
+    def load_and_call():
         with open(path + ".in", "rb") as fh:
             fn, args, kwargs = pickle.load(fh)
         os.unlink(path + ".in")
-        message = pickle.dumps((True, fn(*args, **kwargs)))
-    except BaseException as err:  # raised again in the caller
-        status = 1
-        try:
-            message = pickle.dumps((False, err))
-        except Exception:  # an exception that does not pickle: its words
-            message = pickle.dumps((False, RuntimeError(f"{type(err).__name__}: {err}")))
+        return fn(*args, **kwargs)
+
+    status = 1
     try:
+        status, message = outcome_message(load_and_call, (), {})
         with open(path + ".out.part", "wb") as fh:
             fh.write(message)
         os.replace(path + ".out.part", path + ".out")
