@@ -127,10 +127,8 @@ class ForkServer:
                 raise RuntimeError(
                     f"the fork server ended with {len(self._pending)} task(s) unfinished"
                 )
-            buffer += chunk
-            while len(buffer) >= _ENDED.size:
-                task, status = _ENDED.unpack(buffer[: _ENDED.size])
-                buffer = buffer[_ENDED.size :]
+            records, buffer = _records(buffer + chunk, _ENDED)
+            for task, status in records:
                 self._pending.discard(task)
                 yield (task, *self._outcome(task, status))
 
@@ -168,6 +166,12 @@ class ForkServer:
         self.close()
 
 
+def _records(data: bytes, record: struct.Struct) -> tuple[list[tuple], bytes]:
+    """The whole records at the start of ``data`` (a pipe's bytes so far), and the rest."""
+    whole = len(data) - len(data) % record.size
+    return list(record.iter_unpack(data[:whole])), data[whole:]
+
+
 def _serve(prepare, task_read: int, ended_write: int, scratch: str) -> None:
     """The server's whole life: prepare, then fork a child per task number read, report each
     child's end; exit once the task pipe is closed and every child has ended."""
@@ -188,10 +192,8 @@ def _serve(prepare, task_read: int, ended_write: int, scratch: str) -> None:
                 if ready:
                     chunk = os.read(task_read, 4096)
                     reading = bool(chunk)
-                    buffer += chunk
-                    while len(buffer) >= _TASK.size:
-                        (task,) = _TASK.unpack(buffer[: _TASK.size])
-                        buffer = buffer[_TASK.size :]
+                    records, buffer = _records(buffer + chunk, _TASK)
+                    for (task,) in records:
                         pid = os.fork()
                         if pid == 0:
                             os.close(task_read)
